@@ -1,0 +1,116 @@
+"""Extended Kalman filter with the slips as random-walk states (paper 000's EKF peer, paper 001 sec. 4).
+
+One step is one pure CasADi SX Function, ``ekf_step``::
+
+    (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot)
+
+- predict: x_p = f_disc(x, u, dt) (RK4), P_p = F P F^T + diag(q * obs) dt with F the exact Jacobian;
+  process noise is not added to a state that is unobservable now (``observable`` 0), so a held
+  slip keeps its estimate and its variance;
+- update: y = mask * (z - h(x_p)) (angle measurements wrapped), H_m = diag(mask) H,
+  S = H_m P_p H_m^T + diag(mask r + (1 - mask)) (a masked row is a decoupled unit row, so it
+  contributes nothing), K = P_p H_m^T S^-1 by a Cholesky solve (no inverse), rows of K zeroed for
+  unobservable states, x = x_p + K y (angle states wrapped);
+- Joseph form P = (I - K H_m) P_p (I - K H_m)^T + K diag(mask r) K^T, valid for any gain (also the
+  row-zeroed one), then symmetrised;
+- nis = y^T S^-1 y (normalised innovation squared), min_pivot = smallest Cholesky pivot of S
+  (<= 0: S not positive definite; the step then yields NaN and is rejected).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .estimator import Estimator, StepResult, Status, Tuning, default_tuning
+from .model import Model, wrap_angle
+from .sxlinalg import chol_lower, chol_solve, solve_lower
+
+
+def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
+    """Wrap the entries of v flagged in angle_mask to (-pi, pi]."""
+    return ca.vertcat(*[wrap_angle(v[j]) if angle_mask[j] else v[j] for j in range(v.numel())])
+
+
+def ekf_step_function(model: Model) -> ca.Function:
+    nx, nu, nz = model.nx, model.nu, model.nz
+    x = ca.SX.sym("x", nx)
+    P = ca.SX.sym("P", nx, nx)
+    u = ca.SX.sym("u", nu)
+    z = ca.SX.sym("z", nz)
+    mask = ca.SX.sym("mask", nz)
+    dt = ca.SX.sym("dt")
+    q = ca.SX.sym("q", nx)
+    r = ca.SX.sym("r", nz)
+
+    obs = model.observable(x, u)
+    x_p = model.f_disc(x, u, dt)
+    F = model.F(x, u, dt)
+    P_p = F @ P @ F.T + ca.diag(q * obs) * dt
+    P_p = (P_p + P_p.T) / 2
+
+    y = mask * wrap_masked(z - model.h(x_p, u), model.angle_measurement_mask)
+    Hm = ca.diag(mask) @ model.H(x_p, u)
+    S = Hm @ P_p @ Hm.T + ca.diag(mask * r + (1 - mask))
+    L, min_pivot = chol_lower(S)
+    K = (chol_solve(L, Hm @ P_p)).T
+    K = ca.diag(obs) @ K
+    x_new = wrap_masked(x_p + K @ y, model.angle_state_mask)
+    A = ca.SX.eye(nx) - K @ Hm
+    P_new = A @ P_p @ A.T + K @ ca.diag(mask * r) @ K.T
+    P_new = (P_new + P_new.T) / 2
+    w = solve_lower(L, y)
+    nis = ca.dot(w, w)
+    return ca.Function(
+        "ekf_step",
+        [x, P, u, z, mask, dt, q, r],
+        [x_new, P_new, y, nis, obs, min_pivot],
+        ["x", "P", "u", "z", "mask", "dt", "q", "r"],
+        ["x_next", "P_next", "innovation", "nis", "observable", "min_pivot"],
+    )
+
+
+class EKF(Estimator):
+    """EKF runner: holds (x, P) and calls :func:`ekf_step_function`'s Function."""
+
+    name = "ekf"
+
+    def __init__(self, model: Model, tuning: Tuning | None = None):
+        super().__init__(model)
+        self.tuning = (tuning or default_tuning(model)).check(model)
+        self.step_function = ekf_step_function(model)
+        self.x = None
+        self.P = None
+
+    def _reset(self, x0, P0=None):
+        self.x = x0.copy()
+        self.P = self.tuning.p0.copy() if P0 is None else np.array(P0, dtype=float)
+
+    def reset(self, x0=None, z0=None, P0=None):
+        super().reset(x0=x0, z0=z0)
+        if P0 is not None:
+            P0 = np.asarray(P0, dtype=float)
+            if P0.shape != (self.model.nx, self.model.nx) or not np.all(np.isfinite(P0)):
+                raise ValueError(f"P0: expected a finite ({self.model.nx}, {self.model.nx}) matrix")
+            self.P = P0.copy()
+
+    def state_estimate(self):
+        return self.x.copy()
+
+    def _step(self, u, z, dt, mask):
+        out = self.step_function(self.x, self.P, u, z, mask, dt, self.tuning.q, self.tuning.r)
+        x_new, P_new, innov, nis, obs, min_pivot = (np.array(o.full()) for o in out)
+        x_new = x_new.reshape(-1)
+        if min_pivot.item() <= 0 or not np.all(np.isfinite(P_new)):
+            raise FloatingPointError(f"{self.name}: innovation covariance not positive definite; state kept")
+        status = Status.OK
+        if np.any(obs.reshape(-1)[self.model.slip_index] == 0):
+            status |= Status.SLIP_HELD
+        if not np.any(mask):
+            status |= Status.NO_MEASUREMENT
+
+        def commit():
+            self.x, self.P = x_new, P_new
+
+        info = {"innovation": innov.reshape(-1), "nis": nis.item(), "P_diag": np.diag(P_new).copy()}
+        return commit, StepResult(x_new, status, info)

@@ -1,0 +1,256 @@
+"""What every estimator shares: input checks, status flags, tuning, and the step/run runner API.
+
+Each estimator is, first, a pure CasADi Function for one step (``step_function``); the Python
+runner here and the C runtime only hold the state and call it. A runner is used like this::
+
+    from slipest.models import get_model
+    from slipest.models.ekf import EKF
+    ekf = EKF(get_model("skid_steer"))          # default tuning of the model
+    ekf.reset(x0)                               # or let run() start from the first measurement
+    res = ekf.step(u, z, dt)                    # one sample; res.x, res.status, res.info
+    out = ekf.run(t, U, Z)                      # a whole recording into arrays (RunResult)
+
+A rejected input raises :class:`InputError` and leaves the estimator's state as it was.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import time
+from typing import Callable
+
+import numpy as np
+
+from .model import Model
+
+
+class InputError(ValueError):
+    """Bad input to an estimator (shape, non-finite value, dt <= 0); the state is unchanged."""
+
+
+class Status(enum.IntFlag):
+    """Status bits of one step (the C runtime's status enum mirrors these)."""
+
+    OK = 0
+    #: A slip state was unobservable (wheel almost stopped): its estimate was held, not updated.
+    SLIP_HELD = 1
+    #: SMO: a Lyapunov gain condition of paper 000 did not hold at this step.
+    GAIN_VIOLATION = 2
+    #: MHE: the solver did not converge in its iteration budget; the EKF fallback estimate was used.
+    NOT_CONVERGED = 4
+    #: The measurement update was skipped (all measurements masked).
+    NO_MEASUREMENT = 8
+
+
+@dataclasses.dataclass(frozen=True)
+class Tuning:
+    """Noise settings shared by the filters (and the MHE weights).
+
+    process_std: per state, std of the random walk per sqrt(second): Q = diag(process_std^2) * dt.
+    meas_std:    per measurement, std of the measurement noise: R = diag(meas_std^2).
+    init_std:    per state, std of the initial estimate: P0 = diag(init_std^2).
+    """
+
+    process_std: tuple[float, ...]
+    meas_std: tuple[float, ...]
+    init_std: tuple[float, ...]
+
+    def check(self, model: Model) -> "Tuning":
+        for name, v, n in (("process_std", self.process_std, model.nx), ("meas_std", self.meas_std, model.nz),
+                           ("init_std", self.init_std, model.nx)):
+            a = np.asarray(v, dtype=float)
+            if a.shape != (n,):
+                raise InputError(f"tuning.{name}: expected {n} values for {model.name}, got shape {a.shape}")
+            if not np.all(np.isfinite(a)) or np.any(a < 0):
+                raise InputError(f"tuning.{name}: values must be finite and >= 0, got {list(a)}")
+        if np.any(np.asarray(self.meas_std) <= 0):
+            raise InputError("tuning.meas_std: values must be > 0")
+        return self
+
+    @property
+    def q(self) -> np.ndarray:
+        return np.asarray(self.process_std, dtype=float) ** 2
+
+    @property
+    def r(self) -> np.ndarray:
+        return np.asarray(self.meas_std, dtype=float) ** 2
+
+    @property
+    def p0(self) -> np.ndarray:
+        return np.diag(np.asarray(self.init_std, dtype=float) ** 2)
+
+
+#: Default tuning per model, chosen once (see README "Tuning"); positions/heading are known at start
+#: (paper 001 sec. 4.2: initial variance positive only for the slip states, small here to stay PD).
+DEFAULT_TUNING = {
+    "single_wheel": Tuning(
+        process_std=(1e-3, 1e-3, 1e-3, 0.05, 0.05),
+        meas_std=(0.002, 0.002, 0.01),
+        init_std=(0.005, 0.005, 0.01, 0.3, 0.3),
+    ),
+    "skid_steer": Tuning(
+        process_std=(1e-3, 1e-3, 1e-3, 0.1, 0.1, 0.05),
+        meas_std=(0.02, 0.02, 0.01),
+        init_std=(0.02, 0.02, 0.01, 0.3, 0.3, 0.2),
+    ),
+}
+
+
+def default_tuning(model: Model) -> Tuning:
+    try:
+        return DEFAULT_TUNING[model.name]
+    except KeyError:
+        raise InputError(f"no default tuning for model {model.name!r}: pass tuning=Tuning(...)") from None
+
+
+@dataclasses.dataclass
+class StepResult:
+    """One step's estimate: full model state, status bits, estimator-specific extras."""
+
+    x: np.ndarray
+    status: Status
+    info: dict
+
+
+@dataclasses.dataclass
+class RunResult:
+    """A whole recording: ``x[k]`` is the estimate after sample k; ``info`` arrays per key."""
+
+    estimator: str
+    t: np.ndarray
+    x: np.ndarray
+    status: np.ndarray
+    info: dict
+    seconds_per_step: float
+
+    def slips(self, model: Model) -> np.ndarray:
+        return self.x[:, model.slip_index]
+
+    def count(self, flag: Status) -> int:
+        return int(np.count_nonzero(self.status & int(flag)))
+
+
+def as_vector(value, n: int, what: str) -> np.ndarray:
+    a = np.asarray(value, dtype=float)
+    if a.shape == (n, 1) or a.shape == (1, n):
+        a = a.reshape(n)
+    if a.shape != (n,):
+        raise InputError(f"{what}: expected shape ({n},), got {a.shape}")
+    return a
+
+
+def check_step_inputs(model: Model, u, z, dt, mask):
+    """Validate one sample; returns (u, z with masked entries zeroed, dt, mask) as floats."""
+    u = as_vector(u, model.nu, "u")
+    z = as_vector(z, model.nz, "z")
+    mask = np.ones(model.nz) if mask is None else as_vector(mask, model.nz, "mask")
+    if not np.all((mask == 0) | (mask == 1)):
+        raise InputError(f"mask: entries must be 0 or 1, got {list(mask)}")
+    if not np.all(np.isfinite(u)):
+        raise InputError(f"u: non-finite input {list(u)} ({', '.join(model.inputs)})")
+    bad = (mask == 1) & ~np.isfinite(z)
+    if np.any(bad):
+        names = [m for m, b in zip(model.measurements, bad) if b]
+        raise InputError(f"z: non-finite measurement {', '.join(names)}; mask it out if it is missing")
+    try:
+        dt = float(dt)
+    except (TypeError, ValueError):
+        raise InputError(f"dt: expected a number, got {dt!r}") from None
+    if not np.isfinite(dt) or dt <= 0:
+        raise InputError(f"dt: must be finite and > 0, got {dt}")
+    return u, np.where(mask == 1, z, 0.0), dt, mask
+
+
+class Estimator:
+    """Base runner. Subclasses implement ``_reset(x0)`` and ``_step(u, z, dt, mask) -> (commit, result)``.
+
+    ``_step`` must not modify the estimator's state; it returns a ``commit`` callable that does, so a
+    step whose result is rejected (non-finite output) leaves the state as it was.
+    """
+
+    name = "estimator"
+
+    def __init__(self, model: Model):
+        if not isinstance(model, Model):
+            raise TypeError(f"expected a slipest Model, got {type(model).__name__}")
+        self.model = model
+        self.initialised = False
+
+    # -- public API -----------------------------------------------------------------------------
+    def reset(self, x0=None, z0=None):
+        """Start from state ``x0``, or from the first measurement ``z0`` (slips 0) if x0 is None."""
+        if x0 is None:
+            if z0 is None:
+                raise InputError("reset: give x0 or a first measurement z0")
+            x0 = self.model.initial_state(as_vector(z0, self.model.nz, "z0"))
+        x0 = as_vector(x0, self.model.nx, "x0")
+        if not np.all(np.isfinite(x0)):
+            raise InputError(f"x0: non-finite initial state {list(x0)}")
+        self._reset(x0)
+        self.initialised = True
+
+    def step(self, u, z, dt, mask=None) -> StepResult:
+        """Predict over ``dt`` with input ``u``, then correct with measurement ``z`` (mask 0 = missing)."""
+        if not self.initialised:
+            raise InputError(f"{self.name}: call reset(x0) before step()")
+        u, z, dt, mask = check_step_inputs(self.model, u, z, dt, mask)
+        commit, result = self._step(u, z, dt, mask)
+        if not np.all(np.isfinite(result.x)):
+            raise FloatingPointError(f"{self.name}: step produced a non-finite estimate; state kept")
+        commit()
+        return result
+
+    def run(self, t, U, Z, mask=None, x0=None, progress: Callable[[int, int], None] | None = None) -> RunResult:
+        """Run a whole recording (time convention in :mod:`slipest.models.model`).
+
+        Sample 0 initialises the estimator (from ``x0`` or from ``Z[0]``); each later sample is one
+        ``step(U[k], Z[k], t[k] - t[k-1], mask[k])``. Returns the estimate after every sample.
+        """
+        m = self.model
+        t = np.asarray(t, dtype=float).reshape(-1)
+        K = t.size
+        U = np.asarray(U, dtype=float)
+        Z = np.asarray(Z, dtype=float)
+        if K < 1:
+            raise InputError("run: empty recording")
+        if U.shape != (K, m.nu) or Z.shape != (K, m.nz):
+            raise InputError(f"run: expected U ({K}, {m.nu}) and Z ({K}, {m.nz}), got {U.shape} and {Z.shape}")
+        M = np.ones((K, m.nz)) if mask is None else np.asarray(mask, dtype=float)
+        if M.shape != (K, m.nz):
+            raise InputError(f"run: expected mask ({K}, {m.nz}), got {M.shape}")
+        dts = np.diff(t)
+        if not np.all(np.isfinite(t)) or np.any(dts <= 0):
+            k = int(np.argmax(~(dts > 0))) + 1 if dts.size else 0
+            raise InputError(f"run: time must be finite and strictly increasing (sample {k})")
+        self.reset(x0=x0, z0=None if x0 is not None else np.where(M[0] == 1, Z[0], np.nan))
+        xs = np.empty((K, m.nx))
+        status = np.zeros(K, dtype=np.int64)
+        xs[0] = self.state_estimate()
+        infos: dict[str, list] = {}
+        t_start = time.perf_counter()
+        for k in range(1, K):
+            try:
+                res = self.step(U[k], Z[k], dts[k - 1], M[k])
+            except InputError as e:
+                raise InputError(f"sample {k} (t = {t[k]:g}): {e}") from None
+            xs[k] = res.x
+            status[k] = int(res.status)
+            for key, val in res.info.items():
+                infos.setdefault(key, []).append(val)
+            if progress is not None:
+                progress(k, K - 1)
+        elapsed = time.perf_counter() - t_start
+        info = {key: np.asarray(v) for key, v in infos.items()}
+        return RunResult(self.name, t, xs, status, info, elapsed / max(K - 1, 1))
+
+    def state_estimate(self) -> np.ndarray:
+        """Current estimate of the model state."""
+        raise NotImplementedError
+
+    # -- subclass hooks -------------------------------------------------------------------------
+    def _reset(self, x0: np.ndarray):
+        raise NotImplementedError
+
+    def _step(self, u, z, dt, mask):
+        raise NotImplementedError

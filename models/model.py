@@ -1,0 +1,164 @@
+"""Model specifications and the CasADi functions built from them.
+
+A model is a frozen, hashable *specification* (a dataclass holding the physical parameters) whose
+class declares the names of its states, inputs and measurements and writes the continuous dynamics
+and the measurement function as CasADi SX expressions. :class:`Model` turns a specification into the
+CasADi Functions every estimator uses:
+
+- ``f_cont(x, u) -> x_dot``: continuous dynamics;
+- ``f_disc(x, u, dt) -> x_next``: one classical RK4 step with the input held constant over ``dt``;
+- ``h(x, u) -> z``: measurement function;
+- ``F(x, u, dt) -> d f_disc / dx`` and ``H(x, u) -> d h / dx``: exact Jacobians (``casadi.jacobian``);
+- ``observable(x, u) -> m``: per state, 1 where the state is observable at this operating point and
+  0 where it is not (a wheel almost stopped makes its slip unobservable); estimators hold such states.
+
+Time convention used throughout slipest: sample ``k`` of a recording carries ``t[k]``, the input
+``u[k]`` that acted over the interval ``(t[k-1], t[k]]`` (an encoder speed is a count difference over
+that interval) and the measurement ``z[k]`` taken at ``t[k]``. One estimator step consumes one sample:
+predict over ``dt = t[k] - t[k-1]`` with ``u[k]``, then correct with ``z[k]``.
+
+Adding a vehicle model is Python only: subclass :class:`ModelSpec`, declare the names, write
+``dynamics`` and ``measurement`` (and ``observability`` if some states can become unobservable).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+from functools import cached_property
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelSpec:
+    """Base class of a model specification. Subclasses are frozen dataclasses of their parameters."""
+
+    name: ClassVar[str]
+    states: ClassVar[tuple[str, ...]]
+    inputs: ClassVar[tuple[str, ...]]
+    measurements: ClassVar[tuple[str, ...]]
+    #: States that are slip parameters: random-walk states in the filters, bounded in the MHE.
+    slip_states: ClassVar[tuple[str, ...]]
+    #: States and measurements that are angles in radians, wrapped to (-pi, pi] in residuals.
+    angle_states: ClassVar[tuple[str, ...]] = ()
+    angle_measurements: ClassVar[tuple[str, ...]] = ()
+    #: Default bounds of each slip state (lower, upper), used by the MHE; braking gives i < 0.
+    slip_bounds: ClassVar[dict[str, tuple[float, float]]] = {}
+
+    def dynamics(self, x: ca.SX, u: ca.SX) -> ca.SX:
+        """Continuous dynamics x_dot = f(x, u) as an SX column."""
+        raise NotImplementedError
+
+    def measurement(self, x: ca.SX, u: ca.SX) -> ca.SX:
+        """Measurement z = h(x, u) as an SX column."""
+        raise NotImplementedError
+
+    def observability(self, x: ca.SX, u: ca.SX) -> ca.SX:
+        """Per state 1 (observable) or 0 (hold it): default everything observable."""
+        return ca.SX.ones(len(self.states))
+
+    def parameters(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+
+class Model:
+    """CasADi functions of one :class:`ModelSpec`; see the module docstring for the list."""
+
+    def __init__(self, spec: ModelSpec):
+        if not isinstance(spec, ModelSpec):
+            raise TypeError(f"expected a ModelSpec, got {type(spec).__name__}")
+        self.spec = spec
+        self.name = spec.name
+        self.states = tuple(spec.states)
+        self.inputs = tuple(spec.inputs)
+        self.measurements = tuple(spec.measurements)
+        self.nx, self.nu, self.nz = len(self.states), len(self.inputs), len(self.measurements)
+        unknown = set(spec.slip_states) - set(self.states)
+        if unknown:
+            raise ValueError(f"{spec.name}: slip states {sorted(unknown)} are not states")
+
+        x = ca.SX.sym("x", self.nx)
+        u = ca.SX.sym("u", self.nu)
+        dt = ca.SX.sym("dt")
+        xdot = ca.vec(spec.dynamics(x, u))
+        z = ca.vec(spec.measurement(x, u))
+        obs = ca.vec(spec.observability(x, u))
+        if xdot.numel() != self.nx or z.numel() != self.nz or obs.numel() != self.nx:
+            raise ValueError(f"{spec.name}: dynamics/measurement/observability sizes do not match the names")
+        self.f_cont = ca.Function("f_cont", [x, u], [xdot], ["x", "u"], ["xdot"])
+        x_next = self.rk4(x, u, dt)
+        self.f_disc = ca.Function("f_disc", [x, u, dt], [x_next], ["x", "u", "dt"], ["x_next"])
+        self.h = ca.Function("h", [x, u], [z], ["x", "u"], ["z"])
+        self.F = ca.Function("F", [x, u, dt], [ca.jacobian(x_next, x)], ["x", "u", "dt"], ["F"])
+        self.H = ca.Function("H", [x, u], [ca.jacobian(z, x)], ["x", "u"], ["H"])
+        self.observable = ca.Function("observable", [x, u], [obs], ["x", "u"], ["obs"])
+
+    def rk4(self, x, u, dt):
+        """One classical Runge-Kutta 4 step of the continuous dynamics, input held over dt."""
+        f = self.spec.dynamics
+        k1 = ca.vec(f(x, u))
+        k2 = ca.vec(f(x + dt / 2 * k1, u))
+        k3 = ca.vec(f(x + dt / 2 * k2, u))
+        k4 = ca.vec(f(x + dt * k3, u))
+        return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    # -- index helpers -------------------------------------------------------------------------
+    def state_index(self, name: str) -> int:
+        return self.states.index(name)
+
+    @cached_property
+    def slip_index(self) -> np.ndarray:
+        return np.array([self.states.index(s) for s in self.spec.slip_states], dtype=int)
+
+    @cached_property
+    def angle_state_mask(self) -> np.ndarray:
+        return np.array([s in self.spec.angle_states for s in self.states], dtype=bool)
+
+    @cached_property
+    def angle_measurement_mask(self) -> np.ndarray:
+        return np.array([m in self.spec.angle_measurements for m in self.measurements], dtype=bool)
+
+    def slip_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bound per state: the slip bounds, +-inf elsewhere."""
+        lo = np.full(self.nx, -np.inf)
+        hi = np.full(self.nx, np.inf)
+        for name, (a, b) in self.spec.slip_bounds.items():
+            lo[self.state_index(name)], hi[self.state_index(name)] = a, b
+        return lo, hi
+
+    def initial_state(self, z0) -> np.ndarray:
+        """A first guess from one measurement: states measured directly are copied, the rest 0."""
+        x0 = np.zeros(self.nx)
+        z0 = np.asarray(z0, dtype=float).reshape(-1)
+        for j, m in enumerate(self.measurements):
+            if m in self.states and np.isfinite(z0[j]):
+                x0[self.states.index(m)] = z0[j]
+        return x0
+
+    @cached_property
+    def spec_hash(self) -> str:
+        """SHA-256 (first 16 hex digits) of the parameters and of the serialised model functions.
+
+        It changes when a parameter or an equation changes, so generated code can name the exact
+        model it came from.
+        """
+        h = hashlib.sha256()
+        h.update(f"{type(self.spec).__module__}.{type(self.spec).__qualname__}".encode())
+        h.update(repr(sorted(self.spec.parameters().items())).encode())
+        h.update(repr((self.states, self.inputs, self.measurements, self.spec.slip_states)).encode())
+        for f in (self.f_cont, self.h, self.observable):
+            h.update(f.serialize().encode())
+        return h.hexdigest()[:16]
+
+    def __repr__(self):
+        return f"Model({self.spec!r})"
+
+
+def wrap_angle(a):
+    """Wrap to (-pi, pi]; works on numbers, numpy arrays and CasADi expressions."""
+    if isinstance(a, (ca.SX, ca.MX, ca.DM)):
+        return ca.atan2(ca.sin(a), ca.cos(a))
+    return np.arctan2(np.sin(a), np.cos(a))

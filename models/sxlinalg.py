@@ -1,0 +1,52 @@
+"""Small dense linear algebra written out in CasADi SX, so it generates to plain C without work memory.
+
+Used by the filters for their measurement-sized systems (3x3 to 6x6): a Cholesky factorisation and
+triangular solves. No explicit inverse is ever formed. A matrix that is not positive definite makes
+a pivot <= 0; ``chol_lower`` returns the smallest pivot so callers can report it, and the square root
+of a negative pivot is NaN, which the runners reject (state kept).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+
+def chol_lower(S: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """Lower Cholesky factor L of symmetric S (S = L L^T) and the smallest pivot (diagonal of D)."""
+    n = S.shape[0]
+    L = ca.SX.zeros(n, n)
+    pivots = []
+    for j in range(n):
+        d = S[j, j] - sum((L[j, k] ** 2 for k in range(j)), ca.SX(0))
+        pivots.append(d)
+        L[j, j] = ca.sqrt(d)
+        for i in range(j + 1, n):
+            s = S[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))
+            L[i, j] = s / L[j, j]
+    min_pivot = pivots[0]
+    for p in pivots[1:]:
+        min_pivot = ca.fmin(min_pivot, p)
+    return L, min_pivot
+
+
+def solve_lower(L: ca.SX, B: ca.SX) -> ca.SX:
+    """Forward substitution: X with L X = B."""
+    n = L.shape[0]
+    X = ca.SX.zeros(n, B.shape[1])
+    for i in range(n):
+        X[i, :] = (B[i, :] - sum((L[i, k] * X[k, :] for k in range(i)), ca.SX.zeros(1, B.shape[1]))) / L[i, i]
+    return X
+
+
+def solve_upper_t(L: ca.SX, B: ca.SX) -> ca.SX:
+    """Back substitution with L^T: X with L^T X = B."""
+    n = L.shape[0]
+    X = ca.SX.zeros(n, B.shape[1])
+    for i in reversed(range(n)):
+        X[i, :] = (B[i, :] - sum((L[k, i] * X[k, :] for k in range(i + 1, n)), ca.SX.zeros(1, B.shape[1]))) / L[i, i]
+    return X
+
+
+def chol_solve(L: ca.SX, B: ca.SX) -> ca.SX:
+    """X with (L L^T) X = B."""
+    return solve_upper_t(L, solve_lower(L, B))
