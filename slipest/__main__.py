@@ -1,0 +1,5 @@
+import sys
+
+from slipest.cli import main
+
+sys.exit(main())

@@ -1,0 +1,63 @@
+"""The `slipest` command line: the front door to slipest.models and slipest.codegen."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit code 2."""
+
+
+def cmd_compare(args, argv) -> int:
+    from slipest import compare
+    from slipest.models import scenarios
+
+    names = compare.parse_list(args.scenario, scenarios.SCENARIOS, "scenario")
+    ests = compare.parse_list(args.estimators, compare.ESTIMATORS, "estimator")
+    if args.duration is not None and not args.duration > 0:
+        raise CliError(f"--duration must be > 0, got {args.duration}")
+    progress = compare.Progress()
+    print(f"slipest compare: {len(names)} scenario(s) x {len(ests)} estimator(s), noise {args.noise}, "
+          f"seed {args.seed}", file=sys.stderr)
+    results = compare.run_compare(names, ests, args.noise, args.seed, progress=progress, duration=args.duration)
+    report, tables = compare.build_report(results, argv)
+    compare.write_outputs(Path(args.out), results, report)
+    print(tables)
+    print(f"\nreport: {Path(args.out) / 'report.md'}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="slipest", description="Wheel-slip estimation for ground vehicles.")
+    sub = p.add_subparsers(dest="command", required=True)
+    c = sub.add_parser("compare", help="run EKF/UKF/SMO/MHE on the papers' scenarios and write a report")
+    c.add_argument("--scenario", default="all", help="scenario name, comma list, or all (default)")
+    c.add_argument("--estimators", default="ekf,ukf,smo,mhe", help="comma list of ekf,ukf,smo,mhe (default all)")
+    c.add_argument("--noise", default="gaussian", help="noise model: gaussian (default), gnss (paper 001), "
+                                                       "uniform5 (paper 000), none")
+    c.add_argument("--seed", type=int, default=0, help="random seed of the scenarios' noise (default 0)")
+    c.add_argument("--duration", type=float, default=None, help="cut each scenario to this many seconds")
+    c.add_argument("--out", default="out/compare", help="report folder (default out/compare)")
+    c.set_defaults(func=cmd_compare)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args, argv)
+    except (CliError, ValueError, OSError) as e:
+        print(f"slipest: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("slipest: interrupted; no report written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,275 @@
+"""`slipest compare`: run the estimators on the papers' scenarios, print the papers' tables, write a report.
+
+Everything is computed first and written into a temporary folder beside ``--out``; only when the
+whole report is complete is it moved into place, so a failed run leaves no partial report.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from slipest.models import metrics, scenarios
+from slipest.models.estimator import RunResult, Status, Tuning, default_tuning
+
+ESTIMATORS = ("ekf", "ukf", "smo", "mhe")
+
+
+def build_estimator(name: str, scenario):
+    """One estimator for one scenario: the model's default tuning with R from the scenario's sensors."""
+    model = scenario.model
+    base = default_tuning(model)
+    tuning = Tuning(base.process_std, tuple(float(s) for s in scenario.meas_std), base.init_std)
+    if name == "ekf":
+        from slipest.models.ekf import EKF
+        return EKF(model, tuning)
+    if name == "ukf":
+        from slipest.models.ukf import UKF
+        return UKF(model, tuning)
+    if name == "smo":
+        from slipest.models.smo import SMO
+        return SMO(model, gains=scenario.smo_gains or None)
+    if name == "mhe":
+        from slipest.models.mhe import MHE
+        return MHE(model, tuning)
+    raise ValueError(f"unknown estimator {name!r}; known: {', '.join(ESTIMATORS)}")
+
+
+def parse_list(text: str, known: tuple[str, ...], what: str) -> list[str]:
+    if text == "all":
+        return list(known)
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    if not names:
+        raise ValueError(f"no {what} given; known: {', '.join(known)}")
+    for n in names:
+        if n not in known:
+            raise ValueError(f"unknown {what} {n!r}; known: {', '.join(known)} or all")
+    return names
+
+
+class Progress:
+    """One line per (scenario, estimator) on stderr, updated in place on a terminal."""
+
+    def __init__(self, stream=sys.stderr):
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.label = ""
+        self.last = -1
+
+    def start(self, label: str):
+        self.label, self.last = label, -1
+        self(0, 1)
+
+    def __call__(self, k: int, n: int):
+        pct = int(100 * k / max(n, 1))
+        step = 1 if self.tty else 25
+        if pct // step != self.last // step or pct == 100:
+            if pct != self.last:
+                end = "\r" if self.tty and pct < 100 else "\n"
+                self.stream.write(f"  {self.label:<40s} {pct:3d}%{end}")
+                self.stream.flush()
+            self.last = pct
+
+
+@dataclasses.dataclass
+class ScenarioResult:
+    scenario: object
+    runs: dict[str, RunResult]
+
+
+def run_compare(scenario_names, estimator_names, noise: str, seed: int, progress: Progress | None = None,
+                duration: float | None = None) -> list[ScenarioResult]:
+    # Build every scenario first: a bad name/noise combination fails before any long work starts.
+    built = [scenarios.make_scenario(n, noise=noise, seed=seed, duration=duration) for n in scenario_names]
+    results = []
+    for sc in built:
+        runs = {}
+        for est_name in estimator_names:
+            est = build_estimator(est_name, sc)
+            if progress:
+                progress.start(f"{sc.name} / {est_name}")
+            runs[est_name] = est.run(sc.t, sc.U, sc.Z, mask=sc.mask, progress=progress)
+        results.append(ScenarioResult(sc, runs))
+    return results
+
+
+# -- tables ---------------------------------------------------------------------------------------
+
+def fmt_pct(v):
+    return "-" if v is None or not np.isfinite(v) else f"{v:.2f}"
+
+
+def fmt_abs(v):
+    return "-" if v is None or not np.isfinite(v) else f"{v:.4f}"
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def paper000_tables(res: ScenarioResult) -> list[str]:
+    """Paper 000 Tables 1-2: RMS error per slip range (relative % as the paper, and absolute).
+
+    Rows are the ranges of the true longitudinal slip, for the slip and for the slip angle alike
+    (paper 000 Table 2 groups both parameters by slip range).
+    """
+    sc = res.scenario
+    model = sc.model
+    group_by = sc.x_true[:, model.state_index(model.spec.slip_states[0])]
+    out = []
+    for slip in sc.reported_slips:
+        j = model.state_index(slip)
+        truth = sc.x_true[:, j]
+        header = ["slip range"] + [f"{e} rel %" for e in res.runs] + [f"{e} abs" for e in res.runs]
+        per_est = {e: metrics.range_table(group_by, r.x[:, j], truth, sc.slip_ranges) for e, r in res.runs.items()}
+        rows = []
+        for k, (lo, hi) in enumerate(sc.slip_ranges):
+            row = [f"{lo * 100:.0f}-{hi * 100:.0f}%"]
+            row += [fmt_pct(per_est[e][k]["relative_pct"]) for e in res.runs]
+            row += [fmt_abs(per_est[e][k]["rmse"]) for e in res.runs]
+            rows.append(row)
+        total = ["all"] + [fmt_pct(metrics.relative_rms_pct(r.x[:, j], truth)) for r in res.runs.values()]
+        total += [fmt_abs(metrics.rmse(r.x[:, j], truth)) for r in res.runs.values()]
+        rows.append(total)
+        out.append(f"**{sc.name}: {slip}** (RMS error by range of the true slip)\n\n" + markdown_table(header, rows))
+    return out
+
+
+def paper001_table(results: list[ScenarioResult]) -> str:
+    """Paper 001 Figs. 5-7 as numbers: RMSE of each slip state per scenario and estimator."""
+    ests = list(results[0].runs)
+    header = ["scenario", "state"] + ests
+    rows = []
+    for res in results:
+        sc = res.scenario
+        for slip in sc.model.spec.slip_states:
+            j = sc.model.state_index(slip)
+            mark = "" if slip in sc.reported_slips else " (not the paper's)"
+            rows.append([sc.name, slip + mark] + [fmt_abs(metrics.rmse(res.runs[e].x[:, j], sc.x_true[:, j]))
+                                                  for e in ests])
+    return markdown_table(header, rows)
+
+
+def timing_table(results: list[ScenarioResult]) -> str:
+    ests = list(results[0].runs)
+    rows = []
+    for res in results:
+        rows.append([res.scenario.name] + [f"{res.runs[e].seconds_per_step * 1e6:.0f}" for e in ests])
+    return markdown_table(["scenario"] + [f"{e} us/step" for e in ests], rows)
+
+
+def status_table(results: list[ScenarioResult]) -> str:
+    ests = list(results[0].runs)
+    flags = [Status.SLIP_HELD, Status.GAIN_VIOLATION, Status.NOT_CONVERGED]
+    rows = []
+    for res in results:
+        for e in ests:
+            r = res.runs[e]
+            rows.append([res.scenario.name, e, str(len(r.t) - 1)] + [str(r.count(f)) for f in flags])
+    return markdown_table(["scenario", "estimator", "steps"] + [f.name.lower() for f in flags], rows)
+
+
+# -- files ----------------------------------------------------------------------------------------
+
+def write_csv(path: Path, res: ScenarioResult):
+    sc = res.scenario
+    m = sc.model
+    cols = {"t": sc.t}
+    for j, n in enumerate(m.inputs):
+        cols[f"u_{n}"] = sc.U[:, j]
+    for j, n in enumerate(m.measurements):
+        cols[f"z_{n}"] = np.where(sc.mask[:, j] == 1, sc.Z[:, j], np.nan)
+    for j, n in enumerate(m.states):
+        cols[f"true_{n}"] = sc.x_true[:, j]
+    for e, r in res.runs.items():
+        for j, n in enumerate(m.states):
+            cols[f"{e}_{n}"] = r.x[:, j]
+        cols[f"{e}_status"] = r.status
+    header = ",".join(cols)
+    data = np.column_stack(list(cols.values()))
+    np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
+
+
+def write_figure(path: Path, res: ScenarioResult):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sc = res.scenario
+    m = sc.model
+    slips = list(sc.reported_slips)
+    fig, axes = plt.subplots(len(slips), 1, figsize=(9, 3.2 * len(slips)), sharex=True, squeeze=False)
+    styles = {"ekf": "-.", "ukf": ":", "smo": "--", "mhe": "-"}
+    for ax, slip in zip(axes[:, 0], slips):
+        j = m.state_index(slip)
+        ax.plot(sc.t, sc.x_true[:, j], "k", lw=2.5, alpha=0.5, label="truth")
+        for e, r in res.runs.items():
+            ax.plot(sc.t, r.x[:, j], styles.get(e, "-"), lw=1.2, label=e.upper())
+        unit = "rad" if slip in ("delta", "alpha") else ""
+        ax.set_ylabel(f"{slip} {unit}".strip())
+        ax.grid(alpha=0.3)
+        lo = min(sc.x_true[:, j].min(), 0.0)
+        hi = sc.x_true[:, j].max()
+        pad = 0.5 * (hi - lo) + 0.05
+        ax.set_ylim(lo - pad, hi + pad)
+    axes[0, 0].set_title(f"{sc.name}: {sc.description} (noise {sc.noise}, seed {sc.seed})", fontsize=9)
+    axes[0, 0].legend(loc="upper right", fontsize=8, ncol=5)
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def build_report(results: list[ScenarioResult], argv: list[str]) -> tuple[str, str]:
+    """(report.md text, the tables as printed on the terminal)."""
+    parts = []
+    p000 = [r for r in results if r.scenario.paper == "000"]
+    p001 = [r for r in results if r.scenario.paper == "001"]
+    if p000:
+        parts.append("## Paper 000: RMS error per slip range\n\nRelative % is 100 RMS(error) / mean(|truth|) "
+                     "over the samples whose true slip lies in the range (the paper's \"mean RMS error in %\"); "
+                     "abs is the RMS error itself.")
+        for r in p000:
+            parts += paper000_tables(r)
+    if p001:
+        parts.append("## Paper 001: RMSE per scenario\n\n" + paper001_table(p001))
+    parts.append("## Python time per step (us)\n\n" + timing_table(results))
+    parts.append("## Status counts\n\n" + status_table(results))
+    tables = "\n\n".join(parts)
+    figs = "\n".join(f"![{r.scenario.name}]({r.scenario.name}.png)" for r in results)
+    report = (f"# slipest compare\n\nCommand: `slipest {' '.join(argv)}`\n\n" + tables
+              + "\n\n## Figures\n\n" + figs
+              + "\n\nTime series of every run: `<scenario>.csv` (truth, measurements, every estimator).\n")
+    return report, tables
+
+
+def write_outputs(out: Path, results: list[ScenarioResult], report: str):
+    """Write everything into a temporary sibling folder, then move it into place."""
+    out = out.resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not (out / "report.md").exists() and any(out.iterdir()):
+        raise ValueError(f"{out}: exists and is not a slipest report folder; choose another --out")
+    tmp = Path(tempfile.mkdtemp(prefix=".slipest-", dir=out.parent))
+    try:
+        for r in results:
+            write_csv(tmp / f"{r.scenario.name}.csv", r)
+            write_figure(tmp / f"{r.scenario.name}.png", r)
+        (tmp / "report.md").write_text(report)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=".slipest-old-", dir=out.parent))
+            os.replace(out, old / "report")
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

@@ -1,0 +1,91 @@
+"""Model specifications: hashing, parameter checks, the two-antenna helper (paper 001 eqs (3)-(4))."""
+
+import numpy as np
+import pytest
+
+from slipest.models import Model, SingleWheel, SkidSteer, antennas_from_pose, get_model, pose_from_antennas
+
+
+def test_spec_hash_is_stable_and_follows_parameters():
+    a = get_model("skid_steer").spec_hash
+    assert a == get_model("skid_steer").spec_hash
+    assert a != get_model("skid_steer", b=0.6).spec_hash
+    assert a != get_model("single_wheel").spec_hash
+    assert len(a) == 16
+
+
+def test_specs_are_frozen_and_hashable():
+    s = SkidSteer()
+    assert hash(s) == hash(SkidSteer())
+    with pytest.raises(Exception):
+        s.r = 1.0
+
+
+@pytest.mark.parametrize("bad", [dict(r=0.0), dict(b=-1.0)])
+def test_bad_parameters_rejected(bad):
+    with pytest.raises(ValueError):
+        SkidSteer(**bad)
+
+
+def test_unknown_model_name():
+    with pytest.raises(ValueError, match="unknown model 'tank'"):
+        get_model("tank")
+
+
+def test_single_wheel_eq5_and_slip_definition():
+    """theta_dot = x_dot / (r (1 - i)) (eq 5), so i = 1 - x_dot / (r omega) (eq 1) is recovered."""
+    m = Model(SingleWheel())
+    x = np.array([0, 0, 0, 0.3, 0.0])
+    omega = m.f_cont(x, [0.05, 0.0]).full().ravel()[2]
+    assert 1 - 0.05 / (0.099 * omega) == pytest.approx(0.3, abs=1e-12)
+
+
+def test_skid_steer_straight_line_does_not_turn():
+    """Equal side speeds: no yaw rate (the printed eq (1) would turn here: erratum)."""
+    m = get_model("skid_steer")
+    xdot = m.f_cont([0, 0, 0.3, 0.1, 0.1, 0.0], [5.0, 5.0]).full().ravel()
+    assert xdot[2] == pytest.approx(0.0, abs=1e-15)
+    v = 0.15 * 5.0 * 0.9
+    assert xdot[0] == pytest.approx(v * np.cos(0.3)) and xdot[1] == pytest.approx(v * np.sin(0.3))
+
+
+def test_skid_steer_sideslip_rotates_velocity():
+    """Body velocity (V, V tan alpha) rotated by phi: the consistent sign of X_dot (paper 000 eq (3))."""
+    m = get_model("skid_steer")
+    phi, alpha = 0.7, 0.2
+    xdot = m.f_cont([0, 0, phi, 0, 0, alpha], [4.0, 4.0]).full().ravel()
+    V = 0.15 * 4.0
+    c, s = np.cos(phi), np.sin(phi)
+    assert xdot[0] == pytest.approx(c * V - s * V * np.tan(alpha))
+    assert xdot[1] == pytest.approx(s * V + c * V * np.tan(alpha))
+
+
+@pytest.mark.parametrize("rear,front", [((-0.25, 0.0), (0.25, 0.0)), ((-0.3, 0.1), (0.4, -0.05))])
+def test_two_antenna_pose_round_trip(rear, front):
+    rng = np.random.default_rng(1)
+    X, Y, phi = rng.normal(size=50), rng.normal(size=50), rng.uniform(-np.pi, np.pi, 50)
+    p1, p2 = antennas_from_pose(X, Y, phi, rear, front)
+    Xe, Ye, phie = pose_from_antennas(p1, p2, rear, front)
+    np.testing.assert_allclose(Xe, X, atol=1e-12)
+    np.testing.assert_allclose(Ye, Y, atol=1e-12)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (phie - phi))), 0, atol=1e-12)
+
+
+def test_two_antenna_symmetric_mount_is_paper_eq3_eq4():
+    p1, p2 = np.array([1.0, 2.0]), np.array([1.4, 2.3])
+    X, Y, phi = pose_from_antennas(p1, p2)
+    assert (X, Y) == pytest.approx((1.2, 2.15))
+    assert phi == pytest.approx(np.arctan2(0.3, 0.4))
+
+
+def test_initial_state_copies_measured_states():
+    m = get_model("skid_steer")
+    np.testing.assert_array_equal(m.initial_state([1.0, 2.0, 0.5]), [1.0, 2.0, 0.5, 0, 0, 0])
+    m = get_model("single_wheel")
+    np.testing.assert_array_equal(m.initial_state([1.0, np.nan, 3.0]), [1.0, 0, 3.0, 0, 0])
+
+
+def test_observability_flags_stopped_wheel():
+    m = get_model("skid_steer")
+    obs = m.observable([0, 0, 0, 0, 0, 0], [0.0, 3.0]).full().ravel()
+    np.testing.assert_array_equal(obs, [1, 1, 1, 0, 1, 1])
