@@ -19,6 +19,7 @@ def cmd_compare(args, argv) -> int:
     ests = compare.parse_list(args.estimators, compare.ESTIMATORS, "estimator")
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be > 0, got {args.duration}")
+    compare.check_out_dir(Path(args.out))
     progress = compare.Progress()
     print(f"slipest compare: {len(names)} scenario(s) x {len(ests)} estimator(s), noise {args.noise}, "
           f"seed {args.seed}", file=sys.stderr)

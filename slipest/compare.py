@@ -251,12 +251,17 @@ def build_report(results: list[ScenarioResult], argv: list[str]) -> tuple[str, s
     return report, tables
 
 
+def check_out_dir(out: Path):
+    """Refuse to replace a folder that is not an earlier report (checked before any long work)."""
+    if out.exists() and (not out.is_dir() or (not (out / "report.md").exists() and any(out.iterdir()))):
+        raise ValueError(f"{out}: exists and is not a slipest report folder; choose another --out")
+
+
 def write_outputs(out: Path, results: list[ScenarioResult], report: str):
     """Write everything into a temporary sibling folder, then move it into place."""
     out = out.resolve()
+    check_out_dir(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    if out.exists() and not (out / "report.md").exists() and any(out.iterdir()):
-        raise ValueError(f"{out}: exists and is not a slipest report folder; choose another --out")
     tmp = Path(tempfile.mkdtemp(prefix=".slipest-", dir=out.parent))
     try:
         for r in results:
