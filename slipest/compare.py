@@ -11,6 +11,7 @@ import os
 import shutil
 import sys
 import tempfile
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +83,9 @@ class ScenarioResult:
     scenario: object
     runs: dict[str, RunResult]
 
+    def __post_init__(self):
+        self.defined = defined_samples(self.scenario)
+
 
 def run_compare(scenario_names, estimator_names, noise: str, seed: int, progress: Progress | None = None,
                 duration: float | None = None) -> list[ScenarioResult]:
@@ -115,6 +119,23 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def defined_samples(sc) -> np.ndarray:
+    """(K, nx) True where the true state is defined: a stopped wheel's slip (0/0) is not scored.
+
+    The estimators hold a slip while it is unobservable; scoring that held value against a
+    conventional truth of 0 would rank the estimators by a convention, so those samples are left out
+    of every RMSE (their count is in the report).
+    """
+    obs = sc.model.observable.map(len(sc.t))(sc.x_true.T, sc.U_true.T).full().T
+    return obs == 1
+
+
+def scored(res: ScenarioResult, est: str, j: int):
+    """(estimate, truth, mask) of state j restricted to the samples where the truth is defined."""
+    keep = res.defined[:, j]
+    return res.runs[est].x[keep, j], res.scenario.x_true[keep, j], keep
+
+
 def paper000_tables(res: ScenarioResult) -> list[str]:
     """Paper 000 Tables 1-2: RMS error per slip range (relative % as the paper, and absolute).
 
@@ -127,17 +148,19 @@ def paper000_tables(res: ScenarioResult) -> list[str]:
     out = []
     for slip in sc.reported_slips:
         j = model.state_index(slip)
-        truth = sc.x_true[:, j]
+        keep = res.defined[:, j]
+        truth = sc.x_true[keep, j]
         header = ["slip range"] + [f"{e} rel %" for e in res.runs] + [f"{e} abs" for e in res.runs]
-        per_est = {e: metrics.range_table(group_by, r.x[:, j], truth, sc.slip_ranges) for e, r in res.runs.items()}
+        per_est = {e: metrics.slip_range_table(truth, r.x[keep, j], sc.slip_ranges, group_by=group_by[keep])
+                   for e, r in res.runs.items()}
         rows = []
         for k, (lo, hi) in enumerate(sc.slip_ranges):
             row = [f"{lo * 100:.0f}-{hi * 100:.0f}%"]
             row += [fmt_pct(per_est[e][k]["relative_pct"]) for e in res.runs]
             row += [fmt_abs(per_est[e][k]["rmse"]) for e in res.runs]
             rows.append(row)
-        total = ["all"] + [fmt_pct(metrics.relative_rms_pct(r.x[:, j], truth)) for r in res.runs.values()]
-        total += [fmt_abs(metrics.rmse(r.x[:, j], truth)) for r in res.runs.values()]
+        total = ["all"] + [fmt_pct(metrics.relative_rms_pct(*scored(res, e, j)[:2])) for e in res.runs]
+        total += [fmt_abs(metrics.rmse(*scored(res, e, j)[:2])) for e in res.runs]
         rows.append(total)
         out.append(f"**{sc.name}: {slip}** (RMS error by range of the true slip)\n\n" + markdown_table(header, rows))
     return out
@@ -153,9 +176,10 @@ def paper001_table(results: list[ScenarioResult]) -> str:
         for slip in sc.model.spec.slip_states:
             j = sc.model.state_index(slip)
             mark = "" if slip in sc.reported_slips else " (not the paper's)"
-            rows.append([sc.name, slip + mark] + [fmt_abs(metrics.rmse(res.runs[e].x[:, j], sc.x_true[:, j]))
-                                                  for e in ests])
-    return markdown_table(header, rows)
+            unscored = int(np.count_nonzero(~res.defined[:, j]))
+            rows.append([sc.name, slip + mark] + [fmt_abs(metrics.rmse(*scored(res, e, j)[:2])) for e in ests]
+                        + [str(unscored)])
+    return markdown_table(header + ["samples not scored (wheel stopped)"], rows)
 
 
 def timing_table(results: list[ScenarioResult]) -> str:
@@ -220,7 +244,8 @@ def write_figure(path: Path, res: ScenarioResult):
         hi = sc.x_true[:, j].max()
         pad = 0.5 * (hi - lo) + 0.05
         ax.set_ylim(lo - pad, hi + pad)
-    axes[0, 0].set_title(f"{sc.name}: {sc.description} (noise {sc.noise}, seed {sc.seed})", fontsize=9)
+    title = textwrap.shorten(sc.description, 110, placeholder="...")
+    axes[0, 0].set_title(f"{sc.name} (noise {sc.noise}, seed {sc.seed}): {title}", fontsize=8)
     axes[0, 0].legend(loc="upper right", fontsize=8, ncol=5)
     axes[-1, 0].set_xlabel("time (s)")
     fig.tight_layout()
