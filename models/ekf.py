@@ -7,7 +7,8 @@ One step is one pure CasADi SX Function, ``ekf_step``::
 - predict: x_p = f_disc(x, u, dt) (RK4), P_p = F P F^T + diag(q * obs) dt with F the exact Jacobian;
   process noise is not added to a state that is unobservable now (``observable`` 0), so a held
   slip keeps its estimate and its variance;
-- update: y = mask * (z - h(x_p)) (angle measurements wrapped), H_m = diag(mask) H,
+- update: y = mask * (z - h(x_p)) (angle measurements wrapped; a masked z entry is not read, so a
+  NaN there is harmless also when the Function is called directly), H_m = diag(mask) H,
   S = H_m P_p H_m^T + diag(mask r + (1 - mask)) (a masked row is a decoupled unit row, so it
   contributes nothing), K = P_p H_m^T S^-1 by a Cholesky solve (no inverse), rows of K zeroed for
   unobservable states, x = x_p + K y (angle states wrapped);
@@ -15,6 +16,9 @@ One step is one pure CasADi SX Function, ``ekf_step``::
   row-zeroed one), then symmetrised;
 - nis = y^T S^-1 y (normalised innovation squared), min_pivot = smallest Cholesky pivot of S
   (<= 0: S not positive definite; the step then yields NaN and is rejected).
+
+The Python runner is :class:`KalmanRunner` (shared with the UKF of :mod:`slipest.models.ukf`, which
+differs only in its step Function); :class:`EKF` is that runner with this Function.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .estimator import Estimator, StepResult, Status, Tuning, default_tuning
+from .estimator import Estimator, InputError, StepResult, Status, Tuning, default_tuning
 from .model import Model, wrap_angle
 from .sxlinalg import chol_lower, chol_solve, solve_lower
 
@@ -49,7 +53,8 @@ def ekf_step_function(model: Model) -> ca.Function:
     P_p = F @ P @ F.T + ca.diag(q * obs) * dt
     P_p = (P_p + P_p.T) / 2
 
-    y = mask * wrap_masked(z - model.h(x_p, u), model.angle_measurement_mask)
+    z_safe = ca.if_else(mask > 0.5, z, 0)  # a masked entry is never read: NaN there is harmless
+    y = mask * wrap_masked(z_safe - model.h(x_p, u), model.angle_measurement_mask)
     Hm = ca.diag(mask) @ model.H(x_p, u)
     S = Hm @ P_p @ Hm.T + ca.diag(mask * r + (1 - mask))
     L, min_pivot = chol_lower(S)
@@ -70,29 +75,60 @@ def ekf_step_function(model: Model) -> ca.Function:
     )
 
 
-class EKF(Estimator):
-    """EKF runner: holds (x, P) and calls :func:`ekf_step_function`'s Function."""
+class KalmanRunner(Estimator):
+    """Runner shared by the Kalman filters (EKF, UKF): holds (x, P) and calls a step Function.
 
-    name = "ekf"
+    The step Function has the signature of :func:`ekf_step_function`::
+
+        (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot)
+
+    and subclasses only say how to build it (``_build_step_function``). A step whose
+    ``min_pivot <= 0`` (a covariance the step factorises is not positive definite) or whose outputs
+    are not finite raises FloatingPointError and keeps the state.
+    """
+
+    name = "kalman"
+    #: Says which factorisation ``min_pivot`` covers, for the FloatingPointError message.
+    _pivot_what = "innovation covariance"
 
     def __init__(self, model: Model, tuning: Tuning | None = None):
         super().__init__(model)
         self.tuning = (tuning or default_tuning(model)).check(model)
-        self.step_function = ekf_step_function(model)
+        self.step_function = self._build_step_function()
         self.x = None
         self.P = None
+
+    def _build_step_function(self) -> ca.Function:
+        raise NotImplementedError
+
+    def _check_P0(self, P0) -> np.ndarray:
+        """A copy of P0 as a finite, symmetric, positive semi-definite (nx, nx) matrix, else InputError."""
+        n = self.model.nx
+        P0 = np.array(P0, dtype=float)
+        if P0.shape != (n, n) or not np.all(np.isfinite(P0)):
+            raise InputError(f"P0: expected a finite ({n}, {n}) matrix, got shape {P0.shape}")
+        scale = max(1.0, float(np.max(np.abs(P0))))
+        if not np.allclose(P0, P0.T, rtol=0, atol=1e-12 * scale):
+            raise InputError("P0: must be symmetric")
+        P0 = (P0 + P0.T) / 2
+        if np.min(np.linalg.eigvalsh(P0)) < -1e-12 * scale:
+            raise InputError("P0: must be positive semi-definite")
+        return P0
 
     def _reset(self, x0, P0=None):
         self.x = x0.copy()
         self.P = self.tuning.p0.copy() if P0 is None else np.array(P0, dtype=float)
 
     def reset(self, x0=None, z0=None, P0=None):
+        """As :meth:`Estimator.reset`, optionally with an initial covariance P0 (default tuning.p0).
+
+        Everything is checked before anything changes: a rejected reset leaves the state as it was.
+        """
+        if P0 is not None:
+            P0 = self._check_P0(P0)
         super().reset(x0=x0, z0=z0)
         if P0 is not None:
-            P0 = np.asarray(P0, dtype=float)
-            if P0.shape != (self.model.nx, self.model.nx) or not np.all(np.isfinite(P0)):
-                raise ValueError(f"P0: expected a finite ({self.model.nx}, {self.model.nx}) matrix")
-            self.P = P0.copy()
+            self.P = P0
 
     def state_estimate(self):
         return self.x.copy()
@@ -102,7 +138,7 @@ class EKF(Estimator):
         x_new, P_new, innov, nis, obs, min_pivot = (np.array(o.full()) for o in out)
         x_new = x_new.reshape(-1)
         if min_pivot.item() <= 0 or not np.all(np.isfinite(P_new)):
-            raise FloatingPointError(f"{self.name}: innovation covariance not positive definite; state kept")
+            raise FloatingPointError(f"{self.name}: {self._pivot_what} not positive definite; state kept")
         status = Status.OK
         if np.any(obs.reshape(-1)[self.model.slip_index] == 0):
             status |= Status.SLIP_HELD
@@ -114,3 +150,12 @@ class EKF(Estimator):
 
         info = {"innovation": innov.reshape(-1), "nis": nis.item(), "P_diag": np.diag(P_new).copy()}
         return commit, StepResult(x_new, status, info)
+
+
+class EKF(KalmanRunner):
+    """EKF runner: holds (x, P) and calls :func:`ekf_step_function`'s Function."""
+
+    name = "ekf"
+
+    def _build_step_function(self) -> ca.Function:
+        return ekf_step_function(self.model)

@@ -1,0 +1,236 @@
+"""Unscented Kalman filter with the slips as random-walk states (paper 001 sec. 4, its UKF).
+
+One step is one pure CasADi SX Function, ``ukf_step``, with the signature of the EKF's
+(:func:`slipest.models.ekf.ekf_step_function`), so the Python runner and the C runtime call it alike::
+
+    (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot)
+
+Equations (n = nx states, N = 2n + 1 sigma points, obs = ``model.observable(x, u)``):
+
+Scaled unscented transform (Julier, "The scaled unscented transformation", ACC 2002; in the
+parametrisation of Wan and van der Merwe, "The unscented Kalman filter for nonlinear estimation",
+AS-SPCC 2000, and van der Merwe's thesis 2004, the one FilterPy's ``MerweScaledSigmaPoints`` uses)::
+
+    lambda = alpha^2 (n + kappa) - n,       c = n + lambda = alpha^2 (n + kappa)
+    Wm_0 = lambda / c,   Wc_0 = Wm_0 + (1 - alpha^2 + beta),   Wm_i = Wc_i = 1 / (2c)  (i = 1..2n)
+    chi_0 = m,  chi_i = m + sqrt(c) L[:, i],  chi_(n+i) = m - sqrt(c) L[:, i],   P = L L^T
+
+L is the lower Cholesky factor from :func:`slipest.models.sxlinalg.chol_lower` (no inverse anywhere).
+
+Predict (additive process noise, added after the transform as in the EKF)::
+
+    Y_i  = f_disc(chi_i(x, P), u, dt)                              (RK4, the model's f_disc)
+    x_p  = mean_W(Y)                                               (circular for angle states)
+    P_p  = sum_i Wc_i d_i d_i^T + diag(q * obs) dt,   d_i = wrap(Y_i - x_p)
+
+Update, with sigma points redrawn from (x_p, P_p) so that the process noise reaches the measurement
+statistics (the additive-noise UKF of Wan and van der Merwe, who give redrawing as the alternative to
+augmenting the propagated points with +-sqrt(Q) ones; FilterPy redraws too)::
+
+    s_i  = chi_i(x_p, P_p) - x_p                                    (the offsets +-sqrt(c) L_p[:, i])
+    Z_i  = h(x_p + s_i, u),        z_hat = mean_W(Z)                (circular for angle measurements)
+    e_i  = mask * wrap(Z_i - z_hat)
+    S    = sum_i Wc_i e_i e_i^T + diag(mask r + (1 - mask))         (masked rows: decoupled unit rows)
+    Pxz  = sum_i Wc_i s_i e_i^T
+    K    = Pxz S^-1  by a Cholesky solve, then diag(obs) K           (rows of unobservable states zeroed)
+    y    = mask * wrap(z - z_hat)
+    x+   = wrap(x_p + K y)
+    P+   = P_p - K Pxz^T - Pxz K^T + K S K^T,   then (P+ + P+^T) / 2
+    nis  = y^T S^-1 y
+
+``P+`` is the covariance of ``x - x+`` for *any* gain K under the transform's statistical
+linearisation (the UKF's counterpart of the EKF's Joseph form; for a linear model it is exactly the
+Joseph form, since then Pxz = P_p H^T and S = H P_p H^T + R). For the optimal gain it reduces to the
+familiar P_p - K S K^T; it is needed because the gain rows of held states are zeroed: such a state
+keeps its estimate and its variance (row j of K is 0, so P+[j, j] = P_p[j, j]). With no process
+noise on it either, a stopped wheel's slip is held: to rounding, since its predicted mean and
+variance come out of the weighted sums of the transform (the EKF holds it bit for bit).
+
+Masking exactly as the EKF: a masked measurement gives a zero residual column and a unit diagonal
+entry of S decoupled from the rest, so its gain column is 0. A masked z entry is never read
+(``if_else``), so a NaN there is harmless also when the Function is called directly.
+
+Angles: ``mean_W`` of an angle entry is the weighted circular mean
+``atan2(sum_i W_i sin a_i, sum_i W_i cos a_i)`` (as in FilterPy's documented ``x_mean_fn`` for
+angles; Labbe, "Kalman and Bayesian Filters in Python", ch. 10); residuals of angle entries are
+wrapped to (-pi, pi]. The redrawn offsets s_i are used as they are: they are the exact
+"sigma point minus mean", equal to its wrapped form while the heading spread is below pi.
+
+``min_pivot`` is the smallest Cholesky pivot over the three factorisations of the step (P for the
+sigma points, P_p for the redrawn points, S for the gain): <= 0 means one of them was not positive
+definite (the step then yields NaN and the runner rejects it, state kept).
+
+Choice of alpha (``DEFAULT_ALPHA = 1/sqrt(2)``, with beta = 2, kappa = 0). With kappa = 0 the sigma
+points sit at +-alpha sqrt(n) standard deviations along each Cholesky direction and the weights
+depend on alpha only: Wm_0 = 1 - 1/alpha^2, Wc_0 = 4 - 1/alpha^2 - alpha^2.
+
+- alpha = 1e-3 (a common default) gives Wm_0 = -999999 and Wc_0 ~ -1e6 with spread 0.0024 sigma:
+  the transform degenerates into a finite-difference linearisation (an EKF with a second-order mean
+  correction, so an EKF-vs-UKF comparison would compare the EKF with itself), the means and
+  covariances are differences of terms 1e6 times larger than the result (about 6 digits lost:
+  harmless in double, fatal in the float build of the generated C), and the negative Wc_0 can make
+  the covariances indefinite.
+- with beta = 2, alpha in [0.518, 1.93] makes every Wc_i >= 0: then P_p and the joint covariance of
+  (x, z) over the redrawn points are sums of outer products with nonnegative weights (plus Q, R), so
+  P_p and P+ (a Schur complement of that joint covariance, plus (K - K*) S (K - K*)^T for a
+  row-zeroed gain) are positive semi-definite by construction; and the weights are O(1) (no
+  cancellation in float).
+- The spread should stay where the Gaussian has its mass and away from the models' singularities
+  (1/(1 - i) at i = 1 in the single wheel's eq (5), tan(alpha) at pi/2) and from heading wrap-around.
+  Julier and Uhlmann's rule n + kappa = 3 (sigma points at +-sqrt(3) sigma, matching the fourth
+  moment of a Gaussian along each axis) is the usual choice; with kappa = 0 it is alpha = sqrt(3/n),
+  i.e. 1/sqrt(2) for paper 001's six-state skid-steer model (1.58 sigma for the five-state wheel).
+  Then Wm_0 = 1 - 2 = -1, Wc_0 = 1.5 > 0, Wm_i = Wc_i = 1/6 (n = 6): moderate weights, spread
+  1.7 sigma. alpha = 1 (spread 2.45 sigma) would also keep the weights >= 0, but early on (slip
+  std 0.3) it puts sigma points at i_hat +- 0.67, which reaches the wheel's singularity i = 1 from
+  i_hat = 0.33 on; with 1/sqrt(2) that takes i_hat = 0.53.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from .ekf import KalmanRunner, wrap_masked
+from .estimator import InputError, Tuning
+from .model import Model, wrap_angle
+from .sxlinalg import chol_lower, chol_solve, solve_lower
+
+#: Default sigma-point spread parameter: n + lambda = 3 for the six-state skid-steer (see module doc).
+DEFAULT_ALPHA = 1.0 / math.sqrt(2.0)
+DEFAULT_BETA = 2.0
+DEFAULT_KAPPA = 0.0
+
+
+def ut_weights(n: int, alpha: float, beta: float, kappa: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """Scaled-UT weights (Wm, Wc), each of length 2n + 1, and c = n + lambda (the spread factor)."""
+    for name, v in (("alpha", alpha), ("beta", beta), ("kappa", kappa)):
+        if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v)):
+            raise InputError(f"ukf: {name} must be a finite number, got {v!r}")
+    if alpha <= 0:
+        raise InputError(f"ukf: alpha must be > 0, got {alpha}")
+    if n + kappa <= 0:
+        raise InputError(f"ukf: n + kappa must be > 0 (n = {n}), got kappa = {kappa}")
+    lam = alpha**2 * (n + kappa) - n
+    c = n + lam
+    wm = np.full(2 * n + 1, 0.5 / c)
+    wc = wm.copy()
+    wm[0] = lam / c
+    wc[0] = lam / c + (1.0 - alpha**2 + beta)
+    return wm, wc, float(c)
+
+
+def _weighted_mean(Y: ca.SX, wm: np.ndarray, angle_mask) -> ca.SX:
+    """Weighted mean of the columns of Y; rows flagged in angle_mask by the circular mean."""
+    w = ca.DM(wm)
+    rows = []
+    for j in range(Y.shape[0]):
+        if angle_mask[j]:
+            rows.append(ca.atan2(ca.mtimes(ca.sin(Y[j, :]), w), ca.mtimes(ca.cos(Y[j, :]), w)))
+        else:
+            rows.append(ca.mtimes(Y[j, :], w))
+    return ca.vertcat(*rows)
+
+
+def _residuals(Y: ca.SX, m: ca.SX, angle_mask) -> ca.SX:
+    """Columns Y_i - m, angle rows wrapped to (-pi, pi]."""
+    D = Y - ca.repmat(m, 1, Y.shape[1])
+    return ca.vertcat(*[wrap_angle(D[j, :]) if angle_mask[j] else D[j, :] for j in range(D.shape[0])])
+
+
+def _sigma_offsets(P: ca.SX, c: float) -> tuple[ca.SX, ca.SX]:
+    """Offsets [0, sqrt(c) L, -sqrt(c) L] (n x (2n + 1)) with P = L L^T, and the smallest pivot."""
+    L, pivot = chol_lower(P)
+    A = math.sqrt(c) * L
+    return ca.horzcat(ca.SX.zeros(P.shape[0], 1), A, -A), pivot
+
+
+def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = DEFAULT_BETA,
+                      kappa: float = DEFAULT_KAPPA) -> ca.Function:
+    """The UKF step as one SX Function (equations in the module docstring)."""
+    nx, nu, nz = model.nx, model.nu, model.nz
+    wm, wc, c = ut_weights(nx, float(alpha), float(beta), float(kappa))
+    N = 2 * nx + 1
+    Wc = ca.diag(ca.DM(wc))
+    amx, amz = model.angle_state_mask, model.angle_measurement_mask
+
+    x = ca.SX.sym("x", nx)
+    P = ca.SX.sym("P", nx, nx)
+    u = ca.SX.sym("u", nu)
+    z = ca.SX.sym("z", nz)
+    mask = ca.SX.sym("mask", nz)
+    dt = ca.SX.sym("dt")
+    q = ca.SX.sym("q", nx)
+    r = ca.SX.sym("r", nz)
+
+    obs = model.observable(x, u)
+
+    # predict
+    D0, piv_P = _sigma_offsets(P, c)
+    Y = ca.horzcat(*[model.f_disc(x + D0[:, i], u, dt) for i in range(N)])
+    x_p = _weighted_mean(Y, wm, amx)
+    D = _residuals(Y, x_p, amx)
+    P_p = D @ Wc @ D.T + ca.diag(q * obs) * dt
+    P_p = (P_p + P_p.T) / 2
+
+    # update, sigma points redrawn from (x_p, P_p)
+    Sx, piv_Pp = _sigma_offsets(P_p, c)
+    Z = ca.horzcat(*[model.h(x_p + Sx[:, i], u) for i in range(N)])
+    z_hat = _weighted_mean(Z, wm, amz)
+    E = ca.diag(mask) @ _residuals(Z, z_hat, amz)
+    S = E @ Wc @ E.T + ca.diag(mask * r + (1 - mask))
+    S = (S + S.T) / 2
+    Pxz = Sx @ Wc @ E.T
+    L, piv_S = chol_lower(S)
+    K = chol_solve(L, Pxz.T).T
+    K = ca.diag(obs) @ K
+    z_safe = ca.if_else(mask > 0.5, z, 0)
+    y = mask * wrap_masked(z_safe - z_hat, amz)
+    x_new = wrap_masked(x_p + K @ y, amx)
+    KPxz = K @ Pxz.T
+    P_new = P_p - KPxz - KPxz.T + K @ S @ K.T
+    P_new = (P_new + P_new.T) / 2
+    w = solve_lower(L, y)
+    nis = ca.dot(w, w)
+    min_pivot = ca.fmin(ca.fmin(piv_P, piv_Pp), piv_S)
+    return ca.Function(
+        "ukf_step",
+        [x, P, u, z, mask, dt, q, r],
+        [x_new, P_new, y, nis, obs, min_pivot],
+        ["x", "P", "u", "z", "mask", "dt", "q", "r"],
+        ["x_next", "P_next", "innovation", "nis", "observable", "min_pivot"],
+    )
+
+
+class UKF(KalmanRunner):
+    """UKF runner: holds (x, P) and calls :func:`ukf_step_function`'s Function.
+
+    Same API and status flags as :class:`slipest.models.ekf.EKF`. The sigma points need a positive
+    definite P: every ``tuning.init_std`` must be > 0 and a ``P0`` given to :meth:`reset` must be
+    positive definite (the EKF accepts semi-definite ones).
+    """
+
+    name = "ukf"
+    _pivot_what = "covariance (P, predicted P or innovation S)"
+
+    def __init__(self, model: Model, tuning: Tuning | None = None, alpha: float = DEFAULT_ALPHA,
+                 beta: float = DEFAULT_BETA, kappa: float = DEFAULT_KAPPA):
+        self.alpha, self.beta, self.kappa = alpha, beta, kappa
+        super().__init__(model, tuning)
+        if np.any(np.asarray(self.tuning.init_std, dtype=float) <= 0):
+            raise InputError(f"ukf: tuning.init_std must be > 0 for every state (sigma points need a positive "
+                             f"definite P0), got {list(self.tuning.init_std)}")
+
+    def _build_step_function(self) -> ca.Function:
+        return ukf_step_function(self.model, self.alpha, self.beta, self.kappa)
+
+    def _check_P0(self, P0) -> np.ndarray:
+        P0 = super()._check_P0(P0)
+        try:
+            np.linalg.cholesky(P0)
+        except np.linalg.LinAlgError:
+            raise InputError("P0: the UKF needs a positive definite P0 (its sigma points use a Cholesky factor)") \
+                from None
+        return P0
