@@ -31,6 +31,12 @@ def cmd_compare(args, argv) -> int:
     return 0
 
 
+def cmd_codegen(args, argv) -> int:
+    from slipest.codegen import command
+
+    return command.run(model=args.model, precision=args.precision, out=args.out, check=args.check)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="slipest", description="Wheel-slip estimation for ground vehicles.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -43,6 +49,16 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--duration", type=float, default=None, help="cut each scenario to this many seconds")
     c.add_argument("--out", default="out/compare", help="report folder (default out/compare)")
     c.set_defaults(func=cmd_compare)
+    g = sub.add_parser("codegen", help="generate the estimators' C for a model into generated/ (or --check it)")
+    g.add_argument("--model", required=True,
+                   help="built-in model name, all, a comma list, or module.path:attr naming your own ModelSpec "
+                        "instance or class (e.g. mypkg.vehicles:tractor)")
+    g.add_argument("--precision", default="both", choices=("double", "float", "both"),
+                   help="build(s) to generate (default both)")
+    g.add_argument("--out", default="generated", help="output folder (default generated)")
+    g.add_argument("--check", action="store_true",
+                   help="compare a fresh generation with --out; exit 1 with a diff if they differ")
+    g.set_defaults(func=cmd_codegen)
     return p
 
 

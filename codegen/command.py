@@ -1,0 +1,49 @@
+"""``slipest codegen``: generate (or ``--check``) the C of models into a folder."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from .generator import (DEFAULT_OUT, compare_files, generate_files, parse_precisions, regenerate_command,
+                        resolve_models, write_files)
+
+
+def run(model: str, precision: str = "both", out: str = DEFAULT_OUT, check: bool = False,
+        stdout=None) -> int:
+    """Generate or check; user errors raise ValueError (one line). Returns the exit code."""
+    stdout = stdout or sys.stdout
+    precisions = parse_precisions(precision)
+    targets = resolve_models(model)
+    t0 = time.perf_counter()
+    files = generate_files(targets, precisions)
+    out_dir = Path(out)
+    names = ", ".join(t.name for t in targets)
+    if check:
+        differ, diff = compare_files(files, out_dir, targets)
+        if not differ:
+            print(f"slipest codegen --check: {out} is up to date ({len(files)} files, {names})", file=stdout)
+            return 0
+        stdout.write(diff)
+        cmds = sorted({_command(t, precisions, out, model, targets) for t in targets})
+        print(f"\nslipest codegen --check: {len(differ)} file(s) in {out} differ from a fresh generation "
+              f"({', '.join(differ[:8])}{', ...' if len(differ) > 8 else ''}).\nRegenerate with:\n  "
+              + "\n  ".join(cmds), file=stdout)
+        return 1
+    written, removed = write_files(files, out_dir, targets)
+    print(f"slipest codegen: {names} -> {out}: {len(written)} file(s) written, "
+          f"{len(files) - len(written)} unchanged" + (f", {len(removed)} stale removed ({', '.join(removed)})"
+                                                     if removed else "")
+          + f" ({time.perf_counter() - t0:.1f} s)", file=stdout)
+    return 0
+
+
+def _command(target, precisions, out, model_arg, targets) -> str:
+    if len(targets) > 1:
+        # One command for the whole selection, as the user wrote it.
+        cmd = f"slipest codegen --model {model_arg}"
+        if len(precisions) == 1:
+            cmd += f" --precision {precisions[0]}"
+        return cmd + (f" --out {out}" if out != DEFAULT_OUT else "")
+    return regenerate_command(target, precisions, out if out != DEFAULT_OUT else None)

@@ -1,0 +1,198 @@
+"""Text post-processing of the C that CasADi emits (pure string functions, no casadi here).
+
+Everything here is deterministic and works on code only: a small scanner splits a C text into code,
+comments, string and character literals, and the rewrites apply to the code parts, so a name inside
+a comment (``/* ekf_step:(x[6],...) */``) or a string (``"x"``) is never touched.
+
+- :func:`float_math`: the float build. CasADi writes ``casadi_real`` as ``float`` but still calls
+  the double libm (``sin(x)``, ``fabs(x)``, ...) and writes double literals (``5.0e-01``); each
+  call of a C99 <math.h> function, an identifier followed by ``(`` and not part of a longer
+  identifier, becomes its float form (``sinf(x)``), and each floating literal whose value is zero
+  or a normal float gets the ``f`` suffix (out-of-range literals are left as they are).
+- :func:`void_unused_params`: CasADi's functions take ``(arg, res, iw, w, mem)`` whether they use
+  them or not, which ``-Wextra`` (unused-parameter) rejects; add ``(void)name;`` for each parameter a
+  function body never mentions.
+- :func:`double_math_calls`: the double math calls left in a text (the float build's test).
+"""
+
+from __future__ import annotations
+
+import re
+
+#: C99 <math.h> functions taking or returning double that have a float form with an ``f`` suffix.
+MATH_FUNCTIONS = (
+    "acos", "acosh", "asin", "asinh", "atan", "atan2", "atanh", "cbrt", "ceil", "copysign", "cos",
+    "cosh", "erf", "erfc", "exp", "exp2", "expm1", "fabs", "fdim", "floor", "fma", "fmax", "fmin",
+    "fmod", "frexp", "hypot", "ilogb", "ldexp", "lgamma", "llrint", "llround", "log", "log10",
+    "log1p", "log2", "logb", "lrint", "lround", "modf", "nan", "nearbyint", "nextafter",
+    "nexttoward", "pow", "remainder", "remquo", "rint", "round", "scalbln", "scalbn", "sin", "sinh",
+    "sqrt", "tan", "tanh", "tgamma", "trunc",
+)
+
+_MATH_CALL = re.compile(r"(?<![\w.])(" + "|".join(sorted(MATH_FUNCTIONS, key=len, reverse=True)) + r")(\s*\()")
+# A C floating literal without suffix: 1.  1.5  .5  1.5e-3  1e-3  1.e+2 (not part of an identifier
+# or of another number, not already suffixed).
+_FLOAT_LITERAL = re.compile(
+    r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
+FLT_MAX = 3.4028234663852886e38
+FLT_MIN = 1.1754943508222875e-38
+
+
+def split_c(text: str) -> list[tuple[str, str]]:
+    """Split C text into ``(kind, piece)`` with kind ``code``, ``comment``, ``string`` or ``char``.
+
+    Joining the pieces gives the text back unchanged.
+    """
+    out: list[tuple[str, str]] = []
+    i, n, start = 0, len(text), 0
+
+    def flush(kind_end: int):
+        if kind_end > start:
+            out.append(("code", text[start:kind_end]))
+
+    while i < n:
+        c = text[i]
+        if c == "/" and text.startswith("/*", i):
+            j = text.find("*/", i + 2)
+            j = n if j < 0 else j + 2
+            kind = "comment"
+        elif c == "/" and text.startswith("//", i):
+            j = text.find("\n", i)
+            j = n if j < 0 else j
+            kind = "comment"
+        elif c in "\"'":
+            j = i + 1
+            while j < n and text[j] != c:
+                if text[j] == "\\":
+                    j += 1
+                elif text[j] == "\n":
+                    break
+                j += 1
+            j = min(j + 1, n)
+            kind = "string" if c == '"' else "char"
+        else:
+            i += 1
+            continue
+        flush(i)
+        out.append((kind, text[i:j]))
+        i = start = j
+    flush(n)
+    return out
+
+
+def map_code(text: str, fn) -> str:
+    """Apply ``fn`` to the code parts of a C text, leaving comments and literals alone."""
+    return "".join(fn(piece) if kind == "code" else piece for kind, piece in split_c(text))
+
+
+def code_only(text: str) -> str:
+    """The code parts of a C text, comments and literals blanked (same length, newlines kept)."""
+    return "".join(piece if kind == "code" else re.sub(r"[^\n]", " ", piece) for kind, piece in split_c(text))
+
+
+def _suffix_literal(m: re.Match) -> str:
+    lit = m.group(1)
+    v = abs(float(lit))
+    if v == 0.0 or FLT_MIN <= v <= FLT_MAX:
+        return lit + "f"
+    return lit
+
+
+def float_math(text: str) -> str:
+    """The float build's rewrite: float math calls and float literals (see the module docstring)."""
+
+    def fix(code: str) -> str:
+        code = _MATH_CALL.sub(lambda m: m.group(1) + "f" + m.group(2), code)
+        return _FLOAT_LITERAL.sub(_suffix_literal, code)
+
+    return map_code(text, fix)
+
+
+def double_math_calls(text: str) -> list[str]:
+    """The calls of double <math.h> functions left in the code of a C text (names, in order)."""
+    return [m.group(1) for m in _MATH_CALL.finditer(code_only(text))]
+
+
+def double_literals(text: str) -> list[str]:
+    """Floating literals without a suffix left in the code of a C text."""
+    return [m.group(1) for m in _FLOAT_LITERAL.finditer(code_only(text))]
+
+
+# A function definition at column 0: return type, name, parameter list, opening brace.
+_FUNC_DEF = re.compile(r"^(?!#)(?:[A-Za-z_][\w]*[\s\*]+)+?([A-Za-z_]\w*)\(([^;{}()]*)\)\s*\{", re.M)
+_KEYWORDS = {"if", "for", "while", "switch", "return", "sizeof", "else", "do"}
+
+
+def _matching_brace(code: str, open_pos: int) -> int:
+    depth = 0
+    for k in range(open_pos, len(code)):
+        if code[k] == "{":
+            depth += 1
+        elif code[k] == "}":
+            depth -= 1
+            if depth == 0:
+                return k
+    raise ValueError("unbalanced braces in generated C")
+
+
+def void_unused_params(text: str) -> str:
+    """Add ``(void)p;`` at the top of every function body that never uses its parameter ``p``."""
+    code = code_only(text)  # same length as text: positions carry over
+    inserts: list[tuple[int, str]] = []
+    for m in _FUNC_DEF.finditer(code):
+        if m.group(1) in _KEYWORDS:
+            continue
+        open_pos = m.end() - 1
+        close_pos = _matching_brace(code, open_pos)
+        body = code[open_pos + 1:close_pos]
+        unused = []
+        for param in m.group(2).split(","):
+            words = re.findall(r"[A-Za-z_]\w*", param)
+            if not words or words == ["void"]:
+                continue
+            name = words[-1]
+            if not re.search(r"(?<![\w])" + re.escape(name) + r"(?![\w])", body):
+                unused.append(name)
+        if unused:
+            inserts.append((open_pos + 1, "\n  " + " ".join(f"(void){p};" for p in unused)))
+    for pos, s in reversed(inserts):
+        text = text[:pos] + s + text[pos:]
+    return text
+
+
+def c_string(s: str) -> str:
+    """A C string literal for ``s`` (ASCII; other characters as octal escapes)."""
+    out = []
+    for ch in s:
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif 32 <= ord(ch) < 127:
+            out.append(ch)
+        else:
+            out.extend(f"\\{b:03o}" for b in ch.encode())
+    return '"' + "".join(out) + '"'
+
+
+def c_double(v: float) -> str:
+    """A C double literal that reads back as exactly ``v`` (INFINITY/NAN from <math.h>)."""
+    v = float(v)
+    if v != v:
+        return "NAN"
+    if v in (float("inf"), float("-inf")):
+        return "INFINITY" if v > 0 else "-INFINITY"
+    r = repr(v)
+    if "e" not in r and "." not in r:
+        r += ".0"
+    return r
+
+
+def c_float(v: float) -> str:
+    """A C float literal for ``v`` (rounded to float by the compiler)."""
+    s = c_double(v)
+    return s if s.endswith(("INFINITY", "NAN")) else s + "f"
+
+
+def comment_block(lines: list[str]) -> str:
+    """A ``/* ... */`` block, one line each; ``*/`` inside a line is broken up."""
+    body = "".join(" * " + line.replace("*/", "* /").rstrip() + "\n" if line else " *\n" for line in lines)
+    return "/*\n" + body + " */\n"

@@ -1,0 +1,266 @@
+"""The model descriptor: ``slip_model_types.h`` (types, model-agnostic) and per model
+``slip_<model>_model.h`` (macros, extern descriptors) and ``slip_<model>_model_<d|f>.c`` (one const
+descriptor per precision). The layout is documented in the emitted slip_model_types.h."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from slipest.models.estimator import DEFAULT_TUNING
+
+from . import ctext
+from .generator import (CASADI_INT, PRECISIONS, TYPES_HEADER, TYPES_VERSION, FunctionInfo, Target,
+                        _index_macros, banner, macro_name)
+from .registry import ESTIMATORS
+
+_TYPES_DOC = """\
+Descriptor of a generated model, for the model-agnostic runtime (runtime_c/).
+
+Every generated folder holds this header and, per model M (e.g. skid_steer):
+
+  slip_M_model.h             dimension, index and work-size macros (SLIP_M_NX, SLIP_M_EKF_STEP_SZ_W ...),
+                             extern const slip_model_d_t slip_M_model_d / slip_model_f_t slip_M_model_f
+  slip_M_model_d.c, _f.c     the descriptor of the double / float build
+  slip_M_<est>_d.c/.h, _f    the estimator's CasADi functions, C names slip_M_<function>_d / _f
+
+A double build compiles the *_d.c files, a float build the *_f.c files; several models link into
+one program (every external name carries the model prefix). The two precisions use distinct types
+(slip_model_d_t / slip_model_f_t) so both can be included together; a runtime built for one
+precision can alias one of them (e.g. typedef slip_model_f_t slip_model_t).
+
+Calling a function (CasADi's calling convention):
+  const slip_function_d_t *fn = slip_skid_steer_model_d.ekf_step;   (NULL if not generated)
+  const double *arg[SZ_ARG]; double *res[SZ_RES]; int32_t iw[SZ_IW]; double w[SZ_W];
+  arg[i] = input i: fn->numel_in[i] values, dense, column-major (NULL reads as all zeros);
+  res[i] = output i: fn->numel_out[i] values (NULL: not computed);
+  fn->eval(arg, res, iw, w, 0) returns 0 on success.
+  Size the arrays with the model's macros (SLIP_M_<FUNCTION>_SZ_ARG ... or SLIP_M_SZ_W_MAX ...) at
+  compile time, or with fn->sz_arg ... at run time; arg and res need at least n_in / n_out entries.
+  The generated code keeps no state and allocates nothing; mem is always 0.
+
+The input and output order of each function is the Python Function's (models/<est>.py), e.g.
+ekf_step: (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot);
+name_in / name_out hold the names for a run-time check.
+"""
+
+
+def _struct(s: str, real: str) -> str:
+    slots = []
+    for est in ESTIMATORS:
+        for fn in est.functions:
+            slots.append(f"    const slip_function_{s}_t *{fn};  /**< {est.name}: {fn}, NULL if not generated */")
+    slot_text = "\n".join(slots)
+    return f"""\
+/** Calling convention of a generated function, {real} build. */
+typedef int (*slip_eval_{s}_fn)(const {real} **arg, {real} **res, {CASADI_INT} *iw, {real} *w, int mem);
+
+/** One generated CasADi function, {real} build. */
+typedef struct slip_function_{s} {{
+    const char *name;                /**< function name, e.g. "ekf_step" */
+    const char *estimator;           /**< estimator it belongs to, e.g. "ekf" */
+    const char *c_name;              /**< C symbol of eval, e.g. "slip_skid_steer_ekf_step_{s}" */
+    slip_eval_{s}_fn eval;             /**< the function */
+    {CASADI_INT} n_in, n_out;              /**< number of inputs / outputs */
+    const char *const *name_in;      /**< n_in input names */
+    const char *const *name_out;     /**< n_out output names */
+    const {CASADI_INT} *numel_in;         /**< n_in: values of each input (dense, column-major) */
+    const {CASADI_INT} *numel_out;        /**< n_out: values of each output (dense, column-major) */
+    {CASADI_INT} sz_arg, sz_res;          /**< entries of the arg / res pointer arrays */
+    {CASADI_INT} sz_iw, sz_w;             /**< elements of the integer / real work arrays */
+}} slip_function_{s}_t;
+
+/** A generated model, {real} build. Arrays are const and live as long as the program. */
+typedef struct slip_model_{s} {{
+    const char *name;                /**< model name, e.g. "skid_steer" */
+    const char *spec_hash;           /**< slipest Model.spec_hash of the specification */
+    const char *casadi_version;      /**< casadi version that generated the functions */
+    {CASADI_INT} nx, nu, nz;               /**< numbers of states, inputs, measurements */
+    const char *const *state_names;        /**< nx */
+    const char *const *input_names;        /**< nu */
+    const char *const *measurement_names;  /**< nz */
+    {CASADI_INT} n_slip;                  /**< number of slip states */
+    const {CASADI_INT} *slip_index;       /**< n_slip: state index of each slip state */
+    const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
+    const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
+    const {real} *state_lower;          /**< nx: lower bound per state (slip bounds; -INFINITY elsewhere) */
+    const {real} *state_upper;          /**< nx: upper bound per state (INFINITY elsewhere) */
+    int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */
+    const {real} *q;                    /**< nx: process noise intensity, Q = diag(q) dt */
+    const {real} *r;                    /**< nz: measurement noise variance, R = diag(r) */
+    const {real} *p0;                   /**< nx*nx, column-major: initial covariance */
+    {CASADI_INT} n_functions;             /**< number of generated functions */
+    const slip_function_{s}_t *functions; /**< all of them, in estimator registry order */
+{slot_text}
+}} slip_model_{s}_t;
+"""
+
+
+def types_header() -> str:
+    head = banner(None, "all (descriptor types: " + ", ".join(e.name for e in ESTIMATORS) + ")", None, ())
+    body = "\n".join(_struct(PRECISIONS[p][0], PRECISIONS[p][1]) for p in PRECISIONS)
+    return (head + ctext.comment_block(_TYPES_DOC.splitlines())
+            + "#ifndef SLIP_MODEL_TYPES_H\n#define SLIP_MODEL_TYPES_H\n\n#include <stdint.h>\n\n"
+            + "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
+            + f"/** Layout version of the structs below. */\n#define SLIP_MODEL_TYPES_VERSION {TYPES_VERSION}\n\n"
+            + body
+            + "\n#ifdef __cplusplus\n} /* extern \"C\" */\n#endif\n\n#endif /* SLIP_MODEL_TYPES_H */\n")
+
+
+def _tuning(model):
+    t = DEFAULT_TUNING.get(model.name)
+    if t is None:
+        return None
+    t.check(model)
+    return t.q, t.r, t.p0
+
+
+def _init(values, fmt) -> str:
+    return "{" + ", ".join(fmt(v) for v in values) + "}"
+
+
+def model_descriptor(target: Target, precisions, estimators, infos: list[FunctionInfo],
+                     constants: dict[str, float]) -> dict[str, str]:
+    m = target.model
+    P = target.macro
+    est_names = ", ".join(e.name for e in estimators)
+    files = {}
+    tuning = _tuning(m)
+    lo, hi = m.slip_bounds()
+    slip_index = [int(i) for i in m.slip_index]
+    ang_x = [int(b) for b in m.angle_state_mask]
+    ang_z = [int(b) for b in m.angle_measurement_mask]
+
+    # -- header -------------------------------------------------------------------------------
+    guard = f"{P}_MODEL_H"
+    h = [banner(target, f"descriptor of {est_names}", None, precisions),
+         f"#ifndef {guard}\n#define {guard}\n\n#include \"{TYPES_HEADER}\"\n\n"
+         "#ifdef __cplusplus\nextern \"C\" {\n#endif\n",
+         f"/* Model {m.name}: dimensions and spec hash */",
+         f"#define {P}_NX {m.nx}", f"#define {P}_NU {m.nu}", f"#define {P}_NZ {m.nz}",
+         f"#define {P}_N_SLIP {len(slip_index)}",
+         f"#define {P}_SPEC_HASH \"{m.spec_hash}\"",
+         f"#define {P}_HAS_DEFAULT_TUNING {0 if tuning is None else 1}",
+         "", "/* Index of each state, input and measurement */"]
+    h += _index_macros(P, "STATE", m.states)
+    h += _index_macros(P, "INPUT", m.inputs)
+    h += _index_macros(P, "MEAS", m.measurements)
+    h += ["", "/* Initialisers for arrays (braced lists) */",
+          f"#define {P}_SLIP_INDEX_INIT {_init(slip_index, str)}",
+          f"#define {P}_ANGLE_STATE_MASK_INIT {_init(ang_x, str)}",
+          f"#define {P}_ANGLE_MEAS_MASK_INIT {_init(ang_z, str)}"]
+    if tuning is not None:
+        q, r, p0 = tuning
+        h += [f"/* Default tuning (slipest.models.estimator.DEFAULT_TUNING[\"{m.name}\"]): Q = diag(q) dt, "
+              "R = diag(r), P0 column-major */",
+              f"#define {P}_DEFAULT_Q_INIT {_init(q, ctext.c_double)}",
+              f"#define {P}_DEFAULT_R_INIT {_init(r, ctext.c_double)}",
+              f"#define {P}_DEFAULT_P0_INIT {_init(np.asarray(p0).reshape(-1, order='F'), ctext.c_double)}"]
+    if constants:
+        h += ["", "/* Estimator constants */"]
+        h += [f"#define {P}_{k} {v!r}" for k, v in sorted(constants.items())]
+    for info in infos:
+        F = f"{P}_{macro_name(info.name)}"
+        h += ["", f"/* {info.name} ({info.estimator}): C {target.prefix}_{info.name}_d / _f; work sizes of the "
+                  f"generated C */",
+              f"#define {F}_N_IN {len(info.name_in)}", f"#define {F}_N_OUT {len(info.name_out)}"]
+        h += [f"#define {F}_{k} {v}" for k, v in info.sizes.items()]
+        for kind, names, numels in (("IN", info.name_in, info.numel_in), ("OUT", info.name_out, info.numel_out)):
+            macros = [macro_name(n) for n in names]
+            if len(set(macros)) != len(macros):
+                h.append(f"/* ({kind.lower()}put names collide once upper-cased: use name_{kind.lower()}) */")
+                continue
+            for i, (mac, n) in enumerate(zip(macros, numels)):
+                h += [f"#define {F}_{kind}_{mac} {i}", f"#define {F}_{kind}_{mac}_NUMEL {n}"]
+    h += ["", "/* Largest work sizes over this model's functions */"]
+    for k in ("SZ_ARG", "SZ_RES", "SZ_IW", "SZ_W"):
+        h.append(f"#define {P}_{k}_MAX {max([i.sizes[k] for i in infos], default=0)}")
+    h.append("")
+    for precision in precisions:
+        s = PRECISIONS[precision][0]
+        h.append(f"/** Descriptor of {m.name}, {precision} build (slip_{m.name}_model_{s}.c). */")
+        h.append(f"extern const slip_model_{s}_t {target.prefix}_model_{s};")
+    h.append("\n#ifdef __cplusplus\n} /* extern \"C\" */\n#endif\n\n#endif /* " + guard + " */")
+    files[f"{target.prefix}_model.h"] = "\n".join(h) + "\n"
+
+    # -- one source per precision ---------------------------------------------------------------
+    for precision in precisions:
+        s, real = PRECISIONS[precision]
+        lit = ctext.c_double if precision == "double" else ctext.c_float
+        v = f"{target.prefix}_{s}"  # prefix of file-local names (safe in unity builds too)
+        c = [banner(target, f"descriptor of {est_names}", precision, precisions),
+             "#include <math.h>\n#include <stddef.h>\n",
+             f"#include \"{target.prefix}_model.h\""]
+        c += [f"#include \"{target.prefix}_{e.name}_{s}.h\"" for e in estimators]
+        c.append("")
+
+        def names(var, items):
+            return f"static const char *const {v}_{var}[{max(len(items), 1)}] = " \
+                   f"{_init(items, ctext.c_string) if items else '{NULL}'};"
+
+        def ints(ctype, var, items):
+            return f"static const {ctype} {v}_{var}[{max(len(items), 1)}] = {_init(items or [0], str)};"
+
+        def reals(var, items):
+            return f"static const {real} {v}_{var}[{max(len(items), 1)}] = {_init(list(items) or [0.0], lit)};"
+
+        c += [names("state_names", m.states), names("input_names", m.inputs),
+              names("measurement_names", m.measurements),
+              ints(CASADI_INT, "slip_index", slip_index),
+              ints("uint8_t", "angle_state_mask", ang_x), ints("uint8_t", "angle_measurement_mask", ang_z),
+              reals("state_lower", lo), reals("state_upper", hi)]
+        if tuning is not None:
+            q, r, p0 = tuning
+            c += [reals("q", q), reals("r", r), reals("p0", np.asarray(p0).reshape(-1, order="F"))]
+        c.append("")
+        entries = []
+        for info in infos:
+            fv = f"{v}_{info.name}"
+            c += [f"static const char *const {fv}_name_in[{len(info.name_in)}] = {_init(info.name_in, ctext.c_string)};",
+                  f"static const char *const {fv}_name_out[{len(info.name_out)}] = "
+                  f"{_init(info.name_out, ctext.c_string)};",
+                  f"static const {CASADI_INT} {fv}_numel_in[{len(info.numel_in)}] = {_init(info.numel_in, str)};",
+                  f"static const {CASADI_INT} {fv}_numel_out[{len(info.numel_out)}] = {_init(info.numel_out, str)};"]
+            cname = f"{target.prefix}_{info.name}_{s}"
+            sz = info.sizes
+            entries.append(
+                f"    {{{ctext.c_string(info.name)}, {ctext.c_string(info.estimator)}, {ctext.c_string(cname)}, "
+                f"{cname},\n     {len(info.name_in)}, {len(info.name_out)}, {fv}_name_in, {fv}_name_out, "
+                f"{fv}_numel_in, {fv}_numel_out,\n     {sz['SZ_ARG']}, {sz['SZ_RES']}, {sz['SZ_IW']}, "
+                f"{sz['SZ_W']}}}")
+        c.append("")
+        c.append(f"static const slip_function_{s}_t {v}_functions[{max(len(infos), 1)}] = {{\n"
+                 + (",\n".join(entries) if entries else "    {NULL}") + "\n};\n")
+        slot_index = {info.name: k for k, info in enumerate(infos)}
+        fields = [f"    .name = {ctext.c_string(m.name)},",
+                  f"    .spec_hash = {P}_SPEC_HASH,",
+                  f"    .casadi_version = {ctext.c_string(_casadi_version())},",
+                  f"    .nx = {P}_NX, .nu = {P}_NU, .nz = {P}_NZ,",
+                  f"    .state_names = {v}_state_names,",
+                  f"    .input_names = {v}_input_names,",
+                  f"    .measurement_names = {v}_measurement_names,",
+                  f"    .n_slip = {P}_N_SLIP,",
+                  f"    .slip_index = {v}_slip_index,",
+                  f"    .angle_state_mask = {v}_angle_state_mask,",
+                  f"    .angle_measurement_mask = {v}_angle_measurement_mask,",
+                  f"    .state_lower = {v}_state_lower,",
+                  f"    .state_upper = {v}_state_upper,"]
+        if tuning is not None:
+            fields += ["    .has_default_tuning = 1,", f"    .q = {v}_q,", f"    .r = {v}_r,", f"    .p0 = {v}_p0,"]
+        else:
+            fields += ["    .has_default_tuning = 0,", "    .q = NULL,", "    .r = NULL,", "    .p0 = NULL,"]
+        fields += [f"    .n_functions = {len(infos)},", f"    .functions = {v}_functions,"]
+        for est in ESTIMATORS:
+            for fn in est.functions:
+                if fn in slot_index:
+                    fields.append(f"    .{fn} = &{v}_functions[{slot_index[fn]}],")
+                else:
+                    fields.append(f"    .{fn} = NULL,  /* not generated */")
+        c.append(f"const slip_model_{s}_t {target.prefix}_model_{s} = {{\n" + "\n".join(fields) + "\n};")
+        files[f"{target.prefix}_model_{s}.c"] = "\n".join(c) + "\n"
+    return files
+
+
+def _casadi_version() -> str:
+    import casadi as ca
+
+    return ca.__version__

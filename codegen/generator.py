@@ -1,0 +1,414 @@
+"""Generation of the C files of one or more models (see the package docstring for the layout).
+
+:func:`generate_files` returns ``{file name: text}`` without touching the output folder;
+:func:`write_files` and :func:`compare_files` apply or compare that set against a folder.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import importlib
+import os
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from slipest.models import MODELS, Model, ModelSpec
+
+from . import ctext
+from .registry import ESTIMATORS, EstimatorCodegen
+
+#: Precision name -> (file/C-name suffix, C type).
+PRECISIONS: dict[str, tuple[str, str]] = {"double": ("d", "double"), "float": ("f", "float")}
+#: The model-agnostic header with the descriptor types (one per output folder).
+TYPES_HEADER = "slip_model_types.h"
+#: Version of the descriptor layout in slip_model_types.h (SLIP_MODEL_TYPES_VERSION).
+TYPES_VERSION = 1
+CASADI_INT = "int32_t"
+DEFAULT_OUT = "generated"
+
+#: Options of every casadi.CodeGenerator (per-estimator extras come from the registry).
+CODEGEN_OPTIONS = {
+    "with_header": True,      # the .h with the prototypes and the _SZ_ARG/_SZ_RES/_SZ_IW/_SZ_W macros
+    "with_mem": False,        # no casadi/mem.h memory objects: the generated code has no state
+    "with_export": False,     # no CASADI_SYMBOL_EXPORT (dllexport) decoration: linked statically
+    "static_aux": True,       # casadi's helpers (casadi_sq, casadi_fmin...) static: no symbol clashes
+    "cpp": False,
+    "main": False,
+    "mex": False,
+    "verbose": False,
+    "indent": 2,
+    "casadi_int": CASADI_INT,  # DESIGN: casadi_int is a 32-bit int (stdint.h is included by us)
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Target:
+    """One model to generate, and how the user named it (for the regenerate command)."""
+
+    model: Model
+    arg: str
+    builtin: bool
+
+    @property
+    def name(self) -> str:
+        return self.model.name
+
+    @property
+    def prefix(self) -> str:
+        return f"slip_{self.model.name}"
+
+    @property
+    def macro(self) -> str:
+        return f"SLIP_{self.model.name.upper()}"
+
+
+# -- resolving --model ---------------------------------------------------------------------------
+def resolve_models(value: str) -> list[Target]:
+    """``all``, a built-in model name, ``module.path:attr`` (a ModelSpec instance or class), or a
+    comma list of these. Raises ValueError with a one-line message on a bad value."""
+    targets: list[Target] = []
+    for item in [v.strip() for v in value.split(",") if v.strip()]:
+        if item == "all":
+            targets += [Target(Model(cls()), name, True) for name, cls in MODELS.items()]
+        elif ":" in item:
+            targets.append(Target(_load_user_model(item), item, False))
+        elif item in MODELS:
+            targets.append(Target(Model(MODELS[item]()), item, True))
+        else:
+            raise ValueError(f"unknown model {item!r}; known: {', '.join(sorted(MODELS))}, all, "
+                             f"or module.path:attr naming a ModelSpec")
+    if not targets:
+        raise ValueError("--model: give a model name, all, or module.path:attr")
+    seen: dict[str, str] = {}
+    out = []
+    for t in targets:
+        if t.name in seen:
+            if seen[t.name] == t.arg:
+                continue
+            raise ValueError(f"two models named {t.name!r} ({seen[t.name]} and {t.arg}): the generated "
+                             f"C names would clash")
+        seen[t.name] = t.arg
+        out.append(t)
+    return out
+
+
+def _load_user_model(item: str) -> Model:
+    module_name, _, attr = item.partition(":")
+    if not module_name or not attr:
+        raise ValueError(f"--model {item!r}: expected module.path:attr")
+    # Like `python -m`, look in the current folder too (a console script's sys.path lacks it).
+    cwd = os.getcwd()
+    added = cwd not in sys.path
+    if added:
+        sys.path.insert(0, cwd)
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise ValueError(f"--model {item!r}: cannot import {module_name}: {e}") from None
+    finally:
+        if added:
+            sys.path.remove(cwd)
+    obj = module
+    for part in attr.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise ValueError(f"--model {item!r}: {module_name} has no attribute {attr}") from None
+    if isinstance(obj, Model):
+        return obj
+    if isinstance(obj, type) and issubclass(obj, ModelSpec):
+        try:
+            obj = obj()
+        except TypeError as e:
+            raise ValueError(f"--model {item!r}: cannot build {obj.__name__} with default parameters "
+                             f"({e}); name an instance instead") from None
+    if not isinstance(obj, ModelSpec):
+        raise ValueError(f"--model {item!r}: expected a ModelSpec instance or class, got "
+                         f"{type(obj).__name__}")
+    return Model(obj)
+
+
+# -- names -----------------------------------------------------------------------------------------
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def macro_name(name: str) -> str:
+    m = re.sub(r"[^0-9A-Za-z_]", "_", name).upper()
+    return "_" + m if m[:1].isdigit() else m
+
+
+def _index_macros(prefix: str, kind: str, names) -> list[str]:
+    macros = [macro_name(n) for n in names]
+    dup = {m for m in macros if macros.count(m) > 1}
+    if dup:
+        raise ValueError(f"{kind} names {sorted(n for n in names if macro_name(n) in dup)} give the same C "
+                         f"macro once upper-cased; rename them")
+    return [f"#define {prefix}_{kind}_{m} {i}" for i, m in enumerate(macros)]
+
+
+def regenerate_command(target: Target, precisions: tuple[str, ...], out: str | None = None) -> str:
+    cmd = f"slipest codegen --model {target.arg}"
+    if tuple(precisions) != tuple(PRECISIONS):
+        cmd += f" --precision {precisions[0]}"
+    if out is not None:
+        cmd += f" --out {out}"
+    elif not target.builtin:
+        cmd += " --out DIR"
+    return cmd
+
+
+def banner(target: Target | None, what: str, precision: str | None, precisions: tuple[str, ...]) -> str:
+    lines = ["slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).", ""]
+    if target is None:
+        lines += ["model:      none (model-agnostic descriptor types, the same for every model)"]
+    else:
+        spec = target.model.spec
+        params = ", ".join(f"{k}={v!r}" for k, v in sorted(spec.parameters().items()))
+        if len(params) > 200:
+            params = params[:197] + "..."
+        lines += [f"model:      {target.name} ({type(spec).__module__}.{type(spec).__qualname__})",
+                  f"parameters: {params or '(none)'}",
+                  f"spec hash:  {target.model.spec_hash}"]
+    lines.append(f"estimator:  {what}")
+    if precision is not None:
+        lines.append(f"precision:  {precision} (casadi_real {PRECISIONS[precision][1]}, casadi_int {CASADI_INT})")
+    lines.append(f"generator:  slipest.codegen, casadi {ca.__version__}")
+    if target is None:
+        lines.append("regenerate: slipest codegen --model all   (--out DIR for another folder)")
+    else:
+        cmd = regenerate_command(target, precisions)
+        lines.append(f"regenerate: {cmd}" + ("   (--out DIR for another folder than generated/)"
+                                             if target.builtin else "   (DIR: the folder of this file)"))
+    return ctext.comment_block(lines)
+
+
+# -- casadi functions -> C -------------------------------------------------------------------------
+def _renamed(f: ca.Function, name: str) -> ca.Function:
+    """``f`` under a new name, its outputs densified (so every io is ``numel`` values)."""
+    for i in range(f.n_in()):
+        if not f.sparsity_in(i).is_dense():
+            raise ValueError(f"{f.name()}: input {f.name_in(i)} is sparse; generated functions take "
+                             f"dense inputs")
+    ins = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
+    outs = [ca.densify(o) for o in f.call(ins)]
+    return ca.Function(name, ins, outs, f.name_in(), f.name_out())
+
+
+@dataclasses.dataclass
+class FunctionInfo:
+    name: str          # slot name, e.g. "ekf_step"
+    estimator: str
+    name_in: list[str]
+    name_out: list[str]
+    numel_in: list[int]
+    numel_out: list[int]
+    sizes: dict[str, int]  # SZ_ARG, SZ_RES, SZ_IW, SZ_W of the generated C
+
+
+def _codegen(unit: str, functions: dict[str, ca.Function], precision: str,
+             options: dict) -> tuple[str, str]:
+    """Run casadi.CodeGenerator for ``functions`` (already renamed); returns (c text, h text)."""
+    opts = dict(CODEGEN_OPTIONS)
+    opts.update(options)
+    opts["casadi_real"] = PRECISIONS[precision][1]
+    opts["prefix"] = unit  # casadi appends "_"
+    g = ca.CodeGenerator(unit, opts)
+    for f in functions.values():
+        g.add(f)
+    with tempfile.TemporaryDirectory(prefix="slipest-codegen-") as tmp:
+        g.generate(tmp + os.sep)
+        c = Path(tmp, unit + ".c").read_text()
+        h = Path(tmp, unit + ".h").read_text()
+        for text in (c, h):
+            if tmp in text or os.path.basename(tmp) in text:
+                raise RuntimeError(f"casadi wrote the temporary path into {unit}: not reproducible")
+    return c, h
+
+
+def _strip_trailing(text: str) -> str:
+    return "\n".join(line.rstrip() for line in text.rstrip("\n").split("\n")) + "\n"
+
+
+def _finish_c(unit: str, text: str, precision: str, head: str) -> str:
+    inc = "#include <math.h>\n"
+    if inc not in text:
+        raise RuntimeError(f"{unit}.c: casadi output without {inc.strip()}")
+    text = text.replace(inc, inc + "#include <stdint.h>\n" + f'#include "{unit}.h"\n', 1)
+    text = ctext.void_unused_params(text)
+    if precision == "float":
+        text = ctext.float_math(text)
+    return head + _strip_trailing(text)
+
+
+def _finish_h(unit: str, text: str, precision: str, head: str) -> str:
+    ctype = PRECISIONS[precision][1]
+    for macro in ("casadi_real", "casadi_int"):
+        text, n = re.subn(rf"#ifndef {macro}\n#define {macro} [^\n]*\n#endif\n\n?", "", text)
+        if n != 1:
+            raise RuntimeError(f"{unit}.h: expected one {macro} definition block, found {n}")
+    text = ctext.map_code(text, lambda s: re.sub(r"\bcasadi_int\b", CASADI_INT,
+                                                  re.sub(r"\bcasadi_real\b", ctype, s)))
+    guard = unit.upper() + "_H"
+    return (head + f"#ifndef {guard}\n#define {guard}\n\n#include <stdint.h>\n\n"
+            + _strip_trailing(text) + f"\n#endif /* {guard} */\n")
+
+
+def _work_sizes(h_text: str, cname: str) -> dict[str, int]:
+    sizes = {}
+    for key in ("SZ_ARG", "SZ_RES", "SZ_IW", "SZ_W"):
+        m = re.search(rf"^#define {re.escape(cname)}_{key} (\d+)$", h_text, re.M)
+        if not m:
+            raise RuntimeError(f"no {cname}_{key} in the casadi header")
+        sizes[key] = int(m.group(1))
+    return sizes
+
+
+def model_files(target: Target, precisions: tuple[str, ...],
+                estimators: tuple[EstimatorCodegen, ...] = ESTIMATORS) -> dict[str, str]:
+    """All files of one model: per estimator and precision a .c/.h, and the descriptor."""
+    model = target.model
+    if not _IDENT.fullmatch(model.name):
+        raise ValueError(f"model name {model.name!r} is not a C identifier")
+    files: dict[str, str] = {}
+    infos: list[FunctionInfo] = []
+    constants: dict[str, float] = {}
+    for est in estimators:
+        try:
+            functions = est.build(model)
+        except (ValueError, TypeError, KeyError) as e:
+            raise ValueError(f"{model.name}: building the {est.name} functions failed: {e}") from None
+        for key, value in est.macro_constants(model).items():
+            constants[f"{macro_name(est.name)}_{macro_name(key)}"] = value
+        sizes_by_precision = []
+        for precision in precisions:
+            p = PRECISIONS[precision][0]
+            unit = f"{target.prefix}_{est.name}_{p}"
+            renamed = {n: _renamed(f, f"{target.prefix}_{n}_{p}") for n, f in functions.items()}
+            c, h = _codegen(unit, renamed, precision, dict(est.options))
+            sizes_by_precision.append({n: _work_sizes(h, f.name()) for n, f in renamed.items()})
+            head = banner(target, f"{est.name} ({est.summary})", precision, precisions)
+            files[unit + ".c"] = _finish_c(unit, c, precision, head)
+            files[unit + ".h"] = _finish_h(unit, h, precision, head)
+        if any(s != sizes_by_precision[0] for s in sizes_by_precision):
+            raise RuntimeError(f"{model.name} {est.name}: work sizes differ between precisions")
+        for n, f in functions.items():
+            infos.append(FunctionInfo(
+                name=n, estimator=est.name,
+                name_in=list(f.name_in()), name_out=list(f.name_out()),
+                numel_in=[f.numel_in(i) for i in range(f.n_in())],
+                numel_out=[f.numel_out(i) for i in range(f.n_out())],
+                sizes=sizes_by_precision[0][n]))
+    files.update(_descriptor(target, precisions, estimators, infos, constants))
+    return files
+
+
+def generate_files(targets: list[Target], precisions: tuple[str, ...]) -> dict[str, str]:
+    """``{file name: text}`` for the models and precisions, plus the descriptor types header."""
+    from . import descriptor  # noqa: F401  (types header)
+
+    files = {TYPES_HEADER: descriptor.types_header()}
+    for t in targets:
+        files.update(model_files(t, precisions))
+    return files
+
+
+def _descriptor(target, precisions, estimators, infos, constants):
+    from . import descriptor
+
+    return descriptor.model_descriptor(target, precisions, estimators, infos, constants)
+
+
+# -- output folder ---------------------------------------------------------------------------------
+_BANNER_MODEL = re.compile(r"\A/\*\n \* slipest generated code: DO NOT EDIT.*?\n \* model: +(\S+) ", re.S)
+
+
+def stale_files(files: dict[str, str], out: Path, targets: list[Target]) -> list[str]:
+    """Files in ``out`` that a generation of ``targets`` no longer writes: a ``slip_*.c/.h`` whose
+    banner names one of the targets' models (files without the banner are never touched)."""
+    if not out.is_dir():
+        return []
+    names = {t.name for t in targets}
+    stale = []
+    for p in sorted(out.iterdir()):
+        if p.name in files or not p.is_file() or not re.fullmatch(r"slip_\w+\.[ch]", p.name):
+            continue
+        try:
+            with open(p, errors="replace") as fh:
+                head = fh.read(2000)
+        except OSError:
+            continue
+        m = _BANNER_MODEL.match(head)
+        if m and m.group(1) in names:
+            stale.append(p.name)
+    return stale
+
+
+def write_files(files: dict[str, str], out: Path, targets: list[Target]) -> tuple[list[str], list[str]]:
+    """Write the files whose text changed; remove this generation's stale files. Returns
+    (written, removed)."""
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in sorted(files.items()):
+        path = out / name
+        if path.is_file() and path.read_text() == text:
+            continue
+        with open(path, "w", newline="\n") as fh:
+            fh.write(text)
+        written.append(name)
+    removed = stale_files(files, out, targets)
+    for name in removed:
+        (out / name).unlink()
+    return written, removed
+
+
+def compare_files(files: dict[str, str], out: Path, targets: list[Target],
+                  max_lines_per_file: int = 60, max_lines: int = 300) -> tuple[list[str], str]:
+    """Compare a fresh generation with a folder: (names that differ, truncated unified diff)."""
+    differ: list[str] = []
+    chunks: list[str] = []
+    total = 0
+    omitted = 0
+    for name in sorted(files):
+        path = out / name
+        old = path.read_text() if path.is_file() else None
+        new = files[name]
+        if old == new:
+            continue
+        differ.append(name)
+        a = [] if old is None else old.splitlines(keepends=True)
+        diff = list(difflib.unified_diff(a, new.splitlines(keepends=True),
+                                         fromfile=f"{out}/{name}" if old is not None else "/dev/null",
+                                         tofile=f"{name} (generated now)", n=2))
+        lines = [d if d.endswith("\n") else d + "\n" for d in diff]
+        if old is None:
+            lines = lines[:3] + [f"... new file, {len(new.splitlines())} lines\n"]
+        shown = lines[:max_lines_per_file]
+        if total + len(shown) > max_lines:
+            shown = shown[:max(0, max_lines - total)]
+        omitted += len(lines) - len(shown)
+        total += len(shown)
+        chunks.extend(shown)
+    for name in stale_files(files, out, targets):
+        differ.append(name)
+        chunks.append(f"--- {out}/{name}\n+++ (not generated any more: stale)\n")
+    if omitted:
+        chunks.append(f"... diff truncated: {omitted} more line(s) not shown\n")
+    return differ, "".join(chunks)
+
+
+def parse_precisions(value: str) -> tuple[str, ...]:
+    if value == "both":
+        return tuple(PRECISIONS)
+    if value in PRECISIONS:
+        return (value,)
+    raise ValueError(f"--precision must be double, float or both, got {value!r}")
+
+
+def array_literal(values, fmt) -> str:
+    return "{" + ", ".join(fmt(v) for v in np.asarray(values).reshape(-1, order="F")) + "}"

@@ -1,0 +1,140 @@
+/*
+ * slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).
+ *
+ * model:      none (model-agnostic descriptor types, the same for every model)
+ * estimator:  all (descriptor types: ekf, ukf)
+ * generator:  slipest.codegen, casadi 3.8.2
+ * regenerate: slipest codegen --model all   (--out DIR for another folder)
+ */
+/*
+ * Descriptor of a generated model, for the model-agnostic runtime (runtime_c/).
+ *
+ * Every generated folder holds this header and, per model M (e.g. skid_steer):
+ *
+ *   slip_M_model.h             dimension, index and work-size macros (SLIP_M_NX, SLIP_M_EKF_STEP_SZ_W ...),
+ *                              extern const slip_model_d_t slip_M_model_d / slip_model_f_t slip_M_model_f
+ *   slip_M_model_d.c, _f.c     the descriptor of the double / float build
+ *   slip_M_<est>_d.c/.h, _f    the estimator's CasADi functions, C names slip_M_<function>_d / _f
+ *
+ * A double build compiles the *_d.c files, a float build the *_f.c files; several models link into
+ * one program (every external name carries the model prefix). The two precisions use distinct types
+ * (slip_model_d_t / slip_model_f_t) so both can be included together; a runtime built for one
+ * precision can alias one of them (e.g. typedef slip_model_f_t slip_model_t).
+ *
+ * Calling a function (CasADi's calling convention):
+ *   const slip_function_d_t *fn = slip_skid_steer_model_d.ekf_step;   (NULL if not generated)
+ *   const double *arg[SZ_ARG]; double *res[SZ_RES]; int32_t iw[SZ_IW]; double w[SZ_W];
+ *   arg[i] = input i: fn->numel_in[i] values, dense, column-major (NULL reads as all zeros);
+ *   res[i] = output i: fn->numel_out[i] values (NULL: not computed);
+ *   fn->eval(arg, res, iw, w, 0) returns 0 on success.
+ *   Size the arrays with the model's macros (SLIP_M_<FUNCTION>_SZ_ARG ... or SLIP_M_SZ_W_MAX ...) at
+ *   compile time, or with fn->sz_arg ... at run time; arg and res need at least n_in / n_out entries.
+ *   The generated code keeps no state and allocates nothing; mem is always 0.
+ *
+ * The input and output order of each function is the Python Function's (models/<est>.py), e.g.
+ * ekf_step: (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot);
+ * name_in / name_out hold the names for a run-time check.
+ */
+#ifndef SLIP_MODEL_TYPES_H
+#define SLIP_MODEL_TYPES_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Layout version of the structs below. */
+#define SLIP_MODEL_TYPES_VERSION 1
+
+/** Calling convention of a generated function, double build. */
+typedef int (*slip_eval_d_fn)(const double **arg, double **res, int32_t *iw, double *w, int mem);
+
+/** One generated CasADi function, double build. */
+typedef struct slip_function_d {
+    const char *name;                /**< function name, e.g. "ekf_step" */
+    const char *estimator;           /**< estimator it belongs to, e.g. "ekf" */
+    const char *c_name;              /**< C symbol of eval, e.g. "slip_skid_steer_ekf_step_d" */
+    slip_eval_d_fn eval;             /**< the function */
+    int32_t n_in, n_out;              /**< number of inputs / outputs */
+    const char *const *name_in;      /**< n_in input names */
+    const char *const *name_out;     /**< n_out output names */
+    const int32_t *numel_in;         /**< n_in: values of each input (dense, column-major) */
+    const int32_t *numel_out;        /**< n_out: values of each output (dense, column-major) */
+    int32_t sz_arg, sz_res;          /**< entries of the arg / res pointer arrays */
+    int32_t sz_iw, sz_w;             /**< elements of the integer / real work arrays */
+} slip_function_d_t;
+
+/** A generated model, double build. Arrays are const and live as long as the program. */
+typedef struct slip_model_d {
+    const char *name;                /**< model name, e.g. "skid_steer" */
+    const char *spec_hash;           /**< slipest Model.spec_hash of the specification */
+    const char *casadi_version;      /**< casadi version that generated the functions */
+    int32_t nx, nu, nz;               /**< numbers of states, inputs, measurements */
+    const char *const *state_names;        /**< nx */
+    const char *const *input_names;        /**< nu */
+    const char *const *measurement_names;  /**< nz */
+    int32_t n_slip;                  /**< number of slip states */
+    const int32_t *slip_index;       /**< n_slip: state index of each slip state */
+    const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
+    const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
+    const double *state_lower;          /**< nx: lower bound per state (slip bounds; -INFINITY elsewhere) */
+    const double *state_upper;          /**< nx: upper bound per state (INFINITY elsewhere) */
+    int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */
+    const double *q;                    /**< nx: process noise intensity, Q = diag(q) dt */
+    const double *r;                    /**< nz: measurement noise variance, R = diag(r) */
+    const double *p0;                   /**< nx*nx, column-major: initial covariance */
+    int32_t n_functions;             /**< number of generated functions */
+    const slip_function_d_t *functions; /**< all of them, in estimator registry order */
+    const slip_function_d_t *ekf_step;  /**< ekf: ekf_step, NULL if not generated */
+    const slip_function_d_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
+} slip_model_d_t;
+
+/** Calling convention of a generated function, float build. */
+typedef int (*slip_eval_f_fn)(const float **arg, float **res, int32_t *iw, float *w, int mem);
+
+/** One generated CasADi function, float build. */
+typedef struct slip_function_f {
+    const char *name;                /**< function name, e.g. "ekf_step" */
+    const char *estimator;           /**< estimator it belongs to, e.g. "ekf" */
+    const char *c_name;              /**< C symbol of eval, e.g. "slip_skid_steer_ekf_step_f" */
+    slip_eval_f_fn eval;             /**< the function */
+    int32_t n_in, n_out;              /**< number of inputs / outputs */
+    const char *const *name_in;      /**< n_in input names */
+    const char *const *name_out;     /**< n_out output names */
+    const int32_t *numel_in;         /**< n_in: values of each input (dense, column-major) */
+    const int32_t *numel_out;        /**< n_out: values of each output (dense, column-major) */
+    int32_t sz_arg, sz_res;          /**< entries of the arg / res pointer arrays */
+    int32_t sz_iw, sz_w;             /**< elements of the integer / real work arrays */
+} slip_function_f_t;
+
+/** A generated model, float build. Arrays are const and live as long as the program. */
+typedef struct slip_model_f {
+    const char *name;                /**< model name, e.g. "skid_steer" */
+    const char *spec_hash;           /**< slipest Model.spec_hash of the specification */
+    const char *casadi_version;      /**< casadi version that generated the functions */
+    int32_t nx, nu, nz;               /**< numbers of states, inputs, measurements */
+    const char *const *state_names;        /**< nx */
+    const char *const *input_names;        /**< nu */
+    const char *const *measurement_names;  /**< nz */
+    int32_t n_slip;                  /**< number of slip states */
+    const int32_t *slip_index;       /**< n_slip: state index of each slip state */
+    const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
+    const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
+    const float *state_lower;          /**< nx: lower bound per state (slip bounds; -INFINITY elsewhere) */
+    const float *state_upper;          /**< nx: upper bound per state (INFINITY elsewhere) */
+    int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */
+    const float *q;                    /**< nx: process noise intensity, Q = diag(q) dt */
+    const float *r;                    /**< nz: measurement noise variance, R = diag(r) */
+    const float *p0;                   /**< nx*nx, column-major: initial covariance */
+    int32_t n_functions;             /**< number of generated functions */
+    const slip_function_f_t *functions; /**< all of them, in estimator registry order */
+    const slip_function_f_t *ekf_step;  /**< ekf: ekf_step, NULL if not generated */
+    const slip_function_f_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
+} slip_model_f_t;
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* SLIP_MODEL_TYPES_H */

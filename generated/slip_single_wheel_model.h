@@ -1,0 +1,142 @@
+/*
+ * slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).
+ *
+ * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
+ * parameters: min_speed=0.005, r=0.099
+ * spec hash:  f2ce3c21179b84b1
+ * estimator:  descriptor of ekf, ukf
+ * generator:  slipest.codegen, casadi 3.8.2
+ * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
+ */
+
+#ifndef SLIP_SINGLE_WHEEL_MODEL_H
+#define SLIP_SINGLE_WHEEL_MODEL_H
+
+#include "slip_model_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Model single_wheel: dimensions and spec hash */
+#define SLIP_SINGLE_WHEEL_NX 5
+#define SLIP_SINGLE_WHEEL_NU 2
+#define SLIP_SINGLE_WHEEL_NZ 3
+#define SLIP_SINGLE_WHEEL_N_SLIP 2
+#define SLIP_SINGLE_WHEEL_SPEC_HASH "f2ce3c21179b84b1"
+#define SLIP_SINGLE_WHEEL_HAS_DEFAULT_TUNING 1
+
+/* Index of each state, input and measurement */
+#define SLIP_SINGLE_WHEEL_STATE_X 0
+#define SLIP_SINGLE_WHEEL_STATE_Y 1
+#define SLIP_SINGLE_WHEEL_STATE_THETA 2
+#define SLIP_SINGLE_WHEEL_STATE_I 3
+#define SLIP_SINGLE_WHEEL_STATE_DELTA 4
+#define SLIP_SINGLE_WHEEL_INPUT_X_DOT 0
+#define SLIP_SINGLE_WHEEL_INPUT_PHI 1
+#define SLIP_SINGLE_WHEEL_MEAS_X 0
+#define SLIP_SINGLE_WHEEL_MEAS_Y 1
+#define SLIP_SINGLE_WHEEL_MEAS_THETA 2
+
+/* Initialisers for arrays (braced lists) */
+#define SLIP_SINGLE_WHEEL_SLIP_INDEX_INIT {3, 4}
+#define SLIP_SINGLE_WHEEL_ANGLE_STATE_MASK_INIT {0, 0, 0, 0, 0}
+#define SLIP_SINGLE_WHEEL_ANGLE_MEAS_MASK_INIT {0, 0, 0}
+/* Default tuning (slipest.models.estimator.DEFAULT_TUNING["single_wheel"]): Q = diag(q) dt, R = diag(r), P0 column-major */
+#define SLIP_SINGLE_WHEEL_DEFAULT_Q_INIT {1e-06, 1e-06, 1e-06, 0.0025000000000000005, 0.0025000000000000005}
+#define SLIP_SINGLE_WHEEL_DEFAULT_R_INIT {4e-06, 4e-06, 0.0001}
+#define SLIP_SINGLE_WHEEL_DEFAULT_P0_INIT {2.5e-05, 0.0, 0.0, 0.0, 0.0, 0.0, 2.5e-05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.09, 0.0, 0.0, 0.0, 0.0, 0.0, 0.09}
+
+/* Estimator constants */
+#define SLIP_SINGLE_WHEEL_UKF_ALPHA 0.7071067811865475
+#define SLIP_SINGLE_WHEEL_UKF_BETA 2.0
+#define SLIP_SINGLE_WHEEL_UKF_KAPPA 0.0
+
+/* ekf_step (ekf): C slip_single_wheel_ekf_step_d / _f; work sizes of the generated C */
+#define SLIP_SINGLE_WHEEL_EKF_STEP_N_IN 8
+#define SLIP_SINGLE_WHEEL_EKF_STEP_N_OUT 6
+#define SLIP_SINGLE_WHEEL_EKF_STEP_SZ_ARG 8
+#define SLIP_SINGLE_WHEEL_EKF_STEP_SZ_RES 6
+#define SLIP_SINGLE_WHEEL_EKF_STEP_SZ_IW 0
+#define SLIP_SINGLE_WHEEL_EKF_STEP_SZ_W 0
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_X 0
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_X_NUMEL 5
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_P 1
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_P_NUMEL 25
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_U 2
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_U_NUMEL 2
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_Z 3
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_Z_NUMEL 3
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_MASK 4
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_MASK_NUMEL 3
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_DT 5
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_DT_NUMEL 1
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_Q 6
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_Q_NUMEL 5
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_R 7
+#define SLIP_SINGLE_WHEEL_EKF_STEP_IN_R_NUMEL 3
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_X_NEXT 0
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_X_NEXT_NUMEL 5
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_P_NEXT 1
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_P_NEXT_NUMEL 25
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_INNOVATION 2
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_INNOVATION_NUMEL 3
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_NIS 3
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_NIS_NUMEL 1
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_OBSERVABLE 4
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_OBSERVABLE_NUMEL 5
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_MIN_PIVOT 5
+#define SLIP_SINGLE_WHEEL_EKF_STEP_OUT_MIN_PIVOT_NUMEL 1
+
+/* ukf_step (ukf): C slip_single_wheel_ukf_step_d / _f; work sizes of the generated C */
+#define SLIP_SINGLE_WHEEL_UKF_STEP_N_IN 8
+#define SLIP_SINGLE_WHEEL_UKF_STEP_N_OUT 6
+#define SLIP_SINGLE_WHEEL_UKF_STEP_SZ_ARG 8
+#define SLIP_SINGLE_WHEEL_UKF_STEP_SZ_RES 6
+#define SLIP_SINGLE_WHEEL_UKF_STEP_SZ_IW 0
+#define SLIP_SINGLE_WHEEL_UKF_STEP_SZ_W 0
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_X 0
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_X_NUMEL 5
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_P 1
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_P_NUMEL 25
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_U 2
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_U_NUMEL 2
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_Z 3
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_Z_NUMEL 3
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_MASK 4
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_MASK_NUMEL 3
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_DT 5
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_DT_NUMEL 1
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_Q 6
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_Q_NUMEL 5
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_R 7
+#define SLIP_SINGLE_WHEEL_UKF_STEP_IN_R_NUMEL 3
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_X_NEXT 0
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_X_NEXT_NUMEL 5
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_P_NEXT 1
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_P_NEXT_NUMEL 25
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_INNOVATION 2
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_INNOVATION_NUMEL 3
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_NIS 3
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_NIS_NUMEL 1
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_OBSERVABLE 4
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_OBSERVABLE_NUMEL 5
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_MIN_PIVOT 5
+#define SLIP_SINGLE_WHEEL_UKF_STEP_OUT_MIN_PIVOT_NUMEL 1
+
+/* Largest work sizes over this model's functions */
+#define SLIP_SINGLE_WHEEL_SZ_ARG_MAX 8
+#define SLIP_SINGLE_WHEEL_SZ_RES_MAX 6
+#define SLIP_SINGLE_WHEEL_SZ_IW_MAX 0
+#define SLIP_SINGLE_WHEEL_SZ_W_MAX 0
+
+/** Descriptor of single_wheel, double build (slip_single_wheel_model_d.c). */
+extern const slip_model_d_t slip_single_wheel_model_d;
+/** Descriptor of single_wheel, float build (slip_single_wheel_model_f.c). */
+extern const slip_model_f_t slip_single_wheel_model_f;
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* SLIP_SINGLE_WHEEL_MODEL_H */

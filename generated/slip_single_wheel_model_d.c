@@ -1,0 +1,72 @@
+/*
+ * slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).
+ *
+ * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
+ * parameters: min_speed=0.005, r=0.099
+ * spec hash:  f2ce3c21179b84b1
+ * estimator:  descriptor of ekf, ukf
+ * precision:  double (casadi_real double, casadi_int int32_t)
+ * generator:  slipest.codegen, casadi 3.8.2
+ * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
+ */
+
+#include <math.h>
+#include <stddef.h>
+
+#include "slip_single_wheel_model.h"
+#include "slip_single_wheel_ekf_d.h"
+#include "slip_single_wheel_ukf_d.h"
+
+static const char *const slip_single_wheel_d_state_names[5] = {"X", "Y", "theta", "i", "delta"};
+static const char *const slip_single_wheel_d_input_names[2] = {"x_dot", "phi"};
+static const char *const slip_single_wheel_d_measurement_names[3] = {"X", "Y", "theta"};
+static const int32_t slip_single_wheel_d_slip_index[2] = {3, 4};
+static const uint8_t slip_single_wheel_d_angle_state_mask[5] = {0, 0, 0, 0, 0};
+static const uint8_t slip_single_wheel_d_angle_measurement_mask[3] = {0, 0, 0};
+static const double slip_single_wheel_d_state_lower[5] = {-INFINITY, -INFINITY, -INFINITY, -1.0, -1.5};
+static const double slip_single_wheel_d_state_upper[5] = {INFINITY, INFINITY, INFINITY, 0.95, 1.5};
+static const double slip_single_wheel_d_q[5] = {1e-06, 1e-06, 1e-06, 0.0025000000000000005, 0.0025000000000000005};
+static const double slip_single_wheel_d_r[3] = {4e-06, 4e-06, 0.0001};
+static const double slip_single_wheel_d_p0[25] = {2.5e-05, 0.0, 0.0, 0.0, 0.0, 0.0, 2.5e-05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.09, 0.0, 0.0, 0.0, 0.0, 0.0, 0.09};
+
+static const char *const slip_single_wheel_d_ekf_step_name_in[8] = {"x", "P", "u", "z", "mask", "dt", "q", "r"};
+static const char *const slip_single_wheel_d_ekf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
+static const int32_t slip_single_wheel_d_ekf_step_numel_in[8] = {5, 25, 2, 3, 3, 1, 5, 3};
+static const int32_t slip_single_wheel_d_ekf_step_numel_out[6] = {5, 25, 3, 1, 5, 1};
+static const char *const slip_single_wheel_d_ukf_step_name_in[8] = {"x", "P", "u", "z", "mask", "dt", "q", "r"};
+static const char *const slip_single_wheel_d_ukf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
+static const int32_t slip_single_wheel_d_ukf_step_numel_in[8] = {5, 25, 2, 3, 3, 1, 5, 3};
+static const int32_t slip_single_wheel_d_ukf_step_numel_out[6] = {5, 25, 3, 1, 5, 1};
+
+static const slip_function_d_t slip_single_wheel_d_functions[2] = {
+    {"ekf_step", "ekf", "slip_single_wheel_ekf_step_d", slip_single_wheel_ekf_step_d,
+     8, 6, slip_single_wheel_d_ekf_step_name_in, slip_single_wheel_d_ekf_step_name_out, slip_single_wheel_d_ekf_step_numel_in, slip_single_wheel_d_ekf_step_numel_out,
+     8, 6, 0, 0},
+    {"ukf_step", "ukf", "slip_single_wheel_ukf_step_d", slip_single_wheel_ukf_step_d,
+     8, 6, slip_single_wheel_d_ukf_step_name_in, slip_single_wheel_d_ukf_step_name_out, slip_single_wheel_d_ukf_step_numel_in, slip_single_wheel_d_ukf_step_numel_out,
+     8, 6, 0, 0}
+};
+
+const slip_model_d_t slip_single_wheel_model_d = {
+    .name = "single_wheel",
+    .spec_hash = SLIP_SINGLE_WHEEL_SPEC_HASH,
+    .casadi_version = "3.8.2",
+    .nx = SLIP_SINGLE_WHEEL_NX, .nu = SLIP_SINGLE_WHEEL_NU, .nz = SLIP_SINGLE_WHEEL_NZ,
+    .state_names = slip_single_wheel_d_state_names,
+    .input_names = slip_single_wheel_d_input_names,
+    .measurement_names = slip_single_wheel_d_measurement_names,
+    .n_slip = SLIP_SINGLE_WHEEL_N_SLIP,
+    .slip_index = slip_single_wheel_d_slip_index,
+    .angle_state_mask = slip_single_wheel_d_angle_state_mask,
+    .angle_measurement_mask = slip_single_wheel_d_angle_measurement_mask,
+    .state_lower = slip_single_wheel_d_state_lower,
+    .state_upper = slip_single_wheel_d_state_upper,
+    .has_default_tuning = 1,
+    .q = slip_single_wheel_d_q,
+    .r = slip_single_wheel_d_r,
+    .p0 = slip_single_wheel_d_p0,
+    .n_functions = 2,
+    .functions = slip_single_wheel_d_functions,
+    .ekf_step = &slip_single_wheel_d_functions[0],
+    .ukf_step = &slip_single_wheel_d_functions[1],
+};

@@ -1,0 +1,72 @@
+/*
+ * slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).
+ *
+ * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
+ * parameters: b=0.5, min_wheel_speed=0.05, r=0.15
+ * spec hash:  5d284edbefc10a6d
+ * estimator:  descriptor of ekf, ukf
+ * precision:  float (casadi_real float, casadi_int int32_t)
+ * generator:  slipest.codegen, casadi 3.8.2
+ * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
+ */
+
+#include <math.h>
+#include <stddef.h>
+
+#include "slip_skid_steer_model.h"
+#include "slip_skid_steer_ekf_f.h"
+#include "slip_skid_steer_ukf_f.h"
+
+static const char *const slip_skid_steer_f_state_names[6] = {"X", "Y", "phi", "i_l", "i_r", "alpha"};
+static const char *const slip_skid_steer_f_input_names[2] = {"w_l", "w_r"};
+static const char *const slip_skid_steer_f_measurement_names[3] = {"X", "Y", "phi"};
+static const int32_t slip_skid_steer_f_slip_index[3] = {3, 4, 5};
+static const uint8_t slip_skid_steer_f_angle_state_mask[6] = {0, 0, 1, 0, 0, 0};
+static const uint8_t slip_skid_steer_f_angle_measurement_mask[3] = {0, 0, 1};
+static const float slip_skid_steer_f_state_lower[6] = {-INFINITY, -INFINITY, -INFINITY, -1.0f, -1.0f, -1.0f};
+static const float slip_skid_steer_f_state_upper[6] = {INFINITY, INFINITY, INFINITY, 0.95f, 0.95f, 1.0f};
+static const float slip_skid_steer_f_q[6] = {1e-06f, 1e-06f, 1e-06f, 0.010000000000000002f, 0.010000000000000002f, 0.0025000000000000005f};
+static const float slip_skid_steer_f_r[3] = {0.0004f, 0.0004f, 0.0001f};
+static const float slip_skid_steer_f_p0[36] = {0.0004f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0004f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0001f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.09f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.09f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.04000000000000001f};
+
+static const char *const slip_skid_steer_f_ekf_step_name_in[8] = {"x", "P", "u", "z", "mask", "dt", "q", "r"};
+static const char *const slip_skid_steer_f_ekf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
+static const int32_t slip_skid_steer_f_ekf_step_numel_in[8] = {6, 36, 2, 3, 3, 1, 6, 3};
+static const int32_t slip_skid_steer_f_ekf_step_numel_out[6] = {6, 36, 3, 1, 6, 1};
+static const char *const slip_skid_steer_f_ukf_step_name_in[8] = {"x", "P", "u", "z", "mask", "dt", "q", "r"};
+static const char *const slip_skid_steer_f_ukf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
+static const int32_t slip_skid_steer_f_ukf_step_numel_in[8] = {6, 36, 2, 3, 3, 1, 6, 3};
+static const int32_t slip_skid_steer_f_ukf_step_numel_out[6] = {6, 36, 3, 1, 6, 1};
+
+static const slip_function_f_t slip_skid_steer_f_functions[2] = {
+    {"ekf_step", "ekf", "slip_skid_steer_ekf_step_f", slip_skid_steer_ekf_step_f,
+     8, 6, slip_skid_steer_f_ekf_step_name_in, slip_skid_steer_f_ekf_step_name_out, slip_skid_steer_f_ekf_step_numel_in, slip_skid_steer_f_ekf_step_numel_out,
+     8, 6, 0, 0},
+    {"ukf_step", "ukf", "slip_skid_steer_ukf_step_f", slip_skid_steer_ukf_step_f,
+     8, 6, slip_skid_steer_f_ukf_step_name_in, slip_skid_steer_f_ukf_step_name_out, slip_skid_steer_f_ukf_step_numel_in, slip_skid_steer_f_ukf_step_numel_out,
+     8, 6, 0, 0}
+};
+
+const slip_model_f_t slip_skid_steer_model_f = {
+    .name = "skid_steer",
+    .spec_hash = SLIP_SKID_STEER_SPEC_HASH,
+    .casadi_version = "3.8.2",
+    .nx = SLIP_SKID_STEER_NX, .nu = SLIP_SKID_STEER_NU, .nz = SLIP_SKID_STEER_NZ,
+    .state_names = slip_skid_steer_f_state_names,
+    .input_names = slip_skid_steer_f_input_names,
+    .measurement_names = slip_skid_steer_f_measurement_names,
+    .n_slip = SLIP_SKID_STEER_N_SLIP,
+    .slip_index = slip_skid_steer_f_slip_index,
+    .angle_state_mask = slip_skid_steer_f_angle_state_mask,
+    .angle_measurement_mask = slip_skid_steer_f_angle_measurement_mask,
+    .state_lower = slip_skid_steer_f_state_lower,
+    .state_upper = slip_skid_steer_f_state_upper,
+    .has_default_tuning = 1,
+    .q = slip_skid_steer_f_q,
+    .r = slip_skid_steer_f_r,
+    .p0 = slip_skid_steer_f_p0,
+    .n_functions = 2,
+    .functions = slip_skid_steer_f_functions,
+    .ekf_step = &slip_skid_steer_f_functions[0],
+    .ukf_step = &slip_skid_steer_f_functions[1],
+};
