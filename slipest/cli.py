@@ -11,6 +11,14 @@ class CliError(Exception):
     """A user error: printed as one line, exit code 2."""
 
 
+def cmd_estimate(args, argv) -> int:
+    from slipest import compare, estimate
+
+    estimate.estimate(args.log, args.vehicle, estimators=args.estimators, backend=args.backend, out=args.out,
+                      argv=argv, progress=compare.Progress())
+    return 0
+
+
 def cmd_compare(args, argv) -> int:
     from slipest import compare
     from slipest.models import scenarios
@@ -40,6 +48,13 @@ def cmd_codegen(args, argv) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="slipest", description="Wheel-slip estimation for ground vehicles.")
     sub = p.add_subparsers(dest="command", required=True)
+    e = sub.add_parser("estimate", help="estimate wheel slip from a recorded log (CSV or ROS 1/2 bag)")
+    e.add_argument("log", help="CSV file, ROS 1 .bag, or ROS 2 bag (folder with metadata.yaml, .mcap, .db3)")
+    e.add_argument("--vehicle", required=True, help="vehicle file (TOML): model, geometry, noise, signal mapping")
+    e.add_argument("--estimators", default=None, help="comma list of ekf,ukf,smo,mhe (default: every available)")
+    e.add_argument("--backend", default="python", help="python (default) or c (the generated C; not built yet)")
+    e.add_argument("--out", default="out/estimate", help="output folder (default out/estimate)")
+    e.set_defaults(func=cmd_estimate)
     c = sub.add_parser("compare", help="run EKF/UKF/SMO/MHE on the papers' scenarios and write a report")
     c.add_argument("--scenario", default="all", help="scenario name, comma list, or all (default)")
     c.add_argument("--estimators", default="ekf,ukf,smo,mhe", help="comma list of ekf,ukf,smo,mhe (default all)")

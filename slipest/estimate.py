@@ -1,0 +1,335 @@
+"""`slipest estimate LOG --vehicle VEHICLE.toml`: run the estimators on a recorded log, write a report.
+
+Everything is checked and computed first (vehicle file, log, sample stream, every estimator's run);
+the outputs are written into a temporary folder beside ``--out`` and moved into place only when
+complete, so an error leaves no partial output. Outputs:
+
+- ``estimates.csv``: per step ``t`` (s since the first step), ``t_log`` (the step's timestamp on the
+  log's clock, s), each estimator's state (``<est>_<state>``, slips included) and status bits
+  (``<est>_status``: :class:`~slipest.models.estimator.Status`, plus :data:`REJECTED`), and the
+  reference slip ``ref_<slip>`` when the log has a ground speed;
+- ``report.md``: what was read and worked around, per-estimator slip summaries, status counts,
+  RMSE against the reference slip;
+- ``slips.png``: the slips over time.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from slipest import logs
+from slipest.compare import check_out_dir, fmt_abs, markdown_table
+from slipest.models.estimator import Status
+
+ESTIMATORS = ("ekf", "ukf", "smo", "mhe")
+#: Status bit of ``estimates.csv`` beyond :class:`Status`: the step's estimate was rejected (non-finite
+#: or a covariance not positive definite); the estimator kept its state and the next step predicts over
+#: the whole interval since the last accepted step.
+REJECTED = 16
+BACKENDS = ("python", "c")
+
+
+class EstimateError(ValueError):
+    """A user error of `slipest estimate` (one line, exit 2)."""
+
+
+def parse_estimators(text: str | None) -> tuple[list[str], bool]:
+    """(names, explicit): None means every available estimator."""
+    if text is None:
+        return list(ESTIMATORS), False
+    if text == "all":
+        return list(ESTIMATORS), True
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    if not names:
+        raise EstimateError(f"--estimators: none given; known: {', '.join(ESTIMATORS)}")
+    for n in names:
+        if n not in ESTIMATORS:
+            raise EstimateError(f"--estimators: unknown estimator {n!r}; known: {', '.join(ESTIMATORS)} or all")
+    if len(set(names)) != len(names):
+        raise EstimateError(f"--estimators: {text!r} names an estimator twice")
+    return names, True
+
+
+def check_backend(backend: str):
+    if backend not in BACKENDS:
+        raise EstimateError(f"--backend: expected python or c, got {backend!r}")
+    if backend == "c":
+        found = os.environ.get("SLIPEST_REPLAY") or shutil.which("slip_replay")
+        where = (f"found slip_replay at {found}, but slipest estimate does not drive it yet"
+                 if found else "no slip_replay executable (set SLIPEST_REPLAY or put it on PATH) and "
+                               "slipest estimate does not drive one yet")
+        raise EstimateError(f"C backend not built yet: {where}; use --backend python")
+
+
+def build_estimator(name: str, vehicle: logs.Vehicle, model):
+    """One estimator from the vehicle file: its tuning ([noise]) and the [smo]/[mhe] options."""
+    tuning = vehicle.tuning.check(model)
+    if name == "ekf":
+        from slipest.models.ekf import EKF
+        return EKF(model, tuning)
+    if name == "ukf":
+        from slipest.models.ukf import UKF
+        return UKF(model, tuning)
+    if name == "smo":
+        from slipest.models.smo import SMO
+        gains = {k: v for k, v in vehicle.smo.items() if k != "cutoff_hz"}
+        return SMO(model, gains=gains or None, cutoff_hz=vehicle.smo.get("cutoff_hz"))
+    if name == "mhe":
+        from slipest.models.mhe import MHE
+        opts = {}
+        if "horizon" in vehicle.mhe:
+            opts["N"] = vehicle.mhe["horizon"]
+        if "max_iter" in vehicle.mhe:
+            opts["max_iter"] = vehicle.mhe["max_iter"]
+        return MHE(model, tuning, **opts)
+    raise EstimateError(f"unknown estimator {name!r}")
+
+
+class Run:
+    """One estimator's estimates over the stream."""
+
+    def __init__(self, name, x, status, rejected, recovered, seconds_per_step):
+        self.name = name
+        self.x = x
+        self.status = status
+        self.rejected = rejected
+        self.recovered = recovered
+        self.seconds_per_step = seconds_per_step
+
+    def count(self, flag: int) -> int:
+        return int(np.count_nonzero(self.status[1:] & int(flag)))
+
+
+def run_estimator(est, stream: logs.SampleStream, progress=None) -> Run:
+    """As ``Estimator.run`` (same reset, same steps), but a rejected step keeps the state and goes on.
+
+    Without rejections the estimates are those of ``est.run(t, U, Z, mask)``.
+    """
+    t, U, Z, M = stream.t, stream.U, stream.Z, stream.mask
+    K = t.size
+    est.reset(z0=np.where(M[0] == 1, Z[0], np.nan))
+    xs = np.empty((K, est.model.nx))
+    status = np.zeros(K, dtype=np.int64)
+    xs[0] = est.state_estimate()
+    last = t[0]
+    rejected = recovered = 0
+    pending = False
+    t_start = time.perf_counter()
+    for k in range(1, K):
+        try:
+            res = est.step(U[k], Z[k], t[k] - last, M[k])
+        except FloatingPointError:
+            xs[k] = est.state_estimate()
+            status[k] = REJECTED
+            rejected += 1
+            pending = True
+            continue
+        except ValueError as e:
+            raise EstimateError(f"{est.name}: step {k} at {stream.locs[k]}: {e}") from None
+        last = t[k]
+        if pending:
+            recovered += 1
+            pending = False
+        xs[k] = res.x
+        status[k] = int(res.status)
+        if progress is not None:
+            progress(k, K - 1)
+    elapsed = time.perf_counter() - t_start
+    return Run(est.name, xs, status, rejected, recovered, elapsed / max(K - 1, 1))
+
+
+# -- report -------------------------------------------------------------------------------------
+
+def _stats(v: np.ndarray) -> list[str]:
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return ["-"] * 6
+    p = np.percentile(v, [5, 50, 95])
+    return [f"{np.mean(v):.4f}", f"{p[0]:.4f}", f"{p[1]:.4f}", f"{p[2]:.4f}", f"{v.min():.4f}", f"{v.max():.4f}"]
+
+
+def slip_table(model, runs: dict[str, Run]) -> str:
+    rows = []
+    for e, r in runs.items():
+        for s in model.spec.slip_states:
+            j = model.state_index(s)
+            rows.append([e, s] + _stats(r.x[1:, j]))
+    return markdown_table(["estimator", "slip", "mean", "p5", "p50", "p95", "min", "max"], rows)
+
+
+def status_table(runs: dict[str, Run], K: int) -> str:
+    flags = [Status.SLIP_HELD, Status.GAIN_VIOLATION, Status.NOT_CONVERGED, Status.NO_MEASUREMENT]
+    rows = []
+    for e, r in runs.items():
+        rows.append([e, str(K - 1)] + [str(r.count(f)) for f in flags]
+                    + [str(r.rejected), str(r.recovered), f"{r.seconds_per_step * 1e6:.0f}"])
+    return markdown_table(["estimator", "steps", "held", "violation", "not converged", "no measurement",
+                           "rejected", "recovered", "us/step"], rows)
+
+
+def reference_table(model, runs: dict[str, Run], stream: logs.SampleStream) -> str:
+    rows = []
+    for s, ref in stream.reference.items():
+        j = model.state_index(s)
+        keep = np.isfinite(ref)
+        keep[0] = False
+        n = int(np.count_nonzero(keep))
+        ref_mean = f"{np.mean(ref[keep]):.4f}" if n else "-"
+        for e, r in runs.items():
+            err = r.x[keep, j] - ref[keep]
+            rmse = math.sqrt(float(np.mean(err ** 2))) if n else math.nan
+            rows.append([s, e, fmt_abs(rmse), ref_mean, str(n), str(stream.K - 1 - n)])
+    return markdown_table(["slip", "estimator", "RMSE vs reference", "reference mean", "samples scored",
+                           "not scored (wheel stopped, no ground speed)"], rows)
+
+
+def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStream, runs: dict[str, Run],
+                 skipped: list[str], argv: list[str]) -> tuple[str, str]:
+    """(report.md text, the tables printed on the terminal)."""
+    kind = "CSV" if logs.log_kind(Path(log_path)) == "csv" else (
+        "ROS 1 bag" if Path(log_path).suffix == ".bag" else "ROS 2 bag")
+    params = ", ".join(f"{k} = {v:g}" for k, v in model.spec.parameters().items())
+    dur = float(stream.t[-1] - stream.t[0])
+    head = (f"Log: `{log_path}` ({kind}), {stream.K} steps over {dur:.2f} s from t_log = {format(stream.t0, 'f')} s\n\n"
+            f"Vehicle: `{vehicle.path}`: model {vehicle.model_name} ({params}); measurement std "
+            f"{', '.join(f'{v:.4g}' for v in vehicle.tuning.meas_std)} "
+            f"({', '.join(model.measurements)}); alignment {vehicle.sync['alignment']}")
+    parts = ["## Input\n\n" + markdown_table(["item", "count"], [[a, str(b)] for a, b in stream.counts])]
+    if stream.notes:
+        parts.append("Recoverable problems and remarks (each worked around as said, none dropped silently):\n\n"
+                     + "\n".join(f"- {n}" for n in stream.notes))
+    else:
+        parts.append("Recoverable problems: none.")
+    if skipped:
+        parts.append("Estimators not run: " + "; ".join(skipped))
+    parts.append("## Slip estimates\n\nOver every step after the first (held values included).\n\n"
+                 + slip_table(model, runs))
+    parts.append("## Status counts\n\nSteps flagged: held (slip unobservable, estimate held), violation (SMO "
+                 "Lyapunov condition), not converged (MHE used its EKF fallback), no measurement (no fix "
+                 "attached: prediction only); rejected steps (estimate not finite: state kept) and the "
+                 "recoveries after them.\n\n" + status_table(runs, stream.K))
+    if stream.reference:
+        parts.append("## Reference slip\n\nFrom the ground speed v and each wheel speed w: i = 1 - v / (r w) where "
+                     "the wheel moves (the ground speed is the centre's: in turns the sides' speeds differ by "
+                     "+-b yaw_rate / 2, so the reference is exact only when driving straight).\n\n"
+                     + reference_table(model, runs, stream))
+    tables = "\n\n".join(parts)
+    report = (f"# slipest estimate\n\nCommand: `slipest {' '.join(argv)}`\n\n{head}\n\n{tables}\n\n"
+              f"## Figure\n\n![slips](slips.png)\n\nTime series: `estimates.csv`.\n")
+    return report, head + "\n\n" + tables
+
+
+def write_csv(path: Path, model, stream: logs.SampleStream, runs: dict[str, Run]):
+    cols = ["t", "t_log"]
+    order = list(model.spec.slip_states) + [s for s in model.states if s not in model.spec.slip_states]
+    for e in runs:
+        cols += [f"{e}_{s}" for s in order] + [f"{e}_status"]
+    cols += [f"ref_{s}" for s in stream.reference]
+    with open(path, "w", newline="") as f:
+        f.write(",".join(cols) + "\n")
+        for k in range(stream.K):
+            row = [f"{stream.t[k]:.9f}", format(stream.times[k], "f")]
+            for e, r in runs.items():
+                row += [f"{r.x[k, model.state_index(s)]:.10g}" for s in order] + [str(int(r.status[k]))]
+            row += [f"{v[k]:.10g}" for v in stream.reference.values()]
+            f.write(",".join(row) + "\n")
+
+
+def write_figure(path: Path, model, stream: logs.SampleStream, runs: dict[str, Run], title: str):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    slips = list(model.spec.slip_states)
+    fig, axes = plt.subplots(len(slips), 1, figsize=(9, 2.8 * len(slips)), sharex=True, squeeze=False)
+    styles = {"ekf": "-.", "ukf": ":", "smo": "--", "mhe": "-"}
+    for ax, s in zip(axes[:, 0], slips):
+        j = model.state_index(s)
+        if s in stream.reference:
+            ax.plot(stream.t, stream.reference[s], ".", color="0.6", ms=2, label="reference")
+        for e, r in runs.items():
+            ax.plot(stream.t, r.x[:, j], styles.get(e, "-"), lw=1.2, label=e.upper())
+        ax.set_ylabel(f"{s} rad" if s in ("alpha", "delta") else s)
+        ax.grid(alpha=0.3)
+        vals = np.concatenate([r.x[1:, j] for r in runs.values()])
+        vals = vals[np.isfinite(vals)]
+        if vals.size:
+            lo, hi = np.percentile(vals, [0.5, 99.5])
+            pad = 0.3 * (hi - lo) + 0.02
+            ax.set_ylim(lo - pad, hi + pad)
+    axes[0, 0].set_title(title, fontsize=8)
+    axes[0, 0].legend(loc="upper right", fontsize=8, ncol=5)
+    axes[-1, 0].set_xlabel("time since the first step (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_outputs(out: Path, files):
+    """``files``: name -> writer(path). Everything goes to a temporary sibling, then moves into place."""
+    out = out.resolve()
+    check_out_dir(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".slipest-", dir=out.parent))
+    try:
+        for name, writer in files.items():
+            writer(tmp / name)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=".slipest-old-", dir=out.parent))
+            os.replace(out, old / "report")
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str = "python",
+             out="out/estimate", argv: list[str] | None = None, progress=None, stream_out=sys.stdout) -> dict:
+    """The whole command; returns the runs (for tests). Raises ValueError subclasses on user errors."""
+    names, explicit = parse_estimators(estimators)
+    check_backend(backend)
+    out = Path(out)
+    check_out_dir(out.resolve())
+    vehicle, series, stream = logs.load(log_path, vehicle_path)
+    model = vehicle.model()
+    ests, skipped = {}, []
+    for n in names:
+        try:
+            ests[n] = build_estimator(n, vehicle, model)
+        except ValueError as e:
+            raise EstimateError(f"{n}: {e}") from None
+        except Exception as e:   # an estimator module not finished yet
+            if explicit:
+                raise EstimateError(f"{n}: not available: {type(e).__name__}: {e}") from None
+            skipped.append(f"{n} (not available: {type(e).__name__}: {e})")
+            print(f"slipest estimate: skipping {n}: not available ({type(e).__name__}: {e})", file=sys.stderr)
+    if not ests:
+        raise EstimateError("no estimator available to run")
+    runs = {}
+    for n, est in ests.items():
+        if progress is not None:
+            progress.start(f"{Path(log_path).name} / {n}")
+        runs[n] = run_estimator(est, stream, progress=progress)
+    report, tables = build_report(log_path, vehicle, model, stream, runs, skipped,
+                                  argv or ["estimate", str(log_path), "--vehicle", str(vehicle_path)])
+    title = f"{Path(log_path).name} ({vehicle.model_name}, {Path(vehicle.path).name})"
+    write_outputs(out, {
+        "estimates.csv": lambda p: write_csv(p, model, stream, runs),
+        "slips.png": lambda p: write_figure(p, model, stream, runs, title),
+        "report.md": lambda p: p.write_text(report),
+    })
+    if stream_out is not None:
+        print(tables, file=stream_out)
+        print(f"\nreport: {out / 'report.md'}", file=stream_out)
+    return {"vehicle": vehicle, "stream": stream, "runs": runs, "model": model}
