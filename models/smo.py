@@ -1,0 +1,795 @@
+"""Sliding mode observer (SMO) of paper 000 for the single wheel, and its skid-steer analogue.
+
+Each observer is one pure CasADi SX Function for one step, plus one for the initial observer state;
+the :class:`SMO` runner (and later the C runtime) only holds the observer state vector and calls
+them. Everything tunable is *data*: the gains and the low-pass filter coefficients are inputs of the
+step Function, so the generated C does not change when they do. Structural choices (discretisation,
+filter order, slip angle channel and its ``sin_min``, feed-forward, ``on_stop``, ``min_charge``) are
+fixed when the Function is built.
+
+Signatures (``no`` = observer state size, ``nf`` = filter order, ``nc = nf * nf + nf``)::
+
+    smo_init(x0[nx], z0[nz], m0[nz]) -> xo[no]
+    smo_step(xo[no], u[nu], z[nz], mask[nz], dt, gains[ng], lpf[nc])
+        -> (xo_next[no], x[nx], violation[nk], observable[nx], bound[nk], bound_model[nk], s[nz], eq[ne])
+
+- ``xo``: the observer state; its named slices are ``SMO(...).layout.slices`` (position/heading
+  estimates and held slips first, in the model's state order, so ``xo[:nx]`` is the estimate; then
+  the filter states; then the previous measurement and its mask for the measured-rate proxies);
+- ``x``: the model-state estimate in the model's state order (``single_wheel``: X, Y, theta, i,
+  delta; ``skid_steer``: X, Y, phi, i_l, i_r, alpha);
+- ``violation``: per Lyapunov condition (:data:`CONDITIONS`: ``single_wheel`` L1, L3;
+  ``skid_steer`` Lv, La, Lw) 1.0 where it failed at this step, else 0.0; ``bound`` is the
+  upper-bound proxy it was checked against, ``bound_model`` the model expression at the current
+  estimates (diagnostic, see "Lyapunov conditions at run time");
+- ``observable``: per model state 1 where the estimate was updated at this step, 0 where it was held
+  (wheel stopped, channel masked, singular geometry, filter not yet charged);
+- ``s``: the sliding variables (measurement minus prediction, before the correction) of the position
+  channels, in the (t, n) frame when both X and Y were corrected together, else per axis (X, Y),
+  then theta / phi; ``eq``: the filtered equivalent controls and their matched regressors
+  (``SMO.eq_names``);
+- ``gains``: ``single_wheel`` [L1, L2, L3]; ``skid_steer`` [Lv, La, Lw, L2];
+- ``lpf``: [Ad (row-major, nf x nf), Bd (nf)] of the discretised low-pass filter (below).
+
+Paper 000, single wheel (NOTES.md eqs (6)-(12))
+-----------------------------------------------
+Observer (6)-(7)::
+
+    Xhat_dot     = x_dot cos(phi) + L1 sign(X - Xhat) + L2 (X - Xhat)
+    thetahat_dot = L3 sign(theta - thetahat) + L2 (theta - thetahat)
+
+Error dynamics (8)-(9) with s1 = X - Xhat, s2 = theta - thetahat::
+
+    s1_dot = d1 - L1 sign(s1) - L2 s1,   d1 = -x_dot sin(phi) tan(delta)
+    s2_dot = d2 - L3 sign(s2) - L2 s2,   d2 = omega = x_dot / (r (1 - i))
+
+With V = s^2 / 2, V_dot = s d - L |s| - L2 s^2 <= -(L - |d|) |s|, so if L > |d|^+ (an upper bound of
+|d|) then V_dot <= -eta sqrt(2 V), eta = L - |d|^+, and s reaches 0 in finite time
+t_r <= |s(0)| / eta (paper 000 sec. 3). On the sliding surface s = s_dot = 0, so the equivalent
+value of the switching term equals the unknown term (eqs (10)-(11)): (L1 sign(s1))_eq = d1,
+(L3 sign(s2))_eq = omega, and eq (12): i = 1 - x_dot / (r (L3 sign(s2))_eq),
+tan(delta) = -(L1 sign(s1))_eq / (x_dot sin phi). The latter is singular where sin(phi) = 0: X then
+carries no slip angle information (the wheel moves along X).
+
+*Lateral extension* (``slip_angle_channel="lateral"``, the default). With t = (cos phi, sin phi),
+n = (-sin phi, cos phi), eqs (3)-(4) read p_dot = x_dot t + x_dot tan(delta) n for p = (X, Y). The
+observer on the position vector::
+
+    phat_dot = x_dot t + t (L1 sign(s_lon) + L2 s_lon) + n (L1 sign(s_lat) + L2 s_lat),
+    e = p - phat,  s_lon = t.e,  s_lat = n.e
+
+gives, since t_dot = phi_dot n and n_dot = -phi_dot t::
+
+    s_lon_dot =  phi_dot s_lat                  - L1 sign(s_lon) - L2 s_lon
+    s_lat_dot = -phi_dot s_lon + x_dot tan(delta) - L1 sign(s_lat) - L2 s_lat
+
+With V = |e|^2 / 2 = (s_lon^2 + s_lat^2) / 2 the frame-rotation terms cancel exactly
+(phi_dot s_lat s_lon - phi_dot s_lon s_lat = 0), and
+V_dot <= -L1 |s_lon| - (L1 - |x_dot tan delta|) |s_lat| - L2 |e|^2 <= -eta |e|, eta = L1 - |x_dot tan delta|^+.
+Lyapunov condition of the extension: **L1 > |x_dot tan delta|^+**; |e| reaches 0 within |e(0)| / eta.
+On the surface (L1 sign(s_lat))_eq = x_dot tan(delta), so delta = atan((L1 sign(s_lat))_eq / x_dot):
+no sin(phi) in the denominator, hence no singularity; it needs both X and Y. The paper's X-only form
+is ``slip_angle_channel="x"``; it holds delta wherever |sin phi| < ``sin_min`` (default 0.2) or the
+filtered regressor |(x_dot sin phi)_lpf| < sin_min |x_dot|, instead of dividing by ~0.
+
+With Y masked (the linear rig) the position is corrected along X only (eq (6)) and the slip angle
+channel has nothing to work with: delta is held (``observable`` 0, ``SLIP_HELD``) in both modes when
+the lateral form lacks X or Y (and in the X form where sin(phi) is small, which on the linear rig is
+always).
+
+Skid-steer analogue (model ``skid_steer``)
+------------------------------------------
+Model: p_dot = V t + V tan(alpha) n, phi_dot = (v_r - v_l) / b, V = (v_l + v_r) / 2,
+v_{l,r} = r w_{l,r} (1 - i_{l,r}), t, n from the heading phi. Observer states phat (2), phihat; with
+e = p - phat, s_lon = t.e, s_lat = n.e, s_phi = wrap(phi - phihat), t and n from the measured
+heading::
+
+    phat_dot   = t (Lv sign(s_lon) + L2 s_lon) + n (La sign(s_lat) + L2 s_lat)
+    phihat_dot = Lw sign(s_phi) + L2 s_phi
+
+Error dynamics as above with the unknown terms V (longitudinal), V tan(alpha) (lateral) and phi_dot
+(heading); the frame-rotation terms cancel in V = |e|^2 / 2 as for the single wheel, so we do not
+keep them in the conditions. Lyapunov conditions: **Lv > |V|^+, La > |V tan alpha|^+,
+Lw > |phi_dot|^+**; |e| reaches 0 within |e(0)| / min(Lv - |V|^+, La - |V tan alpha|^+) and s_phi
+within |s_phi(0)| / (Lw - |phi_dot|^+). On the surface (Lv sign)_eq = V, (La sign)_eq = V tan(alpha),
+(Lw sign)_eq = phi_dot; then v_r = V + b phi_dot / 2, v_l = V - b phi_dot / 2,
+i_{l,r} = 1 - v_{l,r} / (r w_{l,r}), alpha = atan((La sign)_eq / V): per-wheel slip from the wheel
+channels, slip angle from the lateral position error, no sin(phi) singularity.
+
+*Feed-forward or not.* ``feedforward=True`` adds the model's prediction with the current slip
+estimates (V_hat t + V_hat tan(alpha_hat) n, phi_dot_hat) to the observer, so the switching terms
+only cover the estimation error and the gains can be small; the slip then comes from the filtered
+*total* (feed-forward + injection), which on the sliding surface is again the measured velocity. The
+default is ``feedforward=False`` (the paper's structure) because (a) its Lyapunov conditions bound
+known physical quantities (speed, yaw rate), so the gains follow from the vehicle's speed envelope,
+while the feed-forward form's conditions bound the unknown slip *error* (|r w (i - i_hat)|), largest
+exactly when it matters (start, slip changes) and in the worst case as large as the speed itself;
+(b) without feed-forward the observer does not depend on its own slip estimates, so the estimate is
+an open-loop function of the measurements and the finite-time argument above is the whole proof
+(with feed-forward, off the sliding surface the slip estimate and the observer form a loop); (c)
+the "less chattering" argument does not apply to the implicit discretisation used here, which does
+not chatter; (d) measured (skid-steer, slowly varying slips and speeds, dt 0.01 and 0.05 s, position
+noise 2 mm and 2 cm, heading noise 1 mrad and 10 mrad): the RMS slip errors of feed-forward with gains
+4 to 10x smaller were within about 15 % of the default's, as often better as worse: once sliding
+(|noise / dt| < L) the injection is s / dt whatever the gain. Masked channels coast with the model's
+prediction at the current estimates in both modes.
+
+Discretisation (``discretisation="implicit"``, default; ``"explicit"`` = explicit Euler)
+-------------------------------------------------------------------------------------------
+One step follows slipest's time convention (predict over dt with u[k], correct with z[k]): the
+prediction integrates the known part of the model (x_dot t for the single wheel's position,
+nothing for theta and for the skid-steer without feed-forward), the sliding variable is
+s = z - prediction, and the correction solves the backward-Euler step of e_dot = -L sign(e) - L2 e
+with the set-valued sign (Acary and Brogliato 2010)::
+
+    e = 0                                      if |s| <= L dt
+    e = (s - L dt sign(s)) / (1 + L2 dt)       otherwise,      injection v = (s - e) / dt.
+
+Once the sliding mode is reached (|d| < L) the error after each step is exactly 0 and
+v = s / dt = d averaged over the interval: no chattering, |v| <= L + L2 |e| as in continuous time,
+and in the reaching phase |e| falls by at least (L - |d|^+) dt per step, i.e. it reaches the
+boundary layer |s| <= L dt within |s(0)| / (L - |d|^+) (+ one step). The explicit form
+e = s - dt (L sign(s) + L2 s) is offered for comparison; it chatters with amplitude ~ L dt. On the
+sliding surface v = L sign(.) (e = 0), so the filtered injection is the paper's (L sign)_eq; off the
+surface it also includes L2 e, which makes the long-run average of v equal to d for any gains with
+L2 > 0 (the error then stays bounded, by (|d| - L) / L2 at worst, so the sum of v dt follows the
+measured displacement), so no bias from the boundary layer.
+
+The single wheel's (t, n) frame is the input phi of the interval (held over it, as in the model's
+``f_disc``). The skid-steer projection frame for a step is the midpoint of the previous and the new
+heading estimate (on the surface: of the two measured headings): the chord of an arc with constant
+yaw rate and sideslip points along the mid heading + alpha, so the projection is second-order
+accurate (relative error (phi_dot dt)^2 / 24 in the speed).
+
+Equivalent control: low-pass filter, matched
+--------------------------------------------
+(.)_eq is a Butterworth low-pass filter (paper 000 gives no cut-off): order 2 by default, cut-off
+``cutoff_hz`` (default 0.5 Hz for both models: a 2nd-order Butterworth settles in ~ 1 / cutoff = 2 s,
+shorter than a paper 000 run at one slip level and than paper 001's slip changes; measured on the
+skid-steer with 2 cm position noise it gives about 0.4 times the slip noise of a 1 Hz cut-off, and
+lag is what limits it below 0.25 Hz). Second order because the injection carries the
+*differentiated* position noise (v ~ (n_k - n_{k-1}) / dt): a first-order filter times s is flat at
+high frequency, a second-order one still rolls off at -20 dB/decade. Designed with python-control
+as a continuous state space in normalised companion coordinates (x1 = y, x_{j+1} = y^(j) / wc^j, so
+the state means the same for every dt) and discretised with ``control.sample_system`` by
+zero-order hold (default: exact for the injection, which is constant over each interval by
+construction) or Tustin (``filter_method="tustin"``: Ad, Bd of the bilinear transform, i.e. the
+trapezoidal rule on the state with the input held). The step uses x_f <- Ad x_f + Bd u and reads
+y = x_f[0] after the update (C = e1, no one-sample delay); DC gain C (I - Ad)^-1 Bd = -C A^-1 B = 1
+for both methods. The runner designs the filter for the dt
+of each step (cached per dt).
+
+*Matched filtering*: the known regressor goes through the same filter as the injection, and the slip
+is the ratio of the two filter outputs, e.g. i = 1 - (x_dot)_lpf / (r (v_theta)_lpf). For a constant
+slip this ratio is exact whatever the speed profile (the filter is linear and v = k * regressor),
+whereas 1 - x_dot / (r (v)_lpf) is biased by the filter's lag whenever the speed changes (stop and
+go). It also makes the zero initial filter state harmless (both outputs start from 0 together).
+
+A channel's filters are updated only when its measurement is present and the model says the slip
+is observable (``model.observable``); otherwise they are frozen and the slip is held (the last
+value), ``observable`` 0, status ``SLIP_HELD``. Every division is guarded (filtered denominator above
+the model's speed threshold, else hold); slips are clipped to the model's ``slip_bounds``.
+``on_stop="freeze"`` (default) keeps the filters through a standstill, so a constant slip continues
+exactly after the restart; ``on_stop="flush"`` zeroes them while the wheel is stopped, so the estimate
+after a restart uses only new data (the zero state is harmless for the matched ratio), which helps
+when the slip changes across the stop (braking before, traction after) but is noisier right after the
+restart; ``min_charge`` (default 0) additionally holds the slip until the regressor's filter output
+has reached that fraction of the current regressor. Measured on p001_stop_and_go, RMS of i_l, i_r
+while moving, 0.5 Hz: noise-free freeze 0.156/0.132, flush 0.116/0.097; 2 cm GNSS noise freeze
+0.169/0.171, flush 0.185/0.249, flush with min_charge 0.5 0.206/0.167. The noisy case decides the
+default. (That scenario's slip follows the acceleration within ~1 s: the filter's lag dominates; a
+2 Hz cut-off gives 0.04 without noise but 0.29 with GNSS noise.)
+
+Measurement mask: a masked channel skips its correction and coasts with the model's prediction at
+the current slip estimates (theta with eq (5), the position with eqs (3)-(4) or the skid-steer
+kinematics); its filters are frozen. If only one of X, Y is present, that axis is corrected alone
+(eq (6) and its Y analogue; skid-steer gain Lv + La >= |X_dot|) and the other coasts.
+
+Lyapunov conditions at run time
+-------------------------------
+Checked every step on every corrected channel: ``violation = (bound >= L) and (bound > 0)``. The
+proxy |d|^+ of each unknown term is the *measured rate* of that channel minus the prediction's known
+part, low-pass filtered with the same filter: (theta_k - theta_{k-1}) / dt for L3 (the wheel speed
+omega); the lateral component n.(p_k - p_{k-1}) / dt (lateral form) or
+(X_k - X_{k-1}) / dt - x_dot cos(phi) (X form) for L1; for the skid-steer the (t, n) components of
+the position increment over dt (V and V tan alpha) and wrap(phi_k - phi_{k-1}) / dt (phi_dot). It
+is an estimate of the current |d| from the data alone, not a guaranteed bound: choose the gains with
+a margin. The model expression at the current slip estimates (e.g. |x_dot| / (r (1 - i_hat)),
+|x_dot tan delta_hat|, |V_hat|) is output as ``bound_model`` but not used for the flag: the slip
+estimate is computed from the very injection whose validity is in question (in the reaching phase
+and when the gain is too small the injection saturates at ~L, so the estimate-based expression sits
+near L and neither confirms nor refutes the condition, and flags spuriously during a normal reaching
+phase), whereas the measured rate does not depend on the observer. The proxy needs two consecutive
+measurements of the channel; until then (and while a channel is masked) it is held.
+In the X form with Y present, Y is corrected by its own per-axis channel (gain L1, unknown term
+x_dot cos(phi) tan(delta)); the paper has no Y channel and its condition is not reported.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+
+import casadi as ca
+import control
+import numpy as np
+
+from .estimator import Estimator, InputError, Status, StepResult
+from .model import Model, wrap_angle
+
+#: Default gains per model. Single wheel: paper 000's values (L2 = 0.06 1/s both rigs, L3 = 1.6 rad/s
+#: linear rig, covers omega < 1.6 rad/s, i.e. x_dot <~ 0.16 (1 - i) m/s on r = 0.099 m); L1 = 0.2 m/s
+#: instead of the 2-D rig's 0.01 because the lateral extension must cover |x_dot tan delta| without the
+#: sin(phi) factor, and the 2-D rig reaches delta ~ 1 rad (x_dot <= 0.13 m/s at delta = 1 rad); the
+#: paper's 0.01 violates even its own X-form condition there (flagged at ~80-95 % of the p000_2d
+#: steps). Skid-steer (r = 0.15 m, b = 0.5 m, |w| <= 10 rad/s): V <= 1.5 m/s for i >= 0, Lv = 2.0 m/s
+#: leaves 33 % (braking slip down to -0.33); La = 0.6 m/s covers |V tan alpha| for |alpha| <= 0.38 rad
+#: at full speed; Lw = 3.5 rad/s covers the yaw rate of a turn with |w_r - w_l| <= 11 rad/s at zero slip
+#: (a spin in place at full speed, 6 rad/s, is flagged); L2 = 1 1/s only acts off the sliding surface
+#: (time constant 1 s for large errors). The p001 scenarios stay inside these (V <= 1.5 m/s,
+#: |V tan alpha| <= 0.29 m/s, |phi_dot| <= 1.26 rad/s): no violation flagged there.
+DEFAULT_GAINS: dict[str, dict[str, float]] = {
+    "single_wheel": {"L1": 0.2, "L2": 0.06, "L3": 1.6},
+    "skid_steer": {"Lv": 2.0, "La": 0.6, "Lw": 3.5, "L2": 1.0},
+}
+GAIN_NAMES = {name: tuple(g) for name, g in DEFAULT_GAINS.items()}
+#: Names of the Lyapunov conditions, in the order of the ``violation``/``bound`` outputs.
+CONDITIONS = {"single_wheel": ("L1", "L3"), "skid_steer": ("Lv", "La", "Lw")}
+#: Default low-pass cut-off (Hz) of the equivalent control per model.
+DEFAULT_CUTOFF_HZ = {"single_wheel": 0.5, "skid_steer": 0.5}
+
+
+# ------------------------------------------------------------------------------------------------
+# Low-pass filter design (python-control)
+# ------------------------------------------------------------------------------------------------
+def butterworth_poly(order: int) -> np.ndarray:
+    """Coefficients [1, c_{n-1}, ..., c_0] of the normalised (wc = 1) Butterworth polynomial."""
+    k = np.arange(1, order + 1)
+    poles = np.exp(1j * np.pi * (2 * k + order - 1) / (2 * order))
+    return np.real(np.poly(poles))
+
+
+def butterworth(cutoff_hz: float, order: int = 2) -> control.StateSpace:
+    """Continuous unity-DC-gain Butterworth low-pass as a python-control state space.
+
+    Normalised companion coordinates: x1 = y, x_{j+1} = y^(j) / wc^j (wc = 2 pi cutoff_hz), so
+    A = wc * companion, B = wc e_n, C = e_1, D = 0; the state means the same for every sample time.
+    """
+    if not (np.isfinite(cutoff_hz) and cutoff_hz > 0):
+        raise InputError(f"cutoff_hz: must be finite and > 0, got {cutoff_hz}")
+    if int(order) != order or not 1 <= order <= 4:
+        raise InputError(f"order: 1 to 4, got {order}")
+    order = int(order)
+    wc = 2 * np.pi * cutoff_hz
+    c = butterworth_poly(order)[::-1]  # c_0 ... c_{n-1}, 1
+    A = np.zeros((order, order))
+    A[:-1, 1:] = np.eye(order - 1)
+    A[-1, :] = -c[:-1]
+    B = np.zeros((order, 1))
+    B[-1, 0] = 1.0
+    C = np.zeros((1, order))
+    C[0, 0] = 1.0
+    return control.ss(wc * A, wc * B, C, np.zeros((1, 1)))
+
+
+@dataclasses.dataclass(frozen=True)
+class LowPass:
+    """A discretised low-pass filter: x <- Ad x + Bd u, y = x[0]."""
+
+    cutoff_hz: float
+    order: int
+    method: str
+    dt: float
+    Ad: np.ndarray
+    Bd: np.ndarray
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """The ``lpf`` input of the step Function: [Ad row-major, Bd]."""
+        return np.concatenate([self.Ad.reshape(-1), self.Bd.reshape(-1)])
+
+    @property
+    def dc_gain(self) -> float:
+        n = self.order
+        return float(np.linalg.solve(np.eye(n) - self.Ad, self.Bd.reshape(n))[0])
+
+
+def design_lowpass(cutoff_hz: float, dt: float, order: int = 2, method: str = "zoh") -> LowPass:
+    """Butterworth low-pass (python-control) discretised over ``dt`` by ``control.sample_system``.
+
+    ``method``: "zoh" (exact for an input held over the interval) or "tustin" (bilinear). Both give
+    the update x <- Ad x + Bd u on the continuous state, read as y = x[0] after the update.
+    """
+    if method not in ("zoh", "tustin"):
+        raise InputError(f"filter method: 'zoh' or 'tustin', got {method!r}")
+    if not (np.isfinite(dt) and dt > 0):
+        raise InputError(f"dt: must be finite and > 0, got {dt}")
+    sysc = butterworth(cutoff_hz, order)
+    sysd = control.sample_system(sysc, dt, method="zoh" if method == "zoh" else "bilinear")
+    return LowPass(float(cutoff_hz), int(order), method, float(dt), np.array(sysd.A, dtype=float),
+                   np.array(sysd.B, dtype=float).reshape(-1))
+
+
+# ------------------------------------------------------------------------------------------------
+# Building blocks (CasADi SX)
+# ------------------------------------------------------------------------------------------------
+class _Layout:
+    """Named slices of the observer state vector."""
+
+    def __init__(self):
+        self.slices: dict[str, slice] = {}
+        self.n = 0
+
+    def add(self, name: str, size: int):
+        self.slices[name] = slice(self.n, self.n + size)
+        self.n += size
+
+
+def _inject(s, L, L2, dt, implicit: bool):
+    """Correction of one sliding channel: error after the step e and injection v = (s - e) / dt."""
+    if implicit:
+        over = ca.fabs(s) - L * dt
+        e = ca.if_else(over > 0, ca.sign(s) * over / (1 + L2 * dt), 0)
+    else:
+        e = s - dt * (L * ca.sign(s) + L2 * s)
+    return e, (s - e) / dt
+
+
+def _lpf(xf, u, Ad, Bd, active, flush=0):
+    """One filter step x <- Ad x + Bd u if active, else zeroed if flush, else frozen; (state, y = x[0])."""
+    xn = ca.if_else(active, ca.mtimes(Ad, xf) + Bd * u, ca.if_else(flush, ca.DM.zeros(xf.numel()), xf))
+    return xn, xn[0]
+
+
+def _clip(v, lo, hi):
+    return ca.fmin(ca.fmax(v, lo), hi)
+
+
+def _violated(bound, L, active):
+    return ca.if_else(active * (bound >= L) * (bound > 0), 1, 0)
+
+
+# ------------------------------------------------------------------------------------------------
+# Single wheel (paper 000)
+# ------------------------------------------------------------------------------------------------
+def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: str, sin_min: float,
+                            flush: float, min_charge: float):
+    spec = model.spec
+    r, vmin = spec.r, spec.min_speed
+    (i_lo, i_hi), (d_lo, d_hi) = spec.slip_bounds["i"], spec.slip_bounds["delta"]
+    n = order
+    lay = _Layout()
+    for name, size in (("p", 2), ("theta", 1), ("i", 1), ("delta", 1),
+                       ("f_i_v", n), ("f_i_r", n), ("f_d_v", n), ("f_d_r", n),
+                       ("f_q_d", n), ("f_q_i", n), ("z_prev", 3), ("m_prev", 3)):
+        lay.add(name, size)
+
+    xo = ca.SX.sym("xo", lay.n)
+    u = ca.SX.sym("u", 2)
+    z = ca.SX.sym("z", 3)
+    mask = ca.SX.sym("mask", 3)
+    dt = ca.SX.sym("dt")
+    gains = ca.SX.sym("gains", 3)
+    lpf = ca.SX.sym("lpf", n * n + n)
+    Ad = ca.reshape(lpf[: n * n], n, n).T
+    Bd = lpf[n * n:]
+    g = {k: xo[s] for k, s in lay.slices.items()}
+    L1, L2, L3 = gains[0], gains[1], gains[2]
+    x_dot, phi = u[0], u[1]
+    mX, mY, mT = mask[0], mask[1], mask[2]
+    zp = z[:2] * mask[:2]
+    zt = z[2] * mT
+    p, th, i_h, d_h = g["p"], g["theta"], g["i"], g["delta"]
+    zp_prev, m_prev = g["z_prev"], g["m_prev"]
+
+    t = ca.vertcat(ca.cos(phi), ca.sin(phi))
+    nv = ca.vertcat(-ca.sin(phi), ca.cos(phi))
+    obs = model.observable(ca.vertcat(p, th, i_h, d_h), u)
+    moving_i, moving_d = obs[3], obs[4]
+    known = x_dot * t  # known part of p_dot (eq (6))
+    vel_model = x_dot * (t + ca.tan(d_h) * nv)  # eqs (3)-(4) at the current slip angle
+    omega_model = x_dot / (r * ca.fmax(1 - i_h, 1 - i_hi))  # eq (5); i_h <= i_hi < 1
+
+    # -- theta channel, eq (7): no model term; masked: coast with eq (5)
+    th_pred = th + dt * ca.if_else(mT, 0, omega_model)
+    s_th = mT * (zt - th_pred)
+    e_th, v_th = _inject(s_th, L3, L2, dt, implicit)
+    th_new = th_pred + s_th - e_th
+
+    # -- position: both X and Y in the lateral mode -> (t, n) frame; else per axis (eq (6))
+    both = mX * mY
+    sv = zp - (p + dt * known)
+    s_lon, s_lat = ca.dot(t, sv), ca.dot(nv, sv)
+    e_lon, v_lon = _inject(s_lon, L1, L2, dt, implicit)
+    e_lat, v_lat = _inject(s_lat, L1, L2, dt, implicit)
+    p_frame = zp - (t * e_lon + nv * e_lat)
+    m_ax = mask[:2]
+    p_pred_ax = p + dt * (known + (1 - m_ax) * (vel_model - known))
+    s_ax = m_ax * (zp - p_pred_ax)
+    e_x, v_x = _inject(s_ax[0], L1, L2, dt, implicit)
+    e_y, _ = _inject(s_ax[1], L1, L2, dt, implicit)
+    p_axis = p_pred_ax + s_ax - ca.vertcat(e_x, e_y)
+    if channel == "lateral":
+        use_frame = both
+        p_new = ca.if_else(use_frame, p_frame, p_axis)
+        s_out = ca.if_else(use_frame, ca.vertcat(s_lon, s_lat), s_ax)
+    else:
+        use_frame = 0
+        p_new = p_axis
+        s_out = s_ax
+
+    # -- slip angle channel: injection and its matched regressor
+    rate_x = (zp[0] - zp_prev[0]) / dt - x_dot * ca.cos(phi)  # X_dot - known part
+    rate_y = (zp[1] - zp_prev[1]) / dt - x_dot * ca.sin(phi)
+    if channel == "lateral":
+        act_d = both * moving_d
+        v_d, reg_d = v_lat, x_dot  # (L1 sign(s_lat))_eq = x_dot tan(delta)
+        # the proxy follows the position channel in use: lateral, or X / Y alone
+        rate_ok = ca.if_else(both, m_prev[0] * m_prev[1], mX * m_prev[0] + mY * m_prev[1])
+        rate_d = ca.if_else(both, ca.dot(nv, zp - zp_prev[:2]) / dt, ca.if_else(mX, rate_x, rate_y))
+    else:
+        act_d = mX * moving_d
+        v_d, reg_d = v_x, -x_dot * ca.sin(phi)  # (L1 sign(s1))_eq = -x_dot sin(phi) tan(delta)
+        rate_ok = mX * m_prev[0]
+        rate_d = rate_x
+    fl_d = (1 - moving_d) * flush
+    f_d_v, y_d_v = _lpf(g["f_d_v"], v_d, Ad, Bd, act_d, fl_d)
+    f_d_r, y_d_r = _lpf(g["f_d_r"], reg_d, Ad, Bd, act_d, fl_d)
+    if channel == "lateral":
+        ok_d = act_d * (ca.fabs(y_d_r) > vmin) * (ca.fabs(y_d_r) >= min_charge * ca.fabs(reg_d))
+    else:
+        ok_d = act_d * (ca.fabs(ca.sin(phi)) >= sin_min) * (ca.fabs(y_d_r) >= sin_min * ca.fabs(x_dot)) \
+            * (ca.fabs(y_d_r) > 0)
+    d_new = ca.if_else(ok_d, _clip(ca.atan(y_d_v / ca.if_else(ok_d, y_d_r, 1)), d_lo, d_hi), d_h)
+
+    # -- longitudinal slip, eq (12) matched: i = 1 - (x_dot)_lpf / (r (v_theta)_lpf)
+    act_i = mT * moving_i
+    fl_i = (1 - moving_i) * flush
+    f_i_v, y_i_v = _lpf(g["f_i_v"], v_th, Ad, Bd, act_i, fl_i)
+    f_i_r, y_i_r = _lpf(g["f_i_r"], x_dot, Ad, Bd, act_i, fl_i)
+    ok_i = act_i * (ca.fabs(r * y_i_v) > vmin) * (ca.fabs(y_i_r) > vmin) \
+        * (ca.fabs(y_i_r) >= min_charge * ca.fabs(x_dot))
+    i_new = ca.if_else(ok_i, _clip(1 - y_i_r / ca.if_else(ok_i, r * y_i_v, 1), i_lo, i_hi), i_h)
+
+    # -- Lyapunov conditions with the current estimates and the filtered measured rates
+    f_q_d, y_q_d = _lpf(g["f_q_d"], ca.if_else(rate_ok, rate_d, 0), Ad, Bd, rate_ok)
+    th_ok = mT * m_prev[2]
+    f_q_i, y_q_i = _lpf(g["f_q_i"], ca.if_else(th_ok, (zt - g["z_prev"][2]) / dt, 0), Ad, Bd, th_ok)
+    if channel == "lateral":
+        model_d_new = ca.if_else(use_frame, ca.fabs(x_dot * ca.tan(d_new)),
+                                 ca.if_else(mX, ca.fabs(x_dot * ca.sin(phi) * ca.tan(d_new)),
+                                            ca.fabs(x_dot * ca.cos(phi) * ca.tan(d_new))))
+        pos_active = ca.fmax(mX, mY)
+    else:
+        model_d_new = ca.fabs(x_dot * ca.sin(phi) * ca.tan(d_new))
+        pos_active = mX
+    b1, b3 = ca.fabs(y_q_d), ca.fabs(y_q_i)
+    violation = ca.vertcat(_violated(b1, L1, pos_active), _violated(b3, L3, mT))
+    bound = ca.vertcat(b1, b3)
+    bound_model = ca.vertcat(model_d_new, ca.fabs(x_dot) / (r * ca.fmax(1 - i_new, 1 - i_hi)))
+
+    x_est = ca.vertcat(p_new, th_new, i_new, d_new)
+    observable = ca.vertcat(1, 1, 1, ok_i, ok_d)
+    z_prev_new = ca.if_else(mask, z, g["z_prev"])
+    xo_next = ca.vertcat(p_new, th_new, i_new, d_new, f_i_v, f_i_r, f_d_v, f_d_r, f_q_d, f_q_i,
+                         z_prev_new, mask)
+    s_all = ca.vertcat(s_out, s_th)
+    eq = ca.vertcat(y_i_v, y_i_r, y_d_v, y_d_r)
+    step = ca.Function(
+        "smo_step", [xo, u, z, mask, dt, gains, lpf],
+        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
+        ["xo", "u", "z", "mask", "dt", "gains", "lpf"],
+        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
+    )
+    init = _init_function(model, lay, ("p", "theta", "i", "delta"))
+    eq_names = ("omega_eq", "x_dot_lpf", "lat_eq" if channel == "lateral" else "x_eq",
+                "x_dot_lpf_lat" if channel == "lateral" else "neg_x_dot_sin_phi_lpf")
+    return init, step, lay, eq_names
+
+
+def _init_function(model: Model, lay: _Layout, est_names):
+    x0 = ca.SX.sym("x0", model.nx)
+    z0 = ca.SX.sym("z0", model.nz)
+    m0 = ca.SX.sym("m0", model.nz)
+    parts = [x0]
+    rest = lay.n - model.nx - 2 * model.nz
+    parts.append(ca.SX.zeros(rest))
+    parts += [z0 * m0, m0]
+    xo = ca.vertcat(*parts)
+    assert sum(lay.slices[k].stop - lay.slices[k].start for k in est_names) == model.nx
+    return ca.Function("smo_init", [x0, z0, m0], [xo], ["x0", "z0", "m0"], ["xo"])
+
+
+# ------------------------------------------------------------------------------------------------
+# Skid-steer analogue
+# ------------------------------------------------------------------------------------------------
+def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward: bool, flush: float,
+                          min_charge: float):
+    spec = model.spec
+    r, b = spec.r, spec.b
+    vmin = r * spec.min_wheel_speed
+    bounds = spec.slip_bounds
+    n = order
+    lay = _Layout()
+    for name, size in (("p", 2), ("phi", 1), ("i_l", 1), ("i_r", 1), ("alpha", 1),
+                       ("f_l_v", n), ("f_l_r", n), ("f_r_v", n), ("f_r_r", n), ("f_a_v", n), ("f_a_r", n),
+                       ("f_q_lon", n), ("f_q_lat", n), ("f_q_yaw", n), ("z_prev", 3), ("m_prev", 3)):
+        lay.add(name, size)
+
+    xo = ca.SX.sym("xo", lay.n)
+    u = ca.SX.sym("u", 2)
+    z = ca.SX.sym("z", 3)
+    mask = ca.SX.sym("mask", 3)
+    dt = ca.SX.sym("dt")
+    gains = ca.SX.sym("gains", 4)
+    lpf = ca.SX.sym("lpf", n * n + n)
+    Ad = ca.reshape(lpf[: n * n], n, n).T
+    Bd = lpf[n * n:]
+    g = {k: xo[s] for k, s in lay.slices.items()}
+    Lv, La, Lw, L2 = gains[0], gains[1], gains[2], gains[3]
+    w_l, w_r = u[0], u[1]
+    mX, mY, mP = mask[0], mask[1], mask[2]
+    zp = z[:2] * mask[:2]
+    zphi = z[2] * mP
+    p, ph = g["p"], g["phi"]
+    il, ir, al = g["i_l"], g["i_r"], g["alpha"]
+    z_prev, m_prev = g["z_prev"], g["m_prev"]
+    ff = 1.0 if feedforward else 0.0
+
+    obs = model.observable(ca.vertcat(p, ph, il, ir, al), u)
+
+    def kin(il_, ir_, al_):
+        v_l = r * w_l * (1 - il_)
+        v_r = r * w_r * (1 - ir_)
+        V = (v_l + v_r) / 2
+        return V, V * ca.tan(al_), (v_r - v_l) / b
+
+    V_h, lat_h, yaw_h = kin(il, ir, al)
+
+    # -- heading channel
+    ph_pred = ph + dt * yaw_h * ca.if_else(mP, ff, 1)
+    s_ph = mP * wrap_angle(zphi - ph_pred)
+    e_ph, v_ph = _inject(s_ph, Lw, L2, dt, implicit)
+    ph_step = (ph_pred - ph) + s_ph - e_ph  # heading change over the step
+    ph_new = wrap_angle(ph + ph_step)
+    yaw_tot = ff * yaw_h + v_ph
+    psi = ph + ph_step / 2  # midpoint frame
+    t = ca.vertcat(ca.cos(psi), ca.sin(psi))
+    nv = ca.vertcat(-ca.sin(psi), ca.cos(psi))
+    vel_model = V_h * t + lat_h * nv
+
+    # -- position channels
+    both = mX * mY
+    sv = zp - (p + dt * ff * vel_model)
+    s_lon, s_lat = ca.dot(t, sv), ca.dot(nv, sv)
+    e_lon, v_lon = _inject(s_lon, Lv, L2, dt, implicit)
+    e_lat, v_lat = _inject(s_lat, La, L2, dt, implicit)
+    p_frame = zp - (t * e_lon + nv * e_lat)
+    m_ax = mask[:2]
+    p_pred_ax = p + dt * vel_model * (ff * m_ax + (1 - m_ax))
+    s_ax = m_ax * (zp - p_pred_ax)
+    e_x, _ = _inject(s_ax[0], Lv + La, L2, dt, implicit)
+    e_y, _ = _inject(s_ax[1], Lv + La, L2, dt, implicit)
+    p_axis = p_pred_ax + s_ax - ca.vertcat(e_x, e_y)
+    p_new = ca.if_else(both, p_frame, p_axis)
+    s_pos = ca.if_else(both, ca.vertcat(s_lon, s_lat), s_ax)
+    lon_tot = ff * V_h + v_lon
+    lat_tot = ff * lat_h + v_lat
+
+    # -- matched equivalent-control filters, all three measurements needed
+    m_all = both * mP
+    u_l = lon_tot - b * yaw_tot / 2
+    u_r = lon_tot + b * yaw_tot / 2
+    act_l, act_r, act_a = m_all * obs[3], m_all * obs[4], m_all * obs[5]
+    fl_l, fl_r, fl_a = (1 - obs[3]) * flush, (1 - obs[4]) * flush, (1 - obs[5]) * flush
+    f_l_v, y_l_v = _lpf(g["f_l_v"], u_l, Ad, Bd, act_l, fl_l)
+    f_l_r, y_l_r = _lpf(g["f_l_r"], r * w_l, Ad, Bd, act_l, fl_l)
+    f_r_v, y_r_v = _lpf(g["f_r_v"], u_r, Ad, Bd, act_r, fl_r)
+    f_r_r, y_r_r = _lpf(g["f_r_r"], r * w_r, Ad, Bd, act_r, fl_r)
+    f_a_v, y_a_v = _lpf(g["f_a_v"], lat_tot, Ad, Bd, act_a, fl_a)
+    f_a_r, y_a_r = _lpf(g["f_a_r"], lon_tot, Ad, Bd, act_a, fl_a)
+    ok_l = act_l * (ca.fabs(y_l_r) > vmin) * (ca.fabs(y_l_r) >= min_charge * ca.fabs(r * w_l))
+    ok_r = act_r * (ca.fabs(y_r_r) > vmin) * (ca.fabs(y_r_r) >= min_charge * ca.fabs(r * w_r))
+    V_reg = r * (w_l * (1 - il) + w_r * (1 - ir)) / 2
+    ok_a = act_a * (ca.fabs(y_a_r) > vmin) * (ca.fabs(y_a_r) >= min_charge * ca.fabs(V_reg))
+    lo, hi = bounds["i_l"]
+    il_new = ca.if_else(ok_l, _clip(1 - y_l_v / ca.if_else(ok_l, y_l_r, 1), lo, hi), il)
+    lo, hi = bounds["i_r"]
+    ir_new = ca.if_else(ok_r, _clip(1 - y_r_v / ca.if_else(ok_r, y_r_r, 1), lo, hi), ir)
+    lo, hi = bounds["alpha"]
+    al_new = ca.if_else(ok_a, _clip(ca.atan(y_a_v / ca.if_else(ok_a, y_a_r, 1)), lo, hi), al)
+
+    # -- Lyapunov conditions: model at the current estimates, and filtered measured rates
+    V_n, lat_n, yaw_n = kin(il_new, ir_new, al_new)
+    yaw_ok = mP * m_prev[2]
+    rate_yaw = wrap_angle(zphi - z_prev[2]) / dt
+    pos_ok = both * m_prev[0] * m_prev[1]
+    rate_p = (zp - z_prev[:2]) / dt
+    f_q_yaw, y_q_yaw = _lpf(g["f_q_yaw"], ca.if_else(yaw_ok, rate_yaw - ff * yaw_h, 0), Ad, Bd, yaw_ok)
+    f_q_lon, y_q_lon = _lpf(g["f_q_lon"], ca.if_else(pos_ok, ca.dot(t, rate_p) - ff * V_h, 0), Ad, Bd, pos_ok)
+    f_q_lat, y_q_lat = _lpf(g["f_q_lat"], ca.if_else(pos_ok, ca.dot(nv, rate_p) - ff * lat_h, 0), Ad, Bd, pos_ok)
+    b_lon, b_lat, b_yaw = ca.fabs(y_q_lon), ca.fabs(y_q_lat), ca.fabs(y_q_yaw)
+    bound = ca.vertcat(b_lon, b_lat, b_yaw)
+    # model expression at the current estimates (with feed-forward the unknown term is the error: 0)
+    bound_model = (1.0 - ff) * ca.vertcat(ca.fabs(V_n), ca.fabs(lat_n), ca.fabs(yaw_n))
+    violation = ca.vertcat(_violated(b_lon, Lv, both), _violated(b_lat, La, both), _violated(b_yaw, Lw, mP))
+
+    x_est = ca.vertcat(p_new, ph_new, il_new, ir_new, al_new)
+    observable = ca.vertcat(1, 1, 1, ok_l, ok_r, ok_a)
+    z_prev_new = ca.if_else(mask, z, z_prev)
+    xo_next = ca.vertcat(x_est, f_l_v, f_l_r, f_r_v, f_r_r, f_a_v, f_a_r, f_q_lon, f_q_lat, f_q_yaw,
+                         z_prev_new, mask)
+    s_all = ca.vertcat(s_pos, s_ph)
+    eq = ca.vertcat(y_l_v, y_l_r, y_r_v, y_r_r, y_a_v, y_a_r)
+    step = ca.Function(
+        "smo_step", [xo, u, z, mask, dt, gains, lpf],
+        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
+        ["xo", "u", "z", "mask", "dt", "gains", "lpf"],
+        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
+    )
+    init = _init_function(model, lay, ("p", "phi", "i_l", "i_r", "alpha"))
+    eq_names = ("v_l_eq", "r_w_l_lpf", "v_r_eq", "r_w_r_lpf", "lat_eq", "lon_eq")
+    return init, step, lay, eq_names
+
+
+def smo_functions(model: Model, order: int = 2, discretisation: str = "implicit",
+                  slip_angle_channel: str = "lateral", sin_min: float = 0.2, feedforward: bool = False,
+                  on_stop: str = "freeze", min_charge: float = 0.0):
+    """(init Function, step Function, layout, eq names) of the SMO for ``model`` (see module doc)."""
+    if discretisation not in ("implicit", "explicit"):
+        raise InputError(f"discretisation: 'implicit' or 'explicit', got {discretisation!r}")
+    implicit = discretisation == "implicit"
+    if on_stop not in ("flush", "freeze"):
+        raise InputError(f"on_stop: 'flush' or 'freeze', got {on_stop!r}")
+    flush = 1.0 if on_stop == "flush" else 0.0
+    if not 0 <= min_charge < 1:
+        raise InputError(f"min_charge: must be in [0, 1), got {min_charge}")
+    if model.name == "single_wheel":
+        if slip_angle_channel not in ("lateral", "x"):
+            raise InputError(f"slip_angle_channel: 'lateral' or 'x', got {slip_angle_channel!r}")
+        if feedforward:
+            raise InputError("feedforward: only for skid_steer (the single wheel follows paper 000)")
+        if not 0 < sin_min < 1:
+            raise InputError(f"sin_min: must be in (0, 1), got {sin_min}")
+        return _single_wheel_functions(model, order, implicit, slip_angle_channel, sin_min, flush, min_charge)
+    if model.name == "skid_steer":
+        return _skid_steer_functions(model, order, implicit, bool(feedforward), flush, min_charge)
+    raise InputError(f"smo: no observer for model {model.name!r} (single_wheel, skid_steer)")
+
+
+def smo_step_function(model: Model, **options) -> ca.Function:
+    """The step Function alone (see :func:`smo_functions`)."""
+    return smo_functions(model, **options)[1]
+
+
+# ------------------------------------------------------------------------------------------------
+# Runner
+# ------------------------------------------------------------------------------------------------
+class SMO(Estimator):
+    """Sliding mode observer runner: holds the observer state and calls the step Function.
+
+    ``gains``: dict of the model's gain names (missing ones take :data:`DEFAULT_GAINS`), all >= 0.
+    ``cutoff_hz``/``order``/``filter_method``: the equivalent-control low-pass filter (default
+    :data:`DEFAULT_CUTOFF_HZ`, 2nd-order Butterworth, zero-order hold), designed for the dt of each
+    step and cached per dt. ``violations`` counts the steps at which each Lyapunov condition failed
+    since the last reset (also ``info["violation_counts"]`` of :meth:`run`).
+    """
+
+    name = "smo"
+
+    def __init__(self, model: Model, gains: dict | None = None, cutoff_hz: float | None = None,
+                 order: int = 2, filter_method: str = "zoh", discretisation: str = "implicit",
+                 slip_angle_channel: str = "lateral", sin_min: float = 0.2, feedforward: bool = False,
+                 on_stop: str = "freeze", min_charge: float = 0.0, cache_size: int = 1024):
+        super().__init__(model)
+        if model.name not in DEFAULT_GAINS:
+            raise InputError(f"smo: no observer for model {model.name!r} (single_wheel, skid_steer)")
+        names = GAIN_NAMES[model.name]
+        given = dict(gains or {})
+        unknown = set(given) - set(names)
+        if unknown:
+            raise InputError(f"gains: unknown {sorted(unknown)} for {model.name} (expected {', '.join(names)})")
+        self.gains = {}
+        for k in names:
+            v = given.get(k, DEFAULT_GAINS[model.name][k])
+            try:
+                v = float(v)
+            except (TypeError, ValueError):
+                raise InputError(f"gains: {k} must be a number, got {v!r}") from None
+            if not (np.isfinite(v) and v >= 0):
+                raise InputError(f"gains: {k} must be finite and >= 0, got {v}")
+            self.gains[k] = v
+        self.gains_vector = np.array([self.gains[k] for k in names])
+        self.cutoff_hz = float(DEFAULT_CUTOFF_HZ[model.name] if cutoff_hz is None else cutoff_hz)
+        self.order = order
+        self.filter_method = filter_method
+        design_lowpass(self.cutoff_hz, 0.01, order, filter_method)  # validates the design options
+        self.options = dict(order=order, discretisation=discretisation, slip_angle_channel=slip_angle_channel,
+                            sin_min=sin_min, feedforward=feedforward, on_stop=on_stop, min_charge=min_charge)
+        self.init_function, self.step_function, self.layout, self.eq_names = smo_functions(model, **self.options)
+        self.conditions = CONDITIONS[model.name]
+        self._cache: collections.OrderedDict[float, np.ndarray] = collections.OrderedDict()
+        self._cache_size = int(cache_size)
+        self.xo = None
+        self._buffer = None
+        self.violations = {c: 0 for c in self.conditions}
+
+    # -- filter coefficients per dt ---------------------------------------------------------------
+    def lowpass(self, dt: float) -> LowPass:
+        return design_lowpass(self.cutoff_hz, dt, self.order, self.filter_method)
+
+    def lpf_coefficients(self, dt: float) -> np.ndarray:
+        key = float(dt)
+        c = self._cache.get(key)
+        if c is None:
+            c = self.lowpass(key).coefficients
+            self._cache[key] = c
+            if len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+        else:
+            self._cache.move_to_end(key)
+        return c
+
+    # -- state --------------------------------------------------------------------------------------
+    def reset(self, x0=None, z0=None):
+        """Start from ``x0`` (or from ``z0``, slips 0); ``z0`` also seeds the measured-rate proxies."""
+        super().reset(x0=x0, z0=z0)
+        if z0 is not None:
+            z0 = np.asarray(z0, dtype=float).reshape(-1)
+            if z0.shape == (self.model.nz,):
+                m0 = np.isfinite(z0).astype(float)
+                self.xo = np.array(self.init_function(self.state_estimate(), np.where(m0 == 1, z0, 0.0), m0)
+                                   .full()).reshape(-1)
+
+    def _reset(self, x0):
+        nz = self.model.nz
+        self.xo = np.array(self.init_function(x0, np.zeros(nz), np.zeros(nz)).full()).reshape(-1)
+        self.violations = {c: 0 for c in self.conditions}
+
+    def state_estimate(self):
+        return self.xo[: self.model.nx].copy()
+
+    def _call(self, *args) -> list[np.ndarray]:
+        """Evaluate the step Function through a preallocated CasADi buffer (no DM conversions)."""
+        if self._buffer is None:
+            f = self.step_function
+            buf, trigger = f.buffer()
+            ins = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+            outs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a))
+            for i, a in enumerate(outs):
+                buf.set_res(i, memoryview(a))
+            self._buffer = (buf, trigger, ins, outs)
+        _, trigger, ins, outs = self._buffer
+        for a, v in zip(ins, args):
+            a[:] = v
+        trigger()
+        return [o.copy() for o in outs]
+
+    def _step(self, u, z, dt, mask):
+        out = self._call(self.xo, u, z, mask, dt, self.gains_vector, self.lpf_coefficients(dt))
+        xo_next, x, viol, obs, bound, bound_model, s, eq = out
+        if not np.all(np.isfinite(xo_next)):
+            raise FloatingPointError(f"{self.name}: step produced a non-finite observer state; state kept")
+        status = Status.OK
+        if np.any(obs[self.model.slip_index] == 0):
+            status |= Status.SLIP_HELD
+        if np.any(viol > 0):
+            status |= Status.GAIN_VIOLATION
+        if not np.any(mask):
+            status |= Status.NO_MEASUREMENT
+
+        def commit():
+            self.xo = xo_next
+            for c, v in zip(self.conditions, viol):
+                if v > 0:
+                    self.violations[c] += 1
+
+        info = {"violation": viol, "bound": bound, "bound_model": bound_model, "observable": obs, "s": s, "eq": eq}
+        return commit, StepResult(x, status, info)
+
+    def run(self, *args, **kwargs):
+        res = super().run(*args, **kwargs)
+        res.info["violation_counts"] = dict(self.violations)
+        return res
