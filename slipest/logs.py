@@ -746,7 +746,8 @@ def _read_bag_open(path: Path, vehicle: Vehicle, reader) -> dict[str, Series]:
     for name, (times, vals, locs) in acc.items():
         spec = vehicle.signals[name]
         if not times:
-            raise LogError(f"{path}: topic {spec.topic}: no message for signals.{name}")
+            raise LogError(f"{path}: topic {spec.topic}: no message for signals.{name} (the topic is in the bag "
+                           f"but has no messages)")
         out[name] = Series(spec, times, np.array(vals, dtype=float), locs)
     return out
 

@@ -1,0 +1,631 @@
+"""`slipest estimate`: logs written from the simulated scenarios, at the sensors' own rates and clocks.
+
+Every log here is a scenario of :mod:`slipest.models.scenarios` (wheel speeds at the scenario's 50 Hz,
+GNSS at 10 Hz: every 5th sample, stamped DELTA = 4 ms after its wheel step on a receiver clock that runs
+GPS_CLOCK s ahead), so the estimates from the log can be checked against the same estimators run on
+the scenario arrays directly, with the measurement of every 5th step (the rest masked).
+
+Tolerances (max |slip difference| over the run, every slip state):
+
+- ``alignment = "nearest"`` with the fix values of the step in local metres: TOL_EXACT = 1e-9. The
+  log run sees the same numbers but for text round trips (17 significant digits) and rpm <-> rad/s
+  (1 ulp): differences are at the 1e-13 level.
+- the same with lat/lon: TOL_GEO = 1e-6. A float64 latitude resolves 7e-15 deg = 8e-10 m and the
+  ECEF coordinates (6.4e6 m) 1e-9 m, so the positions carry ~1e-9 m of rounding, 5e-6 of the 0.2 mm
+  measurement std; the slips move by that fraction of their own noise (std about 4e-3): ~2e-8. (The
+  ENU plane about the first fix is the scenario's frame translated by 0.25 m and rotated by 4e-8 rad;
+  the models and the isotropic R are invariant to both.)
+- ``alignment = "interpolate"`` with the true pose at the GNSS time plus the scenario's noise: the
+  pose interpolated to the step differs from the direct run's by 0.04 x (noise difference of two
+  fixes) plus the chord error of the path over 4 ms of a 100 ms span, about 0.1 of the measurement
+  std (0.3 mm per antenna). The slips respond to measurement perturbations with their own noise
+  (std about 4e-3 here), so TOL_INTERP = 5e-3, and the RMSE against the truth must agree within 10 %.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from decimal import Decimal
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slipest import cli, compare, estimate, logs
+from slipest.models import antennas_from_pose
+from slipest.models.scenarios import make_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "vehicles"
+DELTA = 0.004            # s, GNSS stamp after its wheel step (common clock)
+GPS_CLOCK = 1_700_000_000  # s, receiver clock minus encoder clock
+ORIGIN = (48.1, 11.5, 500.0)   # lat, lon, alt of the scenario's origin
+TOL_EXACT = 1e-9
+TOL_GEO = 1e-6
+TOL_INTERP = 5e-3
+EVERY = 5                # 50 Hz wheels, 10 Hz GNSS
+
+
+@lru_cache(maxsize=None)
+def scenario(name="p001_gradual_cornering", duration=8.0, noise="gaussian", seed=0):
+    return make_scenario(name, noise=noise, seed=seed, duration=duration)
+
+
+def fix_steps(sc):
+    return [k for k in range(0, sc.K - 1, EVERY)]
+
+
+def gnss_truth(sc, exact_at_step: bool):
+    """Per GNSS step k: (tau, rear (2,), front (2,), ground speed) in local metres."""
+    m = sc.model
+    rear_n, front_n = sc.extras["antennas"]
+    out = []
+    for k in fix_steps(sc):
+        if exact_at_step:
+            x = sc.x_true[k]
+            rear, front = rear_n[k], front_n[k]
+        else:   # the true state DELTA after step k (inputs and slips of the next interval), same noise
+            xs = sc.x_true[k].copy()
+            xs[m.slip_index] = sc.x_true[k + 1][m.slip_index]
+            x = np.asarray(m.f_disc(xs, sc.U_true[k + 1], DELTA)).reshape(-1)
+            r0, f0 = antennas_from_pose(*sc.x_true[k][:3])
+            r1, f1 = antennas_from_pose(*x[:3])
+            rear, front = r1 + (rear_n[k] - r0), f1 + (front_n[k] - f0)
+        u = sc.U_true[min(k + 1, sc.K - 1)]
+        xx = sc.x_true[min(k + 1, sc.K - 1)]
+        V = m.spec.r * (u[0] * (1 - xx[3]) + u[1] * (1 - xx[4])) / 2
+        out.append((sc.t[k] + DELTA, np.asarray(rear), np.asarray(front), V / math.cos(xx[5]), x))
+    return out
+
+
+def direct(sc, name):
+    mask = np.zeros_like(sc.mask)
+    mask[fix_steps(sc)] = 1
+    return compare.build_estimator(name, sc).run(sc.t, sc.U, sc.Z, mask=mask)
+
+
+# -- CSV ------------------------------------------------------------------------------------------
+
+def write_csv_log(path, sc, *, latlon=True, rpm=False, exact_at_step=False, nan_fix=(), drop_wheel=(),
+                  nan_wheel=(), edit=None):
+    """A merged CSV log: wheel rows (t_enc ms) and GNSS rows (gps_time s), sorted by common time."""
+    f_w = 60 / (2 * math.pi) if rpm else 1.0
+    rows = []
+    ncol = 11
+    for k in range(sc.K):
+        if k in drop_wheel:
+            continue
+        wl, wr = (repr(float(sc.U[k, 0] * f_w)), repr(float(sc.U[k, 1] * f_w))) if k not in nan_wheel else ("nan", "nan")
+        rows.append((Decimal(k) * Decimal("0.02"), [str(20 * k), wl, wr] + [""] * (ncol - 3)))
+    for j, (tau, rear, front, v, _) in enumerate(gnss_truth(sc, exact_at_step)):
+        k = fix_steps(sc)[j]
+        tq = Decimal(k) * Decimal("0.02") + Decimal(repr(DELTA))
+        if latlon:
+            cells = []
+            for p in (rear, front):
+                la, lo, h = logs.enu_to_geodetic(p[0], p[1], 0.0, *ORIGIN)
+                cells += [repr(float(la)), repr(float(lo)), repr(float(h))]
+        else:
+            cells = [repr(float(rear[0])), repr(float(rear[1])), "", repr(float(front[0])), repr(float(front[1])), ""]
+        if j in nan_fix:
+            cells[0] = "nan"
+        rows.append((tq, ["", "", "", format(tq + GPS_CLOCK, "f")] + cells + [repr(float(v))]))
+    rows.sort(key=lambda r: r[0])
+    cols = ["t_enc", "wheel_l", "wheel_r", "gps_time", "ant1_lat", "ant1_lon", "ant1_alt", "ant2_lat", "ant2_lon",
+            "ant2_alt", "sog"]
+    if not latlon:
+        cols = ["t_enc", "wheel_l", "wheel_r", "gps_time", "ant1_x", "ant1_y", "unused1", "ant2_x", "ant2_y",
+                "unused2", "sog"]
+    text = ",".join(cols) + "\n" + "".join(",".join(r) + "\n" for _, r in rows)
+    if edit:
+        text = edit(text)
+    Path(path).write_text(text)
+    return text
+
+
+def csv_vehicle(path, *, latlon=True, rpm=False, alignment="interpolate", edit=None):
+    text = (EXAMPLES / "skid_steer_csv.toml").read_text()
+    text = text.replace("time_offset = 0.0", f"time_offset = {-GPS_CLOCK}.0")
+    text = text.replace('alignment = "interpolate"', f'alignment = "{alignment}"')
+    if rpm:
+        text = text.replace('column = "wheel_l"\nunit = "rad/s"', 'column = "wheel_l"\nunit = "rpm"')
+        text = text.replace('column = "wheel_r"\nunit = "rad/s"', 'column = "wheel_r"\nunit = "rpm"')
+    if not latlon:
+        for a in ("1", "2"):
+            text = text.replace(f'lat = "ant{a}_lat"\nlon = "ant{a}_lon"\nalt = "ant{a}_alt"\nunit = "deg"',
+                                f'x = "ant{a}_x"\ny = "ant{a}_y"\nunit = "m"')
+    if edit:
+        text = edit(text)
+    Path(path).write_text(text)
+    return path
+
+
+def run(*args) -> tuple[int, str, str]:
+    """cli.main in-process; returns (exit code, stdout, stderr)."""
+    import contextlib
+    import io
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = cli.main(["estimate", *map(str, args)])
+    return rc, out.getvalue(), err.getvalue()
+
+
+def max_slip_diff(res, d, model):
+    j = model.slip_index
+    return float(np.max(np.abs(res.x[:, j] - d.x[:, j])))
+
+
+def test_csv_latlon_interpolated_matches_direct_run(tmp_path):
+    sc = scenario()
+    log = tmp_path / "log.csv"
+    write_csv_log(log, sc, latlon=True)
+    veh = csv_vehicle(tmp_path / "veh.toml", latlon=True)
+    out = tmp_path / "out"
+    rc, stdout, err = run(log, "--vehicle", veh, "--estimators", "ekf,ukf", "--out", out)
+    assert rc == 0, err
+    r = estimate.estimate(log, veh, estimators="ekf,ukf", out=tmp_path / "out2", stream_out=None)
+    st = r["stream"]
+    assert st.K == sc.K and np.allclose(st.t, sc.t, atol=1e-12)
+    assert np.array_equal(st.mask[:, 0] == 1, np.isin(np.arange(sc.K), fix_steps(sc)))
+    for name in ("ekf", "ukf"):
+        d = direct(sc, name)
+        assert max_slip_diff(r["runs"][name], d, sc.model) < TOL_INTERP, name
+        for s in ("i_l", "i_r", "alpha"):
+            j = sc.model.state_index(s)
+            rm_log = np.sqrt(np.mean((r["runs"][name].x[:, j] - sc.x_true[:, j]) ** 2))
+            rm_dir = np.sqrt(np.mean((d.x[:, j] - sc.x_true[:, j]) ** 2))
+            assert abs(rm_log - rm_dir) <= 0.1 * rm_dir + 1e-4, (name, s, rm_log, rm_dir)
+    report = (out / "report.md").read_text()
+    assert "## Slip estimates" in report and "## Reference slip" in report and "RMSE vs reference" in report
+    assert f"interpolated to the step time | {len(fix_steps(sc))} |" in report
+    csv_head = (out / "estimates.csv").read_text().splitlines()[0].split(",")
+    for col in ("t", "t_log", "ekf_i_l", "ekf_alpha", "ekf_status", "ukf_i_r", "ref_i_l", "ref_i_r"):
+        assert col in csv_head
+    assert (out / "slips.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # while driving straight (before the turn at 4 s) the reference slip is the true one
+    ref = st.reference["i_l"]
+    straight = (st.t > 0.5) & (st.t < 3.9)
+    assert np.allclose(ref[straight], 0.03, atol=1e-6)
+
+
+def test_csv_rpm_local_nearest_matches_direct_run_exactly(tmp_path):
+    sc = scenario()
+    log = tmp_path / "log.csv"
+    write_csv_log(log, sc, latlon=False, rpm=True, exact_at_step=True)
+    veh = csv_vehicle(tmp_path / "veh.toml", latlon=False, rpm=True, alignment="nearest")
+    r = estimate.estimate(log, veh, estimators="ekf,ukf", out=tmp_path / "out", stream_out=None)
+    for name in ("ekf", "ukf"):
+        assert max_slip_diff(r["runs"][name], direct(sc, name), sc.model) < TOL_EXACT, name
+
+
+def test_csv_latlon_nearest_matches_direct_run_exactly(tmp_path):
+    sc = scenario()
+    log = tmp_path / "log.csv"
+    write_csv_log(log, sc, latlon=True, exact_at_step=True)
+    veh = csv_vehicle(tmp_path / "veh.toml", latlon=True, alignment="nearest")
+    r = estimate.estimate(log, veh, estimators="ekf", out=tmp_path / "out", stream_out=None)
+    assert max_slip_diff(r["runs"]["ekf"], direct(sc, "ekf"), sc.model) < TOL_GEO
+
+
+def test_smo_and_mhe_from_a_log_match_direct_runs(tmp_path):
+    for mod in ("smo", "mhe"):
+        pytest.importorskip(f"slipest.models.{mod}")
+    sc = scenario("p001_radical_cornering", duration=3.0)
+    log = tmp_path / "log.csv"
+    write_csv_log(log, sc, latlon=False, exact_at_step=True)
+    veh = csv_vehicle(tmp_path / "veh.toml", latlon=False, alignment="nearest")
+    out = tmp_path / "out"
+    rc, stdout, err = run(log, "--vehicle", veh, "--estimators", "ekf,ukf,smo,mhe", "--out", out)
+    assert rc == 0, err
+    r = estimate.estimate(log, veh, estimators="smo,mhe", out=tmp_path / "out2", stream_out=None)
+    for name in ("smo", "mhe"):
+        assert max_slip_diff(r["runs"][name], direct(sc, name), sc.model) < TOL_EXACT, name
+    report = (out / "report.md").read_text()
+    for e in ("ekf", "ukf", "smo", "mhe"):
+        assert f"| {e} | i_l |" in report
+
+
+def test_single_wheel_csv_one_stream_matches_direct_run(tmp_path):
+    sc = scenario("p000_linear", duration=4.0)
+    lines = ["t,carriage_speed,arm_heading,carriage_x,wheel_angle"]
+    for k in range(sc.K):
+        lines.append(",".join([f"{k / 100:.2f}"] + [repr(float(v)) for v in (sc.U[k, 0], sc.U[k, 1], sc.Z[k, 0], sc.Z[k, 2])]))
+    log = tmp_path / "rig.csv"
+    log.write_text("\n".join(lines) + "\n")
+    r = estimate.estimate(log, EXAMPLES / "single_wheel_csv.toml", estimators="ekf", out=tmp_path / "o",
+                          stream_out=None)
+    d = compare.build_estimator("ekf", sc).run(sc.t, sc.U, sc.Z, mask=sc.mask)
+    assert np.array_equal(r["stream"].mask, sc.mask)
+    assert max_slip_diff(r["runs"]["ekf"], d, sc.model) < TOL_EXACT
+
+
+# -- bags -----------------------------------------------------------------------------------------
+
+def _stamp(ts, ns):
+    return ts.types["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _header(ts, ns, frame="base_link"):
+    H = ts.types["std_msgs/msg/Header"]
+    if "seq" in [f for f in H.__dataclass_fields__]:
+        return H(seq=0, stamp=_stamp(ts, ns), frame_id=frame)
+    return H(stamp=_stamp(ts, ns), frame_id=frame)
+
+
+def write_ros2_bag(path, sc, *, exact_at_step=False, backwards_at=None, skip_topics=(), empty_topics=()):
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    JS = ts.types["sensor_msgs/msg/JointState"]
+    Fix = ts.types["sensor_msgs/msg/NavSatFix"]
+    St = ts.types["sensor_msgs/msg/NavSatStatus"]
+    TwS = ts.types["geometry_msgs/msg/TwistStamped"]
+    Tw = ts.types["geometry_msgs/msg/Twist"]
+    V3 = ts.types["geometry_msgs/msg/Vector3"]
+    base = 1_700_000_000 * 10**9
+    with Writer(path, version=9) as w:
+        cj = None if "/joint_states" in skip_topics else w.add_connection("/joint_states", JS.__msgtype__, typestore=ts)
+        crear = w.add_connection("/gnss/rear/fix", Fix.__msgtype__, typestore=ts)
+        cfront = w.add_connection("/gnss/front/fix", Fix.__msgtype__, typestore=ts)
+        cvel = w.add_connection("/gnss/vel", TwS.__msgtype__, typestore=ts)
+        msgs = []
+        if "/joint_states" not in skip_topics + empty_topics:
+            for k in range(sc.K):
+                ns = base + 20_000_000 * k
+                stamp = ns - 30_000_000 if k == backwards_at else ns   # the header stamp; record times stay in order
+                m = JS(header=_header(ts, stamp), name=["left_wheel_joint", "right_wheel_joint"],
+                       position=np.zeros(2), velocity=np.array([sc.U[k, 0], sc.U[k, 1]]), effort=np.zeros(0))
+                msgs.append((ns + 1_000_000, cj, ts.serialize_cdr(m, JS.__msgtype__)))
+        for j, (tau, rear, front, v, x) in enumerate(gnss_truth(sc, exact_at_step)):
+            ns = base + 20_000_000 * fix_steps(sc)[j] + int(round(DELTA * 1e9))
+            for conn, p in ((crear, rear), (cfront, front)):
+                la, lo, h = logs.enu_to_geodetic(p[0], p[1], 0.0, *ORIGIN)
+                m = Fix(header=_header(ts, ns, "gnss"), status=St(status=0, service=1), latitude=float(la),
+                        longitude=float(lo), altitude=float(h), position_covariance=np.zeros(9),
+                        position_covariance_type=0)
+                msgs.append((ns + 30_000_000, conn, ts.serialize_cdr(m, Fix.__msgtype__)))
+            heading = x[2] + x[5]
+            m = TwS(header=_header(ts, ns, "gnss"), twist=Tw(linear=V3(x=v * math.cos(heading), y=v * math.sin(heading), z=0.0),
+                                                           angular=V3(x=0.0, y=0.0, z=0.0)))
+            msgs.append((ns + 30_000_000, cvel, ts.serialize_cdr(m, TwS.__msgtype__)))
+        for t_rec, conn, data in sorted(msgs, key=lambda m: m[0]):
+            w.write(conn, t_rec, data)
+
+
+def test_ros2_bag_matches_direct_run(tmp_path):
+    sc = scenario()
+    bag = tmp_path / "run_ros2"
+    write_ros2_bag(bag, sc)
+    out = tmp_path / "out"
+    rc, stdout, err = run(bag, "--vehicle", EXAMPLES / "skid_steer_ros2.toml", "--estimators", "ekf", "--out", out)
+    assert rc == 0, err
+    r = estimate.estimate(bag, EXAMPLES / "skid_steer_ros2.toml", estimators="ekf", out=tmp_path / "o2",
+                          stream_out=None)
+    assert r["stream"].K == sc.K
+    assert max_slip_diff(r["runs"]["ekf"], direct(sc, "ekf"), sc.model) < TOL_INTERP
+    assert "ROS 2 bag" in (out / "report.md").read_text()
+
+
+def write_ros1_bag(path, sc):
+    """One front antenna as geometry_msgs/PoseStamped (local m, heading in the orientation quaternion)."""
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    JS = ts.types["sensor_msgs/msg/JointState"]
+    PS = ts.types["geometry_msgs/msg/PoseStamped"]
+    Pose = ts.types["geometry_msgs/msg/Pose"]
+    Pt = ts.types["geometry_msgs/msg/Point"]
+    Q = ts.types["geometry_msgs/msg/Quaternion"]
+    base = 1_600_000_000 * 10**9
+    msgs = []
+    with Writer(path) as w:
+        cj = w.add_connection("/wheels", JS.__msgtype__, typestore=ts)
+        cp = w.add_connection("/gnss/pose", PS.__msgtype__, typestore=ts)
+        for k in range(sc.K):
+            ns = base + 20_000_000 * k
+            m = JS(header=_header(ts, ns), name=["l", "r"], position=np.zeros(2),
+                   velocity=np.array([sc.U[k, 0], sc.U[k, 1]]), effort=np.zeros(0))
+            msgs.append((ns, cj, ts.serialize_ros1(m, JS.__msgtype__)))
+        for k in fix_steps(sc):
+            ns = base + 20_000_000 * k + int(round(DELTA * 1e9))
+            X, Y, phi = sc.Z[k]
+            fx, fy = X + 0.3 * math.cos(phi), Y + 0.3 * math.sin(phi)   # antenna 0.3 m ahead of the centre
+            m = PS(header=_header(ts, ns, "map"), pose=Pose(position=Pt(x=fx, y=fy, z=0.0),
+                                                            orientation=Q(x=0.0, y=0.0, z=math.sin(phi / 2), w=math.cos(phi / 2))))
+            msgs.append((ns, cp, ts.serialize_ros1(m, PS.__msgtype__)))
+        for t_rec, conn, data in sorted(msgs, key=lambda m: m[0]):
+            w.write(conn, t_rec, data)
+
+
+ROS1_VEHICLE = """
+[vehicle]
+model = "skid_steer"
+wheel_radius = 0.15
+track_width = 0.5
+antenna_1 = [0.3, 0.0]
+
+[noise]
+antenna_std = 0.0002121320343559643
+heading_std = 0.0008485281374238571
+
+[sync]
+alignment = "nearest"
+
+[log]
+format = "bag"
+
+[signals.wheel_left]
+topic = "/wheels"
+field = "velocity[0]"
+unit = "rad/s"
+
+[signals.wheel_right]
+topic = "/wheels"
+field = "velocity[1]"
+unit = "rad/s"
+
+[signals.antenna_1]
+topic = "/gnss/pose"
+x = "pose.position.x"
+y = "pose.position.y"
+unit = "m"
+
+[signals.heading]
+topic = "/gnss/pose"
+field = "pose.orientation"
+unit = "quaternion"
+"""
+
+
+def test_ros1_bag_one_antenna_and_quaternion_heading(tmp_path):
+    sc = scenario()
+    bag = tmp_path / "run.bag"
+    write_ros1_bag(bag, sc)
+    veh = tmp_path / "ros1.toml"
+    veh.write_text(ROS1_VEHICLE)
+    r = estimate.estimate(bag, veh, estimators="ekf", out=tmp_path / "o", stream_out=None)
+    # same measurements as the direct run (one antenna + heading give back the centre); R equal to 1e-16
+    assert max_slip_diff(r["runs"]["ekf"], direct(sc, "ekf"), sc.model) < TOL_EXACT
+
+
+# -- recoverable problems are counted and reported ----------------------------------------------------
+
+def test_recoverable_problems_are_counted_in_the_report(tmp_path):
+    sc = scenario()
+    log = tmp_path / "log.csv"
+    write_csv_log(log, sc, nan_fix=(3, 7), drop_wheel=(100, 101), nan_wheel=(200,))
+    veh = csv_vehicle(tmp_path / "veh.toml")
+    out = tmp_path / "out"
+    rc, stdout, err = run(log, "--vehicle", veh, "--estimators", "ekf", "--out", out)
+    assert rc == 0, err
+    rep = (out / "report.md").read_text()
+    assert "GNSS pose samples rejected: NaN or no fix | 2" in rep
+    assert "2 GNSS pose sample(s) with NaN (or no fix) rejected" in rep
+    assert "1 wheel sample(s) with a NaN input dropped" in rep
+    assert "2 wheel gap(s) longer than 1.5 sample periods" in rep      # dropped rows and the NaN row
+    assert f"{log}:" in rep   # each note names its lines
+
+
+# -- bad input: one line, exit 2, no output --------------------------------------------------------
+
+def one_error(rc, err):
+    assert rc == 2, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("slipest: error: "), err
+    return lines[0]
+
+
+def line_of(text: str, needle: str) -> int:
+    for n, ln in enumerate(text.splitlines(), 1):
+        if needle in ln:
+            return n
+    raise AssertionError(needle)
+
+
+@pytest.fixture
+def good(tmp_path):
+    sc = scenario("p001_gradual_cornering", duration=2.0)
+    log = tmp_path / "log.csv"
+    text = write_csv_log(log, sc, latlon=False, exact_at_step=True)
+    veh = csv_vehicle(tmp_path / "veh.toml", latlon=False)
+    return sc, log, text, veh
+
+
+def replace_line(text, n, new):
+    lines = text.splitlines(keepends=True)
+    lines[n - 1] = new + "\n"
+    return "".join(lines)
+
+
+CSV_CASES = {
+    # name: (edit of the CSV text, expected message parts: "{log}" and "{line}" substituted)
+    "missing column": (lambda t: t.replace("wheel_r,", "wheel_x,", 1),
+                       ["{log}:1: missing column 'wheel_r'", "signals.wheel_right.column"]),
+    "not a number": (lambda t: replace_line(t, 10, "120,1O.3,10.4,,,,,,,,"),
+                     ["{log}:10: column 'wheel_l': not a number: '1O.3'"]),
+    "timestamp backwards": (lambda t: replace_line(t, 12, "120," + t.splitlines()[11].split(",", 1)[1]),
+                            ["{log}:12: timestamp goes backwards in signals.wheel_left", "line 11"]),
+    "duplicated timestamp": (lambda t: replace_line(t, 12, t.splitlines()[10].split(",", 1)[0] + ","
+                                                    + t.splitlines()[11].split(",", 1)[1]),
+                             ["{log}:12: duplicated timestamp in signals.wheel_left"]),
+    "NaN timestamp": (lambda t: replace_line(t, 12, "nan," + t.splitlines()[11].split(",", 1)[1]),
+                      ["{log}:12: column 't_enc': timestamp is nan", "not recoverable"]),
+    "value without timestamp": (lambda t: replace_line(t, 12, "," + t.splitlines()[11].split(",", 1)[1]),
+                                ["{log}:12: signals.wheel_left: a value without a timestamp"]),
+    "truncated last line": (lambda t: t[: t.rstrip("\n").rfind(",")], ["{log}:{last}: truncated last line"]),
+    "wrong field count": (lambda t: replace_line(t, 20, "380,10.3"),
+                          ["{log}:20: expected 11 fields as in the header (line 1), got 2"]),
+    "empty log": (lambda t: "", ["{log}: empty log"]),
+    "header only": (lambda t: t.splitlines(keepends=True)[0], ["{log}:1: empty log: a header and no data rows"]),
+    "NaN wheel speeds, long gap": (
+        lambda t: "".join(ln.replace(ln.split(",")[1] + "," + ln.split(",")[2], "nan,nan", 1)
+                          if 30 <= n <= 70 and ln.split(",")[1] else ln
+                          for n, ln in enumerate(t.splitlines(keepends=True), 1)),
+        ["exceeds max_wheel_gap = 0.5 s", "NaN sample(s) in between", "signals.wheel_left: gap of"]),
+}
+
+
+@pytest.mark.parametrize("case", list(CSV_CASES))
+def test_bad_csv_one_line_exit_2_no_output(good, tmp_path, case):
+    sc, log, text, veh = good
+    edit, parts = CSV_CASES[case]
+    new = edit(text)
+    log.write_text(new)
+    out = tmp_path / "out"
+    msg = one_error(*run(log, "--vehicle", veh, "--estimators", "ekf", "--out", out)[::2])
+    last = len(new.splitlines())
+    for p in parts:
+        assert p.format(log=log, last=last) in msg, msg
+    assert not out.exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".slipest-")]
+
+
+def test_half_a_fix_is_an_error(good, tmp_path):
+    sc, log, text, veh = good
+    n = line_of(text, f"{GPS_CLOCK}.")   # the first GNSS row
+    cells = text.splitlines()[n - 1].split(",")
+    cells[5] = ""   # ant1_y empty, ant1_x given
+    log.write_text(replace_line(text, n, ",".join(cells)))
+    msg = one_error(*run(log, "--vehicle", veh, "--out", tmp_path / "out")[::2])
+    assert f"{log}:{n}: signals.antenna_1: ant1_x given but ant1_y empty" in msg
+
+
+VEHICLE_CASES = {
+    "unknown unit": (lambda t: t.replace('column = "wheel_l"\nunit = "rad/s"', 'column = "wheel_l"\nunit = "rpms"'),
+                     'unit = "rpms"', "[signals.wheel_left] unit: unknown unit 'rpms' for a wheel speed "
+                                      "(known: rad/s, rpm, deg/s, rev/s)"),
+    "typo in a key": (lambda t: t.replace('column = "wheel_r"\nunit', 'column = "wheel_r"\nunti'), "unti =",
+                      "[signals.wheel_right] unti: unknown key 'unti'"),
+    "unknown time unit": (lambda t: t.replace('time_unit = "ms"', 'time_unit = "msec"', 1), '"msec"',
+                          "unknown time unit 'msec' (known: s, ms, us, ns)"),
+    "position unit": (lambda t: t.replace('y = "ant1_y"\nunit = "m"', 'y = "ant1_y"\nunit = "deg"'), 'unit = "deg"',
+                      "x/y are local metres: unit = \"m\", got 'deg'"),
+    "unknown signal": (lambda t: t + '\n[signals.wheel_centre]\ncolumn = "x"\n', "[signals.wheel_centre]",
+                       "unknown signal 'wheel_centre' for skid_steer"),
+    "bag key in a CSV mapping": (lambda t: t.replace('column = "wheel_l"', 'topic = "/x"'), 'topic = "/x"',
+                                 "'topic' is for bag logs, but [log] format = 'csv'"),
+    "bad model": (lambda t: t.replace('model = "skid_steer"', 'model = "tank"'), 'model = "tank"',
+                  "expected one of skid_steer, single_wheel, got 'tank'"),
+    "malformed TOML": (lambda t: t.replace("track_width = 0.5", "track_width = "), "track_width =",
+                       "malformed TOML: Invalid value"),
+    "unknown table": (lambda t: t + "\n[filters]\nekf = true\n", "[filters]", "unknown table 'filters'"),
+}
+
+
+@pytest.mark.parametrize("case", list(VEHICLE_CASES))
+def test_bad_vehicle_file_names_its_line(good, tmp_path, case):
+    sc, log, text, veh = good
+    edit, needle, part = VEHICLE_CASES[case]
+    new = edit(veh.read_text())
+    veh.write_text(new)
+    out = tmp_path / "out"
+    msg = one_error(*run(log, "--vehicle", veh, "--out", out)[::2])
+    n = line_of(new, needle)
+    assert msg.startswith(f"slipest: error: {veh}:{n}:"), msg
+    assert part in msg, msg
+    assert not out.exists()
+
+
+def test_clocks_that_do_not_overlap(good, tmp_path):
+    sc, log, text, veh = good
+    veh.write_text(veh.read_text().replace(f"time_offset = {-GPS_CLOCK}.0", "time_offset = 0.0"))
+    msg = one_error(*run(log, "--vehicle", veh, "--out", tmp_path / "out")[::2])
+    assert "no wheel step has every measurement" in msg and "time_offset" in msg
+
+
+def test_bag_errors(tmp_path):
+    sc = scenario("p001_gradual_cornering", duration=1.0)
+    veh = EXAMPLES / "skid_steer_ros2.toml"
+    out = tmp_path / "out"
+    # no matching topic
+    bag = tmp_path / "nojoints"
+    write_ros2_bag(bag, sc, skip_topics=("/joint_states",))
+    msg = one_error(*run(bag, "--vehicle", veh, "--out", out)[::2])
+    assert f"{bag}: no topic '/joint_states' for signals.wheel_left" in msg and "/gnss/rear/fix" in msg
+    # the topic is there but has no messages
+    bag = tmp_path / "nojointmessages"
+    write_ros2_bag(bag, sc, empty_topics=("/joint_states",))
+    msg = one_error(*run(bag, "--vehicle", veh, "--out", out)[::2])
+    assert f"{bag}: topic /joint_states: no message for signals.wheel_left" in msg
+    # header stamps going backwards: topic and message index
+    bag = tmp_path / "backwards"
+    write_ros2_bag(bag, sc, backwards_at=7)
+    msg = one_error(*run(bag, "--vehicle", veh, "--out", out)[::2])
+    assert f"{bag}: topic /joint_states message 7: timestamp goes backwards in signals.wheel_left" in msg
+    # a joint name that is not in the message
+    v2 = tmp_path / "v2.toml"
+    v2.write_text(veh.read_text().replace('joint = "right_wheel_joint"', 'joint = "rear_right"'))
+    bag = tmp_path / "ok"
+    write_ros2_bag(bag, sc, exact_at_step=True)
+    msg = one_error(*run(bag, "--vehicle", v2, "--out", out)[::2])
+    assert f"{bag}: topic /joint_states message 0: signals.wheel_right: no joint 'rear_right'" in msg
+    # a folder that is not a bag, and a CSV mapping used on a bag
+    (tmp_path / "notabag").mkdir()
+    msg = one_error(*run(tmp_path / "notabag", "--vehicle", veh, "--out", out)[::2])
+    assert "not a ROS 2 bag (no metadata.yaml)" in msg
+    msg = one_error(*run(bag, "--vehicle", EXAMPLES / "skid_steer_csv.toml", "--out", out)[::2])
+    assert "is a bag, but" in msg and "format = 'csv'" in msg
+    assert not out.exists()
+
+
+def test_backend_c_not_built_yet(good, tmp_path):
+    sc, log, text, veh = good
+    msg = one_error(*run(log, "--vehicle", veh, "--backend", "c", "--out", tmp_path / "out")[::2])
+    assert msg.startswith("slipest: error: C backend not built yet: ")
+    msg = one_error(*run(log, "--vehicle", veh, "--estimators", "ekf,pf", "--out", tmp_path / "out")[::2])
+    assert "unknown estimator 'pf'" in msg
+    assert not (tmp_path / "out").exists()
+
+
+def test_failure_midway_leaves_no_output(good, tmp_path, monkeypatch):
+    sc, log, text, veh = good
+    real = estimate.run_estimator
+
+    def flaky(est, stream, progress=None):
+        if est.name == "ukf":
+            raise ValueError("ukf exploded")
+        return real(est, stream, progress)
+
+    monkeypatch.setattr(estimate, "run_estimator", flaky)
+    msg = one_error(*run(log, "--vehicle", veh, "--estimators", "ekf,ukf", "--out", tmp_path / "out")[::2])
+    assert "ukf exploded" in msg
+    assert not (tmp_path / "out").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".slipest-")]
+
+
+def test_command_line_exit_code(good, tmp_path):
+    sc, log, text, veh = good
+    log.write_text(text.replace("wheel_l,", "wheel_q,", 1))
+    r = subprocess.run([sys.executable, "-m", "slipest", "estimate", str(log), "--vehicle", str(veh),
+                        "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == [r.stderr.strip()] and f"{log}:1: missing column 'wheel_l'" in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+# -- pieces -----------------------------------------------------------------------------------------
+
+def test_geodesy_round_trip():
+    e, n, u = np.array([0.0, 12.3, -250.0]), np.array([0.0, -40.1, 310.0]), np.array([0.0, 0.0, 1.5])
+    la, lo, h = logs.enu_to_geodetic(e, n, u, *ORIGIN)
+    enu = logs.geodetic_to_enu(la, lo, h, *ORIGIN)
+    assert np.allclose(enu, np.column_stack([e, n, u]), atol=1e-8)
+    # 1e-5 deg of latitude is about 1.11 m
+    enu = logs.geodetic_to_enu(ORIGIN[0] + 1e-5, ORIGIN[1], ORIGIN[2], *ORIGIN)
+    assert abs(enu[1] - 1.1120) < 2e-3 and abs(enu[0]) < 1e-9
+
+
+def test_interval_average_is_exact_for_count_speeds():
+    ts = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
+    vs = np.array([1.0, 2.0, 3.0, 4.0, 5.0])        # v[j] over (ts[j-1], ts[j]]
+    td = np.array([0.05, 0.15, 0.35])
+    avg, cov = logs._interval_average(ts, vs, td)
+    assert np.allclose(avg[1:], [(2.0 * 0.05 + 3.0 * 0.05) / 0.1, (3.0 * 0.05 + 4.0 * 0.1 + 5.0 * 0.05) / 0.2])
+
+
+def test_examples_are_valid_vehicle_files():
+    for p in sorted(EXAMPLES.glob("*.toml")):
+        v = logs.load_vehicle(p)
+        v.tuning.check(v.model())
