@@ -1,0 +1,616 @@
+"""Moving horizon estimator: a window of N steps, least squares with an EKF arrival cost, slip bounds.
+
+Window NLP (one per sample k, fixed size: nodes j = 0..N are the samples k-N..k)
+-------------------------------------------------------------------------------
+
+Decision variables: the N+1 states of the window, ``X = [x_0 .. x_N]`` (multiple shooting), stored
+column-wise, ``w = vec(X)`` (``nx (N+1)`` values). The cost is ``1/2 ||r(w)||^2`` with the residual
+blocks (``wrap`` = angle wrap to (-pi, pi] of the angle entries, :func:`slipest.models.model.wrap_angle`):
+
+- arrival cost, at the first *active* node ``a`` of the window:
+  ``L^-1 wrap(x_a - x_bar)`` with ``P_bar = L L^T`` (Cholesky), i.e. ``||x_a - x_bar||^2_{P_bar^-1}``;
+- process noise, stage j (node j -> j+1, j active):
+  ``W_j^-1/2 wrap(x_{j+1} - f_disc(x_j, u_{j+1}, dt_{j+1}))`` with ``W_j = diag(max(q, q_floor)) dt_{j+1}``
+  (``q`` = ``Tuning.q``; states with q = 0 get the floor ``q_floor``, default 1e-10, so every process
+  residual block is the identity on ``x_{j+1}`` and the Gauss-Newton Hessian is positive definite;
+  they are not eliminated, to keep one structure for every model);
+- measurement, node j: ``R^-1/2 m_j * wrap(z_j - h(x_j, u_j))`` with ``R = diag(Tuning.r)`` and the mask
+  ``m_j`` (0 for a missing measurement; the arrival node's measurement is also masked out: it is
+  already inside the filtered prior, see below);
+- inactive nodes (window not yet full): ``x_j - x_bar`` (unit weight, decoupled from the rest: the
+  node sits at ``x_bar`` and changes nothing else). So the problem has ONE fixed size from the first
+  sample on: before N samples exist, the leading nodes are masked out (``node`` flags 0) and the arrival
+  cost sits on sample 0 with the reset's ``(x0, P0)``. The C runtime keeps one fixed-N problem.
+
+Bounds ``lb <= x_j <= ub`` on every node: ``model.slip_bounds()`` by default (slips only; the other
+states are unbounded), or ``bounds=(lo, hi)``.
+
+Input convention (the recording's, :mod:`slipest.models.model`): node j carries the sample's input
+``u_j`` (acting over ``(t_{j-1}, t_j]``), ``dt_j = t_j - t_{j-1}`` and measurement ``z_j``; stage j
+(node j -> j+1) integrates with ``(u_{j+1}, dt_{j+1})``. ``u_0``, ``dt_0`` are not used in the dynamics.
+
+Arrival cost update (the filtering update of Rao, Rawlings and Lee 2003, with an EKF covariance)
+----------------------------------------------------------------------------------------------
+
+The runner keeps, per sample s of the window, the MHE's *filtered* estimate ``xhat_s`` (the estimate
+it reported after sample s, i.e. the last node of the window solved at time s) and a covariance
+``P_s`` from an EKF recursion run at the head of the window: at each new sample k,
+
+    (x_ekf, P_k, ...) = ekf_step(xhat_{k-1}, P_{k-1}, u_k, z_k, mask_k, dt_k, q, r)
+
+(:func:`slipest.models.ekf.ekf_step_function`: predict + Joseph update, exact Jacobians linearised at
+the MHE's own previous estimate; process noise not added to unobservable states, so a held slip keeps
+its variance). The arrival cost of the window at time k is ``x_bar = xhat_{k-N}``, ``P_bar = P_{k-N}``:
+the filtered estimate and its covariance at the sample that is now the window start, so the window
+uses the measurements ``z_{k-N+1} .. z_k`` exactly once (the arrival node's measurement is masked out).
+For a linear Gaussian model this makes the MHE equal to the Kalman filter at the last node; here the
+covariance follows the EKF (changing q changes P_bar), not fixed weights. The EKF estimate ``x_ekf`` of
+the same recursion is the fallback when the solver does not converge (``Status.NOT_CONVERGED``).
+
+Unobservable states (``model.observable`` 0 at the new sample, e.g. the slip of a stopped wheel):
+inside the window they keep their random walk (a slip can change across a stop, as in stop-and-go)
+and simply get no information from the stopped stages; the problem stays well-posed through the
+arrival cost (P_bar positive definite) and the process residuals (identity on every x_{j+1}), so the
+GN matrix is positive definite whatever the data. The *reported* estimate of such a slip is held at
+its previous value, as the EKF holds it (the window's value would otherwise wander through the
+arrival cost's slip-pose correlations while nothing is measured), and the step is flagged
+``Status.SLIP_HELD``. The held value is also the filtered estimate later used as arrival mean.
+
+Solvers
+-------
+
+- ``solver="gn"`` (the one to ship as C): structured Gauss-Newton with a projected-Newton active set
+  (Bertsekas 1982), one iteration = one SX Function (:attr:`MHE.iteration_function`, see
+  :func:`gn_iteration_function`). The GN fixed point is the KKT point of the bounded least squares
+  (the gradient of 1/2||r||^2 is J^T r), so it agrees with IPOPT's solution.
+- ``solver="ipopt"``: casadi.nlpsol('ipopt') with the exact Hessian on the same NLP, tight tolerances:
+  the reference oracle (:func:`solve_window_ipopt`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import casadi as ca
+import numpy as np
+
+from .ekf import ekf_step_function, wrap_masked
+from .estimator import Estimator, InputError, Status, StepResult, Tuning, default_tuning
+from .model import Model, wrap_angle
+from .sxlinalg import chol_lower, solve_lower
+
+#: Default floor of the process-noise intensity (per state, (unit^2)/s) in the window's weights.
+Q_FLOOR = 1e-10
+
+
+# ------------------------------------------------------------------------------------------------
+# Window data
+# ------------------------------------------------------------------------------------------------
+@dataclasses.dataclass
+class Window:
+    """All the data of one window NLP (the iteration Function's inputs, as numpy arrays).
+
+    X0: (nx, N+1) initial guess (warm start, inside the bounds); U: (nu, N+1) inputs per node; DT: (N+1,)
+    time steps per node (dt_j = t_j - t_{j-1}; > 0 everywhere, DT[0] unused); Z, M: (nz, N+1) measurements
+    and their mask (0 = not used); node: (N+1,) 1 for a window node holding a real sample, 0 for a
+    masked-out leading node; xbar, Pbar: arrival-cost mean (nx,) and covariance (nx, nx); q: (nx,)
+    process noise intensities (already floored), r: (nz,) measurement variances; lb, ub: (nx,) bounds.
+    After a solve, ``X`` holds the solution, ``converged``/``iterations`` the GN outcome.
+    """
+
+    X0: np.ndarray
+    U: np.ndarray
+    DT: np.ndarray
+    Z: np.ndarray
+    M: np.ndarray
+    node: np.ndarray
+    xbar: np.ndarray
+    Pbar: np.ndarray
+    q: np.ndarray
+    r: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+    X: np.ndarray | None = None
+    converged: bool | None = None
+    iterations: int | None = None
+
+    @property
+    def N(self) -> int:
+        return self.X0.shape[1] - 1
+
+    def params(self) -> list:
+        """The data inputs of the window Functions, in their order (after the iterate X)."""
+        return [self.U, self.DT.reshape(1, -1), self.Z, self.M, self.node.reshape(1, -1), self.xbar,
+                self.Pbar, self.q, self.r, self.lb, self.ub]
+
+    def copy(self) -> "Window":
+        return dataclasses.replace(self, **{f.name: (None if getattr(self, f.name) is None else
+                                                     np.array(getattr(self, f.name), copy=True))
+                                            for f in dataclasses.fields(self)
+                                            if isinstance(getattr(self, f.name), np.ndarray)})
+
+
+# ------------------------------------------------------------------------------------------------
+# Symbolic building blocks
+# ------------------------------------------------------------------------------------------------
+_PARAM_NAMES = ["U", "DT", "Z", "M", "node", "xbar", "Pbar", "q", "r", "lb", "ub"]
+
+
+def _symbols(model: Model, N: int):
+    nx, nu, nz = model.nx, model.nu, model.nz
+    X = ca.SX.sym("X", nx, N + 1)
+    p = [ca.SX.sym("U", nu, N + 1), ca.SX.sym("DT", 1, N + 1), ca.SX.sym("Z", nz, N + 1),
+         ca.SX.sym("M", nz, N + 1), ca.SX.sym("node", 1, N + 1), ca.SX.sym("xbar", nx),
+         ca.SX.sym("Pbar", nx, nx), ca.SX.sym("q", nx), ca.SX.sym("r", nz), ca.SX.sym("lb", nx),
+         ca.SX.sym("ub", nx)]
+    return X, p
+
+
+def _residual(model: Model, N: int, X: ca.SX, p: list) -> ca.SX:
+    """The stacked residual vector r (see the module docstring), ordered node by node (banded J)."""
+    U, DT, Z, M, node, xbar, Pbar, q, r, _, _ = p
+    L, _ = chol_lower(Pbar)
+    w_meas = 1 / ca.sqrt(r)
+    ang_x = model.angle_state_mask
+    ang_z = model.angle_measurement_mask
+    blocks = [solve_lower(L, wrap_masked(X[:, 0] - xbar, ang_x))]  # arrival cost on node 0
+    for j in range(N + 1):
+        xj = X[:, j]
+        if j > 0:
+            # stage j-1 -> j, active when node j holds a sample; an inactive node is pinned (decoupled)
+            x_pred = model.f_disc(X[:, j - 1], U[:, j], DT[j])
+            blocks.append(node[j] / ca.sqrt(q * DT[j]) * wrap_masked(xj - x_pred, ang_x))
+            blocks.append((1 - node[j]) * (xj - xbar))
+        blocks.append(M[:, j] * w_meas * wrap_masked(Z[:, j] - model.h(xj, U[:, j]), ang_z))
+    return ca.vertcat(*blocks)
+
+
+_CACHE: dict = {}
+
+
+def _cached(key, build):
+    if key not in _CACHE:
+        _CACHE[key] = build()
+    return _CACHE[key]
+
+
+def _model_key(model: Model):
+    return (type(model.spec), model.spec)
+
+
+def residual_function(model: Model, N: int) -> ca.Function:
+    """``mhe_residual(X, U, DT, Z, M, node, xbar, Pbar, q, r, lb, ub) -> res``: the window's residual."""
+
+    def build():
+        X, p = _symbols(model, N)
+        return ca.Function("mhe_residual", [X, *p], [_residual(model, N, X, p)], ["X", *_PARAM_NAMES], ["res"])
+
+    return _cached(("res", _model_key(model), N), build)
+
+
+def cost_function(model: Model, N: int) -> ca.Function:
+    """``mhe_cost(X, U, DT, Z, M, node, xbar, Pbar, q, r, lb, ub) -> cost = 1/2 ||r||^2``."""
+
+    def build():
+        X, p = _symbols(model, N)
+        res = _residual(model, N, X, p)
+        return ca.Function("mhe_cost", [X, *p], [0.5 * ca.dot(res, res)], ["X", *_PARAM_NAMES], ["cost"])
+
+    return _cached(("cost", _model_key(model), N), build)
+
+
+_GN_OUT = ["cost", "cost_next", "step_inf", "pg_inf", "alpha", "n_active", "converged"]
+
+
+def _projected_gn(w, res, LB, UB, tol, cost_at, n_ls=8, ls_beta=0.5, ls_sigma=1e-4, eps_active=1e-6,
+                  ls_rtol=1e-12, amd=False):
+    """The projected Gauss-Newton iteration on SX expressions (see :func:`gn_iteration_function`).
+
+    ``w`` the variables (column), ``res`` the residual r(w), ``LB``/``UB`` bounds of w (same size),
+    ``cost_at(wa)`` the cost 1/2||r||^2 at a trial point as an SX expression. Returns
+    ``[w_next, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged]``.
+    """
+    nv = w.numel()
+    J = ca.jacobian(res, w)
+    g = J.T @ res
+    H = J.T @ J
+    H = ca.triu(H) + ca.triu(H, False).T  # exactly symmetric values and structure
+    H = H + ca.SX(ca.Sparsity.diag(nv), 0)  # diagonal structurally present
+    hd = ca.diag(H)
+
+    def clip(v):
+        return ca.fmin(ca.fmax(v, LB), UB)
+
+    pg_inf = ca.mmax(ca.fabs(w - clip(w - g / hd)))
+    eps = ca.fmin(eps_active, pg_inf)
+    act = ca.logic_or(ca.logic_and(w <= LB + eps, g > 0), ca.logic_and(w >= UB - eps, g < 0))
+    free = 1 - act
+    # reduced system: rows/columns of the active variables replaced by the identity, rhs 0
+    Hr = ca.diag(free) @ H @ ca.diag(free) + ca.diag(act)
+    D, LT, perm = ca.ldl(Hr, amd)
+    d_free = ca.ldl_solve(-free * g, D, LT, perm)
+    d = free * d_free - act * g / hd  # active variables: scaled gradient step onto their bound
+    w1 = clip(w + d)
+    step_inf = ca.mmax(ca.fabs(w1 - w))
+    f0 = 0.5 * ca.dot(res, res)
+    dec_free = -ca.dot(free * g, d)  # = g_f^T Hr^-1 g_f >= 0
+    trials = []
+    for i in range(n_ls):
+        al = ls_beta ** i
+        wa = w1 if i == 0 else clip(w + al * d)
+        fa = cost_at(wa)
+        pred = al * dec_free + ca.dot(act * g, w - wa)  # Bertsekas (1982) Armijo rule on the arc
+        ok = (f0 - fa) >= ls_sigma * pred - ls_rtol * (1 + ca.fabs(f0))
+        trials.append((ok, al, wa, fa))
+    w_next, f_next, a_next = w, f0, ca.SX(0)
+    for ok, al, wa, fa in reversed(trials):  # the first passing trial wins
+        w_next = ca.if_else(ok, wa, w_next)
+        f_next = ca.if_else(ok, fa, f_next)
+        a_next = ca.if_else(ok, al, a_next)
+    converged = ca.logic_and(step_inf <= tol, pg_inf <= tol)
+    return [w_next, f0, f_next, step_inf, pg_inf, a_next, ca.sum1(act), converged]
+
+
+def projected_gn_function(residual: ca.Function, name: str = "pgn_iter", **options) -> ca.Function:
+    """The same projected Gauss-Newton iteration for any least squares ``1/2 ||r(w, p)||^2``, lb <= w <= ub.
+
+    ``residual``: an SX Function ``(w, *params) -> r`` with w a column. Returns the Function
+    ``(w, *params, lb, ub, tol) -> (w_next, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged)``
+    built by the very code of :func:`gn_iteration_function` (used to test the bound handling on small
+    hand-made problems). ``options``: n_ls, ls_beta, ls_sigma, eps_active, ls_rtol, amd.
+    """
+    ins = residual.sx_in()
+    w, params = ins[0], ins[1:]
+    lb, ub, tol = ca.SX.sym("lb", w.numel()), ca.SX.sym("ub", w.numel()), ca.SX.sym("tol")
+    res = residual(w, *params)
+    res_f = ca.Function("cost", [w, *params], [0.5 * ca.dot(res, res)])
+    outs = _projected_gn(w, res, lb, ub, tol, lambda wa: res_f(wa, *params), **options)
+    names = [residual.name_in(i) for i in range(residual.n_in())]
+    return ca.Function(name, [w, *params, lb, ub, tol], outs, [*names, "lb", "ub", "tol"], ["w_next", *_GN_OUT])
+
+
+def gn_iteration_function(model: Model, N: int, n_ls: int = 8, ls_beta: float = 0.5, ls_sigma: float = 1e-4,
+                          eps_active: float = 1e-6, ls_rtol: float = 1e-12, amd: bool = False) -> ca.Function:
+    """One projected Gauss-Newton iteration on the window NLP, as a single self-contained SX Function.
+
+    ``mhe_gn_iter(X, U, DT, Z, M, node, xbar, Pbar, q, r, lb, ub, tol)
+    -> (X_next, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged)``
+
+    Inputs: ``X`` (nx, N+1) the current iterate, which must satisfy ``lb <= X <= ub`` (the runner
+    projects its warm start); the window data as in :class:`Window` (``DT`` and ``node`` as rows
+    (1, N+1), ``lb``/``ub`` (nx,) applied to every node); ``tol`` the convergence tolerance. No work
+    memory beyond CasADi's own (SX: plain C).
+
+    With r, J = dr/dw (sparse, banded), g = J^T r, H = J^T J (block tridiagonal), w = vec(X):
+
+    1. scaled projected gradient ``pg_inf = max |w - clip(w - g / diag(H), lb, ub)|`` (state units; 0
+       exactly at a KKT point of the bounded least squares);
+    2. active set (Bertsekas 1982): ``i`` with ``w_i <= lb_i + eps`` and ``g_i > 0``, or ``w_i >= ub_i - eps``
+       and ``g_i < 0``, ``eps = min(eps_active, pg_inf)``;
+    3. reduced GN system: rows/columns of the active variables replaced by the identity, rhs 0; solved
+       with ``casadi.ldl`` + ``casadi.ldl_solve`` (sparse symbolic LDL^T without pivoting: the reduced
+       matrix is positive definite because J has full column rank, the arrival/pin and process blocks
+       being invertible); the active variables take the diagonally scaled gradient step ``-g_i / H_ii``
+       (towards and, after projection, onto their bound);
+    4. projection arc ``w(alpha) = clip(w + alpha d, lb, ub)``, ``alpha = 1, beta, .., beta^(n_ls-1)`` (all
+       trials are evaluated: straight-line code); the first alpha passing Bertsekas' Armijo test
+       ``f(w) - f(w(alpha)) >= sigma (alpha sum_free -g_i d_i + sum_active g_i (w_i - w_i(alpha)))
+       - ls_rtol (1 + |f(w)|)`` is taken (the last term, ls_rtol = 1e-12, is a rounding allowance: near
+       the solution the true decrease is below the rounding of f and a plain Armijo test would stall);
+       if none passes, ``alpha = 0`` and ``X_next = X`` (the runner stops: stalled);
+    5. outputs: ``cost`` at X, ``cost_next`` at X_next, ``step_inf = max |w(1) - w|`` (the projected full GN
+       step), ``pg_inf``, the accepted ``alpha``, the number of active variables, and ``converged``
+       (1 when ``step_inf <= tol`` and ``pg_inf <= tol``).
+    """
+
+    def build():
+        X, p = _symbols(model, N)
+        lb, ub = p[9], p[10]
+        tol = ca.SX.sym("tol")
+        w = ca.vec(X)
+        res = _residual(model, N, X, p)
+        cost_f = cost_function(model, N)
+        outs = _projected_gn(w, res, ca.repmat(lb, N + 1, 1), ca.repmat(ub, N + 1, 1), tol,
+                             lambda wa: cost_f(ca.reshape(wa, model.nx, N + 1), *p), n_ls=n_ls, ls_beta=ls_beta,
+                             ls_sigma=ls_sigma, eps_active=eps_active, ls_rtol=ls_rtol, amd=amd)
+        outs[0] = ca.reshape(outs[0], model.nx, N + 1)
+        return ca.Function("mhe_gn_iter", [X, *p, tol], outs, ["X", *_PARAM_NAMES, "tol"], ["X_next", *_GN_OUT])
+
+    return _cached(("gn", _model_key(model), N, n_ls, ls_beta, ls_sigma, eps_active, ls_rtol, amd), build)
+
+
+# ------------------------------------------------------------------------------------------------
+# Reference solver: IPOPT on the same NLP
+# ------------------------------------------------------------------------------------------------
+def _ipopt_solver(model: Model, N: int, tol: float, max_iter: int):
+    def build():
+        Y = ca.SX.sym("Y", model.nx, N + 1)
+        s = ca.SX.sym("scale", model.nx)
+        _, p = _symbols(model, N)
+        res = _residual(model, N, Y * ca.repmat(s, 1, N + 1), p)
+        nlp = {"x": ca.vec(Y), "p": ca.vertcat(s, *[ca.vec(a) for a in p]), "f": 0.5 * ca.dot(res, res)}
+        opts = {"print_time": False,
+                "ipopt": {"print_level": 0, "sb": "yes", "tol": tol, "max_iter": max_iter,
+                          "mu_strategy": "monotone", "mu_init": 1e-3, "bound_relax_factor": 0.0,
+                          "hessian_approximation": "exact"}}
+        return ca.nlpsol("mhe_ipopt", "ipopt", nlp, opts)
+
+    return _cached(("ipopt", _model_key(model), N, tol, max_iter), build)
+
+
+#: IPOPT exits counted as solved. ``Search_Direction_Becomes_Too_Small`` is its exit when the primal
+#: step is below machine precision relative to x (the iterate no longer moves); measured on the
+#: scenarios, such solutions agree with a tightly converged GN solution to ~1e-13.
+IPOPT_SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Search_Direction_Becomes_Too_Small")
+
+
+def ipopt_scale(window: Window) -> np.ndarray:
+    """Per-state variable scale of the IPOPT problem: ``sqrt(q dt_mean)``, the process noise std per step."""
+    dt = window.DT[1:][window.node[:-1] > 0]
+    return np.sqrt(window.q * (np.mean(dt) if dt.size else np.mean(window.DT)))
+
+
+def solve_window_ipopt(model: Model, window: Window, tol: float = 1e-12, max_iter: int = 100):
+    """Solve one window NLP with IPOPT (exact Hessian of the cost, not GN) from the window's ``X0``.
+
+    The same NLP in scaled variables ``X = diag(s) Y`` with ``s = sqrt(q dt)`` per state
+    (:func:`ipopt_scale`): the process weights make the curvature of the unscaled problem ~1e3-1e8
+    per variable, which IPOPT's tolerances (on the gradient) cannot resolve (it then exits on its
+    iteration limit or a too small search direction); scaled, ``tol = 1e-12`` is meaningful. Options:
+    monotone barrier from mu_init = 1e-3 (the start is a warm start), no bound relaxation, IPOPT's
+    default acceptable level (15 consecutive iterations at 1e-6), ``max_iter`` iterations. Measured
+    on the scenarios against a GN solution converged to 1e-13: within 1e-10 (interior point: an active
+    bound is approached to ~1e-8, since IPOPT's complementarity test is on the multiplier times the
+    distance). Tightening the acceptable level or the complementarity tolerance made IPOPT hit its
+    iteration limit without a more accurate answer.
+
+    Returns ``(X, solved, stats)``: the (nx, N+1) solution, whether IPOPT's exit is in
+    :data:`IPOPT_SOLVED`, and its stats dict (``return_status``, ``iter_count``). The reference oracle
+    of the Gauss-Newton solver: same residual, same bounds, independent algorithm (interior point).
+    """
+    N = window.N
+    solver = _ipopt_solver(model, N, tol, max_iter)
+    s = ipopt_scale(window)
+    pvec = np.concatenate([s] + [np.asarray(a, dtype=float).reshape(-1, order="F") for a in window.params()])
+    lbx = np.tile(window.lb / s, N + 1)
+    ubx = np.tile(window.ub / s, N + 1)
+    sol = solver(x0=(window.X0 / s[:, None]).reshape(-1, order="F"), p=pvec, lbx=lbx, ubx=ubx)
+    st = solver.stats()
+    X = np.asarray(sol["x"].full()).reshape(model.nx, N + 1, order="F") * s[:, None]
+    X = np.clip(X, window.lb[:, None], window.ub[:, None])  # rounding of the scaling at a bound
+    return X, st["return_status"] in IPOPT_SOLVED, st
+
+
+# ------------------------------------------------------------------------------------------------
+# Gauss-Newton driver (the loop the C runtime will run)
+# ------------------------------------------------------------------------------------------------
+def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float = 1e-9, iteration=None,
+                    max_rate: float = 0.5):
+    """Run the projected Gauss-Newton iteration Function on one window, at most ``max_iter`` times.
+
+    This is the loop the C runtime runs. Converged when the iteration Function reports ``converged``
+    (projected full step and scaled projected gradient <= tol, in state units) and the step contracted
+    (``step_inf <= max_rate * previous step_inf``, when there is a previous step: GN converges linearly,
+    so the remaining error after the step is about ``rate / (1 - rate) * step_inf <= tol``); the
+    iteration's X_next is kept. Stops early, not converged, when a line search fails (alpha = 0) or an
+    iterate is not finite. Returns ``(X, converged, iterations, info)`` with info the last iteration's
+    outputs.
+    """
+    it = iteration or gn_iteration_function(model, window.N)
+    lb = np.tile(window.lb.reshape(-1, 1), (1, window.N + 1))
+    ub = np.tile(window.ub.reshape(-1, 1), (1, window.N + 1))
+    X = np.clip(window.X0, lb, ub)
+    params = window.params()
+    info = {}
+    converged = False
+    prev_step = None
+    n = 0
+    for n in range(1, max_iter + 1):
+        out = it(X, *params, tol)
+        X_next = np.asarray(out[0].full())
+        info = dict(zip(_GN_OUT, (float(o) for o in out[1:])))
+        if not np.all(np.isfinite(X_next)) or not np.isfinite(info["step_inf"]):
+            converged = False
+            break
+        X = X_next
+        converged = bool(info["converged"]) and (prev_step is None or info["step_inf"] <= max_rate * prev_step)
+        if converged or info["alpha"] == 0.0:
+            break
+        prev_step = info["step_inf"]
+    return X, converged, n, info
+
+
+# ------------------------------------------------------------------------------------------------
+# Runner
+# ------------------------------------------------------------------------------------------------
+class MHE(Estimator):
+    """Moving horizon estimator runner (name ``"mhe"``); same reset/step/run API as the EKF.
+
+    ``MHE(model, tuning=None, N=20, solver="gn", bounds=None, max_iter=10, tol=1e-9, q_floor=1e-10, n_ls=4)``
+
+    - ``tuning``: the shared :class:`~slipest.models.estimator.Tuning` (q for the window's process
+      weights and the arrival EKF, r for the measurement weights, P0 for the first arrival cost);
+    - ``N``: window length in steps (N+1 nodes);
+    - ``solver``: ``"gn"`` (projected Gauss-Newton, the shipped one) or ``"ipopt"`` (reference);
+    - ``bounds``: ``(lo, hi)`` arrays of nx values (``-inf``/``inf`` for none), default
+      ``model.slip_bounds()``;
+    - ``max_iter``, ``tol``: GN iteration budget and tolerance (:func:`solve_window_gn`; ``step_inf``
+      and ``pg_inf`` of :func:`gn_iteration_function`, in state units); for IPOPT, ``max(max_iter, 100)``
+      is its iteration limit, its tolerance that of :func:`solve_window_ipopt`;
+    - ``q_floor``: floor of the window's process-noise intensities; ``n_ls``: line-search trials
+      unrolled in the iteration Function.
+
+    Window layout: node 0 always holds the oldest sample of the window (the arrival node). Before
+    N+1 samples exist, sample s sits at node s and the trailing nodes are inactive (``node`` 0:
+    pinned, decoupled, no data); from then on the window slides by one sample per step. The estimate
+    after a step is the state at the newest sample's node. Before the window is full the arrival
+    cost is the reset's ``(x0, P0)`` at sample 0.
+
+    Per step: one EKF step (the arrival-cost covariance recursion and the fallback estimate, see the
+    module docstring), the window built and warm-started (the previous solution shifted by one node,
+    the new node predicted with ``f_disc`` from the previous newest node, inactive nodes at x_bar,
+    all projected onto the bounds), then GN iterations (or IPOPT). Not converged: the estimate is the
+    EKF's (``Status.NOT_CONVERGED``); the window iterate is still kept as the next warm start.
+
+    Attributes for code generation: :attr:`iteration_function` (:func:`gn_iteration_function`),
+    :attr:`cost_function` (:func:`cost_function`), :attr:`residual_function`, :attr:`ekf_function`
+    (:func:`slipest.models.ekf.ekf_step_function`, the arrival-cost / fallback step).
+    :meth:`last_window` returns the last window's NLP data (for :func:`solve_window_ipopt`).
+    Step ``info``: ``iterations``, ``converged``, ``cost``, ``x_ekf`` (the fallback estimate),
+    ``P_bar_diag`` (diagonal of the arrival covariance used), ``n_active`` (active bounds at the end).
+    """
+
+    name = "mhe"
+
+    def __init__(self, model: Model, tuning: Tuning | None = None, N: int = 20, solver: str = "gn",
+                 bounds=None, max_iter: int = 10, tol: float = 1e-9, q_floor: float = Q_FLOOR, n_ls: int = 4):
+        super().__init__(model)
+        self.tuning = (tuning or default_tuning(model)).check(model)
+        if isinstance(N, bool) or int(N) != N or N < 1:
+            raise InputError(f"N: expected an integer >= 1, got {N!r}")
+        self.N = int(N)
+        if solver not in ("gn", "ipopt"):
+            raise InputError(f"solver: expected 'gn' or 'ipopt', got {solver!r}")
+        self.solver = solver
+        if isinstance(max_iter, bool) or int(max_iter) != max_iter or max_iter < 1:
+            raise InputError(f"max_iter: expected an integer >= 1, got {max_iter!r}")
+        self.max_iter = int(max_iter)
+        if not (float(tol) > 0):
+            raise InputError(f"tol: must be > 0, got {tol!r}")
+        self.tol = float(tol)
+        if not (float(q_floor) > 0):
+            raise InputError(f"q_floor: must be > 0, got {q_floor!r}")
+        nx = model.nx
+        lo, hi = model.slip_bounds() if bounds is None else bounds
+        lo = np.asarray(lo, dtype=float).reshape(-1)
+        hi = np.asarray(hi, dtype=float).reshape(-1)
+        if lo.shape != (nx,) or hi.shape != (nx,) or np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
+            raise InputError(f"bounds: expected two arrays of {nx} values (lo, hi) with lo <= hi")
+        self.lb, self.ub = lo, hi
+        self.q_floor = float(q_floor)
+        self.q_window = np.maximum(self.tuning.q, self.q_floor)
+        self.n_ls = int(n_ls)
+        self.iteration_function = gn_iteration_function(model, self.N, n_ls=self.n_ls)
+        self.cost_function = cost_function(model, self.N)
+        self.residual_function = residual_function(model, self.N)
+        self.ekf_function = ekf_step_function(model)
+        self._window = None
+
+    # -- state ---------------------------------------------------------------------------------
+    def _reset(self, x0, P0=None):
+        N, m = self.N, self.model
+        self.count = 1  # samples in the window (sample 0 = the reset)
+        self.U = np.zeros((m.nu, N + 1))
+        self.DT = np.ones(N + 1)
+        self.Z = np.zeros((m.nz, N + 1))
+        self.M = np.zeros((m.nz, N + 1))
+        self.Xhat = np.tile(x0.reshape(-1, 1), (1, N + 1))  # filtered estimate per window sample
+        P0 = self.tuning.p0 if P0 is None else P0
+        self.Pbuf = np.tile(P0[:, :, None], (1, 1, N + 1))  # EKF covariance per window sample
+        self.Xwin = np.tile(x0.reshape(-1, 1), (1, N + 1))  # last window solution (warm start)
+        self.x = x0.copy()
+        self._window = None
+
+    def reset(self, x0=None, z0=None, P0=None):
+        """As :meth:`Estimator.reset`, optionally with the first arrival covariance P0 (default tuning.p0)."""
+        if P0 is not None:
+            P0 = np.array(P0, dtype=float)
+            n = self.model.nx
+            if P0.shape != (n, n) or not np.all(np.isfinite(P0)) or not np.allclose(P0, P0.T):
+                raise InputError(f"P0: expected a finite symmetric ({n}, {n}) matrix")
+            if np.min(np.linalg.eigvalsh(P0)) <= 0:
+                raise InputError("P0: must be positive definite (it weights the arrival cost)")
+        super().reset(x0=x0, z0=z0)
+        if P0 is not None:
+            self.Pbuf[:] = P0[:, :, None]
+
+    def state_estimate(self):
+        return self.x.copy()
+
+    def last_window(self) -> Window | None:
+        """The last step's window NLP (a copy): initial guess, data, arrival cost, bounds, solution."""
+        return None if self._window is None else self._window.copy()
+
+    # -- one step --------------------------------------------------------------------------------
+    def _step(self, u, z, dt, mask):
+        m, N = self.model, self.N
+        q, r = self.tuning.q, self.tuning.r
+        # EKF step from the previous estimate: arrival covariance recursion and fallback estimate
+        out = self.ekf_function(self.x, self.Pbuf[:, :, self.count - 1], u, z, mask, dt, q, r)
+        x_ekf, P_new, _, _, obs, min_pivot = (np.array(o.full()) for o in out)
+        x_ekf = x_ekf.reshape(-1)
+        obs = obs.reshape(-1)
+        if min_pivot.item() <= 0 or not np.all(np.isfinite(P_new)) or not np.all(np.isfinite(x_ekf)):
+            raise FloatingPointError(f"{self.name}: EKF innovation covariance not positive definite; state kept")
+
+        full = self.count == N + 1
+        c = N if full else self.count  # node of the new sample
+
+        def put(a, col):
+            a = a.copy()
+            if full:
+                a[..., :-1] = a[..., 1:]
+            a[..., c] = col
+            return a
+
+        U, DT, Z, M = put(self.U, u), put(self.DT, dt), put(self.Z, z), put(self.M, mask)
+        Pbuf = put(self.Pbuf, P_new)
+        Xhat = put(self.Xhat, x_ekf)  # newest column replaced by the MHE estimate below
+        xbar, Pbar = Xhat[:, 0].copy(), Pbuf[:, :, 0].copy()
+        node = np.zeros(N + 1)
+        node[: c + 1] = 1
+        M_win = M * node
+        M_win[:, 0] = 0.0  # the arrival node's measurement is inside the filtered prior
+        # warm start: previous solution shifted, new node predicted, inactive nodes at xbar, projected
+        x_pred = m.f_disc(self.Xwin[:, c - 1 + (1 if full else 0)], u, dt).full().reshape(-1)
+        X0 = put(self.Xwin, x_pred)
+        X0[:, c + 1:] = xbar[:, None]
+        X0 = np.clip(X0, self.lb[:, None], self.ub[:, None])
+        win = Window(X0=X0, U=U, DT=DT, Z=Z, M=M_win, node=node, xbar=xbar, Pbar=Pbar, q=self.q_window.copy(),
+                     r=np.array(r, dtype=float), lb=self.lb.copy(), ub=self.ub.copy())
+        if self.solver == "gn":
+            X, converged, iters, gn_info = solve_window_gn(m, win, self.max_iter, self.tol, self.iteration_function)
+            cost = gn_info.get("cost_next", np.nan)
+        else:
+            X, converged, st = solve_window_ipopt(m, win, max_iter=max(self.max_iter, 100))
+            iters = int(st.get("iter_count", 0))
+            cost = float(self.cost_function(X, *win.params()))
+        converged = bool(converged) and bool(np.all(np.isfinite(X)))
+        if not np.all(np.isfinite(X)):
+            X = X0  # keep a usable warm start
+        win.X, win.converged, win.iterations = X.copy(), converged, iters
+        status = Status.OK
+        held = m.slip_index[obs[m.slip_index] == 0]
+        if converged:
+            x_new = wrap_masked_np(X[:, c], m.angle_state_mask)
+            x_new[held] = self.x[held]  # unobservable now: held, as the EKF does
+        else:
+            x_new = x_ekf
+            status |= Status.NOT_CONVERGED
+        if held.size:
+            status |= Status.SLIP_HELD
+        if not np.any(mask):
+            status |= Status.NO_MEASUREMENT
+        Xhat[:, c] = x_new
+        X_keep = X.copy()
+        X_keep[m.angle_state_mask, :] = wrap_angle(X_keep[m.angle_state_mask, :])
+        act = int(np.count_nonzero((X[:, : c + 1] <= self.lb[:, None]) | (X[:, : c + 1] >= self.ub[:, None])))
+
+        def commit():
+            self.U, self.DT, self.Z, self.M = U, DT, Z, M
+            self.Xhat, self.Pbuf, self.Xwin = Xhat, Pbuf, X_keep
+            self.x = x_new
+            self.count = min(self.count + 1, N + 1)
+            self._window = win
+
+        info = {"iterations": iters, "converged": converged, "cost": cost, "x_ekf": x_ekf,
+                "P_bar_diag": np.diag(Pbar).copy(), "n_active": act}
+        return commit, StepResult(x_new.copy(), status, info)
+
+
+def wrap_masked_np(v: np.ndarray, angle_mask) -> np.ndarray:
+    """Wrap the entries of v flagged in angle_mask to (-pi, pi] (numpy)."""
+    out = np.array(v, dtype=float, copy=True)
+    out[angle_mask] = wrap_angle(out[angle_mask])
+    return out
