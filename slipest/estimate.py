@@ -188,7 +188,7 @@ def reference_table(model, runs: dict[str, Run], stream: logs.SampleStream) -> s
             rmse = math.sqrt(float(np.mean(err ** 2))) if n else math.nan
             rows.append([s, e, fmt_abs(rmse), ref_mean, str(n), str(stream.K - 1 - n)])
     return markdown_table(["slip", "estimator", "RMSE vs reference", "reference mean", "samples scored",
-                           "not scored (wheel stopped, no ground speed)"], rows)
+                           "not scored (wheel slow or stopped, no ground speed)"], rows)
 
 
 def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStream, runs: dict[str, Run],
@@ -217,10 +217,17 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
                  "attached: prediction only); rejected steps (estimate not finite: state kept) and the "
                  "recoveries after them.\n\n" + status_table(runs, stream.K))
     if stream.reference:
+        if vehicle.model_name == "skid_steer":
+            how = ("v is the side's ground speed: the centre's longitudinal speed ("
+                   + ("velocity projected on the measured heading" if "x" in vehicle.signals["ground_speed"].components
+                      else "the speed signal as it is, sideslip included")
+                   + ("), -+ track_width / 2 * yaw_rate" if "yaw_rate" in vehicle.signals
+                      else "); no yaw_rate signal: in turns the sides' speeds differ by -+ b yaw_rate / 2, so "
+                           "there the reference is biased"))
+        else:
+            how = "v is the speed input, w the wheel_speed signal"
         parts.append("## Reference slip\n\nFrom the ground speed v and each wheel speed w: i = 1 - v / (r w) where "
-                     "the wheel moves (the ground speed is the centre's: in turns the sides' speeds differ by "
-                     "+-b yaw_rate / 2, so the reference is exact only when driving straight).\n\n"
-                     + reference_table(model, runs, stream))
+                     f"the wheel moves (r |w| >= {logs.REFERENCE_MIN_SPEED:g} m/s); {how}.\n\n" + reference_table(model, runs, stream))
     tables = "\n\n".join(parts)
     report = (f"# slipest estimate\n\nCommand: `slipest {' '.join(argv)}`\n\n{head}\n\n{tables}\n\n"
               f"## Figure\n\n![slips](slips.png)\n\nTime series: `estimates.csv`.\n")

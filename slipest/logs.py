@@ -57,6 +57,7 @@ MODEL_SIGNALS: dict[str, dict[str, tuple[str, bool]]] = {
         "antenna_2": ("position", False),
         "heading": ("heading", False),
         "ground_speed": ("ground_speed", False),
+        "yaw_rate": ("yaw_rate", False),
     },
     "single_wheel": {
         "speed": ("ground_speed", True),
@@ -70,6 +71,7 @@ MODEL_SIGNALS: dict[str, dict[str, tuple[str, bool]]] = {
 UNITS: dict[str, dict[str, float | None]] = {
     "wheel_speed": {"rad/s": 1.0, "rpm": 2 * math.pi / 60, "deg/s": math.pi / 180, "rev/s": 2 * math.pi},
     "ground_speed": {"m/s": 1.0, "km/h": 1 / 3.6},
+    "yaw_rate": {"rad/s": 1.0, "deg/s": math.pi / 180},
     "heading": {"rad": 1.0, "deg": math.pi / 180, "quaternion": None},
     "wheel_angle": {"rad": 1.0, "deg": math.pi / 180, "rev": 2 * math.pi},
     "position": {"m": None, "deg": None},
@@ -92,6 +94,10 @@ SIGNAL_KEYS_BAG = {"topic", "field", "joint", "x", "y", "lat", "lon", "alt", "st
                    "scale", "frame"}
 SMO_KEYS = {"skid_steer": {"Lv", "La", "Lw", "L2", "cutoff_hz"}, "single_wheel": {"L1", "L2", "L3", "cutoff_hz"}}
 MHE_KEYS = {"horizon", "max_iter"}
+
+#: The reference slip 1 - v / (r w) is only defined where the wheel's surface speed r |w| is at least this
+#: (m/s): below it a small error of v becomes a large one of the slip (1 mm/s is 2 % here).
+REFERENCE_MIN_SPEED = 0.05
 
 SYNC_DEFAULTS = {"alignment": "interpolate", "max_attach": None, "max_interp_span": 0.25, "max_wheel_gap": 0.5}
 
@@ -409,7 +415,7 @@ def _signal(path, name, kind, spec, fmt, default_tu, model_name) -> SignalSpec:
                                         f"(clockwise from north), got {spec['frame']!r}")
     scale = 1.0
     if "scale" in spec:
-        if kind not in ("wheel_speed", "ground_speed", "wheel_angle"):
+        if kind not in ("wheel_speed", "ground_speed", "wheel_angle", "yaw_rate"):
             _fail(path, table, "scale", "scale is for speeds and the wheel angle")
         scale = _number(path, table, "scale", spec["scale"])
         if scale == 0:
@@ -1167,24 +1173,45 @@ def build_stream(series: dict[str, Series], vehicle: Vehicle, notes=()) -> Sampl
     reference = {}
     if skid and "ground_speed" in series:
         gs = series["ground_speed"]
-        v = np.hypot(gs.values[:, 0], gs.values[:, 1]) if "x" in gs.spec.components else gs.values[:, 0]
-        v = v * UNITS["ground_speed"][gs.spec.unit] * gs.spec.scale
-        okg = np.isfinite(v)
+        f = UNITS["ground_speed"][gs.spec.unit] * gs.spec.scale
+        span = sync["max_interp_span"]
         counts.append(("ground speed samples read", gs.n))
+        if "x" in gs.spec.components:
+            # velocity components: the longitudinal speed is their projection on the measured heading
+            okg = np.all(np.isfinite(gs.values), axis=1)
+            vx = _interp_at(gs.t[okg], gs.values[okg, 0] * f, t, span)
+            vy = _interp_at(gs.t[okg], gs.values[okg, 1] * f, t, span)
+            pose = groups[0]
+            okp = np.all(np.isfinite(pose[2]), axis=1)
+            phi_t = _interp_at(pose[1].t[okp], pose[2][okp, 2], t, span, angle=True)
+            vt = vx * np.cos(phi_t) + vy * np.sin(phi_t)
+        else:
+            v = gs.values[:, 0] * f
+            okg = np.isfinite(v)
+            vt = _interp_at(gs.t[okg], v[okg], t, span)
         if np.count_nonzero(~okg):
             counts.append(("ground speed samples rejected: NaN", int(np.count_nonzero(~okg))))
-        vt = _interp_at(gs.t[okg], v[okg], t, sync["max_interp_span"])
-        for j, st in enumerate(("i_l", "i_r")):
+        yaw = np.zeros_like(t)
+        if "yaw_rate" in series:
+            ys = series["yaw_rate"]
+            yv = ys.values[:, 0] * UNITS["yaw_rate"][ys.spec.unit] * ys.spec.scale
+            oky = np.isfinite(yv)
+            counts.append(("yaw rate samples read", ys.n))
+            yaw = _interp_at(ys.t[oky], yv[oky], t, span)
+        half = model.spec.b / 2
+        for j, (st, side) in enumerate((("i_l", -1.0), ("i_r", 1.0))):
             w = U[:, j]
-            moving = np.abs(w) > model.spec.min_wheel_speed
-            reference[st] = np.where(moving & np.isfinite(vt), 1 - vt / np.where(moving, model.spec.r * w, 1.0), np.nan)
+            v_side = vt + side * half * yaw
+            moving = (np.abs(w) > model.spec.min_wheel_speed) & (model.spec.r * np.abs(w) >= REFERENCE_MIN_SPEED)
+            reference[st] = np.where(moving & np.isfinite(v_side),
+                                     1 - v_side / np.where(moving, model.spec.r * w, 1.0), np.nan)
     elif not skid and "wheel_speed" in series:
         ws = series["wheel_speed"]
         w = si(ws)
         okw = np.isfinite(w)
         counts.append(("wheel speed samples read", ws.n))
         wt = _interp_at(ws.t[okw], w[okw], t, sync["max_interp_span"])
-        moving = (np.abs(wt) > 1e-9) & (np.abs(U[:, 0]) > model.spec.min_speed)
+        moving = (model.spec.r * np.abs(wt) >= REFERENCE_MIN_SPEED) & (np.abs(U[:, 0]) > model.spec.min_speed)
         reference["i"] = np.where(moving, 1 - U[:, 0] / np.where(moving, model.spec.r * wt, 1.0), np.nan)
     # -- start at the first step with a full measurement (the estimator initialises from it) ------
     full = np.all(M[:, [zc for g in groups for zc in g[3]]] == 1, axis=1)

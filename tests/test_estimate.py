@@ -19,7 +19,8 @@ Tolerances (max |slip difference| over the run, every slip state):
   pose interpolated to the step differs from the direct run's by 0.04 x (noise difference of two
   fixes) plus the chord error of the path over 4 ms of a 100 ms span, about 0.1 of the measurement
   std (0.3 mm per antenna). The slips respond to measurement perturbations with their own noise
-  (std about 4e-3 here), so TOL_INTERP = 5e-3, and the RMSE against the truth must agree within 10 %.
+  (std about 4e-3 here): observed 6.6e-4 (EKF and UKF, seed 0), TOL_INTERP = 2e-3; and the RMSE against
+  the truth must agree within 10 %.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ GPS_CLOCK = 1_700_000_000  # s, receiver clock minus encoder clock
 ORIGIN = (48.1, 11.5, 500.0)   # lat, lon, alt of the scenario's origin
 TOL_EXACT = 1e-9
 TOL_GEO = 1e-6
-TOL_INTERP = 5e-3
+TOL_INTERP = 2e-3
 EVERY = 5                # 50 Hz wheels, 10 Hz GNSS
 
 
@@ -229,16 +230,23 @@ def test_smo_and_mhe_from_a_log_match_direct_runs(tmp_path):
 
 def test_single_wheel_csv_one_stream_matches_direct_run(tmp_path):
     sc = scenario("p000_linear", duration=4.0)
-    lines = ["t,carriage_speed,arm_heading,carriage_x,wheel_angle"]
+    lines = ["t,carriage_speed,arm_heading,carriage_x,wheel_angle,omega_rpm"]
     for k in range(sc.K):
-        lines.append(",".join([f"{k / 100:.2f}"] + [repr(float(v)) for v in (sc.U[k, 0], sc.U[k, 1], sc.Z[k, 0], sc.Z[k, 2])]))
+        vals = (sc.U[k, 0], sc.U[k, 1], sc.Z[k, 0], sc.Z[k, 2], sc.extras["omega"][k] * 60 / (2 * math.pi))
+        lines.append(",".join([f"{k / 100:.2f}"] + [repr(float(v)) for v in vals]))
     log = tmp_path / "rig.csv"
     log.write_text("\n".join(lines) + "\n")
-    r = estimate.estimate(log, EXAMPLES / "single_wheel_csv.toml", estimators="ekf", out=tmp_path / "o",
-                          stream_out=None)
+    veh = tmp_path / "rig.toml"
+    veh.write_text((EXAMPLES / "single_wheel_csv.toml").read_text()
+                   + '\n[signals.wheel_speed]\ncolumn = "omega_rpm"\nunit = "rpm"\ntime = "t"\n')
+    r = estimate.estimate(log, veh, estimators="ekf", out=tmp_path / "o", stream_out=None)
     d = compare.build_estimator("ekf", sc).run(sc.t, sc.U, sc.Z, mask=sc.mask)
     assert np.array_equal(r["stream"].mask, sc.mask)
     assert max_slip_diff(r["runs"]["ekf"], d, sc.model) < TOL_EXACT
+    # reference i = 1 - x_dot / (r omega): the true slip up to the 1 mm/s speed noise (1e-3 / 0.119 = 0.008)
+    ref = r["stream"].reference["i"]
+    assert np.max(np.abs(ref[1:] - sc.x_true[1:, 3])) < 0.05
+    assert np.sqrt(np.mean((ref[1:] - sc.x_true[1:, 3]) ** 2)) < 0.012
 
 
 # -- bags -----------------------------------------------------------------------------------------
@@ -254,8 +262,9 @@ def _header(ts, ns, frame="base_link"):
     return H(stamp=_stamp(ts, ns), frame_id=frame)
 
 
-def write_ros2_bag(path, sc, *, exact_at_step=False, backwards_at=None, skip_topics=(), empty_topics=()):
-    from rosbags.rosbag2 import Writer
+def write_ros2_bag(path, sc, *, exact_at_step=False, backwards_at=None, skip_topics=(), empty_topics=(),
+                   storage="sqlite3"):
+    from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
     ts = get_typestore(Stores.ROS2_HUMBLE)
     JS = ts.types["sensor_msgs/msg/JointState"]
@@ -265,7 +274,8 @@ def write_ros2_bag(path, sc, *, exact_at_step=False, backwards_at=None, skip_top
     Tw = ts.types["geometry_msgs/msg/Twist"]
     V3 = ts.types["geometry_msgs/msg/Vector3"]
     base = 1_700_000_000 * 10**9
-    with Writer(path, version=9) as w:
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    with Writer(path, version=9, storage_plugin=plugin) as w:
         cj = None if "/joint_states" in skip_topics else w.add_connection("/joint_states", JS.__msgtype__, typestore=ts)
         crear = w.add_connection("/gnss/rear/fix", Fix.__msgtype__, typestore=ts)
         cfront = w.add_connection("/gnss/front/fix", Fix.__msgtype__, typestore=ts)
@@ -286,18 +296,24 @@ def write_ros2_bag(path, sc, *, exact_at_step=False, backwards_at=None, skip_top
                         longitude=float(lo), altitude=float(h), position_covariance=np.zeros(9),
                         position_covariance_type=0)
                 msgs.append((ns + 30_000_000, conn, ts.serialize_cdr(m, Fix.__msgtype__)))
-            heading = x[2] + x[5]
+            heading = x[2] + x[5]     # the velocity's direction: heading plus sideslip
+            kk = min(fix_steps(sc)[j] + 1, sc.K - 1)
+            u, xx = sc.U_true[kk], sc.x_true[kk]
+            yaw_rate = sc.model.spec.r * (u[1] * (1 - xx[4]) - u[0] * (1 - xx[3])) / sc.model.spec.b
             m = TwS(header=_header(ts, ns, "gnss"), twist=Tw(linear=V3(x=v * math.cos(heading), y=v * math.sin(heading), z=0.0),
-                                                           angular=V3(x=0.0, y=0.0, z=0.0)))
+                                                           angular=V3(x=0.0, y=0.0, z=yaw_rate)))
             msgs.append((ns + 30_000_000, cvel, ts.serialize_cdr(m, TwS.__msgtype__)))
         for t_rec, conn, data in sorted(msgs, key=lambda m: m[0]):
             w.write(conn, t_rec, data)
 
 
-def test_ros2_bag_matches_direct_run(tmp_path):
+@pytest.mark.parametrize("storage,as_file", [("sqlite3", False), ("mcap", True)])
+def test_ros2_bag_matches_direct_run(tmp_path, storage, as_file):
     sc = scenario()
     bag = tmp_path / "run_ros2"
-    write_ros2_bag(bag, sc)
+    write_ros2_bag(bag, sc, storage=storage)
+    if as_file:   # the storage file alone (.mcap / .db3), without its metadata.yaml folder
+        bag = next(p for p in bag.iterdir() if p.suffix in (".mcap", ".db3"))
     out = tmp_path / "out"
     rc, stdout, err = run(bag, "--vehicle", EXAMPLES / "skid_steer_ros2.toml", "--estimators", "ekf", "--out", out)
     assert rc == 0, err
@@ -305,7 +321,16 @@ def test_ros2_bag_matches_direct_run(tmp_path):
                           stream_out=None)
     assert r["stream"].K == sc.K
     assert max_slip_diff(r["runs"]["ekf"], direct(sc, "ekf"), sc.model) < TOL_INTERP
-    assert "ROS 2 bag" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "ROS 2 bag" in report and "RMSE vs reference" in report
+    # velocity projected on the heading and the yaw rate per side: the reference is the true slip, in the
+    # turn too (up to interpolating 10 Hz speeds to the steps and the heading noise: < 1e-3)
+    st = r["stream"]
+    for name in ("i_l", "i_r"):
+        ref = st.reference[name]
+        ok = np.isfinite(ref)
+        assert np.count_nonzero(ok) > 0.95 * sc.K
+        assert np.max(np.abs(ref[ok] - sc.x_true[ok, sc.model.state_index(name)])) < 1e-3
 
 
 def write_ros1_bag(path, sc):
@@ -567,6 +592,22 @@ def test_bag_errors(tmp_path):
     assert "not a ROS 2 bag (no metadata.yaml)" in msg
     msg = one_error(*run(bag, "--vehicle", EXAMPLES / "skid_steer_csv.toml", "--out", out)[::2])
     assert "is a bag, but" in msg and "format = 'csv'" in msg
+    # an empty bag
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+    with Writer(tmp_path / "empty", version=9) as w:
+        w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=get_typestore(Stores.ROS2_HUMBLE))
+    msg = one_error(*run(tmp_path / "empty", "--vehicle", veh, "--out", out)[::2])
+    assert f"{tmp_path / 'empty'}: empty log: the bag has no messages" in msg
+    # a ROS 1 bag cut in half (recording killed)
+    good_bag = tmp_path / "whole.bag"
+    write_ros1_bag(good_bag, sc)
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(good_bag.read_bytes()[: good_bag.stat().st_size // 2])
+    v1 = tmp_path / "ros1.toml"
+    v1.write_text(ROS1_VEHICLE)
+    msg = one_error(*run(cut, "--vehicle", v1, "--out", out)[::2])
+    assert f"{cut}: cannot read the bag: " in msg
     assert not out.exists()
 
 
