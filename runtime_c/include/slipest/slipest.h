@@ -1,0 +1,305 @@
+/**
+ * @file slipest.h
+ * @brief slipest C runtime: model-agnostic EKF / UKF / SMO runners over generated CasADi step functions.
+ *
+ * The runtime holds the estimator state and calls the step function that `slipest codegen` generated
+ * for a model (generated/slip_<model>_*.c). Everything model-specific (dimensions, step functions,
+ * default tuning) comes from the model descriptor (slip_model_types.h); the runtime never names a model.
+ *
+ * Usage:
+ * @code
+ *   const slip_model_t *m = slip_find_model("skid_steer");
+ *   slip_ekf_t ekf;                                  // caller-owned, scratch space inside, no malloc
+ *   slip_ekf_config_t cfg = {0};                     // NULL q/r/p0: the model's default tuning
+ *   slip_real_t x0[SLIP_NX_MAX];
+ *   slip_initial_state(m, z0, mask0, x0);            // measured states copied, slips 0
+ *   cfg.x0 = x0;
+ *   if (slip_ekf_init(&ekf, m, &cfg) != SLIP_OK) ...;
+ *   slip_ekf_out_t out;
+ *   slip_status_t s = slip_ekf_step(&ekf, u, z, mask, dt, &out);
+ *   if (slip_status_is_error(s)) ...;                // state unchanged
+ *   else use out.x; out.warnings holds every warning bit of the step
+ * @endcode
+ *
+ * Status convention: every function returns a ::slip_status_t. Errors are negative; a rejected call
+ * leaves the estimator exactly as it was (results are computed into scratch space and copied only when
+ * the whole step is accepted). Success is SLIP_OK or a positive warning: a step can raise several
+ * warnings at once, so the step's out struct carries all of them as a bitmask (`warnings`, the same
+ * bits as Python's slipest.models.estimator.Status) and the return value is the most severe one
+ * (SLIP_WARN_MHE_FALLBACK > SLIP_WARN_GAIN_VIOLATION > SLIP_WARN_SLIP_HELD > SLIP_WARN_NO_MEASUREMENT).
+ *
+ * Time convention (as in Python): a step predicts over dt with the input u that acted over the
+ * interval, then corrects with the measurement z taken at its end.
+ *
+ * Thread safety: no mutable globals; distinct estimator structs can be used from distinct threads.
+ */
+#ifndef SLIPEST_SLIPEST_H
+#define SLIPEST_SLIPEST_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "slipest/slipest_config.h"
+#include "slip_model_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ------------------------------------------------------------------------------------------------ */
+/** @name Precision                                                                                 */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+#if SLIP_REAL_IS_FLOAT
+typedef float slip_real_t;                  /**< real type of this build (SLIPEST_PRECISION=float) */
+typedef slip_model_f_t slip_model_t;        /**< model descriptor of this precision */
+typedef slip_function_f_t slip_function_t;  /**< generated function descriptor of this precision */
+#else
+typedef double slip_real_t;                 /**< real type of this build (SLIPEST_PRECISION=double) */
+typedef slip_model_d_t slip_model_t;        /**< model descriptor of this precision */
+typedef slip_function_d_t slip_function_t;  /**< generated function descriptor of this precision */
+#endif
+/**@}*/
+
+/* ------------------------------------------------------------------------------------------------ */
+/** @name Status                                                                                    */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+/** Return code of every runtime function: < 0 error (nothing changed), 0 OK, > 0 warning (success). */
+typedef enum slip_status {
+    SLIP_OK = 0,                            /**< success, no warning */
+    /* warnings: success; bit values equal Python's Status flags */
+    SLIP_WARN_SLIP_HELD = 1,                /**< a slip was unobservable (wheel stopped ...): its estimate was held */
+    SLIP_WARN_GAIN_VIOLATION = 2,           /**< SMO: a Lyapunov gain condition did not hold at this step */
+    SLIP_WARN_MHE_FALLBACK = 4,             /**< MHE: not converged, the fallback estimate was used */
+    SLIP_WARN_NO_MEASUREMENT = 8,           /**< every measurement was masked: prediction only */
+    /* errors: the estimator state is unchanged */
+    SLIP_ERR_ARGUMENT = -1,                 /**< NULL pointer, bad size, dt <= 0, mask not 0/1, bad config, not initialised */
+    SLIP_ERR_NONFINITE = -2,                /**< a non-finite input (u, dt, unmasked z, x0, tuning) */
+    SLIP_ERR_NOT_POSITIVE_DEFINITE = -3,    /**< a covariance the step factorises was not positive definite (min_pivot <= 0) */
+    SLIP_ERR_NONFINITE_RESULT = -4,         /**< the step produced a non-finite state */
+    SLIP_ERR_MODEL = -5,                    /**< the model lacks the estimator's generated function or its signature differs */
+    SLIP_ERR_EVAL = -6,                     /**< a generated function returned an error */
+    SLIP_ERR_MHE_NOT_CONVERGED = -7         /**< MHE: not converged and no fallback available (reserved) */
+} slip_status_t;
+
+/** Warning bits (of slip_*_out_t::warnings). */
+#define SLIP_WARNING_MASK 15u
+
+/** 1 if @p s is an error (negative), else 0. */
+int slip_status_is_error(slip_status_t s);
+/** Static name of a status, e.g. "SLIP_ERR_ARGUMENT" ("SLIP_UNKNOWN" for other values). */
+const char *slip_status_name(slip_status_t s);
+/** The return code for a warning bitmask: SLIP_OK or its most severe warning. */
+slip_status_t slip_status_from_warnings(uint32_t warnings);
+/**@}*/
+
+/* ------------------------------------------------------------------------------------------------ */
+/** @name Models compiled into this library                                                          */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+/** Number of models compiled in (cache variable SLIPEST_MODELS). */
+int slip_model_count(void);
+/** Model @p i (0 <= i < slip_model_count()), NULL if out of range. */
+const slip_model_t *slip_model_at(int i);
+/** Model called @p name, NULL if not compiled in. */
+const slip_model_t *slip_find_model(const char *name);
+/** Generated function @p name (e.g. "ekf_step") of @p model, NULL if not generated. */
+const slip_function_t *slip_model_function(const slip_model_t *model, const char *name);
+/** Index of state / input / measurement called @p name, -1 if none. */
+int slip_state_index(const slip_model_t *model, const char *name);
+/** @copydoc slip_state_index */
+int slip_input_index(const slip_model_t *model, const char *name);
+/** @copydoc slip_state_index */
+int slip_measurement_index(const slip_model_t *model, const char *name);
+
+/**
+ * First guess of the state from one measurement, as Python's Model.initial_state: states that are
+ * measured directly (same name) are copied from @p z0 where @p mask0 is 1 (NULL: all 1) and the
+ * value is finite; everything else (slips) is 0. @p x0 receives model->nx values.
+ */
+slip_status_t slip_initial_state(const slip_model_t *model, const slip_real_t *z0, const uint8_t *mask0,
+                                 slip_real_t *x0);
+/**@}*/
+
+/* ------------------------------------------------------------------------------------------------ */
+/** @name Scratch space                                                                              */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+/** Work arrays of one generated-function call, sized for every model of this build (slipest_config.h). */
+typedef struct slip_work {
+    const slip_real_t *arg[SLIP_SZ_ARG_MAX];   /**< input pointers */
+    slip_real_t *res[SLIP_SZ_RES_MAX];         /**< output pointers */
+    int32_t iw[SLIP_SZ_IW_MAX];                /**< integer work */
+    slip_real_t w[SLIP_SZ_W_MAX];              /**< real work */
+    slip_real_t out[SLIP_OUT_TOTAL_MAX];       /**< all outputs of one call, before they are accepted */
+    slip_real_t z[SLIP_NZ_MAX];                /**< measurement with masked entries zeroed */
+    slip_real_t mask[SLIP_NZ_MAX];             /**< mask as reals */
+    slip_real_t dt;                            /**< dt as an input array */
+} slip_work_t;
+/**@}*/
+
+/* ------------------------------------------------------------------------------------------------ */
+/** @name Kalman filters (EKF, UKF)                                                                  */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+/**
+ * Configuration of an EKF or UKF. NULL members take the model's default tuning (an error if the
+ * model has none, see slip_model_t::has_default_tuning). Arrays are read during init only.
+ */
+typedef struct slip_kalman_config {
+    const slip_real_t *q;   /**< nx: process noise intensity, Q = diag(q) dt; finite, >= 0 */
+    const slip_real_t *r;   /**< nz: measurement noise variance, R = diag(r); finite, > 0 */
+    const slip_real_t *p0;  /**< nx*nx column-major: initial covariance; finite, symmetric, PSD */
+    const slip_real_t *x0;  /**< nx: initial state (NULL: zeros; see slip_initial_state) */
+} slip_kalman_config_t;
+
+/** Result of one Kalman step (written only when the step succeeds). */
+typedef struct slip_kalman_out {
+    slip_real_t x[SLIP_NX_MAX];            /**< nx: state estimate after the step */
+    slip_real_t p_diag[SLIP_NX_MAX];       /**< nx: diagonal of the covariance after the step */
+    slip_real_t innovation[SLIP_NZ_MAX];   /**< nz: masked innovation (angles wrapped) */
+    slip_real_t observable[SLIP_NX_MAX];   /**< nx: 1 where the state was observable, 0 where held */
+    slip_real_t nis;                       /**< normalised innovation squared */
+    slip_real_t min_pivot;                 /**< smallest Cholesky pivot of the factorised covariance */
+    uint32_t warnings;                     /**< bitmask of SLIP_WARN_* of this step */
+} slip_kalman_out_t;
+
+/** State of a Kalman filter. Caller-owned; treat the members as private. */
+typedef struct slip_kalman {
+    uint32_t magic;                        /**< set by init */
+    const slip_model_t *model;             /**< the model */
+    const slip_function_t *step;           /**< its ekf_step / ukf_step */
+    slip_real_t q[SLIP_NX_MAX];            /**< nx */
+    slip_real_t r[SLIP_NZ_MAX];            /**< nz */
+    slip_real_t p0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx, used by reset */
+    slip_real_t x[SLIP_NX_MAX];            /**< nx: current estimate */
+    slip_real_t P[SLIP_NX_MAX * SLIP_NX_MAX];  /**< nx*nx column-major: current covariance */
+    slip_work_t work;                      /**< scratch */
+} slip_kalman_t;
+
+typedef slip_kalman_config_t slip_ekf_config_t;  /**< EKF configuration */
+typedef slip_kalman_config_t slip_ukf_config_t;  /**< UKF configuration */
+typedef slip_kalman_out_t slip_ekf_out_t;        /**< EKF step result */
+typedef slip_kalman_out_t slip_ukf_out_t;        /**< UKF step result */
+/** EKF state (caller-owned). */
+typedef struct slip_ekf { slip_kalman_t k; /**< shared Kalman state */ } slip_ekf_t;
+/** UKF state (caller-owned). */
+typedef struct slip_ukf { slip_kalman_t k; /**< shared Kalman state */ } slip_ukf_t;
+
+/**
+ * Initialise @p ekf for @p model with @p cfg (NULL: defaults). Checks the tuning (SLIP_ERR_ARGUMENT,
+ * SLIP_ERR_NONFINITE) and that the model has an ekf_step of the expected signature (SLIP_ERR_MODEL).
+ * On error @p ekf is unchanged.
+ */
+slip_status_t slip_ekf_init(slip_ekf_t *ekf, const slip_model_t *model, const slip_ekf_config_t *cfg);
+/**
+ * One step: predict over @p dt (finite, > 0) with input @p u (nu, finite), correct with @p z (nz;
+ * entries with @p mask 0 are not read and may be NaN; @p mask NULL: all 1, else entries 0 or 1).
+ * On success writes @p out (may be NULL) and returns SLIP_OK or a warning; on error the filter is
+ * unchanged and @p out is not written.
+ */
+slip_status_t slip_ekf_step(slip_ekf_t *ekf, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                            slip_real_t dt, slip_ekf_out_t *out);
+/** Restart from state @p x0 (nx, finite) and covariance @p P0 (NULL: the configured p0). */
+slip_status_t slip_ekf_reset(slip_ekf_t *ekf, const slip_real_t *x0, const slip_real_t *P0);
+/** Current estimate (nx values), NULL if @p ekf is not initialised. */
+const slip_real_t *slip_ekf_state(const slip_ekf_t *ekf);
+/** Current covariance (nx*nx, column-major), NULL if not initialised. */
+const slip_real_t *slip_ekf_covariance(const slip_ekf_t *ekf);
+
+/** UKF: as slip_ekf_init (uses the model's ukf_step). */
+slip_status_t slip_ukf_init(slip_ukf_t *ukf, const slip_model_t *model, const slip_ukf_config_t *cfg);
+/** UKF: as slip_ekf_step. A covariance whose sigma-point factorisation fails gives SLIP_ERR_NOT_POSITIVE_DEFINITE. */
+slip_status_t slip_ukf_step(slip_ukf_t *ukf, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                            slip_real_t dt, slip_ukf_out_t *out);
+/** UKF: as slip_ekf_reset. */
+slip_status_t slip_ukf_reset(slip_ukf_t *ukf, const slip_real_t *x0, const slip_real_t *P0);
+/** UKF: as slip_ekf_state. */
+const slip_real_t *slip_ukf_state(const slip_ukf_t *ukf);
+/** UKF: as slip_ekf_covariance. */
+const slip_real_t *slip_ukf_covariance(const slip_ukf_t *ukf);
+/**@}*/
+
+/* ------------------------------------------------------------------------------------------------ */
+/** @name Sliding mode observer (SMO)                                                                */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+/** Discretisation of the SMO's equivalent-control low-pass filter (as Python's filter_method). */
+typedef enum slip_lpf_method {
+    SLIP_LPF_ZOH = 0,     /**< zero-order hold (matrix exponential); Python "zoh", the default */
+    SLIP_LPF_TUSTIN = 1   /**< bilinear transform; Python "tustin" */
+} slip_lpf_method_t;
+
+/** Largest SMO filter order supported (Python: 1 to 4). */
+#define SLIP_LPF_ORDER_MAX 4
+/** Largest number of filter coefficients (order^2 + order). */
+#define SLIP_LPF_NC_MAX (SLIP_LPF_ORDER_MAX * SLIP_LPF_ORDER_MAX + SLIP_LPF_ORDER_MAX)
+
+/** Configuration of an SMO. Arrays are read during init only. */
+typedef struct slip_smo_config {
+    const slip_real_t *gains;  /**< the model's gains (ng = numel of the step's "gains" input), finite, >= 0; required */
+    double cutoff_hz;          /**< low-pass cut-off (Hz), finite, > 0 (Python default 0.5) */
+    slip_lpf_method_t filter_method; /**< discretisation of the low-pass filter */
+    const slip_real_t *x0;     /**< nx: initial state (NULL: zeros) */
+} slip_smo_config_t;
+
+/** Result of one SMO step (written only when the step succeeds). */
+typedef struct slip_smo_out {
+    slip_real_t x[SLIP_NX_MAX];                 /**< nx: state estimate after the step */
+    slip_real_t observable[SLIP_NX_MAX];        /**< nx: 1 where updated, 0 where held */
+    slip_real_t violation[SLIP_OUT_NUMEL_MAX];  /**< per Lyapunov condition: 1 where it failed */
+    slip_real_t bound[SLIP_OUT_NUMEL_MAX];      /**< per condition: the measured-rate bound proxy */
+    slip_real_t bound_model[SLIP_OUT_NUMEL_MAX];/**< per condition: the model expression at the estimates */
+    slip_real_t s[SLIP_OUT_NUMEL_MAX];          /**< sliding variables */
+    slip_real_t eq[SLIP_OUT_NUMEL_MAX];         /**< filtered equivalent controls and regressors */
+    int32_t n_conditions;                       /**< entries of violation / bound / bound_model */
+    int32_t n_s, n_eq;                          /**< entries of s / eq */
+    uint32_t warnings;                          /**< bitmask of SLIP_WARN_* of this step */
+} slip_smo_out_t;
+
+/** State of an SMO. Caller-owned; treat the members as private. */
+typedef struct slip_smo {
+    uint32_t magic;                             /**< set by init */
+    const slip_model_t *model;                  /**< the model */
+    const slip_function_t *init_fn;             /**< its smo_init */
+    const slip_function_t *step;                /**< its smo_step */
+    int32_t n_xo, n_gains, order, n_lpf;        /**< sizes of the observer state, gains, filter */
+    slip_real_t gains[SLIP_IN_NUMEL_MAX];       /**< n_gains */
+    double cutoff_hz;                           /**< filter cut-off */
+    slip_lpf_method_t filter_method;            /**< filter discretisation */
+    double lpf_dt;                              /**< dt of the cached coefficients (0: none) */
+    slip_real_t lpf[SLIP_LPF_NC_MAX];           /**< cached coefficients [Ad row-major, Bd] */
+    slip_real_t xo[SLIP_IN_NUMEL_MAX];          /**< n_xo: observer state; xo[0:nx] is the estimate */
+    slip_work_t work;                           /**< scratch */
+} slip_smo_t;
+
+/**
+ * Initialise @p smo for @p model (needs the generated smo_init and smo_step: else SLIP_ERR_MODEL).
+ * @p cfg is required (the gains). The observer starts from cfg->x0 with no previous measurement.
+ */
+slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const slip_smo_config_t *cfg);
+/**
+ * Restart from @p x0 (nx, finite). @p z0 (nz, may be NULL) seeds the measured-rate proxies where
+ * @p mask0 (NULL: all 1) is 1 and z0 is finite, as Python's SMO.reset(x0, z0).
+ */
+slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_real_t *z0, const uint8_t *mask0);
+/** One step, arguments and errors as slip_ekf_step. May warn SLIP_WARN_GAIN_VIOLATION. */
+slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                            slip_real_t dt, slip_smo_out_t *out);
+/** Current estimate (nx values), NULL if not initialised. */
+const slip_real_t *slip_smo_state(const slip_smo_t *smo);
+
+/**
+ * Discretised Butterworth low-pass filter of the SMO, as Python's design_lowpass(cutoff_hz, dt,
+ * order, method).coefficients: @p coef receives order^2 + order values [Ad row-major, Bd].
+ * Computed in double.
+ */
+slip_status_t slip_lowpass_design(double cutoff_hz, double dt, int order, slip_lpf_method_t method, double *coef);
+/**@}*/
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* SLIPEST_SLIPEST_H */

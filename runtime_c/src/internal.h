@@ -1,0 +1,48 @@
+/* Internal helpers of the slipest runtime (not installed). */
+#ifndef SLIPEST_INTERNAL_H
+#define SLIPEST_INTERNAL_H
+
+#include <math.h>
+#include <string.h>
+
+#include "slipest/slipest.h"
+
+#define SLIP_MAGIC_EKF 0x534b4546u
+#define SLIP_MAGIC_UKF 0x534b5546u
+#define SLIP_MAGIC_SMO 0x53534d4fu
+
+extern const slip_model_t *const slip_compiled_models[SLIP_MODEL_COUNT];
+
+/** 1 if all n values are finite. */
+static inline int slip_all_finite(const slip_real_t *v, int32_t n)
+{
+    int32_t i;
+    for (i = 0; i < n; ++i) {
+        if (!isfinite(v[i])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/**
+ * Checks the common step inputs and fills work->z (masked entries zeroed), work->mask, work->dt.
+ * Returns SLIP_OK or an error; *any_meas is set to 1 if some measurement is present.
+ */
+slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z,
+                                     const uint8_t *mask, slip_real_t dt, slip_work_t *work, int *any_meas);
+
+/** 1 if function @p fn has inputs/outputs named and sized as expected (names NULL-terminated lists). */
+int slip_function_matches(const slip_function_t *fn, const char *const *in_names, const char *const *out_names);
+
+/** numel of input / output called name, -1 if none. */
+int32_t slip_numel_in(const slip_function_t *fn, const char *name);
+int32_t slip_numel_out(const slip_function_t *fn, const char *name);
+
+/** 1 if the work arrays of this build are large enough for fn. */
+int slip_work_fits(const slip_function_t *fn);
+
+/** Points work->res at consecutive slices of work->out; returns 0 if they do not fit. */
+int slip_bind_outputs(const slip_function_t *fn, slip_work_t *work);
+
+#endif /* SLIPEST_INTERNAL_H */

@@ -1,0 +1,275 @@
+/* EKF and UKF: one runner over a generated step (x, P, u, z, mask, dt, q, r) ->
+ * (x_next, P_next, innovation, nis, observable, min_pivot), as Python's KalmanRunner. */
+#include "internal.h"
+
+static const char *const kalman_in[] = {"x", "P", "u", "z", "mask", "dt", "q", "r", NULL};
+static const char *const kalman_out[] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot", NULL};
+
+enum { OUT_X, OUT_P, OUT_INNOV, OUT_NIS, OUT_OBS, OUT_PIVOT };
+
+/* Cholesky of a + tol I (n x n column-major, a copy): 1 if it succeeds (a is then PSD up to tol). */
+static int kalman_psd(const slip_real_t *a, int32_t n, slip_real_t *l)
+{
+    int32_t i, j, k;
+    double scale = 1.0;
+    for (i = 0; i < n * n; ++i) {
+        double v = fabs((double)a[i]);
+        if (v > scale) {
+            scale = v;
+        }
+    }
+    for (j = 0; j < n; ++j) {
+        for (i = j; i < n; ++i) {
+            double s = (double)a[i + j * n];
+            for (k = 0; k < j; ++k) {
+                s -= (double)l[i + k * n] * (double)l[j + k * n];
+            }
+            if (i == j) {
+                s += (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12) * scale;
+                if (!(s > 0)) {
+                    return 0;
+                }
+                l[j + j * n] = (slip_real_t)sqrt(s);
+            } else {
+                l[i + j * n] = (slip_real_t)(s / (double)l[j + j * n]);
+            }
+        }
+    }
+    return 1;
+}
+
+static slip_status_t kalman_check_p(const slip_real_t *p, int32_t n, slip_work_t *work)
+{
+    int32_t i, j;
+    double scale = 1.0;
+    if (!slip_all_finite(p, n * n)) {
+        return SLIP_ERR_NONFINITE;
+    }
+    for (i = 0; i < n * n; ++i) {
+        if (fabs((double)p[i]) > scale) {
+            scale = fabs((double)p[i]);
+        }
+    }
+    for (j = 0; j < n; ++j) {
+        for (i = 0; i < j; ++i) {
+            if (fabs((double)p[i + j * n] - (double)p[j + i * n]) > (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12) * scale) {
+                return SLIP_ERR_ARGUMENT;
+            }
+        }
+    }
+    /* the scratch output area is large enough for an nx*nx factor (it holds P_next) */
+    if (!kalman_psd(p, n, work->out)) {
+        return SLIP_ERR_NOT_POSITIVE_DEFINITE;
+    }
+    return SLIP_OK;
+}
+
+static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *fn_name, const slip_model_t *m,
+                                 const slip_kalman_config_t *cfg)
+{
+    static const slip_kalman_config_t none = {NULL, NULL, NULL, NULL};
+    const slip_function_t *fn;
+    const slip_real_t *q, *r, *p0;
+    int32_t i, nx, nz;
+    slip_status_t s;
+    if (k == NULL || m == NULL) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    if (cfg == NULL) {
+        cfg = &none;
+    }
+    nx = m->nx;
+    nz = m->nz;
+    if (nx < 1 || nx > SLIP_NX_MAX || nz < 0 || nz > SLIP_NZ_MAX || m->nu > SLIP_NU_MAX) {
+        return SLIP_ERR_MODEL;
+    }
+    fn = slip_model_function(m, fn_name);
+    if (!slip_function_matches(fn, kalman_in, kalman_out) || fn->numel_in[0] != nx || fn->numel_in[1] != nx * nx
+        || fn->numel_in[2] != m->nu || fn->numel_in[3] != nz || fn->numel_out[OUT_PIVOT] != 1
+        || fn->numel_out[OUT_NIS] != 1 || fn->numel_out[OUT_OBS] != nx) {
+        return SLIP_ERR_MODEL;
+    }
+    q = cfg->q != NULL ? cfg->q : m->q;
+    r = cfg->r != NULL ? cfg->r : m->r;
+    p0 = cfg->p0 != NULL ? cfg->p0 : m->p0;
+    if (q == NULL || r == NULL || p0 == NULL) {
+        return SLIP_ERR_ARGUMENT; /* no default tuning in the model */
+    }
+    if (!slip_all_finite(q, nx) || !slip_all_finite(r, nz) || (cfg->x0 != NULL && !slip_all_finite(cfg->x0, nx))) {
+        return SLIP_ERR_NONFINITE;
+    }
+    for (i = 0; i < nx; ++i) {
+        if (q[i] < 0) {
+            return SLIP_ERR_ARGUMENT;
+        }
+    }
+    for (i = 0; i < nz; ++i) {
+        if (!(r[i] > 0)) {
+            return SLIP_ERR_ARGUMENT;
+        }
+    }
+    s = kalman_check_p(p0, nx, &k->work);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    k->model = m;
+    k->step = fn;
+    memcpy(k->q, q, (size_t)nx * sizeof *q);
+    if (nz > 0) {
+        memcpy(k->r, r, (size_t)nz * sizeof *r);
+    }
+    memcpy(k->p0, p0, (size_t)(nx * nx) * sizeof *p0);
+    memcpy(k->P, p0, (size_t)(nx * nx) * sizeof *p0);
+    for (i = 0; i < nx; ++i) {
+        k->x[i] = cfg->x0 != NULL ? cfg->x0[i] : (slip_real_t)0;
+    }
+    k->magic = magic;
+    return SLIP_OK;
+}
+
+static slip_status_t kalman_reset(slip_kalman_t *k, uint32_t magic, const slip_real_t *x0, const slip_real_t *P0)
+{
+    int32_t nx;
+    slip_status_t s;
+    if (k == NULL || k->magic != magic || x0 == NULL) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    nx = k->model->nx;
+    if (!slip_all_finite(x0, nx)) {
+        return SLIP_ERR_NONFINITE;
+    }
+    if (P0 != NULL) {
+        s = kalman_check_p(P0, nx, &k->work);
+        if (s != SLIP_OK) {
+            return s;
+        }
+    }
+    memcpy(k->x, x0, (size_t)nx * sizeof *x0);
+    memcpy(k->P, P0 != NULL ? P0 : k->p0, (size_t)(nx * nx) * sizeof *k->P);
+    return SLIP_OK;
+}
+
+static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_real_t *u, const slip_real_t *z,
+                                 const uint8_t *mask, slip_real_t dt, slip_kalman_out_t *out)
+{
+    const slip_model_t *m;
+    const slip_function_t *fn;
+    slip_work_t *w;
+    slip_real_t pivot;
+    int32_t i, nx;
+    int any = 0;
+    uint32_t warnings = 0;
+    slip_status_t s;
+    if (k == NULL || k->magic != magic) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    m = k->model;
+    fn = k->step;
+    w = &k->work;
+    nx = m->nx;
+    s = slip_check_step_inputs(m, u, z, mask, dt, w, &any);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    w->arg[0] = k->x;
+    w->arg[1] = k->P;
+    w->arg[2] = u;
+    w->arg[3] = w->z;
+    w->arg[4] = w->mask;
+    w->arg[5] = &w->dt;
+    w->arg[6] = k->q;
+    w->arg[7] = k->r;
+    if (!slip_bind_outputs(fn, w)) {
+        return SLIP_ERR_MODEL;
+    }
+    if (fn->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+        return SLIP_ERR_EVAL;
+    }
+    pivot = w->res[OUT_PIVOT][0];
+    if (isnan(pivot)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    if (!(pivot > 0)) {
+        return SLIP_ERR_NOT_POSITIVE_DEFINITE;
+    }
+    if (!slip_all_finite(w->res[OUT_X], nx) || !slip_all_finite(w->res[OUT_P], nx * nx)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    for (i = 0; i < m->n_slip; ++i) {
+        if (w->res[OUT_OBS][m->slip_index[i]] == 0) {
+            warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
+        }
+    }
+    if (!any) {
+        warnings |= (uint32_t)SLIP_WARN_NO_MEASUREMENT;
+    }
+    /* accepted: commit */
+    memcpy(k->x, w->res[OUT_X], (size_t)nx * sizeof *k->x);
+    memcpy(k->P, w->res[OUT_P], (size_t)(nx * nx) * sizeof *k->P);
+    if (out != NULL) {
+        memcpy(out->x, k->x, (size_t)nx * sizeof *k->x);
+        for (i = 0; i < nx; ++i) {
+            out->p_diag[i] = k->P[i + i * nx];
+        }
+        memcpy(out->observable, w->res[OUT_OBS], (size_t)nx * sizeof *k->x);
+        if (m->nz > 0) {
+            memcpy(out->innovation, w->res[OUT_INNOV], (size_t)m->nz * sizeof *k->x);
+        }
+        out->nis = w->res[OUT_NIS][0];
+        out->min_pivot = pivot;
+        out->warnings = warnings;
+    }
+    return slip_status_from_warnings(warnings);
+}
+
+slip_status_t slip_ekf_init(slip_ekf_t *ekf, const slip_model_t *model, const slip_ekf_config_t *cfg)
+{
+    return ekf == NULL ? SLIP_ERR_ARGUMENT : kalman_init(&ekf->k, SLIP_MAGIC_EKF, "ekf_step", model, cfg);
+}
+
+slip_status_t slip_ekf_step(slip_ekf_t *ekf, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                            slip_real_t dt, slip_ekf_out_t *out)
+{
+    return ekf == NULL ? SLIP_ERR_ARGUMENT : kalman_step(&ekf->k, SLIP_MAGIC_EKF, u, z, mask, dt, out);
+}
+
+slip_status_t slip_ekf_reset(slip_ekf_t *ekf, const slip_real_t *x0, const slip_real_t *P0)
+{
+    return ekf == NULL ? SLIP_ERR_ARGUMENT : kalman_reset(&ekf->k, SLIP_MAGIC_EKF, x0, P0);
+}
+
+const slip_real_t *slip_ekf_state(const slip_ekf_t *ekf)
+{
+    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : ekf->k.x;
+}
+
+const slip_real_t *slip_ekf_covariance(const slip_ekf_t *ekf)
+{
+    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : ekf->k.P;
+}
+
+slip_status_t slip_ukf_init(slip_ukf_t *ukf, const slip_model_t *model, const slip_ukf_config_t *cfg)
+{
+    return ukf == NULL ? SLIP_ERR_ARGUMENT : kalman_init(&ukf->k, SLIP_MAGIC_UKF, "ukf_step", model, cfg);
+}
+
+slip_status_t slip_ukf_step(slip_ukf_t *ukf, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                            slip_real_t dt, slip_ukf_out_t *out)
+{
+    return ukf == NULL ? SLIP_ERR_ARGUMENT : kalman_step(&ukf->k, SLIP_MAGIC_UKF, u, z, mask, dt, out);
+}
+
+slip_status_t slip_ukf_reset(slip_ukf_t *ukf, const slip_real_t *x0, const slip_real_t *P0)
+{
+    return ukf == NULL ? SLIP_ERR_ARGUMENT : kalman_reset(&ukf->k, SLIP_MAGIC_UKF, x0, P0);
+}
+
+const slip_real_t *slip_ukf_state(const slip_ukf_t *ukf)
+{
+    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.x;
+}
+
+const slip_real_t *slip_ukf_covariance(const slip_ukf_t *ukf)
+{
+    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.P;
+}

@@ -1,0 +1,91 @@
+/* Lookup of the compiled-in models and their functions; first guess of the state. */
+#include "internal.h"
+
+int slip_model_count(void)
+{
+    return SLIP_MODEL_COUNT;
+}
+
+const slip_model_t *slip_model_at(int i)
+{
+    if (i < 0 || i >= SLIP_MODEL_COUNT) {
+        return NULL;
+    }
+    return slip_compiled_models[i];
+}
+
+const slip_model_t *slip_find_model(const char *name)
+{
+    int i;
+    if (name == NULL) {
+        return NULL;
+    }
+    for (i = 0; i < SLIP_MODEL_COUNT; ++i) {
+        if (strcmp(slip_compiled_models[i]->name, name) == 0) {
+            return slip_compiled_models[i];
+        }
+    }
+    return NULL;
+}
+
+const slip_function_t *slip_model_function(const slip_model_t *model, const char *name)
+{
+    int32_t i;
+    if (model == NULL || name == NULL) {
+        return NULL;
+    }
+    for (i = 0; i < model->n_functions; ++i) {
+        if (strcmp(model->functions[i].name, name) == 0) {
+            return &model->functions[i];
+        }
+    }
+    return NULL;
+}
+
+static int slip_index_of(int32_t n, const char *const *names, const char *name)
+{
+    int32_t i;
+    if (name == NULL) {
+        return -1;
+    }
+    for (i = 0; i < n; ++i) {
+        if (strcmp(names[i], name) == 0) {
+            return (int)i;
+        }
+    }
+    return -1;
+}
+
+int slip_state_index(const slip_model_t *model, const char *name)
+{
+    return model == NULL ? -1 : slip_index_of(model->nx, model->state_names, name);
+}
+
+int slip_input_index(const slip_model_t *model, const char *name)
+{
+    return model == NULL ? -1 : slip_index_of(model->nu, model->input_names, name);
+}
+
+int slip_measurement_index(const slip_model_t *model, const char *name)
+{
+    return model == NULL ? -1 : slip_index_of(model->nz, model->measurement_names, name);
+}
+
+slip_status_t slip_initial_state(const slip_model_t *model, const slip_real_t *z0, const uint8_t *mask0,
+                                 slip_real_t *x0)
+{
+    int32_t i, j;
+    if (model == NULL || x0 == NULL || (z0 == NULL && model->nz > 0)) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    for (i = 0; i < model->nx; ++i) {
+        x0[i] = (slip_real_t)0;
+    }
+    for (j = 0; j < model->nz; ++j) {
+        int k = slip_state_index(model, model->measurement_names[j]);
+        if (k >= 0 && (mask0 == NULL || mask0[j]) && isfinite(z0[j])) {
+            x0[k] = z0[j];
+        }
+    }
+    return SLIP_OK;
+}

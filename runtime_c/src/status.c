@@ -1,0 +1,156 @@
+/* Status helpers, models compiled in, and checks shared by the estimators. */
+#include "internal.h"
+
+int slip_status_is_error(slip_status_t s)
+{
+    return s < 0 ? 1 : 0;
+}
+
+const char *slip_status_name(slip_status_t s)
+{
+    switch (s) {
+    case SLIP_OK: return "SLIP_OK";
+    case SLIP_WARN_SLIP_HELD: return "SLIP_WARN_SLIP_HELD";
+    case SLIP_WARN_GAIN_VIOLATION: return "SLIP_WARN_GAIN_VIOLATION";
+    case SLIP_WARN_MHE_FALLBACK: return "SLIP_WARN_MHE_FALLBACK";
+    case SLIP_WARN_NO_MEASUREMENT: return "SLIP_WARN_NO_MEASUREMENT";
+    case SLIP_ERR_ARGUMENT: return "SLIP_ERR_ARGUMENT";
+    case SLIP_ERR_NONFINITE: return "SLIP_ERR_NONFINITE";
+    case SLIP_ERR_NOT_POSITIVE_DEFINITE: return "SLIP_ERR_NOT_POSITIVE_DEFINITE";
+    case SLIP_ERR_NONFINITE_RESULT: return "SLIP_ERR_NONFINITE_RESULT";
+    case SLIP_ERR_MODEL: return "SLIP_ERR_MODEL";
+    case SLIP_ERR_EVAL: return "SLIP_ERR_EVAL";
+    case SLIP_ERR_MHE_NOT_CONVERGED: return "SLIP_ERR_MHE_NOT_CONVERGED";
+    }
+    return "SLIP_UNKNOWN";
+}
+
+slip_status_t slip_status_from_warnings(uint32_t warnings)
+{
+    if (warnings & (uint32_t)SLIP_WARN_MHE_FALLBACK) {
+        return SLIP_WARN_MHE_FALLBACK;
+    }
+    if (warnings & (uint32_t)SLIP_WARN_GAIN_VIOLATION) {
+        return SLIP_WARN_GAIN_VIOLATION;
+    }
+    if (warnings & (uint32_t)SLIP_WARN_SLIP_HELD) {
+        return SLIP_WARN_SLIP_HELD;
+    }
+    if (warnings & (uint32_t)SLIP_WARN_NO_MEASUREMENT) {
+        return SLIP_WARN_NO_MEASUREMENT;
+    }
+    return SLIP_OK;
+}
+
+slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z,
+                                     const uint8_t *mask, slip_real_t dt, slip_work_t *work, int *any_meas)
+{
+    int32_t j;
+    int any = 0;
+    if (u == NULL || (z == NULL && m->nz > 0)) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    if (!isfinite(dt)) {
+        return SLIP_ERR_NONFINITE;
+    }
+    if (!(dt > 0)) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    if (mask != NULL) {
+        for (j = 0; j < m->nz; ++j) {
+            if (mask[j] > 1) {
+                return SLIP_ERR_ARGUMENT;
+            }
+        }
+    }
+    if (!slip_all_finite(u, m->nu)) {
+        return SLIP_ERR_NONFINITE;
+    }
+    for (j = 0; j < m->nz; ++j) {
+        int on = mask == NULL ? 1 : mask[j];
+        if (on && !isfinite(z[j])) {
+            return SLIP_ERR_NONFINITE;
+        }
+        work->z[j] = on ? z[j] : (slip_real_t)0;
+        work->mask[j] = on ? (slip_real_t)1 : (slip_real_t)0;
+        any |= on;
+    }
+    work->dt = dt;
+    *any_meas = any;
+    return SLIP_OK;
+}
+
+static int slip_names_match(int32_t n, const char *const *names, const char *const *want)
+{
+    int32_t i;
+    for (i = 0; i < n; ++i) {
+        if (want[i] == NULL || names[i] == NULL || strcmp(names[i], want[i]) != 0) {
+            return 0;
+        }
+    }
+    return want[n] == NULL;
+}
+
+int slip_function_matches(const slip_function_t *fn, const char *const *in_names, const char *const *out_names)
+{
+    if (fn == NULL || fn->eval == NULL) {
+        return 0;
+    }
+    return slip_names_match(fn->n_in, fn->name_in, in_names) && slip_names_match(fn->n_out, fn->name_out, out_names)
+           && slip_work_fits(fn);
+}
+
+static int32_t slip_numel_named(int32_t n, const char *const *names, const int32_t *numel, const char *name)
+{
+    int32_t i;
+    for (i = 0; i < n; ++i) {
+        if (strcmp(names[i], name) == 0) {
+            return numel[i];
+        }
+    }
+    return -1;
+}
+
+int32_t slip_numel_in(const slip_function_t *fn, const char *name)
+{
+    return slip_numel_named(fn->n_in, fn->name_in, fn->numel_in, name);
+}
+
+int32_t slip_numel_out(const slip_function_t *fn, const char *name)
+{
+    return slip_numel_named(fn->n_out, fn->name_out, fn->numel_out, name);
+}
+
+int slip_work_fits(const slip_function_t *fn)
+{
+    int32_t i, total = 0;
+    if (fn->sz_arg > SLIP_SZ_ARG_MAX || fn->sz_res > SLIP_SZ_RES_MAX || fn->sz_iw > SLIP_SZ_IW_MAX
+        || fn->sz_w > SLIP_SZ_W_MAX || fn->n_in > SLIP_SZ_ARG_MAX || fn->n_out > SLIP_SZ_RES_MAX) {
+        return 0;
+    }
+    for (i = 0; i < fn->n_out; ++i) {
+        total += fn->numel_out[i];
+    }
+    for (i = 0; i < fn->n_in; ++i) {
+        if (fn->numel_in[i] > SLIP_IN_NUMEL_MAX) {
+            return 0;
+        }
+    }
+    return total <= SLIP_OUT_TOTAL_MAX;
+}
+
+int slip_bind_outputs(const slip_function_t *fn, slip_work_t *work)
+{
+    int32_t i, off = 0;
+    for (i = 0; i < fn->n_out; ++i) {
+        if (off + fn->numel_out[i] > SLIP_OUT_TOTAL_MAX) {
+            return 0;
+        }
+        work->res[i] = work->out + off;
+        off += fn->numel_out[i];
+    }
+    for (; i < SLIP_SZ_RES_MAX; ++i) {
+        work->res[i] = NULL;
+    }
+    return 1;
+}

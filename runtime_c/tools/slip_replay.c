@@ -1,0 +1,511 @@
+/*
+ * slip_replay: run one estimator of the slipest C runtime over a CSV log, as Python's Estimator.run.
+ *
+ *   slip_replay --model NAME --estimator ekf|ukf|smo [options] --out OUT.csv IN.csv
+ *
+ * Input: a header row of column names, then one row per sample: t, u_<input> for every model input,
+ * z_<measurement> for every measurement (empty or nan: masked); other columns are ignored (the CSV
+ * that slipest compare writes replays as it is). Output: t, every state, status (the warning bits of
+ * the step; a negative runtime error code if the step was rejected and the state kept), %.17g.
+ * Row 0 initialises the estimator from the first measurement (measured states copied, slips 0).
+ * Malformed input: "file:line:column: message" on stderr, exit 2, no output file. Exit 3 if some
+ * step was rejected by the runtime (the output is complete, those rows have a negative status).
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "slipest/slipest.h"
+
+#define LINE_MAX_CHARS 65536
+#define COLS_MAX 512
+#define LIST_MAX 64
+
+typedef struct {
+    const char *model, *estimator, *out, *in;
+    double q[LIST_MAX], r[LIST_MAX], p0d[LIST_MAX], gains[LIST_MAX];
+    int nq, nr, np0, ng;
+    double cutoff;
+    int tustin;
+} options_t;
+
+static char line[LINE_MAX_CHARS];
+static char tmp_path[4096];
+
+static void usage(void)
+{
+    fprintf(stderr,
+            "usage: slip_replay --model NAME --estimator ekf|ukf|smo --out OUT.csv [options] IN.csv\n"
+            "  --q V,V,...       process noise intensity per state (Q = diag(q) dt); default: the model's\n"
+            "  --r V,V,...       measurement noise variance per measurement; default: the model's\n"
+            "  --p0-diag V,...   initial covariance diagonal; default: the model's P0\n"
+            "  --gains V,...     SMO gains (model order, e.g. skid_steer Lv,La,Lw,L2); required for smo\n"
+            "  --cutoff HZ       SMO low-pass cut-off (default 0.5)\n"
+            "  --filter zoh|tustin  SMO low-pass discretisation (default zoh)\n");
+}
+
+static int parse_list(const char *opt, const char *text, double *v, int *n)
+{
+    const char *p = text;
+    *n = 0;
+    while (*p) {
+        char *end;
+        double x;
+        if (*n >= LIST_MAX) {
+            fprintf(stderr, "slip_replay: %s: more than %d values\n", opt, LIST_MAX);
+            return 0;
+        }
+        errno = 0;
+        x = strtod(p, &end);
+        if (end == p || (*end != ',' && *end != '\0') || !isfinite(x)) {
+            fprintf(stderr, "slip_replay: %s: expected finite numbers separated by commas, got '%s'\n", opt, text);
+            return 0;
+        }
+        v[(*n)++] = x;
+        p = *end == ',' ? end + 1 : end;
+    }
+    if (*n == 0) {
+        fprintf(stderr, "slip_replay: %s: no values\n", opt);
+        return 0;
+    }
+    return 1;
+}
+
+static int parse_args(int argc, char **argv, options_t *o)
+{
+    int i;
+    memset(o, 0, sizeof *o);
+    o->cutoff = 0.5;
+    for (i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+            usage();
+            exit(0);
+        }
+        if (a[0] == '-' && a[1] == '-') {
+            if (v == NULL) {
+                fprintf(stderr, "slip_replay: %s needs a value\n", a);
+                return 0;
+            }
+            ++i;
+            if (strcmp(a, "--model") == 0) {
+                o->model = v;
+            } else if (strcmp(a, "--estimator") == 0) {
+                o->estimator = v;
+            } else if (strcmp(a, "--out") == 0) {
+                o->out = v;
+            } else if (strcmp(a, "--q") == 0) {
+                if (!parse_list(a, v, o->q, &o->nq)) return 0;
+            } else if (strcmp(a, "--r") == 0) {
+                if (!parse_list(a, v, o->r, &o->nr)) return 0;
+            } else if (strcmp(a, "--p0-diag") == 0) {
+                if (!parse_list(a, v, o->p0d, &o->np0)) return 0;
+            } else if (strcmp(a, "--gains") == 0) {
+                if (!parse_list(a, v, o->gains, &o->ng)) return 0;
+            } else if (strcmp(a, "--cutoff") == 0) {
+                char *end;
+                o->cutoff = strtod(v, &end);
+                if (end == v || *end != '\0' || !isfinite(o->cutoff) || !(o->cutoff > 0)) {
+                    fprintf(stderr, "slip_replay: --cutoff: expected a number > 0, got '%s'\n", v);
+                    return 0;
+                }
+            } else if (strcmp(a, "--filter") == 0) {
+                if (strcmp(v, "zoh") == 0) {
+                    o->tustin = 0;
+                } else if (strcmp(v, "tustin") == 0) {
+                    o->tustin = 1;
+                } else {
+                    fprintf(stderr, "slip_replay: --filter: zoh or tustin, got '%s'\n", v);
+                    return 0;
+                }
+            } else {
+                fprintf(stderr, "slip_replay: unknown option %s\n", a);
+                return 0;
+            }
+        } else if (o->in == NULL) {
+            o->in = a;
+        } else {
+            fprintf(stderr, "slip_replay: more than one input file ('%s', '%s')\n", o->in, a);
+            return 0;
+        }
+    }
+    if (o->model == NULL || o->estimator == NULL || o->out == NULL || o->in == NULL) {
+        usage();
+        return 0;
+    }
+    return 1;
+}
+
+/* Splits line (modified in place) at commas; start[i] = field text, col[i] = 1-based column. */
+static int split(char *s, char **start, int *col, int max)
+{
+    int n = 0;
+    char *p = s;
+    for (;;) {
+        char *c;
+        if (n >= max) {
+            return -1;
+        }
+        start[n] = p;
+        col[n] = (int)(p - s) + 1;
+        ++n;
+        c = strchr(p, ',');
+        if (c == NULL) {
+            break;
+        }
+        *c = '\0';
+        p = c + 1;
+    }
+    return n;
+}
+
+static char *trim(char *s)
+{
+    char *e;
+    while (*s == ' ' || *s == '\t') {
+        ++s;
+    }
+    e = s + strlen(s);
+    while (e > s && (e[-1] == ' ' || e[-1] == '\t')) {
+        *--e = '\0';
+    }
+    return s;
+}
+
+/* Reads one line; 1 ok, 0 EOF, -1 too long. Strips \n and \r. */
+static int read_line(FILE *f)
+{
+    size_t n;
+    if (fgets(line, sizeof line, f) == NULL) {
+        return 0;
+    }
+    n = strlen(line);
+    if (n == sizeof line - 1 && line[n - 1] != '\n' && !feof(f)) {
+        return -1;
+    }
+    while (n > 0 && (line[n - 1] == '\n' || line[n - 1] == '\r')) {
+        line[--n] = '\0';
+    }
+    return 1;
+}
+
+typedef struct {
+    int kind; /* 0 ekf, 1 ukf, 2 smo */
+    slip_ekf_t ekf;
+    slip_ukf_t ukf;
+    slip_smo_t smo;
+    slip_kalman_out_t kout;
+    slip_smo_out_t sout;
+} estimator_t;
+
+static estimator_t est; /* large: static in the tool (the library itself has no mutable globals) */
+
+static const char *in_path;
+static FILE *out_file;
+
+static int fail(int lineno, int col, const char *fmt, const char *a, const char *b)
+{
+    fprintf(stderr, "%s:%d:%d: ", in_path, lineno, col);
+    fprintf(stderr, fmt, a, b);
+    fputc('\n', stderr);
+    if (out_file != NULL) {
+        fclose(out_file);
+        out_file = NULL;
+        remove(tmp_path);
+    }
+    return 2;
+}
+
+static const slip_real_t *current_state(void)
+{
+    switch (est.kind) {
+    case 0: return slip_ekf_state(&est.ekf);
+    case 1: return slip_ukf_state(&est.ukf);
+    default: return slip_smo_state(&est.smo);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    options_t o;
+    const slip_model_t *m;
+    FILE *in;
+    char *fields[COLS_MAX];
+    int fcol[COLS_MAX];
+    int ncols, i, j, lineno = 1, r, rejected = 0;
+    int t_col = -1, u_col[SLIP_NU_MAX], z_col[SLIP_NZ_MAX];
+    slip_real_t q[SLIP_NX_MAX], rr[SLIP_NZ_MAX], p0[SLIP_NX_MAX * SLIP_NX_MAX], gains[LIST_MAX];
+    slip_kalman_config_t kcfg = {NULL, NULL, NULL, NULL};
+    slip_real_t x0[SLIP_NX_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX];
+    uint8_t mask[SLIP_NZ_MAX];
+    double t_prev = 0.0;
+    long row = 0;
+    slip_status_t s = SLIP_OK;
+    uint32_t warn = 0;
+
+    if (!parse_args(argc, argv, &o)) {
+        return 2;
+    }
+    in_path = o.in;
+    m = slip_find_model(o.model);
+    if (m == NULL) {
+        fprintf(stderr, "slip_replay: --model: unknown model '%s'; compiled in:", o.model);
+        for (i = 0; i < slip_model_count(); ++i) {
+            fprintf(stderr, " %s", slip_model_at(i)->name);
+        }
+        fputc('\n', stderr);
+        return 2;
+    }
+    if (strcmp(o.estimator, "ekf") == 0) {
+        est.kind = 0;
+    } else if (strcmp(o.estimator, "ukf") == 0) {
+        est.kind = 1;
+    } else if (strcmp(o.estimator, "smo") == 0) {
+        est.kind = 2;
+    } else {
+        fprintf(stderr, "slip_replay: --estimator: ekf, ukf or smo, got '%s'\n", o.estimator);
+        return 2;
+    }
+    if (o.nq && o.nq != m->nx) {
+        fprintf(stderr, "slip_replay: --q: expected %d values for %s, got %d\n", (int)m->nx, m->name, o.nq);
+        return 2;
+    }
+    if (o.nr && o.nr != m->nz) {
+        fprintf(stderr, "slip_replay: --r: expected %d values for %s, got %d\n", (int)m->nz, m->name, o.nr);
+        return 2;
+    }
+    if (o.np0 && o.np0 != m->nx) {
+        fprintf(stderr, "slip_replay: --p0-diag: expected %d values for %s, got %d\n", (int)m->nx, m->name, o.np0);
+        return 2;
+    }
+    for (i = 0; i < o.nq; ++i) q[i] = (slip_real_t)o.q[i];
+    for (i = 0; i < o.nr; ++i) rr[i] = (slip_real_t)o.r[i];
+    for (i = 0; i < m->nx * m->nx; ++i) p0[i] = (slip_real_t)0;
+    for (i = 0; i < o.np0; ++i) p0[i + i * m->nx] = (slip_real_t)o.p0d[i];
+    for (i = 0; i < o.ng; ++i) gains[i] = (slip_real_t)o.gains[i];
+    kcfg.q = o.nq ? q : NULL;
+    kcfg.r = o.nr ? rr : NULL;
+    kcfg.p0 = o.np0 ? p0 : NULL;
+    if (est.kind == 2) {
+        const slip_function_t *fs = slip_model_function(m, "smo_step");
+        if (fs == NULL) {
+            fprintf(stderr, "slip_replay: model %s has no generated smo_step\n", m->name);
+            return 2;
+        }
+        if (o.ng != fs->numel_in[5]) {
+            fprintf(stderr, "slip_replay: --gains: expected %d values for the %s SMO, got %d\n",
+                    (int)fs->numel_in[5], m->name, o.ng);
+            return 2;
+        }
+    }
+
+    in = fopen(o.in, "r");
+    if (in == NULL) {
+        fprintf(stderr, "%s: cannot open: %s\n", o.in, strerror(errno));
+        return 2;
+    }
+    /* header */
+    r = read_line(in);
+    if (r <= 0) {
+        fclose(in);
+        return fail(1, 1, r < 0 ? "line too long%s%s" : "empty file: expected a header row%s%s", "", "");
+    }
+    ncols = split(line, fields, fcol, COLS_MAX);
+    if (ncols < 0) {
+        fclose(in);
+        return fail(1, 1, "more than 512 columns%s%s", "", "");
+    }
+    for (j = 0; j < m->nu; ++j) u_col[j] = -1;
+    for (j = 0; j < m->nz; ++j) z_col[j] = -1;
+    for (i = 0; i < ncols; ++i) {
+        char *name = trim(fields[i]);
+        int k;
+        if (strcmp(name, "t") == 0) {
+            if (t_col >= 0) { fclose(in); return fail(1, fcol[i], "duplicate column '%s'%s", name, ""); }
+            t_col = i;
+        } else if (strncmp(name, "u_", 2) == 0 && (k = slip_input_index(m, name + 2)) >= 0) {
+            if (u_col[k] >= 0) { fclose(in); return fail(1, fcol[i], "duplicate column '%s'%s", name, ""); }
+            u_col[k] = i;
+        } else if (strncmp(name, "z_", 2) == 0 && (k = slip_measurement_index(m, name + 2)) >= 0) {
+            if (z_col[k] >= 0) { fclose(in); return fail(1, fcol[i], "duplicate column '%s'%s", name, ""); }
+            z_col[k] = i;
+        }
+    }
+    if (t_col < 0) {
+        fclose(in);
+        return fail(1, 1, "header: no column 't'%s%s", "", "");
+    }
+    for (j = 0; j < m->nu; ++j) {
+        if (u_col[j] < 0) {
+            fclose(in);
+            return fail(1, 1, "header: no column 'u_%s' (input of model %s)", m->input_names[j], m->name);
+        }
+    }
+    for (j = 0; j < m->nz; ++j) {
+        if (z_col[j] < 0) {
+            fclose(in);
+            return fail(1, 1, "header: no column 'z_%s' (measurement of model %s)", m->measurement_names[j], m->name);
+        }
+    }
+
+    if (strlen(o.out) + 5 > sizeof tmp_path) {
+        fclose(in);
+        fprintf(stderr, "slip_replay: --out: path too long\n");
+        return 2;
+    }
+    sprintf(tmp_path, "%s.tmp", o.out);
+    out_file = fopen(tmp_path, "w");
+    if (out_file == NULL) {
+        fprintf(stderr, "slip_replay: cannot write %s: %s\n", tmp_path, strerror(errno));
+        fclose(in);
+        return 2;
+    }
+    fprintf(out_file, "t");
+    for (i = 0; i < m->nx; ++i) {
+        fprintf(out_file, ",%s", m->state_names[i]);
+    }
+    fprintf(out_file, ",status\n");
+
+    while ((r = read_line(in)) != 0) {
+        double t, v;
+        char *end, *f;
+        int n;
+        const slip_real_t *x;
+        ++lineno;
+        if (r < 0) {
+            fclose(in);
+            return fail(lineno, 1, "line too long%s%s", "", "");
+        }
+        if (line[0] == '\0') {
+            continue; /* blank line (e.g. at the end) */
+        }
+        n = split(line, fields, fcol, COLS_MAX);
+        if (n != ncols) {
+            char a[32], b[32];
+            sprintf(a, "%d", n < 0 ? COLS_MAX : n);
+            sprintf(b, "%d", ncols);
+            fclose(in);
+            return fail(lineno, n < 0 ? 1 : fcol[n - 1], "%s fields, the header has %s", a, b);
+        }
+        /* t */
+        f = trim(fields[t_col]);
+        t = strtod(f, &end);
+        if (*f == '\0' || *end != '\0') {
+            fclose(in);
+            return fail(lineno, fcol[t_col], "t: expected a number, got '%s'%s", f, "");
+        }
+        if (!isfinite(t)) {
+            fclose(in);
+            return fail(lineno, fcol[t_col], "t: non-finite time '%s'%s", f, "");
+        }
+        if (row > 0 && !(t > t_prev)) {
+            fclose(in);
+            return fail(lineno, fcol[t_col], "t: time must increase strictly (got %s after the previous row)%s", f, "");
+        }
+        for (j = 0; j < m->nu; ++j) {
+            int c = u_col[j];
+            f = trim(fields[c]);
+            v = strtod(f, &end);
+            if (*f == '\0' || *end != '\0') {
+                fclose(in);
+                return fail(lineno, fcol[c], "u_%s: expected a number, got '%s'", m->input_names[j], f);
+            }
+            if (!isfinite(v)) {
+                fclose(in);
+                return fail(lineno, fcol[c], "u_%s: non-finite input '%s'", m->input_names[j], f);
+            }
+            u[j] = (slip_real_t)v;
+        }
+        for (j = 0; j < m->nz; ++j) {
+            int c = z_col[j];
+            f = trim(fields[c]);
+            if (*f == '\0') {
+                z[j] = (slip_real_t)0;
+                mask[j] = 0;
+                continue;
+            }
+            v = strtod(f, &end);
+            if (*end != '\0') {
+                fclose(in);
+                return fail(lineno, fcol[c], "z_%s: expected a number, empty or nan, got '%s'", m->measurement_names[j], f);
+            }
+            if (isnan(v)) {
+                z[j] = (slip_real_t)0;
+                mask[j] = 0;
+            } else if (!isfinite(v)) {
+                fclose(in);
+                return fail(lineno, fcol[c], "z_%s: infinite measurement '%s' (leave it empty or nan if missing)",
+                            m->measurement_names[j], f);
+            } else {
+                z[j] = (slip_real_t)v;
+                mask[j] = 1;
+            }
+        }
+        if (row == 0) {
+            slip_initial_state(m, z, mask, x0);
+            if (est.kind == 2) {
+                slip_smo_config_t scfg;
+                scfg.gains = gains;
+                scfg.cutoff_hz = o.cutoff;
+                scfg.filter_method = o.tustin ? SLIP_LPF_TUSTIN : SLIP_LPF_ZOH;
+                scfg.x0 = x0;
+                s = slip_smo_init(&est.smo, m, &scfg);
+                if (s == SLIP_OK) {
+                    s = slip_smo_reset(&est.smo, x0, z, mask);
+                }
+            } else {
+                kcfg.x0 = x0;
+                s = est.kind == 0 ? slip_ekf_init(&est.ekf, m, &kcfg) : slip_ukf_init(&est.ukf, m, &kcfg);
+            }
+            if (s != SLIP_OK) {
+                fprintf(stderr, "slip_replay: %s %s init failed: %s\n", m->name, o.estimator, slip_status_name(s));
+                fclose(in);
+                fclose(out_file);
+                out_file = NULL;
+                remove(tmp_path);
+                return 2;
+            }
+        } else {
+            slip_real_t dt = (slip_real_t)(t - t_prev);
+            switch (est.kind) {
+            case 0: s = slip_ekf_step(&est.ekf, u, z, mask, dt, &est.kout); warn = est.kout.warnings; break;
+            case 1: s = slip_ukf_step(&est.ukf, u, z, mask, dt, &est.kout); warn = est.kout.warnings; break;
+            default: s = slip_smo_step(&est.smo, u, z, mask, dt, &est.sout); warn = est.sout.warnings; break;
+            }
+        }
+        /* status: the warning bits of the step (the return is the most severe, the bits are all of them) */
+        x = current_state();
+        fprintf(out_file, "%.17g", t);
+        for (i = 0; i < m->nx; ++i) {
+            fprintf(out_file, ",%.17g", (double)x[i]);
+        }
+        if (slip_status_is_error(s)) {
+            ++rejected;
+            fprintf(out_file, ",%d\n", (int)s);
+        } else {
+            fprintf(out_file, ",%u\n", row == 0 ? 0u : (unsigned)warn);
+        }
+        t_prev = t;
+        ++row;
+    }
+    fclose(in);
+    if (row == 0) {
+        return fail(lineno, 1, "no data rows after the header%s%s", "", "");
+    }
+    if (fclose(out_file) != 0 || rename(tmp_path, o.out) != 0) {
+        out_file = NULL;
+        remove(tmp_path);
+        fprintf(stderr, "slip_replay: cannot write %s: %s\n", o.out, strerror(errno));
+        return 2;
+    }
+    out_file = NULL;
+    if (rejected) {
+        fprintf(stderr, "slip_replay: %d step(s) rejected by the runtime (negative status), state kept there\n",
+                rejected);
+        return 3;
+    }
+    return 0;
+}

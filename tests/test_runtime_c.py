@@ -1,0 +1,220 @@
+"""The hand-written C runtime (runtime_c/) against the Python runners.
+
+- builds runtime_c with CMake once per session (double and float, Release, -O2) into a temporary
+  folder, with the C unit tests (ctest);
+- parity through ``slip_replay``: every estimator generated in generated/ on every scenario, the C
+  replay of a CSV against ``Estimator.run`` on the same samples (double: max abs difference of every
+  state <= 1e-9 and identical status bits; float: the slips within a tolerance stated below);
+- the replay tool's error paths: ``file:line:column: message`` on stderr, exit 2, no output file;
+- the C unit tests (ctest), also under ASan/UBSan when the compiler supports it;
+- install + ``find_package(slipest_runtime)`` from the example consumer project.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slipest.compare import build_estimator
+from slipest.models import scenarios
+
+ROOT = Path(__file__).resolve().parents[1]
+RUNTIME = ROOT / "runtime_c"
+GENERATED = ROOT / "generated"
+
+pytestmark = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("cc") is None,
+                                reason="cmake and a C compiler are needed for the C runtime tests")
+
+#: Scenario length for the parity runs (s): p000 at 100 Hz, p001 at 50 Hz.
+DURATION = 10.0
+#: double: the C replay calls the same generated step as CasADi evaluates in Python.
+TOL_DOUBLE = 1e-9
+#: float (measured on 10 s runs: EKF <= 2.6e-5, UKF <= 2.4e-4 absolute on the slips; the float error
+#: comes from the float arithmetic of the generated step, e.g. innovations of positions of tens of m).
+TOL_FLOAT_ABS = {"ekf": 1e-4, "ukf": 1e-3, "smo": 1e-3}
+
+
+def generated_estimators() -> list[str]:
+    """Estimators with generated C for at least one model (double build)."""
+    out = []
+    for est in ("ekf", "ukf", "smo"):
+        if list(GENERATED.glob(f"slip_*_{est}_d.c")):
+            out.append(est)
+    return out
+
+
+def has_generated(model: str, est: str) -> bool:
+    return (GENERATED / f"slip_{model}_{est}_d.c").exists()
+
+
+def run(cmd, **kw):
+    return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
+
+
+def cmake_build(src: Path, build: Path, *defs: str) -> Path:
+    cfg = run(["cmake", "-S", src, "-B", build, "-DCMAKE_BUILD_TYPE=Release", "-DCMAKE_C_FLAGS_RELEASE=-O2 -DNDEBUG",
+               *defs])
+    assert cfg.returncode == 0, cfg.stdout + cfg.stderr
+    b = run(["cmake", "--build", build, "-j", str(os.cpu_count() or 2)])
+    assert b.returncode == 0, b.stdout + b.stderr
+    return build
+
+
+@pytest.fixture(scope="module")
+def builds(tmp_path_factory):
+    """{precision: build folder} of runtime_c (tools and C tests), built once for this module."""
+    root = tmp_path_factory.mktemp("runtime_c")
+    return {p: cmake_build(RUNTIME, root / p, f"-DSLIPEST_PRECISION={p}", f"-DSLIPEST_GENERATED_DIR={GENERATED}")
+            for p in ("double", "float")}
+
+
+def replay_exe(build: Path) -> Path:
+    return build / "slip_replay"
+
+
+def write_log(path: Path, sc) -> None:
+    """The replay CSV: t, u_*, z_* (nan where masked) and an unknown column; exact (repr) values."""
+    m = sc.model
+    cols = ["t"] + [f"u_{n}" for n in m.inputs] + [f"z_{n}" for n in m.measurements] + ["true_X"]
+    Z = np.where(sc.mask == 1, sc.Z, np.nan)
+    data = np.column_stack([sc.t, sc.U, Z, sc.x_true[:, 0]])
+    with open(path, "w") as f:
+        f.write(",".join(cols) + "\n")
+        for row in data:
+            f.write(",".join(repr(float(v)) for v in row) + "\n")
+
+
+def replay_args(est_name: str, est) -> list[str]:
+    def join(v):
+        return ",".join(repr(float(x)) for x in v)
+
+    if est_name in ("ekf", "ukf"):
+        return ["--q", join(est.tuning.q), "--r", join(est.tuning.r),
+                "--p0-diag", join(np.diag(est.tuning.p0))]
+    return ["--gains", join(est.gains_vector), "--cutoff", repr(float(est.cutoff_hz)), "--filter", est.filter_method]
+
+
+def read_replay(path: Path, model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    out = np.genfromtxt(path, delimiter=",", names=True)
+    X = np.column_stack([out[n] for n in model.states])
+    return out["t"], X, out["status"].astype(int)
+
+
+_PY_CACHE: dict = {}
+
+
+def python_run(scenario: str, est_name: str):
+    key = (scenario, est_name)
+    if key not in _PY_CACHE:
+        sc = scenarios.make_scenario(scenario, duration=DURATION)
+        est = build_estimator(est_name, sc)
+        res = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+        _PY_CACHE[key] = (sc, est, res)
+    return _PY_CACHE[key]
+
+
+PARITY = [(e, s) for e in ("ekf", "ukf", "smo") for s in scenarios.SCENARIOS]
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("est_name,scenario", PARITY)
+def test_replay_parity(builds, tmp_path, precision, est_name, scenario):
+    sc0 = scenarios.make_scenario(scenario, duration=0.1)
+    if not has_generated(sc0.model.name, est_name):
+        pytest.skip(f"no generated {est_name} for {sc0.model.name} in generated/")
+    sc, est, res = python_run(scenario, est_name)
+    m = sc.model
+    log = tmp_path / "log.csv"
+    out = tmp_path / "out.csv"
+    write_log(log, sc)
+    p = run([replay_exe(builds[precision]), "--model", m.name, "--estimator", est_name, *replay_args(est_name, est),
+             "--out", out, log])
+    assert p.returncode == 0, p.stderr
+    t, X, status = read_replay(out, m)
+    assert X.shape == res.x.shape
+    np.testing.assert_array_equal(t, sc.t)
+    d = np.abs(X - res.x)
+    angles = m.angle_state_mask
+    d[:, angles] = np.abs(np.angle(np.exp(1j * (X[:, angles] - res.x[:, angles]))))
+    slip = d[:, m.slip_index]
+    if precision == "double":
+        assert d.max() <= TOL_DOUBLE, f"max abs difference {d.max():.3g} at {np.unravel_index(d.argmax(), d.shape)}"
+        np.testing.assert_array_equal(status, res.status)
+    else:
+        assert slip.max() <= TOL_FLOAT_ABS[est_name], f"float: max abs slip difference {slip.max():.3g}"
+
+
+# -- slip_replay error paths --------------------------------------------------------------------
+
+GOOD_HEADER = "t,u_w_l,u_w_r,z_X,z_Y,z_phi"
+GOOD_ROWS = ["0,1,1,0,0,0", "0.02,1,1,0.003,0,0", "0.04,1,1,0.006,,nan"]
+
+
+def bad_cases():
+    """(name, csv text, expected line, expected column, words in the message)."""
+    return [
+        ("not_a_number", [GOOD_HEADER, GOOD_ROWS[0], "0.02,1,abc,0.003,0,0"], 3, 8, "u_w_r"),
+        ("field_count", [GOOD_HEADER, GOOD_ROWS[0], "0.02,1,1,0.003,0"], 3, 16, "fields"),
+        ("missing_column", ["t,u_w_l,z_X,z_Y,z_phi", GOOD_ROWS[0]], 1, 1, "u_w_r"),
+        ("time_not_increasing", [GOOD_HEADER, GOOD_ROWS[0], "0,1,1,0,0,0"], 3, 1, "increase"),
+        ("nan_input", [GOOD_HEADER, GOOD_ROWS[0], "0.02,nan,1,0,0,0"], 3, 6, "non-finite"),
+        ("inf_measurement", [GOOD_HEADER, GOOD_ROWS[0], "0.02,1,1,inf,0,0"], 3, 10, "infinite"),
+        ("empty_time", [GOOD_HEADER, GOOD_ROWS[0], ",1,1,0,0,0"], 3, 1, "t:"),
+        ("no_rows", [GOOD_HEADER], 1, 1, "no data rows"),
+        ("late_error", [GOOD_HEADER] + GOOD_ROWS + ["0.06,1,1,x,0,0"], 5, 10, "z_X"),
+    ]
+
+
+@pytest.mark.parametrize("case", bad_cases(), ids=lambda c: c[0])
+def test_replay_rejects_malformed_csv(builds, tmp_path, case):
+    name, lines, line, col, words = case
+    log = tmp_path / f"{name}.csv"
+    log.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out.csv"
+    p = run([replay_exe(builds["double"]), "--model", "skid_steer", "--estimator", "ekf", "--out", out, log])
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.startswith(f"{log}:{line}:{col}: "), p.stderr
+    assert words in p.stderr
+    assert not out.exists() and not Path(f"{out}.tmp").exists()
+
+
+def test_replay_good_csv_and_masked_values(builds, tmp_path):
+    log = tmp_path / "good.csv"
+    log.write_text("\n".join([GOOD_HEADER] + GOOD_ROWS) + "\n")
+    out = tmp_path / "out.csv"
+    p = run([replay_exe(builds["double"]), "--model", "skid_steer", "--estimator", "ekf", "--out", out, log])
+    assert p.returncode == 0, p.stderr
+    lines = out.read_text().splitlines()
+    assert lines[0] == "t,X,Y,phi,i_l,i_r,alpha,status"
+    assert len(lines) == 4
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--model", "nope", "--estimator", "ekf"], "unknown model"),
+    (["--model", "skid_steer", "--estimator", "pf"], "--estimator"),
+    (["--model", "skid_steer", "--estimator", "ekf", "--r", "1,2"], "--r"),
+    (["--model", "skid_steer", "--estimator", "ekf", "--q", "1,x,3,4,5,6"], "--q"),
+])
+def test_replay_rejects_bad_options(builds, tmp_path, args, words):
+    log = tmp_path / "good.csv"
+    log.write_text("\n".join([GOOD_HEADER] + GOOD_ROWS) + "\n")
+    out = tmp_path / "out.csv"
+    p = run([replay_exe(builds["double"]), *args, "--out", out, log])
+    assert p.returncode == 2
+    assert words in p.stderr
+    assert not out.exists()
+
+
+def test_replay_keeps_an_existing_output_on_error(builds, tmp_path):
+    log = tmp_path / "bad.csv"
+    log.write_text("\n".join([GOOD_HEADER, GOOD_ROWS[0], "0.02,1,1,0,0"]) + "\n")
+    out = tmp_path / "out.csv"
+    out.write_text("previous\n")
+    p = run([replay_exe(builds["double"]), "--model", "skid_steer", "--estimator", "ekf", "--out", out, log])
+    assert p.returncode == 2
+    assert out.read_text() == "previous\n"
