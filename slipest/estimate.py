@@ -30,10 +30,10 @@ from slipest.compare import check_out_dir, fmt_abs, markdown_table
 from slipest.models.estimator import Status
 
 ESTIMATORS = ("ekf", "ukf", "smo", "mhe")
-#: Status bit of ``estimates.csv`` beyond :class:`Status`: the step's estimate was rejected (non-finite
+#: Status bit of ``estimates.csv`` beyond :class:`Status` (clear of its bits): the step's estimate was rejected (non-finite
 #: or a covariance not positive definite); the estimator kept its state and the next step predicts over
 #: the whole interval since the last accepted step.
-REJECTED = 16
+REJECTED = 1 << 8
 BACKENDS = ("python", "c")
 
 

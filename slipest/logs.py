@@ -677,7 +677,7 @@ def _quat_yaw(q) -> float:
 
 def read_bag(path: Path, vehicle: Vehicle) -> dict[str, Series]:
     try:
-        from rosbags.highlevel import AnyReader, AnyReaderError
+        from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
     except ImportError as e:  # pragma: no cover - a dependency of slipest
         raise LogError(f"reading bags needs the 'rosbags' package: {e}") from None
@@ -688,7 +688,7 @@ def read_bag(path: Path, vehicle: Vehicle) -> dict[str, Series]:
     try:
         reader = AnyReader([path], default_typestore=store)
         reader.open()
-    except (AnyReaderError, Exception) as e:  # rosbags raises several kinds for damaged files
+    except Exception as e:  # AnyReaderError and the several kinds rosbags raises for damaged files
         raise LogError(f"{path}: cannot read the bag: {e}") from None
     try:
         return _read_bag_open(path, vehicle, reader)
@@ -889,17 +889,22 @@ def _interp_at(ts, vs, tq, max_span, angle=False):
     bracketing samples are more than ``max_span`` apart or tq is outside the samples."""
     ts = np.asarray(ts, float)
     vs = np.asarray(vs, float)
-    out = np.full(len(tq), np.nan)
+    tq = np.asarray(tq, float)
+    out = np.full(tq.shape, np.nan)
+    n = ts.size
+    if n == 0:
+        return out
     j = np.searchsorted(ts, tq, side="left")
-    for q, (tt, jj) in enumerate(zip(tq, j)):
-        if jj < ts.size and ts[jj] == tt:
-            out[q] = vs[jj]
-        elif 0 < jj < ts.size and ts[jj] - ts[jj - 1] <= max_span:
-            w = (tt - ts[jj - 1]) / (ts[jj] - ts[jj - 1])
-            d = vs[jj] - vs[jj - 1]
-            if angle:
-                d = math.atan2(math.sin(d), math.cos(d))
-            out[q] = vs[jj - 1] + w * d
+    exact = (j < n) & (ts[np.minimum(j, n - 1)] == tq)
+    out[exact] = vs[j[exact]]
+    mid = ~exact & (j > 0) & (j < n)
+    jm = j[mid]
+    span = ts[jm] - ts[jm - 1]
+    w = (tq[mid] - ts[jm - 1]) / span
+    d = vs[jm] - vs[jm - 1]
+    if angle:
+        d = np.arctan2(np.sin(d), np.cos(d))
+    out[mid] = np.where(span <= max_span, vs[jm - 1] + w * d, np.nan)
     return out
 
 

@@ -415,6 +415,66 @@ def test_ros1_bag_one_antenna_and_quaternion_heading(tmp_path):
     assert max_slip_diff(r["runs"]["ekf"], direct(sc, "ekf"), sc.model) < TOL_EXACT
 
 
+def test_csv_one_antenna_compass_heading_on_its_own_clock(tmp_path):
+    """One antenna 0.3 m ahead plus a compass heading (deg, clockwise from north) logged by another
+    device at its own times: two heading samples 40 ms either side of each fix, whose linear
+    interpolation at the fix is the scenario's heading, so the pose equals the direct run's."""
+    sc = scenario()
+    rows = []
+    for k in range(sc.K):
+        rows.append((Decimal(20 * k) / 1000, f"{20 * k},{float(sc.U[k, 0])!r},{float(sc.U[k, 1])!r},,,,,"))
+    for k in fix_steps(sc):
+        X, Y, phi = (float(v) for v in sc.Z[k])
+        tau = Decimal(20 * k) / 1000 + Decimal("0.004")
+        rows.append((tau, f",,,{tau},{X + 0.3 * math.cos(phi)!r},{Y + 0.3 * math.sin(phi)!r},,"))
+        for dt, dh in ((Decimal("-0.04"), -0.01), (Decimal("0.04"), 0.01)):
+            compass = math.degrees(math.pi / 2 - (phi + dh))
+            rows.append((tau + dt + Decimal("1e-9"), f",,,,,,{tau + dt},{compass!r}"))
+    rows.sort(key=lambda r: r[0])
+    log = tmp_path / "one_antenna.csv"
+    log.write_text("t_enc,wl,wr,t_gnss,x,y,t_imu,compass\n" + "".join(r + "\n" for _, r in rows))
+    veh = tmp_path / "v.toml"
+    veh.write_text('''
+[vehicle]
+model = "skid_steer"
+wheel_radius = 0.15
+track_width = 0.5
+antenna_1 = [0.3, 0.0]
+[noise]
+antenna_std = 0.0002121320343559643
+heading_std = 0.0008485281374238571
+[sync]
+alignment = "nearest"
+[log]
+format = "csv"
+time_unit = "s"
+[signals.wheel_left]
+column = "wl"
+unit = "rad/s"
+time = "t_enc"
+time_unit = "ms"
+[signals.wheel_right]
+column = "wr"
+unit = "rad/s"
+time = "t_enc"
+time_unit = "ms"
+[signals.antenna_1]
+x = "x"
+y = "y"
+unit = "m"
+time = "t_gnss"
+[signals.heading]
+column = "compass"
+unit = "deg"
+frame = "compass"
+time = "t_imu"
+''')
+    r = estimate.estimate(log, veh, estimators="ekf", out=tmp_path / "o", stream_out=None)
+    # heading: interpolated at 0.5 between samples 1.6e-3 rad apart (about 1e-16 rad of rounding)
+    assert max_slip_diff(r["runs"]["ekf"], direct(sc, "ekf"), sc.model) < TOL_GEO
+    assert any("signals.heading has other timestamps than antenna_1" in n for n in r["stream"].notes)
+
+
 # -- recoverable problems are counted and reported ----------------------------------------------------
 
 def test_recoverable_problems_are_counted_in_the_report(tmp_path):
