@@ -203,8 +203,8 @@ def cost_function(model: Model, N: int) -> ca.Function:
 _GN_OUT = ["cost", "cost_next", "step_inf", "pg_inf", "alpha", "n_active", "converged"]
 
 
-def _projected_gn(w, res, LB, UB, tol, cost_at, n_ls=8, ls_beta=0.5, ls_sigma=1e-4, eps_active=1e-6,
-                  ls_rtol=1e-12, amd=False):
+def _projected_gn(w, res, LB, UB, tol, cost_at, n_ls=4, ls_beta=0.5, ls_sigma=1e-4, eps_active=1e-6,
+                  ls_rtol=1e-12, small_step=1e-6, amd=False):
     """The projected Gauss-Newton iteration on SX expressions (see :func:`gn_iteration_function`).
 
     ``w`` the variables (column), ``res`` the residual r(w), ``LB``/``UB`` bounds of w (same size),
@@ -242,6 +242,8 @@ def _projected_gn(w, res, LB, UB, tol, cost_at, n_ls=8, ls_beta=0.5, ls_sigma=1e
         fa = cost_at(wa)
         pred = al * dec_free + ca.dot(act * g, w - wa)  # Bertsekas (1982) Armijo rule on the arc
         ok = (f0 - fa) >= ls_sigma * pred - ls_rtol * (1 + ca.fabs(f0))
+        if i == 0:
+            ok = ca.logic_or(ok, step_inf <= small_step)  # local regime: decrease below rounding of f
         trials.append((ok, al, wa, fa))
     w_next, f_next, a_next = w, f0, ca.SX(0)
     for ok, al, wa, fa in reversed(trials):  # the first passing trial wins
@@ -258,7 +260,7 @@ def projected_gn_function(residual: ca.Function, name: str = "pgn_iter", **optio
     ``residual``: an SX Function ``(w, *params) -> r`` with w a column. Returns the Function
     ``(w, *params, lb, ub, tol) -> (w_next, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged)``
     built by the very code of :func:`gn_iteration_function` (used to test the bound handling on small
-    hand-made problems). ``options``: n_ls, ls_beta, ls_sigma, eps_active, ls_rtol, amd.
+    hand-made problems). ``options``: n_ls, ls_beta, ls_sigma, eps_active, ls_rtol, small_step, amd.
     """
     ins = residual.sx_in()
     w, params = ins[0], ins[1:]
@@ -270,8 +272,9 @@ def projected_gn_function(residual: ca.Function, name: str = "pgn_iter", **optio
     return ca.Function(name, [w, *params, lb, ub, tol], outs, [*names, "lb", "ub", "tol"], ["w_next", *_GN_OUT])
 
 
-def gn_iteration_function(model: Model, N: int, n_ls: int = 8, ls_beta: float = 0.5, ls_sigma: float = 1e-4,
-                          eps_active: float = 1e-6, ls_rtol: float = 1e-12, amd: bool = False) -> ca.Function:
+def gn_iteration_function(model: Model, N: int, n_ls: int = 4, ls_beta: float = 0.5, ls_sigma: float = 1e-4,
+                          eps_active: float = 1e-6, ls_rtol: float = 1e-12, small_step: float = 1e-6,
+                          amd: bool = False) -> ca.Function:
     """One projected Gauss-Newton iteration on the window NLP, as a single self-contained SX Function.
 
     ``mhe_gn_iter(X, U, DT, Z, M, node, xbar, Pbar, q, r, lb, ub, tol)
@@ -296,9 +299,12 @@ def gn_iteration_function(model: Model, N: int, n_ls: int = 8, ls_beta: float = 
     4. projection arc ``w(alpha) = clip(w + alpha d, lb, ub)``, ``alpha = 1, beta, .., beta^(n_ls-1)`` (all
        trials are evaluated: straight-line code); the first alpha passing Bertsekas' Armijo test
        ``f(w) - f(w(alpha)) >= sigma (alpha sum_free -g_i d_i + sum_active g_i (w_i - w_i(alpha)))
-       - ls_rtol (1 + |f(w)|)`` is taken (the last term, ls_rtol = 1e-12, is a rounding allowance: near
-       the solution the true decrease is below the rounding of f and a plain Armijo test would stall);
-       if none passes, ``alpha = 0`` and ``X_next = X`` (the runner stops: stalled);
+       - ls_rtol (1 + |f(w)|)`` is taken (ls_rtol = 1e-12); the full step is also taken when
+       ``step_inf <= small_step`` (1e-6): near the solution the true decrease (~ step^2 times the
+       weights) is below the rounding of f (~1e-10 here: residuals of 1e-4 m standard deviations on
+       positions of tens of metres), so an Armijo test would stall there; GN is locally contracting on
+       these small-residual problems and the driver's convergence test checks the contraction. If no
+       trial passes, ``alpha = 0`` and ``X_next = X`` (the driver stops: stalled);
     5. outputs: ``cost`` at X, ``cost_next`` at X_next, ``step_inf = max |w(1) - w|`` (the projected full GN
        step), ``pg_inf``, the accepted ``alpha``, the number of active variables, and ``converged``
        (1 when ``step_inf <= tol`` and ``pg_inf <= tol``).
@@ -313,11 +319,13 @@ def gn_iteration_function(model: Model, N: int, n_ls: int = 8, ls_beta: float = 
         cost_f = cost_function(model, N)
         outs = _projected_gn(w, res, ca.repmat(lb, N + 1, 1), ca.repmat(ub, N + 1, 1), tol,
                              lambda wa: cost_f(ca.reshape(wa, model.nx, N + 1), *p), n_ls=n_ls, ls_beta=ls_beta,
-                             ls_sigma=ls_sigma, eps_active=eps_active, ls_rtol=ls_rtol, amd=amd)
+                             ls_sigma=ls_sigma, eps_active=eps_active, ls_rtol=ls_rtol, small_step=small_step,
+                             amd=amd)
         outs[0] = ca.reshape(outs[0], model.nx, N + 1)
         return ca.Function("mhe_gn_iter", [X, *p, tol], outs, ["X", *_PARAM_NAMES, "tol"], ["X_next", *_GN_OUT])
 
-    return _cached(("gn", _model_key(model), N, n_ls, ls_beta, ls_sigma, eps_active, ls_rtol, amd), build)
+    return _cached(("gn", _model_key(model), N, n_ls, ls_beta, ls_sigma, eps_active, ls_rtol, small_step, amd),
+                   build)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -385,15 +393,16 @@ def solve_window_ipopt(model: Model, window: Window, tol: float = 1e-12, max_ite
 # ------------------------------------------------------------------------------------------------
 # Gauss-Newton driver (the loop the C runtime will run)
 # ------------------------------------------------------------------------------------------------
-def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float = 1e-9, iteration=None,
+def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float = 1e-8, iteration=None,
                     max_rate: float = 0.5):
     """Run the projected Gauss-Newton iteration Function on one window, at most ``max_iter`` times.
 
     This is the loop the C runtime runs. Converged when the iteration Function reports ``converged``
-    (projected full step and scaled projected gradient <= tol, in state units) and the step contracted
-    (``step_inf <= max_rate * previous step_inf``, when there is a previous step: GN converges linearly,
-    so the remaining error after the step is about ``rate / (1 - rate) * step_inf <= tol``); the
-    iteration's X_next is kept. Stops early, not converged, when a line search fails (alpha = 0) or an
+    (projected full step and scaled projected gradient <= tol, in state units) and, if there was a
+    previous iteration, the step contracted (``step_inf <= max_rate * previous step_inf``: GN converges
+    linearly, so the remaining error after the step is about ``rate / (1 - rate) * step_inf``) or the
+    previous step was already <= tol (two steps in a row at the rounding floor); the iteration's X_next
+    (the last full step) is kept. Stops early, not converged, when a line search fails (alpha = 0) or an
     iterate is not finite. Returns ``(X, converged, iterations, info)`` with info the last iteration's
     outputs.
     """
@@ -414,7 +423,8 @@ def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float
             converged = False
             break
         X = X_next
-        converged = bool(info["converged"]) and (prev_step is None or info["step_inf"] <= max_rate * prev_step)
+        converged = bool(info["converged"]) and (prev_step is None or info["step_inf"] <= max_rate * prev_step
+                                                 or prev_step <= tol)
         if converged or info["alpha"] == 0.0:
             break
         prev_step = info["step_inf"]
@@ -427,7 +437,7 @@ def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float
 class MHE(Estimator):
     """Moving horizon estimator runner (name ``"mhe"``); same reset/step/run API as the EKF.
 
-    ``MHE(model, tuning=None, N=20, solver="gn", bounds=None, max_iter=10, tol=1e-9, q_floor=1e-10, n_ls=4)``
+    ``MHE(model, tuning=None, N=20, solver="gn", bounds=None, max_iter=10, tol=1e-8, q_floor=1e-10, n_ls=4)``
 
     - ``tuning``: the shared :class:`~slipest.models.estimator.Tuning` (q for the window's process
       weights and the arrival EKF, r for the measurement weights, P0 for the first arrival cost);
@@ -464,7 +474,7 @@ class MHE(Estimator):
     name = "mhe"
 
     def __init__(self, model: Model, tuning: Tuning | None = None, N: int = 20, solver: str = "gn",
-                 bounds=None, max_iter: int = 10, tol: float = 1e-9, q_floor: float = Q_FLOOR, n_ls: int = 4):
+                 bounds=None, max_iter: int = 10, tol: float = 1e-8, q_floor: float = Q_FLOOR, n_ls: int = 4):
         super().__init__(model)
         self.tuning = (tuning or default_tuning(model)).check(model)
         if isinstance(N, bool) or int(N) != N or N < 1:

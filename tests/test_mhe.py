@@ -245,12 +245,15 @@ def test_projected_newton_three_variables_random_boxes(seed):
 
 
 def test_projected_newton_nonlinear_bound_active():
-    """A nonlinear least squares with the bound active: GN iteration = IPOPT (exact Hessian)."""
+    """A nonlinear least squares (a curved valley) with the bound active: GN iteration = IPOPT.
+
+    The valley needs steps down to alpha = 1/64 once: 8 line-search trials (the MHE default of 4
+    stalls here and would report not converged)."""
     w = ca.SX.sym("w", 2)
     p = ca.SX.sym("p", 2)
     r = ca.vertcat(w[0] - p[0], 10 * (w[1] - w[0] ** 2), 0.5 * (w[1] - p[1]))
     res = ca.Function("r", [w, p], [r], ["w", "p"], ["r"])
-    f = projected_gn_function(res)
+    f = projected_gn_function(res, n_ls=8)
     pv = [1.5, 3.0]
     lb, ub = [-np.inf, -np.inf], [1.0, np.inf]  # the unconstrained minimiser has w0 ~ 1.5 > 1
     x = ca.SX.sym("x", 2)
