@@ -1,51 +1,58 @@
 """Moving horizon estimator: a window of N steps, least squares with an EKF arrival cost, slip bounds.
 
-Window NLP (one per sample k, fixed size: nodes j = 0..N are the samples k-N..k)
--------------------------------------------------------------------------------
+Window NLP (one per sample k, fixed size N+1 nodes; when full, nodes j = 0..N are the samples k-N..k)
+-----------------------------------------------------------------------------------------------------
 
 Decision variables: the N+1 states of the window, ``X = [x_0 .. x_N]`` (multiple shooting), stored
 column-wise, ``w = vec(X)`` (``nx (N+1)`` values). The cost is ``1/2 ||r(w)||^2`` with the residual
 blocks (``wrap`` = angle wrap to (-pi, pi] of the angle entries, :func:`slipest.models.model.wrap_angle`):
 
-- arrival cost, at the first *active* node ``a`` of the window:
-  ``L^-1 wrap(x_a - x_bar)`` with ``P_bar = L L^T`` (Cholesky), i.e. ``||x_a - x_bar||^2_{P_bar^-1}``;
-- process noise, stage j (node j -> j+1, j active):
-  ``W_j^-1/2 wrap(x_{j+1} - f_disc(x_j, u_{j+1}, dt_{j+1}))`` with ``W_j = diag(max(q, q_floor)) dt_{j+1}``
-  (``q`` = ``Tuning.q``; states with q = 0 get the floor ``q_floor``, default 1e-10, so every process
-  residual block is the identity on ``x_{j+1}`` and the Gauss-Newton Hessian is positive definite;
-  they are not eliminated, to keep one structure for every model);
+- arrival cost on node 0 (always the oldest sample of the window):
+  ``L^-1 wrap(x_0 - x_bar)`` with ``P_bar = L L^T`` (Cholesky inside the Function), i.e.
+  ``||x_0 - x_bar||^2_{P_bar^-1}``;
+- process noise, stage j-1 -> j (node j active):
+  ``W_j^-1/2 wrap(x_j - f_disc(x_{j-1}, u_j, dt_j))`` with ``W_j = diag(max(q, q_floor)) dt_j``
+  (``q`` = ``Tuning.q`` for every state: the random-walk slips and the kinematic states; states with
+  q = 0 get the floor ``q_floor``, default 1e-10, rather than being eliminated, so every model has the
+  same structure and every process block is the identity on ``x_j``: the Gauss-Newton matrix is then
+  positive definite whatever the data);
 - measurement, node j: ``R^-1/2 m_j * wrap(z_j - h(x_j, u_j))`` with ``R = diag(Tuning.r)`` and the mask
-  ``m_j`` (0 for a missing measurement; the arrival node's measurement is also masked out: it is
-  already inside the filtered prior, see below);
-- inactive nodes (window not yet full): ``x_j - x_bar`` (unit weight, decoupled from the rest: the
-  node sits at ``x_bar`` and changes nothing else). So the problem has ONE fixed size from the first
-  sample on: before N samples exist, the leading nodes are masked out (``node`` flags 0) and the arrival
-  cost sits on sample 0 with the reset's ``(x0, P0)``. The C runtime keeps one fixed-N problem.
+  ``m_j`` (0 for a missing measurement; node 0's measurement is always masked out: it is already
+  inside the filtered prior, see below);
+- inactive nodes (window not yet full): ``x_j - x_bar`` (unit weight, decoupled: their process and
+  measurement residuals are masked, so they sit at ``x_bar`` and change nothing else). The problem
+  has ONE fixed size from the first sample on: before N+1 samples exist, sample s is node s, the
+  trailing nodes are inactive (``node`` flags 0), and the arrival cost is the reset's ``(x0, P0)`` at
+  sample 0. The C runtime keeps one fixed-N problem and a count of the filled nodes.
 
 Bounds ``lb <= x_j <= ub`` on every node: ``model.slip_bounds()`` by default (slips only; the other
 states are unbounded), or ``bounds=(lo, hi)``.
 
-Input convention (the recording's, :mod:`slipest.models.model`): node j carries the sample's input
-``u_j`` (acting over ``(t_{j-1}, t_j]``), ``dt_j = t_j - t_{j-1}`` and measurement ``z_j``; stage j
-(node j -> j+1) integrates with ``(u_{j+1}, dt_{j+1})``. ``u_0``, ``dt_0`` are not used in the dynamics.
+Input convention (the recording's, :mod:`slipest.models.model`): node j carries its sample's input
+``u_j`` (acting over ``(t_{j-1}, t_j]``), ``dt_j = t_j - t_{j-1}`` and measurement ``z_j``; the stage
+into node j integrates with ``(u_j, dt_j)``. ``u_0`` and ``dt_0`` are not used in the dynamics.
 
 Arrival cost update (the filtering update of Rao, Rawlings and Lee 2003, with an EKF covariance)
 ----------------------------------------------------------------------------------------------
 
 The runner keeps, per sample s of the window, the MHE's *filtered* estimate ``xhat_s`` (the estimate
-it reported after sample s, i.e. the last node of the window solved at time s) and a covariance
+it reported after sample s, i.e. the newest node of the window solved at time s) and a covariance
 ``P_s`` from an EKF recursion run at the head of the window: at each new sample k,
 
     (x_ekf, P_k, ...) = ekf_step(xhat_{k-1}, P_{k-1}, u_k, z_k, mask_k, dt_k, q, r)
 
 (:func:`slipest.models.ekf.ekf_step_function`: predict + Joseph update, exact Jacobians linearised at
 the MHE's own previous estimate; process noise not added to unobservable states, so a held slip keeps
-its variance). The arrival cost of the window at time k is ``x_bar = xhat_{k-N}``, ``P_bar = P_{k-N}``:
-the filtered estimate and its covariance at the sample that is now the window start, so the window
-uses the measurements ``z_{k-N+1} .. z_k`` exactly once (the arrival node's measurement is masked out).
-For a linear Gaussian model this makes the MHE equal to the Kalman filter at the last node; here the
-covariance follows the EKF (changing q changes P_bar), not fixed weights. The EKF estimate ``x_ekf`` of
-the same recursion is the fallback when the solver does not converge (``Status.NOT_CONVERGED``).
+its variance). The arrival cost of the window at time k is ``x_bar = xhat_{k-N}``, ``P_bar = P_{k-N}``
+(``(x0, P0)`` while k < N): the filtered estimate and its covariance at the sample that is now the
+window start, so the window uses each measurement ``z_{k-N+1} .. z_k`` exactly once (node 0's
+measurement is masked out), with no double counting. For a linear Gaussian model this makes the MHE
+equal to the Kalman filter at the newest node (tested); here the covariance follows the EKF
+linearised along the MHE's estimates (changing q changes P_bar), not fixed weights. The EKF estimate
+``x_ekf`` of the same recursion is the fallback when the solver does not converge
+(``Status.NOT_CONVERGED``); if every window fails, the MHE therefore is exactly the EKF. We use the
+filtered estimate rather than the smoothed window-start estimate ``x_{k-N|k-1}`` of the previous
+window: the smoothed one already contains ``z_{k-N+1}..z_{k-1}``, which the new window uses again.
 
 Unobservable states (``model.observable`` 0 at the new sample, e.g. the slip of a stopped wheel):
 inside the window they keep their random walk (a slip can change across a stop, as in stop-and-go)
@@ -70,7 +77,6 @@ Solvers
 from __future__ import annotations
 
 import dataclasses
-import time
 
 import casadi as ca
 import numpy as np
@@ -93,10 +99,10 @@ class Window:
 
     X0: (nx, N+1) initial guess (warm start, inside the bounds); U: (nu, N+1) inputs per node; DT: (N+1,)
     time steps per node (dt_j = t_j - t_{j-1}; > 0 everywhere, DT[0] unused); Z, M: (nz, N+1) measurements
-    and their mask (0 = not used); node: (N+1,) 1 for a window node holding a real sample, 0 for a
-    masked-out leading node; xbar, Pbar: arrival-cost mean (nx,) and covariance (nx, nx); q: (nx,)
+    and their mask (0 = not used; column 0 always 0); node: (N+1,) 1 for a node holding a sample
+    (node 0 always), 0 for a trailing inactive node (window not yet full); xbar, Pbar: arrival-cost mean (nx,) and covariance (nx, nx); q: (nx,)
     process noise intensities (already floored), r: (nz,) measurement variances; lb, ub: (nx,) bounds.
-    After a solve, ``X`` holds the solution, ``converged``/``iterations`` the GN outcome.
+    After a solve, ``X`` holds the solution, ``converged``/``iterations`` the solver's outcome.
     """
 
     X0: np.ndarray
@@ -200,16 +206,36 @@ def cost_function(model: Model, N: int) -> ca.Function:
     return _cached(("cost", _model_key(model), N), build)
 
 
-_GN_OUT = ["cost", "cost_next", "step_inf", "pg_inf", "alpha", "n_active", "converged"]
+#: Outputs of the iteration Functions after the new iterate (``X_next`` / ``w_next``).
+_GN_OUT = ["D", "GA", "dec", "cost", "cost_next", "step_inf", "pg_inf", "alpha", "n_active", "converged"]
+_BT_IN = ["D", "GA", "dec", "cost", "alpha"]
+_BT_OUT = ["cost_trial", "ok"]
+
+#: Line-search settings (Bertsekas' Armijo rule on the projection arc), shared by both Functions.
+LS_SIGMA = 1e-4
+LS_RTOL = 1e-12
+SMALL_STEP = 1e-6
+EPS_ACTIVE = 1e-6
 
 
-def _projected_gn(w, res, LB, UB, tol, cost_at, n_ls=4, ls_beta=0.5, ls_sigma=1e-4, eps_active=1e-6,
-                  ls_rtol=1e-12, small_step=1e-6, amd=False):
+def _clip(v, LB, UB):
+    return ca.fmin(ca.fmax(v, LB), UB)
+
+
+def _armijo(f0, fa, alpha, dec, GA, w, wa, ls_sigma, ls_rtol):
+    """Bertsekas (1982) eq. (32): f(w) - f(w(alpha)) >= sigma (alpha sum_free -g d + sum_act g (w - w(alpha))),
+    with a rounding allowance ls_rtol (1 + |f(w)|)."""
+    pred = alpha * dec + ca.dot(GA, w - wa)
+    return (f0 - fa) >= ls_sigma * pred - ls_rtol * (1 + ca.fabs(f0))
+
+
+def _projected_gn(w, res, LB, UB, tol, cost_at, ls_sigma=LS_SIGMA, eps_active=EPS_ACTIVE, ls_rtol=LS_RTOL,
+                  small_step=SMALL_STEP, amd=False):
     """The projected Gauss-Newton iteration on SX expressions (see :func:`gn_iteration_function`).
 
     ``w`` the variables (column), ``res`` the residual r(w), ``LB``/``UB`` bounds of w (same size),
     ``cost_at(wa)`` the cost 1/2||r||^2 at a trial point as an SX expression. Returns
-    ``[w_next, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged]``.
+    ``[w_next, D, GA, dec, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged]``.
     """
     nv = w.numel()
     J = ca.jacobian(res, w)
@@ -218,11 +244,7 @@ def _projected_gn(w, res, LB, UB, tol, cost_at, n_ls=4, ls_beta=0.5, ls_sigma=1e
     H = ca.triu(H) + ca.triu(H, False).T  # exactly symmetric values and structure
     H = H + ca.SX(ca.Sparsity.diag(nv), 0)  # diagonal structurally present
     hd = ca.diag(H)
-
-    def clip(v):
-        return ca.fmin(ca.fmax(v, LB), UB)
-
-    pg_inf = ca.mmax(ca.fabs(w - clip(w - g / hd)))
+    pg_inf = ca.mmax(ca.fabs(w - _clip(w - g / hd, LB, UB)))
     eps = ca.fmin(eps_active, pg_inf)
     act = ca.logic_or(ca.logic_and(w <= LB + eps, g > 0), ca.logic_and(w >= UB - eps, g < 0))
     free = 1 - act
@@ -231,59 +253,65 @@ def _projected_gn(w, res, LB, UB, tol, cost_at, n_ls=4, ls_beta=0.5, ls_sigma=1e
     D, LT, perm = ca.ldl(Hr, amd)
     d_free = ca.ldl_solve(-free * g, D, LT, perm)
     d = free * d_free - act * g / hd  # active variables: scaled gradient step onto their bound
-    w1 = clip(w + d)
+    w1 = _clip(w + d, LB, UB)
     step_inf = ca.mmax(ca.fabs(w1 - w))
     f0 = 0.5 * ca.dot(res, res)
-    dec_free = -ca.dot(free * g, d)  # = g_f^T Hr^-1 g_f >= 0
-    trials = []
-    for i in range(n_ls):
-        al = ls_beta ** i
-        wa = w1 if i == 0 else clip(w + al * d)
-        fa = cost_at(wa)
-        pred = al * dec_free + ca.dot(act * g, w - wa)  # Bertsekas (1982) Armijo rule on the arc
-        ok = (f0 - fa) >= ls_sigma * pred - ls_rtol * (1 + ca.fabs(f0))
-        if i == 0:
-            ok = ca.logic_or(ok, step_inf <= small_step)  # local regime: decrease below rounding of f
-        trials.append((ok, al, wa, fa))
-    w_next, f_next, a_next = w, f0, ca.SX(0)
-    for ok, al, wa, fa in reversed(trials):  # the first passing trial wins
-        w_next = ca.if_else(ok, wa, w_next)
-        f_next = ca.if_else(ok, fa, f_next)
-        a_next = ca.if_else(ok, al, a_next)
+    dec = -ca.dot(free * g, d)  # = g_f^T Hr^-1 g_f >= 0
+    GA = act * g
+    f1 = cost_at(w1)
+    ok = ca.logic_or(_armijo(f0, f1, 1.0, dec, GA, w, w1, ls_sigma, ls_rtol), step_inf <= small_step)
+    w_next = ca.if_else(ok, w1, w)
     converged = ca.logic_and(step_inf <= tol, pg_inf <= tol)
-    return [w_next, f0, f_next, step_inf, pg_inf, a_next, ca.sum1(act), converged]
+    return [w_next, d, GA, dec, f0, ca.if_else(ok, f1, f0), step_inf, pg_inf, ca.if_else(ok, 1.0, 0.0),
+            ca.sum1(act), converged]
 
 
-def projected_gn_function(residual: ca.Function, name: str = "pgn_iter", **options) -> ca.Function:
-    """The same projected Gauss-Newton iteration for any least squares ``1/2 ||r(w, p)||^2``, lb <= w <= ub.
+def _backtrack(w, d, GA, dec, f0, alpha, LB, UB, cost_at, ls_sigma=LS_SIGMA, ls_rtol=LS_RTOL):
+    wa = _clip(w + alpha * d, LB, UB)
+    fa = cost_at(wa)
+    return [wa, fa, _armijo(f0, fa, alpha, dec, GA, w, wa, ls_sigma, ls_rtol)]
 
-    ``residual``: an SX Function ``(w, *params) -> r`` with w a column. Returns the Function
-    ``(w, *params, lb, ub, tol) -> (w_next, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged)``
-    built by the very code of :func:`gn_iteration_function` (used to test the bound handling on small
-    hand-made problems). ``options``: n_ls, ls_beta, ls_sigma, eps_active, ls_rtol, small_step, amd.
+
+def projected_gn_functions(residual: ca.Function, name: str = "pgn", **options) -> tuple[ca.Function, ca.Function]:
+    """The same projected Gauss-Newton pair for any least squares ``1/2 ||r(w, p)||^2``, lb <= w <= ub.
+
+    ``residual``: an SX Function ``(w, *params) -> r`` with w a column. Returns the iteration Function
+    ``(w, *params, lb, ub, tol) -> (w_next, D, GA, dec, cost, cost_next, step_inf, pg_inf, alpha, n_active,
+    converged)`` and the backtracking Function ``(w, D, GA, dec, cost, alpha, *params, lb, ub) -> (w_trial,
+    cost_trial, ok)``, built by the very code of :func:`gn_iteration_function` (to test the bound
+    handling on small hand-made problems with :func:`projected_gn_loop`). ``options``: ls_sigma,
+    eps_active, ls_rtol, small_step, amd.
     """
     ins = residual.sx_in()
     w, params = ins[0], ins[1:]
-    lb, ub, tol = ca.SX.sym("lb", w.numel()), ca.SX.sym("ub", w.numel()), ca.SX.sym("tol")
+    n = w.numel()
+    lb, ub, tol = ca.SX.sym("lb", n), ca.SX.sym("ub", n), ca.SX.sym("tol")
     res = residual(w, *params)
-    res_f = ca.Function("cost", [w, *params], [0.5 * ca.dot(res, res)])
-    outs = _projected_gn(w, res, lb, ub, tol, lambda wa: res_f(wa, *params), **options)
+    cost_f = ca.Function("cost", [w, *params], [0.5 * ca.dot(res, res)])
+    cost_at = lambda wa: cost_f(wa, *params)  # noqa: E731
+    outs = _projected_gn(w, res, lb, ub, tol, cost_at, **options)
     names = [residual.name_in(i) for i in range(residual.n_in())]
-    return ca.Function(name, [w, *params, lb, ub, tol], outs, [*names, "lb", "ub", "tol"], ["w_next", *_GN_OUT])
+    it = ca.Function(name + "_iter", [w, *params, lb, ub, tol], outs, [*names, "lb", "ub", "tol"],
+                     ["w_next", *_GN_OUT])
+    d, GA, dec, f0, alpha = ca.SX.sym("D", n), ca.SX.sym("GA", n), ca.SX.sym("dec"), ca.SX.sym("cost"), ca.SX.sym("a")
+    bt_opts = {k: v for k, v in options.items() if k in ("ls_sigma", "ls_rtol")}
+    bt = ca.Function(name + "_backtrack", [w, d, GA, dec, f0, alpha, *params, lb, ub],
+                     _backtrack(w, d, GA, dec, f0, alpha, lb, ub, cost_at, **bt_opts),
+                     [names[0], *_BT_IN, *names[1:], "lb", "ub"], ["w_trial", *_BT_OUT])
+    return it, bt
 
 
-def gn_iteration_function(model: Model, N: int, n_ls: int = 4, ls_beta: float = 0.5, ls_sigma: float = 1e-4,
-                          eps_active: float = 1e-6, ls_rtol: float = 1e-12, small_step: float = 1e-6,
+def gn_iteration_function(model: Model, N: int, eps_active: float = EPS_ACTIVE, small_step: float = SMALL_STEP,
                           amd: bool = False) -> ca.Function:
     """One projected Gauss-Newton iteration on the window NLP, as a single self-contained SX Function.
 
     ``mhe_gn_iter(X, U, DT, Z, M, node, xbar, Pbar, q, r, lb, ub, tol)
-    -> (X_next, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged)``
+    -> (X_next, D, GA, dec, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged)``
 
-    Inputs: ``X`` (nx, N+1) the current iterate, which must satisfy ``lb <= X <= ub`` (the runner
+    Inputs: ``X`` (nx, N+1) the current iterate, which must satisfy ``lb <= X <= ub`` (the driver
     projects its warm start); the window data as in :class:`Window` (``DT`` and ``node`` as rows
-    (1, N+1), ``lb``/``ub`` (nx,) applied to every node); ``tol`` the convergence tolerance. No work
-    memory beyond CasADi's own (SX: plain C).
+    (1, N+1), ``lb``/``ub`` (nx,) applied to every node); ``tol`` the convergence tolerance. Pure SX:
+    plain C without work memory beyond CasADi's own.
 
     With r, J = dr/dw (sparse, banded), g = J^T r, H = J^T J (block tridiagonal), w = vec(X):
 
@@ -295,37 +323,64 @@ def gn_iteration_function(model: Model, N: int, n_ls: int = 4, ls_beta: float = 
        with ``casadi.ldl`` + ``casadi.ldl_solve`` (sparse symbolic LDL^T without pivoting: the reduced
        matrix is positive definite because J has full column rank, the arrival/pin and process blocks
        being invertible); the active variables take the diagonally scaled gradient step ``-g_i / H_ii``
-       (towards and, after projection, onto their bound);
-    4. projection arc ``w(alpha) = clip(w + alpha d, lb, ub)``, ``alpha = 1, beta, .., beta^(n_ls-1)`` (all
-       trials are evaluated: straight-line code); the first alpha passing Bertsekas' Armijo test
-       ``f(w) - f(w(alpha)) >= sigma (alpha sum_free -g_i d_i + sum_active g_i (w_i - w_i(alpha)))
-       - ls_rtol (1 + |f(w)|)`` is taken (ls_rtol = 1e-12); the full step is also taken when
-       ``step_inf <= small_step`` (1e-6): near the solution the true decrease (~ step^2 times the
-       weights) is below the rounding of f (~1e-10 here: residuals of 1e-4 m standard deviations on
-       positions of tens of metres), so an Armijo test would stall there; GN is locally contracting on
-       these small-residual problems and the driver's convergence test checks the contraction. If no
-       trial passes, ``alpha = 0`` and ``X_next = X`` (the driver stops: stalled);
-    5. outputs: ``cost`` at X, ``cost_next`` at X_next, ``step_inf = max |w(1) - w|`` (the projected full GN
-       step), ``pg_inf``, the accepted ``alpha``, the number of active variables, and ``converged``
-       (1 when ``step_inf <= tol`` and ``pg_inf <= tol``).
+       (towards and, after projection, onto their bound). ``D`` is this direction;
+    4. full step on the projection arc ``w(1) = clip(w + D, lb, ub)``, accepted (``alpha = 1``,
+       ``X_next = w(1)``) when it passes Bertsekas' Armijo test ``f(w) - f(w(a)) >= sigma (a dec +
+       GA . (w - w(a))) - ls_rtol (1 + |f(w)|)`` with ``dec = -g_free . D >= 0``, ``GA = g`` on the active
+       set (0 elsewhere), sigma = 1e-4, ls_rtol = 1e-12; also accepted when ``step_inf <= small_step``
+       (1e-6): near the solution the true decrease (~ step^2 times the weights) is below the rounding
+       of f (~1e-10 here: 1e-4 m measurement stds on positions of tens of metres), so an Armijo test
+       would stall there; GN is locally contracting on these small-residual problems and the driver's
+       convergence test checks the contraction. Rejected: ``alpha = 0``, ``X_next = X``, and the driver
+       backtracks along the arc with :func:`gn_backtrack_function` (``D, GA, dec, cost`` are outputs for
+       that);
+    5. other outputs: ``cost`` at X, ``cost_next`` at X_next, ``step_inf = max |w(1) - w|`` (the projected
+       full GN step), ``pg_inf``, the number of active variables, and ``converged`` (1 when
+       ``step_inf <= tol`` and ``pg_inf <= tol``).
+
+    Measured on the scenarios: the full step is accepted in all but 1 of ~60,000 iterations.
     """
 
     def build():
         X, p = _symbols(model, N)
         lb, ub = p[9], p[10]
         tol = ca.SX.sym("tol")
-        w = ca.vec(X)
         res = _residual(model, N, X, p)
         cost_f = cost_function(model, N)
-        outs = _projected_gn(w, res, ca.repmat(lb, N + 1, 1), ca.repmat(ub, N + 1, 1), tol,
-                             lambda wa: cost_f(ca.reshape(wa, model.nx, N + 1), *p), n_ls=n_ls, ls_beta=ls_beta,
-                             ls_sigma=ls_sigma, eps_active=eps_active, ls_rtol=ls_rtol, small_step=small_step,
-                             amd=amd)
-        outs[0] = ca.reshape(outs[0], model.nx, N + 1)
+        outs = _projected_gn(ca.vec(X), res, ca.repmat(lb, N + 1, 1), ca.repmat(ub, N + 1, 1), tol,
+                             lambda wa: cost_f(ca.reshape(wa, model.nx, N + 1), *p), eps_active=eps_active,
+                             small_step=small_step, amd=amd)
+        for i in (0, 1, 2):  # X_next, D, GA as (nx, N+1)
+            outs[i] = ca.reshape(outs[i], model.nx, N + 1)
         return ca.Function("mhe_gn_iter", [X, *p, tol], outs, ["X", *_PARAM_NAMES, "tol"], ["X_next", *_GN_OUT])
 
-    return _cached(("gn", _model_key(model), N, n_ls, ls_beta, ls_sigma, eps_active, ls_rtol, small_step, amd),
-                   build)
+    return _cached(("gn", _model_key(model), N, eps_active, small_step, amd), build)
+
+
+def gn_backtrack_function(model: Model, N: int) -> ca.Function:
+    """One backtracking trial on the projection arc, the companion of :func:`gn_iteration_function`.
+
+    ``mhe_gn_backtrack(X, D, GA, dec, cost, alpha, U, DT, Z, M, node, xbar, Pbar, q, r, lb, ub)
+    -> (X_trial, cost_trial, ok)``: ``X_trial = clip(X + alpha D, lb, ub)``, its cost, and Bertsekas'
+    Armijo test (as in the iteration Function) with ``D, GA, dec, cost`` the iteration's outputs at X.
+    The driver (:func:`solve_window_gn`, and the C runtime) calls it with ``alpha = beta, beta^2, ..``
+    only when the iteration rejected its full step, so an iteration costs one trial evaluation.
+    """
+
+    def build():
+        X, p = _symbols(model, N)
+        lb, ub = p[9], p[10]
+        nx = model.nx
+        D, GA = ca.SX.sym("D", nx, N + 1), ca.SX.sym("GA", nx, N + 1)
+        dec, f0, alpha = ca.SX.sym("dec"), ca.SX.sym("cost"), ca.SX.sym("alpha")
+        cost_f = cost_function(model, N)
+        outs = _backtrack(ca.vec(X), ca.vec(D), ca.vec(GA), dec, f0, alpha, ca.repmat(lb, N + 1, 1),
+                          ca.repmat(ub, N + 1, 1), lambda wa: cost_f(ca.reshape(wa, nx, N + 1), *p))
+        outs[0] = ca.reshape(outs[0], nx, N + 1)
+        return ca.Function("mhe_gn_backtrack", [X, D, GA, dec, f0, alpha, *p], outs,
+                           ["X", *_BT_IN, *_PARAM_NAMES], ["X_trial", *_BT_OUT])
+
+    return _cached(("bt", _model_key(model), N), build)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -393,42 +448,71 @@ def solve_window_ipopt(model: Model, window: Window, tol: float = 1e-12, max_ite
 # ------------------------------------------------------------------------------------------------
 # Gauss-Newton driver (the loop the C runtime will run)
 # ------------------------------------------------------------------------------------------------
-def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float = 1e-8, iteration=None,
-                    max_rate: float = 0.5):
-    """Run the projected Gauss-Newton iteration Function on one window, at most ``max_iter`` times.
+def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int = 10, n_ls: int = 8,
+                      ls_beta: float = 0.5, max_rate: float = 0.5):
+    """The driver loop of the projected Gauss-Newton pair (the loop the C runtime runs).
 
-    This is the loop the C runtime runs. Converged when the iteration Function reports ``converged``
-    (projected full step and scaled projected gradient <= tol, in state units) and, if there was a
-    previous iteration, the step contracted (``step_inf <= max_rate * previous step_inf``: GN converges
-    linearly, so the remaining error after the step is about ``rate / (1 - rate) * step_inf``) or the
-    previous step was already <= tol (two steps in a row at the rounding floor); the iteration's X_next
-    (the last full step) is kept. Stops early, not converged, when a line search fails (alpha = 0) or an
-    iterate is not finite. Returns ``(X, converged, iterations, info)`` with info the last iteration's
-    outputs.
+    ``iterate(X) -> outputs of the iteration Function`` (X_next first, then :data:`_GN_OUT`) and
+    ``backtrack(X, D, GA, dec, cost, alpha) -> (X_trial, cost_trial, ok)``. Per iteration: one call of
+    ``iterate``; if its full step was rejected (``alpha = 0``), up to ``n_ls - 1`` backtracking trials
+    ``alpha = ls_beta, ls_beta^2, ..`` (the first passing one is taken; none: stalled, stop, not
+    converged). Converged when the iteration reports ``converged`` (projected full step and scaled
+    projected gradient <= tol, in state units) and, if there was a previous iteration, the step
+    contracted (``step_inf <= max_rate * previous step_inf``: GN converges linearly, so the error left
+    after the step is about ``rate / (1 - rate) * step_inf``) or the previous step was already <= tol
+    (two steps in a row at the rounding floor); the iteration's X_next is kept. A non-finite iterate
+    stops the loop, not converged. Returns ``(X, converged, iterations, info)``, info = the last
+    iteration's outputs (plus ``alpha`` as taken).
     """
-    it = iteration or gn_iteration_function(model, window.N)
-    lb = np.tile(window.lb.reshape(-1, 1), (1, window.N + 1))
-    ub = np.tile(window.ub.reshape(-1, 1), (1, window.N + 1))
-    X = np.clip(window.X0, lb, ub)
-    params = window.params()
+    X = np.clip(np.asarray(X0, dtype=float), lb, ub)
     info = {}
     converged = False
     prev_step = None
     n = 0
     for n in range(1, max_iter + 1):
-        out = it(X, *params, tol)
+        out = iterate(X)
         X_next = np.asarray(out[0].full())
-        info = dict(zip(_GN_OUT, (float(o) for o in out[1:])))
+        info = dict(zip(_GN_OUT, out[1:]))
+        for key in _GN_OUT[3:]:
+            info[key] = float(info[key])
         if not np.all(np.isfinite(X_next)) or not np.isfinite(info["step_inf"]):
             converged = False
             break
+        if info["alpha"] == 0.0:
+            alpha = 1.0
+            for _ in range(n_ls - 1):
+                alpha *= ls_beta
+                Xa, fa, ok = backtrack(X, info["D"], info["GA"], info["dec"], info["cost"], alpha)
+                if float(ok):
+                    X_next, info["alpha"], info["cost_next"] = np.asarray(Xa.full()), alpha, float(fa)
+                    break
+            if info["alpha"] == 0.0:
+                break  # stalled
         X = X_next
         converged = bool(info["converged"]) and (prev_step is None or info["step_inf"] <= max_rate * prev_step
                                                  or prev_step <= tol)
-        if converged or info["alpha"] == 0.0:
+        if converged:
             break
         prev_step = info["step_inf"]
+    for key in ("D", "GA", "dec"):
+        info.pop(key, None)
     return X, converged, n, info
+
+
+def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float = 1e-8, n_ls: int = 8,
+                    iteration=None, backtrack=None):
+    """Solve one window with the projected Gauss-Newton pair and :func:`projected_gn_loop`.
+
+    Starts from ``window.X0`` projected onto the bounds. Returns ``(X, converged, iterations, info)``.
+    """
+    it = iteration or gn_iteration_function(model, window.N)
+    bt = backtrack or gn_backtrack_function(model, window.N)
+    params = window.params()
+    lb = np.tile(window.lb.reshape(-1, 1), (1, window.N + 1))
+    ub = np.tile(window.ub.reshape(-1, 1), (1, window.N + 1))
+    return projected_gn_loop(lambda X: it(X, *params, tol),
+                             lambda X, D, GA, dec, f0, a: bt(X, D, GA, dec, f0, a, *params),
+                             window.X0, lb, ub, tol, max_iter, n_ls)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -437,7 +521,7 @@ def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float
 class MHE(Estimator):
     """Moving horizon estimator runner (name ``"mhe"``); same reset/step/run API as the EKF.
 
-    ``MHE(model, tuning=None, N=20, solver="gn", bounds=None, max_iter=10, tol=1e-8, q_floor=1e-10, n_ls=4)``
+    ``MHE(model, tuning=None, N=20, solver="gn", bounds=None, max_iter=10, tol=1e-8, q_floor=1e-10, n_ls=8)``
 
     - ``tuning``: the shared :class:`~slipest.models.estimator.Tuning` (q for the window's process
       weights and the arrival EKF, r for the measurement weights, P0 for the first arrival cost);
@@ -448,8 +532,8 @@ class MHE(Estimator):
     - ``max_iter``, ``tol``: GN iteration budget and tolerance (:func:`solve_window_gn`; ``step_inf``
       and ``pg_inf`` of :func:`gn_iteration_function`, in state units); for IPOPT, ``max(max_iter, 100)``
       is its iteration limit, its tolerance that of :func:`solve_window_ipopt`;
-    - ``q_floor``: floor of the window's process-noise intensities; ``n_ls``: line-search trials
-      unrolled in the iteration Function.
+    - ``q_floor``: floor of the window's process-noise intensities; ``n_ls``: line-search trials per
+      iteration (the full step, then ``n_ls - 1`` backtracking calls, halving alpha).
 
     Window layout: node 0 always holds the oldest sample of the window (the arrival node). Before
     N+1 samples exist, sample s sits at node s and the trailing nodes are inactive (``node`` 0:
@@ -464,7 +548,8 @@ class MHE(Estimator):
     EKF's (``Status.NOT_CONVERGED``); the window iterate is still kept as the next warm start.
 
     Attributes for code generation: :attr:`iteration_function` (:func:`gn_iteration_function`),
-    :attr:`cost_function` (:func:`cost_function`), :attr:`residual_function`, :attr:`ekf_function`
+    :attr:`backtrack_function` (:func:`gn_backtrack_function`), :attr:`cost_function`
+    (:func:`cost_function`), :attr:`residual_function`, :attr:`ekf_function`
     (:func:`slipest.models.ekf.ekf_step_function`, the arrival-cost / fallback step).
     :meth:`last_window` returns the last window's NLP data (for :func:`solve_window_ipopt`).
     Step ``info``: ``iterations``, ``converged``, ``cost``, ``x_ekf`` (the fallback estimate),
@@ -474,7 +559,7 @@ class MHE(Estimator):
     name = "mhe"
 
     def __init__(self, model: Model, tuning: Tuning | None = None, N: int = 20, solver: str = "gn",
-                 bounds=None, max_iter: int = 10, tol: float = 1e-8, q_floor: float = Q_FLOOR, n_ls: int = 4):
+                 bounds=None, max_iter: int = 10, tol: float = 1e-8, q_floor: float = Q_FLOOR, n_ls: int = 8):
         super().__init__(model)
         self.tuning = (tuning or default_tuning(model)).check(model)
         if isinstance(N, bool) or int(N) != N or N < 1:
@@ -500,8 +585,11 @@ class MHE(Estimator):
         self.lb, self.ub = lo, hi
         self.q_floor = float(q_floor)
         self.q_window = np.maximum(self.tuning.q, self.q_floor)
+        if isinstance(n_ls, bool) or int(n_ls) != n_ls or n_ls < 1:
+            raise InputError(f"n_ls: expected an integer >= 1, got {n_ls!r}")
         self.n_ls = int(n_ls)
-        self.iteration_function = gn_iteration_function(model, self.N, n_ls=self.n_ls)
+        self.iteration_function = gn_iteration_function(model, self.N)
+        self.backtrack_function = gn_backtrack_function(model, self.N)
         self.cost_function = cost_function(model, self.N)
         self.residual_function = residual_function(model, self.N)
         self.ekf_function = ekf_step_function(model)
@@ -580,7 +668,8 @@ class MHE(Estimator):
         win = Window(X0=X0, U=U, DT=DT, Z=Z, M=M_win, node=node, xbar=xbar, Pbar=Pbar, q=self.q_window.copy(),
                      r=np.array(r, dtype=float), lb=self.lb.copy(), ub=self.ub.copy())
         if self.solver == "gn":
-            X, converged, iters, gn_info = solve_window_gn(m, win, self.max_iter, self.tol, self.iteration_function)
+            X, converged, iters, gn_info = solve_window_gn(m, win, self.max_iter, self.tol, self.n_ls,
+                                                           self.iteration_function, self.backtrack_function)
             cost = gn_info.get("cost_next", np.nan)
         else:
             X, converged, st = solve_window_ipopt(m, win, max_iter=max(self.max_iter, 100))

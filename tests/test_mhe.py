@@ -17,7 +17,7 @@ import pytest
 from slipest.models import Model, ModelSpec, get_model
 from slipest.models.ekf import EKF, ekf_step_function
 from slipest.models.estimator import InputError, Status, Tuning, default_tuning
-from slipest.models.mhe import (MHE, Window, gn_iteration_function, projected_gn_function, solve_window_gn,
+from slipest.models.mhe import (MHE, Window, projected_gn_functions, projected_gn_loop, solve_window_gn,
                                 solve_window_ipopt)
 
 try:
@@ -169,14 +169,15 @@ def _ls_residual(A, c):
     return ca.Function("r", [w], [ca.DM(A) @ (w - ca.DM(c))], ["w"], ["r"])
 
 
-def _run_pgn(f, w0, lb, ub, max_iter=30, tol=1e-12):
-    w = np.asarray(w0, dtype=float)
-    for n in range(1, max_iter + 1):
-        out = f(w, lb, ub, tol)
-        w = np.asarray(out[0].full()).ravel()
-        if float(out[7]):
-            return w, n
-    return w, None
+def _run_pgn(fs, w0, lb, ub, params=(), max_iter=30, tol=1e-12, n_ls=8):
+    """The MHE's own driver loop on a small problem; returns (w, iterations) or (w, None)."""
+    it, bt = fs
+    lb, ub = np.asarray(lb, float), np.asarray(ub, float)
+    w, conv, n, _ = projected_gn_loop(lambda w: it(w, *params, lb, ub, tol),
+                                      lambda w, D, GA, dec, f0, a: bt(w, D, GA, dec, f0, a, *params, lb, ub),
+                                      np.asarray(w0, float).reshape(-1, 1), lb.reshape(-1, 1), ub.reshape(-1, 1),
+                                      tol, max_iter, n_ls)
+    return np.asarray(w).ravel(), (n if conv else None)
 
 
 def _kkt_box_qp(Q, c, lb, ub):
@@ -215,7 +216,7 @@ def test_projected_newton_not_a_clamp_two_variables():
     c = np.array([1.0, -1.0])
     A = np.linalg.cholesky(Q).T  # A^T A = Q
     lb, ub = np.array([-np.inf, 0.0]), np.array([np.inf, np.inf])
-    f = projected_gn_function(_ls_residual(A, c))
+    f = projected_gn_functions(_ls_residual(A, c))
     clamped = np.clip(c, lb, ub)
     w_kkt = np.array([0.1, 0.0])
     assert np.allclose(_kkt_box_qp(Q, c, lb, ub), w_kkt)
@@ -238,7 +239,7 @@ def test_projected_newton_three_variables_random_boxes(seed):
     lb = np.array([-0.5, -np.inf, -1.0])
     ub = np.array([0.5, 0.3, np.inf])
     w_kkt = _kkt_box_qp(Q, c, lb, ub)
-    f = projected_gn_function(_ls_residual(A, c))
+    f = projected_gn_functions(_ls_residual(A, c))
     w, n = _run_pgn(f, np.clip(rng.standard_normal(3), lb, ub), lb, ub)
     assert n is not None
     assert np.allclose(w, w_kkt, atol=1e-9)
@@ -247,27 +248,22 @@ def test_projected_newton_three_variables_random_boxes(seed):
 def test_projected_newton_nonlinear_bound_active():
     """A nonlinear least squares (a curved valley) with the bound active: GN iteration = IPOPT.
 
-    The valley needs steps down to alpha = 1/64 once: 8 line-search trials (the MHE default of 4
-    stalls here and would report not converged)."""
+    The valley needs one backtracking step down to alpha = 1/64 (the 7th trial)."""
     w = ca.SX.sym("w", 2)
     p = ca.SX.sym("p", 2)
     r = ca.vertcat(w[0] - p[0], 10 * (w[1] - w[0] ** 2), 0.5 * (w[1] - p[1]))
     res = ca.Function("r", [w, p], [r], ["w", "p"], ["r"])
-    f = projected_gn_function(res, n_ls=8)
+    fs = projected_gn_functions(res)
     pv = [1.5, 3.0]
     lb, ub = [-np.inf, -np.inf], [1.0, np.inf]  # the unconstrained minimiser has w0 ~ 1.5 > 1
     x = ca.SX.sym("x", 2)
     nlp = ca.nlpsol("s", "ipopt", {"x": x, "f": 0.5 * ca.sumsqr(res(x, pv))},
                     {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-14}})
     ref = nlp(x0=[0.0, 0.0], lbx=lb, ubx=ub)["x"].full().ravel()
-    wk = np.array([0.0, 0.0])
-    for _ in range(50):
-        out = f(wk, pv, lb, ub, 1e-12)
-        wk = out[0].full().ravel()
-        if float(out[7]):
-            break
-    assert float(out[7]) == 1
+    wk, n = _run_pgn(fs, [0.0, 0.0], lb, ub, params=(pv,), n_ls=8)
+    assert n is not None
     assert wk[0] == 1.0  # exactly on the bound
+    assert _run_pgn(fs, [0.0, 0.0], lb, ub, params=(pv,), n_ls=4)[1] is None  # stalls: reported
     assert np.max(np.abs(wk - ref)) < 1e-7
 
 
@@ -466,17 +462,24 @@ def test_iteration_function_interface_and_codegen(tmp_path):
     f = mh.iteration_function
     assert isinstance(f, ca.Function) and f.is_a("SXFunction")
     assert f.name_in() == ["X", "U", "DT", "Z", "M", "node", "xbar", "Pbar", "q", "r", "lb", "ub", "tol"]
-    assert f.name_out() == ["X_next", "cost", "cost_next", "step_inf", "pg_inf", "alpha", "n_active", "converged"]
+    assert f.name_out() == ["X_next", "D", "GA", "dec", "cost", "cost_next", "step_inf", "pg_inf", "alpha",
+                            "n_active", "converged"]
+    b = mh.backtrack_function
+    assert b.is_a("SXFunction") and not b.has_free()
+    assert b.name_in() == ["X", "D", "GA", "dec", "cost", "alpha", *f.name_in()[1:-1]]
+    assert b.name_out() == ["X_trial", "cost_trial", "ok"]
     assert f.size_in("X") == (m.nx, mh.N + 1) and f.size_out("X_next") == (m.nx, mh.N + 1)
     assert not f.has_free()
     assert mh.cost_function.name_in() == f.name_in()[:-1]
     cg = ca.CodeGenerator("mhe_gn_iter.c")
     cg.add(f)
+    cg.add(b)
     cg.add(mh.cost_function)
     cg.generate(str(tmp_path) + "/")
     text = (tmp_path / "mhe_gn_iter.c").read_text()
-    assert "mhe_gn_iter" in text and "mhe_cost" in text
-    print(f"\nGN iteration Function: {f.n_instructions()} SX instructions, {len(text) / 1e3:.0f} kB of C with the cost")
+    assert "mhe_gn_iter" in text and "mhe_gn_backtrack" in text and "mhe_cost" in text
+    print(f"\nGN iteration Function: {f.n_instructions()} SX instructions, backtrack {b.n_instructions()}, "
+          f"{len(text) / 1e3:.0f} kB of C with the cost")
 
 
 def test_last_window_roundtrip():
@@ -489,6 +492,6 @@ def test_last_window_roundtrip():
     r = mh.run(t, U, Z, x0=X[0])
     w = mh.last_window()
     assert isinstance(w, Window) and w.N == 8 and w.converged
-    X2, conv, _, _ = solve_window_gn(m, w, mh.max_iter, mh.tol, gn_iteration_function(m, 8, n_ls=mh.n_ls))
+    X2, conv, _, _ = solve_window_gn(m, w, mh.max_iter, mh.tol, mh.n_ls)
     assert conv and np.array_equal(X2, w.X)
     assert np.allclose(r.x[-1], w.X[:, -1])
