@@ -25,7 +25,8 @@ from slipest.models import scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNTIME = ROOT / "runtime_c"
-GENERATED = ROOT / "generated"
+#: The generated folder the runtime is built for (overridable to try a fresh `slipest codegen --out DIR`).
+GENERATED = Path(os.environ.get("SLIPEST_TEST_GENERATED_DIR", ROOT / "generated")).resolve()
 
 pytestmark = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("cc") is None,
                                 reason="cmake and a C compiler are needed for the C runtime tests")
@@ -34,9 +35,10 @@ pytestmark = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("c
 DURATION = 10.0
 #: double: the C replay calls the same generated step as CasADi evaluates in Python.
 TOL_DOUBLE = 1e-9
-#: float (measured on 10 s runs: EKF <= 2.6e-5, UKF <= 2.4e-4 absolute on the slips; the float error
-#: comes from the float arithmetic of the generated step, e.g. innovations of positions of tens of m).
-TOL_FLOAT_ABS = {"ekf": 1e-4, "ukf": 1e-3, "smo": 1e-3}
+#: float, max abs difference of the slips (measured on these 10 s runs: EKF <= 2.6e-5, UKF <= 2.4e-4,
+#: SMO <= 3.8e-6; the float error comes from the float arithmetic of the generated step itself, e.g.
+#: innovations of positions of tens of metres, and the UKF's sigma-point covariance sums).
+TOL_FLOAT_ABS = {"ekf": 1e-4, "ukf": 1e-3, "smo": 5e-5}
 
 
 def generated_estimators() -> list[str]:
@@ -218,3 +220,43 @@ def test_replay_keeps_an_existing_output_on_error(builds, tmp_path):
     p = run([replay_exe(builds["double"]), "--model", "skid_steer", "--estimator", "ekf", "--out", out, log])
     assert p.returncode == 2
     assert out.read_text() == "previous\n"
+
+
+# -- C unit tests (ctest), plain and under ASan/UBSan ----------------------------------------------
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_ctest(builds, precision):
+    p = run(["ctest", "--output-on-failure"], cwd=builds[precision])
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "100% tests passed" in p.stdout
+
+
+def _sanitizers_work(tmp: Path) -> bool:
+    src = tmp / "probe.c"
+    src.write_text("int main(void) { return 0; }\n")
+    p = run(["cc", "-fsanitize=address,undefined", src, "-o", tmp / "probe"])
+    return p.returncode == 0 and run([tmp / "probe"]).returncode == 0
+
+
+def test_sanitizers(tmp_path_factory):
+    """The C unit tests and a replay under -fsanitize=address,undefined (any report fails)."""
+    tmp = tmp_path_factory.mktemp("asan")
+    if not _sanitizers_work(tmp):
+        pytest.skip("the compiler cannot build/run -fsanitize=address,undefined programs here")
+    flags = "-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+    cfg = run(["cmake", "-S", RUNTIME, "-B", tmp / "build", "-DCMAKE_BUILD_TYPE=Debug", f"-DCMAKE_C_FLAGS={flags}",
+               f"-DCMAKE_EXE_LINKER_FLAGS={flags}", f"-DSLIPEST_GENERATED_DIR={GENERATED}"])
+    assert cfg.returncode == 0, cfg.stdout + cfg.stderr
+    b = run(["cmake", "--build", tmp / "build", "-j", str(os.cpu_count() or 2)])
+    assert b.returncode == 0, b.stdout + b.stderr
+    p = run(["ctest", "--output-on-failure"], cwd=tmp / "build")
+    assert p.returncode == 0, p.stdout + p.stderr
+    sc = scenarios.make_scenario("p001_stop_and_go", duration=4.0)
+    write_log(tmp / "log.csv", sc)
+    for est in generated_estimators():
+        if not has_generated(sc.model.name, est):
+            continue
+        args = ["--gains", "2,0.6,3.5,1"] if est == "smo" else []
+        p = run([tmp / "build" / "slip_replay", "--model", sc.model.name, "--estimator", est, *args,
+                 "--out", tmp / f"{est}.csv", tmp / "log.csv"])
+        assert p.returncode == 0, p.stderr

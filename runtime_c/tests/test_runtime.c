@@ -1,0 +1,637 @@
+/*
+ * C unit tests of the slipest runtime, for every compiled-in model and estimator:
+ * every status path, rejected inputs (NULL, dt, NaN/Inf, mask) leave the state bit for bit unchanged,
+ * masked measurements, all masked (SLIP_WARN_NO_MEASUREMENT), stopped wheel (SLIP_WARN_SLIP_HELD),
+ * SMO gain violations, long runs keep P symmetric positive definite, the low-pass design.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "slipest/slipest.h"
+
+static int failures = 0;
+static int checks = 0;
+
+#define CHECK(cond)                                                                                   \
+    do {                                                                                              \
+        ++checks;                                                                                     \
+        if (!(cond)) {                                                                                \
+            ++failures;                                                                               \
+            fprintf(stderr, "%s:%d: CHECK failed: %s [%s]\n", __FILE__, __LINE__, #cond, context);    \
+        }                                                                                             \
+    } while (0)
+
+#define CHECK_STATUS(expr, want)                                                                      \
+    do {                                                                                              \
+        slip_status_t got_ = (expr);                                                                  \
+        ++checks;                                                                                     \
+        if (got_ != (want)) {                                                                         \
+            ++failures;                                                                               \
+            fprintf(stderr, "%s:%d: %s returned %s, expected %s [%s]\n", __FILE__, __LINE__, #expr,   \
+                    slip_status_name(got_), slip_status_name(want), context);                         \
+        }                                                                                             \
+    } while (0)
+
+static char context[256] = "";
+
+#if SLIP_REAL_IS_FLOAT
+#define TOL_SYM 1e-5
+#else
+#define TOL_SYM 1e-12
+#endif
+
+/* deterministic pseudo-random numbers in [-1, 1] */
+static unsigned long lcg_state = 12345u;
+static double urand(void)
+{
+    lcg_state = (lcg_state * 1103515245u + 12345u) & 0x7fffffffu;
+    return (double)lcg_state / (double)0x3fffffff - 1.0;
+}
+
+/* A plausible moving input and a measurement consistent with a state x (measured states copied). */
+static void make_sample(const slip_model_t *m, const slip_real_t *x, double speed, slip_real_t *u, slip_real_t *z)
+{
+    int32_t i;
+    for (i = 0; i < m->nu; ++i) {
+        u[i] = (slip_real_t)(speed * (1.0 + 0.1 * urand()));
+    }
+    for (i = 0; i < m->nz; ++i) {
+        int k = slip_state_index(m, m->measurement_names[i]);
+        z[i] = (slip_real_t)((k >= 0 ? (double)x[k] : 0.0) + 0.001 * urand());
+    }
+}
+
+static int chol_pd(const slip_real_t *P, int32_t n)
+{
+    double l[SLIP_NX_MAX * SLIP_NX_MAX];
+    int32_t i, j, k;
+    for (j = 0; j < n; ++j) {
+        for (i = j; i < n; ++i) {
+            double s = (double)P[i + j * n];
+            for (k = 0; k < j; ++k) {
+                s -= l[i + k * n] * l[j + k * n];
+            }
+            if (i == j) {
+                if (!(s > 0)) {
+                    return 0;
+                }
+                l[j + j * n] = sqrt(s);
+            } else {
+                l[i + j * n] = s / l[j + j * n];
+            }
+        }
+    }
+    return 1;
+}
+
+static double asym(const slip_real_t *P, int32_t n)
+{
+    double worst = 0.0, scale = 1e-300;
+    int32_t i, j;
+    for (i = 0; i < n * n; ++i) {
+        if (fabs((double)P[i]) > scale) {
+            scale = fabs((double)P[i]);
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        for (j = 0; j < n; ++j) {
+            double d = fabs((double)P[i + j * n] - (double)P[j + i * n]);
+            if (d > worst) {
+                worst = d;
+            }
+        }
+    }
+    return worst / scale;
+}
+
+static void test_status(void)
+{
+    strcpy(context, "status");
+    CHECK(slip_status_is_error(SLIP_ERR_ARGUMENT) == 1);
+    CHECK(slip_status_is_error(SLIP_WARN_SLIP_HELD) == 0);
+    CHECK(slip_status_is_error(SLIP_OK) == 0);
+    CHECK(strcmp(slip_status_name(SLIP_ERR_NOT_POSITIVE_DEFINITE), "SLIP_ERR_NOT_POSITIVE_DEFINITE") == 0);
+    CHECK(strcmp(slip_status_name((slip_status_t)99), "SLIP_UNKNOWN") == 0);
+    CHECK(slip_status_from_warnings(0) == SLIP_OK);
+    CHECK(slip_status_from_warnings(SLIP_WARN_SLIP_HELD | SLIP_WARN_NO_MEASUREMENT) == SLIP_WARN_SLIP_HELD);
+    CHECK(slip_status_from_warnings(SLIP_WARN_SLIP_HELD | SLIP_WARN_GAIN_VIOLATION) == SLIP_WARN_GAIN_VIOLATION);
+    CHECK(slip_status_from_warnings(SLIP_WARNING_MASK) == SLIP_WARN_MHE_FALLBACK);
+    CHECK(slip_status_from_warnings(SLIP_WARN_NO_MEASUREMENT) == SLIP_WARN_NO_MEASUREMENT);
+}
+
+static void test_models(void)
+{
+    int i;
+    strcpy(context, "models");
+    CHECK(slip_model_count() >= 1);
+    CHECK(slip_model_at(-1) == NULL);
+    CHECK(slip_model_at(slip_model_count()) == NULL);
+    CHECK(slip_find_model(NULL) == NULL);
+    CHECK(slip_find_model("no_such_model") == NULL);
+    for (i = 0; i < slip_model_count(); ++i) {
+        const slip_model_t *m = slip_model_at(i);
+        slip_real_t z[SLIP_NZ_MAX], x0[SLIP_NX_MAX];
+        uint8_t mask[SLIP_NZ_MAX];
+        int32_t j;
+        CHECK(slip_find_model(m->name) == m);
+        CHECK(slip_model_function(m, "no_such_function") == NULL);
+        CHECK(slip_state_index(m, m->state_names[m->nx - 1]) == m->nx - 1);
+        CHECK(slip_state_index(m, "no_such_state") == -1);
+        CHECK(slip_input_index(m, m->input_names[0]) == 0);
+        for (j = 0; j < m->nz; ++j) {
+            z[j] = (slip_real_t)(j + 1);
+            mask[j] = 1;
+        }
+        mask[0] = 0;
+        CHECK_STATUS(slip_initial_state(m, z, mask, x0), SLIP_OK);
+        CHECK_STATUS(slip_initial_state(NULL, z, mask, x0), SLIP_ERR_ARGUMENT);
+        CHECK_STATUS(slip_initial_state(m, z, mask, NULL), SLIP_ERR_ARGUMENT);
+        for (j = 0; j < m->nz; ++j) {
+            int k = slip_state_index(m, m->measurement_names[j]);
+            if (k >= 0) {
+                CHECK(x0[k] == (j == 0 ? (slip_real_t)0 : z[j]));
+            }
+        }
+        for (j = 0; j < m->n_slip; ++j) {
+            CHECK(x0[m->slip_index[j]] == 0);
+        }
+    }
+}
+
+static void test_lowpass(void)
+{
+    /* python: design_lowpass(0.5, 0.01, 2, "zoh").coefficients */
+    static const double want[6] = {0.999513787443651, 0.03072320757558004, -0.030723207575580048,
+                                   0.956064610610662, 0.0004862125563489253, 0.030723207575580048};
+    double c[SLIP_LPF_NC_MAX];
+    int i, order, method;
+    strcpy(context, "lowpass");
+    CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 2, SLIP_LPF_ZOH, c), SLIP_OK);
+    for (i = 0; i < 6; ++i) {
+        CHECK(fabs(c[i] - want[i]) <= 1e-14);
+    }
+    for (method = 0; method <= 1; ++method) {
+        for (order = 1; order <= SLIP_LPF_ORDER_MAX; ++order) {
+            /* DC gain (I - Ad)^-1 Bd, first entry, = 1: solve by Gaussian elimination */
+            double a[16], b[4];
+            int n = order, j, k;
+            sprintf(context, "lowpass order %d method %d", order, method);
+            CHECK_STATUS(slip_lowpass_design(2.0, 0.02, order, (slip_lpf_method_t)method, c), SLIP_OK);
+            for (j = 0; j < n; ++j) {
+                for (k = 0; k < n; ++k) {
+                    a[j * n + k] = (j == k ? 1.0 : 0.0) - c[j * n + k];
+                }
+                b[j] = c[n * n + j];
+            }
+            for (k = 0; k < n; ++k) {
+                for (j = k + 1; j < n; ++j) {
+                    double f = a[j * n + k] / a[k * n + k];
+                    int l;
+                    for (l = k; l < n; ++l) {
+                        a[j * n + l] -= f * a[k * n + l];
+                    }
+                    b[j] -= f * b[k];
+                }
+            }
+            for (k = n - 1; k >= 0; --k) {
+                for (j = k + 1; j < n; ++j) {
+                    b[k] -= a[k * n + j] * b[j];
+                }
+                b[k] /= a[k * n + k];
+            }
+            CHECK(fabs(b[0] - 1.0) < 1e-9);
+        }
+    }
+    strcpy(context, "lowpass errors");
+    CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 0, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 5, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 2, (slip_lpf_method_t)7, c), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 2, SLIP_LPF_ZOH, NULL), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_lowpass_design(-0.5, 0.01, 2, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_lowpass_design(0.5, 0.0, 2, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_lowpass_design(NAN, 0.01, 2, SLIP_LPF_ZOH, c), SLIP_ERR_NONFINITE);
+    CHECK_STATUS(slip_lowpass_design(0.5, INFINITY, 2, SLIP_LPF_ZOH, c), SLIP_ERR_NONFINITE);
+}
+
+/* -- Kalman filters (EKF and UKF share the runner; both public APIs are exercised) ------------- */
+
+typedef struct {
+    int ukf;
+    slip_ekf_t ekf;
+    slip_ukf_t ukf_;
+} kf_t;
+
+static kf_t kf_store, kf_copy;
+
+static slip_status_t kf_init(kf_t *f, const slip_model_t *m, const slip_kalman_config_t *cfg)
+{
+    return f->ukf ? slip_ukf_init(&f->ukf_, m, cfg) : slip_ekf_init(&f->ekf, m, cfg);
+}
+static slip_status_t kf_step(kf_t *f, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask, slip_real_t dt,
+                             slip_kalman_out_t *out)
+{
+    return f->ukf ? slip_ukf_step(&f->ukf_, u, z, mask, dt, out) : slip_ekf_step(&f->ekf, u, z, mask, dt, out);
+}
+static slip_status_t kf_reset(kf_t *f, const slip_real_t *x0, const slip_real_t *P0)
+{
+    return f->ukf ? slip_ukf_reset(&f->ukf_, x0, P0) : slip_ekf_reset(&f->ekf, x0, P0);
+}
+static const slip_real_t *kf_x(const kf_t *f)
+{
+    return f->ukf ? slip_ukf_state(&f->ukf_) : slip_ekf_state(&f->ekf);
+}
+static const slip_real_t *kf_P(const kf_t *f)
+{
+    return f->ukf ? slip_ukf_covariance(&f->ukf_) : slip_ekf_covariance(&f->ekf);
+}
+static slip_kalman_t *kf_k(kf_t *f)
+{
+    return f->ukf ? &f->ukf_.k : &f->ekf.k;
+}
+
+/* The filter's state (x and P) equals the saved copy's. */
+static int kf_same_state(kf_t *a, kf_t *b, int32_t nx)
+{
+    return memcmp(kf_k(a)->x, kf_k(b)->x, (size_t)nx * sizeof(slip_real_t)) == 0
+           && memcmp(kf_k(a)->P, kf_k(b)->P, (size_t)(nx * nx) * sizeof(slip_real_t)) == 0;
+}
+
+static void test_kalman(const slip_model_t *m, int ukf)
+{
+    kf_t *f = &kf_store;
+    const char *name = ukf ? "ukf" : "ekf";
+    slip_kalman_config_t cfg = {NULL, NULL, NULL, NULL};
+    slip_kalman_out_t out;
+    slip_real_t u[SLIP_NU_MAX], z[SLIP_NZ_MAX], zbad[SLIP_NZ_MAX], ubad[SLIP_NU_MAX];
+    slip_real_t q[SLIP_NX_MAX], r[SLIP_NZ_MAX], p0[SLIP_NX_MAX * SLIP_NX_MAX], x0[SLIP_NX_MAX], xbad[SLIP_NX_MAX];
+    uint8_t mask[SLIP_NZ_MAX], none[SLIP_NZ_MAX];
+    int32_t nx = m->nx, nz = m->nz, i, j;
+    slip_status_t s;
+    long k;
+    const slip_real_t dt = (slip_real_t)0.02;
+
+    memset(f, 0, sizeof *f);
+    f->ukf = ukf;
+    sprintf(context, "%s %s init", m->name, name);
+    if (slip_model_function(m, ukf ? "ukf_step" : "ekf_step") == NULL) {
+        CHECK_STATUS(kf_init(f, m, NULL), SLIP_ERR_MODEL);
+        return;
+    }
+    /* not initialised */
+    make_sample(m, kf_k(f)->x, 1.0, u, z);
+    CHECK_STATUS(kf_step(f, u, z, NULL, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(kf_reset(f, z, NULL), SLIP_ERR_ARGUMENT);
+    CHECK(kf_x(f) == NULL && kf_P(f) == NULL);
+    CHECK_STATUS(ukf ? slip_ukf_init(NULL, m, NULL) : slip_ekf_init(NULL, m, NULL), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(kf_init(f, NULL, NULL), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(ukf ? slip_ukf_step(NULL, u, z, NULL, dt, &out) : slip_ekf_step(NULL, u, z, NULL, dt, &out),
+                 SLIP_ERR_ARGUMENT);
+    /* bad tuning */
+    memcpy(q, m->q, (size_t)nx * sizeof *q);
+    memcpy(r, m->r, (size_t)nz * sizeof *r);
+    memcpy(p0, m->p0, (size_t)(nx * nx) * sizeof *p0);
+    cfg.q = q;
+    cfg.r = r;
+    cfg.p0 = p0;
+    r[0] = 0;
+    CHECK_STATUS(kf_init(f, m, &cfg), SLIP_ERR_ARGUMENT);
+    r[0] = (slip_real_t)NAN;
+    CHECK_STATUS(kf_init(f, m, &cfg), SLIP_ERR_NONFINITE);
+    r[0] = m->r[0];
+    q[1] = -1;
+    CHECK_STATUS(kf_init(f, m, &cfg), SLIP_ERR_ARGUMENT);
+    q[1] = (slip_real_t)INFINITY;
+    CHECK_STATUS(kf_init(f, m, &cfg), SLIP_ERR_NONFINITE);
+    q[1] = m->q[1];
+    p0[1] = (slip_real_t)0.5; /* not symmetric */
+    CHECK_STATUS(kf_init(f, m, &cfg), SLIP_ERR_ARGUMENT);
+    p0[1] = 0;
+    p0[0] = -1; /* not PSD */
+    CHECK_STATUS(kf_init(f, m, &cfg), SLIP_ERR_NOT_POSITIVE_DEFINITE);
+    p0[0] = m->p0[0];
+    CHECK(kf_x(f) == NULL); /* every rejected init left it uninitialised */
+    /* good */
+    for (i = 0; i < nz; ++i) {
+        z[i] = (slip_real_t)(0.1 * (i + 1));
+    }
+    slip_initial_state(m, z, NULL, x0);
+    cfg.x0 = x0;
+    CHECK_STATUS(kf_init(f, m, &cfg), SLIP_OK);
+    CHECK(memcmp(kf_x(f), x0, (size_t)nx * sizeof *x0) == 0);
+    CHECK(memcmp(kf_P(f), m->p0, (size_t)(nx * nx) * sizeof *p0) == 0);
+    CHECK_STATUS(kf_init(f, m, NULL), SLIP_OK); /* defaults, x0 = 0 */
+    CHECK_STATUS(kf_init(f, m, &cfg), SLIP_OK);
+
+    /* a few good steps */
+    sprintf(context, "%s %s steps", m->name, name);
+    for (k = 0; k < 50; ++k) {
+        make_sample(m, kf_x(f), 1.0, u, z);
+        s = kf_step(f, u, z, NULL, dt, &out);
+        CHECK(!slip_status_is_error(s));
+        CHECK(s == slip_status_from_warnings(out.warnings));
+    }
+    CHECK(memcmp(out.x, kf_x(f), (size_t)nx * sizeof *x0) == 0);
+
+    /* rejected inputs leave the state unchanged */
+    sprintf(context, "%s %s rejections", m->name, name);
+    make_sample(m, kf_x(f), 1.0, u, z);
+    kf_copy = *f;
+    out.warnings = 12345u;
+    CHECK_STATUS(kf_step(f, NULL, z, NULL, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(kf_step(f, u, NULL, NULL, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(kf_step(f, u, z, NULL, 0, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(kf_step(f, u, z, NULL, -dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(kf_step(f, u, z, NULL, (slip_real_t)NAN, &out), SLIP_ERR_NONFINITE);
+    CHECK_STATUS(kf_step(f, u, z, NULL, (slip_real_t)INFINITY, &out), SLIP_ERR_NONFINITE);
+    for (i = 0; i < m->nu; ++i) {
+        memcpy(ubad, u, sizeof ubad);
+        ubad[i] = (slip_real_t)NAN;
+        CHECK_STATUS(kf_step(f, ubad, z, NULL, dt, &out), SLIP_ERR_NONFINITE);
+        ubad[i] = (slip_real_t)-INFINITY;
+        CHECK_STATUS(kf_step(f, ubad, z, NULL, dt, &out), SLIP_ERR_NONFINITE);
+    }
+    for (i = 0; i < nz; ++i) {
+        memcpy(zbad, z, sizeof zbad);
+        zbad[i] = (slip_real_t)NAN;
+        CHECK_STATUS(kf_step(f, u, zbad, NULL, dt, &out), SLIP_ERR_NONFINITE);
+        zbad[i] = (slip_real_t)INFINITY;
+        CHECK_STATUS(kf_step(f, u, zbad, NULL, dt, &out), SLIP_ERR_NONFINITE);
+        for (j = 0; j < nz; ++j) {
+            mask[j] = 1;
+        }
+        mask[i] = 2;
+        CHECK_STATUS(kf_step(f, u, z, mask, dt, &out), SLIP_ERR_ARGUMENT);
+    }
+    CHECK_STATUS(kf_reset(f, NULL, NULL), SLIP_ERR_ARGUMENT);
+    memcpy(xbad, kf_x(f), (size_t)nx * sizeof *x0);
+    xbad[0] = (slip_real_t)NAN;
+    CHECK_STATUS(kf_reset(f, xbad, NULL), SLIP_ERR_NONFINITE);
+    memcpy(p0, m->p0, (size_t)(nx * nx) * sizeof *p0);
+    p0[nx * nx - 1] = -1;
+    CHECK_STATUS(kf_reset(f, kf_copy.ukf ? kf_copy.ukf_.k.x : kf_copy.ekf.k.x, p0), SLIP_ERR_NOT_POSITIVE_DEFINITE);
+    CHECK(kf_same_state(f, &kf_copy, nx));
+    CHECK(out.warnings == 12345u); /* out not written on error */
+
+    /* a covariance that is not positive definite: min_pivot <= 0, rejected */
+    for (i = 0; i < nx * nx; ++i) {
+        kf_k(f)->P[i] = 0;
+    }
+    for (i = 0; i < nx; ++i) {
+        kf_k(f)->P[i + i * nx] = (slip_real_t)-1;
+    }
+    kf_copy = *f;
+    CHECK_STATUS(kf_step(f, u, z, NULL, dt, &out), SLIP_ERR_NOT_POSITIVE_DEFINITE);
+    CHECK(kf_same_state(f, &kf_copy, nx));
+    CHECK_STATUS(kf_reset(f, kf_copy.ukf ? kf_copy.ukf_.k.x : kf_copy.ekf.k.x, m->p0), SLIP_OK);
+    /* finite but huge inputs over a huge dt: the result overflows, rejected */
+    for (i = 0; i < m->nu; ++i) {
+        ubad[i] = (slip_real_t)(SLIP_REAL_IS_FLOAT ? 1e30 : 1e300);
+    }
+    kf_copy = *f;
+    CHECK_STATUS(kf_step(f, ubad, z, NULL, (slip_real_t)(SLIP_REAL_IS_FLOAT ? 1e30 : 1e300), &out),
+                 SLIP_ERR_NONFINITE_RESULT);
+    CHECK(kf_same_state(f, &kf_copy, nx));
+    CHECK_STATUS(kf_reset(f, kf_x(f), NULL), SLIP_OK);
+    CHECK(memcmp(kf_P(f), m->p0, (size_t)(nx * nx) * sizeof *p0) == 0);
+
+    /* masked measurements: a NaN where masked is not read */
+    sprintf(context, "%s %s masks", m->name, name);
+    make_sample(m, kf_x(f), 1.0, u, z);
+    for (j = 0; j < nz; ++j) {
+        mask[j] = 1;
+        none[j] = 0;
+    }
+    mask[0] = 0;
+    z[0] = (slip_real_t)NAN;
+    s = kf_step(f, u, z, mask, dt, &out);
+    CHECK(!slip_status_is_error(s));
+    CHECK((out.warnings & SLIP_WARN_NO_MEASUREMENT) == 0);
+    CHECK(out.innovation[0] == 0);
+    for (j = 0; j < nz; ++j) {
+        z[j] = (slip_real_t)NAN;
+    }
+    s = kf_step(f, u, z, none, dt, &out);
+    CHECK(s == SLIP_WARN_NO_MEASUREMENT || s == SLIP_WARN_SLIP_HELD);
+    CHECK((out.warnings & SLIP_WARN_NO_MEASUREMENT) != 0);
+    CHECK(out.nis == 0);
+
+    /* stopped wheel: slips unobservable, held (estimate and variance unchanged) */
+    sprintf(context, "%s %s stopped", m->name, name);
+    CHECK_STATUS(kf_reset(f, x0, NULL), SLIP_OK);
+    for (k = 0; k < 20; ++k) {
+        make_sample(m, kf_x(f), 1.0, u, z);
+        kf_step(f, u, z, NULL, dt, &out);
+    }
+    kf_copy = *f;
+    for (k = 0; k < 10; ++k) {
+        make_sample(m, kf_x(f), 0.0, u, z);
+        s = kf_step(f, u, z, NULL, dt, &out);
+        CHECK(s == SLIP_WARN_SLIP_HELD);
+        CHECK((out.warnings & SLIP_WARN_SLIP_HELD) != 0);
+    }
+    for (j = 0; j < m->n_slip; ++j) {
+        int32_t si = m->slip_index[j];
+        CHECK(out.observable[si] == 0);
+        CHECK(fabs((double)kf_x(f)[si] - (double)kf_x(&kf_copy)[si]) <= TOL_SYM); /* UKF: sigma-point mean roundoff */
+    }
+
+    /* long run: P stays symmetric positive definite, the state finite */
+    sprintf(context, "%s %s long run", m->name, name);
+    CHECK_STATUS(kf_reset(f, x0, NULL), SLIP_OK);
+    for (k = 0; k < 20000; ++k) {
+        double speed = (k / 2000) % 3 == 2 ? 0.0 : 1.0 + 0.5 * sin((double)k * 1e-3);
+        make_sample(m, kf_x(f), speed, u, z);
+        for (j = 0; j < nz; ++j) {
+            mask[j] = (uint8_t)((k + j) % 7 != 0);
+        }
+        s = kf_step(f, u, z, mask, dt, &out);
+        if (slip_status_is_error(s)) {
+            CHECK(!slip_status_is_error(s));
+            break;
+        }
+        if (k % 1000 == 999) {
+            CHECK(asym(kf_P(f), nx) <= TOL_SYM);
+            CHECK(chol_pd(kf_P(f), nx));
+        }
+    }
+    CHECK(asym(kf_P(f), nx) <= TOL_SYM);
+    CHECK(chol_pd(kf_P(f), nx));
+}
+
+/* -- SMO --------------------------------------------------------------------------------------- */
+
+static slip_smo_t smo, smo_copy;
+
+static void test_smo(const slip_model_t *m)
+{
+    const slip_function_t *fs = slip_model_function(m, "smo_step");
+    slip_smo_config_t cfg;
+    slip_smo_out_t out;
+    slip_real_t gains[SLIP_IN_NUMEL_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX], zbad[SLIP_NZ_MAX], x0[SLIP_NX_MAX];
+    slip_real_t xbad[SLIP_NX_MAX];
+    uint8_t mask[SLIP_NZ_MAX];
+    int32_t ng, i, j, nx = m->nx;
+    long k;
+    slip_status_t s;
+    const slip_real_t dt = (slip_real_t)0.02;
+
+    sprintf(context, "%s smo init", m->name);
+    memset(&smo, 0, sizeof smo);
+    cfg.gains = gains;
+    cfg.cutoff_hz = 0.5;
+    cfg.filter_method = SLIP_LPF_ZOH;
+    cfg.x0 = NULL;
+    if (fs == NULL) {
+        gains[0] = 1;
+        CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_MODEL);
+        return;
+    }
+    ng = fs->numel_in[5];
+    for (i = 0; i < ng; ++i) {
+        gains[i] = (slip_real_t)50.0; /* large: no violation */
+    }
+    make_sample(m, x0, 1.0, u, z);
+    CHECK_STATUS(slip_smo_step(&smo, u, z, NULL, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK(slip_smo_state(&smo) == NULL);
+    CHECK_STATUS(slip_smo_init(NULL, m, &cfg), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_smo_init(&smo, NULL, &cfg), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_smo_init(&smo, m, NULL), SLIP_ERR_ARGUMENT);
+    cfg.gains = NULL;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.gains = gains;
+    gains[0] = -1;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_ARGUMENT);
+    gains[0] = (slip_real_t)NAN;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_NONFINITE);
+    gains[0] = 50;
+    cfg.cutoff_hz = 0;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.cutoff_hz = NAN;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_NONFINITE);
+    cfg.cutoff_hz = 0.5;
+    cfg.filter_method = (slip_lpf_method_t)5;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.filter_method = SLIP_LPF_TUSTIN;
+    CHECK(slip_smo_state(&smo) == NULL);
+    for (i = 0; i < m->nz; ++i) {
+        z[i] = (slip_real_t)(0.1 * (i + 1));
+    }
+    slip_initial_state(m, z, NULL, x0);
+    cfg.x0 = x0;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_OK);
+    cfg.filter_method = SLIP_LPF_ZOH;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_OK);
+    CHECK_STATUS(slip_smo_reset(&smo, x0, z, NULL), SLIP_OK);
+    CHECK(memcmp(slip_smo_state(&smo), x0, (size_t)nx * sizeof *x0) == 0);
+
+    sprintf(context, "%s smo steps", m->name);
+    for (k = 0; k < 200; ++k) {
+        make_sample(m, slip_smo_state(&smo), 1.0, u, z);
+        s = slip_smo_step(&smo, u, z, NULL, dt, &out);
+        CHECK(!slip_status_is_error(s));
+        CHECK(s == slip_status_from_warnings(out.warnings));
+        CHECK((out.warnings & SLIP_WARN_GAIN_VIOLATION) == 0);
+    }
+    CHECK(out.n_conditions == fs->numel_out[2]);
+
+    sprintf(context, "%s smo rejections", m->name);
+    make_sample(m, slip_smo_state(&smo), 1.0, u, z);
+    smo_copy = smo;
+    CHECK_STATUS(slip_smo_step(&smo, NULL, z, NULL, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_smo_step(&smo, u, z, NULL, 0, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_smo_step(&smo, u, z, NULL, (slip_real_t)NAN, &out), SLIP_ERR_NONFINITE);
+    for (i = 0; i < m->nz; ++i) {
+        memcpy(zbad, z, sizeof zbad);
+        zbad[i] = (slip_real_t)INFINITY;
+        CHECK_STATUS(slip_smo_step(&smo, u, zbad, NULL, dt, &out), SLIP_ERR_NONFINITE);
+    }
+    u[0] = (slip_real_t)NAN;
+    CHECK_STATUS(slip_smo_step(&smo, u, z, NULL, dt, &out), SLIP_ERR_NONFINITE);
+    u[0] = 1;
+    mask[0] = 3;
+    for (j = 1; j < m->nz; ++j) {
+        mask[j] = 1;
+    }
+    CHECK_STATUS(slip_smo_step(&smo, u, z, mask, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_smo_reset(&smo, x0, z, mask), SLIP_ERR_ARGUMENT);
+    memcpy(xbad, slip_smo_state(&smo), (size_t)nx * sizeof *xbad);
+    xbad[nx - 1] = (slip_real_t)NAN;
+    CHECK_STATUS(slip_smo_reset(&smo, xbad, NULL, NULL), SLIP_ERR_NONFINITE);
+    /* an observer state that overflows: non-finite result, rejected */
+    for (i = 0; i < smo.n_xo; ++i) {
+        smo.xo[i] = (slip_real_t)(SLIP_REAL_IS_FLOAT ? 3e38 : 1.7e308);
+    }
+    smo_copy = smo;
+    s = slip_smo_step(&smo, u, z, NULL, (slip_real_t)1e-30, &out);
+    CHECK(s == SLIP_ERR_NONFINITE_RESULT);
+    CHECK(memcmp(smo.xo, smo_copy.xo, sizeof smo.xo) == 0);
+    CHECK(smo.lpf_dt == smo_copy.lpf_dt);
+    CHECK_STATUS(slip_smo_reset(&smo, x0, NULL, NULL), SLIP_OK);
+
+    /* all masked */
+    sprintf(context, "%s smo masks", m->name);
+    for (j = 0; j < m->nz; ++j) {
+        mask[j] = 0;
+        z[j] = (slip_real_t)NAN;
+    }
+    s = slip_smo_step(&smo, u, z, mask, dt, &out);
+    CHECK(!slip_status_is_error(s));
+    CHECK((out.warnings & SLIP_WARN_NO_MEASUREMENT) != 0);
+    CHECK((out.warnings & SLIP_WARN_SLIP_HELD) != 0);
+
+    /* stopped wheel: slips held */
+    sprintf(context, "%s smo stopped", m->name);
+    for (k = 0; k < 200; ++k) {
+        make_sample(m, slip_smo_state(&smo), 1.0, u, z);
+        slip_smo_step(&smo, u, z, NULL, dt, &out);
+    }
+    smo_copy = smo;
+    for (k = 0; k < 10; ++k) {
+        make_sample(m, slip_smo_state(&smo), 0.0, u, z);
+        s = slip_smo_step(&smo, u, z, NULL, dt, &out);
+        CHECK(s == SLIP_WARN_SLIP_HELD);
+    }
+    for (j = 0; j < m->n_slip; ++j) {
+        CHECK(out.observable[m->slip_index[j]] == 0);
+        CHECK(slip_smo_state(&smo)[m->slip_index[j]] == smo_copy.xo[m->slip_index[j]]);
+    }
+
+    /* gains 0: every corrected channel violates its Lyapunov condition */
+    sprintf(context, "%s smo gain violation", m->name);
+    for (i = 0; i < ng; ++i) {
+        gains[i] = 0;
+    }
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_OK);
+    for (k = 0; k < 50; ++k) {
+        make_sample(m, slip_smo_state(&smo), 1.0, u, z);
+        for (i = 0; i < m->nz; ++i) {
+            z[i] = (slip_real_t)((double)z[i] + 0.05 * (double)k); /* moving measurements */
+        }
+        s = slip_smo_step(&smo, u, z, NULL, dt, &out);
+    }
+    CHECK(s == SLIP_WARN_GAIN_VIOLATION);
+    CHECK((out.warnings & SLIP_WARN_GAIN_VIOLATION) != 0);
+
+    /* dt changes: new filter coefficients are designed and cached */
+    sprintf(context, "%s smo dt", m->name);
+    make_sample(m, slip_smo_state(&smo), 1.0, u, z);
+    CHECK(!slip_status_is_error(slip_smo_step(&smo, u, z, NULL, (slip_real_t)0.05, &out)));
+    CHECK(smo.lpf_dt == (double)(slip_real_t)0.05);
+}
+
+int main(void)
+{
+    int i;
+    test_status();
+    test_models();
+    test_lowpass();
+    for (i = 0; i < slip_model_count(); ++i) {
+        const slip_model_t *m = slip_model_at(i);
+        test_kalman(m, 0);
+        test_kalman(m, 1);
+        test_smo(m);
+    }
+    printf("test_runtime (%s): %d checks, %d failures\n", SLIP_REAL_IS_FLOAT ? "float" : "double", checks, failures);
+    return failures == 0 ? 0 : 1;
+}
