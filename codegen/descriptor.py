@@ -114,6 +114,16 @@ def _tuning(model):
     return t.q, t.r, t.p0
 
 
+def _constant(v) -> str:
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return _init(list(np.asarray(v, dtype=float).reshape(-1)), ctext.c_double)
+    if isinstance(v, (bool, np.bool_)):
+        return str(int(v))
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    return ctext.c_double(float(v))
+
+
 def _init(values, fmt) -> str:
     return "{" + ", ".join(fmt(v) for v in values) + "}"
 
@@ -157,7 +167,7 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
               f"#define {P}_DEFAULT_P0_INIT {_init(np.asarray(p0).reshape(-1, order='F'), ctext.c_double)}"]
     if constants:
         h += ["", "/* Estimator constants */"]
-        h += [f"#define {P}_{k} {v!r}" for k, v in sorted(constants.items())]
+        h += [f"#define {P}_{k} {_constant(v)}" for k, v in sorted(constants.items())]
     for info in infos:
         F = f"{P}_{macro_name(info.name)}"
         h += ["", f"/* {info.name} ({info.estimator}): C {target.prefix}_{info.name}_d / _f; work sizes of the "

@@ -131,7 +131,16 @@ def _load_user_model(item: str) -> Model:
     if not isinstance(obj, ModelSpec):
         raise ValueError(f"--model {item!r}: expected a ModelSpec instance or class, got "
                          f"{type(obj).__name__}")
-    return Model(obj)
+    try:
+        return Model(obj)
+    except Exception as e:  # a user's model: report it in one line
+        raise ValueError(f"--model {item!r}: building the model failed: {type(e).__name__}: "
+                         f"{_first_line(e)}") from None
+
+
+def _first_line(e: Exception) -> str:
+    lines = [line.strip() for line in str(e).splitlines() if line.strip()]
+    return lines[0] if lines else ""
 
 
 # -- names -----------------------------------------------------------------------------------------
@@ -277,12 +286,17 @@ def model_files(target: Target, precisions: tuple[str, ...],
         raise ValueError(f"model name {model.name!r} is not a C identifier")
     files: dict[str, str] = {}
     infos: list[FunctionInfo] = []
-    constants: dict[str, float] = {}
+    constants: dict[str, object] = {}
+    generated: list[EstimatorCodegen] = []
     for est in estimators:
         try:
             functions = est.build(model)
-        except (ValueError, TypeError, KeyError) as e:
-            raise ValueError(f"{model.name}: building the {est.name} functions failed: {e}") from None
+        except (ValueError, TypeError, KeyError, RuntimeError, ArithmeticError) as e:
+            raise ValueError(f"{model.name}: building the {est.name} functions failed: "
+                             f"{type(e).__name__}: {_first_line(e)}") from None
+        if functions is None:  # no such estimator for this model
+            continue
+        generated.append(est)
         for key, value in est.macro_constants(model).items():
             constants[f"{macro_name(est.name)}_{macro_name(key)}"] = value
         sizes_by_precision = []
@@ -304,7 +318,7 @@ def model_files(target: Target, precisions: tuple[str, ...],
                 numel_in=[f.numel_in(i) for i in range(f.n_in())],
                 numel_out=[f.numel_out(i) for i in range(f.n_out())],
                 sizes=sizes_by_precision[0][n]))
-    files.update(_descriptor(target, precisions, estimators, infos, constants))
+    files.update(_descriptor(target, precisions, tuple(generated), infos, constants))
     return files
 
 

@@ -2,7 +2,7 @@
  * slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).
  *
  * model:      none (model-agnostic descriptor types, the same for every model)
- * estimator:  all (descriptor types: ekf, ukf)
+ * estimator:  all (descriptor types: ekf, ukf, smo)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model all   (--out DIR for another folder)
  */
@@ -88,6 +88,8 @@ typedef struct slip_model_d {
     const slip_function_d_t *functions; /**< all of them, in estimator registry order */
     const slip_function_d_t *ekf_step;  /**< ekf: ekf_step, NULL if not generated */
     const slip_function_d_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
+    const slip_function_d_t *smo_init;  /**< smo: smo_init, NULL if not generated */
+    const slip_function_d_t *smo_step;  /**< smo: smo_step, NULL if not generated */
 } slip_model_d_t;
 
 /** Calling convention of a generated function, float build. */
@@ -131,6 +133,8 @@ typedef struct slip_model_f {
     const slip_function_f_t *functions; /**< all of them, in estimator registry order */
     const slip_function_f_t *ekf_step;  /**< ekf: ekf_step, NULL if not generated */
     const slip_function_f_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
+    const slip_function_f_t *smo_init;  /**< smo: smo_init, NULL if not generated */
+    const slip_function_f_t *smo_step;  /**< smo: smo_step, NULL if not generated */
 } slip_model_f_t;
 
 #ifdef __cplusplus

@@ -4,7 +4,7 @@
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: min_speed=0.005, r=0.099
  * spec hash:  f2ce3c21179b84b1
- * estimator:  descriptor of ekf, ukf
+ * estimator:  descriptor of ekf, ukf, smo
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
@@ -16,6 +16,7 @@
 #include "slip_single_wheel_model.h"
 #include "slip_single_wheel_ekf_f.h"
 #include "slip_single_wheel_ukf_f.h"
+#include "slip_single_wheel_smo_f.h"
 
 static const char *const slip_single_wheel_f_state_names[5] = {"X", "Y", "theta", "i", "delta"};
 static const char *const slip_single_wheel_f_input_names[2] = {"x_dot", "phi"};
@@ -37,14 +38,28 @@ static const char *const slip_single_wheel_f_ukf_step_name_in[8] = {"x", "P", "u
 static const char *const slip_single_wheel_f_ukf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
 static const int32_t slip_single_wheel_f_ukf_step_numel_in[8] = {5, 25, 2, 3, 3, 1, 5, 3};
 static const int32_t slip_single_wheel_f_ukf_step_numel_out[6] = {5, 25, 3, 1, 5, 1};
+static const char *const slip_single_wheel_f_smo_init_name_in[3] = {"x0", "z0", "m0"};
+static const char *const slip_single_wheel_f_smo_init_name_out[1] = {"xo"};
+static const int32_t slip_single_wheel_f_smo_init_numel_in[3] = {5, 3, 3};
+static const int32_t slip_single_wheel_f_smo_init_numel_out[1] = {23};
+static const char *const slip_single_wheel_f_smo_step_name_in[7] = {"xo", "u", "z", "mask", "dt", "gains", "lpf"};
+static const char *const slip_single_wheel_f_smo_step_name_out[8] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"};
+static const int32_t slip_single_wheel_f_smo_step_numel_in[7] = {23, 2, 3, 3, 1, 3, 6};
+static const int32_t slip_single_wheel_f_smo_step_numel_out[8] = {23, 5, 2, 5, 2, 2, 3, 4};
 
-static const slip_function_f_t slip_single_wheel_f_functions[2] = {
+static const slip_function_f_t slip_single_wheel_f_functions[4] = {
     {"ekf_step", "ekf", "slip_single_wheel_ekf_step_f", slip_single_wheel_ekf_step_f,
      8, 6, slip_single_wheel_f_ekf_step_name_in, slip_single_wheel_f_ekf_step_name_out, slip_single_wheel_f_ekf_step_numel_in, slip_single_wheel_f_ekf_step_numel_out,
      8, 6, 0, 0},
     {"ukf_step", "ukf", "slip_single_wheel_ukf_step_f", slip_single_wheel_ukf_step_f,
      8, 6, slip_single_wheel_f_ukf_step_name_in, slip_single_wheel_f_ukf_step_name_out, slip_single_wheel_f_ukf_step_numel_in, slip_single_wheel_f_ukf_step_numel_out,
-     8, 6, 0, 0}
+     8, 6, 0, 0},
+    {"smo_init", "smo", "slip_single_wheel_smo_init_f", slip_single_wheel_smo_init_f,
+     3, 1, slip_single_wheel_f_smo_init_name_in, slip_single_wheel_f_smo_init_name_out, slip_single_wheel_f_smo_init_numel_in, slip_single_wheel_f_smo_init_numel_out,
+     3, 1, 0, 0},
+    {"smo_step", "smo", "slip_single_wheel_smo_step_f", slip_single_wheel_smo_step_f,
+     7, 8, slip_single_wheel_f_smo_step_name_in, slip_single_wheel_f_smo_step_name_out, slip_single_wheel_f_smo_step_numel_in, slip_single_wheel_f_smo_step_numel_out,
+     7, 8, 0, 0}
 };
 
 const slip_model_f_t slip_single_wheel_model_f = {
@@ -65,8 +80,10 @@ const slip_model_f_t slip_single_wheel_model_f = {
     .q = slip_single_wheel_f_q,
     .r = slip_single_wheel_f_r,
     .p0 = slip_single_wheel_f_p0,
-    .n_functions = 2,
+    .n_functions = 4,
     .functions = slip_single_wheel_f_functions,
     .ekf_step = &slip_single_wheel_f_functions[0],
     .ukf_step = &slip_single_wheel_f_functions[1],
+    .smo_init = &slip_single_wheel_f_functions[2],
+    .smo_step = &slip_single_wheel_f_functions[3],
 };

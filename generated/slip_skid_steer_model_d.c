@@ -4,7 +4,7 @@
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: b=0.5, min_wheel_speed=0.05, r=0.15
  * spec hash:  5d284edbefc10a6d
- * estimator:  descriptor of ekf, ukf
+ * estimator:  descriptor of ekf, ukf, smo
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
@@ -16,6 +16,7 @@
 #include "slip_skid_steer_model.h"
 #include "slip_skid_steer_ekf_d.h"
 #include "slip_skid_steer_ukf_d.h"
+#include "slip_skid_steer_smo_d.h"
 
 static const char *const slip_skid_steer_d_state_names[6] = {"X", "Y", "phi", "i_l", "i_r", "alpha"};
 static const char *const slip_skid_steer_d_input_names[2] = {"w_l", "w_r"};
@@ -37,14 +38,28 @@ static const char *const slip_skid_steer_d_ukf_step_name_in[8] = {"x", "P", "u",
 static const char *const slip_skid_steer_d_ukf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
 static const int32_t slip_skid_steer_d_ukf_step_numel_in[8] = {6, 36, 2, 3, 3, 1, 6, 3};
 static const int32_t slip_skid_steer_d_ukf_step_numel_out[6] = {6, 36, 3, 1, 6, 1};
+static const char *const slip_skid_steer_d_smo_init_name_in[3] = {"x0", "z0", "m0"};
+static const char *const slip_skid_steer_d_smo_init_name_out[1] = {"xo"};
+static const int32_t slip_skid_steer_d_smo_init_numel_in[3] = {6, 3, 3};
+static const int32_t slip_skid_steer_d_smo_init_numel_out[1] = {30};
+static const char *const slip_skid_steer_d_smo_step_name_in[7] = {"xo", "u", "z", "mask", "dt", "gains", "lpf"};
+static const char *const slip_skid_steer_d_smo_step_name_out[8] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"};
+static const int32_t slip_skid_steer_d_smo_step_numel_in[7] = {30, 2, 3, 3, 1, 4, 6};
+static const int32_t slip_skid_steer_d_smo_step_numel_out[8] = {30, 6, 3, 6, 3, 3, 3, 6};
 
-static const slip_function_d_t slip_skid_steer_d_functions[2] = {
+static const slip_function_d_t slip_skid_steer_d_functions[4] = {
     {"ekf_step", "ekf", "slip_skid_steer_ekf_step_d", slip_skid_steer_ekf_step_d,
      8, 6, slip_skid_steer_d_ekf_step_name_in, slip_skid_steer_d_ekf_step_name_out, slip_skid_steer_d_ekf_step_numel_in, slip_skid_steer_d_ekf_step_numel_out,
      8, 6, 0, 0},
     {"ukf_step", "ukf", "slip_skid_steer_ukf_step_d", slip_skid_steer_ukf_step_d,
      8, 6, slip_skid_steer_d_ukf_step_name_in, slip_skid_steer_d_ukf_step_name_out, slip_skid_steer_d_ukf_step_numel_in, slip_skid_steer_d_ukf_step_numel_out,
-     8, 6, 0, 0}
+     8, 6, 0, 0},
+    {"smo_init", "smo", "slip_skid_steer_smo_init_d", slip_skid_steer_smo_init_d,
+     3, 1, slip_skid_steer_d_smo_init_name_in, slip_skid_steer_d_smo_init_name_out, slip_skid_steer_d_smo_init_numel_in, slip_skid_steer_d_smo_init_numel_out,
+     3, 1, 0, 0},
+    {"smo_step", "smo", "slip_skid_steer_smo_step_d", slip_skid_steer_smo_step_d,
+     7, 8, slip_skid_steer_d_smo_step_name_in, slip_skid_steer_d_smo_step_name_out, slip_skid_steer_d_smo_step_numel_in, slip_skid_steer_d_smo_step_numel_out,
+     7, 8, 0, 0}
 };
 
 const slip_model_d_t slip_skid_steer_model_d = {
@@ -65,8 +80,10 @@ const slip_model_d_t slip_skid_steer_model_d = {
     .q = slip_skid_steer_d_q,
     .r = slip_skid_steer_d_r,
     .p0 = slip_skid_steer_d_p0,
-    .n_functions = 2,
+    .n_functions = 4,
     .functions = slip_skid_steer_d_functions,
     .ekf_step = &slip_skid_steer_d_functions[0],
     .ukf_step = &slip_skid_steer_d_functions[1],
+    .smo_init = &slip_skid_steer_d_functions[2],
+    .smo_step = &slip_skid_steer_d_functions[3],
 };

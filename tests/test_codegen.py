@@ -74,14 +74,25 @@ def run_cli(*args, cwd=None, env=None):
                           env=env, timeout=300)
 
 
-def compile_all(sources: list[Path], out_dir: Path, compiler: str = "gcc", extra=()) -> list[Path]:
-    """Compile each source to an object (in parallel); fail with the compiler's message."""
+#: A generated unit this large (the MHE's Gauss-Newton iteration is ~1 MB of straight-line C) takes
+#: gcc -O2 ~25 s and clang -O2 ~8 min: the tests compile it with gcc -O0 (same warnings, same
+#: numbers) and check it with clang -fsyntax-only.
+LARGE_UNIT_BYTES = 300_000
+
+
+def compile_all(sources: list[Path], out_dir: Path, compiler: str = "gcc", extra=()) -> list[Path | None]:
+    """Compile each source to an object (in parallel); fail with the compiler's message. A large
+    unit gets -O0 (gcc and others) or only -fsyntax-only (clang): its object is then None."""
 
     def one(src: Path):
         obj = out_dir / (src.stem + f".{Path(compiler).name}.o")
         flags = CFLAGS + (CFLAGS_FLOAT if src.stem.endswith("_f") else []) + list(extra)
-        r = subprocess.run([compiler, *flags, "-I", str(src.parent), "-c", str(src), "-o", str(obj)],
-                           capture_output=True, text=True)
+        large = src.stat().st_size > LARGE_UNIT_BYTES
+        if large and Path(compiler).name.startswith("clang"):
+            cmd, obj = [compiler, *flags, "-fsyntax-only", str(src)], None
+        else:
+            cmd = [compiler, *flags, *(["-O0"] if large else []), "-c", str(src), "-o", str(obj)]
+        r = subprocess.run(cmd[:1] + ["-I", str(src.parent)] + cmd[1:], capture_output=True, text=True)
         return src, obj, r
 
     with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
@@ -126,17 +137,14 @@ def test_generated_folder_is_current(fresh):
                     f"({', '.join(differ)}).\n{diff}\nRegenerate with: {REGENERATE}", pytrace=False)
 
 
-def test_generation_is_reproducible(fresh, tmp_path):
+def test_generation_is_reproducible(fresh):
+    """A second generation, in another process with another hash seed (through ``--check``, which
+    compares byte for byte), equals the first: nothing depends on the run."""
     out, files, targets = fresh
-    assert generate_files(targets, PRECISIONS) == files, "two generations in one process differ"
-    # A separate process with another hash seed, through the command line.
     env = dict(os.environ, PYTHONHASHSEED="12345")
-    r = run_cli("--model", "all", "--out", str(tmp_path / "again"), env=env)
-    assert r.returncode == 0, r.stderr
-    again = sorted(p.name for p in (tmp_path / "again").iterdir())
-    assert again == sorted(files)
-    for name in again:
-        assert (tmp_path / "again" / name).read_bytes() == (out / name).read_bytes(), name
+    r = run_cli("--model", "all", "--out", str(out), "--check", env=env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "up to date" in r.stdout
 
 
 def test_every_file_has_the_banner(fresh):
@@ -175,8 +183,14 @@ def test_float_files_call_no_double_math(fresh):
 
 @needs_cc
 @pytest.mark.parametrize("compiler", COMPILERS)
-def test_every_file_compiles_and_models_link_together(fresh, objects, tmp_path, compiler):
+def test_every_file_compiles(objects, compiler):
+    assert objects(compiler)
+
+
+@needs_cc
+def test_models_link_together_and_descriptors_are_right(fresh, objects, tmp_path):
     out, files, targets = fresh
+    compiler = COMPILERS[0]
     objs = list(objects(compiler).values())
     # All models, both precisions, in one program: no symbol clashes, headers usable together.
     includes = "".join(f'#include "{t.prefix}_model.h"\n' for t in targets)
@@ -237,7 +251,7 @@ def test_float_build_needs_no_double_on_cortex_m4f(fresh, tmp_path):
     sources = sorted(out / n for n in files if n.endswith("_f.c"))
     objs = compile_all(sources, tmp_path, ARM_CC, extra=ARM_FLAGS)
     double_libm = set(ctext.MATH_FUNCTIONS)
-    for src, obj in zip(sources, objs):
+    for src, obj in zip(sources, objs):  # (a large unit is compiled at -O0: still no soft double)
         r = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True, check=True)
         undefined = {line.split()[-1] for line in r.stdout.splitlines() if line.strip()}
         bad = sorted(u for u in undefined if u.startswith("__aeabi_d") or u in double_libm)
@@ -245,58 +259,110 @@ def test_float_build_needs_no_double_on_cortex_m4f(fresh, tmp_path):
 
 
 # -- (e) numbers: generated C vs the CasADi Function ------------------------------------------------
-def random_inputs(model, f: ca.Function, rng, n_cases=6) -> list[list[np.ndarray]]:
-    """Plausible random inputs for an EKF-shaped step (x, P, u, z, mask, dt, q, r)."""
+def _random_state(model, rng) -> np.ndarray:
+    x = np.zeros(model.nx)
+    x[:3] = rng.uniform([-5, -5, -3], [5, 5, 3])
+    x[3:] = rng.uniform(-0.3, 0.3, model.nx - 3)
+    return x
+
+
+def _random_input(model, rng) -> np.ndarray:
+    return rng.uniform(0.2, 3.0, model.nu) * rng.choice([-1, 1], model.nu)  # rad/s or m/s, rad
+
+
+def _mask(model, k, n_cases) -> np.ndarray:
+    mask = np.ones(model.nz)
+    if k == n_cases - 1:
+        mask[0] = 0  # one case with a missing measurement
+    return mask
+
+
+def kalman_inputs(model, functions, rng, n_cases=6) -> list[list[np.ndarray]]:
+    """Plausible random inputs of a Kalman step (x, P, u, z, mask, dt, q, r)."""
     t = DEFAULT_TUNING[model.name]
     cases = []
     for k in range(n_cases):
-        x = np.zeros(model.nx)
-        x[:3] = rng.uniform([-5, -5, -3], [5, 5, 3])
-        x[3:] = rng.uniform(-0.3, 0.3, model.nx - 3)
+        x = _random_state(model, rng)
         A = rng.normal(size=(model.nx, model.nx)) * 0.05
-        P = A @ A.T + t.p0
-        u = rng.uniform(0.2, 3.0, model.nu) * rng.choice([-1, 1], model.nu)  # rad/s or m/s, rad
+        u = _random_input(model, rng)
         z = np.asarray(model.h(x, u)).reshape(-1) + rng.normal(0, 0.05, model.nz)
-        mask = np.ones(model.nz)
-        if k == n_cases - 1:
-            mask[0] = 0
-        dt = rng.uniform(0.005, 0.1)
-        cases.append([x, P, u, z, mask, np.array([dt]), t.q, t.r])
+        cases.append([x, A @ A.T + t.p0, u, z, _mask(model, k, n_cases), np.array([rng.uniform(0.005, 0.1)]),
+                      t.q, t.r])
     return cases
 
 
-def c_driver(target, fn_name: str, precision: str, cases, numel_in, numel_out) -> str:
-    s = "d" if precision == "double" else "f"
-    real = "double" if s == "d" else "float"
-    lit = ctext.c_double if s == "d" else ctext.c_float
+def smo_init_inputs(model, functions, rng, n_cases=4):
+    cases = []
+    for k in range(n_cases):
+        x0 = _random_state(model, rng)
+        z0 = np.asarray(model.h(x0, _random_input(model, rng))).reshape(-1)
+        cases.append([x0, z0, _mask(model, k, n_cases)])
+    return cases
+
+
+def smo_step_inputs(model, functions, rng, n_cases=6):
+    """An observer state from smo_init, then one step with the default gains and filter."""
+    from slipest.codegen.registry import SMO_LPF_DT
+    from slipest.models.smo import SMO
+
+    runner = SMO(model)
+    cases = []
+    for k in range(n_cases):
+        x0 = _random_state(model, rng)
+        u = _random_input(model, rng)
+        z0 = np.asarray(model.h(x0, u)).reshape(-1)
+        xo = np.asarray(functions["smo_init"](x0, z0, np.ones(model.nz)).full()).reshape(-1)
+        z = z0 + rng.normal(0, 0.01, model.nz)
+        cases.append([xo, u, z, _mask(model, k, n_cases), np.array([SMO_LPF_DT]), runner.gains_vector,
+                      runner.lpf_coefficients(SMO_LPF_DT)])
+    return cases
+
+
+#: Inputs for the numeric check of every generated function: a new estimator needs an entry here
+#: (test_every_generated_function_has_a_numeric_check).
+NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "smo_init": smo_init_inputs,
+                  "smo_step": smo_step_inputs}
+FLOAT_RTOL = 1e-4
+#: Float outputs with a known larger rounding: the SMO's measured-rate proxies difference two
+#: positions of a few metres over dt (float keeps ~1e-6 m of them).
+FLOAT_RTOL_OUTPUT = {("smo_step", "bound"): 2e-3}
+NUMERIC_CASES = [(e, fn, m) for e in ESTIMATORS for fn in e.functions for m in ("skid_steer", "single_wheel")]
+
+
+def test_every_generated_function_has_a_numeric_check():
+    missing = [fn for e in ESTIMATORS for fn in e.functions if fn not in NUMERIC_INPUTS]
+    assert not missing, f"add input generators to NUMERIC_INPUTS for {missing}"
+
+
+def c_driver(header: str, cname: str, precision: str, cases, numel_in, numel_out) -> str:
+    """A C program calling ``cname`` on every case and printing all outputs, one value a line."""
+    real = "double" if precision == "double" else "float"
+    lit = ctext.c_double if precision == "double" else ctext.c_float
     ins = []
     for i, n in enumerate(numel_in):
         rows = ",\n    ".join("{" + ", ".join(lit(v) for v in np.asarray(c[i]).reshape(-1, order="F")) + "}"
                               for c in cases)
         ins.append(f"static const {real} in{i}[{len(cases)}][{n}] = {{\n    {rows}}};")
-    M = target.macro + "_" + fn_name.upper()
     outs = "\n".join(f"    static {real} out{j}[{n}];" for j, n in enumerate(numel_out))
     set_arg = "\n".join(f"        arg[{i}] = in{i}[k];" for i in range(len(numel_in)))
     set_res = "\n".join(f"        res[{j}] = out{j};" for j in range(len(numel_out)))
-    fmt = "%.17g" if s == "d" else "%.9g"
+    fmt = "%.17g" if real == "double" else "%.9g"
     prints = "\n".join(f"        for (i = 0; i < {n}; ++i) printf(\"{fmt}\\n\", (double)out{j}[i]);"
                        for j, n in enumerate(numel_out))
     return f"""#include <stdio.h>
-#include "{target.prefix}_model.h"
+#include "{header}"
 {chr(10).join(ins)}
 int main(void) {{
-    const slip_function_{s}_t *fn = {target.prefix}_model_{s}.{fn_name};
-    const {real} *arg[{M}_SZ_ARG];
-    {real} *res[{M}_SZ_RES];
-    int32_t iw[{M}_SZ_IW + 1];
-    {real} w[{M}_SZ_W + 1];
+    const {real} *arg[{cname}_SZ_ARG];
+    {real} *res[{cname}_SZ_RES];
+    int32_t iw[{cname}_SZ_IW + 1];
+    {real} w[{cname}_SZ_W + 1];
 {outs}
     int k, i;
-    if (fn == NULL || fn->n_in != {len(numel_in)} || fn->n_out != {len(numel_out)}) return 3;
     for (k = 0; k < {len(cases)}; ++k) {{
 {set_arg}
 {set_res}
-        if (fn->eval(arg, res, iw, w, 0) != 0) return 2;
+        if ({cname}(arg, res, iw, w, 0) != 0) return 2;
 {prints}
     }}
     return 0;
@@ -304,42 +370,38 @@ int main(void) {{
 """
 
 
-KALMAN_IO = (["x", "P", "u", "z", "mask", "dt", "q", "r"],
-             ["x_next", "P_next", "innovation", "nis", "observable", "min_pivot"])
-#: Registered functions with the Kalman step signature (EKF, UKF): checked on random filter inputs.
-KALMAN_STEPS = [(e, fn) for e in ESTIMATORS for fn in e.functions if fn.endswith("_step") and e.name in ("ekf", "ukf")]
-
-
 @needs_cc
-@pytest.mark.parametrize("model_name", ["skid_steer", "single_wheel"])
-@pytest.mark.parametrize("est,fn_name", KALMAN_STEPS, ids=[fn for _, fn in KALMAN_STEPS])
-def test_generated_step_matches_casadi(fresh, objects, tmp_path, model_name, est, fn_name):
+@pytest.mark.parametrize("est,fn_name,model_name", NUMERIC_CASES,
+                         ids=[f"{fn}-{m}" for _, fn, m in NUMERIC_CASES])
+def test_generated_function_matches_casadi(fresh, objects, tmp_path, est, fn_name, model_name):
+    """The generated C (called by its C name) against the CasADi Function on the same inputs:
+    double to 1e-12 and float to 1e-4 of each output's largest magnitude."""
     out, files, targets = fresh
     target = next(t for t in targets if t.name == model_name)
-    f = est.build(target.model)[fn_name]
-    assert (list(f.name_in()), list(f.name_out())) == (KALMAN_IO[0], KALMAN_IO[1])
-    cases = random_inputs(target.model, f, np.random.default_rng(2024))
+    functions = est.build(target.model)
+    if functions is None:
+        pytest.skip(f"no {est.name} for {model_name}")
+    f = functions[fn_name]
+    cases = NUMERIC_INPUTS[fn_name](target.model, functions, np.random.default_rng(2024))
     numel_in = [f.numel_in(i) for i in range(f.n_in())]
     numel_out = [f.numel_out(i) for i in range(f.n_out())]
     expected = [[np.asarray(o.full()).reshape(-1, order="F") for o in f.call([ca.DM(a) for a in c])] for c in cases]
     for c in expected:
         assert all(np.all(np.isfinite(o)) for o in c)
-    for precision, rtol in (("double", 1e-12), ("float", 1e-4)):
+    for precision in PRECISIONS:
         s = precision[0]
+        unit = f"{target.prefix}_{est.name}_{s}"
         drv = tmp_path / f"drv_{s}.c"
-        drv.write_text(c_driver(target, fn_name, precision, cases, numel_in, numel_out))
+        drv.write_text(c_driver(unit + ".h", f"{target.prefix}_{fn_name}_{s}", precision, cases, numel_in,
+                                numel_out))
         exe = tmp_path / f"drv_{s}"
-        # the descriptor references every estimator of the model: link them all
-        objs = [o for stem, o in objects(COMPILERS[0]).items() if stem.startswith(target.prefix + "_")
-                and stem.endswith("_" + s)]
-        r = subprocess.run([COMPILERS[0], *CFLAGS, "-I", str(out), str(drv), *map(str, objs), "-lm",
-                            "-o", str(exe)], capture_output=True, text=True)
+        r = subprocess.run([COMPILERS[0], *CFLAGS, "-I", str(out), str(drv), str(objects(COMPILERS[0])[unit]),
+                            "-lm", "-o", str(exe)], capture_output=True, text=True)
         assert r.returncode == 0 and not r.stderr, r.stderr
         run = subprocess.run([str(exe)], capture_output=True, text=True)
         assert run.returncode == 0, f"driver exit {run.returncode}"
         got = np.array([float(v) for v in run.stdout.split()])
-        pos = 0
-        worst = 0.0
+        pos, worst = 0, 0.0
         for k, case in enumerate(expected):
             for j, want in enumerate(case):
                 c = got[pos:pos + want.size]
@@ -347,6 +409,8 @@ def test_generated_step_matches_casadi(fresh, objects, tmp_path, model_name, est
                 scale = max(np.max(np.abs(want)), 1e-300)
                 err = np.max(np.abs(c - want)) / scale
                 worst = max(worst, err)
+                rtol = 1e-12 if precision == "double" else FLOAT_RTOL_OUTPUT.get((fn_name, f.name_out(j)),
+                                                                                 FLOAT_RTOL)
                 assert err <= rtol, (f"{model_name} {fn_name} {precision}: case {k} output {f.name_out(j)}: "
                                      f"max |C - casadi| / max|casadi| = {err:.3g} > {rtol:g}")
         assert pos == got.size
@@ -366,6 +430,8 @@ def test_user_model_from_module_path(tmp_path):
     assert "#define SLIP_UNICYCLE_NX 4" in header and "#define SLIP_UNICYCLE_HAS_DEFAULT_TUNING 0" in header
     assert "regenerate: slipest codegen --model unicycle_spec:tractor --out DIR" in header
     assert "r=0.2" in header
+    assert not any(n.startswith("slip_unicycle_smo") for n in names)  # no SMO for this model
+    assert ".smo_step = NULL" in (gen / "slip_unicycle_model_d.c").read_text()
     compile_all(sorted(gen.glob("*.c")), tmp_path, COMPILERS[0])
     # The class form works too (default parameters), and gives another hash.
     sys.path.insert(0, str(tmp_path))
@@ -379,11 +445,10 @@ def test_user_model_from_module_path(tmp_path):
 
 
 # -- (g) --check and user errors ---------------------------------------------------------------------
-def test_check_clean_then_edited(fresh, tmp_path):
+def test_check_reports_an_edited_folder(fresh, tmp_path):
+    """``--check`` exits 1 with a unified diff and the command that regenerates (exit 0 when clean:
+    test_generation_is_reproducible)."""
     out, files, _ = fresh
-    r = run_cli("--model", "all", "--out", str(out), "--check")
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "up to date" in r.stdout
     copy = tmp_path / "copy"
     shutil.copytree(out, copy)
     victim = copy / "slip_skid_steer_ekf_d.c"
