@@ -260,3 +260,41 @@ def test_sanitizers(tmp_path_factory):
         p = run([tmp / "build" / "slip_replay", "--model", sc.model.name, "--estimator", est, *args,
                  "--out", tmp / f"{est}.csv", tmp / "log.csv"])
         assert p.returncode == 0, p.stderr
+
+
+# -- slip_bench, install + find_package ---------------------------------------------------------
+
+def test_bench_prints_table_and_json(builds, tmp_path):
+    import json
+
+    js = tmp_path / "bench.json"
+    p = run([builds["double"] / "slip_bench", "--iterations", "200", "--warmup", "10", "--json", js])
+    assert p.returncode == 0, p.stderr
+    assert "| model | estimator | median ns | p99 ns | max ns |" in p.stdout
+    data = json.loads(js.read_text())
+    got = {(r["model"], r["estimator"]) for r in data["results"]}
+    for est in generated_estimators():
+        for path in GENERATED.glob(f"slip_*_{est}_d.c"):
+            model = path.name[len("slip_"):-len(f"_{est}_d.c")]
+            assert (model, est) in got
+    assert all(0 <= r["median_ns"] <= r["p99_ns"] <= r["max_ns"] for r in data["results"])
+    p = run([builds["double"] / "slip_bench", "--iterations", "0"])
+    assert p.returncode == 2
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_install_and_find_package(builds, tmp_path, precision):
+    prefix = tmp_path / "prefix"
+    p = run(["cmake", "--install", builds[precision], "--prefix", prefix])
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert (prefix / "include" / "slipest" / "slipest.h").exists()
+    cons = tmp_path / "consumer"
+    cfg = run(["cmake", "-S", RUNTIME / "examples" / "consumer", "-B", cons, f"-DCMAKE_PREFIX_PATH={prefix}",
+               "-DCMAKE_BUILD_TYPE=Release"])
+    assert cfg.returncode == 0, cfg.stdout + cfg.stderr
+    assert f"precision {precision}" in cfg.stdout
+    b = run(["cmake", "--build", cons])
+    assert b.returncode == 0, b.stdout + b.stderr
+    r = run([cons / "consumer"])
+    assert r.returncode == 0, r.stderr
+    assert "ekf after 100 steps" in r.stdout

@@ -47,6 +47,8 @@ macro(slipest_collect_models)
   set(SLIPEST_GENERATED_HEADERS "${SLIPEST_GENERATED_DIR}/slip_model_types.h")
   set(SLIPEST_MODEL_EXTERNS "")
   set(SLIPEST_MODEL_ENTRIES "")
+  set(SLIPEST_MODEL_EXTRAS_DEFS "")
+  set(SLIPEST_MODEL_EXTRAS "")
   foreach(k NX NU NZ SZ_ARG SZ_RES SZ_IW SZ_W IN_NUMEL OUT_NUMEL OUT_TOTAL)
     set(SLIPEST_${k}_MAX 1)
   endforeach()
@@ -99,6 +101,14 @@ macro(slipest_collect_models)
     _slipest_max(SLIPEST_OUT_TOTAL_MAX ${_total})
     string(APPEND SLIPEST_MODEL_EXTERNS "#include \"slip_${m}_model.h\"\n")
     string(APPEND SLIPEST_MODEL_ENTRIES "    &slip_${m}_model_${_s},\n")
+    string(APPEND SLIPEST_MODEL_EXTRAS_DEFS
+      "#ifdef SLIP_${_M}_SMO_GAINS_INIT\n"
+      "static const slip_real_t slip_${m}_smo_gains[] = SLIP_${_M}_SMO_GAINS_INIT;\n"
+      "#define SLIP_${_M}_SMO_EXTRA slip_${m}_smo_gains, (int32_t)(sizeof slip_${m}_smo_gains / sizeof slip_${m}_smo_gains[0]), SLIP_${_M}_SMO_CUTOFF_HZ\n"
+      "#else\n"
+      "#define SLIP_${_M}_SMO_EXTRA NULL, 0, 0.0\n"
+      "#endif\n")
+    string(APPEND SLIPEST_MODEL_EXTRAS "    {&slip_${m}_model_${_s}, SLIP_${_M}_SMO_EXTRA},\n")
   endforeach()
   list(LENGTH SLIPEST_MODEL_LIST SLIPEST_MODEL_COUNT)
   message(STATUS "slipest runtime: ${SLIPEST_PRECISION}, models ${SLIPEST_MODEL_LIST} from ${SLIPEST_GENERATED_DIR}")

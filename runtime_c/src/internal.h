@@ -13,6 +13,16 @@
 
 extern const slip_model_t *const slip_compiled_models[SLIP_MODEL_COUNT];
 
+/** What the generated macros say beyond the descriptor (written by CMake into slip_models.c). */
+typedef struct slip_model_extra {
+    const slip_model_t *model;
+    const slip_real_t *smo_gains; /**< SLIP_<M>_SMO_GAINS_INIT, NULL if none */
+    int32_t n_smo_gains;
+    double smo_cutoff_hz;         /**< SLIP_<M>_SMO_CUTOFF_HZ */
+} slip_model_extra_t;
+
+extern const slip_model_extra_t slip_compiled_extras[SLIP_MODEL_COUNT];
+
 /** 1 if all n values are finite. */
 static inline int slip_all_finite(const slip_real_t *v, int32_t n)
 {

@@ -89,3 +89,24 @@ slip_status_t slip_initial_state(const slip_model_t *model, const slip_real_t *z
     }
     return SLIP_OK;
 }
+
+slip_status_t slip_smo_default_config(const slip_model_t *model, slip_smo_config_t *cfg)
+{
+    int i;
+    if (model == NULL || cfg == NULL) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    for (i = 0; i < SLIP_MODEL_COUNT; ++i) {
+        const slip_model_extra_t *e = &slip_compiled_extras[i];
+        const slip_function_t *fs = slip_model_function(model, "smo_step");
+        if (e->model == model && e->smo_gains != NULL && fs != NULL && fs->n_in > 5
+            && fs->numel_in[5] == e->n_smo_gains) {
+            cfg->gains = e->smo_gains;
+            cfg->cutoff_hz = e->smo_cutoff_hz;
+            cfg->filter_method = SLIP_LPF_ZOH;
+            cfg->x0 = NULL;
+            return SLIP_OK;
+        }
+    }
+    return SLIP_ERR_MODEL;
+}

@@ -41,8 +41,9 @@ static void usage(void)
             "  --q V,V,...       process noise intensity per state (Q = diag(q) dt); default: the model's\n"
             "  --r V,V,...       measurement noise variance per measurement; default: the model's\n"
             "  --p0-diag V,...   initial covariance diagonal; default: the model's P0\n"
-            "  --gains V,...     SMO gains (model order, e.g. skid_steer Lv,La,Lw,L2); required for smo\n"
-            "  --cutoff HZ       SMO low-pass cut-off (default 0.5)\n"
+            "  --gains V,...     SMO gains in the model's order (skid_steer Lv,La,Lw,L2; single_wheel L1,L2,L3);\n"
+            "                    default: the generated SLIP_<MODEL>_SMO_GAINS_INIT\n"
+            "  --cutoff HZ       SMO low-pass cut-off; default: SLIP_<MODEL>_SMO_CUTOFF_HZ\n"
             "  --filter zoh|tustin  SMO low-pass discretisation (default zoh)\n");
 }
 
@@ -77,7 +78,7 @@ static int parse_args(int argc, char **argv, options_t *o)
 {
     int i;
     memset(o, 0, sizeof *o);
-    o->cutoff = 0.5;
+    o->cutoff = 0.0; /* not given */
     for (i = 1; i < argc; ++i) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -285,7 +286,6 @@ int main(int argc, char **argv)
     for (i = 0; i < o.nr; ++i) rr[i] = (slip_real_t)o.r[i];
     for (i = 0; i < m->nx * m->nx; ++i) p0[i] = (slip_real_t)0;
     for (i = 0; i < o.np0; ++i) p0[i + i * m->nx] = (slip_real_t)o.p0d[i];
-    for (i = 0; i < o.ng; ++i) gains[i] = (slip_real_t)o.gains[i];
     kcfg.q = o.nq ? q : NULL;
     kcfg.r = o.nr ? rr : NULL;
     kcfg.p0 = o.np0 ? p0 : NULL;
@@ -294,6 +294,23 @@ int main(int argc, char **argv)
         if (fs == NULL) {
             fprintf(stderr, "slip_replay: model %s has no generated smo_step\n", m->name);
             return 2;
+        }
+        if (o.ng == 0 || o.cutoff == 0.0) {
+            slip_smo_config_t d;
+            if (slip_smo_default_config(m, &d) != SLIP_OK) {
+                fprintf(stderr, "slip_replay: model %s has no generated SMO defaults: give --gains and --cutoff\n",
+                        m->name);
+                return 2;
+            }
+            if (o.ng == 0) {
+                for (i = 0; i < fs->numel_in[5]; ++i) {
+                    o.gains[i] = (double)d.gains[i];
+                }
+                o.ng = fs->numel_in[5];
+            }
+            if (o.cutoff == 0.0) {
+                o.cutoff = d.cutoff_hz;
+            }
         }
         if (o.ng != fs->numel_in[5]) {
             fprintf(stderr, "slip_replay: --gains: expected %d values for the %s SMO, got %d\n",
@@ -448,6 +465,9 @@ int main(int argc, char **argv)
             slip_initial_state(m, z, mask, x0);
             if (est.kind == 2) {
                 slip_smo_config_t scfg;
+                for (i = 0; i < o.ng; ++i) {
+                    gains[i] = (slip_real_t)o.gains[i];
+                }
                 scfg.gains = gains;
                 scfg.cutoff_hz = o.cutoff;
                 scfg.filter_method = o.tustin ? SLIP_LPF_TUSTIN : SLIP_LPF_ZOH;

@@ -291,6 +291,13 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
 const slip_real_t *slip_smo_state(const slip_smo_t *smo);
 
 /**
+ * The Python SMO runner's defaults for @p model, from the generated SLIP_<MODEL>_SMO_GAINS_INIT and
+ * SLIP_<MODEL>_SMO_CUTOFF_HZ macros (zero-order hold, x0 NULL). @p cfg->gains then points to a
+ * constant table of the library. SLIP_ERR_MODEL if the model's generated code has no SMO defaults.
+ */
+slip_status_t slip_smo_default_config(const slip_model_t *model, slip_smo_config_t *cfg);
+
+/**
  * Discretised Butterworth low-pass filter of the SMO, as Python's design_lowpass(cutoff_hz, dt,
  * order, method).coefficients: @p coef receives order^2 + order values [Ad row-major, Bd].
  * Computed in double.

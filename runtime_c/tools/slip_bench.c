@@ -1,0 +1,218 @@
+/*
+ * slip_bench: time of one estimator step per model, for every compiled-in model and estimator.
+ *
+ *   slip_bench [--iterations N] [--warmup N] [--json FILE]
+ *
+ * Each step is timed alone with clock_gettime(CLOCK_MONOTONIC) (the measured timer overhead, the
+ * median of empty timed sections, is printed and subtracted). The inputs keep the wheels moving and
+ * the measurements follow the estimate with small pseudo-random noise, so every step does the full
+ * work (no held slips). Prints a table (median, p99, max ns per step) and the same as JSON (stdout,
+ * or --json FILE).
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "slipest/slipest.h"
+
+#define MAX_ITER 2000000L
+
+static double samples[MAX_ITER];
+
+typedef struct {
+    slip_ekf_t ekf;
+    slip_ukf_t ukf;
+    slip_smo_t smo;
+    slip_kalman_out_t kout;
+    slip_smo_out_t sout;
+} bench_state_t;
+
+static bench_state_t st;
+
+typedef struct {
+    char model[64], est[8];
+    double median, p99, max, mean;
+    double raw_median; /* the bare generated function call, same arguments: the runtime's overhead peer */
+    long n;
+} result_t;
+
+static unsigned long lcg = 1u;
+static double urand(void)
+{
+    lcg = (lcg * 1103515245u + 12345u) & 0x7fffffffu;
+    return (double)lcg / (double)0x3fffffff - 1.0;
+}
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y ? 1 : 0;
+}
+
+static void sample(const slip_model_t *m, const slip_real_t *x, long k, slip_real_t *u, slip_real_t *z)
+{
+    int32_t i;
+    for (i = 0; i < m->nu; ++i) {
+        u[i] = (slip_real_t)(1.0 + 0.3 * sin(1e-3 * (double)k + (double)i) + 0.01 * urand());
+    }
+    for (i = 0; i < m->nz; ++i) {
+        int s = slip_state_index(m, m->measurement_names[i]);
+        z[i] = (slip_real_t)((s >= 0 ? (double)x[s] : 0.0) + 0.002 * urand());
+    }
+}
+
+/* est: 0 ekf, 1 ukf, 2 smo; returns 0 if not available */
+static int bench(const slip_model_t *m, int est, long iters, long warmup, double overhead, result_t *r)
+{
+    slip_real_t u[SLIP_NU_MAX], z[SLIP_NZ_MAX];
+    const slip_real_t dt = (slip_real_t)0.02;
+    const slip_real_t *x;
+    long k, n = 0;
+    slip_status_t s;
+    double sum = 0.0;
+    memset(&st, 0, sizeof st);
+    if (est == 0) {
+        if (slip_ekf_init(&st.ekf, m, NULL) != SLIP_OK) return 0;
+        x = slip_ekf_state(&st.ekf);
+    } else if (est == 1) {
+        if (slip_ukf_init(&st.ukf, m, NULL) != SLIP_OK) return 0;
+        x = slip_ukf_state(&st.ukf);
+    } else {
+        slip_smo_config_t cfg;
+        if (slip_smo_default_config(m, &cfg) != SLIP_OK || slip_smo_init(&st.smo, m, &cfg) != SLIP_OK) return 0;
+        x = slip_smo_state(&st.smo);
+    }
+    for (k = 0; k < warmup + iters; ++k) {
+        double t0, t1;
+        sample(m, x, k, u, z);
+        t0 = now_ns();
+        if (est == 0) {
+            s = slip_ekf_step(&st.ekf, u, z, NULL, dt, &st.kout);
+        } else if (est == 1) {
+            s = slip_ukf_step(&st.ukf, u, z, NULL, dt, &st.kout);
+        } else {
+            s = slip_smo_step(&st.smo, u, z, NULL, dt, &st.sout);
+        }
+        t1 = now_ns();
+        if (slip_status_is_error(s)) {
+            fprintf(stderr, "slip_bench: %s step %ld failed: %s\n", m->name, k, slip_status_name(s));
+            return 0;
+        }
+        if (k >= warmup) {
+            double v = t1 - t0 - overhead;
+            samples[n++] = v > 0 ? v : 0;
+            sum += samples[n - 1];
+        }
+    }
+    qsort(samples, (size_t)n, sizeof samples[0], cmp_double);
+    r->n = n;
+    r->median = samples[n / 2];
+    r->p99 = samples[(long)((double)(n - 1) * 0.99)];
+    r->max = samples[n - 1];
+    r->mean = sum / (double)n;
+    {
+        /* peer: the generated step alone, with the arguments of the last step (bound in the work arrays) */
+        const slip_function_t *fn = est == 0 ? st.ekf.k.step : est == 1 ? st.ukf.k.step : st.smo.step;
+        slip_work_t *w = est == 0 ? &st.ekf.k.work : est == 1 ? &st.ukf.k.work : &st.smo.work;
+        long m2 = n < 20000 ? n : 20000;
+        if (est == 2) {
+            w->arg[6] = st.smo.lpf;
+        }
+        for (k = 0; k < m2; ++k) {
+            double t0 = now_ns(), t1, v;
+            fn->eval(w->arg, w->res, w->iw, w->w, 0);
+            t1 = now_ns();
+            v = t1 - t0 - overhead;
+            samples[k] = v > 0 ? v : 0;
+        }
+        qsort(samples, (size_t)m2, sizeof samples[0], cmp_double);
+        r->raw_median = samples[m2 / 2];
+    }
+    return 1;
+}
+
+int main(int argc, char **argv)
+{
+    long iters = 100000, warmup = 1000, k;
+    const char *json = NULL;
+    static const char *const names[3] = {"ekf", "ukf", "smo"};
+    result_t res[64];
+    int nres = 0, i, e;
+    double overhead;
+    FILE *jf;
+    for (i = 1; i < argc; ++i) {
+        if (strcmp(argv[i], "--iterations") == 0 && i + 1 < argc) {
+            iters = atol(argv[++i]);
+        } else if (strcmp(argv[i], "--warmup") == 0 && i + 1 < argc) {
+            warmup = atol(argv[++i]);
+        } else if (strcmp(argv[i], "--json") == 0 && i + 1 < argc) {
+            json = argv[++i];
+        } else {
+            fprintf(stderr, "usage: slip_bench [--iterations N] [--warmup N] [--json FILE]\n");
+            return 2;
+        }
+    }
+    if (iters < 1 || iters > MAX_ITER || warmup < 0) {
+        fprintf(stderr, "slip_bench: --iterations 1..%ld, --warmup >= 0\n", MAX_ITER);
+        return 2;
+    }
+    /* timer overhead: median of empty timed sections */
+    for (k = 0; k < 10001; ++k) {
+        double t0 = now_ns();
+        double t1 = now_ns();
+        samples[k] = t1 - t0;
+    }
+    qsort(samples, 10001, sizeof samples[0], cmp_double);
+    overhead = samples[5000];
+
+    printf("slipest runtime step times (%s, %ld iterations, dt 0.02 s; timer overhead %.0f ns subtracted)\n\n",
+           SLIP_REAL_IS_FLOAT ? "float" : "double", iters, overhead);
+    printf("| model | estimator | median ns | p99 ns | max ns | mean ns | bare generated call, median ns |\n"
+           "|---|---|---|---|---|---|---|\n");
+    for (i = 0; i < slip_model_count(); ++i) {
+        const slip_model_t *m = slip_model_at(i);
+        for (e = 0; e < 3 && nres < 64; ++e) {
+            result_t *r = &res[nres];
+            if (!bench(m, e, iters, warmup, overhead, r)) {
+                continue;
+            }
+            strncpy(r->model, m->name, sizeof r->model - 1);
+            r->model[sizeof r->model - 1] = '\0';
+            strcpy(r->est, names[e]);
+            printf("| %s | %s | %.0f | %.0f | %.0f | %.0f | %.0f |\n", r->model, r->est, r->median, r->p99, r->max,
+                   r->mean, r->raw_median);
+            ++nres;
+        }
+    }
+    jf = json ? fopen(json, "w") : stdout;
+    if (jf == NULL) {
+        fprintf(stderr, "slip_bench: cannot write %s\n", json);
+        return 2;
+    }
+    if (!json) {
+        printf("\n");
+    }
+    fprintf(jf, "{\"precision\": \"%s\", \"iterations\": %ld, \"timer_overhead_ns\": %.1f, \"results\": [",
+            SLIP_REAL_IS_FLOAT ? "float" : "double", iters, overhead);
+    for (i = 0; i < nres; ++i) {
+        fprintf(jf, "%s\n  {\"model\": \"%s\", \"estimator\": \"%s\", \"median_ns\": %.1f, \"p99_ns\": %.1f, "
+                    "\"max_ns\": %.1f, \"mean_ns\": %.1f, \"bare_call_median_ns\": %.1f}",
+                i ? "," : "", res[i].model, res[i].est, res[i].median, res[i].p99, res[i].max, res[i].mean,
+                res[i].raw_median);
+    }
+    fprintf(jf, "\n]}\n");
+    if (json) {
+        fclose(jf);
+    }
+    return 0;
+}
