@@ -298,3 +298,16 @@ def test_install_and_find_package(builds, tmp_path, precision):
     r = run([cons / "consumer"])
     assert r.returncode == 0, r.stderr
     assert "ekf after 100 steps" in r.stdout
+
+
+@pytest.mark.skipif(shutil.which("clang") is None, reason="clang not installed")
+def test_clang_strict_build(tmp_path):
+    """-Wall -Wextra -Werror -pedantic clean with clang too (float build: the other precision path)."""
+    env = dict(os.environ, CC="clang")
+    cfg = run(["cmake", "-S", RUNTIME, "-B", tmp_path / "b", "-DSLIPEST_PRECISION=float",
+               f"-DSLIPEST_GENERATED_DIR={GENERATED}"], env=env)
+    assert cfg.returncode == 0, cfg.stdout + cfg.stderr
+    b = run(["cmake", "--build", tmp_path / "b", "-j", str(os.cpu_count() or 2)], env=env)
+    assert b.returncode == 0, b.stdout + b.stderr
+    p = run(["ctest", "--output-on-failure"], cwd=tmp_path / "b")
+    assert p.returncode == 0, p.stdout + p.stderr
