@@ -536,8 +536,9 @@ def _check_monotonic(s: Series):
     for i in range(1, s.n):
         if s.times[i] <= s.times[i - 1]:
             what = "duplicated timestamp" if s.times[i] == s.times[i - 1] else "timestamp goes backwards"
-            raise LogError(f"{s.locs[i]}: {what} in signals.{s.spec.name} ({s.times[i]} s after "
-                           f"{s.times[i - 1]} s at {_short(s.locs[i - 1])})")
+            before = "as" if s.times[i] == s.times[i - 1] else f"after {s.times[i - 1]} s"
+            raise LogError(f"{s.locs[i]}: {what} in signals.{s.spec.name} ({s.times[i]} s, {before} at "
+                           f"{_short(s.locs[i - 1])})")
 
 
 def _short(loc: str) -> str:
@@ -1221,8 +1222,10 @@ def build_stream(series: dict[str, Series], vehicle: Vehicle, notes=()) -> Sampl
     # -- start at the first step with a full measurement (the estimator initialises from it) ------
     full = np.all(M[:, [zc for g in groups for zc in g[3]]] == 1, axis=1)
     if not np.any(full):
-        raise LogError(f"{vehicle.path}: no wheel step has every measurement ({', '.join(g[0] for g in groups)}) "
-                       f"attached: do the clocks overlap? (check time_offset)")
+        spans = "; ".join(f"signals.{g[1].spec.name} {g[1].t[0]:.3f} to {g[1].t[-1]:.3f} s" for g in groups)
+        raise LogError(f"{step.locs[0]}: no wheel step has every measurement ({', '.join(g[0] for g in groups)}) "
+                       f"attached: signals.{step_name} spans {t[0]:.3f} to {t[-1]:.3f} s, {spans}: do the clocks "
+                       f"overlap? (check time_offset in {vehicle.path})")
     k0 = int(np.argmax(full))
     if k0:
         notes.append(f"{k0} wheel step(s) before the first complete measurement skipped (the estimator starts "
