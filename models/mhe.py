@@ -97,11 +97,12 @@ Q_FLOOR = 1e-10
 class Window:
     """All the data of one window NLP (the iteration Function's inputs, as numpy arrays).
 
-    X0: (nx, N+1) initial guess (warm start, inside the bounds); U: (nu, N+1) inputs per node; DT: (N+1,)
-    time steps per node (dt_j = t_j - t_{j-1}; > 0 everywhere, DT[0] unused); Z, M: (nz, N+1) measurements
-    and their mask (0 = not used; column 0 always 0); node: (N+1,) 1 for a node holding a sample
-    (node 0 always), 0 for a trailing inactive node (window not yet full); xbar, Pbar: arrival-cost mean (nx,) and covariance (nx, nx); q: (nx,)
-    process noise intensities (already floored), r: (nz,) measurement variances; lb, ub: (nx,) bounds.
+    X0: (nx, N+1) initial guess (warm start, inside the bounds); U: (nu, N+1) inputs per node;
+    DT: (N+1,) time steps per node (dt_j = t_j - t_{j-1}; > 0 everywhere, DT[0] unused); Z, M: (nz, N+1)
+    measurements and their mask (0 = not used; column 0 always 0); node: (N+1,) 1 for a node holding
+    a sample (node 0 always), 0 for a trailing inactive node (window not yet full); xbar, Pbar:
+    arrival-cost mean (nx,) and covariance (nx, nx); q: (nx,) process-noise intensities (already
+    floored), r: (nz,) measurement variances; lb, ub: (nx,) bounds, applied to every node.
     After a solve, ``X`` holds the solution, ``converged``/``iterations`` the solver's outcome.
     """
 
