@@ -151,6 +151,41 @@ def test_replay_parity(builds, tmp_path, precision, est_name, scenario):
         assert slip.max() <= TOL_FLOAT_ABS[est_name], f"float: max abs slip difference {slip.max():.3g}"
 
 
+def test_replay_defaults_match_python_defaults(builds, tmp_path):
+    """Without tuning/gain options the replay uses the generated defaults = the Python runners' defaults."""
+    from slipest.models.ekf import EKF
+    from slipest.models.smo import SMO
+
+    sc = scenarios.make_scenario("p001_gradual_cornering", duration=5.0)
+    write_log(tmp_path / "log.csv", sc)
+    for name, est in (("ekf", EKF(sc.model)), ("smo", SMO(sc.model))):
+        if not has_generated(sc.model.name, name):
+            continue
+        res = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+        p = run([replay_exe(builds["double"]), "--model", sc.model.name, "--estimator", name,
+                 "--out", tmp_path / f"{name}.csv", tmp_path / "log.csv"])
+        assert p.returncode == 0, p.stderr
+        _, X, status = read_replay(tmp_path / f"{name}.csv", sc.model)
+        assert np.abs(X - res.x).max() <= TOL_DOUBLE
+        np.testing.assert_array_equal(status, res.status)
+
+
+def test_replay_reads_the_compare_csv(builds, tmp_path):
+    """The CSV `slipest compare` writes (t, u_*, z_*, true_*, estimator columns) replays as it is."""
+    from slipest.compare import ScenarioResult, write_csv
+
+    sc, est, res = python_run("p001_stop_and_go", "ekf")
+    path = tmp_path / "compare.csv"
+    write_csv(path, ScenarioResult(sc, {"ekf": res}))
+    p = run([replay_exe(builds["double"]), "--model", sc.model.name, "--estimator", "ekf", *replay_args("ekf", est),
+             "--out", tmp_path / "out.csv", path])
+    assert p.returncode == 0, p.stderr
+    t, X, status = read_replay(tmp_path / "out.csv", sc.model)
+    assert X.shape == res.x.shape
+    # the compare CSV holds 10 significant digits, so this is agreement, not bit parity
+    assert np.abs(X[:, sc.model.slip_index] - res.x[:, sc.model.slip_index]).max() < 1e-3
+
+
 # -- slip_replay error paths --------------------------------------------------------------------
 
 GOOD_HEADER = "t,u_w_l,u_w_r,z_X,z_Y,z_phi"
@@ -256,8 +291,7 @@ def test_sanitizers(tmp_path_factory):
     for est in generated_estimators():
         if not has_generated(sc.model.name, est):
             continue
-        args = ["--gains", "2,0.6,3.5,1"] if est == "smo" else []
-        p = run([tmp / "build" / "slip_replay", "--model", sc.model.name, "--estimator", est, *args,
+        p = run([tmp / "build" / "slip_replay", "--model", sc.model.name, "--estimator", est,
                  "--out", tmp / f"{est}.csv", tmp / "log.csv"])
         assert p.returncode == 0, p.stderr
 

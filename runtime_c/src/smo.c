@@ -11,11 +11,10 @@ static const char *const step_out[] = {"xo_next", "x", "violation", "observable"
 
 enum { OUT_XO, OUT_X, OUT_VIOL, OUT_OBS, OUT_BOUND, OUT_BOUND_MODEL, OUT_S, OUT_EQ };
 
-/* xo = smo_init(x0, z0 masked, m0) into smo->work.out; 1 on success */
-static slip_status_t smo_eval_init(slip_smo_t *smo, const slip_real_t *x0, const slip_real_t *z0, const uint8_t *m0)
+/* xo = smo_init(x0, z0 masked, m0) into work->res[0] (scratch only: nothing else is written) */
+static slip_status_t smo_eval_init(const slip_model_t *m, const slip_function_t *init_fn, int32_t n_xo,
+                                   slip_work_t *w, const slip_real_t *x0, const slip_real_t *z0, const uint8_t *m0)
 {
-    slip_work_t *w = &smo->work;
-    const slip_model_t *m = smo->model;
     int32_t j;
     for (j = 0; j < m->nz; ++j) {
         int on = z0 != NULL && (m0 == NULL || m0[j]) && isfinite(z0[j]);
@@ -25,13 +24,13 @@ static slip_status_t smo_eval_init(slip_smo_t *smo, const slip_real_t *x0, const
     w->arg[0] = x0;
     w->arg[1] = w->z;
     w->arg[2] = w->mask;
-    if (!slip_bind_outputs(smo->init_fn, w)) {
+    if (!slip_bind_outputs(init_fn, w)) {
         return SLIP_ERR_MODEL;
     }
-    if (smo->init_fn->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+    if (init_fn->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;
     }
-    if (!slip_all_finite(w->res[0], smo->n_xo)) {
+    if (!slip_all_finite(w->res[0], n_xo)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
     return SLIP_OK;
@@ -80,6 +79,15 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     if (s != SLIP_OK) {
         return s;
     }
+    for (i = 0; i < model->nx; ++i) {
+        zeros[i] = (slip_real_t)0;
+    }
+    s = smo_eval_init(model, fi, n_xo, &smo->work, cfg->x0 != NULL ? cfg->x0 : zeros, NULL, NULL);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    /* accepted: commit */
+    memcpy(smo->xo, smo->work.res[0], (size_t)n_xo * sizeof *smo->xo);
     smo->model = model;
     smo->init_fn = fi;
     smo->step = fs;
@@ -91,15 +99,6 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     smo->cutoff_hz = cfg->cutoff_hz;
     smo->filter_method = cfg->filter_method;
     smo->lpf_dt = 0.0;
-    for (i = 0; i < model->nx; ++i) {
-        zeros[i] = (slip_real_t)0;
-    }
-    s = smo_eval_init(smo, cfg->x0 != NULL ? cfg->x0 : zeros, NULL, NULL);
-    if (s != SLIP_OK) {
-        smo->magic = 0;
-        return s;
-    }
-    memcpy(smo->xo, smo->work.res[0], (size_t)n_xo * sizeof *smo->xo);
     smo->magic = SLIP_MAGIC_SMO;
     return SLIP_OK;
 }
@@ -121,7 +120,7 @@ slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_
             }
         }
     }
-    s = smo_eval_init(smo, x0, z0, mask0);
+    s = smo_eval_init(smo->model, smo->init_fn, smo->n_xo, &smo->work, x0, z0, mask0);
     if (s != SLIP_OK) {
         return s;
     }
