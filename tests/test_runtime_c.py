@@ -58,20 +58,28 @@ def run(cmd, **kw):
     return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
 
 
-def cmake_build(src: Path, build: Path, *defs: str) -> Path:
+def cmake_build(src: Path, build: Path, *defs: str, cc: str | None = None) -> Path:
+    env = dict(os.environ, CC=cc) if cc else None
     cfg = run(["cmake", "-S", src, "-B", build, "-DCMAKE_BUILD_TYPE=Release", "-DCMAKE_C_FLAGS_RELEASE=-O2 -DNDEBUG",
-               *defs])
+               *defs], env=env)
     assert cfg.returncode == 0, cfg.stdout + cfg.stderr
-    b = run(["cmake", "--build", build, "-j", str(os.cpu_count() or 2)])
+    b = run(["cmake", "--build", build, "-j", str(os.cpu_count() or 2)], env=env)
     assert b.returncode == 0, b.stdout + b.stderr
     return build
+
+
+#: Compiler per precision: gcc builds the double runtime, clang (when installed) the float one, so both
+#: compilers check the strict flags (-Wall -Wextra -Werror -pedantic) without a third build of the
+#: generated code (the MHE's generated C takes minutes to compile).
+COMPILERS = {"double": shutil.which("gcc") or "cc", "float": shutil.which("clang") or shutil.which("gcc") or "cc"}
 
 
 @pytest.fixture(scope="module")
 def builds(tmp_path_factory):
     """{precision: build folder} of runtime_c (tools and C tests), built once for this module."""
     root = tmp_path_factory.mktemp("runtime_c")
-    return {p: cmake_build(RUNTIME, root / p, f"-DSLIPEST_PRECISION={p}", f"-DSLIPEST_GENERATED_DIR={GENERATED}")
+    return {p: cmake_build(RUNTIME, root / p, f"-DSLIPEST_PRECISION={p}", f"-DSLIPEST_GENERATED_DIR={GENERATED}",
+                           cc=COMPILERS[p])
             for p in ("double", "float")}
 
 
@@ -334,14 +342,9 @@ def test_install_and_find_package(builds, tmp_path, precision):
     assert "ekf after 100 steps" in r.stdout
 
 
-@pytest.mark.skipif(shutil.which("clang") is None, reason="clang not installed")
-def test_clang_strict_build(tmp_path):
-    """-Wall -Wextra -Werror -pedantic clean with clang too (float build: the other precision path)."""
-    env = dict(os.environ, CC="clang")
-    cfg = run(["cmake", "-S", RUNTIME, "-B", tmp_path / "b", "-DSLIPEST_PRECISION=float",
-               f"-DSLIPEST_GENERATED_DIR={GENERATED}"], env=env)
-    assert cfg.returncode == 0, cfg.stdout + cfg.stderr
-    b = run(["cmake", "--build", tmp_path / "b", "-j", str(os.cpu_count() or 2)], env=env)
-    assert b.returncode == 0, b.stdout + b.stderr
-    p = run(["ctest", "--output-on-failure"], cwd=tmp_path / "b")
-    assert p.returncode == 0, p.stdout + p.stderr
+def test_built_with_both_compilers(builds):
+    """The strict build above used gcc (double) and, when installed, clang (float)."""
+    ids = {p: (b / "CMakeCache.txt").read_text() for p, b in builds.items()}
+    assert "CMAKE_C_COMPILER:" in ids["double"]
+    if shutil.which("clang"):
+        assert "clang" in [l for l in ids["float"].splitlines() if l.startswith("CMAKE_C_COMPILER:")][0]
