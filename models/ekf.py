@@ -26,7 +26,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .estimator import Estimator, InputError, StepResult, Status, Tuning, default_tuning
+from .estimator import BufferedFunction, Estimator, InputError, StepResult, Status, Tuning, default_tuning
 from .model import Model, wrap_angle
 from .sxlinalg import chol_lower, chol_solve, solve_lower
 
@@ -95,6 +95,7 @@ class KalmanRunner(Estimator):
         super().__init__(model)
         self.tuning = (tuning or default_tuning(model)).check(model)
         self.step_function = self._build_step_function()
+        self._call = BufferedFunction(self.step_function)
         self.x = None
         self.P = None
 
@@ -134,9 +135,9 @@ class KalmanRunner(Estimator):
         return self.x.copy()
 
     def _step(self, u, z, dt, mask):
-        out = self.step_function(self.x, self.P, u, z, mask, dt, self.tuning.q, self.tuning.r)
-        x_new, P_new, innov, nis, obs, min_pivot = (np.array(o.full()) for o in out)
-        x_new = x_new.reshape(-1)
+        x_new, P_new, innov, nis, obs, min_pivot = self._call(self.x, self.P, u, z, mask, dt,
+                                                              self.tuning.q, self.tuning.r)
+        P_new = P_new.reshape(self.model.nx, self.model.nx, order="F")
         if min_pivot.item() <= 0 or not np.all(np.isfinite(P_new)):
             raise FloatingPointError(f"{self.name}: {self._pivot_what} not positive definite; state kept")
         status = Status.OK
@@ -148,7 +149,7 @@ class KalmanRunner(Estimator):
         def commit():
             self.x, self.P = x_new, P_new
 
-        info = {"innovation": innov.reshape(-1), "nis": nis.item(), "P_diag": np.diag(P_new).copy()}
+        info = {"innovation": innov, "nis": nis.item(), "P_diag": np.diag(P_new).copy()}
         return commit, StepResult(x_new, status, info)
 
 

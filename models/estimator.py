@@ -131,6 +131,37 @@ class RunResult:
         return int(np.count_nonzero(self.status & int(flag)))
 
 
+class BufferedFunction:
+    """Calls a CasADi Function through one preallocated buffer: no DM conversions per call.
+
+    About 3x faster than ``f(*args)`` for the small step Functions here. Inputs and outputs must be
+    dense (column-major, as ``DM.full()`` would give); outputs are returned as fresh numpy arrays,
+    flattened column-major (``reshape(shape, order="F")`` restores a matrix).
+    """
+
+    def __init__(self, f):
+        for i in range(f.n_in()):
+            if not f.sparsity_in(i).is_dense():
+                raise ValueError(f"{f.name()}: input {f.name_in(i)} is not dense")
+        for i in range(f.n_out()):
+            if not f.sparsity_out(i).is_dense():
+                raise ValueError(f"{f.name()}: output {f.name_out(i)} is not dense")
+        self.function = f
+        self._buf, self._trigger = f.buffer()
+        self._ins = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self._outs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        for i, a in enumerate(self._ins):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate(self._outs):
+            self._buf.set_res(i, memoryview(a))
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        for a, v in zip(self._ins, args, strict=True):
+            a[:] = np.asarray(v, dtype=float).reshape(-1, order="F")
+        self._trigger()
+        return [o.copy() for o in self._outs]
+
+
 def as_vector(value, n: int, what: str) -> np.ndarray:
     a = np.asarray(value, dtype=float)
     if a.shape == (n, 1) or a.shape == (1, n):

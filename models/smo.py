@@ -214,7 +214,7 @@ import casadi as ca
 import control
 import numpy as np
 
-from .estimator import Estimator, InputError, Status, StepResult
+from .estimator import BufferedFunction, Estimator, InputError, Status, StepResult
 from .model import Model, wrap_angle
 
 #: Default gains per model. Single wheel: paper 000's values (L2 = 0.06 1/s both rigs, L3 = 1.6 rad/s
@@ -750,22 +750,9 @@ class SMO(Estimator):
         return self.xo[: self.model.nx].copy()
 
     def _call(self, *args) -> list[np.ndarray]:
-        """Evaluate the step Function through a preallocated CasADi buffer (no DM conversions)."""
         if self._buffer is None:
-            f = self.step_function
-            buf, trigger = f.buffer()
-            ins = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
-            outs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
-            for i, a in enumerate(ins):
-                buf.set_arg(i, memoryview(a))
-            for i, a in enumerate(outs):
-                buf.set_res(i, memoryview(a))
-            self._buffer = (buf, trigger, ins, outs)
-        _, trigger, ins, outs = self._buffer
-        for a, v in zip(ins, args):
-            a[:] = v
-        trigger()
-        return [o.copy() for o in outs]
+            self._buffer = BufferedFunction(self.step_function)
+        return self._buffer(*args)
 
     def _step(self, u, z, dt, mask):
         out = self._call(self.xo, u, z, mask, dt, self.gains_vector, self.lpf_coefficients(dt))
