@@ -1,0 +1,167 @@
+/*
+ * slipest firmware example: the embedded scenario (scenario.h) through the EKF and the SMO of the
+ * slipest C runtime, one estimator after the other, printing every estimate.
+ *
+ * Output (stdout: semihosting on the board), one line per step:
+ *   <est> <k> <status> <x_0> ... <x_nx-1> | <bits of x_0> ... <bits of x_nx-1>
+ * est: ekf or smo; k: sample (0 = the initial state); status: the warning bits of the step, or the
+ * negative error code of a rejected step; x_i: %.9g (float) or %.17g (double); bits: the IEEE-754 bits
+ * in hex (8 digits float, 16 double), so a comparison is exact. Then "sizeof", "stack" and "done" lines.
+ * Exit code: 0 when every init and step succeeded, 1 otherwise (a fault exits 3 from the fault handler).
+ *
+ * Every step runs between slip_marker_begin() and slip_marker_end() (scripts/arm_costs.py counts the
+ * instructions between them) and with the stack painted before it (the high-water mark of one step).
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "fw_platform.h"
+#include "scenario.h"
+#include "slipest/slipest.h"
+
+enum { EST_EKF = 0, EST_SMO = 1, EST_COUNT = 2 };
+static const char *const est_names[EST_COUNT] = {"ekf", "smo"};
+
+/* Which estimator the current marker pair belongs to (read by scripts/arm_costs.py). */
+volatile uint32_t fw_marker_tag;
+
+/* Caller-owned estimator structs and outputs: static, not on the stack. */
+static slip_ekf_t ekf;
+static slip_smo_t smo;
+static slip_ekf_out_t ekf_out;
+static slip_smo_out_t smo_out;
+static uint32_t stack_max[EST_COUNT];
+
+static void print_state(const char *tag, int k, int status, const slip_real_t *x, int nx)
+{
+    int i;
+    if (fw_options.quiet) {
+        return;
+    }
+    printf("%s %d %d", tag, k, status);
+    for (i = 0; i < nx; ++i) {
+#if SLIP_REAL_IS_FLOAT
+        printf(" %.9g", (double)x[i]);
+#else
+        printf(" %.17g", x[i]);
+#endif
+    }
+    printf(" |");
+    for (i = 0; i < nx; ++i) {
+#if SLIP_REAL_IS_FLOAT
+        uint32_t b;
+        memcpy(&b, &x[i], sizeof b);
+        printf(" %08lx", (unsigned long)b);
+#else
+        uint32_t b[2];
+        memcpy(b, &x[i], sizeof b); /* little-endian: b[1] is the high word */
+        printf(" %08lx%08lx", (unsigned long)b[1], (unsigned long)b[0]);
+#endif
+    }
+    printf("\n");
+}
+
+static slip_status_t step_measured(int est, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                                   slip_real_t dt)
+{
+    slip_status_t s;
+    uint32_t used;
+    fw_marker_tag = (uint32_t)est;
+    fw_stack_paint();
+    slip_marker_begin();
+    if (est == EST_EKF) {
+        s = slip_ekf_step(&ekf, u, z, mask, dt, &ekf_out);
+    } else {
+        s = slip_smo_step(&smo, u, z, mask, dt, &smo_out);
+    }
+    slip_marker_end();
+    used = fw_stack_used();
+    if (used > stack_max[est]) {
+        stack_max[est] = used;
+    }
+    return s;
+}
+
+/* Runs estimator est over the scenario; returns the number of failed inits / rejected steps. */
+static int run(const slip_model_t *m, int est)
+{
+    const int nu = fw_scenario_nu, nz = fw_scenario_nz;
+    int k, n = fw_scenario_k, failures = 0;
+    slip_real_t x0[SLIP_NX_MAX];
+    slip_status_t s;
+    const slip_real_t *x;
+
+    if (fw_options.max_steps != 0u && (uint32_t)n > fw_options.max_steps + 1u) {
+        n = (int)fw_options.max_steps + 1;
+    }
+    /* row 0: initial state from the first measurement (measured states copied, slips 0) */
+    s = slip_initial_state(m, &fw_scenario_z[0], &fw_scenario_mask[0], x0);
+    if (s == SLIP_OK && est == EST_EKF) {
+        slip_ekf_config_t cfg = {NULL, NULL, NULL, NULL}; /* the model's default tuning */
+        cfg.x0 = x0;
+        s = slip_ekf_init(&ekf, m, &cfg);
+    } else if (s == SLIP_OK) {
+        slip_smo_config_t cfg;
+        s = slip_smo_default_config(m, &cfg); /* the generated gains and cut-off */
+        if (s == SLIP_OK) {
+            cfg.x0 = x0;
+            s = slip_smo_init(&smo, m, &cfg);
+        }
+        if (s == SLIP_OK) {
+            s = slip_smo_reset(&smo, x0, &fw_scenario_z[0], &fw_scenario_mask[0]);
+        }
+    }
+    if (s != SLIP_OK) {
+        if (!fw_options.quiet) {
+            printf("error %s init: %s\n", est_names[est], slip_status_name(s));
+        }
+        return 1;
+    }
+    x = est == EST_EKF ? slip_ekf_state(&ekf) : slip_smo_state(&smo);
+    print_state(est_names[est], 0, 0, x, m->nx);
+    for (k = 1; k < n; ++k) {
+        const slip_real_t dt = (slip_real_t)(fw_scenario_t[k] - fw_scenario_t[k - 1]);
+        uint32_t warnings;
+        s = step_measured(est, &fw_scenario_u[k * nu], &fw_scenario_z[k * nz], &fw_scenario_mask[k * nz], dt);
+        warnings = est == EST_EKF ? ekf_out.warnings : smo_out.warnings;
+        if (slip_status_is_error(s)) {
+            ++failures;
+        }
+        x = est == EST_EKF ? slip_ekf_state(&ekf) : slip_smo_state(&smo);
+        print_state(est_names[est], k, slip_status_is_error(s) ? (int)s : (int)warnings, x, m->nx);
+    }
+    return failures;
+}
+
+int main(void)
+{
+    const slip_model_t *m = slip_find_model(fw_scenario_model);
+    int est, failures = 0;
+
+    if (fw_options.fault_test) {
+        fw_trigger_fault();
+    }
+    if (!fw_options.quiet) {
+        printf("# slipest firmware: %s, %s build, model %s, scenario %s, %d samples\n", fw_board(),
+               SLIP_REAL_IS_FLOAT ? "float" : "double", fw_scenario_model, fw_scenario_name, fw_scenario_k);
+    }
+    if (m == NULL || m->nu != fw_scenario_nu || m->nz != fw_scenario_nz) {
+        if (!fw_options.quiet) {
+            printf("error: model %s is not compiled in or its sizes differ from the scenario's\n", fw_scenario_model);
+        }
+        return 1;
+    }
+    if (!fw_options.quiet) {
+        printf("sizeof slip_ekf_t %u slip_ekf_out_t %u slip_smo_t %u slip_smo_out_t %u\n",
+               (unsigned)sizeof(slip_ekf_t), (unsigned)sizeof(slip_ekf_out_t), (unsigned)sizeof(slip_smo_t),
+               (unsigned)sizeof(slip_smo_out_t));
+    }
+    for (est = 0; est < EST_COUNT; ++est) {
+        failures += run(m, est);
+    }
+    if (!fw_options.quiet) {
+        printf("stack ekf %u smo %u\n", (unsigned)stack_max[EST_EKF], (unsigned)stack_max[EST_SMO]);
+        printf("done failures %d\n", failures);
+    }
+    return failures == 0 ? 0 : 1;
+}
