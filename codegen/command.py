@@ -6,18 +6,20 @@ import sys
 import time
 from pathlib import Path
 
-from .generator import (DEFAULT_OUT, compare_files, generate_files, parse_precisions, regenerate_command,
-                        resolve_models, write_files)
+from .generator import (DEFAULT_OUT, compare_files, estimators_option, generate_files, parse_precisions,
+                        regenerate_command, resolve_models, write_files)
+from .registry import parse_estimators
 
 
 def run(model: str, precision: str = "both", out: str = DEFAULT_OUT, check: bool = False,
-        stdout=None) -> int:
+        estimators: str | None = None, stdout=None) -> int:
     """Generate or check; user errors raise ValueError (one line). Returns the exit code."""
     stdout = stdout or sys.stdout
     precisions = parse_precisions(precision)
+    ests = parse_estimators(estimators)
     targets = resolve_models(model)
     t0 = time.perf_counter()
-    files = generate_files(targets, precisions)
+    files = generate_files(targets, precisions, ests)
     out_dir = Path(out)
     names = ", ".join(t.name for t in targets)
     if check:
@@ -26,7 +28,7 @@ def run(model: str, precision: str = "both", out: str = DEFAULT_OUT, check: bool
             print(f"slipest codegen --check: {out} is up to date ({len(files)} files, {names})", file=stdout)
             return 0
         stdout.write(diff)
-        cmds = sorted({_command(t, precisions, out, model, targets) for t in targets})
+        cmds = sorted({_command(t, precisions, out, model, targets, ests) for t in targets})
         print(f"\nslipest codegen --check: {len(differ)} file(s) in {out} differ from a fresh generation "
               f"({', '.join(differ[:8])}{', ...' if len(differ) > 8 else ''}).\nRegenerate with:\n  "
               + "\n  ".join(cmds), file=stdout)
@@ -39,11 +41,11 @@ def run(model: str, precision: str = "both", out: str = DEFAULT_OUT, check: bool
     return 0
 
 
-def _command(target, precisions, out, model_arg, targets) -> str:
+def _command(target, precisions, out, model_arg, targets, ests) -> str:
     if len(targets) > 1:
         # One command for the whole selection, as the user wrote it.
-        cmd = f"slipest codegen --model {model_arg}"
+        cmd = f"slipest codegen --model {model_arg}" + estimators_option(ests)
         if len(precisions) == 1:
             cmd += f" --precision {precisions[0]}"
         return cmd + (f" --out {out}" if out != DEFAULT_OUT else "")
-    return regenerate_command(target, precisions, out if out != DEFAULT_OUT else None)
+    return regenerate_command(target, precisions, out if out != DEFAULT_OUT else None, ests)

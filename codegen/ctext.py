@@ -174,12 +174,13 @@ def c_string(s: str) -> str:
 
 
 def c_double(v: float) -> str:
-    """A C double literal that reads back as exactly ``v`` (INFINITY/NAN from <math.h>)."""
+    """A C double literal that reads back as exactly ``v`` (infinities as <math.h>'s HUGE_VAL, a
+    double: INFINITY is a float and would trip -Wdouble-promotion)."""
     v = float(v)
     if v != v:
-        return "NAN"
+        return "(double)NAN"
     if v in (float("inf"), float("-inf")):
-        return "INFINITY" if v > 0 else "-INFINITY"
+        return "HUGE_VAL" if v > 0 else "-HUGE_VAL"
     r = repr(v)
     if "e" not in r and "." not in r:
         r += ".0"
@@ -188,8 +189,12 @@ def c_double(v: float) -> str:
 
 def c_float(v: float) -> str:
     """A C float literal for ``v`` (rounded to float by the compiler)."""
-    s = c_double(v)
-    return s if s.endswith(("INFINITY", "NAN")) else s + "f"
+    v = float(v)
+    if v != v:
+        return "NAN"
+    if v in (float("inf"), float("-inf")):
+        return "HUGE_VALF" if v > 0 else "-HUGE_VALF"
+    return c_double(v) + "f"
 
 
 def comment_block(lines: list[str]) -> str:

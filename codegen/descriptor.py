@@ -38,6 +38,10 @@ Calling a function (CasADi's calling convention):
   compile time, or with fn->sz_arg ... at run time; arg and res need at least n_in / n_out entries.
   The generated code keeps no state and allocates nothing; mem is always 0.
 
+Leaving an estimator out (flash, build time): compile with -DSLIPEST_WITH_<EST>=0 (e.g.
+SLIPEST_WITH_MHE=0, whose units are ~1 MB of C per model and precision); its slots are then NULL,
+it is not in functions[], and its slip_M_<est>_<d|f>.c need not be compiled or linked.
+
 The input and output order of each function is the Python Function's (models/<est>.py), e.g.
 ekf_step: (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot);
 name_in / name_out hold the names for a run-time check.
@@ -82,8 +86,8 @@ typedef struct slip_model_{s} {{
     const {CASADI_INT} *slip_index;       /**< n_slip: state index of each slip state */
     const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
     const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
-    const {real} *state_lower;          /**< nx: lower bound per state (slip bounds; -INFINITY elsewhere) */
-    const {real} *state_upper;          /**< nx: upper bound per state (INFINITY elsewhere) */
+    const {real} *state_lower;          /**< nx: lower bound per state (slip bounds; -HUGE_VAL(F) elsewhere) */
+    const {real} *state_upper;          /**< nx: upper bound per state (HUGE_VAL(F) elsewhere) */
     int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */
     const {real} *q;                    /**< nx: process noise intensity, Q = diag(q) dt */
     const {real} *r;                    /**< nz: measurement noise variance, R = diag(r) */
@@ -129,7 +133,10 @@ def _init(values, fmt) -> str:
 
 
 def model_descriptor(target: Target, precisions, estimators, infos: list[FunctionInfo],
-                     constants: dict[str, float]) -> dict[str, str]:
+                     constants: dict[str, float], selected=None) -> dict[str, str]:
+    """``estimators``: the ones generated for this model; ``selected``: the ones asked for (for the
+    regenerate command in the banners)."""
+    selected = estimators if selected is None else selected
     m = target.model
     P = target.macro
     est_names = ", ".join(e.name for e in estimators)
@@ -142,7 +149,7 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
 
     # -- header -------------------------------------------------------------------------------
     guard = f"{P}_MODEL_H"
-    h = [banner(target, f"descriptor of {est_names}", None, precisions),
+    h = [banner(target, f"descriptor of {est_names}", None, precisions, selected),
          f"#ifndef {guard}\n#define {guard}\n\n#include \"{TYPES_HEADER}\"\n\n"
          "#ifdef __cplusplus\nextern \"C\" {\n#endif\n",
          f"/* Model {m.name}: dimensions and spec hash */",
@@ -184,6 +191,12 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
     h += ["", "/* Largest work sizes over this model's functions */"]
     for k in ("SZ_ARG", "SZ_RES", "SZ_IW", "SZ_W"):
         h.append(f"#define {P}_{k}_MAX {max([i.sizes[k] for i in infos], default=0)}")
+    h += ["", "/* Estimators in the descriptors (all models): SLIPEST_WITH_<EST> 0 (e.g. -DSLIPEST_WITH_MHE=0)",
+          " * leaves that estimator out (its slots NULL, not in functions[]); its slip_<model>_<est>_<d|f>.c",
+          " * need not be compiled or linked then. Default 1. */"]
+    for est in estimators:
+        W = f"SLIPEST_WITH_{macro_name(est.name)}"
+        h += [f"#ifndef {W}", f"#define {W} 1", "#endif"]
     h.append("")
     for precision in precisions:
         s = PRECISIONS[precision][0]
@@ -197,10 +210,11 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
         s, real = PRECISIONS[precision]
         lit = ctext.c_double if precision == "double" else ctext.c_float
         v = f"{target.prefix}_{s}"  # prefix of file-local names (safe in unity builds too)
-        c = [banner(target, f"descriptor of {est_names}", precision, precisions),
+        c = [banner(target, f"descriptor of {est_names}", precision, precisions, selected),
              "#include <math.h>\n#include <stddef.h>\n",
              f"#include \"{target.prefix}_model.h\""]
-        c += [f"#include \"{target.prefix}_{e.name}_{s}.h\"" for e in estimators]
+        for e in estimators:
+            c += [f"#if SLIPEST_WITH_{macro_name(e.name)}", f"#include \"{target.prefix}_{e.name}_{s}.h\"", "#endif"]
         c.append("")
 
         def names(var, items):
@@ -222,25 +236,32 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
             q, r, p0 = tuning
             c += [reals("q", q), reals("r", r), reals("p0", np.asarray(p0).reshape(-1, order="F"))]
         c.append("")
-        entries = []
+        with_of = {info.name: f"SLIPEST_WITH_{macro_name(info.estimator)}" for info in infos}
+        entries, index = [], []
         for info in infos:
             fv = f"{v}_{info.name}"
-            c += [f"static const char *const {fv}_name_in[{len(info.name_in)}] = {_init(info.name_in, ctext.c_string)};",
+            c += [f"#if {with_of[info.name]}",
+                  f"static const char *const {fv}_name_in[{len(info.name_in)}] = {_init(info.name_in, ctext.c_string)};",
                   f"static const char *const {fv}_name_out[{len(info.name_out)}] = "
                   f"{_init(info.name_out, ctext.c_string)};",
                   f"static const {CASADI_INT} {fv}_numel_in[{len(info.numel_in)}] = {_init(info.numel_in, str)};",
-                  f"static const {CASADI_INT} {fv}_numel_out[{len(info.numel_out)}] = {_init(info.numel_out, str)};"]
+                  f"static const {CASADI_INT} {fv}_numel_out[{len(info.numel_out)}] = {_init(info.numel_out, str)};",
+                  "#endif"]
             cname = f"{target.prefix}_{info.name}_{s}"
             sz = info.sizes
-            entries.append(
-                f"    {{{ctext.c_string(info.name)}, {ctext.c_string(info.estimator)}, {ctext.c_string(cname)}, "
-                f"{cname},\n     {len(info.name_in)}, {len(info.name_out)}, {fv}_name_in, {fv}_name_out, "
-                f"{fv}_numel_in, {fv}_numel_out,\n     {sz['SZ_ARG']}, {sz['SZ_RES']}, {sz['SZ_IW']}, "
-                f"{sz['SZ_W']}}}")
+            entries += [f"#if {with_of[info.name]}",
+                        f"    {{{ctext.c_string(info.name)}, {ctext.c_string(info.estimator)}, {ctext.c_string(cname)}, "
+                        f"{cname},\n     {len(info.name_in)}, {len(info.name_out)}, {fv}_name_in, {fv}_name_out, "
+                        f"{fv}_numel_in, {fv}_numel_out,\n     {sz['SZ_ARG']}, {sz['SZ_RES']}, {sz['SZ_IW']}, "
+                        f"{sz['SZ_W']}}},",
+                        "#endif"]
+            index += [f"#if {with_of[info.name]}", f"    {v}_index_{info.name},", "#endif"]
         c.append("")
-        c.append(f"static const slip_function_{s}_t {v}_functions[{max(len(infos), 1)}] = {{\n"
-                 + (",\n".join(entries) if entries else "    {NULL}") + "\n};\n")
-        slot_index = {info.name: k for k, info in enumerate(infos)}
+        c.append(f"/* Position of each function in {v}_functions (with the estimators left in) */")
+        c.append(f"enum {v}_function_index {{\n" + "\n".join(index) + f"\n    {v}_n_functions\n}};\n")
+        c.append(f"/* The functions, then a zero entry (so the array is never empty) */")
+        c.append(f"static const slip_function_{s}_t {v}_functions[{v}_n_functions + 1] = {{\n"
+                 + "\n".join(entries) + "\n    {0}\n};\n")
         fields = [f"    .name = {ctext.c_string(m.name)},",
                   f"    .spec_hash = {P}_SPEC_HASH,",
                   f"    .casadi_version = {ctext.c_string(_casadi_version())},",
@@ -258,11 +279,12 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
             fields += ["    .has_default_tuning = 1,", f"    .q = {v}_q,", f"    .r = {v}_r,", f"    .p0 = {v}_p0,"]
         else:
             fields += ["    .has_default_tuning = 0,", "    .q = NULL,", "    .r = NULL,", "    .p0 = NULL,"]
-        fields += [f"    .n_functions = {len(infos)},", f"    .functions = {v}_functions,"]
+        fields += [f"    .n_functions = {v}_n_functions,", f"    .functions = {v}_functions,"]
         for est in ESTIMATORS:
             for fn in est.functions:
-                if fn in slot_index:
-                    fields.append(f"    .{fn} = &{v}_functions[{slot_index[fn]}],")
+                if fn in with_of:
+                    fields += [f"#if {with_of[fn]}", f"    .{fn} = &{v}_functions[{v}_index_{fn}],", "#else",
+                               f"    .{fn} = NULL,", "#endif"]
                 else:
                     fields.append(f"    .{fn} = NULL,  /* not generated */")
         c.append(f"const slip_model_{s}_t {target.prefix}_model_{s} = {{\n" + "\n".join(fields) + "\n};")

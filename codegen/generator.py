@@ -21,7 +21,7 @@ import numpy as np
 from slipest.models import MODELS, Model, ModelSpec
 
 from . import ctext
-from .registry import ESTIMATORS, EstimatorCodegen
+from .registry import DEFAULT_ESTIMATORS, ESTIMATORS, EstimatorCodegen
 
 #: Precision name -> (file/C-name suffix, C type).
 PRECISIONS: dict[str, tuple[str, str]] = {"double": ("d", "double"), "float": ("f", "float")}
@@ -161,8 +161,17 @@ def _index_macros(prefix: str, kind: str, names) -> list[str]:
     return [f"#define {prefix}_{kind}_{m} {i}" for i, m in enumerate(macros)]
 
 
-def regenerate_command(target: Target, precisions: tuple[str, ...], out: str | None = None) -> str:
-    cmd = f"slipest codegen --model {target.arg}"
+def estimators_option(estimators) -> str:
+    """The ``--estimators`` option that selects ``estimators`` ("" for the default set)."""
+    names = [e.name for e in estimators]
+    if names == [e.name for e in DEFAULT_ESTIMATORS]:
+        return ""
+    return " --estimators " + ("all" if names == [e.name for e in ESTIMATORS] else ",".join(names))
+
+
+def regenerate_command(target: Target, precisions: tuple[str, ...], out: str | None = None,
+                       estimators=DEFAULT_ESTIMATORS) -> str:
+    cmd = f"slipest codegen --model {target.arg}" + estimators_option(estimators)
     if tuple(precisions) != tuple(PRECISIONS):
         cmd += f" --precision {precisions[0]}"
     if out is not None:
@@ -172,7 +181,8 @@ def regenerate_command(target: Target, precisions: tuple[str, ...], out: str | N
     return cmd
 
 
-def banner(target: Target | None, what: str, precision: str | None, precisions: tuple[str, ...]) -> str:
+def banner(target: Target | None, what: str, precision: str | None, precisions: tuple[str, ...],
+           estimators=DEFAULT_ESTIMATORS) -> str:
     lines = ["slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).", ""]
     if target is None:
         lines += ["model:      none (model-agnostic descriptor types, the same for every model)"]
@@ -191,7 +201,7 @@ def banner(target: Target | None, what: str, precision: str | None, precisions: 
     if target is None:
         lines.append("regenerate: slipest codegen --model all   (--out DIR for another folder)")
     else:
-        cmd = regenerate_command(target, precisions)
+        cmd = regenerate_command(target, precisions, estimators=estimators)
         lines.append(f"regenerate: {cmd}" + ("   (--out DIR for another folder than generated/)"
                                              if target.builtin else "   (DIR: the folder of this file)"))
     return ctext.comment_block(lines)
@@ -279,7 +289,7 @@ def _work_sizes(h_text: str, cname: str) -> dict[str, int]:
 
 
 def model_files(target: Target, precisions: tuple[str, ...],
-                estimators: tuple[EstimatorCodegen, ...] = ESTIMATORS) -> dict[str, str]:
+                estimators: tuple[EstimatorCodegen, ...] = DEFAULT_ESTIMATORS) -> dict[str, str]:
     """All files of one model: per estimator and precision a .c/.h, and the descriptor."""
     model = target.model
     if not _IDENT.fullmatch(model.name):
@@ -306,7 +316,7 @@ def model_files(target: Target, precisions: tuple[str, ...],
             renamed = {n: _renamed(f, f"{target.prefix}_{n}_{p}") for n, f in functions.items()}
             c, h = _codegen(unit, renamed, precision, dict(est.options))
             sizes_by_precision.append({n: _work_sizes(h, f.name()) for n, f in renamed.items()})
-            head = banner(target, f"{est.name} ({est.summary})", precision, precisions)
+            head = banner(target, f"{est.name} ({est.summary})", precision, precisions, estimators)
             files[unit + ".c"] = _finish_c(unit, c, precision, head)
             files[unit + ".h"] = _finish_h(unit, h, precision, head)
         if any(s != sizes_by_precision[0] for s in sizes_by_precision):
@@ -318,24 +328,26 @@ def model_files(target: Target, precisions: tuple[str, ...],
                 numel_in=[f.numel_in(i) for i in range(f.n_in())],
                 numel_out=[f.numel_out(i) for i in range(f.n_out())],
                 sizes=sizes_by_precision[0][n]))
-    files.update(_descriptor(target, precisions, tuple(generated), infos, constants))
+    files.update(_descriptor(target, precisions, tuple(generated), infos, constants, estimators))
     return files
 
 
-def generate_files(targets: list[Target], precisions: tuple[str, ...]) -> dict[str, str]:
-    """``{file name: text}`` for the models and precisions, plus the descriptor types header."""
-    from . import descriptor  # noqa: F401  (types header)
+def generate_files(targets: list[Target], precisions: tuple[str, ...],
+                   estimators: tuple[EstimatorCodegen, ...] = DEFAULT_ESTIMATORS) -> dict[str, str]:
+    """``{file name: text}`` for the models, precisions and estimators, plus the descriptor types
+    header (the same whatever the selection)."""
+    from . import descriptor
 
     files = {TYPES_HEADER: descriptor.types_header()}
     for t in targets:
-        files.update(model_files(t, precisions))
+        files.update(model_files(t, precisions, estimators))
     return files
 
 
-def _descriptor(target, precisions, estimators, infos, constants):
+def _descriptor(target, precisions, generated, infos, constants, selected):
     from . import descriptor
 
-    return descriptor.model_descriptor(target, precisions, estimators, infos, constants)
+    return descriptor.model_descriptor(target, precisions, generated, infos, constants, selected)
 
 
 # -- output folder ---------------------------------------------------------------------------------
@@ -422,7 +434,3 @@ def parse_precisions(value: str) -> tuple[str, ...]:
     if value in PRECISIONS:
         return (value,)
     raise ValueError(f"--precision must be double, float or both, got {value!r}")
-
-
-def array_literal(values, fmt) -> str:
-    return "{" + ", ".join(fmt(v) for v in np.asarray(values).reshape(-1, order="F")) + "}"

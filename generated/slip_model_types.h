@@ -2,7 +2,7 @@
  * slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).
  *
  * model:      none (model-agnostic descriptor types, the same for every model)
- * estimator:  all (descriptor types: ekf, ukf, smo)
+ * estimator:  all (descriptor types: ekf, ukf, smo, mhe)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model all   (--out DIR for another folder)
  */
@@ -30,6 +30,10 @@
  *   Size the arrays with the model's macros (SLIP_M_<FUNCTION>_SZ_ARG ... or SLIP_M_SZ_W_MAX ...) at
  *   compile time, or with fn->sz_arg ... at run time; arg and res need at least n_in / n_out entries.
  *   The generated code keeps no state and allocates nothing; mem is always 0.
+ *
+ * Leaving an estimator out (flash, build time): compile with -DSLIPEST_WITH_<EST>=0 (e.g.
+ * SLIPEST_WITH_MHE=0, whose units are ~1 MB of C per model and precision); its slots are then NULL,
+ * it is not in functions[], and its slip_M_<est>_<d|f>.c need not be compiled or linked.
  *
  * The input and output order of each function is the Python Function's (models/<est>.py), e.g.
  * ekf_step: (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot);
@@ -78,8 +82,8 @@ typedef struct slip_model_d {
     const int32_t *slip_index;       /**< n_slip: state index of each slip state */
     const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
     const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
-    const double *state_lower;          /**< nx: lower bound per state (slip bounds; -INFINITY elsewhere) */
-    const double *state_upper;          /**< nx: upper bound per state (INFINITY elsewhere) */
+    const double *state_lower;          /**< nx: lower bound per state (slip bounds; -HUGE_VAL(F) elsewhere) */
+    const double *state_upper;          /**< nx: upper bound per state (HUGE_VAL(F) elsewhere) */
     int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */
     const double *q;                    /**< nx: process noise intensity, Q = diag(q) dt */
     const double *r;                    /**< nz: measurement noise variance, R = diag(r) */
@@ -90,6 +94,9 @@ typedef struct slip_model_d {
     const slip_function_d_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
     const slip_function_d_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_d_t *smo_step;  /**< smo: smo_step, NULL if not generated */
+    const slip_function_d_t *mhe_gn_iter;  /**< mhe: mhe_gn_iter, NULL if not generated */
+    const slip_function_d_t *mhe_gn_backtrack;  /**< mhe: mhe_gn_backtrack, NULL if not generated */
+    const slip_function_d_t *mhe_cost;  /**< mhe: mhe_cost, NULL if not generated */
 } slip_model_d_t;
 
 /** Calling convention of a generated function, float build. */
@@ -123,8 +130,8 @@ typedef struct slip_model_f {
     const int32_t *slip_index;       /**< n_slip: state index of each slip state */
     const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
     const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
-    const float *state_lower;          /**< nx: lower bound per state (slip bounds; -INFINITY elsewhere) */
-    const float *state_upper;          /**< nx: upper bound per state (INFINITY elsewhere) */
+    const float *state_lower;          /**< nx: lower bound per state (slip bounds; -HUGE_VAL(F) elsewhere) */
+    const float *state_upper;          /**< nx: upper bound per state (HUGE_VAL(F) elsewhere) */
     int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */
     const float *q;                    /**< nx: process noise intensity, Q = diag(q) dt */
     const float *r;                    /**< nz: measurement noise variance, R = diag(r) */
@@ -135,6 +142,9 @@ typedef struct slip_model_f {
     const slip_function_f_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
     const slip_function_f_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_f_t *smo_step;  /**< smo: smo_step, NULL if not generated */
+    const slip_function_f_t *mhe_gn_iter;  /**< mhe: mhe_gn_iter, NULL if not generated */
+    const slip_function_f_t *mhe_gn_backtrack;  /**< mhe: mhe_gn_backtrack, NULL if not generated */
+    const slip_function_f_t *mhe_cost;  /**< mhe: mhe_cost, NULL if not generated */
 } slip_model_f_t;
 
 #ifdef __cplusplus

@@ -14,9 +14,15 @@
 #include <stddef.h>
 
 #include "slip_single_wheel_model.h"
+#if SLIPEST_WITH_EKF
 #include "slip_single_wheel_ekf_d.h"
+#endif
+#if SLIPEST_WITH_UKF
 #include "slip_single_wheel_ukf_d.h"
+#endif
+#if SLIPEST_WITH_SMO
 #include "slip_single_wheel_smo_d.h"
+#endif
 
 static const char *const slip_single_wheel_d_state_names[5] = {"X", "Y", "theta", "i", "delta"};
 static const char *const slip_single_wheel_d_input_names[2] = {"x_dot", "phi"};
@@ -24,42 +30,77 @@ static const char *const slip_single_wheel_d_measurement_names[3] = {"X", "Y", "
 static const int32_t slip_single_wheel_d_slip_index[2] = {3, 4};
 static const uint8_t slip_single_wheel_d_angle_state_mask[5] = {0, 0, 0, 0, 0};
 static const uint8_t slip_single_wheel_d_angle_measurement_mask[3] = {0, 0, 0};
-static const double slip_single_wheel_d_state_lower[5] = {-INFINITY, -INFINITY, -INFINITY, -1.0, -1.5};
-static const double slip_single_wheel_d_state_upper[5] = {INFINITY, INFINITY, INFINITY, 0.95, 1.5};
+static const double slip_single_wheel_d_state_lower[5] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -1.0, -1.5};
+static const double slip_single_wheel_d_state_upper[5] = {HUGE_VAL, HUGE_VAL, HUGE_VAL, 0.95, 1.5};
 static const double slip_single_wheel_d_q[5] = {1e-06, 1e-06, 1e-06, 0.0025000000000000005, 0.0025000000000000005};
 static const double slip_single_wheel_d_r[3] = {4e-06, 4e-06, 0.0001};
 static const double slip_single_wheel_d_p0[25] = {2.5e-05, 0.0, 0.0, 0.0, 0.0, 0.0, 2.5e-05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.09, 0.0, 0.0, 0.0, 0.0, 0.0, 0.09};
 
+#if SLIPEST_WITH_EKF
 static const char *const slip_single_wheel_d_ekf_step_name_in[8] = {"x", "P", "u", "z", "mask", "dt", "q", "r"};
 static const char *const slip_single_wheel_d_ekf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
 static const int32_t slip_single_wheel_d_ekf_step_numel_in[8] = {5, 25, 2, 3, 3, 1, 5, 3};
 static const int32_t slip_single_wheel_d_ekf_step_numel_out[6] = {5, 25, 3, 1, 5, 1};
+#endif
+#if SLIPEST_WITH_UKF
 static const char *const slip_single_wheel_d_ukf_step_name_in[8] = {"x", "P", "u", "z", "mask", "dt", "q", "r"};
 static const char *const slip_single_wheel_d_ukf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
 static const int32_t slip_single_wheel_d_ukf_step_numel_in[8] = {5, 25, 2, 3, 3, 1, 5, 3};
 static const int32_t slip_single_wheel_d_ukf_step_numel_out[6] = {5, 25, 3, 1, 5, 1};
+#endif
+#if SLIPEST_WITH_SMO
 static const char *const slip_single_wheel_d_smo_init_name_in[3] = {"x0", "z0", "m0"};
 static const char *const slip_single_wheel_d_smo_init_name_out[1] = {"xo"};
 static const int32_t slip_single_wheel_d_smo_init_numel_in[3] = {5, 3, 3};
 static const int32_t slip_single_wheel_d_smo_init_numel_out[1] = {23};
+#endif
+#if SLIPEST_WITH_SMO
 static const char *const slip_single_wheel_d_smo_step_name_in[7] = {"xo", "u", "z", "mask", "dt", "gains", "lpf"};
 static const char *const slip_single_wheel_d_smo_step_name_out[8] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"};
 static const int32_t slip_single_wheel_d_smo_step_numel_in[7] = {23, 2, 3, 3, 1, 3, 6};
 static const int32_t slip_single_wheel_d_smo_step_numel_out[8] = {23, 5, 2, 5, 2, 2, 3, 4};
+#endif
 
-static const slip_function_d_t slip_single_wheel_d_functions[4] = {
+/* Position of each function in slip_single_wheel_d_functions (with the estimators left in) */
+enum slip_single_wheel_d_function_index {
+#if SLIPEST_WITH_EKF
+    slip_single_wheel_d_index_ekf_step,
+#endif
+#if SLIPEST_WITH_UKF
+    slip_single_wheel_d_index_ukf_step,
+#endif
+#if SLIPEST_WITH_SMO
+    slip_single_wheel_d_index_smo_init,
+#endif
+#if SLIPEST_WITH_SMO
+    slip_single_wheel_d_index_smo_step,
+#endif
+    slip_single_wheel_d_n_functions
+};
+
+/* The functions, then a zero entry (so the array is never empty) */
+static const slip_function_d_t slip_single_wheel_d_functions[slip_single_wheel_d_n_functions + 1] = {
+#if SLIPEST_WITH_EKF
     {"ekf_step", "ekf", "slip_single_wheel_ekf_step_d", slip_single_wheel_ekf_step_d,
      8, 6, slip_single_wheel_d_ekf_step_name_in, slip_single_wheel_d_ekf_step_name_out, slip_single_wheel_d_ekf_step_numel_in, slip_single_wheel_d_ekf_step_numel_out,
      8, 6, 0, 0},
+#endif
+#if SLIPEST_WITH_UKF
     {"ukf_step", "ukf", "slip_single_wheel_ukf_step_d", slip_single_wheel_ukf_step_d,
      8, 6, slip_single_wheel_d_ukf_step_name_in, slip_single_wheel_d_ukf_step_name_out, slip_single_wheel_d_ukf_step_numel_in, slip_single_wheel_d_ukf_step_numel_out,
      8, 6, 0, 0},
+#endif
+#if SLIPEST_WITH_SMO
     {"smo_init", "smo", "slip_single_wheel_smo_init_d", slip_single_wheel_smo_init_d,
      3, 1, slip_single_wheel_d_smo_init_name_in, slip_single_wheel_d_smo_init_name_out, slip_single_wheel_d_smo_init_numel_in, slip_single_wheel_d_smo_init_numel_out,
      3, 1, 0, 0},
+#endif
+#if SLIPEST_WITH_SMO
     {"smo_step", "smo", "slip_single_wheel_smo_step_d", slip_single_wheel_smo_step_d,
      7, 8, slip_single_wheel_d_smo_step_name_in, slip_single_wheel_d_smo_step_name_out, slip_single_wheel_d_smo_step_numel_in, slip_single_wheel_d_smo_step_numel_out,
-     7, 8, 0, 0}
+     7, 8, 0, 0},
+#endif
+    {0}
 };
 
 const slip_model_d_t slip_single_wheel_model_d = {
@@ -80,10 +121,29 @@ const slip_model_d_t slip_single_wheel_model_d = {
     .q = slip_single_wheel_d_q,
     .r = slip_single_wheel_d_r,
     .p0 = slip_single_wheel_d_p0,
-    .n_functions = 4,
+    .n_functions = slip_single_wheel_d_n_functions,
     .functions = slip_single_wheel_d_functions,
-    .ekf_step = &slip_single_wheel_d_functions[0],
-    .ukf_step = &slip_single_wheel_d_functions[1],
-    .smo_init = &slip_single_wheel_d_functions[2],
-    .smo_step = &slip_single_wheel_d_functions[3],
+#if SLIPEST_WITH_EKF
+    .ekf_step = &slip_single_wheel_d_functions[slip_single_wheel_d_index_ekf_step],
+#else
+    .ekf_step = NULL,
+#endif
+#if SLIPEST_WITH_UKF
+    .ukf_step = &slip_single_wheel_d_functions[slip_single_wheel_d_index_ukf_step],
+#else
+    .ukf_step = NULL,
+#endif
+#if SLIPEST_WITH_SMO
+    .smo_init = &slip_single_wheel_d_functions[slip_single_wheel_d_index_smo_init],
+#else
+    .smo_init = NULL,
+#endif
+#if SLIPEST_WITH_SMO
+    .smo_step = &slip_single_wheel_d_functions[slip_single_wheel_d_index_smo_step],
+#else
+    .smo_step = NULL,
+#endif
+    .mhe_gn_iter = NULL,  /* not generated */
+    .mhe_gn_backtrack = NULL,  /* not generated */
+    .mhe_cost = NULL,  /* not generated */
 };

@@ -190,6 +190,19 @@ extern "C" {
 #define SLIP_SKID_STEER_SZ_IW_MAX 0
 #define SLIP_SKID_STEER_SZ_W_MAX 0
 
+/* Estimators in the descriptors (all models): SLIPEST_WITH_<EST> 0 (e.g. -DSLIPEST_WITH_MHE=0)
+ * leaves that estimator out (its slots NULL, not in functions[]); its slip_<model>_<est>_<d|f>.c
+ * need not be compiled or linked then. Default 1. */
+#ifndef SLIPEST_WITH_EKF
+#define SLIPEST_WITH_EKF 1
+#endif
+#ifndef SLIPEST_WITH_UKF
+#define SLIPEST_WITH_UKF 1
+#endif
+#ifndef SLIPEST_WITH_SMO
+#define SLIPEST_WITH_SMO 1
+#endif
+
 /** Descriptor of skid_steer, double build (slip_skid_steer_model_d.c). */
 extern const slip_model_d_t slip_skid_steer_model_d;
 /** Descriptor of skid_steer, float build (slip_skid_steer_model_f.c). */

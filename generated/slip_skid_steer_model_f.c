@@ -14,9 +14,15 @@
 #include <stddef.h>
 
 #include "slip_skid_steer_model.h"
+#if SLIPEST_WITH_EKF
 #include "slip_skid_steer_ekf_f.h"
+#endif
+#if SLIPEST_WITH_UKF
 #include "slip_skid_steer_ukf_f.h"
+#endif
+#if SLIPEST_WITH_SMO
 #include "slip_skid_steer_smo_f.h"
+#endif
 
 static const char *const slip_skid_steer_f_state_names[6] = {"X", "Y", "phi", "i_l", "i_r", "alpha"};
 static const char *const slip_skid_steer_f_input_names[2] = {"w_l", "w_r"};
@@ -24,42 +30,77 @@ static const char *const slip_skid_steer_f_measurement_names[3] = {"X", "Y", "ph
 static const int32_t slip_skid_steer_f_slip_index[3] = {3, 4, 5};
 static const uint8_t slip_skid_steer_f_angle_state_mask[6] = {0, 0, 1, 0, 0, 0};
 static const uint8_t slip_skid_steer_f_angle_measurement_mask[3] = {0, 0, 1};
-static const float slip_skid_steer_f_state_lower[6] = {-INFINITY, -INFINITY, -INFINITY, -1.0f, -1.0f, -1.0f};
-static const float slip_skid_steer_f_state_upper[6] = {INFINITY, INFINITY, INFINITY, 0.95f, 0.95f, 1.0f};
+static const float slip_skid_steer_f_state_lower[6] = {-HUGE_VALF, -HUGE_VALF, -HUGE_VALF, -1.0f, -1.0f, -1.0f};
+static const float slip_skid_steer_f_state_upper[6] = {HUGE_VALF, HUGE_VALF, HUGE_VALF, 0.95f, 0.95f, 1.0f};
 static const float slip_skid_steer_f_q[6] = {1e-06f, 1e-06f, 1e-06f, 0.010000000000000002f, 0.010000000000000002f, 0.0025000000000000005f};
 static const float slip_skid_steer_f_r[3] = {0.0004f, 0.0004f, 0.0001f};
 static const float slip_skid_steer_f_p0[36] = {0.0004f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0004f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0001f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.09f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.09f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.04000000000000001f};
 
+#if SLIPEST_WITH_EKF
 static const char *const slip_skid_steer_f_ekf_step_name_in[8] = {"x", "P", "u", "z", "mask", "dt", "q", "r"};
 static const char *const slip_skid_steer_f_ekf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
 static const int32_t slip_skid_steer_f_ekf_step_numel_in[8] = {6, 36, 2, 3, 3, 1, 6, 3};
 static const int32_t slip_skid_steer_f_ekf_step_numel_out[6] = {6, 36, 3, 1, 6, 1};
+#endif
+#if SLIPEST_WITH_UKF
 static const char *const slip_skid_steer_f_ukf_step_name_in[8] = {"x", "P", "u", "z", "mask", "dt", "q", "r"};
 static const char *const slip_skid_steer_f_ukf_step_name_out[6] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
 static const int32_t slip_skid_steer_f_ukf_step_numel_in[8] = {6, 36, 2, 3, 3, 1, 6, 3};
 static const int32_t slip_skid_steer_f_ukf_step_numel_out[6] = {6, 36, 3, 1, 6, 1};
+#endif
+#if SLIPEST_WITH_SMO
 static const char *const slip_skid_steer_f_smo_init_name_in[3] = {"x0", "z0", "m0"};
 static const char *const slip_skid_steer_f_smo_init_name_out[1] = {"xo"};
 static const int32_t slip_skid_steer_f_smo_init_numel_in[3] = {6, 3, 3};
 static const int32_t slip_skid_steer_f_smo_init_numel_out[1] = {30};
+#endif
+#if SLIPEST_WITH_SMO
 static const char *const slip_skid_steer_f_smo_step_name_in[7] = {"xo", "u", "z", "mask", "dt", "gains", "lpf"};
 static const char *const slip_skid_steer_f_smo_step_name_out[8] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"};
 static const int32_t slip_skid_steer_f_smo_step_numel_in[7] = {30, 2, 3, 3, 1, 4, 6};
 static const int32_t slip_skid_steer_f_smo_step_numel_out[8] = {30, 6, 3, 6, 3, 3, 3, 6};
+#endif
 
-static const slip_function_f_t slip_skid_steer_f_functions[4] = {
+/* Position of each function in slip_skid_steer_f_functions (with the estimators left in) */
+enum slip_skid_steer_f_function_index {
+#if SLIPEST_WITH_EKF
+    slip_skid_steer_f_index_ekf_step,
+#endif
+#if SLIPEST_WITH_UKF
+    slip_skid_steer_f_index_ukf_step,
+#endif
+#if SLIPEST_WITH_SMO
+    slip_skid_steer_f_index_smo_init,
+#endif
+#if SLIPEST_WITH_SMO
+    slip_skid_steer_f_index_smo_step,
+#endif
+    slip_skid_steer_f_n_functions
+};
+
+/* The functions, then a zero entry (so the array is never empty) */
+static const slip_function_f_t slip_skid_steer_f_functions[slip_skid_steer_f_n_functions + 1] = {
+#if SLIPEST_WITH_EKF
     {"ekf_step", "ekf", "slip_skid_steer_ekf_step_f", slip_skid_steer_ekf_step_f,
      8, 6, slip_skid_steer_f_ekf_step_name_in, slip_skid_steer_f_ekf_step_name_out, slip_skid_steer_f_ekf_step_numel_in, slip_skid_steer_f_ekf_step_numel_out,
      8, 6, 0, 0},
+#endif
+#if SLIPEST_WITH_UKF
     {"ukf_step", "ukf", "slip_skid_steer_ukf_step_f", slip_skid_steer_ukf_step_f,
      8, 6, slip_skid_steer_f_ukf_step_name_in, slip_skid_steer_f_ukf_step_name_out, slip_skid_steer_f_ukf_step_numel_in, slip_skid_steer_f_ukf_step_numel_out,
      8, 6, 0, 0},
+#endif
+#if SLIPEST_WITH_SMO
     {"smo_init", "smo", "slip_skid_steer_smo_init_f", slip_skid_steer_smo_init_f,
      3, 1, slip_skid_steer_f_smo_init_name_in, slip_skid_steer_f_smo_init_name_out, slip_skid_steer_f_smo_init_numel_in, slip_skid_steer_f_smo_init_numel_out,
      3, 1, 0, 0},
+#endif
+#if SLIPEST_WITH_SMO
     {"smo_step", "smo", "slip_skid_steer_smo_step_f", slip_skid_steer_smo_step_f,
      7, 8, slip_skid_steer_f_smo_step_name_in, slip_skid_steer_f_smo_step_name_out, slip_skid_steer_f_smo_step_numel_in, slip_skid_steer_f_smo_step_numel_out,
-     7, 8, 0, 0}
+     7, 8, 0, 0},
+#endif
+    {0}
 };
 
 const slip_model_f_t slip_skid_steer_model_f = {
@@ -80,10 +121,29 @@ const slip_model_f_t slip_skid_steer_model_f = {
     .q = slip_skid_steer_f_q,
     .r = slip_skid_steer_f_r,
     .p0 = slip_skid_steer_f_p0,
-    .n_functions = 4,
+    .n_functions = slip_skid_steer_f_n_functions,
     .functions = slip_skid_steer_f_functions,
-    .ekf_step = &slip_skid_steer_f_functions[0],
-    .ukf_step = &slip_skid_steer_f_functions[1],
-    .smo_init = &slip_skid_steer_f_functions[2],
-    .smo_step = &slip_skid_steer_f_functions[3],
+#if SLIPEST_WITH_EKF
+    .ekf_step = &slip_skid_steer_f_functions[slip_skid_steer_f_index_ekf_step],
+#else
+    .ekf_step = NULL,
+#endif
+#if SLIPEST_WITH_UKF
+    .ukf_step = &slip_skid_steer_f_functions[slip_skid_steer_f_index_ukf_step],
+#else
+    .ukf_step = NULL,
+#endif
+#if SLIPEST_WITH_SMO
+    .smo_init = &slip_skid_steer_f_functions[slip_skid_steer_f_index_smo_init],
+#else
+    .smo_init = NULL,
+#endif
+#if SLIPEST_WITH_SMO
+    .smo_step = &slip_skid_steer_f_functions[slip_skid_steer_f_index_smo_step],
+#else
+    .smo_step = NULL,
+#endif
+    .mhe_gn_iter = NULL,  /* not generated */
+    .mhe_gn_backtrack = NULL,  /* not generated */
+    .mhe_cost = NULL,  /* not generated */
 };

@@ -42,7 +42,8 @@ def cmd_compare(args, argv) -> int:
 def cmd_codegen(args, argv) -> int:
     from slipest.codegen import command
 
-    return command.run(model=args.model, precision=args.precision, out=args.out, check=args.check)
+    return command.run(model=args.model, precision=args.precision, out=args.out, check=args.check,
+                       estimators=args.estimators)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -71,6 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--precision", default="both", choices=("double", "float", "both"),
                    help="build(s) to generate (default both)")
     g.add_argument("--out", default="generated", help="output folder (default generated)")
+    g.add_argument("--estimators", default="default",
+                   help="estimators to generate: default (ekf, ukf, smo), all (+ mhe), or a comma list")
     g.add_argument("--check", action="store_true",
                    help="compare a fresh generation with --out; exit 1 with a diff if they differ")
     g.set_defaults(func=cmd_codegen)
