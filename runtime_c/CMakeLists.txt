@@ -7,6 +7,8 @@ set(SLIPEST_GENERATED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../generated" CACHE PATH
 set(SLIPEST_PRECISION "double" CACHE STRING "Real type of the build: double or float")
 set_property(CACHE SLIPEST_PRECISION PROPERTY STRINGS double float)
 set(SLIPEST_MODELS "all" CACHE STRING "Models to compile in (semicolon or comma list), or all")
+set(SLIPEST_ESTIMATORS "all" CACHE STRING
+    "Generated estimators to compile in (e.g. ekf;smo), or all; the others get SLIPEST_WITH_<EST>=0")
 option(SLIPEST_BUILD_TOOLS "Build slip_replay and slip_bench" ON)
 option(SLIPEST_BUILD_TESTS "Build the C unit tests (ctest)" ON)
 option(SLIPEST_WERROR "Warnings are errors" ON)
@@ -34,6 +36,7 @@ add_library(slipest_generated OBJECT ${SLIPEST_GENERATED_SOURCES})
 target_include_directories(slipest_generated PRIVATE "${SLIPEST_GENERATED_DIR}")
 set_target_properties(slipest_generated PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(slipest_generated PRIVATE -w)
+target_compile_definitions(slipest_generated PRIVATE ${SLIPEST_GENERATED_DEFINITIONS})
 
 add_library(slipest_runtime
   src/status.c src/models.c src/kalman.c src/smo.c src/lowpass.c
@@ -47,6 +50,8 @@ target_include_directories(slipest_runtime PUBLIC
   $<INSTALL_INTERFACE:include>
   $<INSTALL_INTERFACE:include/slipest/generated>)
 target_include_directories(slipest_runtime PRIVATE src)
+# the same switches for every user of the descriptors (slot NULL = estimator not compiled in)
+target_compile_definitions(slipest_runtime PUBLIC ${SLIPEST_GENERATED_DEFINITIONS})
 target_compile_options(slipest_runtime PRIVATE ${SLIPEST_STRICT_FLAGS})
 if(UNIX)
   target_link_libraries(slipest_runtime PUBLIC m)  # libm, by name (the export stays relocatable)

@@ -35,24 +35,32 @@ static inline int slip_all_finite(const slip_real_t *v, int32_t n)
     return 1;
 }
 
+/** A view of a family's work struct (slip_kalman_work_t, slip_smo_work_t) with its capacities. */
+typedef struct slip_work_view {
+    const slip_real_t **arg;
+    slip_real_t **res;
+    slip_real_t *out;
+    int32_t n_arg, n_res, n_iw, n_w, n_out, n_in_numel;
+} slip_work_view_t;
+
+#define SLIP_WORK_VIEW(wk, in_cap)                                                                  \
+    {(wk)->arg, (wk)->res, (wk)->out, (int32_t)(sizeof (wk)->arg / sizeof (wk)->arg[0]),            \
+     (int32_t)(sizeof (wk)->res / sizeof (wk)->res[0]), (int32_t)(sizeof (wk)->iw / sizeof (wk)->iw[0]), \
+     (int32_t)(sizeof (wk)->w / sizeof (wk)->w[0]), (int32_t)(sizeof (wk)->out / sizeof (wk)->out[0]), (in_cap)}
+
 /**
- * Checks the common step inputs and fills work->z (masked entries zeroed), work->mask, work->dt.
+ * Checks the common step inputs and fills zbuf (masked entries zeroed) and maskbuf (mask as reals).
  * Returns SLIP_OK or an error; *any_meas is set to 1 if some measurement is present.
  */
 slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z,
-                                     const uint8_t *mask, slip_real_t dt, slip_work_t *work, int *any_meas);
+                                     const uint8_t *mask, slip_real_t dt, slip_real_t *zbuf, slip_real_t *maskbuf,
+                                     int *any_meas);
 
-/** 1 if function @p fn has inputs/outputs named and sized as expected (names NULL-terminated lists). */
-int slip_function_matches(const slip_function_t *fn, const char *const *in_names, const char *const *out_names);
+/** 1 if function @p fn has inputs/outputs named as expected (NULL-terminated lists) and fits @p v. */
+int slip_function_matches(const slip_function_t *fn, const char *const *in_names, const char *const *out_names,
+                          const slip_work_view_t *v);
 
-/** numel of input / output called name, -1 if none. */
-int32_t slip_numel_in(const slip_function_t *fn, const char *name);
-int32_t slip_numel_out(const slip_function_t *fn, const char *name);
-
-/** 1 if the work arrays of this build are large enough for fn. */
-int slip_work_fits(const slip_function_t *fn);
-
-/** Points work->res at consecutive slices of work->out; returns 0 if they do not fit. */
-int slip_bind_outputs(const slip_function_t *fn, slip_work_t *work);
+/** Points v->res at consecutive slices of v->out; returns 0 if they do not fit. */
+int slip_bind_outputs(const slip_function_t *fn, const slip_work_view_t *v);
 
 #endif /* SLIPEST_INTERNAL_H */

@@ -38,7 +38,7 @@ static int kalman_psd(const slip_real_t *a, int32_t n, slip_real_t *l)
     return 1;
 }
 
-static slip_status_t kalman_check_p(const slip_real_t *p, int32_t n, slip_work_t *work)
+static slip_status_t kalman_check_p(const slip_real_t *p, int32_t n, slip_kalman_work_t *work)
 {
     int32_t i, j;
     double scale = 1.0;
@@ -84,7 +84,13 @@ static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *f
         return SLIP_ERR_MODEL;
     }
     fn = slip_model_function(m, fn_name);
-    if (!slip_function_matches(fn, kalman_in, kalman_out) || fn->numel_in[0] != nx || fn->numel_in[1] != nx * nx
+    {
+        slip_work_view_t v = SLIP_WORK_VIEW(&k->work, SLIP_NX_MAX * SLIP_NX_MAX);
+        if (!slip_function_matches(fn, kalman_in, kalman_out, &v)) {
+            return SLIP_ERR_MODEL;
+        }
+    }
+    if ( fn->numel_in[0] != nx || fn->numel_in[1] != nx * nx
         || fn->numel_in[2] != m->nu || fn->numel_in[3] != nz || fn->numel_out[OUT_PIVOT] != 1
         || fn->numel_out[OUT_NIS] != 1 || fn->numel_out[OUT_OBS] != nx) {
         return SLIP_ERR_MODEL;
@@ -154,7 +160,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
 {
     const slip_model_t *m;
     const slip_function_t *fn;
-    slip_work_t *w;
+    slip_kalman_work_t *w;
     slip_real_t pivot;
     int32_t i, nx;
     int any = 0;
@@ -167,10 +173,11 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     fn = k->step;
     w = &k->work;
     nx = m->nx;
-    s = slip_check_step_inputs(m, u, z, mask, dt, w, &any);
+    s = slip_check_step_inputs(m, u, z, mask, dt, w->z, w->mask, &any);
     if (s != SLIP_OK) {
         return s;
     }
+    w->dt = dt;
     w->arg[0] = k->x;
     w->arg[1] = k->P;
     w->arg[2] = u;
@@ -179,8 +186,11 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     w->arg[5] = &w->dt;
     w->arg[6] = k->q;
     w->arg[7] = k->r;
-    if (!slip_bind_outputs(fn, w)) {
-        return SLIP_ERR_MODEL;
+    {
+        slip_work_view_t v = SLIP_WORK_VIEW(w, SLIP_NX_MAX * SLIP_NX_MAX);
+        if (!slip_bind_outputs(fn, &v)) {
+            return SLIP_ERR_MODEL;
+        }
     }
     if (fn->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;

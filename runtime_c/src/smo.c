@@ -13,7 +13,7 @@ enum { OUT_XO, OUT_X, OUT_VIOL, OUT_OBS, OUT_BOUND, OUT_BOUND_MODEL, OUT_S, OUT_
 
 /* xo = smo_init(x0, z0 masked, m0) into work->res[0] (scratch only: nothing else is written) */
 static slip_status_t smo_eval_init(const slip_model_t *m, const slip_function_t *init_fn, int32_t n_xo,
-                                   slip_work_t *w, const slip_real_t *x0, const slip_real_t *z0, const uint8_t *m0)
+                                   slip_smo_work_t *w, const slip_real_t *x0, const slip_real_t *z0, const uint8_t *m0)
 {
     int32_t j;
     for (j = 0; j < m->nz; ++j) {
@@ -24,8 +24,11 @@ static slip_status_t smo_eval_init(const slip_model_t *m, const slip_function_t 
     w->arg[0] = x0;
     w->arg[1] = w->z;
     w->arg[2] = w->mask;
-    if (!slip_bind_outputs(init_fn, w)) {
-        return SLIP_ERR_MODEL;
+    {
+        slip_work_view_t v = SLIP_WORK_VIEW(w, SLIP_SMO_IN_NUMEL_MAX);
+        if (!slip_bind_outputs(init_fn, &v)) {
+            return SLIP_ERR_MODEL;
+        }
     }
     if (init_fn->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;
@@ -51,8 +54,11 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     }
     fi = slip_model_function(model, "smo_init");
     fs = slip_model_function(model, "smo_step");
-    if (!slip_function_matches(fi, init_in, init_out) || !slip_function_matches(fs, step_in, step_out)) {
-        return SLIP_ERR_MODEL;
+    {
+        slip_work_view_t v = SLIP_WORK_VIEW(&smo->work, SLIP_SMO_IN_NUMEL_MAX);
+        if (!slip_function_matches(fi, init_in, init_out, &v) || !slip_function_matches(fs, step_in, step_out, &v)) {
+            return SLIP_ERR_MODEL;
+        }
     }
     n_xo = fs->numel_in[0];
     ng = fs->numel_in[5];
@@ -133,7 +139,7 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
 {
     const slip_model_t *m;
     const slip_function_t *fn;
-    slip_work_t *w;
+    slip_smo_work_t *w;
     slip_real_t lpf[SLIP_LPF_NC_MAX];
     const slip_real_t *lpf_use = smo == NULL ? NULL : smo->lpf;
     int32_t i, nx, nk;
@@ -148,10 +154,11 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     fn = smo->step;
     w = &smo->work;
     nx = m->nx;
-    s = slip_check_step_inputs(m, u, z, mask, dt, w, &any);
+    s = slip_check_step_inputs(m, u, z, mask, dt, w->z, w->mask, &any);
     if (s != SLIP_OK) {
         return s;
     }
+    w->dt = dt;
     if ((double)dt != smo->lpf_dt) {
         double coef[SLIP_LPF_NC_MAX];
         s = slip_lowpass_design(smo->cutoff_hz, (double)dt, (int)smo->order, smo->filter_method, coef);
@@ -171,8 +178,11 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     w->arg[4] = &w->dt;
     w->arg[5] = smo->gains;
     w->arg[6] = lpf_use;
-    if (!slip_bind_outputs(fn, w)) {
-        return SLIP_ERR_MODEL;
+    {
+        slip_work_view_t v = SLIP_WORK_VIEW(w, SLIP_SMO_IN_NUMEL_MAX);
+        if (!slip_bind_outputs(fn, &v)) {
+            return SLIP_ERR_MODEL;
+        }
     }
     if (fn->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;

@@ -43,7 +43,8 @@ slip_status_t slip_status_from_warnings(uint32_t warnings)
 }
 
 slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z,
-                                     const uint8_t *mask, slip_real_t dt, slip_work_t *work, int *any_meas)
+                                     const uint8_t *mask, slip_real_t dt, slip_real_t *zbuf, slip_real_t *maskbuf,
+                                     int *any_meas)
 {
     int32_t j;
     int any = 0;
@@ -71,11 +72,10 @@ slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u
         if (on && !isfinite(z[j])) {
             return SLIP_ERR_NONFINITE;
         }
-        work->z[j] = on ? z[j] : (slip_real_t)0;
-        work->mask[j] = on ? (slip_real_t)1 : (slip_real_t)0;
+        zbuf[j] = on ? z[j] : (slip_real_t)0;
+        maskbuf[j] = on ? (slip_real_t)1 : (slip_real_t)0;
         any |= on;
     }
-    work->dt = dt;
     *any_meas = any;
     return SLIP_OK;
 }
@@ -91,66 +91,46 @@ static int slip_names_match(int32_t n, const char *const *names, const char *con
     return want[n] == NULL;
 }
 
-int slip_function_matches(const slip_function_t *fn, const char *const *in_names, const char *const *out_names)
-{
-    if (fn == NULL || fn->eval == NULL) {
-        return 0;
-    }
-    return slip_names_match(fn->n_in, fn->name_in, in_names) && slip_names_match(fn->n_out, fn->name_out, out_names)
-           && slip_work_fits(fn);
-}
-
-static int32_t slip_numel_named(int32_t n, const char *const *names, const int32_t *numel, const char *name)
-{
-    int32_t i;
-    for (i = 0; i < n; ++i) {
-        if (strcmp(names[i], name) == 0) {
-            return numel[i];
-        }
-    }
-    return -1;
-}
-
-int32_t slip_numel_in(const slip_function_t *fn, const char *name)
-{
-    return slip_numel_named(fn->n_in, fn->name_in, fn->numel_in, name);
-}
-
-int32_t slip_numel_out(const slip_function_t *fn, const char *name)
-{
-    return slip_numel_named(fn->n_out, fn->name_out, fn->numel_out, name);
-}
-
-int slip_work_fits(const slip_function_t *fn)
+static int slip_work_fits(const slip_function_t *fn, const slip_work_view_t *v)
 {
     int32_t i, total = 0;
-    if (fn->sz_arg > SLIP_SZ_ARG_MAX || fn->sz_res > SLIP_SZ_RES_MAX || fn->sz_iw > SLIP_SZ_IW_MAX
-        || fn->sz_w > SLIP_SZ_W_MAX || fn->n_in > SLIP_SZ_ARG_MAX || fn->n_out > SLIP_SZ_RES_MAX) {
+    if (fn->sz_arg > v->n_arg || fn->sz_res > v->n_res || fn->sz_iw > v->n_iw || fn->sz_w > v->n_w
+        || fn->n_in > v->n_arg || fn->n_out > v->n_res) {
         return 0;
     }
     for (i = 0; i < fn->n_out; ++i) {
         total += fn->numel_out[i];
     }
     for (i = 0; i < fn->n_in; ++i) {
-        if (fn->numel_in[i] > SLIP_IN_NUMEL_MAX) {
+        if (fn->numel_in[i] > v->n_in_numel) {
             return 0;
         }
     }
-    return total <= SLIP_OUT_TOTAL_MAX;
+    return total <= v->n_out;
 }
 
-int slip_bind_outputs(const slip_function_t *fn, slip_work_t *work)
+int slip_function_matches(const slip_function_t *fn, const char *const *in_names, const char *const *out_names,
+                          const slip_work_view_t *v)
+{
+    if (fn == NULL || fn->eval == NULL) {
+        return 0;
+    }
+    return slip_names_match(fn->n_in, fn->name_in, in_names) && slip_names_match(fn->n_out, fn->name_out, out_names)
+           && slip_work_fits(fn, v);
+}
+
+int slip_bind_outputs(const slip_function_t *fn, const slip_work_view_t *v)
 {
     int32_t i, off = 0;
     for (i = 0; i < fn->n_out; ++i) {
-        if (off + fn->numel_out[i] > SLIP_OUT_TOTAL_MAX) {
+        if (off + fn->numel_out[i] > v->n_out) {
             return 0;
         }
-        work->res[i] = work->out + off;
+        v->res[i] = v->out + off;
         off += fn->numel_out[i];
     }
-    for (; i < SLIP_SZ_RES_MAX; ++i) {
-        work->res[i] = NULL;
+    for (; i < v->n_res; ++i) {
+        v->res[i] = NULL;
     }
     return 1;
 }

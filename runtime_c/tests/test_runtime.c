@@ -468,7 +468,7 @@ static void test_smo(const slip_model_t *m)
     const slip_function_t *fs = slip_model_function(m, "smo_step");
     slip_smo_config_t cfg;
     slip_smo_out_t out;
-    slip_real_t gains[SLIP_IN_NUMEL_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX], zbad[SLIP_NZ_MAX], x0[SLIP_NX_MAX];
+    slip_real_t gains[SLIP_SMO_IN_NUMEL_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX], zbad[SLIP_NZ_MAX], x0[SLIP_NX_MAX];
     slip_real_t xbad[SLIP_NX_MAX];
     uint8_t mask[SLIP_NZ_MAX];
     int32_t ng, i, j, nx = m->nx;

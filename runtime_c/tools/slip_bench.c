@@ -123,14 +123,19 @@ static int bench(const slip_model_t *m, int est, long iters, long warmup, double
     {
         /* peer: the generated step alone, with the arguments of the last step (bound in the work arrays) */
         const slip_function_t *fn = est == 0 ? st.ekf.k.step : est == 1 ? st.ukf.k.step : st.smo.step;
-        slip_work_t *w = est == 0 ? &st.ekf.k.work : est == 1 ? &st.ukf.k.work : &st.smo.work;
+        slip_kalman_work_t *wk = est == 0 ? &st.ekf.k.work : &st.ukf.k.work;
+        slip_smo_work_t *ws = &st.smo.work;
         long m2 = n < 20000 ? n : 20000;
         if (est == 2) {
-            w->arg[6] = st.smo.lpf;
+            ws->arg[6] = st.smo.lpf;
         }
         for (k = 0; k < m2; ++k) {
             double t0 = now_ns(), t1, v;
-            fn->eval(w->arg, w->res, w->iw, w->w, 0);
+            if (est == 2) {
+                fn->eval(ws->arg, ws->res, ws->iw, ws->w, 0);
+            } else {
+                fn->eval(wk->arg, wk->res, wk->iw, wk->w, 0);
+            }
             t1 = now_ns();
             v = t1 - t0 - overhead;
             samples[k] = v > 0 ? v : 0;
@@ -177,6 +182,8 @@ int main(int argc, char **argv)
 
     printf("slipest runtime step times (%s, %ld iterations, dt 0.02 s; timer overhead %.0f ns subtracted)\n\n",
            SLIP_REAL_IS_FLOAT ? "float" : "double", iters, overhead);
+    printf("caller-owned state: sizeof(slip_ekf_t) = sizeof(slip_ukf_t) = %u bytes, sizeof(slip_smo_t) = %u bytes\n\n",
+           (unsigned)sizeof(slip_ekf_t), (unsigned)sizeof(slip_smo_t));
     printf("| model | estimator | median ns | p99 ns | max ns | mean ns | bare generated call, median ns |\n"
            "|---|---|---|---|---|---|---|\n");
     for (i = 0; i < slip_model_count(); ++i) {

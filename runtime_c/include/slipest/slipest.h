@@ -126,17 +126,29 @@ slip_status_t slip_initial_state(const slip_model_t *model, const slip_real_t *z
 /** @name Scratch space                                                                              */
 /* ------------------------------------------------------------------------------------------------ */
 /**@{*/
-/** Work arrays of one generated-function call, sized for every model of this build (slipest_config.h). */
-typedef struct slip_work {
-    const slip_real_t *arg[SLIP_SZ_ARG_MAX];   /**< input pointers */
-    slip_real_t *res[SLIP_SZ_RES_MAX];         /**< output pointers */
-    int32_t iw[SLIP_SZ_IW_MAX];                /**< integer work */
-    slip_real_t w[SLIP_SZ_W_MAX];              /**< real work */
-    slip_real_t out[SLIP_OUT_TOTAL_MAX];       /**< all outputs of one call, before they are accepted */
-    slip_real_t z[SLIP_NZ_MAX];                /**< measurement with masked entries zeroed */
-    slip_real_t mask[SLIP_NZ_MAX];             /**< mask as reals */
-    slip_real_t dt;                            /**< dt as an input array */
-} slip_work_t;
+/** Work arrays of one ekf_step / ukf_step call, sized for every model of this build (slipest_config.h). */
+typedef struct slip_kalman_work {
+    const slip_real_t *arg[SLIP_KALMAN_SZ_ARG_MAX];   /**< input pointers */
+    slip_real_t *res[SLIP_KALMAN_SZ_RES_MAX];         /**< output pointers */
+    int32_t iw[SLIP_KALMAN_SZ_IW_MAX];                /**< integer work */
+    slip_real_t w[SLIP_KALMAN_SZ_W_MAX];              /**< real work */
+    slip_real_t out[SLIP_KALMAN_OUT_TOTAL_MAX];       /**< all outputs of one call, before they are accepted */
+    slip_real_t z[SLIP_NZ_MAX];                       /**< measurement with masked entries zeroed */
+    slip_real_t mask[SLIP_NZ_MAX];                    /**< mask as reals */
+    slip_real_t dt;                                   /**< dt as an input array */
+} slip_kalman_work_t;
+
+/** Work arrays of one smo_init / smo_step call, sized for every model of this build. */
+typedef struct slip_smo_work {
+    const slip_real_t *arg[SLIP_SMO_SZ_ARG_MAX];      /**< input pointers */
+    slip_real_t *res[SLIP_SMO_SZ_RES_MAX];            /**< output pointers */
+    int32_t iw[SLIP_SMO_SZ_IW_MAX];                   /**< integer work */
+    slip_real_t w[SLIP_SMO_SZ_W_MAX];                 /**< real work */
+    slip_real_t out[SLIP_SMO_OUT_TOTAL_MAX];          /**< all outputs of one call, before they are accepted */
+    slip_real_t z[SLIP_NZ_MAX];                       /**< measurement with masked entries zeroed */
+    slip_real_t mask[SLIP_NZ_MAX];                    /**< mask as reals */
+    slip_real_t dt;                                   /**< dt as an input array */
+} slip_smo_work_t;
 /**@}*/
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -175,7 +187,7 @@ typedef struct slip_kalman {
     slip_real_t p0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx, used by reset */
     slip_real_t x[SLIP_NX_MAX];            /**< nx: current estimate */
     slip_real_t P[SLIP_NX_MAX * SLIP_NX_MAX];  /**< nx*nx column-major: current covariance */
-    slip_work_t work;                      /**< scratch */
+    slip_kalman_work_t work;               /**< scratch */
 } slip_kalman_t;
 
 typedef slip_kalman_config_t slip_ekf_config_t;  /**< EKF configuration */
@@ -248,11 +260,11 @@ typedef struct slip_smo_config {
 typedef struct slip_smo_out {
     slip_real_t x[SLIP_NX_MAX];                 /**< nx: state estimate after the step */
     slip_real_t observable[SLIP_NX_MAX];        /**< nx: 1 where updated, 0 where held */
-    slip_real_t violation[SLIP_OUT_NUMEL_MAX];  /**< per Lyapunov condition: 1 where it failed */
-    slip_real_t bound[SLIP_OUT_NUMEL_MAX];      /**< per condition: the measured-rate bound proxy */
-    slip_real_t bound_model[SLIP_OUT_NUMEL_MAX];/**< per condition: the model expression at the estimates */
-    slip_real_t s[SLIP_OUT_NUMEL_MAX];          /**< sliding variables */
-    slip_real_t eq[SLIP_OUT_NUMEL_MAX];         /**< filtered equivalent controls and regressors */
+    slip_real_t violation[SLIP_SMO_OUT_NUMEL_MAX];  /**< per Lyapunov condition: 1 where it failed */
+    slip_real_t bound[SLIP_SMO_OUT_NUMEL_MAX];      /**< per condition: the measured-rate bound proxy */
+    slip_real_t bound_model[SLIP_SMO_OUT_NUMEL_MAX];/**< per condition: the model expression at the estimates */
+    slip_real_t s[SLIP_SMO_OUT_NUMEL_MAX];          /**< sliding variables */
+    slip_real_t eq[SLIP_SMO_OUT_NUMEL_MAX];         /**< filtered equivalent controls and regressors */
     int32_t n_conditions;                       /**< entries of violation / bound / bound_model */
     int32_t n_s, n_eq;                          /**< entries of s / eq */
     uint32_t warnings;                          /**< bitmask of SLIP_WARN_* of this step */
@@ -265,13 +277,13 @@ typedef struct slip_smo {
     const slip_function_t *init_fn;             /**< its smo_init */
     const slip_function_t *step;                /**< its smo_step */
     int32_t n_xo, n_gains, order, n_lpf;        /**< sizes of the observer state, gains, filter */
-    slip_real_t gains[SLIP_IN_NUMEL_MAX];       /**< n_gains */
+    slip_real_t gains[SLIP_SMO_IN_NUMEL_MAX];       /**< n_gains */
     double cutoff_hz;                           /**< filter cut-off */
     slip_lpf_method_t filter_method;            /**< filter discretisation */
     double lpf_dt;                              /**< dt of the cached coefficients (0: none) */
     slip_real_t lpf[SLIP_LPF_NC_MAX];           /**< cached coefficients [Ad row-major, Bd] */
-    slip_real_t xo[SLIP_IN_NUMEL_MAX];          /**< n_xo: observer state; xo[0:nx] is the estimate */
-    slip_work_t work;                           /**< scratch */
+    slip_real_t xo[SLIP_SMO_IN_NUMEL_MAX];          /**< n_xo: observer state; xo[0:nx] is the estimate */
+    slip_smo_work_t work;                       /**< scratch */
 } slip_smo_t;
 
 /**
