@@ -36,8 +36,9 @@ DURATION = 10.0
 #: double: the C replay calls the same generated step as CasADi evaluates in Python.
 TOL_DOUBLE = 1e-9
 #: float, max abs difference of the slips (measured on these 10 s runs: EKF <= 2.6e-5, UKF <= 2.4e-4,
-#: SMO <= 3.8e-6; the float error comes from the float arithmetic of the generated step itself, e.g.
-#: innovations of positions of tens of metres, and the UKF's sigma-point covariance sums).
+#: SMO <= 3.8e-6; the float error is the float roundoff of the generated step accumulated through the
+#: filter recursion, not the size of the positions: centring them does not reduce it; the UKF's is
+#: larger, its sigma-point sums have a negative centre weight, -1 at the default alpha, kappa).
 TOL_FLOAT_ABS = {"ekf": 1e-4, "ukf": 1e-3, "smo": 5e-5}
 
 
@@ -348,3 +349,32 @@ def test_built_with_both_compilers(builds):
     assert "CMAKE_C_COMPILER:" in ids["double"]
     if shutil.which("clang"):
         assert "clang" in [l for l in ids["float"].splitlines() if l.startswith("CMAKE_C_COMPILER:")][0]
+
+
+def test_cache_variables_select_models_and_estimators(tmp_path):
+    """SLIPEST_MODELS / SLIPEST_ESTIMATORS compile a subset; unknown names fail at configure time."""
+    cfg = run(["cmake", "-S", RUNTIME, "-B", tmp_path / "b", f"-DSLIPEST_GENERATED_DIR={GENERATED}",
+               "-DSLIPEST_MODELS=skid_steer", "-DSLIPEST_ESTIMATORS=ekf"])
+    assert cfg.returncode == 0, cfg.stdout + cfg.stderr
+    b = run(["cmake", "--build", tmp_path / "b", "-j", str(os.cpu_count() or 2)])
+    assert b.returncode == 0, b.stdout + b.stderr
+    p = run(["ctest", "--output-on-failure"], cwd=tmp_path / "b")
+    assert p.returncode == 0, p.stdout + p.stderr
+    log = tmp_path / "good.csv"
+    log.write_text("\n".join([GOOD_HEADER] + GOOD_ROWS) + "\n")
+    ok = run([tmp_path / "b" / "slip_replay", "--model", "skid_steer", "--estimator", "ekf", "--out",
+              tmp_path / "o.csv", log])
+    assert ok.returncode == 0, ok.stderr
+    no_ukf = run([tmp_path / "b" / "slip_replay", "--model", "skid_steer", "--estimator", "ukf", "--out",
+                  tmp_path / "u.csv", log])
+    assert no_ukf.returncode == 2 and "SLIP_ERR_MODEL" in no_ukf.stderr
+    assert not (tmp_path / "u.csv").exists()
+    other = run([tmp_path / "b" / "slip_replay", "--model", "single_wheel", "--estimator", "ekf", "--out",
+                 tmp_path / "w.csv", log])
+    assert other.returncode == 2 and "unknown model" in other.stderr
+    for var, bad in (("SLIPEST_MODELS", "nope"), ("SLIPEST_ESTIMATORS", "nope"), ("SLIPEST_PRECISION", "half")):
+        c = run(["cmake", "-S", RUNTIME, "-B", tmp_path / f"bad_{var}", f"-DSLIPEST_GENERATED_DIR={GENERATED}",
+                 f"-D{var}={bad}"])
+        assert c.returncode != 0 and var in c.stderr, c.stderr
+    c = run(["cmake", "-S", RUNTIME, "-B", tmp_path / "bad_dir", f"-DSLIPEST_GENERATED_DIR={tmp_path}"])
+    assert c.returncode != 0 and "slip_model_types.h" in c.stderr
