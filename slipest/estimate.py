@@ -58,15 +58,48 @@ def parse_estimators(text: str | None) -> tuple[list[str], bool]:
     return names, True
 
 
-def check_backend(backend: str):
+def check_backend(backend: str, names: list[str], explicit: bool):
+    """Before any work: the backend exists and runs every estimator named explicitly."""
     if backend not in BACKENDS:
         raise EstimateError(f"--backend: expected python or c, got {backend!r}")
-    if backend == "c":
-        found = os.environ.get("SLIPEST_REPLAY") or shutil.which("slip_replay")
-        where = (f"found slip_replay at {found}, but slipest estimate does not drive it yet"
-                 if found else "no slip_replay executable (set SLIPEST_REPLAY or put it on PATH) and "
-                               "slipest estimate does not drive one yet")
-        raise EstimateError(f"C backend not built yet: {where}; use --backend python")
+    if backend == "c" and explicit:
+        from slipest.codegen.runtime import C_ESTIMATORS
+        missing = [n for n in names if n not in C_ESTIMATORS]
+        if missing:
+            raise EstimateError(f"--backend c: {', '.join(missing)} not in the C runtime yet (it runs "
+                                f"{', '.join(C_ESTIMATORS)}); use --backend python for it")
+
+
+def run_c_backend(ests: dict, stream: logs.SampleStream, py_runs: dict, skipped: list[str], log=sys.stderr) -> tuple[dict, list[list[str]]]:
+    """Run each estimator through the generated C (slip_replay); (C runs, rows of the C-vs-Python table).
+
+    The C runner keeps the same state as the Python one and calls the same generated step, so the
+    estimates agree to rounding; the report gives the largest difference per estimator.
+    """
+    from slipest.codegen import runtime
+
+    try:
+        exe = runtime.replay_executable("double", log=log)
+    except runtime.RuntimeBuildError as e:
+        raise EstimateError(f"--backend c: {e}") from None
+    c_runs, rows = {}, []
+    for name, est in ests.items():
+        if name not in runtime.C_ESTIMATORS:  # only when not named explicitly (check_backend)
+            skipped.append(f"{name} (not in the C runtime yet)")
+            continue
+        t0 = time.perf_counter()
+        try:
+            X, status = runtime.replay(est, stream.t, stream.U, stream.Z, stream.mask, exe=exe)
+        except runtime.RuntimeBuildError as e:
+            raise EstimateError(f"--backend c: {name}: {e}") from None
+        elapsed = time.perf_counter() - t0
+        rejected = status < 0
+        status = np.where(rejected, REJECTED, status)
+        c_runs[name] = Run(name, X, status, int(rejected.sum()), 0, elapsed / max(stream.K - 1, 1))
+        diff = float(np.max(np.abs(X - py_runs[name].x)))
+        slips = est.model.slip_index
+        rows.append([name, f"{diff:.3g}", f"{float(np.max(np.abs(X[:, slips] - py_runs[name].x[:, slips]))):.3g}"])
+    return c_runs, rows
 
 
 def build_estimator(name: str, vehicle: logs.Vehicle, model):
@@ -192,8 +225,8 @@ def reference_table(model, runs: dict[str, Run], stream: logs.SampleStream) -> s
 
 
 def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStream, runs: dict[str, Run],
-                 skipped: list[str], argv: list[str]) -> tuple[str, str]:
-    """(report.md text, the tables printed on the terminal)."""
+                 skipped: list[str], argv: list[str], c_rows: list[list[str]] | None = None) -> tuple[str, str]:
+    """(report.md text, the tables printed on the terminal); ``c_rows``: the C backend's differences."""
     kind = "CSV" if logs.log_kind(Path(log_path)) == "csv" else (
         "ROS 1 bag" if Path(log_path).suffix == ".bag" else "ROS 2 bag")
     params = ", ".join(f"{k} = {v:g}" for k, v in model.spec.parameters().items())
@@ -210,6 +243,10 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
         parts.append("Recoverable problems: none.")
     if skipped:
         parts.append("Estimators not run: " + "; ".join(skipped))
+    if c_rows is not None:
+        parts.append("## Backend\n\nEstimates from the generated C (slip_replay, double). Largest absolute "
+                     "difference from the Python backend over every step:\n\n"
+                     + markdown_table(["estimator", "max |C - Python|, all states", "slips"], c_rows))
     parts.append("## Slip estimates\n\nOver every step after the first (held values included).\n\n"
                  + slip_table(model, runs))
     parts.append("## Status counts\n\nSteps flagged: held (slip unobservable, estimate held), violation (SMO "
@@ -305,7 +342,7 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
              out="out/estimate", argv: list[str] | None = None, progress=None, stream_out=sys.stdout) -> dict:
     """The whole command; returns the runs (for tests). Raises ValueError subclasses on user errors."""
     names, explicit = parse_estimators(estimators)
-    check_backend(backend)
+    check_backend(backend, names, explicit)
     out = Path(out)
     check_out_dir(out.resolve())
     vehicle, series, stream = logs.load(log_path, vehicle_path)
@@ -328,8 +365,13 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
         if progress is not None:
             progress.start(f"{Path(log_path).name} / {n}")
         runs[n] = run_estimator(est, stream, progress=progress)
+    c_rows = None
+    if backend == "c":
+        runs, c_rows = run_c_backend(ests, stream, runs, skipped)
+        if not runs:
+            raise EstimateError("--backend c: none of the estimators asked for is in the C runtime")
     report, tables = build_report(log_path, vehicle, model, stream, runs, skipped,
-                                  argv or ["estimate", str(log_path), "--vehicle", str(vehicle_path)])
+                                  argv or ["estimate", str(log_path), "--vehicle", str(vehicle_path)], c_rows)
     title = f"{Path(log_path).name} ({vehicle.model_name}, {Path(vehicle.path).name})"
     write_outputs(out, {
         "estimates.csv": lambda p: write_csv(p, model, stream, runs),

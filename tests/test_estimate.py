@@ -26,6 +26,7 @@ Tolerances (max |slip difference| over the run, every slip state):
 from __future__ import annotations
 
 import math
+import shutil
 import subprocess
 import sys
 from decimal import Decimal
@@ -671,10 +672,30 @@ def test_bag_errors(tmp_path):
     assert not out.exists()
 
 
-def test_backend_c_not_built_yet(good, tmp_path):
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="the C backend needs cmake and a C compiler")
+def test_backend_c_runs_the_generated_c_and_reports_the_difference(good, tmp_path):
     sc, log, text, veh = good
-    msg = one_error(*run(log, "--vehicle", veh, "--backend", "c", "--out", tmp_path / "out")[::2])
-    assert msg.startswith("slipest: error: C backend not built yet: ")
+    out = tmp_path / "out"
+    rc, stdout, err = run(log, "--vehicle", veh, "--backend", "c", "--estimators", "ekf,ukf,smo", "--out", out)
+    assert rc == 0, err
+    report = (out / "report.md").read_text()
+    assert "## Backend" in report and "slip_replay" in report
+    rows = [ln.split("|") for ln in report.splitlines() if ln.startswith(("| ekf ", "| ukf ", "| smo "))]
+    diffs = {r[1].strip(): float(r[2]) for r in rows if len(r) == 5}
+    assert set(diffs) == {"ekf", "ukf", "smo"}
+    # the C runtime calls the same generated step the Python runner evaluates through CasADi
+    assert max(diffs.values()) <= 1e-9, diffs
+    # and the C estimates are the ones written
+    py = estimate.estimate(log, veh, estimators="ekf", out=tmp_path / "py", stream_out=None)["runs"]["ekf"]
+    est_csv = np.genfromtxt(out / "estimates.csv", delimiter=",", names=True)
+    np.testing.assert_allclose(est_csv["ekf_i_l"], py.x[:, 3], rtol=0, atol=1e-9)
+
+
+def test_backend_c_refuses_an_estimator_it_does_not_run(good, tmp_path):
+    sc, log, text, veh = good
+    msg = one_error(*run(log, "--vehicle", veh, "--backend", "c", "--estimators", "ekf,mhe",
+                         "--out", tmp_path / "out")[::2])
+    assert "--backend c: mhe not in the C runtime yet" in msg
     msg = one_error(*run(log, "--vehicle", veh, "--estimators", "ekf,pf", "--out", tmp_path / "out")[::2])
     assert "unknown estimator 'pf'" in msg
     assert not (tmp_path / "out").exists()
