@@ -256,6 +256,23 @@ def test_replay_rejects_bad_options(builds, tmp_path, args, words):
     assert not out.exists()
 
 
+def test_replay_rejected_step_keeps_state_and_exits_3(builds, tmp_path):
+    """A step the runtime rejects (here: the result overflows) keeps the state, status < 0, exit 3."""
+    log = tmp_path / "overflow.csv"
+    log.write_text("\ufeff" + "\r\n".join([GOOD_HEADER, GOOD_ROWS[0], "1e300,1e300,1e300,0,0,0", "1e300,1,1,0,0,0",
+                                            "2e300,1,1,0,0,0"]) + "\r\n")
+    out = tmp_path / "out.csv"
+    p = run([replay_exe(builds["double"]), "--model", "skid_steer", "--estimator", "ekf", "--out", out, log])
+    assert p.returncode == 2 and ":4:1: " in p.stderr  # 1e300 twice: time must increase
+    log.write_text("\ufeff" + "\r\n".join([GOOD_HEADER, GOOD_ROWS[0], "1e300,1e300,1e300,0,0,0",
+                                            "2e300,1,1,0,0,0"]) + "\r\n")
+    p = run([replay_exe(builds["double"]), "--model", "skid_steer", "--estimator", "ekf", "--out", out, log])
+    assert p.returncode == 3, p.stderr
+    rows = [r.split(",") for r in out.read_text().splitlines()[1:]]
+    assert len(rows) == 3
+    assert rows[1][1:-1] == rows[0][1:-1] and int(rows[1][-1]) == -4  # SLIP_ERR_NONFINITE_RESULT, state kept
+
+
 def test_replay_keeps_an_existing_output_on_error(builds, tmp_path):
     log = tmp_path / "bad.csv"
     log.write_text("\n".join([GOOD_HEADER, GOOD_ROWS[0], "0.02,1,1,0,0"]) + "\n")

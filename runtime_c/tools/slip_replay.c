@@ -8,6 +8,7 @@
  * that slipest compare writes replays as it is). Output: t, every state, status (the warning bits of
  * the step; a negative runtime error code if the step was rejected and the state kept), %.17g.
  * Row 0 initialises the estimator from the first measurement (measured states copied, slips 0).
+ * Fields are plain (no quoting); a UTF-8 byte order mark and CRLF line ends are accepted.
  * Malformed input: "file:line:column: message" on stderr, exit 2, no output file. Exit 3 if some
  * step was rejected by the runtime (the output is complete, those rows have a negative status).
  */
@@ -329,6 +330,9 @@ int main(int argc, char **argv)
     if (r <= 0) {
         fclose(in);
         return fail(1, 1, r < 0 ? "line too long%s%s" : "empty file: expected a header row%s%s", "", "");
+    }
+    if ((unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB && (unsigned char)line[2] == 0xBF) {
+        memmove(line, line + 3, strlen(line + 3) + 1); /* UTF-8 byte order mark */
     }
     ncols = split(line, fields, fcol, COLS_MAX);
     if (ncols < 0) {
