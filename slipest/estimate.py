@@ -42,7 +42,8 @@ class EstimateError(ValueError):
 
 
 def parse_estimators(text: str | None) -> tuple[list[str], bool]:
-    """(names, explicit): None means every available estimator."""
+    """(names, explicit): None means every estimator (explicit False: with --backend c the ones the C
+    runtime lacks are then skipped with a note instead of being an error)."""
     if text is None:
         return list(ESTIMATORS), False
     if text == "all":
@@ -70,7 +71,8 @@ def check_backend(backend: str, names: list[str], explicit: bool):
                                 f"{', '.join(C_ESTIMATORS)}); use --backend python for it")
 
 
-def run_c_backend(ests: dict, stream: logs.SampleStream, py_runs: dict, skipped: list[str], log=sys.stderr) -> tuple[dict, list[list[str]]]:
+def run_c_backend(ests: dict, stream: logs.SampleStream, py_runs: dict, skipped: list[str],
+                  log=sys.stderr) -> tuple[dict, list[list[str]]]:
     """Run each estimator through the generated C (slip_replay); (C runs, rows of the C-vs-Python table).
 
     The C runner keeps the same state as the Python one and calls the same generated step, so the
@@ -353,13 +355,6 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
             ests[n] = build_estimator(n, vehicle, model)
         except ValueError as e:
             raise EstimateError(f"{n}: {e}") from None
-        except Exception as e:   # an estimator module not finished yet
-            if explicit:
-                raise EstimateError(f"{n}: not available: {type(e).__name__}: {e}") from None
-            skipped.append(f"{n} (not available: {type(e).__name__}: {e})")
-            print(f"slipest estimate: skipping {n}: not available ({type(e).__name__}: {e})", file=sys.stderr)
-    if not ests:
-        raise EstimateError("no estimator available to run")
     runs = {}
     for n, est in ests.items():
         if progress is not None:
