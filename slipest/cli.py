@@ -33,7 +33,7 @@ def cmd_compare(args, argv) -> int:
           f"seed {args.seed}", file=sys.stderr)
     results = compare.run_compare(names, ests, args.noise, args.seed, progress=progress, duration=args.duration)
     report, tables = compare.build_report(results, argv)
-    compare.write_outputs(Path(args.out), results, report)
+    compare.write_outputs(Path(args.out), compare.report_files(results, report))
     print(tables)
     print(f"\nreport: {Path(args.out) / 'report.md'}")
     return 0

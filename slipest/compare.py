@@ -282,17 +282,18 @@ def check_out_dir(out: Path):
         raise ValueError(f"{out}: exists and is not a slipest report folder; choose another --out")
 
 
-def write_outputs(out: Path, results: list[ScenarioResult], report: str):
-    """Write everything into a temporary sibling folder, then move it into place."""
+def write_outputs(out: Path, files: dict):
+    """``files``: name -> writer(path). Everything goes to a temporary sibling folder, then moves into place.
+
+    An existing report folder at ``out`` is replaced only once the new one is complete.
+    """
     out = out.resolve()
     check_out_dir(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".slipest-", dir=out.parent))
     try:
-        for r in results:
-            write_csv(tmp / f"{r.scenario.name}.csv", r)
-            write_figure(tmp / f"{r.scenario.name}.png", r)
-        (tmp / "report.md").write_text(report)
+        for name, writer in files.items():
+            writer(tmp / name)
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=".slipest-old-", dir=out.parent))
             os.replace(out, old / "report")
@@ -303,3 +304,13 @@ def write_outputs(out: Path, results: list[ScenarioResult], report: str):
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def report_files(results: list[ScenarioResult], report: str) -> dict:
+    """The files of a compare report: a CSV and a figure per scenario, and report.md."""
+    files = {}
+    for r in results:
+        files[f"{r.scenario.name}.csv"] = lambda p, r=r: write_csv(p, r)
+        files[f"{r.scenario.name}.png"] = lambda p, r=r: write_figure(p, r)
+    files["report.md"] = lambda p: p.write_text(report)
+    return files

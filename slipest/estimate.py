@@ -16,17 +16,14 @@ complete, so an error leaves no partial output. Outputs:
 from __future__ import annotations
 
 import math
-import os
-import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 from slipest import logs
-from slipest.compare import check_out_dir, fmt_abs, markdown_table
+from slipest.compare import check_out_dir, fmt_abs, markdown_table, write_outputs
 from slipest.models.estimator import Status
 
 ESTIMATORS = ("ekf", "ukf", "smo", "mhe")
@@ -317,27 +314,6 @@ def write_figure(path: Path, model, stream: logs.SampleStream, runs: dict[str, R
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def write_outputs(out: Path, files):
-    """``files``: name -> writer(path). Everything goes to a temporary sibling, then moves into place."""
-    out = out.resolve()
-    check_out_dir(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".slipest-", dir=out.parent))
-    try:
-        for name, writer in files.items():
-            writer(tmp / name)
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=".slipest-old-", dir=out.parent))
-            os.replace(out, old / "report")
-            os.replace(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
 
 
 def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str = "python",
