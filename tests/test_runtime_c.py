@@ -179,6 +179,26 @@ def test_replay_defaults_match_python_defaults(builds, tmp_path):
         np.testing.assert_array_equal(status, res.status)
 
 
+@pytest.mark.parametrize("est_name", ["ekf", "ukf", "smo"])
+def test_replay_parity_with_jittered_sample_times(builds, tmp_path, est_name):
+    """Irregular dt (the SMO designs its low-pass filter for every new dt, in C and in Python)."""
+    sc = scenarios.make_scenario("p001_gradual_cornering", duration=4.0)
+    if not has_generated(sc.model.name, est_name):
+        pytest.skip(f"no generated {est_name}")
+    rng = np.random.default_rng(3)
+    dt = np.diff(sc.t) * rng.uniform(0.6, 1.4, sc.t.size - 1)
+    sc.t = np.concatenate([[0.0], np.cumsum(dt)])
+    est = build_estimator(est_name, sc)
+    res = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+    write_log(tmp_path / "log.csv", sc)
+    p = run([replay_exe(builds["double"]), "--model", sc.model.name, "--estimator", est_name,
+             *replay_args(est_name, est), "--out", tmp_path / "out.csv", tmp_path / "log.csv"])
+    assert p.returncode == 0, p.stderr
+    _, X, status = read_replay(tmp_path / "out.csv", sc.model)
+    assert np.abs(X - res.x).max() <= TOL_DOUBLE
+    np.testing.assert_array_equal(status, res.status)
+
+
 def test_replay_reads_the_compare_csv(builds, tmp_path):
     """The CSV `slipest compare` writes (t, u_*, z_*, true_*, estimator columns) replays as it is."""
     from slipest.compare import ScenarioResult, write_csv
