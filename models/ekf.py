@@ -36,16 +36,25 @@ def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
     return ca.vertcat(*[wrap_angle(v[j]) if angle_mask[j] else v[j] for j in range(v.numel())])
 
 
-def ekf_step_function(model: Model) -> ca.Function:
+KALMAN_INPUTS = ("x", "P", "u", "z", "mask", "dt", "q", "r")
+KALMAN_OUTPUTS = ("x_next", "P_next", "innovation", "nis", "observable", "min_pivot")
+
+
+def kalman_step_symbols(model: Model) -> tuple[ca.SX, ...]:
+    """The inputs of every Kalman step Function, in :data:`KALMAN_INPUTS` order."""
     nx, nu, nz = model.nx, model.nu, model.nz
-    x = ca.SX.sym("x", nx)
-    P = ca.SX.sym("P", nx, nx)
-    u = ca.SX.sym("u", nu)
-    z = ca.SX.sym("z", nz)
-    mask = ca.SX.sym("mask", nz)
-    dt = ca.SX.sym("dt")
-    q = ca.SX.sym("q", nx)
-    r = ca.SX.sym("r", nz)
+    return (ca.SX.sym("x", nx), ca.SX.sym("P", nx, nx), ca.SX.sym("u", nu), ca.SX.sym("z", nz),
+            ca.SX.sym("mask", nz), ca.SX.sym("dt"), ca.SX.sym("q", nx), ca.SX.sym("r", nz))
+
+
+def kalman_step_function(name: str, inputs, outputs) -> ca.Function:
+    """A Kalman step Function with the shared signature (the C runtime calls EKF and UKF alike)."""
+    return ca.Function(name, list(inputs), list(outputs), list(KALMAN_INPUTS), list(KALMAN_OUTPUTS))
+
+
+def ekf_step_function(model: Model) -> ca.Function:
+    nx = model.nx
+    inputs = x, P, u, z, mask, dt, q, r = kalman_step_symbols(model)
 
     obs = model.observable(x, u)
     x_p = model.f_disc(x, u, dt)
@@ -66,13 +75,7 @@ def ekf_step_function(model: Model) -> ca.Function:
     P_new = (P_new + P_new.T) / 2
     w = solve_lower(L, y)
     nis = ca.dot(w, w)
-    return ca.Function(
-        "ekf_step",
-        [x, P, u, z, mask, dt, q, r],
-        [x_new, P_new, y, nis, obs, min_pivot],
-        ["x", "P", "u", "z", "mask", "dt", "q", "r"],
-        ["x_next", "P_next", "innovation", "nis", "observable", "min_pivot"],
-    )
+    return kalman_step_function("ekf_step", inputs, [x_new, P_new, y, nis, obs, min_pivot])
 
 
 class KalmanRunner(Estimator):

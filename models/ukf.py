@@ -93,7 +93,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from .ekf import KalmanRunner, wrap_masked
+from .ekf import KalmanRunner, kalman_step_function, kalman_step_symbols, wrap_masked
 from .estimator import InputError, Tuning
 from .model import Model, wrap_angle
 from .sxlinalg import chol_lower, chol_solve, solve_lower
@@ -150,20 +150,13 @@ def _sigma_offsets(P: ca.SX, c: float) -> tuple[ca.SX, ca.SX]:
 def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = DEFAULT_BETA,
                       kappa: float = DEFAULT_KAPPA) -> ca.Function:
     """The UKF step as one SX Function (equations in the module docstring)."""
-    nx, nu, nz = model.nx, model.nu, model.nz
+    nx = model.nx
     wm, wc, c = ut_weights(nx, float(alpha), float(beta), float(kappa))
     N = 2 * nx + 1
     Wc = ca.diag(ca.DM(wc))
     amx, amz = model.angle_state_mask, model.angle_measurement_mask
 
-    x = ca.SX.sym("x", nx)
-    P = ca.SX.sym("P", nx, nx)
-    u = ca.SX.sym("u", nu)
-    z = ca.SX.sym("z", nz)
-    mask = ca.SX.sym("mask", nz)
-    dt = ca.SX.sym("dt")
-    q = ca.SX.sym("q", nx)
-    r = ca.SX.sym("r", nz)
+    inputs = x, P, u, z, mask, dt, q, r = kalman_step_symbols(model)
 
     obs = model.observable(x, u)
 
@@ -195,13 +188,7 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
     w = solve_lower(L, y)
     nis = ca.dot(w, w)
     min_pivot = ca.fmin(ca.fmin(piv_P, piv_Pp), piv_S)
-    return ca.Function(
-        "ukf_step",
-        [x, P, u, z, mask, dt, q, r],
-        [x_new, P_new, y, nis, obs, min_pivot],
-        ["x", "P", "u", "z", "mask", "dt", "q", "r"],
-        ["x_next", "P_next", "innovation", "nis", "observable", "min_pivot"],
-    )
+    return kalman_step_function("ukf_step", inputs, [x_new, P_new, y, nis, obs, min_pivot])
 
 
 class UKF(KalmanRunner):
