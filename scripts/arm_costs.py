@@ -13,6 +13,10 @@ Cortex-M7 (double) with runtime_c/cmake/arm-none-eabi.cmake (into DIR, default b
   return, the marker's own ``bx lr`` not counted) is counted, per step of the embedded 2 s scenario,
   with ``pyelftools`` to find the symbols. Unicorn counts executed instructions, not cycles (nor does
   qemu); a Cortex-M4 retires most of these in 1 cycle, loads/stores/FP divides/branches take more.
+  unicorn 2.1.4 in M-profile mode keeps its own core (ctl_get_cpu_model reports 11, Cortex-M33,
+  whatever is set) with a single-precision FPU: the Cortex-M4F ELF runs on it (the count of executed
+  instructions of an ELF does not depend on the core model), the Cortex-M7 double ELF does not
+  (vabs.f64 is an invalid instruction there), so the M7 rows have no instruction counts.
 - flash: ``arm-none-eabi-size`` of each estimator's objects (its generated step + the runtime source
   that drives it), the runtime objects every estimator shares, and the newlib libm/libc members the
   linker pulled in for them (from the link map: members included for those objects, transitively).
@@ -233,7 +237,7 @@ def main(argv=None) -> int:
         q = run_qemu(target, elf)
         try:
             counts = count_instructions(target, elf)
-        except Exception as e:  # unicorn's Cortex-M7 model: no double-precision VFP (vabs.f64 is invalid)
+        except Exception as e:  # unicorn 2.1.4: its M-profile core has no double-precision VFP
             counts = {est: None for est in ESTIMATORS}
             counts["by_function"] = None
             print(f"arm_costs: {target}: no instruction counts, unicorn failed: {e}", file=sys.stderr)
@@ -244,7 +248,7 @@ def main(argv=None) -> int:
         shared = ["status.c.obj", "models.c.obj", "slip_models.c.obj", f"slip_{MODEL}_model_{s}.c.obj"]
         dragged = [o for o in objs if re.match(rf"slip_{MODEL}_(ukf|mhe)_{s}\.c\.obj", o)]
         libs = library_members(folder, set(own["ekf"] + own["smo"] + shared))
-        results[target] = dict(prec=prec, q=q, counts=counts, objs=objs, own=own, shared=shared, libs=libs,
+        results[target] = dict(elf=elf, prec=prec, q=q, counts=counts, objs=objs, own=own, shared=shared, libs=libs,
                                dragged=dragged)
 
     def flash(objs, names):
@@ -261,7 +265,7 @@ def main(argv=None) -> int:
             sz = r["q"]["sizeof"]
             ram = sz[f"slip_{est}_t"] + sz[f"slip_{est}_out_t"]
             ins = (f"{min(c):,} / {int(statistics.median(c)):,} / {max(c):,}" if c
-                   else "n/a: unicorn 2.1.4 stops at the first double VFP instruction (vabs.f64)")
+                   else "n/a: unicorn 2.1.4 M-profile core has no double-precision VFP (vabs.f64 invalid)")
             print(f"| {target} {r['prec']} | {est} | {ins} "
                   f"| {flash(r['objs'], r['own'][est]):,} | {ram:,} | {r['q']['stack'][est]:,} |")
     print()
@@ -269,10 +273,12 @@ def main(argv=None) -> int:
         shared_b = flash(r["objs"], r["shared"])
         libs_b = sum(t + d for t, d, _ in r["libs"].values())
         drag_b = flash(r["objs"], r["dragged"])
+        elf_text, elf_data, elf_bss = (int(v) for v in sh(["arm-none-eabi-size", r["elf"]]).stdout.splitlines()[1].split()[:3])
         print(f"{target} {r['prec']}: shared runtime objects (status, models, descriptor) {shared_b:,} B; newlib "
               f"members for the EKF/SMO objects {libs_b:,} B ({len(r['libs'])} members, largest: "
               f"{', '.join(f'{n} {t + d:,}' for n, (t, d, _) in sorted(r['libs'].items(), key=lambda kv: -kv[1][0])[:5])}); "
-              f"generated UKF/MHE objects the model descriptor links in too {drag_b:,} B.")
+              f"other generated estimators compiled in {drag_b:,} B (SLIPEST_ESTIMATORS); the whole example fw.elf "
+              f"(with newlib's printf and the scenario data) text {elf_text:,} B, data {elf_data:,} B, bss {elf_bss:,} B.")
     print()
 
     for target, r in results.items():

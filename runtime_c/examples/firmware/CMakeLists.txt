@@ -24,6 +24,8 @@ set(FW_SEED "0" CACHE STRING "Noise seed of the scenario")
 set(SLIPEST_BUILD_TOOLS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_MODELS "skid_steer" CACHE STRING "Models to compile in")
+# only the estimators the firmware runs: the model descriptor then references no other generated code
+set(SLIPEST_ESTIMATORS "ekf;smo" CACHE STRING "Generated estimators to compile in")
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../.. slipest_runtime)
 if(CMAKE_CROSSCOMPILING)
   # static firmware: no position-independent code (runtime_c asks for it for shared consumers)
