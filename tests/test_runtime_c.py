@@ -415,3 +415,30 @@ def test_cache_variables_select_models_and_estimators(tmp_path):
         assert c.returncode != 0 and var in c.stderr, c.stderr
     c = run(["cmake", "-S", RUNTIME, "-B", tmp_path / "bad_dir", f"-DSLIPEST_GENERATED_DIR={tmp_path}"])
     assert c.returncode != 0 and "slip_model_types.h" in c.stderr
+
+
+def test_public_header_is_documented():
+    """Every function, type and enum value of slipest.h carries a Doxygen comment."""
+    import re
+
+    text = (RUNTIME / "include" / "slipest" / "slipest.h").read_text()
+    lines = text.splitlines()
+    missing = []
+    for i, line in enumerate(lines):
+        is_proto = None if line.startswith("typedef") else re.match(r"^[a-z_][a-z0-9_ \*]*\b(slip_[a-z0-9_]+)\(", line)
+        is_type = re.match(r"^typedef .*\b(slip_[a-z0-9_]+_t);", line) or re.match(r"^} (slip_[a-z0-9_]+_t);", line)
+        if not (is_proto or is_type):
+            continue
+        name = (is_proto or is_type).group(1)
+        if is_type and ("/**<" in line or line.startswith("}")):
+            # a struct/enum closing line: its opening typedef line must be documented
+            if line.startswith("}"):
+                j = max(k for k in range(i) if lines[k].startswith("typedef"))
+                if "*/" not in lines[j - 1]:
+                    missing.append(name)
+            continue
+        if "*/" not in lines[i - 1] and "/**<" not in line:
+            missing.append(name)
+    assert not missing, f"undocumented in slipest.h: {missing}"
+    for m in re.finditer(r"^\s+(SLIP_[A-Z_]+) = -?\d+,?(.*)$", text, re.M):
+        assert "/**<" in m.group(2), f"enum value {m.group(1)} has no /**< comment"
