@@ -56,7 +56,7 @@ def has_generated(model: str, est: str) -> bool:
 
 
 def run(cmd, **kw):
-    return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, **kw)
+    return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, errors="replace", **kw)
 
 
 def cmake_build(src: Path, build: Path, *defs: str, cc: str | None = None) -> Path:
@@ -340,6 +340,35 @@ def test_sanitizers(tmp_path_factory):
         p = run([tmp / "build" / "slip_replay", "--model", sc.model.name, "--estimator", est,
                  "--out", tmp / f"{est}.csv", tmp / "log.csv"])
         assert p.returncode == 0, p.stderr
+    # the CSV reader on mutated logs: exit 0, 2 or 3, never a crash or a sanitizer report, no FILE.tmp left
+    rng = np.random.default_rng(0)
+    base = (tmp / "log.csv").read_bytes()[:4000]
+    alphabet = b"0123456789.,-+eEnaNI \r\n\t\x00\xff\"x"
+    for i in range(150):
+        data = bytearray(base)
+        for _ in range(int(rng.integers(1, 12))):
+            pos = int(rng.integers(0, len(data)))
+            op = int(rng.integers(0, 3))
+            ch = alphabet[int(rng.integers(0, len(alphabet)))]
+            if op == 0:
+                data[pos] = ch
+            elif op == 1:
+                data.insert(pos, ch)
+            else:
+                del data[pos]
+        if i % 25 == 0:
+            data = data[: int(rng.integers(0, len(data)))]  # truncated
+        f = tmp / "fuzz.csv"
+        f.write_bytes(bytes(data))
+        out = tmp / "fuzz_out.csv"
+        if out.exists():
+            out.unlink()
+        est = ("ekf", "ukf", "smo")[i % 3]
+        p = run([tmp / "build" / "slip_replay", "--model", sc.model.name, "--estimator", est, "--out", out, f])
+        assert p.returncode in (0, 2, 3), (i, p.returncode, p.stderr[-2000:])
+        assert "runtime error" not in p.stderr and "Sanitizer" not in p.stderr, p.stderr[-2000:]
+        assert not Path(f"{out}.tmp").exists()
+        assert out.exists() == (p.returncode != 2)
 
 
 # -- slip_bench, install + find_package ---------------------------------------------------------
