@@ -199,6 +199,30 @@ def test_replay_parity_with_jittered_sample_times(builds, tmp_path, est_name):
     np.testing.assert_array_equal(status, res.status)
 
 
+@pytest.mark.parametrize("est_name", ["ekf", "ukf", "smo"])
+def test_replay_diagnostics_match_python_info(builds, tmp_path, est_name):
+    """--diagnostics: nis, P diagonal (EKF/UKF) and Lyapunov violations and bounds (SMO) as in step info."""
+    sc, est, res = python_run("p001_stop_and_go", est_name)
+    if not has_generated(sc.model.name, est_name):
+        pytest.skip(f"no generated {est_name}")
+    write_log(tmp_path / "log.csv", sc)
+    p = run([replay_exe(builds["double"]), "--model", sc.model.name, "--estimator", est_name, "--diagnostics",
+             *replay_args(est_name, est), "--out", tmp_path / "out.csv", tmp_path / "log.csv"])
+    assert p.returncode == 0, p.stderr
+    out = np.genfromtxt(tmp_path / "out.csv", delimiter=",", names=True)
+    if est_name == "smo":
+        viol = np.column_stack([out[f"violation_{k}"] for k in range(res.info["violation"].shape[1])])
+        bound = np.column_stack([out[f"bound_{k}"] for k in range(res.info["bound"].shape[1])])
+        assert np.all(np.isnan(viol[0]))
+        np.testing.assert_array_equal(viol[1:], res.info["violation"])
+        assert np.abs(bound[1:] - res.info["bound"]).max() <= TOL_DOUBLE
+    else:
+        assert np.isnan(out["nis"][0])
+        assert np.abs(out["nis"][1:] - res.info["nis"]).max() <= TOL_DOUBLE
+        pd = np.column_stack([out[f"P_{n}"] for n in sc.model.states])
+        assert np.abs(pd[1:] - res.info["P_diag"]).max() <= TOL_DOUBLE
+
+
 def test_replay_reads_the_compare_csv(builds, tmp_path):
     """The CSV `slipest compare` writes (t, u_*, z_*, true_*, estimator columns) replays as it is."""
     from slipest.compare import ScenarioResult, write_csv

@@ -30,6 +30,7 @@ typedef struct {
     int nq, nr, np0, ng;
     double cutoff;
     int tustin;
+    int diagnostics;
 } options_t;
 
 static char line[LINE_MAX_CHARS];
@@ -45,7 +46,9 @@ static void usage(void)
             "  --gains V,...     SMO gains in the model's order (skid_steer Lv,La,Lw,L2; single_wheel L1,L2,L3);\n"
             "                    default: the generated SLIP_<MODEL>_SMO_GAINS_INIT\n"
             "  --cutoff HZ       SMO low-pass cut-off; default: SLIP_<MODEL>_SMO_CUTOFF_HZ\n"
-            "  --filter zoh|tustin  SMO low-pass discretisation (default zoh)\n");
+            "  --filter zoh|tustin  SMO low-pass discretisation (default zoh)\n"
+            "  --diagnostics     more columns: EKF/UKF nis, min_pivot, P_<state> (diagonal);\n"
+            "                    SMO violation_<k>, bound_<k> per Lyapunov condition (nan where no step)\n");
 }
 
 static int parse_list(const char *opt, const char *text, double *v, int *n)
@@ -86,6 +89,10 @@ static int parse_args(int argc, char **argv, options_t *o)
         if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
             usage();
             exit(0);
+        }
+        if (strcmp(a, "--diagnostics") == 0) {
+            o->diagnostics = 1;
+            continue;
         }
         if (a[0] == '-' && a[1] == '-') {
             if (v == NULL) {
@@ -247,6 +254,7 @@ int main(int argc, char **argv)
     long row = 0;
     slip_status_t s = SLIP_OK;
     uint32_t warn = 0;
+    int32_t n_cond = 0;
 
     if (!parse_args(argc, argv, &o)) {
         return 2;
@@ -388,7 +396,21 @@ int main(int argc, char **argv)
     for (i = 0; i < m->nx; ++i) {
         fprintf(out_file, ",%s", m->state_names[i]);
     }
-    fprintf(out_file, ",status\n");
+    fprintf(out_file, ",status");
+    if (o.diagnostics) {
+        if (est.kind == 2) {
+            n_cond = slip_model_function(m, "smo_step")->numel_out[2];
+            for (i = 0; i < n_cond; ++i) {
+                fprintf(out_file, ",violation_%d,bound_%d", (int)i, (int)i);
+            }
+        } else {
+            fprintf(out_file, ",nis,min_pivot");
+            for (i = 0; i < m->nx; ++i) {
+                fprintf(out_file, ",P_%s", m->state_names[i]);
+            }
+        }
+    }
+    fprintf(out_file, "\n");
 
     while ((r = read_line(in)) != 0) {
         double t, v;
@@ -508,10 +530,33 @@ int main(int argc, char **argv)
         }
         if (slip_status_is_error(s)) {
             ++rejected;
-            fprintf(out_file, ",%d\n", (int)s);
+            fprintf(out_file, ",%d", (int)s);
         } else {
-            fprintf(out_file, ",%u\n", row == 0 ? 0u : (unsigned)warn);
+            fprintf(out_file, ",%u", row == 0 ? 0u : (unsigned)warn);
         }
+        if (o.diagnostics) {
+            int have = row > 0 && !slip_status_is_error(s);
+            if (est.kind == 2) {
+                for (i = 0; i < n_cond; ++i) {
+                    if (have) {
+                        fprintf(out_file, ",%.17g,%.17g", (double)est.sout.violation[i], (double)est.sout.bound[i]);
+                    } else {
+                        fprintf(out_file, ",nan,nan");
+                    }
+                }
+            } else if (have) {
+                fprintf(out_file, ",%.17g,%.17g", (double)est.kout.nis, (double)est.kout.min_pivot);
+                for (i = 0; i < m->nx; ++i) {
+                    fprintf(out_file, ",%.17g", (double)est.kout.p_diag[i]);
+                }
+            } else {
+                fprintf(out_file, ",nan,nan");
+                for (i = 0; i < m->nx; ++i) {
+                    fprintf(out_file, ",nan");
+                }
+            }
+        }
+        fprintf(out_file, "\n");
         t_prev = t;
         ++row;
     }
