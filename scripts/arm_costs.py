@@ -1,22 +1,26 @@
 #!/usr/bin/env python3
 """Cost of the slipest estimators on a Cortex-M: instructions per step, flash, RAM, stack.
 
-    .venv/bin/python scripts/arm_costs.py [--build DIR] [--no-build] [--markdown]
+    .venv/bin/python scripts/arm_costs.py [--build DIR] [--no-build]
 
 Builds the firmware example (runtime_c/examples/firmware) for the Cortex-M4F (float) and the
 Cortex-M7 (double) with runtime_c/cmake/arm-none-eabi.cmake (into DIR, default build/arm-costs), then:
 
-- instructions per step: the firmware's ELF is emulated with the ``unicorn`` emulator (PyPI) from its
-  reset vector (its own startup, FPU enable, .data/.bss), with fw_options.quiet = 1 patched into the
-  emulated image (no semihosting output); every instruction executed between entering
-  ``slip_marker_begin()`` and entering ``slip_marker_end()`` (the call of one ``slip_*_step`` and its
-  return, the marker's own ``bx lr`` not counted) is counted, per step of the embedded 2 s scenario,
-  with ``pyelftools`` to find the symbols. Unicorn counts executed instructions, not cycles (nor does
-  qemu); a Cortex-M4 retires most of these in 1 cycle, loads/stores/FP divides/branches take more.
-  unicorn 2.1.4 in M-profile mode keeps its own core (ctl_get_cpu_model reports 11, Cortex-M33,
-  whatever is set) with a single-precision FPU: the Cortex-M4F ELF runs on it (the count of executed
-  instructions of an ELF does not depend on the core model), the Cortex-M7 double ELF does not
-  (vabs.f64 is an invalid instruction there), so the M7 rows have no instruction counts.
+- instructions per step: every instruction executed between entering ``slip_marker_begin()`` and
+  entering ``slip_marker_end()`` (the call of one ``slip_*_step`` and its return; the marker's own
+  ``bx lr`` not counted), per step of the embedded 2 s scenario. Counted from qemu's exec trace with
+  one instruction per translation block (``-singlestep -d exec,nochain``, the stack-painting
+  functions filtered out with ``-dfilter``) of the same fw.elf, patched to fw_options.quiet = 1 (no
+  printing); condition-failed instructions of IT blocks are counted, as they are architecturally
+  executed (what a PMU's instructions-retired event counts). No TCG plugin is needed for this (Debian
+  ships none). Cross-check and per-function breakdown: the ``unicorn`` emulator (PyPI) running the
+  same ELF from its reset vector (its own startup, FPU enable, .data/.bss), with ``pyelftools`` for the
+  symbols; unicorn 2.1.4 does not call code hooks for condition-failed IT-block instructions, so it
+  counts a few less (6 of ~4,100 for the EKF). Its M-profile mode keeps its own core
+  (ctl_get_cpu_model reports 11, Cortex-M33, whatever is set) with a single-precision FPU: the
+  Cortex-M7 double ELF does not run on it (vabs.f64 is invalid). Instructions are not cycles (qemu and
+  unicorn count instructions); a Cortex-M4 retires most in 1 cycle, loads/stores/FP divides/branches
+  take more.
 - flash: ``arm-none-eabi-size`` of each estimator's objects (its generated step + the runtime source
   that drives it), the runtime objects every estimator shares, and the newlib libm/libc members the
   linker pulled in for them (from the link map: members included for those objects, transitively).
@@ -38,6 +42,7 @@ import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -84,7 +89,75 @@ def run_qemu(target: str, elf: Path) -> dict:
         sys.exit(f"arm_costs: {target} firmware failed under qemu (exit {r.returncode}):\n{r.stdout[-2000:]}{r.stderr}")
     sizes = dict((k, int(v)) for k, v in re.findall(r"(slip_\w+_t) (\d+)", r.stdout))
     m = re.search(r"stack ekf (\d+) smo (\d+)", r.stdout)
-    return {"sizeof": sizes, "stack": {"ekf": int(m.group(1)), "smo": int(m.group(2))}}
+    steps = len(re.findall(r"^ekf [1-9]\d* ", r.stdout, flags=re.M))
+    return {"sizeof": sizes, "stack": {"ekf": int(m.group(1)), "smo": int(m.group(2))}, "steps": steps}
+
+
+# -- qemu exec trace: instructions per step (primary) ---------------------------------------------------
+def patched_elf(elf_path: Path, out: Path, quiet: int, max_steps: int) -> Path:
+    """A copy of the ELF with fw_options = {quiet, max_steps, 0} (its initial value in the file)."""
+    from elftools.elf.elffile import ELFFile
+
+    data = bytearray(elf_path.read_bytes())
+    with open(elf_path, "rb") as f:
+        elf = ELFFile(f)
+        addr = elf.get_section_by_name(".symtab").get_symbol_by_name("fw_options")[0]["st_value"]
+        for sec in elf.iter_sections():
+            if sec["sh_type"] == "SHT_PROGBITS" and sec["sh_addr"] <= addr < sec["sh_addr"] + sec["sh_size"]:
+                off = sec["sh_offset"] + addr - sec["sh_addr"]
+                break
+        else:
+            raise KeyError("fw_options")
+    data[off:off + 12] = b"".join(v.to_bytes(4, "little") for v in (quiet, max_steps, 0))
+    out.write_bytes(bytes(data))
+    return out
+
+
+def count_qemu(target: str, elf_path: Path, steps_per_estimator: int, tmp: Path) -> dict:
+    """{estimator: [instructions of each step]} from qemu's one-instruction-per-block exec trace.
+
+    qemu -singlestep -d exec,nochain logs one line per executed instruction (condition-failed
+    instructions of an IT block included: they are architecturally executed, as a PMU's
+    INST_RETIRED counts them); the stack painting functions are left out of the log with -dfilter.
+    """
+    from elftools.elf.elffile import ELFFile
+
+    with open(elf_path, "rb") as f:
+        symtab = ELFFile(f).get_section_by_name(".symtab")
+        sym = {s.name: (s["st_value"] & ~1, s["st_size"]) for s in symtab.iter_symbols() if s.name}
+    quiet = patched_elf(elf_path, tmp / f"{target}_quiet.elf", 1, 0)
+    lo = min(sym["fw_stack_paint"][0], sym["fw_stack_used"][0])
+    hi = max(a + n for a, n in (sym["fw_stack_paint"], sym["fw_stack_used"]))
+    log = tmp / f"{target}_exec.log"
+    r = subprocess.run(["qemu-system-arm", "-M", TARGETS[target][2], "-nographic", "-semihosting-config",
+                        "enable=on,target=native", "-singlestep", "-d", "exec,nochain", "-D", str(log),
+                        "-dfilter", f"0x0..{lo:#x},{hi:#x}..0xffffffff", "-kernel", str(quiet)],
+                       capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+    if r.returncode != 0:
+        sys.exit(f"arm_costs: {target}: traced qemu run exited {r.returncode}: {r.stderr[-2000:]}")
+    begin, end = sym["slip_marker_begin"][0], sym["slip_marker_end"][0]
+    begin_end = begin + sym["slip_marker_begin"][1]
+    pat = re.compile(rb"^Trace \d+: \S+ \[[0-9a-f]+/([0-9a-f]+)/")
+    steps, n, on = [], 0, False
+    with open(log, "rb") as f:
+        for line in f:
+            m = pat.match(line)
+            if not m:
+                continue
+            pc = int(m.group(1), 16)
+            if pc == begin:
+                on, n = True, 0
+            elif pc == end and on:
+                steps.append(n)
+                on = False
+            elif on and not (begin <= pc < begin_end):
+                n += 1
+    log.unlink()
+    if len(steps) != steps_per_estimator * len(ESTIMATORS):
+        sys.exit(f"arm_costs: {target}: {len(steps)} marker pairs in the trace, expected "
+                 f"{steps_per_estimator} per estimator")
+    # main.c runs the estimators one after the other, in ESTIMATORS order
+    return {est: steps[i * steps_per_estimator:(i + 1) * steps_per_estimator] for i, est in enumerate(ESTIMATORS)}
 
 
 # -- unicorn: instructions per step --------------------------------------------------------------------
@@ -235,12 +308,14 @@ def main(argv=None) -> int:
             build(target, folder)
         elf = folder / "fw.elf"
         q = run_qemu(target, elf)
+        with tempfile.TemporaryDirectory() as tmp:
+            qcounts = count_qemu(target, elf, q["steps"], Path(tmp))
         try:
             counts = count_instructions(target, elf)
         except Exception as e:  # unicorn 2.1.4: its M-profile core has no double-precision VFP
             counts = {est: None for est in ESTIMATORS}
             counts["by_function"] = None
-            print(f"arm_costs: {target}: no instruction counts, unicorn failed: {e}", file=sys.stderr)
+            print(f"arm_costs: {target}: no unicorn cross-check, unicorn failed: {e}", file=sys.stderr)
         objs = object_sizes(folder)
         s = "f" if prec == "float" else "d"
         own = {"ekf": [f"slip_{MODEL}_ekf_{s}.c.obj", "kalman.c.obj"],
@@ -248,25 +323,29 @@ def main(argv=None) -> int:
         shared = ["status.c.obj", "models.c.obj", "slip_models.c.obj", f"slip_{MODEL}_model_{s}.c.obj"]
         dragged = [o for o in objs if re.match(rf"slip_{MODEL}_(ukf|mhe)_{s}\.c\.obj", o)]
         libs = library_members(folder, set(own["ekf"] + own["smo"] + shared))
-        results[target] = dict(elf=elf, prec=prec, q=q, counts=counts, objs=objs, own=own, shared=shared, libs=libs,
+        results[target] = dict(elf=elf, prec=prec, q=q, qcounts=qcounts, counts=counts, objs=objs, own=own, shared=shared, libs=libs,
                                dragged=dragged)
 
     def flash(objs, names):
         return sum(objs[n][0] + objs[n][1] for n in names if n in objs)
 
     print("## Cortex-M cost of the slipest estimators (skid_steer, 2 s p001_gradual_cornering, 100 steps)\n")
-    print("Instructions per step: unicorn 2.1.4 emulating fw.elf, every instruction between the step markers.")
+    print("Instructions per step: executed instructions between the step markers of fw.elf, from qemu's")
+    print("one-instruction-per-block exec trace (first step / median / max of the other steps); unicorn 2.1.4")
+    print("on the same ELF as a cross-check (median; it does not report condition-failed IT-block instructions).")
     print("Flash: arm-none-eabi-size (text + rodata + data) of the objects; RAM: sizeof and the painted stack.\n")
-    print("| target | estimator | instructions/step min / median / max | flash own objects | struct + out (B) | stack of one step (B) |")
-    print("|---|---|---|---|---|---|")
+    print("| target | estimator | instructions/step: first / median / max | unicorn median | flash own objects (B) "
+          "| struct + out (B) | stack of one step (B) |")
+    print("|---|---|---|---|---|---|---|")
     for target, r in results.items():
         for est in ESTIMATORS:
+            qc = r["qcounts"][est]
             c = r["counts"][est]
             sz = r["q"]["sizeof"]
             ram = sz[f"slip_{est}_t"] + sz[f"slip_{est}_out_t"]
-            ins = (f"{min(c):,} / {int(statistics.median(c)):,} / {max(c):,}" if c
-                   else "n/a: unicorn 2.1.4 M-profile core has no double-precision VFP (vabs.f64 invalid)")
-            print(f"| {target} {r['prec']} | {est} | {ins} "
+            ins = f"{qc[0]:,} / {int(statistics.median(qc[1:])):,} / {max(qc[1:]):,}"
+            uc = f"{int(statistics.median(c[1:])):,}" if c else "n/a (no double VFP)"
+            print(f"| {target} {r['prec']} | {est} | {ins} | {uc} "
                   f"| {flash(r['objs'], r['own'][est]):,} | {ram:,} | {r['q']['stack'][est]:,} |")
     print()
     for target, r in results.items():
@@ -294,12 +373,12 @@ def main(argv=None) -> int:
             top = sorted(bf[est].items(), key=lambda kv: -kv[1])
             total = sum(bf[est].values())
             shown = ", ".join(f"{name} {n:,.0f}" for name, n in top[:8])
-            print(f"{target} {est}: instructions of a steady-state step by function (mean of steps 2..100, "
+            print(f"{target} {est}: unicorn instructions of a steady-state step by function (mean of steps 2..100, "
                   f"total {total:,.0f}): {shown}")
     print()
 
     r = results["m4f"]
-    c, sz, objs = r["counts"], r["q"]["sizeof"], r["objs"]
+    c, sz, objs = r["qcounts"], r["q"]["sizeof"], r["objs"]
     ekf_smo_flash = (flash(objs, r["own"]["ekf"] + r["own"]["smo"] + r["shared"])
                      + sum(t + d for t, d, _ in r["libs"].values()))
     ekf_ram = sz["slip_ekf_t"] + sz["slip_ekf_out_t"] + r["q"]["stack"]["ekf"]
