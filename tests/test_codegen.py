@@ -32,37 +32,8 @@ CFLAGS_FLOAT = ["-Wdouble-promotion"]
 COMPILERS = [c for c in ("gcc", "clang") if shutil.which(c)]
 needs_cc = pytest.mark.skipif(not COMPILERS, reason="no C compiler (gcc/clang) installed")
 
-UNICYCLE = '''
-import dataclasses
-import casadi as ca
-from slipest.models import ModelSpec
-
-
-@dataclasses.dataclass(frozen=True)
-class Unicycle(ModelSpec):
-    """A wheel of radius r driving at w (rad/s) with longitudinal slip i, turning at omega."""
-
-    r: float = 0.1
-
-    name = "unicycle"
-    states = ("X", "Y", "theta", "i")
-    inputs = ("w", "omega")
-    measurements = ("X", "Y", "theta")
-    slip_states = ("i",)
-    angle_states = ("theta",)
-    angle_measurements = ("theta",)
-    slip_bounds = {"i": (-1.0, 0.95)}
-
-    def dynamics(self, x, u):
-        v = self.r * u[0] * (1 - x[3])
-        return ca.vertcat(v * ca.cos(x[2]), v * ca.sin(x[2]), u[1], 0)
-
-    def measurement(self, x, u):
-        return x[:3]
-
-
-tractor = Unicycle(r=0.2)
-'''
+#: The README's example of a user's own model.
+UNICYCLE = (Path(__file__).resolve().parents[1] / "examples" / "models" / "tractor.py").read_text()
 
 
 def slipest_cmd() -> list[str]:
