@@ -81,7 +81,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from .ekf import ekf_step_function, wrap_masked
+from .ekf import ekf_step_function
 from .estimator import Estimator, InputError, Status, StepResult, Tuning, default_tuning
 from .model import Model, wrap_angle
 from .sxlinalg import chol_lower, solve_lower
@@ -171,6 +171,28 @@ def _residual(model: Model, N: int, X: ca.SX, p: list) -> ca.SX:
             blocks.append((1 - node[j]) * (xj - xbar))
         blocks.append(M[:, j] * w_meas * wrap_masked(Z[:, j] - model.h(xj, U[:, j]), ang_z))
     return ca.vertcat(*blocks)
+
+
+def wrap_fast(a: ca.SX) -> ca.SX:
+    """Angle wrap to (-pi, pi] as ``a - 2 pi ceil((a - pi) / (2 pi))``: the same function as
+    :func:`slipest.models.model.wrap_angle` (``atan2(sin a, cos a)``), one ``ceil`` instead of sin, cos
+    and atan2 (and their derivatives: d/da = 1, casadi's derivative of ceil being 0).
+
+    Why it is the same function: ``(a - pi) / (2 pi)`` lies in (-1, 0] exactly when a lies in (-pi, pi],
+    where the ceil is 0 and the result is a itself (atan2(sin a, cos a) gives a to about one ulp); a = -pi
+    maps to pi (atan2 gives -pi or pi there, by the rounding of sin: the same angle, and residuals
+    enter squared); outside, k = ceil(..) is the integer with a - 2 pi k in (-pi, pi] (up
+    to the rounding of 2 pi k, ~1e-15 relative for the angles of a window). Inside the window NLP it
+    replaces 42 sin/cos/atan2 triples and their Jacobians per residual evaluation (the libm calls are
+    most of the time of an iteration).
+    """
+    two_pi = 2 * np.pi
+    return a - two_pi * ca.ceil((a - np.pi) / two_pi)
+
+
+def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
+    """Wrap (:func:`wrap_fast`) the entries of v flagged in angle_mask."""
+    return ca.vertcat(*[wrap_fast(v[j]) if angle_mask[j] else v[j] for j in range(v.numel())])
 
 
 _CACHE: dict = {}
@@ -353,6 +375,7 @@ def gn_iteration_function(model: Model, N: int, eps_active: float = EPS_ACTIVE, 
                              small_step=small_step, amd=amd)
         for i in (0, 1, 2):  # X_next, D, GA as (nx, N+1)
             outs[i] = ca.reshape(outs[i], model.nx, N + 1)
+        outs = ca.cse(outs)  # one evaluation per distinct subexpression (trig of the RK4 stages, Jacobian)
         return ca.Function("mhe_gn_iter", [X, *p, tol], outs, ["X", *_PARAM_NAMES, "tol"], ["X_next", *_GN_OUT])
 
     return _cached(("gn", _model_key(model), N, eps_active, small_step, amd), build)
@@ -378,6 +401,7 @@ def gn_backtrack_function(model: Model, N: int) -> ca.Function:
         outs = _backtrack(ca.vec(X), ca.vec(D), ca.vec(GA), dec, f0, alpha, ca.repmat(lb, N + 1, 1),
                           ca.repmat(ub, N + 1, 1), lambda wa: cost_f(ca.reshape(wa, nx, N + 1), *p))
         outs[0] = ca.reshape(outs[0], nx, N + 1)
+        outs = ca.cse(outs)
         return ca.Function("mhe_gn_backtrack", [X, D, GA, dec, f0, alpha, *p], outs,
                            ["X", *_BT_IN, *_PARAM_NAMES], ["X_trial", *_BT_OUT])
 
@@ -500,7 +524,7 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
     return X, converged, n, info
 
 
-def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float = 1e-8, n_ls: int = 8,
+def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float = 1e-7, n_ls: int = 8,
                     iteration=None, backtrack=None):
     """Solve one window with the projected Gauss-Newton pair and :func:`projected_gn_loop`.
 
@@ -522,7 +546,7 @@ def solve_window_gn(model: Model, window: Window, max_iter: int = 10, tol: float
 class MHE(Estimator):
     """Moving horizon estimator runner (name ``"mhe"``); same reset/step/run API as the EKF.
 
-    ``MHE(model, tuning=None, N=20, solver="gn", bounds=None, max_iter=10, tol=1e-8, q_floor=1e-10, n_ls=8)``
+    ``MHE(model, tuning=None, N=20, solver="gn", bounds=None, max_iter=10, tol=1e-7, q_floor=1e-10, n_ls=8)``
 
     - ``tuning``: the shared :class:`~slipest.models.estimator.Tuning` (q for the window's process
       weights and the arrival EKF, r for the measurement weights, P0 for the first arrival cost);
@@ -532,7 +556,12 @@ class MHE(Estimator):
       ``model.slip_bounds()``;
     - ``max_iter``, ``tol``: GN iteration budget and tolerance (:func:`solve_window_gn`; ``step_inf``
       and ``pg_inf`` of :func:`gn_iteration_function`, in state units); for IPOPT, ``max(max_iter, 100)``
-      is its iteration limit, its tolerance that of :func:`solve_window_ipopt`;
+      is its iteration limit, its tolerance that of :func:`solve_window_ipopt`. Why 1e-7: a converged
+      window's last full step is <= tol and contracted by <= 0.5 from the previous one, so under GN's
+      linear convergence the error left is <= rate / (1 - rate) * step <= tol, 10x inside the 1e-6
+      agreement with IPOPT the tests ask for (the measured rate is ~1e-3, so the error is ~1e-10);
+      a looser 1e-6 would sit on that limit. Measured on the p001 scenarios: 3.06 iterations per
+      window on average at 1e-7, 3.48 at 1e-8;
     - ``q_floor``: floor of the window's process-noise intensities; ``n_ls``: line-search trials per
       iteration (the full step, then ``n_ls - 1`` backtracking calls, halving alpha).
 
@@ -560,7 +589,7 @@ class MHE(Estimator):
     name = "mhe"
 
     def __init__(self, model: Model, tuning: Tuning | None = None, N: int = 20, solver: str = "gn",
-                 bounds=None, max_iter: int = 10, tol: float = 1e-8, q_floor: float = Q_FLOOR, n_ls: int = 8):
+                 bounds=None, max_iter: int = 10, tol: float = 1e-7, q_floor: float = Q_FLOOR, n_ls: int = 8):
         super().__init__(model)
         self.tuning = (tuning or default_tuning(model)).check(model)
         if isinstance(N, bool) or int(N) != N or N < 1:

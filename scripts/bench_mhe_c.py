@@ -99,7 +99,7 @@ static casadi_real dec, cost, cost_next, step_inf, pg_inf, alpha, n_active, conv
 /* The loop of slipest.models.mhe.projected_gn_loop, copied. Returns converged; *iters. */
 static int gn_solve(const casadi_real* const* par, const casadi_real* X0, double tol, int* iters) {
   int i, n = 0, k, converged = 0, have_prev = 0;
-  double prev_step = 0, a;
+  double prev_step = 0, prev_active = -1, a;
   for (i = 0; i < NV; ++i) { double v = X0[i]; X[i] = v < LB[i] ? LB[i] : (v > UB[i] ? UB[i] : v); }
   garg[0] = X;
   for (i = 0; i < NPAR; ++i) garg[1 + i] = par[i];
@@ -125,8 +125,14 @@ static int gn_solve(const casadi_real* const* par, const casadi_real* X0, double
     }
     memcpy(X, Xn, sizeof X);
     converged = conv != 0.0 && (!have_prev || step_inf <= MAX_RATE * prev_step || prev_step <= tol);
+#if ERROR_ESTIMATE
+    if (!converged && have_prev && prev_step > 0 && step_inf <= MAX_RATE * prev_step && n_active == prev_active) {
+      double theta = step_inf / prev_step; /* observed contraction rate */
+      converged = theta / (1 - theta) * step_inf <= tol; /* estimated error left after the step */
+    }
+#endif
     if (converged) break;
-    prev_step = step_inf; have_prev = 1;
+    prev_step = step_inf; prev_active = n_active; have_prev = 1;
   }
   if (n > MAX_ITER) n = MAX_ITER;
   *iters = n;
@@ -223,6 +229,16 @@ int main(int argc, char** argv) {
 """
 
 
+def loop_has_error_estimate() -> bool:
+    """Whether slipest's projected_gn_loop has the error-estimate stop (so the C driver copies the
+    loop of the code being measured; lets the script run on older checkouts)."""
+    import inspect
+
+    from slipest.models import mhe
+
+    return "theta" in inspect.getsource(mhe.projected_gn_loop)
+
+
 def scenario_tuning(sc) -> Tuning:
     d = default_tuning(sc.model)
     return Tuning(d.process_std, tuple(float(s) for s in sc.meas_std), d.init_std)
@@ -272,7 +288,7 @@ def peer_solver(model, N):
     return ca.nlpsol("peer", "sqpmethod", nlp, opts)
 
 
-def build(build_dir: Path, mhe, with_peer: bool, nwin_doubles: int):
+def build(build_dir: Path, mhe, with_peer: bool, nwin_doubles: int, error_estimate: bool):
     model, N = mhe.model, mhe.N
     nv = model.nx * (N + 1)
     it, bt = mhe.iteration_function, mhe.backtrack_function
@@ -299,7 +315,7 @@ def build(build_dir: Path, mhe, with_peer: bool, nwin_doubles: int):
         f"#define IN_SIZES {{{', '.join(map(str, sizes))}}}", f"#define WIN_DOUBLES {nwin_doubles}",
         f"#define NP_PEER {nwin_doubles - nv}",
         f"#define MAX_ITER {mhe.max_iter}", f"#define TOL {mhe.tol!r}", f"#define N_LS {mhe.n_ls}",
-        "#define LS_BETA 0.5", "#define MAX_RATE 0.5", f"#define WITH_PEER {int(with_peer)}", ""])
+        "#define LS_BETA 0.5", "#define MAX_RATE 0.5", f"#define ERROR_ESTIMATE {int(error_estimate)}", f"#define WITH_PEER {int(with_peer)}", ""])
     (src / "defs.h").write_text(defs)
     (src / "driver.c").write_text(DRIVER)
     objs = []
@@ -354,7 +370,7 @@ def main(argv=None) -> int:
     with open(data_path, "wb") as fh:
         np.array([len(wins)], dtype=np.int32).tofile(fh)
         vecs.astype(float).tofile(fh)
-    exe, info = build(build_dir, mhe, not a.no_peer, vecs.shape[1])
+    exe, info = build(build_dir, mhe, not a.no_peer, vecs.shape[1], loop_has_error_estimate())
     print(f"mhe_gn_iter: {it.n_instructions()} SX instructions, mhe_gn_backtrack {bt.n_instructions()}, "
           f"{info['gn_c_kB']:.0f} kB of C" + "".join(f", {k} {v:.1f}" for k, v in info.items() if k.startswith("compile")))
 
