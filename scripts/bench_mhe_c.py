@@ -277,12 +277,18 @@ def window_vector(w):
 
 
 def peer_solver(model, N):
-    """The window NLP for casadi's sqpmethod + qrqp (same variables, parameters and bounds as ours)."""
+    """The window NLP for casadi's sqpmethod + qrqp (same variables, parameters and bounds as ours).
+
+    Exact Hessian (sqpmethod's default). Tolerances tol_pr = 1e-8, tol_du = 1e-6 (the gradient of this
+    unscaled cost is ~1e3-1e8 times a state error, so 1e-6 on it is tight): on a sample of these
+    windows 3.35 SQP iterations, within 3e-8 of our GN solution; 1e-10/1e-10 took 4.65 iterations for
+    the same answer (1e-9), and hit small-step exits (Search_Direction_Becomes_Too_Small, counted as
+    solved here, its x is the converged one) more often."""
     X, p = _symbols(model, N)
     res = _residual(model, N, X, p)
     nlp = {"x": ca.vec(X), "p": ca.vertcat(*[ca.vec(a) for a in p]), "f": 0.5 * ca.dot(res, res)}
     opts = {"qpsol": "qrqp", "print_time": False, "print_header": False, "print_iteration": False,
-            "print_status": False, "max_iter": 50, "tol_pr": 1e-10, "tol_du": 1e-10, "min_step_size": 1e-16,
+            "print_status": False, "max_iter": 50, "tol_pr": 1e-8, "tol_du": 1e-6, "min_step_size": 1e-16,
             "qpsol_options": {"print_iter": False, "print_header": False, "print_info": False,
                               "error_on_fail": False}, "error_on_fail": False}
     return ca.nlpsol("peer", "sqpmethod", nlp, opts)
