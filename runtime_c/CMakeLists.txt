@@ -39,7 +39,7 @@ target_compile_options(slipest_generated PRIVATE -w)
 target_compile_definitions(slipest_generated PRIVATE ${SLIPEST_GENERATED_DEFINITIONS})
 
 add_library(slipest_runtime
-  src/status.c src/models.c src/kalman.c src/smo.c src/lowpass.c
+  src/status.c src/models.c src/kalman.c src/smo.c src/lowpass.c src/mhe.c
   "${CMAKE_CURRENT_BINARY_DIR}/slip_models.c"
   $<TARGET_OBJECTS:slipest_generated>)
 add_library(slipest::runtime ALIAS slipest_runtime)

@@ -2,8 +2,9 @@
 # precision and the compile-time maxima that size the runtime's caller-owned structs.
 #
 # Sets: SLIPEST_MODEL_LIST, SLIPEST_GENERATED_SOURCES, SLIPEST_GENERATED_HEADERS, SLIPEST_REAL_IS_FLOAT,
-# SLIPEST_<NX|NU|NZ>_MAX, SLIPEST_<KALMAN|SMO>_<SZ_ARG|SZ_RES|SZ_IW|SZ_W|IN_NUMEL|OUT_NUMEL|OUT_TOTAL>_MAX
-# (over the functions each runtime family calls: ekf_step/ukf_step, smo_init/smo_step),
+# SLIPEST_<NX|NU|NZ>_MAX, SLIPEST_<KALMAN|SMO|MHE>_<SZ_ARG|SZ_RES|SZ_IW|SZ_W|IN_NUMEL|OUT_NUMEL|OUT_TOTAL>_MAX
+# (over the functions each runtime family calls: ekf_step/ukf_step, smo_init/smo_step, mhe_gn_*),
+# SLIPEST_MHE_NODES_MAX (window nodes N+1),
 # SLIPEST_MODEL_EXTERNS, SLIPEST_MODEL_ENTRIES (text for slip_models.c).
 
 function(_slipest_max var value)
@@ -67,6 +68,17 @@ macro(slipest_collect_models)
     set(SLIPEST_${fam}_SZ_ARG_MAX 8)
     set(SLIPEST_${fam}_SZ_RES_MAX 8)
   endforeach()
+  # MHE: sized only by the models that have it (and only if SLIPEST_ESTIMATORS selects it)
+  foreach(k SZ_IW SZ_W IN_NUMEL OUT_NUMEL OUT_TOTAL NODES)
+    set(SLIPEST_MHE_${k}_MAX 1)
+  endforeach()
+  # the runtime binds the 17 inputs of mhe_gn_backtrack and the 11 outputs of mhe_gn_iter
+  set(SLIPEST_MHE_SZ_ARG_MAX 17)
+  set(SLIPEST_MHE_SZ_RES_MAX 11)
+  set(_mhe_wanted 0)
+  if(_want_est STREQUAL "all" OR "mhe" IN_LIST _want_est)
+    set(_mhe_wanted 1)
+  endif()
   foreach(m IN LISTS _want)
     string(STRIP "${m}" m)
     if(NOT m IN_LIST _found)
@@ -103,7 +115,7 @@ macro(slipest_collect_models)
     endforeach()
     # sizes: dimensions, and per runtime family the work sizes of the functions it calls
     file(STRINGS "${_hdr}" _defs REGEX "^#define SLIP_${_M}_[A-Z0-9_]+ [0-9]+$")
-    foreach(fn IN ITEMS EKF_STEP UKF_STEP SMO_INIT SMO_STEP)
+    foreach(fn IN ITEMS EKF_STEP UKF_STEP SMO_INIT SMO_STEP MHE_GN_ITER MHE_GN_BACKTRACK MHE_COST)
       set(_total_${fn} 0)
     endforeach()
     foreach(line IN LISTS _defs)
@@ -128,6 +140,20 @@ macro(slipest_collect_models)
           _slipest_max(SLIPEST_${_fam}_OUT_NUMEL_MAX ${_val})
           math(EXPR _total_${_fn} "${_total_${_fn}} + ${_val}")
         endif()
+      elseif(_mhe_wanted AND _key MATCHES "^(MHE_GN_ITER|MHE_GN_BACKTRACK|MHE_COST)_(.*)$")
+        set(_fn "${CMAKE_MATCH_1}")
+        set(_rest "${CMAKE_MATCH_2}")
+        if(_rest MATCHES "^SZ_(ARG|RES|IW|W)$")
+          _slipest_max(SLIPEST_MHE_SZ_${CMAKE_MATCH_1}_MAX ${_val})
+        elseif(_rest MATCHES "^IN_DT_NUMEL$")
+          _slipest_max(SLIPEST_MHE_NODES_MAX ${_val})
+          _slipest_max(SLIPEST_MHE_IN_NUMEL_MAX ${_val})
+        elseif(_rest MATCHES "^IN_[A-Z0-9_]+_NUMEL$")
+          _slipest_max(SLIPEST_MHE_IN_NUMEL_MAX ${_val})
+        elseif(_rest MATCHES "^OUT_[A-Z0-9_]+_NUMEL$")
+          _slipest_max(SLIPEST_MHE_OUT_NUMEL_MAX ${_val})
+          math(EXPR _total_${_fn} "${_total_${_fn}} + ${_val}")
+        endif()
       endif()
     endforeach()
     foreach(fn IN ITEMS EKF_STEP UKF_STEP)
@@ -135,6 +161,9 @@ macro(slipest_collect_models)
     endforeach()
     foreach(fn IN ITEMS SMO_INIT SMO_STEP)
       _slipest_max(SLIPEST_SMO_OUT_TOTAL_MAX ${_total_${fn}})
+    endforeach()
+    foreach(fn IN ITEMS MHE_GN_ITER MHE_GN_BACKTRACK MHE_COST)
+      _slipest_max(SLIPEST_MHE_OUT_TOTAL_MAX ${_total_${fn}})
     endforeach()
     string(APPEND SLIPEST_MODEL_EXTERNS "#include \"slip_${m}_model.h\"\n")
     string(APPEND SLIPEST_MODEL_ENTRIES "    &slip_${m}_model_${_s},\n")
@@ -145,7 +174,13 @@ macro(slipest_collect_models)
       "#else\n"
       "#define SLIP_${_M}_SMO_EXTRA NULL, 0, 0.0\n"
       "#endif\n")
-    string(APPEND SLIPEST_MODEL_EXTRAS "    {&slip_${m}_model_${_s}, SLIP_${_M}_SMO_EXTRA},\n")
+    string(APPEND SLIPEST_MODEL_EXTRAS_DEFS
+      "#ifdef SLIP_${_M}_MHE_MAX_ITER\n"
+      "#define SLIP_${_M}_MHE_EXTRA SLIP_${_M}_MHE_MAX_ITER, SLIP_${_M}_MHE_N_LS, SLIP_${_M}_MHE_TOL, SLIP_${_M}_MHE_Q_FLOOR\n"
+      "#else\n"
+      "#define SLIP_${_M}_MHE_EXTRA 10, 8, 1e-7, 1e-10\n"
+      "#endif\n")
+    string(APPEND SLIPEST_MODEL_EXTRAS "    {&slip_${m}_model_${_s}, SLIP_${_M}_SMO_EXTRA, SLIP_${_M}_MHE_EXTRA},\n")
   endforeach()
   list(REMOVE_DUPLICATES SLIPEST_ESTIMATORS_FOUND)
   if(SLIPEST_GENERATED_DEFINITIONS)

@@ -10,6 +10,7 @@
 #define SLIP_MAGIC_EKF 0x534b4546u
 #define SLIP_MAGIC_UKF 0x534b5546u
 #define SLIP_MAGIC_SMO 0x53534d4fu
+#define SLIP_MAGIC_MHE 0x534d4845u
 
 extern const slip_model_t *const slip_compiled_models[SLIP_MODEL_COUNT];
 
@@ -19,6 +20,10 @@ typedef struct slip_model_extra {
     const slip_real_t *smo_gains; /**< SLIP_<M>_SMO_GAINS_INIT, NULL if none */
     int32_t n_smo_gains;
     double smo_cutoff_hz;         /**< SLIP_<M>_SMO_CUTOFF_HZ */
+    int32_t mhe_max_iter;         /**< SLIP_<M>_MHE_MAX_ITER (Python's default if not generated) */
+    int32_t mhe_n_ls;             /**< SLIP_<M>_MHE_N_LS */
+    double mhe_tol;               /**< SLIP_<M>_MHE_TOL */
+    double mhe_q_floor;           /**< SLIP_<M>_MHE_Q_FLOOR */
 } slip_model_extra_t;
 
 extern const slip_model_extra_t slip_compiled_extras[SLIP_MODEL_COUNT];

@@ -2,9 +2,11 @@
  * C unit tests of the slipest runtime, for every compiled-in model and estimator:
  * every status path, rejected inputs (NULL, dt, NaN/Inf, mask) leave the state bit for bit unchanged,
  * masked measurements, all masked (SLIP_WARN_NO_MEASUREMENT), stopped wheel (SLIP_WARN_SLIP_HELD),
- * SMO gain violations, long runs keep P symmetric positive definite, the low-pass design.
+ * SMO gain violations, long runs keep P symmetric positive definite, the low-pass design; the MHE
+ * (when the generated folder has it): fallback with max_iter 1, rejected steps keep the window.
  */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -60,6 +62,17 @@ static void make_sample(const slip_model_t *m, const slip_real_t *x, double spee
         int k = slip_state_index(m, m->measurement_names[i]);
         z[i] = (slip_real_t)((k >= 0 ? (double)x[k] : 0.0) + 0.001 * urand());
     }
+}
+
+static int slip_all_finite_test(const slip_real_t *v, int32_t n)
+{
+    int32_t i;
+    for (i = 0; i < n; ++i) {
+        if (!isfinite(v[i])) {
+            return 0;
+        }
+    }
+    return 1;
 }
 
 static int chol_pd(const slip_real_t *P, int32_t n)
@@ -620,6 +633,211 @@ static void test_smo(const slip_model_t *m)
     CHECK(smo.lpf_dt == (double)(slip_real_t)0.05);
 }
 
+/* -- MHE ------------------------------------------------------------------------------------------ */
+
+static slip_mhe_t mhe, mhe_copy;
+
+/* Everything but the scratch equals the saved copy's (window, arrival history, estimate, count). */
+static int mhe_same_state(const slip_mhe_t *a, const slip_mhe_t *b)
+{
+    return memcmp(a, b, offsetof(slip_mhe_t, work)) == 0;
+}
+
+static void test_mhe(const slip_model_t *m)
+{
+    slip_mhe_config_t cfg;
+    slip_mhe_out_t out;
+    slip_real_t u[SLIP_NU_MAX], z[SLIP_NZ_MAX], x0[SLIP_NX_MAX], p0[SLIP_NX_MAX * SLIP_NX_MAX];
+    slip_real_t lb[SLIP_NX_MAX], ub[SLIP_NX_MAX], q[SLIP_NX_MAX];
+    uint8_t mask[SLIP_NZ_MAX];
+    int32_t nx = m->nx, nz = m->nz, i, N;
+    slip_status_t s;
+    long k;
+    int n_conv = 0, n_fallback = 0, n_held = 0;
+    const slip_real_t dt = (slip_real_t)0.02;
+
+    memset(&mhe, 0, sizeof mhe);
+    memset(&cfg, 0, sizeof cfg);
+    sprintf(context, "%s mhe init", m->name);
+    N = slip_mhe_horizon(m);
+    if (slip_model_function(m, "mhe_gn_iter") == NULL) {
+        CHECK(N == 0);
+        CHECK_STATUS(slip_mhe_init(&mhe, m, NULL), SLIP_ERR_MODEL);
+        CHECK(slip_mhe_state(&mhe) == NULL);
+        return;
+    }
+    CHECK(N >= 1 && N + 1 <= SLIP_MHE_NODES_MAX);
+    CHECK(slip_mhe_horizon(NULL) == 0);
+    /* not initialised / NULL */
+    make_sample(m, mhe.x, 1.0, u, z);
+    CHECK_STATUS(slip_mhe_step(&mhe, u, z, NULL, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_mhe_step(NULL, u, z, NULL, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_mhe_reset(&mhe, mhe.x, NULL), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_mhe_init(NULL, m, NULL), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_mhe_init(&mhe, NULL, NULL), SLIP_ERR_ARGUMENT);
+    /* bad configurations */
+    memcpy(p0, m->p0, (size_t)(nx * nx) * sizeof *p0);
+    memcpy(q, m->q, (size_t)nx * sizeof *q);
+    cfg.p0 = p0;
+    cfg.q = q;
+    cfg.tol = -1.0;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.tol = NAN;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.tol = 0.0;
+    cfg.max_iter = -2;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.max_iter = 0;
+    cfg.n_ls = -1;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.n_ls = 0;
+    cfg.q_floor = -1e-10;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.q_floor = 0.0;
+    q[0] = (slip_real_t)NAN;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_NONFINITE);
+    q[0] = m->q[0];
+    p0[0] = 0; /* the arrival weight must be positive definite */
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_NOT_POSITIVE_DEFINITE);
+    p0[0] = m->p0[0];
+    p0[1] = (slip_real_t)1e-3; /* not symmetric */
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_ARGUMENT);
+    p0[1] = m->p0[1];
+    for (i = 0; i < nx; ++i) {
+        lb[i] = (slip_real_t)1;
+        ub[i] = (slip_real_t)0;
+    }
+    cfg.lb = lb;
+    cfg.ub = ub;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_ERR_ARGUMENT); /* lb > ub */
+    cfg.lb = cfg.ub = NULL;
+    CHECK(slip_mhe_state(&mhe) == NULL); /* every rejected init left it uninitialised */
+
+    /* good: defaults, then from a first measurement */
+    CHECK_STATUS(slip_mhe_init(&mhe, m, NULL), SLIP_OK);
+    CHECK(mhe.N == N && mhe.count == 1);
+    for (i = 0; i < nz; ++i) {
+        z[i] = (slip_real_t)(0.1 * (i + 1));
+    }
+    slip_initial_state(m, z, NULL, x0);
+    cfg.x0 = x0;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_OK);
+    CHECK(memcmp(slip_mhe_state(&mhe), x0, (size_t)nx * sizeof *x0) == 0);
+
+    /* steps through the filling window and beyond */
+    sprintf(context, "%s mhe steps", m->name);
+    for (k = 0; k < 2 * N + 5; ++k) {
+        make_sample(m, slip_mhe_state(&mhe), 1.0, u, z);
+        s = slip_mhe_step(&mhe, u, z, NULL, dt, &out);
+        CHECK(!slip_status_is_error(s));
+        CHECK(s == slip_status_from_warnings(out.warnings));
+        CHECK(out.iterations >= 1 && out.iterations <= 10);
+        CHECK(out.converged == 0 || out.converged == 1);
+        CHECK(slip_all_finite_test(out.x, nx));
+        CHECK(mhe.count == (k + 2 < N + 1 ? k + 2 : N + 1));
+        if (out.converged) {
+            ++n_conv;
+            CHECK((out.warnings & SLIP_WARN_MHE_FALLBACK) == 0);
+        } else {
+            CHECK((out.warnings & SLIP_WARN_MHE_FALLBACK) != 0);
+            CHECK(memcmp(out.x, out.x_ekf, (size_t)nx * sizeof out.x[0]) == 0);
+        }
+        for (i = 0; i < m->n_slip; ++i) {
+            int32_t j = m->slip_index[i];
+            CHECK(out.x[j] >= (slip_real_t)m->state_lower[j] - (slip_real_t)1e-12 || !out.converged);
+            CHECK(out.x[j] <= (slip_real_t)m->state_upper[j] + (slip_real_t)1e-12 || !out.converged);
+        }
+    }
+    CHECK(n_conv > N); /* the default budget converges on this smooth data */
+
+    /* rejected inputs keep the whole state (window, arrival history, estimate) bit for bit */
+    sprintf(context, "%s mhe rejected", m->name);
+    memcpy(&mhe_copy, &mhe, sizeof mhe);
+    make_sample(m, slip_mhe_state(&mhe), 1.0, u, z);
+    u[0] = (slip_real_t)NAN;
+    CHECK_STATUS(slip_mhe_step(&mhe, u, z, NULL, dt, &out), SLIP_ERR_NONFINITE);
+    CHECK(mhe_same_state(&mhe, &mhe_copy));
+    make_sample(m, slip_mhe_state(&mhe), 1.0, u, z);
+    z[0] = (slip_real_t)NAN;
+    CHECK_STATUS(slip_mhe_step(&mhe, u, z, NULL, dt, &out), SLIP_ERR_NONFINITE);
+    CHECK(mhe_same_state(&mhe, &mhe_copy));
+    CHECK_STATUS(slip_mhe_step(&mhe, u, z, NULL, (slip_real_t)0, &out), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_mhe_step(&mhe, u, z, NULL, (slip_real_t)NAN, &out), SLIP_ERR_NONFINITE);
+    CHECK_STATUS(slip_mhe_step(&mhe, NULL, z, NULL, dt, &out), SLIP_ERR_ARGUMENT);
+    for (i = 0; i < nz; ++i) {
+        mask[i] = 2;
+    }
+    CHECK_STATUS(slip_mhe_step(&mhe, u, z, mask, dt, &out), SLIP_ERR_ARGUMENT);
+    CHECK(mhe_same_state(&mhe, &mhe_copy));
+    /* a NaN where the mask is 0 is not read */
+    for (i = 0; i < nz; ++i) {
+        mask[i] = 1;
+    }
+    mask[0] = 0;
+    s = slip_mhe_step(&mhe, u, z, mask, dt, &out);
+    CHECK(!slip_status_is_error(s));
+    CHECK(!mhe_same_state(&mhe, &mhe_copy));
+    /* the EKF step overflows: rejected, state kept */
+    memcpy(&mhe_copy, &mhe, sizeof mhe);
+    make_sample(m, slip_mhe_state(&mhe), 1.0, u, z);
+    for (i = 0; i < m->nu; ++i) {
+        u[i] = (slip_real_t)1e300;
+    }
+    s = slip_mhe_step(&mhe, u, z, NULL, (slip_real_t)1e300, &out);
+    CHECK(slip_status_is_error(s));
+    CHECK(mhe_same_state(&mhe, &mhe_copy));
+
+    /* all measurements masked: prediction only, flagged */
+    sprintf(context, "%s mhe masked", m->name);
+    for (i = 0; i < nz; ++i) {
+        mask[i] = 0;
+    }
+    make_sample(m, slip_mhe_state(&mhe), 1.0, u, z);
+    s = slip_mhe_step(&mhe, u, z, mask, dt, &out);
+    CHECK(!slip_status_is_error(s) && (out.warnings & SLIP_WARN_NO_MEASUREMENT) != 0);
+
+    /* stopped wheels: unobservable slips are held */
+    sprintf(context, "%s mhe held", m->name);
+    for (k = 0; k < 5; ++k) {
+        make_sample(m, slip_mhe_state(&mhe), 0.0, u, z);
+        s = slip_mhe_step(&mhe, u, z, NULL, dt, &out);
+        CHECK(!slip_status_is_error(s));
+        if (out.warnings & SLIP_WARN_SLIP_HELD) {
+            ++n_held;
+        }
+    }
+    CHECK(n_held == 5);
+
+    /* reset: empty window at x0 */
+    sprintf(context, "%s mhe reset", m->name);
+    x0[0] = (slip_real_t)NAN;
+    CHECK_STATUS(slip_mhe_reset(&mhe, x0, NULL), SLIP_ERR_NONFINITE);
+    x0[0] = 0;
+    p0[0] = -1;
+    CHECK_STATUS(slip_mhe_reset(&mhe, x0, p0), SLIP_ERR_NOT_POSITIVE_DEFINITE);
+    p0[0] = m->p0[0];
+    CHECK_STATUS(slip_mhe_reset(&mhe, x0, p0), SLIP_OK);
+    CHECK(mhe.count == 1 && memcmp(slip_mhe_state(&mhe), x0, (size_t)nx * sizeof *x0) == 0);
+
+    /* max_iter 1: the first iteration of a noisy window does not pass the test: EKF fallback */
+    sprintf(context, "%s mhe fallback", m->name);
+    cfg.max_iter = 1;
+    CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_OK);
+    for (k = 0; k < N + 5; ++k) {
+        make_sample(m, slip_mhe_state(&mhe), 1.0, u, z);
+        s = slip_mhe_step(&mhe, u, z, NULL, dt, &out);
+        CHECK(!slip_status_is_error(s));
+        CHECK(out.iterations == 1);
+        if (!out.converged) {
+            ++n_fallback;
+            CHECK(s == SLIP_WARN_MHE_FALLBACK);
+            CHECK(memcmp(out.x, out.x_ekf, (size_t)nx * sizeof out.x[0]) == 0);
+            CHECK(memcmp(slip_mhe_state(&mhe), out.x_ekf, (size_t)nx * sizeof out.x[0]) == 0);
+        }
+    }
+    CHECK(n_fallback > 0);
+}
+
 int main(void)
 {
     int i;
@@ -631,6 +849,7 @@ int main(void)
         test_kalman(m, 0);
         test_kalman(m, 1);
         test_smo(m);
+        test_mhe(m);
     }
     printf("test_runtime (%s): %d checks, %d failures\n", SLIP_REAL_IS_FLOAT ? "float" : "double", checks, failures);
     return failures == 0 ? 0 : 1;

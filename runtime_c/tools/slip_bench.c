@@ -7,7 +7,8 @@
  * median of empty timed sections, is printed and subtracted). The inputs keep the wheels moving and
  * the measurements follow the estimate with small pseudo-random noise, so every step does the full
  * work (no held slips). Prints a table (median, p99, max ns per step) and the same as JSON (stdout,
- * or --json FILE).
+ * or --json FILE). The MHE (when the generated folder has it) also reports its Gauss-Newton iterations
+ * per step and fallback steps; its "bare generated call" is one mhe_gn_iter call.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -26,8 +27,10 @@ typedef struct {
     slip_ekf_t ekf;
     slip_ukf_t ukf;
     slip_smo_t smo;
+    slip_mhe_t mhe;
     slip_kalman_out_t kout;
     slip_smo_out_t sout;
+    slip_mhe_out_t mout;
 } bench_state_t;
 
 static bench_state_t st;
@@ -37,6 +40,8 @@ typedef struct {
     double median, p99, max, mean;
     double raw_median; /* the bare generated function call, same arguments: the runtime's overhead peer */
     long n;
+    double it_mean;    /* MHE: Gauss-Newton iterations per step (mean, max), fallback steps */
+    long it_max, fallbacks;
 } result_t;
 
 static unsigned long lcg = 1u;
@@ -71,7 +76,7 @@ static void sample(const slip_model_t *m, const slip_real_t *x, long k, slip_rea
     }
 }
 
-/* est: 0 ekf, 1 ukf, 2 smo; returns 0 if not available */
+/* est: 0 ekf, 1 ukf, 2 smo, 3 mhe; returns 0 if not available */
 static int bench(const slip_model_t *m, int est, long iters, long warmup, double overhead, result_t *r)
 {
     slip_real_t u[SLIP_NU_MAX], z[SLIP_NZ_MAX];
@@ -79,14 +84,20 @@ static int bench(const slip_model_t *m, int est, long iters, long warmup, double
     const slip_real_t *x;
     long k, n = 0;
     slip_status_t s;
-    double sum = 0.0;
+    double sum = 0.0, it_sum = 0.0;
     memset(&st, 0, sizeof st);
+    r->it_mean = 0.0;
+    r->it_max = 0;
+    r->fallbacks = 0;
     if (est == 0) {
         if (slip_ekf_init(&st.ekf, m, NULL) != SLIP_OK) return 0;
         x = slip_ekf_state(&st.ekf);
     } else if (est == 1) {
         if (slip_ukf_init(&st.ukf, m, NULL) != SLIP_OK) return 0;
         x = slip_ukf_state(&st.ukf);
+    } else if (est == 3) {
+        if (slip_mhe_init(&st.mhe, m, NULL) != SLIP_OK) return 0;
+        x = slip_mhe_state(&st.mhe);
     } else {
         slip_smo_config_t cfg;
         if (slip_smo_default_config(m, &cfg) != SLIP_OK || slip_smo_init(&st.smo, m, &cfg) != SLIP_OK) return 0;
@@ -100,6 +111,8 @@ static int bench(const slip_model_t *m, int est, long iters, long warmup, double
             s = slip_ekf_step(&st.ekf, u, z, NULL, dt, &st.kout);
         } else if (est == 1) {
             s = slip_ukf_step(&st.ukf, u, z, NULL, dt, &st.kout);
+        } else if (est == 3) {
+            s = slip_mhe_step(&st.mhe, u, z, NULL, dt, &st.mout);
         } else {
             s = slip_smo_step(&st.smo, u, z, NULL, dt, &st.sout);
         }
@@ -112,6 +125,13 @@ static int bench(const slip_model_t *m, int est, long iters, long warmup, double
             double v = t1 - t0 - overhead;
             samples[n++] = v > 0 ? v : 0;
             sum += samples[n - 1];
+            if (est == 3) {
+                it_sum += (double)st.mout.iterations;
+                if (st.mout.iterations > r->it_max) {
+                    r->it_max = st.mout.iterations;
+                }
+                r->fallbacks += st.mout.converged ? 0 : 1;
+            }
         }
     }
     qsort(samples, (size_t)n, sizeof samples[0], cmp_double);
@@ -120,6 +140,23 @@ static int bench(const slip_model_t *m, int est, long iters, long warmup, double
     r->p99 = samples[(long)((double)(n - 1) * 0.99)];
     r->max = samples[n - 1];
     r->mean = sum / (double)n;
+    r->it_mean = it_sum / (double)n;
+    if (est == 3) {
+        /* peer: one generated mhe_gn_iter call with the arguments of the last iteration */
+        const slip_function_t *fn = st.mhe.iter;
+        slip_mhe_work_t *wm = &st.mhe.work;
+        long m2 = n < 20000 ? n : 20000;
+        for (k = 0; k < m2; ++k) {
+            double t0 = now_ns(), t1, v;
+            fn->eval(wm->arg, wm->res, wm->iw, wm->w, 0);
+            t1 = now_ns();
+            v = t1 - t0 - overhead;
+            samples[k] = v > 0 ? v : 0;
+        }
+        qsort(samples, (size_t)m2, sizeof samples[0], cmp_double);
+        r->raw_median = samples[m2 / 2];
+        return 1;
+    }
     {
         /* peer: the generated step alone, with the arguments of the last step (bound in the work arrays) */
         const slip_function_t *fn = est == 0 ? st.ekf.k.step : est == 1 ? st.ukf.k.step : st.smo.step;
@@ -150,7 +187,7 @@ int main(int argc, char **argv)
 {
     long iters = 100000, warmup = 1000, k;
     const char *json = NULL;
-    static const char *const names[3] = {"ekf", "ukf", "smo"};
+    static const char *const names[4] = {"ekf", "ukf", "smo", "mhe"};
     result_t res[64];
     int nres = 0, i, e;
     double overhead;
@@ -182,13 +219,14 @@ int main(int argc, char **argv)
 
     printf("slipest runtime step times (%s, %ld iterations, dt 0.02 s; timer overhead %.0f ns subtracted)\n\n",
            SLIP_REAL_IS_FLOAT ? "float" : "double", iters, overhead);
-    printf("caller-owned state: sizeof(slip_ekf_t) = sizeof(slip_ukf_t) = %u bytes, sizeof(slip_smo_t) = %u bytes\n\n",
-           (unsigned)sizeof(slip_ekf_t), (unsigned)sizeof(slip_smo_t));
+    printf("caller-owned state: sizeof(slip_ekf_t) = sizeof(slip_ukf_t) = %u bytes, sizeof(slip_smo_t) = %u bytes, "
+           "sizeof(slip_mhe_t) = %u bytes\n\n",
+           (unsigned)sizeof(slip_ekf_t), (unsigned)sizeof(slip_smo_t), (unsigned)sizeof(slip_mhe_t));
     printf("| model | estimator | median ns | p99 ns | max ns | mean ns | bare generated call, median ns |\n"
            "|---|---|---|---|---|---|---|\n");
     for (i = 0; i < slip_model_count(); ++i) {
         const slip_model_t *m = slip_model_at(i);
-        for (e = 0; e < 3 && nres < 64; ++e) {
+        for (e = 0; e < 4 && nres < 64; ++e) {
             result_t *r = &res[nres];
             if (!bench(m, e, iters, warmup, overhead, r)) {
                 continue;
@@ -199,6 +237,13 @@ int main(int argc, char **argv)
             printf("| %s | %s | %.0f | %.0f | %.0f | %.0f | %.0f |\n", r->model, r->est, r->median, r->p99, r->max,
                    r->mean, r->raw_median);
             ++nres;
+        }
+    }
+    for (i = 0; i < nres; ++i) {
+        if (strcmp(res[i].est, "mhe") == 0) {
+            printf("\n%s mhe (N = %d): %.2f Gauss-Newton iterations per step (max %ld), %ld fallback step(s); "
+                   "bare generated call = one mhe_gn_iter\n", res[i].model, (int)slip_mhe_horizon(slip_find_model(res[i].model)),
+                   res[i].it_mean, res[i].it_max, res[i].fallbacks);
         }
     }
     jf = json ? fopen(json, "w") : stdout;
@@ -213,9 +258,14 @@ int main(int argc, char **argv)
             SLIP_REAL_IS_FLOAT ? "float" : "double", iters, overhead);
     for (i = 0; i < nres; ++i) {
         fprintf(jf, "%s\n  {\"model\": \"%s\", \"estimator\": \"%s\", \"median_ns\": %.1f, \"p99_ns\": %.1f, "
-                    "\"max_ns\": %.1f, \"mean_ns\": %.1f, \"bare_call_median_ns\": %.1f}",
+                    "\"max_ns\": %.1f, \"mean_ns\": %.1f, \"bare_call_median_ns\": %.1f",
                 i ? "," : "", res[i].model, res[i].est, res[i].median, res[i].p99, res[i].max, res[i].mean,
                 res[i].raw_median);
+        if (strcmp(res[i].est, "mhe") == 0) {
+            fprintf(jf, ", \"iterations_mean\": %.3f, \"iterations_max\": %ld, \"fallbacks\": %ld", res[i].it_mean,
+                    res[i].it_max, res[i].fallbacks);
+        }
+        fprintf(jf, "}");
     }
     fprintf(jf, "\n]}\n");
     if (json) {

@@ -1,7 +1,7 @@
 /*
  * slip_replay: run one estimator of the slipest C runtime over a CSV log, as Python's Estimator.run.
  *
- *   slip_replay --model NAME --estimator ekf|ukf|smo [options] --out OUT.csv IN.csv
+ *   slip_replay --model NAME --estimator ekf|ukf|smo|mhe [options] --out OUT.csv IN.csv
  *
  * Input: a header row of column names, then one row per sample: t, u_<input> for every model input,
  * z_<measurement> for every measurement (empty or nan: masked); other columns are ignored (the CSV
@@ -31,6 +31,8 @@ typedef struct {
     double cutoff;
     int tustin;
     int diagnostics;
+    long max_iter, n_ls;     /* MHE, 0: default */
+    double tol, q_floor;     /* MHE, 0: default */
 } options_t;
 
 static char line[LINE_MAX_CHARS];
@@ -39,7 +41,7 @@ static char tmp_path[4096];
 static void usage(void)
 {
     fprintf(stderr,
-            "usage: slip_replay --model NAME --estimator ekf|ukf|smo --out OUT.csv [options] IN.csv\n"
+            "usage: slip_replay --model NAME --estimator ekf|ukf|smo|mhe --out OUT.csv [options] IN.csv\n"
             "  --q V,V,...       process noise intensity per state (Q = diag(q) dt); default: the model's\n"
             "  --r V,V,...       measurement noise variance per measurement; default: the model's\n"
             "  --p0-diag V,...   initial covariance diagonal; default: the model's P0\n"
@@ -47,8 +49,14 @@ static void usage(void)
             "                    default: the generated SLIP_<MODEL>_SMO_GAINS_INIT\n"
             "  --cutoff HZ       SMO low-pass cut-off; default: SLIP_<MODEL>_SMO_CUTOFF_HZ\n"
             "  --filter zoh|tustin  SMO low-pass discretisation (default zoh)\n"
+            "  --max-iter N      MHE Gauss-Newton iterations per step (default SLIP_<MODEL>_MHE_MAX_ITER)\n"
+            "  --tol V           MHE convergence tolerance (default SLIP_<MODEL>_MHE_TOL)\n"
+            "  --n-ls N          MHE line-search trials per iteration (default SLIP_<MODEL>_MHE_N_LS)\n"
+            "  --q-floor V       MHE floor of the window's process noise (default SLIP_<MODEL>_MHE_Q_FLOOR)\n"
+            "                    (the MHE's window length N is fixed by the generated code; q/r/p0 as for the EKF)\n"
             "  --diagnostics     more columns: EKF/UKF nis, min_pivot, P_<state> (diagonal);\n"
-            "                    SMO violation_<k>, bound_<k> per Lyapunov condition (nan where no step)\n");
+            "                    SMO violation_<k>, bound_<k> per Lyapunov condition;\n"
+            "                    MHE iterations, converged, cost, n_active, x_ekf_<state> (nan where no step)\n");
 }
 
 static int parse_list(const char *opt, const char *text, double *v, int *n)
@@ -120,6 +128,30 @@ static int parse_args(int argc, char **argv, options_t *o)
                 if (end == v || *end != '\0' || !isfinite(o->cutoff) || !(o->cutoff > 0)) {
                     fprintf(stderr, "slip_replay: --cutoff: expected a number > 0, got '%s'\n", v);
                     return 0;
+                }
+            } else if (strcmp(a, "--max-iter") == 0 || strcmp(a, "--n-ls") == 0) {
+                char *end;
+                long n = strtol(v, &end, 10);
+                if (end == v || *end != '\0' || n < 1 || n > 100000) {
+                    fprintf(stderr, "slip_replay: %s: expected an integer >= 1, got '%s'\n", a, v);
+                    return 0;
+                }
+                if (a[2] == 'm') {
+                    o->max_iter = n;
+                } else {
+                    o->n_ls = n;
+                }
+            } else if (strcmp(a, "--tol") == 0 || strcmp(a, "--q-floor") == 0) {
+                char *end;
+                double x = strtod(v, &end);
+                if (end == v || *end != '\0' || !isfinite(x) || !(x > 0)) {
+                    fprintf(stderr, "slip_replay: %s: expected a number > 0, got '%s'\n", a, v);
+                    return 0;
+                }
+                if (a[2] == 't') {
+                    o->tol = x;
+                } else {
+                    o->q_floor = x;
                 }
             } else if (strcmp(a, "--filter") == 0) {
                 if (strcmp(v, "zoh") == 0) {
@@ -202,12 +234,14 @@ static int read_line(FILE *f)
 }
 
 typedef struct {
-    int kind; /* 0 ekf, 1 ukf, 2 smo */
+    int kind; /* 0 ekf, 1 ukf, 2 smo, 3 mhe */
     slip_ekf_t ekf;
     slip_ukf_t ukf;
     slip_smo_t smo;
+    slip_mhe_t mhe;
     slip_kalman_out_t kout;
     slip_smo_out_t sout;
+    slip_mhe_out_t mout;
 } estimator_t;
 
 static estimator_t est; /* large: static in the tool (the library itself has no mutable globals) */
@@ -233,6 +267,7 @@ static const slip_real_t *current_state(void)
     switch (est.kind) {
     case 0: return slip_ekf_state(&est.ekf);
     case 1: return slip_ukf_state(&est.ukf);
+    case 3: return slip_mhe_state(&est.mhe);
     default: return slip_smo_state(&est.smo);
     }
 }
@@ -275,8 +310,10 @@ int main(int argc, char **argv)
         est.kind = 1;
     } else if (strcmp(o.estimator, "smo") == 0) {
         est.kind = 2;
+    } else if (strcmp(o.estimator, "mhe") == 0) {
+        est.kind = 3;
     } else {
-        fprintf(stderr, "slip_replay: --estimator: ekf, ukf or smo, got '%s'\n", o.estimator);
+        fprintf(stderr, "slip_replay: --estimator: ekf, ukf, smo or mhe, got '%s'\n", o.estimator);
         return 2;
     }
     if (o.nq && o.nq != m->nx) {
@@ -398,7 +435,12 @@ int main(int argc, char **argv)
     }
     fprintf(out_file, ",status");
     if (o.diagnostics) {
-        if (est.kind == 2) {
+        if (est.kind == 3) {
+            fprintf(out_file, ",iterations,converged,cost,n_active");
+            for (i = 0; i < m->nx; ++i) {
+                fprintf(out_file, ",x_ekf_%s", m->state_names[i]);
+            }
+        } else if (est.kind == 2) {
             n_cond = slip_model_function(m, "smo_step")->numel_out[2];
             for (i = 0; i < n_cond; ++i) {
                 fprintf(out_file, ",violation_%d,bound_%d", (int)i, (int)i);
@@ -502,6 +544,18 @@ int main(int argc, char **argv)
                 if (s == SLIP_OK) {
                     s = slip_smo_reset(&est.smo, x0, z, mask);
                 }
+            } else if (est.kind == 3) {
+                slip_mhe_config_t mcfg;
+                memset(&mcfg, 0, sizeof mcfg);
+                mcfg.q = kcfg.q;
+                mcfg.r = kcfg.r;
+                mcfg.p0 = kcfg.p0;
+                mcfg.x0 = x0;
+                mcfg.max_iter = (int32_t)o.max_iter;
+                mcfg.n_ls = (int32_t)o.n_ls;
+                mcfg.tol = o.tol;
+                mcfg.q_floor = o.q_floor;
+                s = slip_mhe_init(&est.mhe, m, &mcfg);
             } else {
                 kcfg.x0 = x0;
                 s = est.kind == 0 ? slip_ekf_init(&est.ekf, m, &kcfg) : slip_ukf_init(&est.ukf, m, &kcfg);
@@ -519,6 +573,7 @@ int main(int argc, char **argv)
             switch (est.kind) {
             case 0: s = slip_ekf_step(&est.ekf, u, z, mask, dt, &est.kout); warn = est.kout.warnings; break;
             case 1: s = slip_ukf_step(&est.ukf, u, z, mask, dt, &est.kout); warn = est.kout.warnings; break;
+            case 3: s = slip_mhe_step(&est.mhe, u, z, mask, dt, &est.mout); warn = est.mout.warnings; break;
             default: s = slip_smo_step(&est.smo, u, z, mask, dt, &est.sout); warn = est.sout.warnings; break;
             }
         }
@@ -536,7 +591,20 @@ int main(int argc, char **argv)
         }
         if (o.diagnostics) {
             int have = row > 0 && !slip_status_is_error(s);
-            if (est.kind == 2) {
+            if (est.kind == 3) {
+                if (have) {
+                    fprintf(out_file, ",%d,%d,%.17g,%d", (int)est.mout.iterations, (int)est.mout.converged,
+                            (double)est.mout.cost, (int)est.mout.n_active);
+                    for (i = 0; i < m->nx; ++i) {
+                        fprintf(out_file, ",%.17g", (double)est.mout.x_ekf[i]);
+                    }
+                } else {
+                    fprintf(out_file, ",nan,nan,nan,nan");
+                    for (i = 0; i < m->nx; ++i) {
+                        fprintf(out_file, ",nan");
+                    }
+                }
+            } else if (est.kind == 2) {
                 for (i = 0; i < n_cond; ++i) {
                     if (have) {
                         fprintf(out_file, ",%.17g,%.17g", (double)est.sout.violation[i], (double)est.sout.bound[i]);

@@ -1,6 +1,6 @@
 /**
  * @file slipest.h
- * @brief slipest C runtime: model-agnostic EKF / UKF / SMO runners over generated CasADi step functions.
+ * @brief slipest C runtime: model-agnostic EKF / UKF / SMO / MHE runners over generated CasADi step functions.
  *
  * The runtime holds the estimator state and calls the step function that `slipest codegen` generated
  * for a model (generated/slip_<model>_*.c). Everything model-specific (dimensions, step functions,
@@ -149,6 +149,29 @@ typedef struct slip_smo_work {
     slip_real_t mask[SLIP_NZ_MAX];                    /**< mask as reals */
     slip_real_t dt;                                   /**< dt as an input array */
 } slip_smo_work_t;
+
+/** Work arrays of the MHE: the generated mhe_gn_iter / mhe_gn_backtrack calls and the arrival-cost EKF step. */
+typedef struct slip_mhe_work {
+    const slip_real_t *arg[SLIP_MHE_SZ_ARG_MAX];      /**< input pointers of mhe_gn_iter */
+    slip_real_t *res[SLIP_MHE_SZ_RES_MAX];            /**< output pointers of mhe_gn_iter */
+    const slip_real_t *arg_bt[SLIP_MHE_SZ_ARG_MAX];   /**< input pointers of mhe_gn_backtrack */
+    slip_real_t *res_bt[SLIP_MHE_SZ_RES_MAX];         /**< output pointers of mhe_gn_backtrack */
+    int32_t iw[SLIP_MHE_SZ_IW_MAX];                   /**< integer work */
+    slip_real_t w[SLIP_MHE_SZ_W_MAX];                 /**< real work */
+    slip_real_t out[SLIP_MHE_OUT_TOTAL_MAX];          /**< all outputs of one mhe_gn_iter call */
+    slip_real_t out_bt[SLIP_MHE_OUT_TOTAL_MAX];       /**< all outputs of one mhe_gn_backtrack call */
+    slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
+    slip_real_t X0[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the window's warm start (nx, N+1) */
+    slip_real_t Mwin[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX]; /**< mask of the window (inactive nodes and node 0: 0) */
+    slip_real_t node[SLIP_MHE_NODES_MAX];             /**< 1 for a node holding a sample, 0 for an inactive one */
+    slip_real_t x_ekf[SLIP_NX_MAX];                   /**< the EKF step's estimate (fallback) */
+    slip_real_t obs[SLIP_NX_MAX];                     /**< the EKF step's observability flags */
+    slip_real_t P_new[SLIP_NX_MAX * SLIP_NX_MAX];     /**< the EKF step's covariance */
+    slip_real_t zero[SLIP_NZ_MAX];                    /**< zeros: z and mask of the prediction-only EKF call */
+    slip_real_t alpha;                                /**< backtracking step as an input array */
+    slip_real_t tol;                                  /**< tolerance as an input array */
+    slip_kalman_work_t ekf;                           /**< the arrival-cost / fallback EKF step */
+} slip_mhe_work_t;
 /**@}*/
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -315,6 +338,98 @@ slip_status_t slip_smo_default_config(const slip_model_t *model, slip_smo_config
  * Computed in double.
  */
 slip_status_t slip_lowpass_design(double cutoff_hz, double dt, int order, slip_lpf_method_t method, double *coef);
+/**@}*/
+
+
+/* ------------------------------------------------------------------------------------------------ */
+/** @name Moving horizon estimator (MHE)                                                              */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+/**
+ * Configuration of an MHE (Python's slipest.models.mhe.MHE). NULL / 0 members take the defaults: the
+ * model's default tuning, its slip bounds, and the generated SLIP_<MODEL>_MHE_* constants (the Python
+ * runner's defaults: max_iter 10, tol 1e-7, n_ls 8, q_floor 1e-10). The window length N is fixed by
+ * the generated code (SLIP_<MODEL>_MHE_N). Arrays are read during init only.
+ */
+typedef struct slip_mhe_config {
+    const slip_real_t *q;   /**< nx: process noise intensity (window weights and arrival EKF); finite, >= 0 */
+    const slip_real_t *r;   /**< nz: measurement noise variance; finite, > 0 */
+    const slip_real_t *p0;  /**< nx*nx column-major: first arrival covariance; finite, symmetric, positive definite */
+    const slip_real_t *x0;  /**< nx: initial state (NULL: zeros; see slip_initial_state) */
+    const slip_real_t *lb;  /**< nx: lower bound of every node (NULL: the model's slip bounds, -inf elsewhere) */
+    const slip_real_t *ub;  /**< nx: upper bound (NULL: the model's); lb <= ub, no NaN */
+    int32_t max_iter;       /**< Gauss-Newton iteration budget per step, >= 1 (0: default) */
+    int32_t n_ls;           /**< line-search trials per iteration (full step + n_ls - 1 halvings), >= 1 (0: default) */
+    double tol;             /**< convergence tolerance in state units, > 0 (0: default) */
+    double q_floor;         /**< floor of the window's process-noise intensities, > 0 (0: default) */
+} slip_mhe_config_t;
+
+/** Result of one MHE step (written only when the step succeeds). */
+typedef struct slip_mhe_out {
+    slip_real_t x[SLIP_NX_MAX];            /**< nx: estimate after the step (the newest node, or the EKF's on fallback) */
+    slip_real_t x_ekf[SLIP_NX_MAX];        /**< nx: the arrival EKF's estimate (the fallback) */
+    slip_real_t p_bar_diag[SLIP_NX_MAX];   /**< nx: diagonal of the arrival covariance the window used */
+    slip_real_t observable[SLIP_NX_MAX];   /**< nx: 1 where the state was observable, 0 where held */
+    slip_real_t cost;                      /**< window cost after the last iteration (NaN if none ran) */
+    int32_t iterations;                    /**< Gauss-Newton iterations of this step */
+    int32_t converged;                     /**< 1 if the window converged (else SLIP_WARN_MHE_FALLBACK) */
+    int32_t n_active;                      /**< bounds active in the window solution (nodes holding samples) */
+    uint32_t warnings;                     /**< bitmask of SLIP_WARN_* of this step */
+} slip_mhe_out_t;
+
+/** State of an MHE. Caller-owned (large: the window and its scratch); treat the members as private. */
+typedef struct slip_mhe {
+    uint32_t magic;                        /**< set by init */
+    const slip_model_t *model;             /**< the model */
+    const slip_function_t *iter;           /**< its mhe_gn_iter */
+    const slip_function_t *backtrack;      /**< its mhe_gn_backtrack */
+    const slip_function_t *ekf;            /**< its ekf_step (arrival covariance and fallback) */
+    int32_t N;                             /**< window length in steps (N+1 nodes) */
+    int32_t count;                         /**< samples in the window, 1..N+1 (1 after a reset) */
+    int32_t max_iter, n_ls;                /**< iteration budget, line-search trials */
+    slip_real_t tol;                       /**< convergence tolerance */
+    slip_real_t q[SLIP_NX_MAX];            /**< nx: q of the EKF */
+    slip_real_t qw[SLIP_NX_MAX];           /**< nx: q of the window, max(q, q_floor) */
+    slip_real_t r[SLIP_NZ_MAX];            /**< nz */
+    slip_real_t lb[SLIP_NX_MAX];           /**< nx: bounds */
+    slip_real_t ub[SLIP_NX_MAX];           /**< nx */
+    slip_real_t p0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx, used by reset */
+    slip_real_t x[SLIP_NX_MAX];            /**< nx: current estimate */
+    slip_real_t U[SLIP_NU_MAX * SLIP_MHE_NODES_MAX];  /**< (nu, N+1) inputs per node (node 0 the oldest sample) */
+    slip_real_t DT[SLIP_MHE_NODES_MAX];               /**< (N+1) time steps per node */
+    slip_real_t Z[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX];  /**< (nz, N+1) measurements (masked entries 0) */
+    slip_real_t M[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX];  /**< (nz, N+1) measurement masks */
+    slip_real_t Xhat[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< (nx, N+1) filtered estimate per window sample */
+    slip_real_t Pbuf[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< EKF covariance per window sample */
+    slip_real_t Xwin[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< (nx, N+1) last window solution (warm start) */
+    slip_mhe_work_t work;                  /**< scratch */
+} slip_mhe_t;
+
+/**
+ * Initialise @p mhe for @p model with @p cfg (NULL: defaults), as Python's MHE(model, tuning) followed
+ * by reset(x0). Needs the generated mhe_gn_iter, mhe_gn_backtrack and the model's ekf_step (the arrival
+ * covariance recursion); SLIP_ERR_MODEL if one is missing (the MHE is generated on request: slipest
+ * codegen --estimators all) or does not fit this build. On error @p mhe is unchanged.
+ */
+slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg);
+/**
+ * One step, arguments and input errors as slip_ekf_step. The EKF step at the head of the window
+ * gives the arrival covariance and the fallback estimate (its failure rejects the step:
+ * SLIP_ERR_NOT_POSITIVE_DEFINITE / SLIP_ERR_NONFINITE_RESULT, state unchanged); then the window (the
+ * previous solution shifted, the new node predicted from the previous newest node, inactive nodes at
+ * the arrival mean, projected onto the bounds) is solved by projected Gauss-Newton (Python's
+ * projected_gn_loop). Not
+ * converged in max_iter iterations (or stalled, or non-finite): the EKF estimate is reported,
+ * out->converged = 0 and SLIP_WARN_MHE_FALLBACK. Unobservable slips are held (SLIP_WARN_SLIP_HELD).
+ */
+slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                            slip_real_t dt, slip_mhe_out_t *out);
+/** Restart from state @p x0 (nx, finite) and first arrival covariance @p P0 (NULL: the configured p0); empty window. */
+slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_real_t *P0);
+/** Current estimate (nx values), NULL if @p mhe is not initialised. */
+const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe);
+/** Window length N of the generated MHE of @p model (0 if the model has no usable MHE in this build). */
+int32_t slip_mhe_horizon(const slip_model_t *model);
 /**@}*/
 
 #ifdef __cplusplus

@@ -1,0 +1,555 @@
+/* Moving horizon estimator runner over the generated
+ *   mhe_gn_iter(X, U, DT, Z, M, node, xbar, Pbar, q, r, lb, ub, tol)
+ *     -> (X_next, D, GA, dec, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged)
+ *   mhe_gn_backtrack(X, D, GA, dec, cost, alpha, U, DT, Z, M, node, xbar, Pbar, q, r, lb, ub)
+ *     -> (X_trial, cost_trial, ok)
+ * and the model's ekf_step (arrival covariance recursion and fallback estimate), as Python's
+ * slipest.models.mhe.MHE (solver "gn", warm start "ekf") with its driver loop projected_gn_loop.
+ *
+ * Window layout (as Python): node 0 is always the oldest sample of the window. Before N+1 samples
+ * exist, sample s sits at node s and the trailing nodes are inactive; then the window slides by one
+ * sample per step. The window arrays are kept in node order (the generated functions take them so):
+ * sliding is a shift by one column, the same copy a ring buffer would need to linearise them.
+ *
+ * Rejection: the only step failures (input checks, the EKF step) are detected before anything is
+ * written; after them the step always completes (a solver failure is a fallback, not an error). */
+#include "internal.h"
+
+static const char *const iter_in[] = {"X", "U", "DT", "Z", "M", "node", "xbar", "Pbar", "q", "r", "lb", "ub", "tol",
+                                      NULL};
+static const char *const iter_out[] = {"X_next", "D", "GA", "dec", "cost", "cost_next", "step_inf", "pg_inf",
+                                       "alpha", "n_active", "converged", NULL};
+static const char *const bt_in[] = {"X", "D", "GA", "dec", "cost", "alpha", "U", "DT", "Z", "M", "node", "xbar",
+                                    "Pbar", "q", "r", "lb", "ub", NULL};
+static const char *const bt_out[] = {"X_trial", "cost_trial", "ok", NULL};
+static const char *const kalman_in[] = {"x", "P", "u", "z", "mask", "dt", "q", "r", NULL};
+static const char *const kalman_out[] = {"x_next", "P_next", "innovation", "nis", "observable", "min_pivot", NULL};
+
+enum { IT_X_NEXT, IT_D, IT_GA, IT_DEC, IT_COST, IT_COST_NEXT, IT_STEP_INF, IT_PG_INF, IT_ALPHA, IT_N_ACTIVE,
+       IT_CONVERGED };
+enum { BT_X, BT_COST, BT_OK };
+enum { EKF_X, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
+
+/* Python's projected_gn_loop constants (ls_beta, max_rate) */
+#define MHE_LS_BETA 0.5
+#define MHE_MAX_RATE 0.5
+
+static const slip_model_extra_t *mhe_extra(const slip_model_t *m)
+{
+    int i;
+    for (i = 0; i < SLIP_MODEL_COUNT; ++i) {
+        if (slip_compiled_extras[i].model == m) {
+            return &slip_compiled_extras[i];
+        }
+    }
+    return NULL;
+}
+
+/* The three generated functions of the model and N, checked against this build's capacities. 0 if unusable. */
+static int mhe_functions(const slip_model_t *m, const slip_function_t **it, const slip_function_t **bt,
+                         const slip_function_t **ekf, int32_t *N)
+{
+    int32_t nx, nn, i;
+    if (m == NULL || m->nx < 1 || m->nx > SLIP_NX_MAX || m->nz < 0 || m->nz > SLIP_NZ_MAX || m->nu > SLIP_NU_MAX) {
+        return 0;
+    }
+    nx = m->nx;
+    *it = slip_model_function(m, "mhe_gn_iter");
+    *bt = slip_model_function(m, "mhe_gn_backtrack");
+    *ekf = slip_model_function(m, "ekf_step");
+    {
+        /* capacities only (slip_function_matches reads no pointer of the view) */
+        slip_work_view_t v = {NULL, NULL, NULL, SLIP_MHE_SZ_ARG_MAX, SLIP_MHE_SZ_RES_MAX, SLIP_MHE_SZ_IW_MAX,
+                              SLIP_MHE_SZ_W_MAX, SLIP_MHE_OUT_TOTAL_MAX, SLIP_MHE_IN_NUMEL_MAX};
+        slip_work_view_t vk = {NULL, NULL, NULL, SLIP_KALMAN_SZ_ARG_MAX, SLIP_KALMAN_SZ_RES_MAX, SLIP_KALMAN_SZ_IW_MAX,
+                               SLIP_KALMAN_SZ_W_MAX, SLIP_KALMAN_OUT_TOTAL_MAX, SLIP_NX_MAX * SLIP_NX_MAX};
+        if (!slip_function_matches(*it, iter_in, iter_out, &v) || !slip_function_matches(*bt, bt_in, bt_out, &v)
+            || !slip_function_matches(*ekf, kalman_in, kalman_out, &vk)) {
+            return 0;
+        }
+    }
+    nn = (*it)->numel_in[2]; /* DT: N+1 */
+    if (nn < 2 || nn > SLIP_MHE_NODES_MAX) {
+        return 0;
+    }
+    {
+        /* iteration: X U DT Z M node xbar Pbar q r lb ub tol; backtrack: X D GA dec cost alpha U ... ub */
+        const int32_t want_it[13] = {nx * nn, m->nu * nn, nn, m->nz * nn, m->nz * nn, nn, nx, nx * nx, nx, m->nz,
+                                     nx, nx, 1};
+        const int32_t want_bt[17] = {nx * nn, nx * nn, nx * nn, 1, 1, 1, m->nu * nn, nn, m->nz * nn, m->nz * nn,
+                                     nn, nx, nx * nx, nx, m->nz, nx, nx};
+        for (i = 0; i < 13; ++i) {
+            if ((*it)->numel_in[i] != want_it[i]) {
+                return 0;
+            }
+        }
+        for (i = 0; i < 17; ++i) {
+            if ((*bt)->numel_in[i] != want_bt[i]) {
+                return 0;
+            }
+        }
+        for (i = 0; i < 3; ++i) {
+            if ((*it)->numel_out[i] != nx * nn) {
+                return 0;
+            }
+        }
+        for (i = 3; i < 11; ++i) {
+            if ((*it)->numel_out[i] != 1) {
+                return 0;
+            }
+        }
+        if ((*bt)->numel_out[BT_X] != nx * nn || (*bt)->numel_out[BT_COST] != 1 || (*bt)->numel_out[BT_OK] != 1) {
+            return 0;
+        }
+        if ((*ekf)->numel_in[0] != nx || (*ekf)->numel_in[1] != nx * nx || (*ekf)->numel_in[2] != m->nu
+            || (*ekf)->numel_in[3] != m->nz || (*ekf)->numel_out[EKF_X] != nx || (*ekf)->numel_out[EKF_P] != nx * nx
+            || (*ekf)->numel_out[EKF_OBS] != nx || (*ekf)->numel_out[EKF_PIVOT] != 1) {
+            return 0;
+        }
+    }
+    *N = nn - 1;
+    return 1;
+}
+
+int32_t slip_mhe_horizon(const slip_model_t *model)
+{
+    const slip_function_t *it, *bt, *ekf;
+    int32_t N;
+    return mhe_functions(model, &it, &bt, &ekf, &N) ? N : 0;
+}
+
+/* P finite, symmetric (to rounding) and positive definite (plain Cholesky): the arrival cost's weight. */
+static slip_status_t mhe_check_p(const slip_real_t *p, int32_t n)
+{
+    double l[SLIP_NX_MAX * SLIP_NX_MAX];
+    double scale = 1.0;
+    int32_t i, j, k;
+    if (!slip_all_finite(p, n * n)) {
+        return SLIP_ERR_NONFINITE;
+    }
+    for (i = 0; i < n * n; ++i) {
+        if (fabs((double)p[i]) > scale) {
+            scale = fabs((double)p[i]);
+        }
+    }
+    for (j = 0; j < n; ++j) {
+        for (i = 0; i < j; ++i) {
+            if (fabs((double)p[i + j * n] - (double)p[j + i * n]) > (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12) * scale) {
+                return SLIP_ERR_ARGUMENT;
+            }
+        }
+    }
+    for (j = 0; j < n; ++j) {
+        for (i = j; i < n; ++i) {
+            double s = (double)p[i + j * n];
+            for (k = 0; k < j; ++k) {
+                s -= l[i + k * n] * l[j + k * n];
+            }
+            if (i == j) {
+                if (!(s > 0)) {
+                    return SLIP_ERR_NOT_POSITIVE_DEFINITE;
+                }
+                l[j + j * n] = sqrt(s);
+            } else {
+                l[i + j * n] = s / l[j + j * n];
+            }
+        }
+    }
+    return SLIP_OK;
+}
+
+/* Python's MHE._reset: one sample (the reset's) in the window, every node at x0, every covariance P0. */
+static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0, const slip_real_t *P0)
+{
+    const slip_model_t *m = e->model;
+    int32_t nx = m->nx, nn = e->N + 1, j;
+    e->count = 1;
+    memset(e->U, 0, sizeof e->U);
+    memset(e->Z, 0, sizeof e->Z);
+    memset(e->M, 0, sizeof e->M);
+    for (j = 0; j < nn; ++j) {
+        e->DT[j] = (slip_real_t)1;
+        memcpy(e->Xhat + j * nx, x0, (size_t)nx * sizeof *x0);
+        memcpy(e->Xwin + j * nx, x0, (size_t)nx * sizeof *x0);
+        memcpy(e->Pbuf + j * nx * nx, P0, (size_t)(nx * nx) * sizeof *P0);
+    }
+    memcpy(e->x, x0, (size_t)nx * sizeof *x0);
+}
+
+slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg)
+{
+    static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0};
+    const slip_function_t *it, *bt, *ekf;
+    const slip_model_extra_t *ex;
+    const slip_real_t *q, *r, *p0;
+    slip_real_t zeros[SLIP_NX_MAX];
+    int32_t N, i, nx, nz, max_iter, n_ls;
+    double tol, q_floor;
+    slip_status_t s;
+    if (mhe == NULL || model == NULL) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    if (cfg == NULL) {
+        cfg = &none;
+    }
+    if (!mhe_functions(model, &it, &bt, &ekf, &N)) {
+        return SLIP_ERR_MODEL;
+    }
+    ex = mhe_extra(model);
+    nx = model->nx;
+    nz = model->nz;
+    q = cfg->q != NULL ? cfg->q : model->q;
+    r = cfg->r != NULL ? cfg->r : model->r;
+    p0 = cfg->p0 != NULL ? cfg->p0 : model->p0;
+    if (q == NULL || r == NULL || p0 == NULL) {
+        return SLIP_ERR_ARGUMENT; /* no default tuning in the model */
+    }
+    max_iter = cfg->max_iter != 0 ? cfg->max_iter : (ex != NULL ? ex->mhe_max_iter : 10);
+    n_ls = cfg->n_ls != 0 ? cfg->n_ls : (ex != NULL ? ex->mhe_n_ls : 8);
+    tol = cfg->tol != 0.0 ? cfg->tol : (ex != NULL ? ex->mhe_tol : 1e-7);
+    q_floor = cfg->q_floor != 0.0 ? cfg->q_floor : (ex != NULL ? ex->mhe_q_floor : 1e-10);
+    if (max_iter < 1 || n_ls < 1 || !(tol > 0) || !(q_floor > 0)) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    if (!isfinite(tol) || !isfinite(q_floor) || !slip_all_finite(q, nx) || !slip_all_finite(r, nz)
+        || (cfg->x0 != NULL && !slip_all_finite(cfg->x0, nx))) {
+        return SLIP_ERR_NONFINITE;
+    }
+    for (i = 0; i < nx; ++i) {
+        if (q[i] < 0) {
+            return SLIP_ERR_ARGUMENT;
+        }
+    }
+    for (i = 0; i < nz; ++i) {
+        if (!(r[i] > 0)) {
+            return SLIP_ERR_ARGUMENT;
+        }
+    }
+    for (i = 0; i < nx; ++i) {
+        double lo = cfg->lb != NULL ? (double)cfg->lb[i] : (double)model->state_lower[i];
+        double hi = cfg->ub != NULL ? (double)cfg->ub[i] : (double)model->state_upper[i];
+        if (isnan(lo) || isnan(hi) || lo > hi) {
+            return SLIP_ERR_ARGUMENT;
+        }
+    }
+    s = mhe_check_p(p0, nx);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    /* accepted */
+    mhe->model = model;
+    mhe->iter = it;
+    mhe->backtrack = bt;
+    mhe->ekf = ekf;
+    mhe->N = N;
+    mhe->max_iter = max_iter;
+    mhe->n_ls = n_ls;
+    mhe->tol = (slip_real_t)tol;
+    for (i = 0; i < nx; ++i) {
+        mhe->q[i] = q[i];
+        mhe->qw[i] = q[i] > (slip_real_t)q_floor ? q[i] : (slip_real_t)q_floor; /* numpy maximum */
+        mhe->lb[i] = cfg->lb != NULL ? cfg->lb[i] : (slip_real_t)model->state_lower[i];
+        mhe->ub[i] = cfg->ub != NULL ? cfg->ub[i] : (slip_real_t)model->state_upper[i];
+        zeros[i] = (slip_real_t)0;
+    }
+    if (nz > 0) {
+        memcpy(mhe->r, r, (size_t)nz * sizeof *r);
+    }
+    memcpy(mhe->p0, p0, (size_t)(nx * nx) * sizeof *p0);
+    mhe_reset_window(mhe, cfg->x0 != NULL ? cfg->x0 : zeros, p0);
+    mhe->magic = SLIP_MAGIC_MHE;
+    return SLIP_OK;
+}
+
+slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_real_t *P0)
+{
+    slip_status_t s;
+    if (mhe == NULL || mhe->magic != SLIP_MAGIC_MHE || x0 == NULL) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    if (!slip_all_finite(x0, mhe->model->nx)) {
+        return SLIP_ERR_NONFINITE;
+    }
+    if (P0 != NULL) {
+        s = mhe_check_p(P0, mhe->model->nx);
+        if (s != SLIP_OK) {
+            return s;
+        }
+        memcpy(mhe->p0, P0, (size_t)(mhe->model->nx * mhe->model->nx) * sizeof *P0);
+    }
+    mhe_reset_window(mhe, x0, mhe->p0);
+    return SLIP_OK;
+}
+
+const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe)
+{
+    return mhe == NULL || mhe->magic != SLIP_MAGIC_MHE ? NULL : mhe->x;
+}
+
+/* Python's put(): when the window is full, shift every column left by one; then column c = col. */
+static void mhe_put(slip_real_t *a, int32_t rows, int32_t nn, int full, int32_t c, const slip_real_t *col)
+{
+    if (full) {
+        memmove(a, a + rows, (size_t)(rows * (nn - 1)) * sizeof *a);
+    }
+    if (rows > 0) {
+        memcpy(a + c * rows, col, (size_t)rows * sizeof *a);
+    }
+}
+
+static slip_real_t mhe_wrap(slip_real_t a)
+{
+    return (slip_real_t)atan2(sin((double)a), cos((double)a)); /* numpy's arctan2(sin, cos) */
+}
+
+/* The bound window functions' data inputs (U .. ub): the same pointers for the iteration and the trial. */
+static void mhe_bind_params(slip_mhe_t *e, const slip_real_t **a)
+{
+    slip_mhe_work_t *w = &e->work;
+    a[0] = e->U;
+    a[1] = e->DT;
+    a[2] = e->Z;
+    a[3] = w->Mwin;
+    a[4] = w->node;
+    a[5] = e->Xhat;            /* xbar: node 0's filtered estimate */
+    a[6] = e->Pbuf;            /* Pbar: node 0's covariance */
+    a[7] = e->qw;
+    a[8] = e->r;
+    a[9] = e->lb;
+    a[10] = e->ub;
+}
+
+slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                            slip_real_t dt, slip_mhe_out_t *out)
+{
+    const slip_model_t *m;
+    slip_mhe_work_t *w;
+    slip_kalman_work_t *wk;
+    int32_t nx, nu, nz, N, nn, c, i, j, n, iters, n_active;
+    int any = 0, full, converged, have_prev;
+    uint32_t warnings = 0;
+    slip_real_t pivot, cost;
+    const slip_real_t *x_ekf, *obs, *x_pred, *P_last;
+    double prev_step = 0.0;
+    slip_status_t s;
+    if (mhe == NULL || mhe->magic != SLIP_MAGIC_MHE) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    m = mhe->model;
+    w = &mhe->work;
+    wk = &w->ekf;
+    nx = m->nx;
+    nu = m->nu;
+    nz = m->nz;
+    N = mhe->N;
+    nn = N + 1;
+    s = slip_check_step_inputs(m, u, z, mask, dt, wk->z, wk->mask, &any);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    /* bind every output first: nothing can fail once the window is modified */
+    {
+        slip_work_view_t vk = SLIP_WORK_VIEW(wk, SLIP_NX_MAX * SLIP_NX_MAX);
+        slip_work_view_t vi = {w->arg, w->res, w->out, SLIP_MHE_SZ_ARG_MAX, SLIP_MHE_SZ_RES_MAX, SLIP_MHE_SZ_IW_MAX,
+                               SLIP_MHE_SZ_W_MAX, SLIP_MHE_OUT_TOTAL_MAX, SLIP_MHE_IN_NUMEL_MAX};
+        slip_work_view_t vb = {w->arg_bt, w->res_bt, w->out_bt, SLIP_MHE_SZ_ARG_MAX, SLIP_MHE_SZ_RES_MAX,
+                               SLIP_MHE_SZ_IW_MAX, SLIP_MHE_SZ_W_MAX, SLIP_MHE_OUT_TOTAL_MAX, SLIP_MHE_IN_NUMEL_MAX};
+        if (!slip_bind_outputs(mhe->ekf, &vk) || !slip_bind_outputs(mhe->iter, &vi)
+            || !slip_bind_outputs(mhe->backtrack, &vb)) {
+            return SLIP_ERR_MODEL;
+        }
+    }
+    /* EKF step from the previous estimate and the newest covariance: arrival covariance and fallback */
+    P_last = mhe->Pbuf + (mhe->count - 1) * nx * nx;
+    wk->dt = dt;
+    wk->arg[0] = mhe->x;
+    wk->arg[1] = P_last;
+    wk->arg[2] = u;
+    wk->arg[3] = wk->z;
+    wk->arg[4] = wk->mask;
+    wk->arg[5] = &wk->dt;
+    wk->arg[6] = mhe->q;
+    wk->arg[7] = mhe->r;
+    if (mhe->ekf->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) {
+        return SLIP_ERR_EVAL;
+    }
+    pivot = wk->res[EKF_PIVOT][0];
+    if (isnan(pivot)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    if (!(pivot > 0)) {
+        return SLIP_ERR_NOT_POSITIVE_DEFINITE;
+    }
+    if (!slip_all_finite(wk->res[EKF_X], nx) || !slip_all_finite(wk->res[EKF_P], nx * nx)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    memcpy(w->x_ekf, wk->res[EKF_X], (size_t)nx * sizeof *w->x_ekf);
+    memcpy(w->obs, wk->res[EKF_OBS], (size_t)nx * sizeof *w->obs);
+    memcpy(w->P_new, wk->res[EKF_P], (size_t)(nx * nx) * sizeof *w->P_new);
+    /* the new node's warm start: f_disc from the previous window's newest node, i.e. the same EKF step
+     * without measurements (K = 0: x_next = f_disc(x, u, dt), angles wrapped; the window residuals
+     * wrap every angle difference, so a 2 pi shift of an angle changes nothing) */
+    full = mhe->count == nn;
+    c = full ? N : mhe->count; /* node of the new sample */
+    for (i = 0; i < nz; ++i) {
+        w->zero[i] = (slip_real_t)0;
+    }
+    wk->arg[0] = mhe->Xwin + (full ? N : c - 1) * nx;
+    wk->arg[3] = w->zero;
+    wk->arg[4] = w->zero;
+    if (mhe->ekf->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) {
+        return SLIP_ERR_EVAL;
+    }
+    x_pred = wk->res[EKF_X];
+    x_ekf = w->x_ekf;
+    obs = w->obs;
+
+    /* accepted from here on: the window slides (or fills) by the new sample */
+    mhe_put(mhe->U, nu, nn, full, c, u);
+    mhe_put(mhe->DT, 1, nn, full, c, &wk->dt);
+    mhe_put(mhe->Z, nz, nn, full, c, wk->z);
+    mhe_put(mhe->M, nz, nn, full, c, wk->mask);
+    mhe_put(mhe->Pbuf, nx * nx, nn, full, c, w->P_new);
+    mhe_put(mhe->Xhat, nx, nn, full, c, x_ekf); /* column c replaced by the MHE estimate below */
+    for (j = 0; j < nn; ++j) {
+        w->node[j] = j <= c ? (slip_real_t)1 : (slip_real_t)0;
+        for (i = 0; i < nz; ++i) {
+            w->Mwin[i + j * nz] = j == 0 ? (slip_real_t)0 : mhe->M[i + j * nz] * w->node[j];
+        }
+    }
+    /* warm start: previous solution shifted, new node predicted, inactive nodes at xbar, projected */
+    memcpy(w->X0, mhe->Xwin, (size_t)(nx * nn) * sizeof *w->X0);
+    mhe_put(w->X0, nx, nn, full, c, x_pred);
+    for (j = c + 1; j < nn; ++j) {
+        memcpy(w->X0 + j * nx, mhe->Xhat, (size_t)nx * sizeof *w->X0);
+    }
+    for (j = 0; j < nn; ++j) {
+        for (i = 0; i < nx; ++i) {
+            slip_real_t v = w->X0[i + j * nx];
+            /* np.clip(v, lb, ub) = minimum(maximum(v, lb), ub) */
+            v = v < mhe->lb[i] ? mhe->lb[i] : v;
+            v = v > mhe->ub[i] ? mhe->ub[i] : v;
+            w->X0[i + j * nx] = v;
+        }
+    }
+    memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X);
+
+    /* projected Gauss-Newton: Python's projected_gn_loop */
+    w->tol = mhe->tol;
+    w->arg[0] = w->X;
+    mhe_bind_params(mhe, w->arg + 1);
+    w->arg[12] = &w->tol;
+    w->arg_bt[0] = w->X;
+    w->arg_bt[1] = w->res[IT_D];
+    w->arg_bt[2] = w->res[IT_GA];
+    w->arg_bt[3] = w->res[IT_DEC];
+    w->arg_bt[4] = w->res[IT_COST];
+    w->arg_bt[5] = &w->alpha;
+    mhe_bind_params(mhe, w->arg_bt + 6);
+    converged = 0;
+    have_prev = 0;
+    cost = (slip_real_t)NAN;
+    for (n = 1; n <= mhe->max_iter; ++n) {
+        const slip_real_t *X_next;
+        double step, alpha;
+        if (mhe->iter->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+            converged = 0; /* a solver failure: not converged, the fallback is used */
+            break;
+        }
+        X_next = w->res[IT_X_NEXT];
+        cost = w->res[IT_COST_NEXT][0];
+        step = (double)w->res[IT_STEP_INF][0];
+        if (!slip_all_finite(X_next, nx * nn) || !isfinite(step)) {
+            converged = 0;
+            break;
+        }
+        alpha = (double)w->res[IT_ALPHA][0];
+        if (alpha == 0.0) {
+            double a = 1.0;
+            int32_t t;
+            for (t = 0; t < mhe->n_ls - 1; ++t) {
+                a *= MHE_LS_BETA;
+                w->alpha = (slip_real_t)a;
+                if (mhe->backtrack->eval(w->arg_bt, w->res_bt, w->iw, w->w, 0) != 0) {
+                    break;
+                }
+                if (w->res_bt[BT_OK][0] != 0) {
+                    X_next = w->res_bt[BT_X];
+                    alpha = a;
+                    cost = w->res_bt[BT_COST][0];
+                    break;
+                }
+            }
+            if (alpha == 0.0) {
+                break; /* stalled: not converged */
+            }
+        }
+        memcpy(w->X, X_next, (size_t)(nx * nn) * sizeof *w->X);
+        converged = w->res[IT_CONVERGED][0] != 0
+                    && (!have_prev || step <= MHE_MAX_RATE * prev_step || prev_step <= (double)mhe->tol);
+        if (converged) {
+            break;
+        }
+        prev_step = step;
+        have_prev = 1;
+    }
+    iters = n > mhe->max_iter ? mhe->max_iter : n;
+    if (!slip_all_finite(w->X, nx * nn)) {
+        converged = 0;
+        memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X); /* keep a usable warm start */
+    }
+
+    /* the estimate: the newest node (angles wrapped, unobservable slips held) or the EKF's */
+    for (i = 0; i < m->n_slip; ++i) {
+        if (obs[m->slip_index[i]] == 0) {
+            warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
+        }
+    }
+    if (converged) {
+        slip_real_t xn[SLIP_NX_MAX];
+        for (i = 0; i < nx; ++i) {
+            xn[i] = m->angle_state_mask[i] ? mhe_wrap(w->X[i + c * nx]) : w->X[i + c * nx];
+        }
+        for (i = 0; i < m->n_slip; ++i) {
+            int32_t k = m->slip_index[i];
+            if (obs[k] == 0) {
+                xn[k] = mhe->x[k]; /* unobservable now: held, as the EKF does */
+            }
+        }
+        memcpy(mhe->x, xn, (size_t)nx * sizeof *xn);
+    } else {
+        memcpy(mhe->x, x_ekf, (size_t)nx * sizeof *x_ekf);
+        warnings |= (uint32_t)SLIP_WARN_MHE_FALLBACK;
+    }
+    if (!any) {
+        warnings |= (uint32_t)SLIP_WARN_NO_MEASUREMENT;
+    }
+    memcpy(mhe->Xhat + c * nx, mhe->x, (size_t)nx * sizeof *mhe->x);
+    n_active = 0;
+    for (j = 0; j < nn; ++j) {
+        for (i = 0; i < nx; ++i) {
+            slip_real_t v = w->X[i + j * nx];
+            if (j <= c && (v <= mhe->lb[i] || v >= mhe->ub[i])) {
+                ++n_active;
+            }
+            mhe->Xwin[i + j * nx] = m->angle_state_mask[i] ? mhe_wrap(v) : v;
+        }
+    }
+    if (mhe->count < nn) {
+        ++mhe->count;
+    }
+    if (out != NULL) {
+        memcpy(out->x, mhe->x, (size_t)nx * sizeof *mhe->x);
+        memcpy(out->x_ekf, x_ekf, (size_t)nx * sizeof *x_ekf);
+        memcpy(out->observable, obs, (size_t)nx * sizeof *obs);
+        for (i = 0; i < nx; ++i) {
+            out->p_bar_diag[i] = mhe->Pbuf[i + i * nx];
+        }
+        out->cost = cost;
+        out->iterations = iters;
+        out->converged = converged;
+        out->n_active = n_active;
+        out->warnings = warnings;
+    }
+    return slip_status_from_warnings(warnings);
+}
