@@ -239,6 +239,8 @@ LS_SIGMA = 1e-4
 LS_RTOL = 1e-12
 SMALL_STEP = 1e-6
 EPS_ACTIVE = 1e-6
+#: Error-estimate stop of :func:`projected_gn_loop`: estimated error left <= EST_FACTOR * tol.
+EST_FACTOR = 0.1
 
 
 def _clip(v, LB, UB):
@@ -474,7 +476,7 @@ def solve_window_ipopt(model: Model, window: Window, tol: float = 1e-12, max_ite
 # Gauss-Newton driver (the loop the C runtime will run)
 # ------------------------------------------------------------------------------------------------
 def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int = 10, n_ls: int = 8,
-                      ls_beta: float = 0.5, max_rate: float = 0.5):
+                      ls_beta: float = 0.5, max_rate: float = 0.5, est_factor: float | None = EST_FACTOR):
     """The driver loop of the projected Gauss-Newton pair (the loop the C runtime runs).
 
     ``iterate(X) -> outputs of the iteration Function`` (X_next first, then :data:`_GN_OUT`) and
@@ -488,11 +490,24 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
     (two steps in a row at the rounding floor); the iteration's X_next is kept. A non-finite iterate
     stops the loop, not converged. Returns ``(X, converged, iterations, info)``, info = the last
     iteration's outputs (plus ``alpha`` as taken).
+
+    Also converged (``est_factor`` not None): after two full steps in a row (alpha = 1 both), when
+    every row of X (a state over the window's nodes; each entry for a column X) contracted,
+    ``theta_r = max_j |step_rj| / max_j |previous step_rj| <= max_rate`` (0 where the step is 0),
+    and the error left estimated row by row, ``max_r theta_r / (1 - theta_r) max_j |step_rj|``, is
+    <= ``est_factor * tol`` (the a-posteriori estimate of Newton-type iterations, e.g. Hairer & Wanner,
+    "Solving ODEs II", IV.8, taken per state because the states converge at different rates: a
+    single max-norm ratio mixes metres and slips and under-estimated the slow slip rows 30x on the
+    stop-and-go windows). Typical MHE windows: steps 1e-2, 5e-6, 1e-9 (rate ~1e-3): the second step
+    already leaves ~1e-9, so the third iteration is skipped. Measured on the p001/p000 scenarios
+    (est_factor 0.1, tol 1e-7): error vs a GN solution converged to 1e-13 at most 2.6e-8 (2.6x the
+    1e-8 budget; 40x inside the 1e-6 IPOPT agreement), 2.7-2.9 iterations per window instead of 3.0.
     """
     X = np.clip(np.asarray(X0, dtype=float), lb, ub)
     info = {}
     converged = False
     prev_step = None
+    prev_row = None  # per-row max |step| of the previous iteration when it was a full step, else None
     n = 0
     for n in range(1, max_iter + 1):
         out = iterate(X)
@@ -513,12 +528,20 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
                     break
             if info["alpha"] == 0.0:
                 break  # stalled
+        row = np.max(np.abs(X_next - X), axis=1) if X.ndim == 2 else np.abs(X_next - X)
         X = X_next
         converged = bool(info["converged"]) and (prev_step is None or info["step_inf"] <= max_rate * prev_step
                                                  or prev_step <= tol)
+        full = info["alpha"] == 1.0
+        if not converged and est_factor is not None and full and prev_row is not None:
+            theta = np.where(row == 0, 0.0, row / np.where(prev_row == 0, 1.0, prev_row))
+            theta[(row > 0) & (prev_row == 0)] = np.inf
+            if np.all(theta <= max_rate):
+                converged = bool(np.max(theta / (1 - theta) * row) <= est_factor * tol)
         if converged:
             break
         prev_step = info["step_inf"]
+        prev_row = row if full else None
     for key in ("D", "GA", "dec"):
         info.pop(key, None)
     return X, converged, n, info

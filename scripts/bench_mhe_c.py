@@ -99,7 +99,8 @@ static casadi_real dec, cost, cost_next, step_inf, pg_inf, alpha, n_active, conv
 /* The loop of slipest.models.mhe.projected_gn_loop, copied. Returns converged; *iters. */
 static int gn_solve(const casadi_real* const* par, const casadi_real* X0, double tol, int* iters) {
   int i, n = 0, k, converged = 0, have_prev = 0;
-  double prev_step = 0, prev_active = -1, a;
+  double prev_step = 0, a, row[NX], prev_row[NX];
+  int have_prev_row = 0;
   for (i = 0; i < NV; ++i) { double v = X0[i]; X[i] = v < LB[i] ? LB[i] : (v > UB[i] ? UB[i] : v); }
   garg[0] = X;
   for (i = 0; i < NPAR; ++i) garg[1 + i] = par[i];
@@ -123,16 +124,28 @@ static int gn_solve(const casadi_real* const* par, const casadi_real* X0, double
       }
       if (alpha == 0.0) break; /* stalled */
     }
+    for (i = 0; i < NX; ++i) row[i] = 0.0;
+    for (i = 0; i < NV; ++i) { double s = fabs(Xn[i] - X[i]); if (s > row[i % NX]) row[i % NX] = s; }
     memcpy(X, Xn, sizeof X);
     converged = conv != 0.0 && (!have_prev || step_inf <= MAX_RATE * prev_step || prev_step <= tol);
-#if ERROR_ESTIMATE
-    if (!converged && have_prev && prev_step > 0 && step_inf <= MAX_RATE * prev_step && n_active == prev_active) {
-      double theta = step_inf / prev_step; /* observed contraction rate */
-      converged = theta / (1 - theta) * step_inf <= tol; /* estimated error left after the step */
+#if EST_FACTOR_ON
+    if (!converged && alpha == 1.0 && have_prev_row) {
+      double est = 0.0; int ok_rate = 1;
+      for (i = 0; i < NX; ++i) {
+        double th;
+        if (row[i] == 0.0) continue;
+        if (prev_row[i] == 0.0) { ok_rate = 0; break; }
+        th = row[i] / prev_row[i];
+        if (!(th <= MAX_RATE)) { ok_rate = 0; break; }
+        if (th / (1 - th) * row[i] > est) est = th / (1 - th) * row[i];
+      }
+      converged = ok_rate && est <= EST_FACTOR * tol;
     }
 #endif
     if (converged) break;
-    prev_step = step_inf; prev_active = n_active; have_prev = 1;
+    prev_step = step_inf; have_prev = 1;
+    have_prev_row = alpha == 1.0;
+    memcpy(prev_row, row, sizeof row);
   }
   if (n > MAX_ITER) n = MAX_ITER;
   *iters = n;
@@ -229,14 +242,15 @@ int main(int argc, char** argv) {
 """
 
 
-def loop_has_error_estimate() -> bool:
-    """Whether slipest's projected_gn_loop has the error-estimate stop (so the C driver copies the
-    loop of the code being measured; lets the script run on older checkouts)."""
+def loop_est_factor():
+    """projected_gn_loop's error-estimate factor (None: the loop has no such stop, e.g. an older
+    checkout), so the C driver copies the loop of the code being measured."""
     import inspect
 
     from slipest.models import mhe
 
-    return "theta" in inspect.getsource(mhe.projected_gn_loop)
+    p = inspect.signature(mhe.projected_gn_loop).parameters.get("est_factor")
+    return None if p is None else p.default
 
 
 def scenario_tuning(sc) -> Tuning:
@@ -294,7 +308,7 @@ def peer_solver(model, N):
     return ca.nlpsol("peer", "sqpmethod", nlp, opts)
 
 
-def build(build_dir: Path, mhe, with_peer: bool, nwin_doubles: int, error_estimate: bool):
+def build(build_dir: Path, mhe, with_peer: bool, nwin_doubles: int, est_factor):
     model, N = mhe.model, mhe.N
     nv = model.nx * (N + 1)
     it, bt = mhe.iteration_function, mhe.backtrack_function
@@ -321,7 +335,7 @@ def build(build_dir: Path, mhe, with_peer: bool, nwin_doubles: int, error_estima
         f"#define IN_SIZES {{{', '.join(map(str, sizes))}}}", f"#define WIN_DOUBLES {nwin_doubles}",
         f"#define NP_PEER {nwin_doubles - nv}",
         f"#define MAX_ITER {mhe.max_iter}", f"#define TOL {mhe.tol!r}", f"#define N_LS {mhe.n_ls}",
-        "#define LS_BETA 0.5", "#define MAX_RATE 0.5", f"#define ERROR_ESTIMATE {int(error_estimate)}", f"#define WITH_PEER {int(with_peer)}", ""])
+        "#define LS_BETA 0.5", "#define MAX_RATE 0.5", f"#define EST_FACTOR_ON {int(est_factor is not None)}", f"#define EST_FACTOR {est_factor or 0.0!r}", f"#define WITH_PEER {int(with_peer)}", ""])
     (src / "defs.h").write_text(defs)
     (src / "driver.c").write_text(DRIVER)
     objs = []
@@ -376,7 +390,7 @@ def main(argv=None) -> int:
     with open(data_path, "wb") as fh:
         np.array([len(wins)], dtype=np.int32).tofile(fh)
         vecs.astype(float).tofile(fh)
-    exe, info = build(build_dir, mhe, not a.no_peer, vecs.shape[1], loop_has_error_estimate())
+    exe, info = build(build_dir, mhe, not a.no_peer, vecs.shape[1], loop_est_factor())
     print(f"mhe_gn_iter: {it.n_instructions()} SX instructions, mhe_gn_backtrack {bt.n_instructions()}, "
           f"{info['gn_c_kB']:.0f} kB of C" + "".join(f", {k} {v:.1f}" for k, v in info.items() if k.startswith("compile")))
 
