@@ -24,8 +24,19 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 RUNTIME_DIR = REPO / "runtime_c"
 GENERATED_DIR = REPO / "generated"
-#: Estimators the C runtime runs (the MHE is not in it yet).
-C_ESTIMATORS = ("ekf", "ukf", "smo")
+
+
+def _c_estimators() -> tuple[str, ...]:
+    """EKF, UKF, SMO; and the MHE when generated/ holds its C (it is generated on request,
+    ``slipest codegen --estimators all``, ~1 MB of C per model and precision)."""
+    base = ("ekf", "ukf", "smo")
+    return base + (("mhe",) if any(GENERATED_DIR.glob("slip_*_mhe_d.c")) else ())
+
+
+#: Estimators the C runtime implements (slip_replay --estimator ...).
+RUNTIME_ESTIMATORS = ("ekf", "ukf", "smo", "mhe")
+#: Estimators the C runtime runs with the generated folder the backend builds (generated/).
+C_ESTIMATORS = _c_estimators()
 
 
 class RuntimeBuildError(RuntimeError):
@@ -75,7 +86,29 @@ def replay_args(est) -> list[str]:
     if est.name == "smo":
         return ["--gains", join(est.gains_vector), "--cutoff", repr(float(est.cutoff_hz)),
                 "--filter", est.filter_method]
+    if est.name == "mhe":
+        return mhe_replay_args(est)
     raise ValueError(f"{est.name}: not in the C runtime (it runs {', '.join(C_ESTIMATORS)})")
+
+
+def mhe_replay_args(est) -> list[str]:
+    """slip_replay options of a Python MHE runner (solver "gn", the model's slip bounds); the window
+    length N is fixed by the generated C, --horizon makes slip_replay check it."""
+    def join(v):
+        return ",".join(repr(float(x)) for x in v)
+
+    if est.solver != "gn":
+        raise ValueError(f"mhe: the C runtime runs the Gauss-Newton solver, not {est.solver!r}")
+    lo, hi = est.model.slip_bounds()
+    if not (np.array_equal(est.lb, lo) and np.array_equal(est.ub, hi)):
+        raise ValueError("mhe: the C replay uses the model's slip bounds; this runner has other bounds")
+    from slipest.models import mhe
+
+    est_factor = getattr(mhe, "EST_FACTOR", None)  # the driver loop's error-estimate stop (None: off)
+    return ["--q", join(est.tuning.q), "--r", join(est.tuning.r), "--p0-diag", join(np.diag(est.tuning.p0)),
+            "--horizon", str(int(est.N)), "--max-iter", str(int(est.max_iter)), "--tol", repr(float(est.tol)),
+            "--n-ls", str(int(est.n_ls)), "--q-floor", repr(float(est.q_floor)),
+            "--est-factor", "off" if est_factor is None else repr(float(est_factor))]
 
 
 def write_replay_csv(path: Path, model, t, U, Z, mask) -> None:
@@ -98,9 +131,10 @@ def read_replay(path: Path, model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def replay(est, t, U, Z, mask, exe: Path | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Run the C build of ``est`` (same model and settings) over a recording: (x (K, nx), status (K,)).
 
-    A negative status is a step the C runtime rejected (state kept), as slip_replay documents.
+    A negative status is a step the C runtime rejected (state kept), as slip_replay documents. The MHE
+    needs a slip_replay built with its generated C (``exe``, or generated/ holding it).
     """
-    if est.name not in C_ESTIMATORS:
+    if est.name not in (RUNTIME_ESTIMATORS if exe is not None else C_ESTIMATORS):
         raise ValueError(f"{est.name}: not in the C runtime (it runs {', '.join(C_ESTIMATORS)})")
     exe = exe or replay_executable()
     with tempfile.TemporaryDirectory(prefix="slipest-replay-") as tmp:

@@ -495,3 +495,178 @@ def test_public_header_is_documented():
     assert not missing, f"undocumented in slipest.h: {missing}"
     for m in re.finditer(r"^\s+(SLIP_[A-Z_]+) = -?\d+,?(.*)$", text, re.M):
         assert "/**<" in m.group(2), f"enum value {m.group(1)} has no /**< comment"
+
+
+# -- MHE: C runtime vs the Python runner, and the Python windows vs IPOPT --------------------------
+
+#: MHE parity runs (s): shorter than DURATION, the Python runner and IPOPT are the slow part.
+MHE_DURATION = 4.0
+#: IPOPT (the reference oracle, exact Hessian, interior point) vs the converged GN window solutions.
+TOL_MHE_IPOPT = 1e-6
+
+
+def _mhe_generated(folder: Path) -> bool:
+    return bool(list(folder.glob("slip_*_mhe_d.c")))
+
+
+@pytest.fixture(scope="module")
+def mhe_build(builds, tmp_path_factory):
+    """A double build with the generated MHE: the main build if generated/ has it, else the MHE's C
+    generated into a temporary folder (slipest codegen --estimators all, double only; the generated
+    MHE units compile in ~15 s per model at -O2 here)."""
+    if _mhe_generated(GENERATED):
+        return builds["double"]
+    import sys
+
+    root = tmp_path_factory.mktemp("runtime_c_mhe")
+    gen = root / "generated"
+    p = run([sys.executable, "-m", "slipest", "codegen", "--model", "all", "--estimators", "all", "--precision",
+             "double", "--out", gen])
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert _mhe_generated(gen)
+    return cmake_build(RUNTIME, root / "build", "-DSLIPEST_PRECISION=double", f"-DSLIPEST_GENERATED_DIR={gen}",
+                       cc=COMPILERS["double"])
+
+
+_MHE_CACHE: dict = {}
+
+
+def mhe_python_run(scenario: str, **options):
+    """(scenario, MHE runner, RunResult, windows): Estimator.run of the Python MHE (the compare tuning),
+    with every step's window NLP (MHE.last_window) recorded."""
+    key = (scenario, tuple(sorted(options.items())))
+    if key not in _MHE_CACHE:
+        from slipest.compare import build_estimator as build
+        from slipest.models.mhe import MHE
+
+        sc = scenarios.make_scenario(scenario, duration=MHE_DURATION)
+        est = build("mhe", sc)
+        if options:
+            est = MHE(sc.model, est.tuning, **options)
+        windows = []
+        step = est.step
+
+        def recording_step(*a, **kw):
+            r = step(*a, **kw)
+            windows.append(est.last_window())
+            return r
+
+        est.step = recording_step
+        res = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+        _MHE_CACHE[key] = (sc, est, res, windows)
+    return _MHE_CACHE[key]
+
+
+def mhe_replay(build: Path, tmp_path: Path, sc, est):
+    """slip_replay --estimator mhe --diagnostics with the runner's settings (codegen.runtime.replay_args)."""
+    from slipest.codegen.runtime import replay_args as runtime_replay_args
+
+    write_log(tmp_path / "log.csv", sc)
+    out = tmp_path / "mhe.csv"
+    p = run([replay_exe(build), "--model", sc.model.name, "--estimator", "mhe", *runtime_replay_args(est),
+             "--diagnostics", "--out", out, tmp_path / "log.csv"])
+    assert p.returncode == 0, p.stderr
+    return np.genfromtxt(out, delimiter=",", names=True)
+
+
+def _state_diff(m, X, Y):
+    d = np.abs(X - Y)
+    a = m.angle_state_mask
+    d[..., a] = np.abs(np.angle(np.exp(1j * (X[..., a] - Y[..., a]))))
+    return d
+
+
+def _check_mhe_parity(sc, res, out):
+    m = sc.model
+    X = np.column_stack([out[n] for n in m.states])
+    status = out["status"].astype(int)
+    np.testing.assert_array_equal(status, res.status)
+    iters, conv = out["iterations"][1:].astype(int), out["converged"][1:].astype(int)
+    np.testing.assert_array_equal(conv, res.info["converged"].astype(int))
+    np.testing.assert_array_equal(iters, res.info["iterations"])  # same GN path, iteration by iteration
+    np.testing.assert_array_equal(out["n_active"][1:].astype(int), res.info["n_active"])
+    d = _state_diff(m, X, res.x)
+    both = np.concatenate([[True], (conv == 1) & res.info["converged"]])
+    assert d[both].max() <= TOL_DOUBLE, f"converged steps: max abs difference {d[both].max():.3g}"
+    assert d.max() <= TOL_DOUBLE, f"max abs difference {d.max():.3g} (fallback steps: the EKF's estimate)"
+    x_ekf = np.column_stack([out[f"x_ekf_{n}"] for n in m.states])[1:]
+    assert _state_diff(m, x_ekf, res.info["x_ekf"]).max() <= TOL_DOUBLE
+    return X, iters, conv
+
+
+@pytest.mark.parametrize("scenario", scenarios.SCENARIOS)
+def test_mhe_replay_parity(mhe_build, tmp_path, scenario):
+    """C MHE == Python MHE (same tuning, N, tol, bounds): every state <= 1e-9, same status bits, same
+    Gauss-Newton iteration count and convergence flag at every step, same active bounds."""
+    sc, est, res, _ = mhe_python_run(scenario)
+    out = mhe_replay(mhe_build, tmp_path, sc, est)
+    _, iters, conv = _check_mhe_parity(sc, res, out)
+    assert conv.mean() >= 0.95, f"only {conv.mean():.1%} of the windows converged"
+
+
+@pytest.mark.parametrize("scenario", scenarios.SCENARIOS)
+def test_mhe_windows_match_ipopt(scenario):
+    """Every window the Python MHE reports converged agrees with IPOPT's solution of the same NLP
+    (solve_window_ipopt from the same warm start) to 1e-6, on every node. The C runtime solves the same
+    windows (same data, same warm start: test_mhe_replay_parity checks its estimates, iteration counts
+    and convergence flags equal Python's to 1e-9), so its converged windows agree with IPOPT to
+    1e-6 + 1e-9 as well."""
+    from slipest.models.mhe import solve_window_ipopt
+
+    sc, est, res, windows = mhe_python_run(scenario)
+    assert len(windows) == sc.t.size - 1
+    worst, n = 0.0, 0
+    for k, w in enumerate(windows):
+        if not w.converged:
+            continue
+        X, solved, st = solve_window_ipopt(sc.model, w)
+        assert solved, f"window {k}: IPOPT {st['return_status']}"
+        worst = max(worst, float(_state_diff(sc.model, X.T, w.X.T).max()))
+        n += 1
+    assert n >= 0.95 * len(windows)
+    assert worst <= TOL_MHE_IPOPT, f"{scenario}: GN vs IPOPT max abs difference {worst:.3g} over {n} windows"
+
+
+def test_mhe_replay_parity_with_fallbacks(mhe_build, tmp_path):
+    """A small iteration budget: some windows do not converge; C and Python fall back to the EKF estimate
+    at the same steps (SLIP_WARN_MHE_FALLBACK = Status.NOT_CONVERGED) and agree everywhere else."""
+    sc, est, res, _ = mhe_python_run("p001_stop_and_go", max_iter=2)
+    out = mhe_replay(mhe_build, tmp_path, sc, est)
+    _, iters, conv = _check_mhe_parity(sc, res, out)
+    assert 0 < np.count_nonzero(conv == 0) < conv.size
+    assert np.all(iters <= 2)
+    assert np.all((out["status"][1:].astype(int) & 4 != 0) == (conv == 0))
+
+
+def test_mhe_ctest_with_generated_mhe(mhe_build):
+    """The C unit tests on a build that has the MHE (fallback with max_iter 1, rejected steps keep the window)."""
+    p = run(["ctest", "--output-on-failure"], cwd=mhe_build)
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_mhe_bench_and_horizon(mhe_build, tmp_path):
+    """slip_bench times the MHE step (with its iterations per step); --horizon checks the generated N."""
+    import json
+
+    js = tmp_path / "bench.json"
+    p = run([mhe_build / "slip_bench", "--iterations", "100", "--warmup", "5", "--json", js])
+    assert p.returncode == 0, p.stderr
+    rows = [r for r in json.loads(js.read_text())["results"] if r["estimator"] == "mhe"]
+    assert rows and all(1 <= r["iterations_mean"] <= r["iterations_max"] <= 10 for r in rows)
+    log = tmp_path / "good.csv"
+    log.write_text("\n".join([GOOD_HEADER] + GOOD_ROWS) + "\n")
+    bad = run([replay_exe(mhe_build), "--model", "skid_steer", "--estimator", "mhe", "--horizon", "7", "--out",
+               tmp_path / "o.csv", log])
+    assert bad.returncode == 2 and "N = 20" in bad.stderr
+
+
+def test_mhe_not_generated_is_an_error(builds, tmp_path):
+    """Without the MHE's generated C the replay refuses --estimator mhe (the runtime's SLIP_ERR_MODEL)."""
+    if _mhe_generated(GENERATED):
+        pytest.skip("generated/ has the MHE")
+    log = tmp_path / "good.csv"
+    log.write_text("\n".join([GOOD_HEADER] + GOOD_ROWS) + "\n")
+    p = run([replay_exe(builds["double"]), "--model", "skid_steer", "--estimator", "mhe", "--out", tmp_path / "o.csv",
+             log])
+    assert p.returncode == 2 and "SLIP_ERR_MODEL" in p.stderr
+    assert not (tmp_path / "o.csv").exists()

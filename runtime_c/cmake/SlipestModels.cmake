@@ -175,10 +175,13 @@ macro(slipest_collect_models)
       "#define SLIP_${_M}_SMO_EXTRA NULL, 0, 0.0\n"
       "#endif\n")
     string(APPEND SLIPEST_MODEL_EXTRAS_DEFS
+      "#ifndef SLIP_${_M}_MHE_EST_FACTOR\n"
+      "#define SLIP_${_M}_MHE_EST_FACTOR 0.1\n"
+      "#endif\n"
       "#ifdef SLIP_${_M}_MHE_MAX_ITER\n"
-      "#define SLIP_${_M}_MHE_EXTRA SLIP_${_M}_MHE_MAX_ITER, SLIP_${_M}_MHE_N_LS, SLIP_${_M}_MHE_TOL, SLIP_${_M}_MHE_Q_FLOOR\n"
+      "#define SLIP_${_M}_MHE_EXTRA SLIP_${_M}_MHE_MAX_ITER, SLIP_${_M}_MHE_N_LS, SLIP_${_M}_MHE_TOL, SLIP_${_M}_MHE_Q_FLOOR, SLIP_${_M}_MHE_EST_FACTOR\n"
       "#else\n"
-      "#define SLIP_${_M}_MHE_EXTRA 10, 8, 1e-7, 1e-10\n"
+      "#define SLIP_${_M}_MHE_EXTRA 10, 8, 1e-7, 1e-10, SLIP_${_M}_MHE_EST_FACTOR\n"
       "#endif\n")
     string(APPEND SLIPEST_MODEL_EXTRAS "    {&slip_${m}_model_${_s}, SLIP_${_M}_SMO_EXTRA, SLIP_${_M}_MHE_EXTRA},\n")
   endforeach()

@@ -24,6 +24,7 @@ typedef struct slip_model_extra {
     int32_t mhe_n_ls;             /**< SLIP_<M>_MHE_N_LS */
     double mhe_tol;               /**< SLIP_<M>_MHE_TOL */
     double mhe_q_floor;           /**< SLIP_<M>_MHE_Q_FLOOR */
+    double mhe_est_factor;        /**< SLIP_<M>_MHE_EST_FACTOR (< 0: off) */
 } slip_model_extra_t;
 
 extern const slip_model_extra_t slip_compiled_extras[SLIP_MODEL_COUNT];

@@ -178,13 +178,13 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0, const slip_re
 
 slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg)
 {
-    static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0};
+    static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0, 0.0};
     const slip_function_t *it, *bt, *ekf;
     const slip_model_extra_t *ex;
     const slip_real_t *q, *r, *p0;
     slip_real_t zeros[SLIP_NX_MAX];
     int32_t N, i, nx, nz, max_iter, n_ls;
-    double tol, q_floor;
+    double tol, q_floor, est_factor;
     slip_status_t s;
     if (mhe == NULL || model == NULL) {
         return SLIP_ERR_ARGUMENT;
@@ -208,7 +208,8 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     n_ls = cfg->n_ls != 0 ? cfg->n_ls : (ex != NULL ? ex->mhe_n_ls : 8);
     tol = cfg->tol != 0.0 ? cfg->tol : (ex != NULL ? ex->mhe_tol : 1e-7);
     q_floor = cfg->q_floor != 0.0 ? cfg->q_floor : (ex != NULL ? ex->mhe_q_floor : 1e-10);
-    if (max_iter < 1 || n_ls < 1 || !(tol > 0) || !(q_floor > 0)) {
+    est_factor = cfg->est_factor != 0.0 ? cfg->est_factor : (ex != NULL ? ex->mhe_est_factor : 0.1);
+    if (max_iter < 1 || n_ls < 1 || !(tol > 0) || !(q_floor > 0) || isnan(est_factor)) {
         return SLIP_ERR_ARGUMENT;
     }
     if (!isfinite(tol) || !isfinite(q_floor) || !slip_all_finite(q, nx) || !slip_all_finite(r, nz)
@@ -245,6 +246,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     mhe->max_iter = max_iter;
     mhe->n_ls = n_ls;
     mhe->tol = (slip_real_t)tol;
+    mhe->est_factor = est_factor < 0 ? -1.0 : est_factor;
     for (i = 0; i < nx; ++i) {
         mhe->q[i] = q[i];
         mhe->qw[i] = q[i] > (slip_real_t)q_floor ? q[i] : (slip_real_t)q_floor; /* numpy maximum */
@@ -326,7 +328,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     slip_mhe_work_t *w;
     slip_kalman_work_t *wk;
     int32_t nx, nu, nz, N, nn, c, i, j, n, iters, n_active;
-    int any = 0, full, converged, have_prev;
+    int any = 0, full, converged, have_prev, have_prev_row, full_step;
     uint32_t warnings = 0;
     slip_real_t pivot, cost;
     const slip_real_t *x_ekf, *obs, *x_pred, *P_last;
@@ -448,6 +450,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     mhe_bind_params(mhe, w->arg_bt + 6);
     converged = 0;
     have_prev = 0;
+    have_prev_row = 0;
     cost = (slip_real_t)NAN;
     for (n = 1; n <= mhe->max_iter; ++n) {
         const slip_real_t *X_next;
@@ -484,14 +487,46 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                 break; /* stalled: not converged */
             }
         }
+        for (i = 0; i < nx; ++i) { /* per state (row of X), the largest step over the nodes */
+            double r = 0.0;
+            for (j = 0; j < nn; ++j) {
+                double d = fabs((double)X_next[i + j * nx] - (double)w->X[i + j * nx]);
+                r = d > r ? d : r;
+            }
+            w->row[i] = r;
+        }
         memcpy(w->X, X_next, (size_t)(nx * nn) * sizeof *w->X);
         converged = w->res[IT_CONVERGED][0] != 0
                     && (!have_prev || step <= MHE_MAX_RATE * prev_step || prev_step <= (double)mhe->tol);
+        full_step = alpha == 1.0;
+        if (!converged && mhe->est_factor >= 0 && full_step && have_prev_row) {
+            /* two full steps in a row: every state's step contracted and the error left, estimated per
+             * state as theta / (1 - theta) * step, is <= est_factor * tol */
+            int all_contract = 1;
+            double est = 0.0;
+            for (i = 0; i < nx; ++i) {
+                double r = w->row[i], pr = w->prev_row[i], theta;
+                theta = r == 0.0 ? 0.0 : pr == 0.0 ? (double)INFINITY : r / pr;
+                if (!(theta <= MHE_MAX_RATE)) {
+                    all_contract = 0;
+                    break;
+                }
+                theta = theta / (1 - theta) * r;
+                est = theta > est ? theta : est;
+            }
+            if (all_contract) {
+                converged = est <= mhe->est_factor * (double)mhe->tol;
+            }
+        }
         if (converged) {
             break;
         }
         prev_step = step;
         have_prev = 1;
+        have_prev_row = full_step;
+        if (full_step) {
+            memcpy(w->prev_row, w->row, (size_t)nx * sizeof *w->row);
+        }
     }
     iters = n > mhe->max_iter ? mhe->max_iter : n;
     if (!slip_all_finite(w->X, nx * nn)) {

@@ -32,7 +32,9 @@ typedef struct {
     int tustin;
     int diagnostics;
     long max_iter, n_ls;     /* MHE, 0: default */
+    long horizon;            /* MHE: expected N, 0: not checked */
     double tol, q_floor;     /* MHE, 0: default */
+    double est_factor;       /* MHE, 0: default, < 0: off */
 } options_t;
 
 static char line[LINE_MAX_CHARS];
@@ -53,7 +55,9 @@ static void usage(void)
             "  --tol V           MHE convergence tolerance (default SLIP_<MODEL>_MHE_TOL)\n"
             "  --n-ls N          MHE line-search trials per iteration (default SLIP_<MODEL>_MHE_N_LS)\n"
             "  --q-floor V       MHE floor of the window's process noise (default SLIP_<MODEL>_MHE_Q_FLOOR)\n"
-            "                    (the MHE's window length N is fixed by the generated code; q/r/p0 as for the EKF)\n"
+            "  --est-factor V|off  MHE error-estimate stop factor (Python's projected_gn_loop est_factor; default 0.1)\n"
+            "  --horizon N       MHE: fail (exit 2) unless the generated window length is N steps\n"
+            "                    (N is fixed by the generated code; q/r/p0 as for the EKF)\n"
             "  --diagnostics     more columns: EKF/UKF nis, min_pivot, P_<state> (diagonal);\n"
             "                    SMO violation_<k>, bound_<k> per Lyapunov condition;\n"
             "                    MHE iterations, converged, cost, n_active, x_ekf_<state> (nan where no step)\n");
@@ -129,7 +133,7 @@ static int parse_args(int argc, char **argv, options_t *o)
                     fprintf(stderr, "slip_replay: --cutoff: expected a number > 0, got '%s'\n", v);
                     return 0;
                 }
-            } else if (strcmp(a, "--max-iter") == 0 || strcmp(a, "--n-ls") == 0) {
+            } else if (strcmp(a, "--max-iter") == 0 || strcmp(a, "--n-ls") == 0 || strcmp(a, "--horizon") == 0) {
                 char *end;
                 long n = strtol(v, &end, 10);
                 if (end == v || *end != '\0' || n < 1 || n > 100000) {
@@ -138,6 +142,8 @@ static int parse_args(int argc, char **argv, options_t *o)
                 }
                 if (a[2] == 'm') {
                     o->max_iter = n;
+                } else if (a[2] == 'h') {
+                    o->horizon = n;
                 } else {
                     o->n_ls = n;
                 }
@@ -152,6 +158,17 @@ static int parse_args(int argc, char **argv, options_t *o)
                     o->tol = x;
                 } else {
                     o->q_floor = x;
+                }
+            } else if (strcmp(a, "--est-factor") == 0) {
+                char *end;
+                double x = strtod(v, &end);
+                if (strcmp(v, "off") == 0) {
+                    o->est_factor = -1.0;
+                } else if (end == v || *end != '\0' || !isfinite(x) || !(x > 0)) {
+                    fprintf(stderr, "slip_replay: --est-factor: expected a number > 0 or off, got '%s'\n", v);
+                    return 0;
+                } else {
+                    o->est_factor = x;
                 }
             } else if (strcmp(a, "--filter") == 0) {
                 if (strcmp(v, "zoh") == 0) {
@@ -315,6 +332,19 @@ int main(int argc, char **argv)
     } else {
         fprintf(stderr, "slip_replay: --estimator: ekf, ukf, smo or mhe, got '%s'\n", o.estimator);
         return 2;
+    }
+    if (est.kind == 3) {
+        int32_t hn = slip_mhe_horizon(m);
+        if (hn == 0) {
+            fprintf(stderr, "slip_replay: model %s has no generated MHE in this build (SLIP_ERR_MODEL; "
+                            "generate it with slipest codegen --estimators all)\n", m->name);
+            return 2;
+        }
+        if (o.horizon != 0 && o.horizon != (long)hn) {
+            fprintf(stderr, "slip_replay: --horizon: the generated MHE of %s has N = %d, not %ld\n", m->name, (int)hn,
+                    o.horizon);
+            return 2;
+        }
     }
     if (o.nq && o.nq != m->nx) {
         fprintf(stderr, "slip_replay: --q: expected %d values for %s, got %d\n", (int)m->nx, m->name, o.nq);
@@ -555,6 +585,7 @@ int main(int argc, char **argv)
                 mcfg.n_ls = (int32_t)o.n_ls;
                 mcfg.tol = o.tol;
                 mcfg.q_floor = o.q_floor;
+                mcfg.est_factor = o.est_factor;
                 s = slip_mhe_init(&est.mhe, m, &mcfg);
             } else {
                 kcfg.x0 = x0;

@@ -168,6 +168,8 @@ typedef struct slip_mhe_work {
     slip_real_t obs[SLIP_NX_MAX];                     /**< the EKF step's observability flags */
     slip_real_t P_new[SLIP_NX_MAX * SLIP_NX_MAX];     /**< the EKF step's covariance */
     slip_real_t zero[SLIP_NZ_MAX];                    /**< zeros: z and mask of the prediction-only EKF call */
+    double row[SLIP_NX_MAX];                          /**< per state, the largest step over the nodes */
+    double prev_row[SLIP_NX_MAX];                     /**< the same of the previous (full) step */
     slip_real_t alpha;                                /**< backtracking step as an input array */
     slip_real_t tol;                                  /**< tolerance as an input array */
     slip_kalman_work_t ekf;                           /**< the arrival-cost / fallback EKF step */
@@ -348,7 +350,7 @@ slip_status_t slip_lowpass_design(double cutoff_hz, double dt, int order, slip_l
 /**
  * Configuration of an MHE (Python's slipest.models.mhe.MHE). NULL / 0 members take the defaults: the
  * model's default tuning, its slip bounds, and the generated SLIP_<MODEL>_MHE_* constants (the Python
- * runner's defaults: max_iter 10, tol 1e-7, n_ls 8, q_floor 1e-10). The window length N is fixed by
+ * runner's defaults: max_iter 10, tol 1e-7, n_ls 8, q_floor 1e-10, est_factor 0.1). The window length N is fixed by
  * the generated code (SLIP_<MODEL>_MHE_N). Arrays are read during init only.
  */
 typedef struct slip_mhe_config {
@@ -362,6 +364,9 @@ typedef struct slip_mhe_config {
     int32_t n_ls;           /**< line-search trials per iteration (full step + n_ls - 1 halvings), >= 1 (0: default) */
     double tol;             /**< convergence tolerance in state units, > 0 (0: default) */
     double q_floor;         /**< floor of the window's process-noise intensities, > 0 (0: default) */
+    double est_factor;      /**< error-estimate stop: after two full steps in a row, converged when every state's
+                                 step contracted by <= 0.5 and the estimated error left is <= est_factor * tol
+                                 (Python's projected_gn_loop est_factor); 0: default, < 0: off */
 } slip_mhe_config_t;
 
 /** Result of one MHE step (written only when the step succeeds). */
@@ -388,6 +393,7 @@ typedef struct slip_mhe {
     int32_t count;                         /**< samples in the window, 1..N+1 (1 after a reset) */
     int32_t max_iter, n_ls;                /**< iteration budget, line-search trials */
     slip_real_t tol;                       /**< convergence tolerance */
+    double est_factor;                     /**< error-estimate stop factor (< 0: off) */
     slip_real_t q[SLIP_NX_MAX];            /**< nx: q of the EKF */
     slip_real_t qw[SLIP_NX_MAX];           /**< nx: q of the window, max(q, q_floor) */
     slip_real_t r[SLIP_NZ_MAX];            /**< nz */
