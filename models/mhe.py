@@ -5,7 +5,8 @@ Window NLP (one per sample k, fixed size N+1 nodes; when full, nodes j = 0..N ar
 
 Decision variables: the N+1 states of the window, ``X = [x_0 .. x_N]`` (multiple shooting), stored
 column-wise, ``w = vec(X)`` (``nx (N+1)`` values). The cost is ``1/2 ||r(w)||^2`` with the residual
-blocks (``wrap`` = angle wrap to (-pi, pi] of the angle entries, :func:`slipest.models.model.wrap_angle`):
+blocks (``wrap`` = angle wrap to (-pi, pi] of the angle entries, the function of
+:func:`slipest.models.model.wrap_angle`, written as :func:`wrap_fast`):
 
 - arrival cost on node 0 (always the oldest sample of the window):
   ``L^-1 wrap(x_0 - x_bar)`` with ``P_bar = L L^T`` (Cholesky inside the Function), i.e.
