@@ -510,22 +510,29 @@ def _mhe_generated(folder: Path) -> bool:
 
 
 @pytest.fixture(scope="module")
-def mhe_build(builds, tmp_path_factory):
-    """A double build with the generated MHE: the main build if generated/ has it, else the MHE's C
-    generated into a temporary folder (slipest codegen --estimators all, double only; the generated
-    MHE units compile in ~15 s per model at -O2 here)."""
+def mhe_generated(tmp_path_factory) -> Path:
+    """A generated folder with the MHE: generated/ if it has it, else the MHE's C generated into a
+    temporary folder (slipest codegen --estimators all, double only)."""
     if _mhe_generated(GENERATED):
-        return builds["double"]
+        return GENERATED
     import sys
 
-    root = tmp_path_factory.mktemp("runtime_c_mhe")
-    gen = root / "generated"
+    gen = tmp_path_factory.mktemp("generated_mhe")
     p = run([sys.executable, "-m", "slipest", "codegen", "--model", "all", "--estimators", "all", "--precision",
              "double", "--out", gen])
     assert p.returncode == 0, p.stdout + p.stderr
     assert _mhe_generated(gen)
-    return cmake_build(RUNTIME, root / "build", "-DSLIPEST_PRECISION=double", f"-DSLIPEST_GENERATED_DIR={gen}",
-                       cc=COMPILERS["double"])
+    return gen
+
+
+@pytest.fixture(scope="module")
+def mhe_build(builds, mhe_generated, tmp_path_factory):
+    """A double build with the generated MHE: the main build if generated/ has it, else one of the
+    temporary folder (the generated MHE units compile in ~15 s per model at -O2 here)."""
+    if mhe_generated == GENERATED:
+        return builds["double"]
+    return cmake_build(RUNTIME, tmp_path_factory.mktemp("runtime_c_mhe"), "-DSLIPEST_PRECISION=double",
+                       f"-DSLIPEST_GENERATED_DIR={mhe_generated}", cc=COMPILERS["double"])
 
 
 _MHE_CACHE: dict = {}
@@ -670,3 +677,26 @@ def test_mhe_not_generated_is_an_error(builds, tmp_path):
              log])
     assert p.returncode == 2 and "SLIP_ERR_MODEL" in p.stderr
     assert not (tmp_path / "o.csv").exists()
+
+
+def test_mhe_sanitizers(mhe_generated, tmp_path_factory):
+    """The MHE under -fsanitize=address,undefined: the C unit tests and a replay (one model, the EKF it
+    needs and the MHE only: SLIPEST_ESTIMATORS=ekf;mhe)."""
+    tmp = tmp_path_factory.mktemp("asan_mhe")
+    if not _sanitizers_work(tmp):
+        pytest.skip("the compiler cannot build/run -fsanitize=address,undefined programs here")
+    flags = "-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+    cfg = run(["cmake", "-S", RUNTIME, "-B", tmp / "build", "-DCMAKE_BUILD_TYPE=Debug", f"-DCMAKE_C_FLAGS={flags}",
+               f"-DCMAKE_EXE_LINKER_FLAGS={flags}", f"-DSLIPEST_GENERATED_DIR={mhe_generated}",
+               "-DSLIPEST_MODELS=skid_steer", "-DSLIPEST_ESTIMATORS=ekf;mhe"])
+    assert cfg.returncode == 0, cfg.stdout + cfg.stderr
+    b = run(["cmake", "--build", tmp / "build", "-j", str(os.cpu_count() or 2)])
+    assert b.returncode == 0, b.stdout + b.stderr
+    p = run(["ctest", "--output-on-failure"], cwd=tmp / "build")
+    assert p.returncode == 0, p.stdout + p.stderr
+    sc, est, res, _ = mhe_python_run("p001_stop_and_go")
+    out = mhe_replay(tmp / "build", tmp, sc, est)
+    assert np.abs(np.column_stack([out[n] for n in sc.model.states]) - res.x).max() <= TOL_DOUBLE
+    no_ukf = run([tmp / "build" / "slip_replay", "--model", "skid_steer", "--estimator", "ukf", "--out",
+                  tmp / "u.csv", tmp / "log.csv"])
+    assert no_ukf.returncode == 2 and "SLIP_ERR_MODEL" in no_ukf.stderr

@@ -721,6 +721,9 @@ static void test_mhe(const slip_model_t *m)
     }
     slip_initial_state(m, z, NULL, x0);
     cfg.x0 = x0;
+#if SLIP_REAL_IS_FLOAT
+    cfg.tol = 1e-4; /* the default 1e-7 is below float resolution: mostly fallbacks */
+#endif
     CHECK_STATUS(slip_mhe_init(&mhe, m, &cfg), SLIP_OK);
     CHECK(memcmp(slip_mhe_state(&mhe), x0, (size_t)nx * sizeof *x0) == 0);
 
