@@ -277,9 +277,8 @@ slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_
         if (s != SLIP_OK) {
             return s;
         }
-        memcpy(mhe->p0, P0, (size_t)(mhe->model->nx * mhe->model->nx) * sizeof *P0);
     }
-    mhe_reset_window(mhe, x0, mhe->p0);
+    mhe_reset_window(mhe, x0, P0 != NULL ? P0 : mhe->p0); /* P0 for this reset only, as Python's reset(P0) */
     return SLIP_OK;
 }
 

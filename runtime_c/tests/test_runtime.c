@@ -819,8 +819,16 @@ static void test_mhe(const slip_model_t *m)
     p0[0] = -1;
     CHECK_STATUS(slip_mhe_reset(&mhe, x0, p0), SLIP_ERR_NOT_POSITIVE_DEFINITE);
     p0[0] = m->p0[0];
+    for (i = 0; i < nx * nx; ++i) {
+        p0[i] = (slip_real_t)(2.0 * (double)m->p0[i]);
+    }
     CHECK_STATUS(slip_mhe_reset(&mhe, x0, p0), SLIP_OK);
     CHECK(mhe.count == 1 && memcmp(slip_mhe_state(&mhe), x0, (size_t)nx * sizeof *x0) == 0);
+    CHECK(memcmp(mhe.Pbuf, p0, (size_t)(nx * nx) * sizeof *p0) == 0);     /* this reset's arrival covariance */
+    CHECK(memcmp(mhe.p0, m->p0, (size_t)(nx * nx) * sizeof *p0) == 0);   /* the configured one is kept */
+    CHECK_STATUS(slip_mhe_reset(&mhe, x0, NULL), SLIP_OK);
+    CHECK(memcmp(mhe.Pbuf, m->p0, (size_t)(nx * nx) * sizeof *p0) == 0);
+    memcpy(p0, m->p0, (size_t)(nx * nx) * sizeof *p0);
 
     /* max_iter 1: the first iteration of a noisy window does not pass the test: EKF fallback */
     sprintf(context, "%s mhe fallback", m->name);

@@ -430,7 +430,8 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
  */
 slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
                             slip_real_t dt, slip_mhe_out_t *out);
-/** Restart from state @p x0 (nx, finite) and first arrival covariance @p P0 (NULL: the configured p0); empty window. */
+/** Restart from state @p x0 (nx, finite) and first arrival covariance @p P0 (NULL: the configured p0; a given P0
+ *  is used for this restart only, as Python's MHE.reset(P0=...)); the window is empty again. */
 slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_real_t *P0);
 /** Current estimate (nx values), NULL if @p mhe is not initialised. */
 const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe);
