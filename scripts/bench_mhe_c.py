@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import os
 import statistics
 import subprocess
 import sys
@@ -423,9 +422,9 @@ def main(argv=None) -> int:
     print(f"ours: converged {int(conv.sum())}/{len(wins)} (Python {int(conv_py.sum())}), iterations mean "
           f"{iters.mean():.2f} (Python {iters_py.mean():.2f}), max {iters.max()}, "
           f"us per iteration median {statistics.median(pct(p, 50) for p in per_it):.2f}")
-    print(f"agreement: C vs Python GN {py_diff:.1e}; C vs IPOPT {ip_diff:.1e} on {n_cmp} windows "
-          f"(IPOPT solved {n_ip_solved})")
-    print(f"ours per run (median/p99/max us): " + "; ".join(f"{pct(r[0], 50):.1f}/{pct(r[0], 99):.1f}/{np.max(r[0]):.1f}" for r in runs))
+    print(f"agreement: C vs Python GN {py_diff:.1e} ({'ok' if py_diff <= 1e-9 else 'OVER'} <= 1e-9); C vs IPOPT "
+          f"{ip_diff:.1e} ({'ok' if ip_diff <= 1e-6 else 'OVER'} <= 1e-6) on {n_cmp} windows (IPOPT solved {n_ip_solved})")
+    print("ours per run (median/p99/max us): " + "; ".join(f"{pct(r[0], 50):.1f}/{pct(r[0], 99):.1f}/{np.max(r[0]):.1f}" for r in runs))
 
     peer = None
     if not a.no_peer:
@@ -445,7 +444,7 @@ def main(argv=None) -> int:
             pit.append(ps.stats()["iter_count"])
         print(f"peer: {info['peer_c_kB']:.0f} kB of C, iterations mean {np.mean(pit):.2f} (sample of {len(pit)} "
               f"windows, Python), |peer - ours| {pd_gn:.1e}")
-        print(f"peer per run (median/p99/max us): " + "; ".join(
+        print("peer per run (median/p99/max us): " + "; ".join(
             f"{pct(r[0], 50):.1f}/{pct(r[0], 99):.1f}/{np.max(r[0]):.1f}" for r in pruns))
     print()
     print("| solver (generated C, gcc -O2) | median us/step | p99 | max | iterations mean/max |")
