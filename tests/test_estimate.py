@@ -692,10 +692,13 @@ def test_backend_c_runs_the_generated_c_and_reports_the_difference(good, tmp_pat
 
 
 def test_backend_c_refuses_an_estimator_it_does_not_run(good, tmp_path):
+    from slipest.codegen.runtime import C_ESTIMATORS
+
     sc, log, text, veh = good
-    msg = one_error(*run(log, "--vehicle", veh, "--backend", "c", "--estimators", "ekf,mhe",
-                         "--out", tmp_path / "out")[::2])
-    assert "--backend c: mhe not in the C runtime yet" in msg
+    if "mhe" not in C_ESTIMATORS:  # the MHE runs in C when generated/ holds its C
+        msg = one_error(*run(log, "--vehicle", veh, "--backend", "c", "--estimators", "ekf,mhe",
+                             "--out", tmp_path / "out")[::2])
+        assert "--backend c: mhe not in the C runtime yet" in msg
     msg = one_error(*run(log, "--vehicle", veh, "--estimators", "ekf,pf", "--out", tmp_path / "out")[::2])
     assert "unknown estimator 'pf'" in msg
     assert not (tmp_path / "out").exists()
