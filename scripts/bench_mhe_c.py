@@ -375,6 +375,9 @@ def main(argv=None) -> int:
     ap.add_argument("--ipopt-every", type=int, default=1, help="IPOPT on every k-th window (0: none)")
     ap.add_argument("--build-dir", default="/tmp/slipest_bench_mhe_c")
     ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--est-factor", default=None,
+                    help="C driver only: error-estimate factor instead of projected_gn_loop's default ('off': none); "
+                         "the C solutions then differ from the Python GN ones within the tolerance")
     a = ap.parse_args(argv)
 
     t0 = time.perf_counter()
@@ -389,7 +392,8 @@ def main(argv=None) -> int:
     with open(data_path, "wb") as fh:
         np.array([len(wins)], dtype=np.int32).tofile(fh)
         vecs.astype(float).tofile(fh)
-    exe, info = build(build_dir, mhe, not a.no_peer, vecs.shape[1], loop_est_factor())
+    est = loop_est_factor() if a.est_factor is None else (None if a.est_factor == "off" else float(a.est_factor))
+    exe, info = build(build_dir, mhe, not a.no_peer, vecs.shape[1], est)
     print(f"mhe_gn_iter: {it.n_instructions()} SX instructions, mhe_gn_backtrack {bt.n_instructions()}, "
           f"{info['gn_c_kB']:.0f} kB of C" + "".join(f", {k} {v:.1f}" for k, v in info.items() if k.startswith("compile")))
 
