@@ -700,3 +700,19 @@ def test_mhe_sanitizers(mhe_generated, tmp_path_factory):
     no_ukf = run([tmp / "build" / "slip_replay", "--model", "skid_steer", "--estimator", "ukf", "--out",
                   tmp / "u.csv", tmp / "log.csv"])
     assert no_ukf.returncode == 2 and "SLIP_ERR_MODEL" in no_ukf.stderr
+
+
+def test_mhe_replay_defaults_match_python_defaults(mhe_build, tmp_path):
+    """Without options the C MHE uses the generated SLIP_<MODEL>_MHE_* constants and the runtime's
+    defaults (est_factor 0.1 unless generated): the Python MHE(model) defaults, step by step."""
+    from slipest.models.mhe import MHE
+
+    sc = scenarios.make_scenario("p001_gradual_cornering", duration=2.0)
+    est = MHE(sc.model)
+    res = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+    write_log(tmp_path / "log.csv", sc)
+    p = run([replay_exe(mhe_build), "--model", sc.model.name, "--estimator", "mhe", "--diagnostics",
+             "--out", tmp_path / "out.csv", tmp_path / "log.csv"])
+    assert p.returncode == 0, p.stderr
+    out = np.genfromtxt(tmp_path / "out.csv", delimiter=",", names=True)
+    _check_mhe_parity(sc, res, out)
