@@ -598,6 +598,9 @@ def _check_mhe_parity(sc, res, out):
     assert d.max() <= TOL_DOUBLE, f"max abs difference {d.max():.3g} (fallback steps: the EKF's estimate)"
     x_ekf = np.column_stack([out[f"x_ekf_{n}"] for n in m.states])[1:]
     assert _state_diff(m, x_ekf, res.info["x_ekf"]).max() <= TOL_DOUBLE
+    cost, cost_py = out["cost"][1:], res.info["cost"]  # the window cost after the last iteration
+    np.testing.assert_array_equal(np.isnan(cost), np.isnan(cost_py))
+    assert np.nanmax(np.abs(cost - cost_py) / (1 + np.abs(cost_py))) <= TOL_DOUBLE
     return X, iters, conv
 
 
