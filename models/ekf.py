@@ -31,9 +31,9 @@ from .model import Model, wrap_angle
 from .sxlinalg import chol_lower, chol_solve, solve_lower
 
 
-def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
-    """Wrap the entries of v flagged in angle_mask to (-pi, pi]."""
-    return ca.vertcat(*[wrap_angle(v[j]) if angle_mask[j] else v[j] for j in range(v.numel())])
+def wrap_masked(v: ca.SX, angle_mask, wrap=wrap_angle) -> ca.SX:
+    """Wrap the entries of v flagged in angle_mask to (-pi, pi] (with ``wrap``: the MHE passes its libm-free form)."""
+    return ca.vertcat(*[wrap(v[j]) if angle_mask[j] else v[j] for j in range(v.numel())])
 
 
 KALMAN_INPUTS = ("x", "P", "u", "z", "mask", "dt", "q", "r")

@@ -82,7 +82,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from .ekf import ekf_step_function
+from .ekf import ekf_step_function, wrap_masked
 from .estimator import Estimator, InputError, Status, StepResult, Tuning, default_tuning
 from .model import Model, wrap_angle
 from .sxlinalg import chol_lower, solve_lower
@@ -162,15 +162,15 @@ def _residual(model: Model, N: int, X: ca.SX, p: list) -> ca.SX:
     w_meas = 1 / ca.sqrt(r)
     ang_x = model.angle_state_mask
     ang_z = model.angle_measurement_mask
-    blocks = [solve_lower(L, wrap_masked(X[:, 0] - xbar, ang_x))]  # arrival cost on node 0
+    blocks = [solve_lower(L, wrap_masked(X[:, 0] - xbar, ang_x, wrap_fast))]  # arrival cost on node 0
     for j in range(N + 1):
         xj = X[:, j]
         if j > 0:
             # stage j-1 -> j, active when node j holds a sample; an inactive node is pinned (decoupled)
             x_pred = model.f_disc(X[:, j - 1], U[:, j], DT[j])
-            blocks.append(node[j] / ca.sqrt(q * DT[j]) * wrap_masked(xj - x_pred, ang_x))
+            blocks.append(node[j] / ca.sqrt(q * DT[j]) * wrap_masked(xj - x_pred, ang_x, wrap_fast))
             blocks.append((1 - node[j]) * (xj - xbar))
-        blocks.append(M[:, j] * w_meas * wrap_masked(Z[:, j] - model.h(xj, U[:, j]), ang_z))
+        blocks.append(M[:, j] * w_meas * wrap_masked(Z[:, j] - model.h(xj, U[:, j]), ang_z, wrap_fast))
     return ca.vertcat(*blocks)
 
 
@@ -189,11 +189,6 @@ def wrap_fast(a: ca.SX) -> ca.SX:
     """
     two_pi = 2 * np.pi
     return a - two_pi * ca.ceil((a - np.pi) / two_pi)
-
-
-def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
-    """Wrap (:func:`wrap_fast`) the entries of v flagged in angle_mask."""
-    return ca.vertcat(*[wrap_fast(v[j]) if angle_mask[j] else v[j] for j in range(v.numel())])
 
 
 _CACHE: dict = {}
