@@ -77,6 +77,8 @@ static void sample(const slip_model_t *m, const slip_real_t *x, long k, slip_rea
 }
 
 /* est: 0 ekf, 1 ukf, 2 smo, 3 mhe; returns 0 if not available */
+static const char *const names[4] = {"ekf", "ukf", "smo", "mhe"};
+
 static int bench(const slip_model_t *m, int est, long iters, long warmup, double overhead, result_t *r)
 {
     slip_real_t u[SLIP_NU_MAX], z[SLIP_NZ_MAX];
@@ -90,18 +92,26 @@ static int bench(const slip_model_t *m, int est, long iters, long warmup, double
     r->it_max = 0;
     r->fallbacks = 0;
     if (est == 0) {
-        if (slip_ekf_init(&st.ekf, m, NULL) != SLIP_OK) return 0;
+        s = slip_ekf_init(&st.ekf, m, NULL);
         x = slip_ekf_state(&st.ekf);
     } else if (est == 1) {
-        if (slip_ukf_init(&st.ukf, m, NULL) != SLIP_OK) return 0;
+        s = slip_ukf_init(&st.ukf, m, NULL);
         x = slip_ukf_state(&st.ukf);
     } else if (est == 3) {
-        if (slip_mhe_init(&st.mhe, m, NULL) != SLIP_OK) return 0;
+        s = slip_mhe_init(&st.mhe, m, NULL);
         x = slip_mhe_state(&st.mhe);
     } else {
         slip_smo_config_t cfg;
-        if (slip_smo_default_config(m, &cfg) != SLIP_OK || slip_smo_init(&st.smo, m, &cfg) != SLIP_OK) return 0;
+        s = slip_smo_default_config(m, &cfg);
+        if (s == SLIP_OK) s = slip_smo_init(&st.smo, m, &cfg);
         x = slip_smo_state(&st.smo);
+    }
+    if (s != SLIP_OK) {
+        /* not compiled in (SLIP_ERR_MODEL), or no default tuning/gains for a user's model: say which */
+        fprintf(stderr, "slip_bench: %s %s not timed: init returned %s%s\n", m->name, names[est], slip_status_name(s),
+                s == SLIP_ERR_MODEL ? " (not in this build)"
+                : m->has_default_tuning ? "" : " (the model has no default tuning)");
+        return 0;
     }
     for (k = 0; k < warmup + iters; ++k) {
         double t0, t1;
@@ -187,7 +197,6 @@ int main(int argc, char **argv)
 {
     long iters = 100000, warmup = 1000, k;
     const char *json = NULL;
-    static const char *const names[4] = {"ekf", "ukf", "smo", "mhe"};
     result_t res[64];
     int nres = 0, i, e;
     double overhead;
