@@ -41,6 +41,30 @@ static inline int slip_all_finite(const slip_real_t *v, int32_t n)
     return 1;
 }
 
+/** An n x n matrix (column-major) given as a covariance: SLIP_ERR_NONFINITE if a value is not finite,
+ *  SLIP_ERR_ARGUMENT if it is not symmetric to rounding (relative to its largest entry, at least 1), else SLIP_OK. */
+static inline slip_status_t slip_check_symmetric(const slip_real_t *p, int32_t n)
+{
+    int32_t i, j;
+    double scale = 1.0;
+    if (!slip_all_finite(p, n * n)) {
+        return SLIP_ERR_NONFINITE;
+    }
+    for (i = 0; i < n * n; ++i) {
+        if (fabs((double)p[i]) > scale) {
+            scale = fabs((double)p[i]);
+        }
+    }
+    for (j = 0; j < n; ++j) {
+        for (i = 0; i < j; ++i) {
+            if (fabs((double)p[i + j * n] - (double)p[j + i * n]) > (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12) * scale) {
+                return SLIP_ERR_ARGUMENT;
+            }
+        }
+    }
+    return SLIP_OK;
+}
+
 /** A view of a family's work struct (slip_kalman_work_t, slip_smo_work_t) with its capacities. */
 typedef struct slip_work_view {
     const slip_real_t **arg;

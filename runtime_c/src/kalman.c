@@ -40,22 +40,9 @@ static int kalman_psd(const slip_real_t *a, int32_t n, slip_real_t *l)
 
 static slip_status_t kalman_check_p(const slip_real_t *p, int32_t n, slip_kalman_work_t *work)
 {
-    int32_t i, j;
-    double scale = 1.0;
-    if (!slip_all_finite(p, n * n)) {
-        return SLIP_ERR_NONFINITE;
-    }
-    for (i = 0; i < n * n; ++i) {
-        if (fabs((double)p[i]) > scale) {
-            scale = fabs((double)p[i]);
-        }
-    }
-    for (j = 0; j < n; ++j) {
-        for (i = 0; i < j; ++i) {
-            if (fabs((double)p[i + j * n] - (double)p[j + i * n]) > (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12) * scale) {
-                return SLIP_ERR_ARGUMENT;
-            }
-        }
+    slip_status_t s = slip_check_symmetric(p, n);
+    if (s != SLIP_OK) {
+        return s;
     }
     /* the scratch output area is large enough for an nx*nx factor (it holds P_next) */
     if (!kalman_psd(p, n, work->out)) {

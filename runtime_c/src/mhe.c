@@ -122,22 +122,10 @@ int32_t slip_mhe_horizon(const slip_model_t *model)
 static slip_status_t mhe_check_p(const slip_real_t *p, int32_t n)
 {
     double l[SLIP_NX_MAX * SLIP_NX_MAX];
-    double scale = 1.0;
     int32_t i, j, k;
-    if (!slip_all_finite(p, n * n)) {
-        return SLIP_ERR_NONFINITE;
-    }
-    for (i = 0; i < n * n; ++i) {
-        if (fabs((double)p[i]) > scale) {
-            scale = fabs((double)p[i]);
-        }
-    }
-    for (j = 0; j < n; ++j) {
-        for (i = 0; i < j; ++i) {
-            if (fabs((double)p[i + j * n] - (double)p[j + i * n]) > (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12) * scale) {
-                return SLIP_ERR_ARGUMENT;
-            }
-        }
+    slip_status_t st = slip_check_symmetric(p, n);
+    if (st != SLIP_OK) {
+        return st;
     }
     for (j = 0; j < n; ++j) {
         for (i = j; i < n; ++i) {
