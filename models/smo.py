@@ -325,6 +325,24 @@ class _Layout:
         self.n += size
 
 
+def _step_symbols(fields, n_gains: int, order: int):
+    """Observer layout and the inputs of an SMO step Function (both models: 2 inputs, 3 measurements).
+
+    Returns (layout, (xo, u, z, mask, dt, gains, lpf), Ad, Bd, slices of xo by field name); ``lpf`` is
+    the low-pass filter data ``[Ad row-major, Bd]``.
+    """
+    lay = _Layout()
+    for name, size in fields:
+        lay.add(name, size)
+    xo = ca.SX.sym("xo", lay.n)
+    lpf = ca.SX.sym("lpf", order * order + order)
+    inputs = (xo, ca.SX.sym("u", 2), ca.SX.sym("z", 3), ca.SX.sym("mask", 3), ca.SX.sym("dt"),
+              ca.SX.sym("gains", n_gains), lpf)
+    Ad = ca.reshape(lpf[: order * order], order, order).T
+    Bd = lpf[order * order:]
+    return lay, inputs, Ad, Bd, {k: xo[s] for k, s in lay.slices.items()}
+
+
 def _inject(s, L, L2, dt, implicit: bool):
     """Correction of one sliding channel: error after the step e and injection v = (s - e) / dt."""
     if implicit:
@@ -358,22 +376,10 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     r, vmin = spec.r, spec.min_speed
     (i_lo, i_hi), (d_lo, d_hi) = spec.slip_bounds["i"], spec.slip_bounds["delta"]
     n = order
-    lay = _Layout()
-    for name, size in (("p", 2), ("theta", 1), ("i", 1), ("delta", 1),
-                       ("f_i_v", n), ("f_i_r", n), ("f_d_v", n), ("f_d_r", n),
-                       ("f_q_d", n), ("f_q_i", n), ("z_prev", 3), ("m_prev", 3)):
-        lay.add(name, size)
-
-    xo = ca.SX.sym("xo", lay.n)
-    u = ca.SX.sym("u", 2)
-    z = ca.SX.sym("z", 3)
-    mask = ca.SX.sym("mask", 3)
-    dt = ca.SX.sym("dt")
-    gains = ca.SX.sym("gains", 3)
-    lpf = ca.SX.sym("lpf", n * n + n)
-    Ad = ca.reshape(lpf[: n * n], n, n).T
-    Bd = lpf[n * n:]
-    g = {k: xo[s] for k, s in lay.slices.items()}
+    lay, (xo, u, z, mask, dt, gains, lpf), Ad, Bd, g = _step_symbols(
+        (("p", 2), ("theta", 1), ("i", 1), ("delta", 1),
+         ("f_i_v", n), ("f_i_r", n), ("f_d_v", n), ("f_d_r", n),
+         ("f_q_d", n), ("f_q_i", n), ("z_prev", 3), ("m_prev", 3)), n_gains=3, order=n)
     L1, L2, L3 = gains[0], gains[1], gains[2]
     x_dot, phi = u[0], u[1]
     mX, mY, mT = mask[0], mask[1], mask[2]
@@ -510,22 +516,10 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     vmin = r * spec.min_wheel_speed
     bounds = spec.slip_bounds
     n = order
-    lay = _Layout()
-    for name, size in (("p", 2), ("phi", 1), ("i_l", 1), ("i_r", 1), ("alpha", 1),
-                       ("f_l_v", n), ("f_l_r", n), ("f_r_v", n), ("f_r_r", n), ("f_a_v", n), ("f_a_r", n),
-                       ("f_q_lon", n), ("f_q_lat", n), ("f_q_yaw", n), ("z_prev", 3), ("m_prev", 3)):
-        lay.add(name, size)
-
-    xo = ca.SX.sym("xo", lay.n)
-    u = ca.SX.sym("u", 2)
-    z = ca.SX.sym("z", 3)
-    mask = ca.SX.sym("mask", 3)
-    dt = ca.SX.sym("dt")
-    gains = ca.SX.sym("gains", 4)
-    lpf = ca.SX.sym("lpf", n * n + n)
-    Ad = ca.reshape(lpf[: n * n], n, n).T
-    Bd = lpf[n * n:]
-    g = {k: xo[s] for k, s in lay.slices.items()}
+    lay, (xo, u, z, mask, dt, gains, lpf), Ad, Bd, g = _step_symbols(
+        (("p", 2), ("phi", 1), ("i_l", 1), ("i_r", 1), ("alpha", 1),
+         ("f_l_v", n), ("f_l_r", n), ("f_r_v", n), ("f_r_r", n), ("f_a_v", n), ("f_a_r", n),
+         ("f_q_lon", n), ("f_q_lat", n), ("f_q_yaw", n), ("z_prev", 3), ("m_prev", 3)), n_gains=4, order=n)
     Lv, La, Lw, L2 = gains[0], gains[1], gains[2], gains[3]
     w_l, w_r = u[0], u[1]
     mX, mY, mP = mask[0], mask[1], mask[2]
