@@ -12,6 +12,11 @@ a comment (``/* ekf_step:(x[6],...) */``) or a string (``"x"``) is never touched
 - :func:`void_unused_params`: CasADi's functions take ``(arg, res, iw, w, mem)`` whether they use
   them or not, which ``-Wextra`` (unused-parameter) rejects; add ``(void)name;`` for each parameter a
   function body never mentions.
+- :func:`drop_null_checks`: CasADi guards every element access with a NULL test of its argument or
+  result pointer (``arg[0]? arg[0][3] : 0``, ``if (res[1]!=0) res[1][4]=a7;``) so that a caller may
+  skip an input (read as 0) or an output. The slipest runtime always passes every pointer, and on a
+  Cortex-M4 each guard is a load, a compare and a branch per element (a third of the EKF step's
+  instructions); the generated functions therefore require every ``arg[i]`` and ``res[i]`` non-NULL.
 - :func:`double_math_calls`: the double math calls left in a text (the float build's test).
 """
 
@@ -106,6 +111,24 @@ def float_math(text: str) -> str:
         return _FLOAT_LITERAL.sub(_suffix_literal, code)
 
     return map_code(text, fix)
+
+
+_ARG_GUARD = re.compile(r"\barg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0\b")
+_RES_GUARD = re.compile(r"\bif \(res\[(\d+)\]!=0\) (res\[\1\]\[\d+\]=)")
+
+
+def drop_null_checks(text: str) -> str:
+    """Remove CasADi's per-element NULL guards of ``arg[i]`` and ``res[i]`` (see the module docstring)."""
+
+    def fix(code: str) -> str:
+        return _RES_GUARD.sub(r"\2", _ARG_GUARD.sub(r"arg[\1][\2]", code))
+
+    return map_code(text, fix)
+
+
+def null_checks(text: str) -> list[str]:
+    """NULL tests of ``arg[i]`` / ``res[i]`` left in the code of a C text (the generator's check)."""
+    return re.findall(r"\b(?:arg|res)\[\d+\]\s*(?:\?|!=\s*0)", code_only(text))
 
 
 def double_math_calls(text: str) -> list[str]:

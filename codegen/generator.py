@@ -181,8 +181,13 @@ def regenerate_command(target: Target, precisions: tuple[str, ...], out: str | N
     return cmd
 
 
+#: Banner line of the estimator units: what ctext.drop_null_checks requires of a caller.
+CALLING_NOTE = ("calling:    every arg[i] and res[i] pointer must be non-NULL (CasADi's per-element NULL "
+                "checks are removed)")
+
+
 def banner(target: Target | None, what: str, precision: str | None, precisions: tuple[str, ...],
-           estimators=DEFAULT_ESTIMATORS) -> str:
+           estimators=DEFAULT_ESTIMATORS, extra: tuple[str, ...] = ()) -> str:
     lines = ["slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).", ""]
     if target is None:
         lines += ["model:      none (model-agnostic descriptor types, the same for every model)"]
@@ -204,6 +209,7 @@ def banner(target: Target | None, what: str, precision: str | None, precisions: 
         cmd = regenerate_command(target, precisions, estimators=estimators)
         lines.append(f"regenerate: {cmd}" + ("   (--out DIR for another folder than generated/)"
                                              if target.builtin else "   (DIR: the folder of this file)"))
+    lines += list(extra)
     return ctext.comment_block(lines)
 
 
@@ -214,8 +220,15 @@ def _renamed(f: ca.Function, name: str) -> ca.Function:
         if not f.sparsity_in(i).is_dense():
             raise ValueError(f"{f.name()}: input {f.name_in(i)} is sparse; generated functions take "
                              f"dense inputs")
-    ins = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
-    outs = [ca.densify(o) for o in f.call(ins)]
+    if f.is_a("SXFunction"):
+        ins = f.sx_in()
+        # Common subexpressions merged (e.g. the cos/sin of each RK4 stage shared by the model and its
+        # Jacobian: the EKF step's 76 trig calls become 7). The same operations on the same values, so
+        # the C computes what the Python Function does, bit for bit.
+        outs = ca.cse([ca.densify(o) for o in f.call(ins)])
+    else:
+        ins = f.mx_in()
+        outs = [ca.densify(o) for o in f.call(ins)]
     return ca.Function(name, ins, outs, f.name_in(), f.name_out())
 
 
@@ -259,7 +272,11 @@ def _finish_c(unit: str, text: str, precision: str, head: str) -> str:
     if inc not in text:
         raise RuntimeError(f"{unit}.c: casadi output without {inc.strip()}")
     text = text.replace(inc, inc + "#include <stdint.h>\n" + f'#include "{unit}.h"\n', 1)
-    text = ctext.void_unused_params(text)
+    text = ctext.void_unused_params(ctext.drop_null_checks(text))
+    left = ctext.null_checks(text)
+    if left:
+        raise RuntimeError(f"{unit}.c: {len(left)} NULL check(s) of arg/res left after drop_null_checks "
+                           f"(first: {left[0]!r}): a CasADi output form it does not know")
     if precision == "float":
         text = ctext.float_math(text)
     return head + _strip_trailing(text)
@@ -316,7 +333,8 @@ def model_files(target: Target, precisions: tuple[str, ...],
             renamed = {n: _renamed(f, f"{target.prefix}_{n}_{p}") for n, f in functions.items()}
             c, h = _codegen(unit, renamed, precision, dict(est.options))
             sizes_by_precision.append({n: _work_sizes(h, f.name()) for n, f in renamed.items()})
-            head = banner(target, f"{est.name} ({est.summary})", precision, precisions, estimators)
+            head = banner(target, f"{est.name} ({est.summary})", precision, precisions, estimators,
+                          extra=(CALLING_NOTE,))
             files[unit + ".c"] = _finish_c(unit, c, precision, head)
             files[unit + ".h"] = _finish_h(unit, h, precision, head)
         if any(s != sizes_by_precision[0] for s in sizes_by_precision):

@@ -8,6 +8,7 @@
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
+ * calling:    every arg[i] and res[i] pointer must be non-NULL (CasADi's per-element NULL checks are removed)
  */
 #ifndef SLIP_SKID_STEER_SMO_D_H
 #define SLIP_SKID_STEER_SMO_D_H

@@ -4,16 +4,24 @@ One step is one pure CasADi SX Function, ``ekf_step``::
 
     (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot)
 
+- P is read from its lower triangle and every covariance is formed as its lower triangle mirrored
+  (:func:`slipest.models.sxlinalg.sym_lower`): exactly symmetric, and half the products;
 - predict: x_p = f_disc(x, u, dt) (RK4), P_p = F P F^T + diag(q * obs) dt with F the exact Jacobian;
   process noise is not added to a state that is unobservable now (``observable`` 0), so a held
   slip keeps its estimate and its variance;
 - update: y = mask * (z - h(x_p)) (angle measurements wrapped; a masked z entry is not read, so a
   NaN there is harmless also when the Function is called directly), H_m = diag(mask) H,
   S = H_m P_p H_m^T + diag(mask r + (1 - mask)) (a masked row is a decoupled unit row, so it
-  contributes nothing), K = P_p H_m^T S^-1 by a Cholesky solve (no inverse), rows of K zeroed for
-  unobservable states, x = x_p + K y (angle states wrapped);
-- Joseph form P = (I - K H_m) P_p (I - K H_m)^T + K diag(mask r) K^T, valid for any gain (also the
-  row-zeroed one), then symmetrised;
+  contributes nothing), S = L L^T (Cholesky, no inverse), W = L^-1 H_m P_p, the optimal gain
+  K = P_p H_m^T S^-1 = (L^-T W)^T with its rows zeroed for unobservable states (K' = D K, D = diag(obs)),
+  x = x_p + K' y (angle states wrapped);
+- covariance of that gain, P = (I - K' H_m) P_p (I - K' H_m)^T + K' R K'^T (the Joseph form, valid for
+  any gain), written out: with M = K S K^T = W^T W it is P_p - D M - M D + D M D, i.e.
+  P[i, j] = P_p[i, j] - max(obs_i, obs_j) M[i, j] (obs in {0, 1}). The same matrix as the Joseph
+  product (to rounding: 2e-18 on the skid-steer) for 810 instead of 1,074 operations in the generated
+  C; a held state's row and column keep P_p exactly. (Unlike the Joseph product, P_p - M is not
+  positive semi-definite by construction in finite precision; the long-run tests check P stays
+  positive definite, in C also in float);
 - nis = y^T S^-1 y (normalised innovation squared), min_pivot = smallest Cholesky pivot of S
   (<= 0: S not positive definite; the step then yields NaN and is rejected).
 
@@ -28,12 +36,12 @@ import numpy as np
 
 from .estimator import BufferedFunction, Estimator, InputError, StepResult, Status, Tuning, default_tuning
 from .model import Model, wrap_angle
-from .sxlinalg import chol_lower, chol_solve, solve_lower
+from .sxlinalg import chol_lower, solve_lower, solve_upper_t, sym_lower
 
 
-def wrap_masked(v: ca.SX, angle_mask, wrap=wrap_angle) -> ca.SX:
-    """Wrap the entries of v flagged in angle_mask to (-pi, pi] (with ``wrap``: the MHE passes its libm-free form)."""
-    return ca.vertcat(*[wrap(v[j]) if angle_mask[j] else v[j] for j in range(v.numel())])
+def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
+    """Wrap the entries of v flagged in angle_mask to (-pi, pi]."""
+    return ca.vertcat(*[wrap_angle(v[j]) if angle_mask[j] else v[j] for j in range(v.numel())])
 
 
 KALMAN_INPUTS = ("x", "P", "u", "z", "mask", "dt", "q", "r")
@@ -59,20 +67,18 @@ def ekf_step_function(model: Model) -> ca.Function:
     obs = model.observable(x, u)
     x_p = model.f_disc(x, u, dt)
     F = model.F(x, u, dt)
-    P_p = F @ P @ F.T + ca.diag(q * obs) * dt
-    P_p = (P_p + P_p.T) / 2
+    P_p = sym_lower(F @ sym_lower(P) @ F.T + ca.diag(q * obs) * dt)
 
     z_safe = ca.if_else(mask > 0.5, z, 0)  # a masked entry is never read: NaN there is harmless
     y = mask * wrap_masked(z_safe - model.h(x_p, u), model.angle_measurement_mask)
     Hm = ca.diag(mask) @ model.H(x_p, u)
     S = Hm @ P_p @ Hm.T + ca.diag(mask * r + (1 - mask))
     L, min_pivot = chol_lower(S)
-    K = (chol_solve(L, Hm @ P_p)).T
-    K = ca.diag(obs) @ K
+    W = solve_lower(L, Hm @ P_p)  # L^-1 H P_p: K = W^T L^-1 and K S K^T = W^T W
+    K = ca.diag(obs) @ solve_upper_t(L, W).T
     x_new = wrap_masked(x_p + K @ y, model.angle_state_mask)
-    A = ca.SX.eye(nx) - K @ Hm
-    P_new = A @ P_p @ A.T + K @ ca.diag(mask * r) @ K.T
-    P_new = (P_new + P_new.T) / 2
+    keep = ca.vertcat(*[ca.horzcat(*[ca.fmax(obs[i], obs[j]) for j in range(nx)]) for i in range(nx)])
+    P_new = sym_lower(P_p - keep * (W.T @ W))
     w = solve_lower(L, y)
     nis = ca.dot(w, w)
     return kalman_step_function("ekf_step", inputs, [x_new, P_new, y, nis, obs, min_pivot])

@@ -6,7 +6,7 @@ Window NLP (one per sample k, fixed size N+1 nodes; when full, nodes j = 0..N ar
 Decision variables: the N+1 states of the window, ``X = [x_0 .. x_N]`` (multiple shooting), stored
 column-wise, ``w = vec(X)`` (``nx (N+1)`` values). The cost is ``1/2 ||r(w)||^2`` with the residual
 blocks (``wrap`` = angle wrap to (-pi, pi] of the angle entries, the function of
-:func:`slipest.models.model.wrap_angle`, written as :func:`wrap_fast`):
+:func:`slipest.models.model.wrap_angle`, the libm-free ceil form):
 
 - arrival cost on node 0 (always the oldest sample of the window):
   ``L^-1 wrap(x_0 - x_bar)`` with ``P_bar = L L^T`` (Cholesky inside the Function), i.e.
@@ -162,33 +162,16 @@ def _residual(model: Model, N: int, X: ca.SX, p: list) -> ca.SX:
     w_meas = 1 / ca.sqrt(r)
     ang_x = model.angle_state_mask
     ang_z = model.angle_measurement_mask
-    blocks = [solve_lower(L, wrap_masked(X[:, 0] - xbar, ang_x, wrap_fast))]  # arrival cost on node 0
+    blocks = [solve_lower(L, wrap_masked(X[:, 0] - xbar, ang_x))]  # arrival cost on node 0
     for j in range(N + 1):
         xj = X[:, j]
         if j > 0:
             # stage j-1 -> j, active when node j holds a sample; an inactive node is pinned (decoupled)
             x_pred = model.f_disc(X[:, j - 1], U[:, j], DT[j])
-            blocks.append(node[j] / ca.sqrt(q * DT[j]) * wrap_masked(xj - x_pred, ang_x, wrap_fast))
+            blocks.append(node[j] / ca.sqrt(q * DT[j]) * wrap_masked(xj - x_pred, ang_x))
             blocks.append((1 - node[j]) * (xj - xbar))
-        blocks.append(M[:, j] * w_meas * wrap_masked(Z[:, j] - model.h(xj, U[:, j]), ang_z, wrap_fast))
+        blocks.append(M[:, j] * w_meas * wrap_masked(Z[:, j] - model.h(xj, U[:, j]), ang_z))
     return ca.vertcat(*blocks)
-
-
-def wrap_fast(a: ca.SX) -> ca.SX:
-    """Angle wrap to (-pi, pi] as ``a - 2 pi ceil((a - pi) / (2 pi))``: the same function as
-    :func:`slipest.models.model.wrap_angle` (``atan2(sin a, cos a)``), one ``ceil`` instead of sin, cos
-    and atan2 (and their derivatives: d/da = 1, casadi's derivative of ceil being 0).
-
-    Why it is the same function: ``(a - pi) / (2 pi)`` lies in (-1, 0] exactly when a lies in (-pi, pi],
-    where the ceil is 0 and the result is a itself (atan2(sin a, cos a) gives a to about one ulp); a = -pi
-    maps to pi (atan2 gives -pi or pi there, by the rounding of sin: the same angle, and residuals
-    enter squared); outside, k = ceil(..) is the integer with a - 2 pi k in (-pi, pi] (up
-    to the rounding of 2 pi k, ~1e-15 relative for the angles of a window). Inside the window NLP it
-    replaces 42 sin/cos/atan2 triples and their Jacobians per residual evaluation (the libm calls are
-    most of the time of an iteration).
-    """
-    two_pi = 2 * np.pi
-    return a - two_pi * ca.ceil((a - np.pi) / two_pi)
 
 
 _CACHE: dict = {}

@@ -158,7 +158,20 @@ class Model:
 
 
 def wrap_angle(a):
-    """Wrap to (-pi, pi]; works on numbers, numpy arrays and CasADi expressions."""
+    """Wrap to (-pi, pi] as ``a - 2 pi ceil((a - pi) / (2 pi))``; numbers, numpy arrays and CasADi
+    expressions.
+
+    The same function as ``atan2(sin a, cos a)`` with one ``ceil`` instead of three libm calls (and
+    their derivatives: d/da = 1, casadi's derivative of ceil being 0): ``(a - pi) / (2 pi)`` lies in
+    (-1, 0] exactly when a lies in (-pi, pi], where the ceil is 0 and the result is a itself, bit for
+    bit (atan2 gives a to about one ulp); a = -pi maps to pi (atan2 gives -pi or pi there, by the
+    rounding of sin: the same angle); outside, k = ceil(..) is the integer with a - 2 pi k in
+    (-pi, pi], up to the rounding of 2 pi k (~1e-15 relative for the angles of a step). In the EKF's
+    generated C it replaced the sin/cos/atan2 triple of each wrapped residual.
+    """
     if isinstance(a, (ca.SX, ca.MX, ca.DM)):
-        return ca.atan2(ca.sin(a), ca.cos(a))
-    return np.arctan2(np.sin(a), np.cos(a))
+        return a - TWO_PI * ca.ceil((a - np.pi) / TWO_PI)
+    return a - TWO_PI * np.ceil((np.asarray(a, dtype=float) - np.pi) / TWO_PI)
+
+
+TWO_PI = 2 * np.pi

@@ -20,9 +20,10 @@ def chol_lower(S: ca.SX) -> tuple[ca.SX, ca.SX]:
         d = S[j, j] - sum((L[j, k] ** 2 for k in range(j)), ca.SX(0))
         pivots.append(d)
         L[j, j] = ca.sqrt(d)
+        inv = 1 / L[j, j]
         for i in range(j + 1, n):
             s = S[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))
-            L[i, j] = s / L[j, j]
+            L[i, j] = s * inv
     min_pivot = pivots[0]
     for p in pivots[1:]:
         min_pivot = ca.fmin(min_pivot, p)
@@ -30,21 +31,32 @@ def chol_lower(S: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 
 def solve_lower(L: ca.SX, B: ca.SX) -> ca.SX:
-    """Forward substitution: X with L X = B."""
+    """Forward substitution: X with L X = B (one division per row, then products)."""
     n = L.shape[0]
     X = ca.SX.zeros(n, B.shape[1])
     for i in range(n):
-        X[i, :] = (B[i, :] - sum((L[i, k] * X[k, :] for k in range(i)), ca.SX.zeros(1, B.shape[1]))) / L[i, i]
+        inv = 1 / L[i, i]
+        X[i, :] = (B[i, :] - sum((L[i, k] * X[k, :] for k in range(i)), ca.SX.zeros(1, B.shape[1]))) * inv
     return X
 
 
 def solve_upper_t(L: ca.SX, B: ca.SX) -> ca.SX:
-    """Back substitution with L^T: X with L^T X = B."""
+    """Back substitution with L^T: X with L^T X = B (one division per row, then products)."""
     n = L.shape[0]
     X = ca.SX.zeros(n, B.shape[1])
     for i in reversed(range(n)):
-        X[i, :] = (B[i, :] - sum((L[k, i] * X[k, :] for k in range(i + 1, n)), ca.SX.zeros(1, B.shape[1]))) / L[i, i]
+        inv = 1 / L[i, i]
+        X[i, :] = (B[i, :] - sum((L[k, i] * X[k, :] for k in range(i + 1, n)), ca.SX.zeros(1, B.shape[1]))) * inv
     return X
+
+
+def sym_lower(M: ca.SX) -> ca.SX:
+    """The symmetric matrix made of the lower triangle of square M (M[i, j] for i >= j, mirrored).
+
+    The upper triangle's expressions are not used, so a Function built on the result computes only
+    n (n + 1) / 2 entries, and the result is exactly symmetric (no (M + M^T) / 2 rounding)."""
+    n = M.shape[0]
+    return ca.vertcat(*[ca.horzcat(*[M[max(i, j), min(i, j)] for j in range(n)]) for i in range(n)])
 
 
 def chol_solve(L: ca.SX, B: ca.SX) -> ca.SX:

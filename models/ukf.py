@@ -96,7 +96,7 @@ import numpy as np
 from .ekf import KalmanRunner, kalman_step_function, kalman_step_symbols, wrap_masked
 from .estimator import InputError, Tuning
 from .model import Model, wrap_angle
-from .sxlinalg import chol_lower, chol_solve, solve_lower
+from .sxlinalg import chol_lower, chol_solve, solve_lower, sym_lower
 
 #: Default sigma-point spread parameter: n + lambda = 3 for the six-state skid-steer (see module doc).
 DEFAULT_ALPHA = 1.0 / math.sqrt(2.0)
@@ -161,20 +161,18 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
     obs = model.observable(x, u)
 
     # predict
-    D0, piv_P = _sigma_offsets(P, c)
+    D0, piv_P = _sigma_offsets(P, c)  # reads P's lower triangle only, like the EKF
     Y = ca.horzcat(*[model.f_disc(x + D0[:, i], u, dt) for i in range(N)])
     x_p = _weighted_mean(Y, wm, amx)
     D = _residuals(Y, x_p, amx)
-    P_p = D @ Wc @ D.T + ca.diag(q * obs) * dt
-    P_p = (P_p + P_p.T) / 2
+    P_p = sym_lower(D @ Wc @ D.T + ca.diag(q * obs) * dt)
 
     # update, sigma points redrawn from (x_p, P_p)
     Sx, piv_Pp = _sigma_offsets(P_p, c)
     Z = ca.horzcat(*[model.h(x_p + Sx[:, i], u) for i in range(N)])
     z_hat = _weighted_mean(Z, wm, amz)
     E = ca.diag(mask) @ _residuals(Z, z_hat, amz)
-    S = E @ Wc @ E.T + ca.diag(mask * r + (1 - mask))
-    S = (S + S.T) / 2
+    S = sym_lower(E @ Wc @ E.T + ca.diag(mask * r + (1 - mask)))
     Pxz = Sx @ Wc @ E.T
     L, piv_S = chol_lower(S)
     K = chol_solve(L, Pxz.T).T
@@ -183,8 +181,7 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
     y = mask * wrap_masked(z_safe - z_hat, amz)
     x_new = wrap_masked(x_p + K @ y, amx)
     KPxz = K @ Pxz.T
-    P_new = P_p - KPxz - KPxz.T + K @ S @ K.T
-    P_new = (P_new + P_new.T) / 2
+    P_new = sym_lower(P_p - KPxz - KPxz.T + K @ S @ K.T)
     w = solve_lower(L, y)
     nis = ca.dot(w, w)
     min_pivot = ca.fmin(ca.fmin(piv_P, piv_Pp), piv_S)

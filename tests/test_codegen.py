@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from slipest.codegen import ESTIMATORS, ctext
+from slipest.codegen import ESTIMATORS, ctext, generator
 from slipest.codegen.generator import compare_files, generate_files, resolve_models, write_files
 from slipest.codegen.registry import DEFAULT_ESTIMATORS
 from slipest.models.estimator import DEFAULT_TUNING
@@ -535,12 +535,14 @@ def test_check_reports_an_edited_folder(fresh, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(out, copy)
     victim = copy / "slip_skid_steer_ekf_d.c"
-    victim.write_text(victim.read_text().replace("a002=", "a002= 1 +", 1))
+    text = victim.read_text()
+    var = re.search(r"^  (a\d+)=", text, re.M).group(1)  # the first work variable assigned
+    victim.write_text(text.replace(f"  {var}=", f"  {var}= 1 +", 1))
     (copy / "slip_single_wheel_model_f.c").unlink()
     r = run_cli("--model", "all", "--out", str(copy), "--check")
     assert r.returncode == 1, r.stdout + r.stderr
     assert f"--- {copy}/slip_skid_steer_ekf_d.c" in r.stdout
-    assert "+  a002=" in r.stdout and "-  a002= 1 +" in r.stdout
+    assert f"+  {var}=" in r.stdout and f"-  {var}= 1 +" in r.stdout
     assert "slip_single_wheel_model_f.c" in r.stdout
     assert f"slipest codegen --model all --out {copy}" in r.stdout
     assert len(r.stdout.splitlines()) < 400
@@ -574,6 +576,28 @@ def test_float_mapping_rewrites_only_code_calls():
     assert "199901L" in got
     assert ctext.double_math_calls(got) == []
     assert ctext.double_math_calls(src) == ["sin", "cos", "atan2", "fabs", "pow"]
+
+
+def test_drop_null_checks():
+    """CasADi's two guard forms are removed in code only; anything else is left for null_checks to report."""
+    src = ("/* a0=arg[0]? arg[0][1] : 0; */\n  a0=arg[0]? arg[0][1] : 0;\n  a12=arg[11]? arg[11][30] : 0;\n"
+           "  if (res[2]!=0) res[2][7]=a0;\n  s = \"if (res[0]!=0)\";\n")
+    got = ctext.drop_null_checks(src)
+    assert got == ("/* a0=arg[0]? arg[0][1] : 0; */\n  a0=arg[0][1];\n  a12=arg[11][30];\n"
+                   "  res[2][7]=a0;\n  s = \"if (res[0]!=0)\";\n")
+    assert ctext.null_checks(got) == []
+    assert ctext.null_checks("  if (res[1]!=0) casadi_copy(w, 3, res[1]);\n  x = arg[2] ? arg[2][0] : 1;\n") \
+        == ["res[1]!=0", "arg[2] ?"]
+
+
+def test_generated_functions_have_no_null_checks(fresh):
+    """Every generated unit says so in its banner and has none left (the runtime passes every pointer)."""
+    _, files, _ = fresh
+    units = [n for n in files if re.fullmatch(r"slip_\w+_(ekf|ukf|smo|mhe)_[df]\.c", n)]
+    assert units
+    for name in units:
+        assert ctext.null_checks(files[name]) == [], name
+        assert generator.CALLING_NOTE in files[name] and generator.CALLING_NOTE in files[name[:-1] + "h"], name
 
 
 def test_void_unused_params():

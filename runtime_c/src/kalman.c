@@ -79,7 +79,8 @@ static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *f
     }
     if ( fn->numel_in[0] != nx || fn->numel_in[1] != nx * nx
         || fn->numel_in[2] != m->nu || fn->numel_in[3] != nz || fn->numel_out[OUT_PIVOT] != 1
-        || fn->numel_out[OUT_NIS] != 1 || fn->numel_out[OUT_OBS] != nx) {
+        || fn->numel_out[OUT_NIS] != 1 || fn->numel_out[OUT_OBS] != nx || fn->numel_out[OUT_X] != nx
+        || fn->numel_out[OUT_P] != nx * nx || fn->numel_out[OUT_INNOV] != nz) {
         return SLIP_ERR_MODEL;
     }
     q = cfg->q != NULL ? cfg->q : m->q;
@@ -112,9 +113,10 @@ static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *f
         memcpy(k->r, r, (size_t)nz * sizeof *r);
     }
     memcpy(k->p0, p0, (size_t)(nx * nx) * sizeof *p0);
-    memcpy(k->P, p0, (size_t)(nx * nx) * sizeof *p0);
+    k->cur = 0;
+    memcpy(k->P[0], p0, (size_t)(nx * nx) * sizeof *p0);
     for (i = 0; i < nx; ++i) {
-        k->x[i] = cfg->x0 != NULL ? cfg->x0[i] : (slip_real_t)0;
+        k->x[0][i] = cfg->x0 != NULL ? cfg->x0[i] : (slip_real_t)0;
     }
     k->magic = magic;
     return SLIP_OK;
@@ -137,8 +139,8 @@ static slip_status_t kalman_reset(slip_kalman_t *k, uint32_t magic, const slip_r
             return s;
         }
     }
-    memcpy(k->x, x0, (size_t)nx * sizeof *x0);
-    memcpy(k->P, P0 != NULL ? P0 : k->p0, (size_t)(nx * nx) * sizeof *k->P);
+    memcpy(k->x[k->cur], x0, (size_t)nx * sizeof *x0);
+    memcpy(k->P[k->cur], P0 != NULL ? P0 : k->p0, (size_t)(nx * nx) * sizeof *k->p0);
     return SLIP_OK;
 }
 
@@ -146,10 +148,10 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
                                  const uint8_t *mask, slip_real_t dt, slip_kalman_out_t *out)
 {
     const slip_model_t *m;
-    const slip_function_t *fn;
     slip_kalman_work_t *w;
-    slip_real_t pivot;
-    int32_t i, nx;
+    slip_real_t *x_next, *P_next, *innov, *obs, pivot;
+    uint32_t next;
+    int32_t i, j, nx, nz;
     int any = 0;
     uint32_t warnings = 0;
     slip_status_t s;
@@ -157,43 +159,56 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
         return SLIP_ERR_ARGUMENT;
     }
     m = k->model;
-    fn = k->step;
     w = &k->work;
     nx = m->nx;
+    nz = m->nz;
     s = slip_check_step_inputs(m, u, z, mask, dt, w->z, w->mask, &any);
     if (s != SLIP_OK) {
         return s;
     }
+    /* x_next and P_next go straight into the spare buffers; the small outputs into work.out (sizes
+       checked against the function at init) */
+    next = k->cur ^ 1u;
+    x_next = k->x[next];
+    P_next = k->P[next];
+    innov = w->out;
+    obs = w->out + nz + 1;
     w->dt = dt;
-    w->arg[0] = k->x;
-    w->arg[1] = k->P;
+    w->arg[0] = k->x[k->cur];
+    w->arg[1] = k->P[k->cur];
     w->arg[2] = u;
     w->arg[3] = w->z;
     w->arg[4] = w->mask;
     w->arg[5] = &w->dt;
     w->arg[6] = k->q;
     w->arg[7] = k->r;
-    {
-        slip_work_view_t v = SLIP_WORK_VIEW(w, SLIP_NX_MAX * SLIP_NX_MAX);
-        if (!slip_bind_outputs(fn, &v)) {
-            return SLIP_ERR_MODEL;
-        }
-    }
-    if (fn->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+    w->res[OUT_X] = x_next;
+    w->res[OUT_P] = P_next;
+    w->res[OUT_INNOV] = innov;
+    w->res[OUT_NIS] = w->out + nz;
+    w->res[OUT_OBS] = obs;
+    w->res[OUT_PIVOT] = obs + nx;
+    if (k->step->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;
     }
-    pivot = w->res[OUT_PIVOT][0];
+    pivot = obs[nx];
     if (isnan(pivot)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
     if (!(pivot > 0)) {
         return SLIP_ERR_NOT_POSITIVE_DEFINITE;
     }
-    if (!slip_all_finite(w->res[OUT_X], nx) || !slip_all_finite(w->res[OUT_P], nx * nx)) {
+    if (!slip_all_finite(x_next, nx)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
+    /* P_next is its lower triangle mirrored (slipest.models.sxlinalg.sym_lower): checking that covers it */
+    for (j = 0; j < nx; ++j) {
+        if (!slip_all_finite(P_next + j * nx + j, nx - j)) {
+            return SLIP_ERR_NONFINITE_RESULT;
+        }
+    }
     for (i = 0; i < m->n_slip; ++i) {
-        if (w->res[OUT_OBS][m->slip_index[i]] == 0) {
+        if (obs[m->slip_index[i]] == 0) {
             warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
         }
     }
@@ -201,18 +216,17 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
         warnings |= (uint32_t)SLIP_WARN_NO_MEASUREMENT;
     }
     /* accepted: commit */
-    memcpy(k->x, w->res[OUT_X], (size_t)nx * sizeof *k->x);
-    memcpy(k->P, w->res[OUT_P], (size_t)(nx * nx) * sizeof *k->P);
+    k->cur = next;
     if (out != NULL) {
-        memcpy(out->x, k->x, (size_t)nx * sizeof *k->x);
+        memcpy(out->x, x_next, (size_t)nx * sizeof *x_next);
         for (i = 0; i < nx; ++i) {
-            out->p_diag[i] = k->P[i + i * nx];
+            out->p_diag[i] = P_next[i + i * nx];
         }
-        memcpy(out->observable, w->res[OUT_OBS], (size_t)nx * sizeof *k->x);
-        if (m->nz > 0) {
-            memcpy(out->innovation, w->res[OUT_INNOV], (size_t)m->nz * sizeof *k->x);
+        memcpy(out->observable, obs, (size_t)nx * sizeof *obs);
+        if (nz > 0) {
+            memcpy(out->innovation, innov, (size_t)nz * sizeof *innov);
         }
-        out->nis = w->res[OUT_NIS][0];
+        out->nis = innov[nz];
         out->min_pivot = pivot;
         out->warnings = warnings;
     }
@@ -237,12 +251,12 @@ slip_status_t slip_ekf_reset(slip_ekf_t *ekf, const slip_real_t *x0, const slip_
 
 const slip_real_t *slip_ekf_state(const slip_ekf_t *ekf)
 {
-    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : ekf->k.x;
+    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : ekf->k.x[ekf->k.cur];
 }
 
 const slip_real_t *slip_ekf_covariance(const slip_ekf_t *ekf)
 {
-    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : ekf->k.P;
+    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : ekf->k.P[ekf->k.cur];
 }
 
 slip_status_t slip_ukf_init(slip_ukf_t *ukf, const slip_model_t *model, const slip_ukf_config_t *cfg)
@@ -263,10 +277,10 @@ slip_status_t slip_ukf_reset(slip_ukf_t *ukf, const slip_real_t *x0, const slip_
 
 const slip_real_t *slip_ukf_state(const slip_ukf_t *ukf)
 {
-    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.x;
+    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.x[ukf->k.cur];
 }
 
 const slip_real_t *slip_ukf_covariance(const slip_ukf_t *ukf)
 {
-    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.P;
+    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.P[ukf->k.cur];
 }

@@ -266,8 +266,9 @@ static slip_kalman_t *kf_k(kf_t *f)
 /* The filter's state (x and P) equals the saved copy's. */
 static int kf_same_state(kf_t *a, kf_t *b, int32_t nx)
 {
-    return memcmp(kf_k(a)->x, kf_k(b)->x, (size_t)nx * sizeof(slip_real_t)) == 0
-           && memcmp(kf_k(a)->P, kf_k(b)->P, (size_t)(nx * nx) * sizeof(slip_real_t)) == 0;
+    return kf_k(a)->cur == kf_k(b)->cur
+           && memcmp(kf_k(a)->x[kf_k(a)->cur], kf_k(b)->x[kf_k(b)->cur], (size_t)nx * sizeof(slip_real_t)) == 0
+           && memcmp(kf_k(a)->P[kf_k(a)->cur], kf_k(b)->P[kf_k(b)->cur], (size_t)(nx * nx) * sizeof(slip_real_t)) == 0;
 }
 
 static void test_kalman(const slip_model_t *m, int ukf)
@@ -292,7 +293,7 @@ static void test_kalman(const slip_model_t *m, int ukf)
         return;
     }
     /* not initialised */
-    make_sample(m, kf_k(f)->x, 1.0, u, z);
+    make_sample(m, kf_k(f)->x[0], 1.0, u, z); /* zeros: before init */
     CHECK_STATUS(kf_step(f, u, z, NULL, dt, &out), SLIP_ERR_ARGUMENT);
     CHECK_STATUS(kf_reset(f, z, NULL), SLIP_ERR_ARGUMENT);
     CHECK(kf_x(f) == NULL && kf_P(f) == NULL);
@@ -382,21 +383,21 @@ static void test_kalman(const slip_model_t *m, int ukf)
     CHECK_STATUS(kf_reset(f, xbad, NULL), SLIP_ERR_NONFINITE);
     memcpy(p0, m->p0, (size_t)(nx * nx) * sizeof *p0);
     p0[nx * nx - 1] = -1;
-    CHECK_STATUS(kf_reset(f, kf_copy.ukf ? kf_copy.ukf_.k.x : kf_copy.ekf.k.x, p0), SLIP_ERR_NOT_POSITIVE_DEFINITE);
+    CHECK_STATUS(kf_reset(f, kf_x(&kf_copy), p0), SLIP_ERR_NOT_POSITIVE_DEFINITE);
     CHECK(kf_same_state(f, &kf_copy, nx));
     CHECK(out.warnings == 12345u); /* out not written on error */
 
     /* a covariance that is not positive definite: min_pivot <= 0, rejected */
     for (i = 0; i < nx * nx; ++i) {
-        kf_k(f)->P[i] = 0;
+        kf_k(f)->P[kf_k(f)->cur][i] = 0;
     }
     for (i = 0; i < nx; ++i) {
-        kf_k(f)->P[i + i * nx] = (slip_real_t)-1;
+        kf_k(f)->P[kf_k(f)->cur][i + i * nx] = (slip_real_t)-1;
     }
     kf_copy = *f;
     CHECK_STATUS(kf_step(f, u, z, NULL, dt, &out), SLIP_ERR_NOT_POSITIVE_DEFINITE);
     CHECK(kf_same_state(f, &kf_copy, nx));
-    CHECK_STATUS(kf_reset(f, kf_copy.ukf ? kf_copy.ukf_.k.x : kf_copy.ekf.k.x, m->p0), SLIP_OK);
+    CHECK_STATUS(kf_reset(f, kf_x(&kf_copy), m->p0), SLIP_OK);
     /* finite but huge inputs over a huge dt: the result overflows, rejected */
     for (i = 0; i < m->nu; ++i) {
         ubad[i] = (slip_real_t)(SLIP_REAL_IS_FLOAT ? 1e30 : 1e300);

@@ -210,8 +210,11 @@ typedef struct slip_kalman {
     slip_real_t q[SLIP_NX_MAX];            /**< nx */
     slip_real_t r[SLIP_NZ_MAX];            /**< nz */
     slip_real_t p0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx, used by reset */
-    slip_real_t x[SLIP_NX_MAX];            /**< nx: current estimate */
-    slip_real_t P[SLIP_NX_MAX * SLIP_NX_MAX];  /**< nx*nx column-major: current covariance */
+    /** nx: the estimate in x[cur]; a step writes x[cur ^ 1] and flips cur only when it is accepted, so
+     *  a rejected step leaves the state as it was without copying it first */
+    slip_real_t x[2][SLIP_NX_MAX];
+    slip_real_t P[2][SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx column-major: the covariance, in P[cur] */
+    uint32_t cur;                          /**< 0 or 1: which buffer holds the accepted state */
     slip_kalman_work_t work;               /**< scratch */
 } slip_kalman_t;
 
@@ -240,9 +243,10 @@ slip_status_t slip_ekf_step(slip_ekf_t *ekf, const slip_real_t *u, const slip_re
                             slip_real_t dt, slip_ekf_out_t *out);
 /** Restart from state @p x0 (nx, finite) and covariance @p P0 (NULL: the configured p0). */
 slip_status_t slip_ekf_reset(slip_ekf_t *ekf, const slip_real_t *x0, const slip_real_t *P0);
-/** Current estimate (nx values), NULL if @p ekf is not initialised. */
+/** Current estimate (nx values), NULL if @p ekf is not initialised. The pointer is valid until the next
+ *  accepted step or reset (the filter keeps two buffers and alternates between them). */
 const slip_real_t *slip_ekf_state(const slip_ekf_t *ekf);
-/** Current covariance (nx*nx, column-major), NULL if not initialised. */
+/** Current covariance (nx*nx, column-major), NULL if not initialised; valid as slip_ekf_state. */
 const slip_real_t *slip_ekf_covariance(const slip_ekf_t *ekf);
 
 /** UKF: as slip_ekf_init (uses the model's ukf_step). */
