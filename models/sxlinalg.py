@@ -20,10 +20,9 @@ def chol_lower(S: ca.SX) -> tuple[ca.SX, ca.SX]:
         d = S[j, j] - sum((L[j, k] ** 2 for k in range(j)), ca.SX(0))
         pivots.append(d)
         L[j, j] = ca.sqrt(d)
-        inv = 1 / L[j, j]
         for i in range(j + 1, n):
             s = S[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))
-            L[i, j] = s * inv
+            L[i, j] = s / L[j, j]
     min_pivot = pivots[0]
     for p in pivots[1:]:
         min_pivot = ca.fmin(min_pivot, p)
@@ -31,22 +30,20 @@ def chol_lower(S: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 
 def solve_lower(L: ca.SX, B: ca.SX) -> ca.SX:
-    """Forward substitution: X with L X = B (one division per row, then products)."""
+    """Forward substitution: X with L X = B."""
     n = L.shape[0]
     X = ca.SX.zeros(n, B.shape[1])
     for i in range(n):
-        inv = 1 / L[i, i]
-        X[i, :] = (B[i, :] - sum((L[i, k] * X[k, :] for k in range(i)), ca.SX.zeros(1, B.shape[1]))) * inv
+        X[i, :] = (B[i, :] - sum((L[i, k] * X[k, :] for k in range(i)), ca.SX.zeros(1, B.shape[1]))) / L[i, i]
     return X
 
 
 def solve_upper_t(L: ca.SX, B: ca.SX) -> ca.SX:
-    """Back substitution with L^T: X with L^T X = B (one division per row, then products)."""
+    """Back substitution with L^T: X with L^T X = B."""
     n = L.shape[0]
     X = ca.SX.zeros(n, B.shape[1])
     for i in reversed(range(n)):
-        inv = 1 / L[i, i]
-        X[i, :] = (B[i, :] - sum((L[k, i] * X[k, :] for k in range(i + 1, n)), ca.SX.zeros(1, B.shape[1]))) * inv
+        X[i, :] = (B[i, :] - sum((L[k, i] * X[k, :] for k in range(i + 1, n)), ca.SX.zeros(1, B.shape[1]))) / L[i, i]
     return X
 
 

@@ -9,7 +9,7 @@ Not a test: it prints figures. Skid-steer, N = 20 (the MHE runner's default), do
    ``p001_stop_and_go``; every window's data, warm start ``X0``, and the Python GN solution are kept;
    IPOPT (:func:`slipest.models.mhe.solve_window_ipopt`) solves each window as the reference.
 2. Ours: ``mhe_gn_iter`` + ``mhe_gn_backtrack`` generated with casadi.CodeGenerator into a build
-   folder, with a small C driver running the bounded loop of :func:`projected_gn_loop` (copied
+   folder as ``slipest codegen`` does it (``ca.cse``, CasADi's NULL guards dropped), with a small C driver running the bounded loop of :func:`projected_gn_loop` (copied
    line by line, defaults of the MHE runner: max_iter, tol, n_ls, ls_beta = 0.5, max_rate = 0.5), each
    full solve (all iterations) timed with clock_gettime(CLOCK_MONOTONIC), ``--reps`` repetitions.
 3. Peer: the same window NLP (same x, p, bounds, warm start) through ``nlpsol('sqpmethod')`` with
@@ -40,6 +40,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from slipest.codegen import ctext, generator
 from slipest.models.estimator import Tuning, default_tuning
 from slipest.models.mhe import MHE, _residual, _symbols, solve_window_ipopt
 from slipest.models.scenarios import make_scenario
@@ -316,10 +317,12 @@ def build(build_dir: Path, mhe, with_peer: bool, nwin_doubles: int, est_factor):
             assert f.sparsity_in(i).is_dense(), f.name_in(i)
     src = build_dir / "src"
     src.mkdir(parents=True, exist_ok=True)
+    # As `slipest codegen` ships them: common subexpressions merged, CasADi's NULL guards dropped.
     cg = ca.CodeGenerator("mhe_gn.c", {"with_header": False})
-    cg.add(it)
-    cg.add(bt)
+    cg.add(generator._renamed(it, it.name()))
+    cg.add(generator._renamed(bt, bt.name()))
     cg.generate(str(src) + "/")
+    (src / "mhe_gn.c").write_text(ctext.drop_null_checks((src / "mhe_gn.c").read_text()))
     peer_path = None
     if with_peer:
         ps = peer_solver(model, N)
