@@ -86,6 +86,8 @@ typedef struct slip_model_{s} {{
     const {CASADI_INT} *slip_index;       /**< n_slip: state index of each slip state */
     const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
     const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
+    const {CASADI_INT} *translation_measurement; /**< nx: measurement reading this state as a plain translation
+                                           (Model.translation_measurement), -1 if none */
     const {real} *state_lower;          /**< nx: lower bound per state (slip bounds; -HUGE_VAL(F) elsewhere) */
     const {real} *state_upper;          /**< nx: upper bound per state (HUGE_VAL(F) elsewhere) */
     int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */
@@ -146,6 +148,7 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
     slip_index = [int(i) for i in m.slip_index]
     ang_x = [int(b) for b in m.angle_state_mask]
     ang_z = [int(b) for b in m.angle_measurement_mask]
+    trans = [int(j) for j in m.translation_measurement]
 
     # -- header -------------------------------------------------------------------------------
     guard = f"{P}_MODEL_H"
@@ -164,7 +167,8 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
     h += ["", "/* Initialisers for arrays (braced lists) */",
           f"#define {P}_SLIP_INDEX_INIT {_init(slip_index, str)}",
           f"#define {P}_ANGLE_STATE_MASK_INIT {_init(ang_x, str)}",
-          f"#define {P}_ANGLE_MEAS_MASK_INIT {_init(ang_z, str)}"]
+          f"#define {P}_ANGLE_MEAS_MASK_INIT {_init(ang_z, str)}",
+          f"#define {P}_TRANSLATION_MEAS_INIT {_init(trans, str)}"]
     if tuning is not None:
         q, r, p0 = tuning
         h += [f"/* Default tuning (slipest.models.estimator.DEFAULT_TUNING[\"{m.name}\"]): Q = diag(q) dt, "
@@ -231,6 +235,7 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
               names("measurement_names", m.measurements),
               ints(CASADI_INT, "slip_index", slip_index),
               ints("uint8_t", "angle_state_mask", ang_x), ints("uint8_t", "angle_measurement_mask", ang_z),
+              ints(CASADI_INT, "translation_measurement", trans),
               reals("state_lower", lo), reals("state_upper", hi)]
         if tuning is not None:
             q, r, p0 = tuning
@@ -273,6 +278,7 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
                   f"    .slip_index = {v}_slip_index,",
                   f"    .angle_state_mask = {v}_angle_state_mask,",
                   f"    .angle_measurement_mask = {v}_angle_measurement_mask,",
+                  f"    .translation_measurement = {v}_translation_measurement,",
                   f"    .state_lower = {v}_state_lower,",
                   f"    .state_upper = {v}_state_upper,"]
         if tuning is not None:

@@ -49,7 +49,7 @@ extern "C" {
 #endif
 
 /** Layout version of the structs below. */
-#define SLIP_MODEL_TYPES_VERSION 1
+#define SLIP_MODEL_TYPES_VERSION 2
 
 /** Calling convention of a generated function, double build. */
 typedef int (*slip_eval_d_fn)(const double **arg, double **res, int32_t *iw, double *w, int mem);
@@ -82,6 +82,8 @@ typedef struct slip_model_d {
     const int32_t *slip_index;       /**< n_slip: state index of each slip state */
     const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
     const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
+    const int32_t *translation_measurement; /**< nx: measurement reading this state as a plain translation
+                                           (Model.translation_measurement), -1 if none */
     const double *state_lower;          /**< nx: lower bound per state (slip bounds; -HUGE_VAL(F) elsewhere) */
     const double *state_upper;          /**< nx: upper bound per state (HUGE_VAL(F) elsewhere) */
     int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */
@@ -130,6 +132,8 @@ typedef struct slip_model_f {
     const int32_t *slip_index;       /**< n_slip: state index of each slip state */
     const uint8_t *angle_state_mask;       /**< nx: 1 for an angle state (wrapped to (-pi, pi]) */
     const uint8_t *angle_measurement_mask; /**< nz: 1 for an angle measurement */
+    const int32_t *translation_measurement; /**< nx: measurement reading this state as a plain translation
+                                           (Model.translation_measurement), -1 if none */
     const float *state_lower;          /**< nx: lower bound per state (slip bounds; -HUGE_VAL(F) elsewhere) */
     const float *state_upper;          /**< nx: upper bound per state (HUGE_VAL(F) elsewhere) */
     int has_default_tuning;          /**< 1 if q, r and p0 below are set, 0 (NULLs) if the model has none */

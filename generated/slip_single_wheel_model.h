@@ -42,6 +42,7 @@ extern "C" {
 #define SLIP_SINGLE_WHEEL_SLIP_INDEX_INIT {3, 4}
 #define SLIP_SINGLE_WHEEL_ANGLE_STATE_MASK_INIT {0, 0, 0, 0, 0}
 #define SLIP_SINGLE_WHEEL_ANGLE_MEAS_MASK_INIT {0, 0, 0}
+#define SLIP_SINGLE_WHEEL_TRANSLATION_MEAS_INIT {0, 1, 2, -1, -1}
 /* Default tuning (slipest.models.estimator.DEFAULT_TUNING["single_wheel"]): Q = diag(q) dt, R = diag(r), P0 column-major */
 #define SLIP_SINGLE_WHEEL_DEFAULT_Q_INIT {1e-06, 1e-06, 1e-06, 0.0025000000000000005, 0.0025000000000000005}
 #define SLIP_SINGLE_WHEEL_DEFAULT_R_INIT {4e-06, 4e-06, 0.0001}

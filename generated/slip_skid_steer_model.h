@@ -43,6 +43,7 @@ extern "C" {
 #define SLIP_SKID_STEER_SLIP_INDEX_INIT {3, 4, 5}
 #define SLIP_SKID_STEER_ANGLE_STATE_MASK_INIT {0, 0, 1, 0, 0, 0}
 #define SLIP_SKID_STEER_ANGLE_MEAS_MASK_INIT {0, 0, 1}
+#define SLIP_SKID_STEER_TRANSLATION_MEAS_INIT {0, 1, -1, -1, -1, -1}
 /* Default tuning (slipest.models.estimator.DEFAULT_TUNING["skid_steer"]): Q = diag(q) dt, R = diag(r), P0 column-major */
 #define SLIP_SKID_STEER_DEFAULT_Q_INIT {1e-06, 1e-06, 1e-06, 0.010000000000000002, 0.010000000000000002, 0.0025000000000000005}
 #define SLIP_SKID_STEER_DEFAULT_R_INIT {0.0004, 0.0004, 0.0001}

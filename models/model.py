@@ -121,6 +121,31 @@ class Model:
     def angle_measurement_mask(self) -> np.ndarray:
         return np.array([m in self.spec.angle_measurements for m in self.measurements], dtype=bool)
 
+    @cached_property
+    def translation_measurement(self) -> np.ndarray:
+        """Per state, the index of the measurement that reads it as a plain translation, else -1.
+
+        State i and measurement j qualify when h_j(x, u) is x_i itself, no other measurement, no
+        dynamics and no observability depends on x_i, and neither is an angle (e.g. the positions X,
+        Y; the single wheel's cumulative wheel angle theta). Shifting x_i and z_j by the same c then
+        shifts every estimator's x_i by c and leaves everything else as it is (exactly, in exact
+        arithmetic), so the C runtime's float build keeps these states relative to a local origin:
+        float resolves 30 m to 2e-6 m, and that rounding of the stored state was most of the float
+        build's slip error.
+        """
+        x = ca.SX.sym("x", self.nx)
+        u = ca.SX.sym("u", self.nu)
+        xdot, z, obs = self.f_cont(x, u), self.h(x, u), self.observable(x, u)
+        out = np.full(self.nx, -1, dtype=int)
+        for i in range(self.nx):
+            if self.angle_state_mask[i] or ca.depends_on(xdot, x[i]) or ca.depends_on(obs, x[i]):
+                continue
+            readers = [j for j in range(self.nz) if ca.depends_on(z[j], x[i])]
+            if len(readers) == 1 and not self.angle_measurement_mask[readers[0]] \
+                    and ca.is_equal(z[readers[0]], x[i]):
+                out[i] = readers[0]
+        return out
+
     def slip_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bound per state: the slip bounds, +-inf elsewhere."""
         lo = np.full(self.nx, -np.inf)

@@ -4,7 +4,7 @@
   folder, with the C unit tests (ctest);
 - parity through ``slip_replay``: every estimator generated in generated/ on every scenario, the C
   replay of a CSV against ``Estimator.run`` on the same samples (double: max abs difference of every
-  state <= 1e-9 and identical status bits; float: the slips within a tolerance stated below);
+  state <= 1e-9 and identical status bits; float: the slips within a relative tolerance stated below);
 - the replay tool's error paths: ``file:line:column: message`` on stderr, exit 2, no output file;
 - the C unit tests (ctest), also under ASan/UBSan when the compiler supports it;
 - install + ``find_package(slipest_runtime)`` from the example consumer project.
@@ -35,11 +35,14 @@ pytestmark = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("c
 DURATION = 10.0
 #: double: the C replay calls the same generated step as CasADi evaluates in Python.
 TOL_DOUBLE = 1e-9
-#: float, max abs difference of the slips (measured on these 10 s runs: EKF <= 2.6e-5, UKF <= 2.4e-4,
-#: SMO <= 3.8e-6; the float error is the float roundoff of the generated step accumulated through the
-#: filter recursion, not the size of the positions: centring them does not reduce it; the UKF's is
-#: larger, its sigma-point sums have a negative centre weight, -1 at the default alpha, kappa).
-TOL_FLOAT_ABS = {"ekf": 1e-4, "ukf": 1e-3, "smo": 5e-5}
+#: float: max |C - Python| of the slips (slip angle included) relative to max |slip| of the run, the
+#: Python reference run on the inputs the float build receives (t, u, z rounded to float32: a float API
+#: cannot pass more, and 2e-6 m of rounding at 30 m moves the slips by ~1e-5). Measured on these 10 s
+#: runs: EKF <= 2.9e-5, UKF <= 1.5e-4 (stop-and-go; its sigma-point sums have a negative centre weight,
+#: -1 at the default alpha and kappa), SMO <= 1.5e-5. The positions are kept relative to a local origin
+#: in the float build (SLIP_LOCAL_ORIGIN, EKF/UKF): without it, the rounding of the stored positions
+#: made the EKF's 1.3e-4 and the UKF's 9e-4.
+TOL_FLOAT_REL = {"ekf": 1e-4, "ukf": 2e-4, "smo": 1e-4}
 
 
 def generated_estimators() -> list[str]:
@@ -119,10 +122,14 @@ def read_replay(path: Path, model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 _PY_CACHE: dict = {}
 
 
-def python_run(scenario: str, est_name: str):
-    key = (scenario, est_name)
+def python_run(scenario: str, est_name: str, float_inputs: bool = False):
+    """The scenario and the Python run (float_inputs: t, u and z rounded to float32 first)."""
+    key = (scenario, est_name, float_inputs)
     if key not in _PY_CACHE:
         sc = scenarios.make_scenario(scenario, duration=DURATION)
+        if float_inputs:
+            for a in (sc.t, sc.U, sc.Z):
+                a[...] = a.astype(np.float32)
         est = build_estimator(est_name, sc)
         res = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
         _PY_CACHE[key] = (sc, est, res)
@@ -138,7 +145,7 @@ def test_replay_parity(builds, tmp_path, precision, est_name, scenario):
     sc0 = scenarios.make_scenario(scenario, duration=0.1)
     if not has_generated(sc0.model.name, est_name):
         pytest.skip(f"no generated {est_name} for {sc0.model.name} in generated/")
-    sc, est, res = python_run(scenario, est_name)
+    sc, est, res = python_run(scenario, est_name, float_inputs=precision == "float")
     m = sc.model
     log = tmp_path / "log.csv"
     out = tmp_path / "out.csv"
@@ -157,7 +164,8 @@ def test_replay_parity(builds, tmp_path, precision, est_name, scenario):
         assert d.max() <= TOL_DOUBLE, f"max abs difference {d.max():.3g} at {np.unravel_index(d.argmax(), d.shape)}"
         np.testing.assert_array_equal(status, res.status)
     else:
-        assert slip.max() <= TOL_FLOAT_ABS[est_name], f"float: max abs slip difference {slip.max():.3g}"
+        rel = slip.max() / np.abs(res.x[:, m.slip_index]).max()
+        assert rel <= TOL_FLOAT_REL[est_name], f"float: max slip difference {slip.max():.3g}, relative {rel:.3g}"
 
 
 def test_replay_defaults_match_python_defaults(builds, tmp_path):

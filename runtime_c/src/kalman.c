@@ -51,6 +51,26 @@ static slip_status_t kalman_check_p(const slip_real_t *p, int32_t n, slip_kalman
     return SLIP_OK;
 }
 
+/* With SLIP_LOCAL_ORIGIN: moves the origin of each translation state by whole units so that
+ * |x[i]| < 1. trunc(x) lies in (x / 2, x] for |x| >= 1, so x - trunc(x) is exact (Sterbenz), and so is
+ * origin + trunc(x) while the origin is an integer below 2^24. Then x_abs = x + origin. */
+static void kalman_set_origin(slip_kalman_t *k, slip_real_t *x)
+{
+    const slip_model_t *m = k->model;
+    int32_t i;
+    for (i = 0; i < m->nx; ++i) {
+#if SLIP_LOCAL_ORIGIN
+        if (m->translation_measurement[i] >= 0 && (x[i] >= 1 || x[i] <= -1) && x[i] < (slip_real_t)1e9
+            && x[i] > (slip_real_t)-1e9) {
+            slip_real_t shift = (slip_real_t)(int32_t)x[i];
+            x[i] -= shift;
+            k->origin[i] += shift;
+        }
+#endif
+        k->x_abs[i] = x[i] + k->origin[i];
+    }
+}
+
 static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *fn_name, const slip_model_t *m,
                                  const slip_kalman_config_t *cfg)
 {
@@ -117,7 +137,9 @@ static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *f
     memcpy(k->P[0], p0, (size_t)(nx * nx) * sizeof *p0);
     for (i = 0; i < nx; ++i) {
         k->x[0][i] = cfg->x0 != NULL ? cfg->x0[i] : (slip_real_t)0;
+        k->origin[i] = 0;
     }
+    kalman_set_origin(k, k->x[0]);
     k->magic = magic;
     return SLIP_OK;
 }
@@ -140,6 +162,8 @@ static slip_status_t kalman_reset(slip_kalman_t *k, uint32_t magic, const slip_r
         }
     }
     memcpy(k->x[k->cur], x0, (size_t)nx * sizeof *x0);
+    memset(k->origin, 0, sizeof k->origin);
+    kalman_set_origin(k, k->x[k->cur]);
     memcpy(k->P[k->cur], P0 != NULL ? P0 : k->p0, (size_t)(nx * nx) * sizeof *k->p0);
     return SLIP_OK;
 }
@@ -166,6 +190,14 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     if (s != SLIP_OK) {
         return s;
     }
+#if SLIP_LOCAL_ORIGIN
+    for (i = 0; i < nx; ++i) { /* the measurements in the state's local frame */
+        j = m->translation_measurement[i];
+        if (j >= 0 && w->mask[j] != 0) {
+            w->z[j] -= k->origin[i];
+        }
+    }
+#endif
     /* x_next and P_next go straight into the spare buffers; the small outputs into work.out (sizes
        checked against the function at init) */
     next = k->cur ^ 1u;
@@ -217,8 +249,9 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     }
     /* accepted: commit */
     k->cur = next;
+    kalman_set_origin(k, x_next);
     if (out != NULL) {
-        memcpy(out->x, x_next, (size_t)nx * sizeof *x_next);
+        memcpy(out->x, k->x_abs, (size_t)nx * sizeof *x_next);
         for (i = 0; i < nx; ++i) {
             out->p_diag[i] = P_next[i + i * nx];
         }
@@ -251,7 +284,7 @@ slip_status_t slip_ekf_reset(slip_ekf_t *ekf, const slip_real_t *x0, const slip_
 
 const slip_real_t *slip_ekf_state(const slip_ekf_t *ekf)
 {
-    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : ekf->k.x[ekf->k.cur];
+    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : ekf->k.x_abs;
 }
 
 const slip_real_t *slip_ekf_covariance(const slip_ekf_t *ekf)
@@ -277,7 +310,7 @@ slip_status_t slip_ukf_reset(slip_ukf_t *ukf, const slip_real_t *x0, const slip_
 
 const slip_real_t *slip_ukf_state(const slip_ukf_t *ukf)
 {
-    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.x[ukf->k.cur];
+    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.x_abs;
 }
 
 const slip_real_t *slip_ukf_covariance(const slip_ukf_t *ukf)

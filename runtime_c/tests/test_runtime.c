@@ -267,6 +267,8 @@ static slip_kalman_t *kf_k(kf_t *f)
 static int kf_same_state(kf_t *a, kf_t *b, int32_t nx)
 {
     return kf_k(a)->cur == kf_k(b)->cur
+           && memcmp(kf_k(a)->origin, kf_k(b)->origin, (size_t)nx * sizeof(slip_real_t)) == 0
+           && memcmp(kf_k(a)->x_abs, kf_k(b)->x_abs, (size_t)nx * sizeof(slip_real_t)) == 0
            && memcmp(kf_k(a)->x[kf_k(a)->cur], kf_k(b)->x[kf_k(b)->cur], (size_t)nx * sizeof(slip_real_t)) == 0
            && memcmp(kf_k(a)->P[kf_k(a)->cur], kf_k(b)->P[kf_k(b)->cur], (size_t)(nx * nx) * sizeof(slip_real_t)) == 0;
 }
@@ -476,6 +478,73 @@ static void test_kalman(const slip_model_t *m, int ukf)
 /* -- SMO --------------------------------------------------------------------------------------- */
 
 static slip_smo_t smo, smo_copy;
+
+/* SLIP_LOCAL_ORIGIN: a run shifted by 4096 m (4.9e-4 m float resolution there) gives the slips of the
+ * unshifted run, bit for bit in the float build (both run the same arithmetic relative to their origins);
+ * the estimate is reported in model coordinates. */
+static void test_local_origin(const slip_model_t *m, int ukf)
+{
+    static kf_t a, b, pred;
+    static const uint8_t none[SLIP_NZ_MAX] = {0};
+    const double offset = 4096.0;
+    slip_real_t x0[SLIP_NX_MAX], u[SLIP_NU_MAX], u_pred[SLIP_NU_MAX], z[SLIP_NZ_MAX], zb[SLIP_NZ_MAX];
+    slip_kalman_out_t oa, ob;
+    int32_t i, k, nx = m->nx, shifted = 0;
+    double worst_slip = 0.0, worst_pos = 0.0, moved = 0.0;
+    sprintf(context, "%s %s local origin", m->name, ukf ? "ukf" : "ekf");
+    if (slip_model_function(m, ukf ? "ukf_step" : "ekf_step") == NULL || !m->has_default_tuning) {
+        return;
+    }
+    a.ukf = b.ukf = ukf;
+    for (i = 0; i < nx; ++i) {
+        x0[i] = (slip_real_t)0;
+    }
+    CHECK_STATUS(kf_init(&a, m, NULL), SLIP_OK);
+    CHECK_STATUS(kf_init(&b, m, NULL), SLIP_OK);
+    for (i = 0; i < nx; ++i) {
+        if (m->translation_measurement[i] >= 0) {
+            x0[i] = (slip_real_t)offset;
+            ++shifted;
+        }
+    }
+    CHECK(shifted > 0);
+    CHECK_STATUS(kf_reset(&b, x0, NULL), SLIP_OK);
+    for (k = 0; k < 300; ++k) {
+        /* a measurement consistent with the model: the prediction of a copy of a with nothing measured */
+        pred = a;
+        make_sample(m, kf_x(&a), 8.0, u, z);
+        CHECK(kf_step(&pred, u, z, none, (slip_real_t)0.02, &oa) >= SLIP_OK);
+        memcpy(u_pred, u, sizeof u);
+        make_sample(m, kf_x(&pred), 8.0, u, z);
+        memcpy(u, u_pred, sizeof u); /* the input of the prediction */
+        for (i = 0; i < m->nz; ++i) { /* millimetre steps: z + offset is exact in float too */
+            z[i] = (slip_real_t)(floor((double)z[i] * 1024.0 + 0.5) / 1024.0);
+            zb[i] = z[i];
+        }
+        for (i = 0; i < nx; ++i) {
+            if (m->translation_measurement[i] >= 0) {
+                zb[m->translation_measurement[i]] = (slip_real_t)(z[m->translation_measurement[i]] + offset);
+            }
+        }
+        CHECK(kf_step(&a, u, z, NULL, (slip_real_t)0.02, &oa) >= SLIP_OK); /* OK or a warning */
+        CHECK(kf_step(&b, u, zb, NULL, (slip_real_t)0.02, &ob) >= SLIP_OK);
+    }
+    for (i = 0; i < nx; ++i) {
+        if (m->translation_measurement[i] >= 0) {
+            double d = fabs((double)kf_x(&b)[i] - offset - (double)kf_x(&a)[i]);
+            worst_pos = d > worst_pos ? d : worst_pos;
+            CHECK(fabs((double)ob.x[i] - (double)kf_x(&b)[i]) == 0.0);
+            moved = moved > fabs((double)kf_x(&a)[i]) ? moved : fabs((double)kf_x(&a)[i]);
+        }
+    }
+    for (i = 0; i < m->n_slip; ++i) {
+        double d = fabs((double)kf_x(&b)[m->slip_index[i]] - (double)kf_x(&a)[m->slip_index[i]]);
+        worst_slip = d > worst_slip ? d : worst_slip;
+    }
+    CHECK(moved > 3.0);
+    CHECK(worst_slip <= (SLIP_LOCAL_ORIGIN ? 0.0 : 1e-9));
+    CHECK(worst_pos <= (SLIP_REAL_IS_FLOAT ? 1e-3 : 1e-9)); /* reported at 4096 m: float's resolution there */
+}
 
 static void test_smo(const slip_model_t *m)
 {
@@ -860,6 +929,8 @@ int main(void)
         const slip_model_t *m = slip_model_at(i);
         test_kalman(m, 0);
         test_kalman(m, 1);
+        test_local_origin(m, 0);
+        test_local_origin(m, 1);
         test_smo(m);
         test_mhe(m);
     }

@@ -202,6 +202,20 @@ typedef struct slip_kalman_out {
     uint32_t warnings;                     /**< bitmask of SLIP_WARN_* of this step */
 } slip_kalman_out_t;
 
+/**
+ * Local origin of the Kalman filters (default: on in the float build, off in the double build).
+ * States that a measurement reads as a plain translation (slip_model_t::translation_measurement: the
+ * positions, a cumulative wheel angle) are stored relative to an origin that moves by whole units so
+ * that they stay below 1 in magnitude, and the measurements are shifted alike; the estimators are
+ * invariant under that shift. Float resolves 30 m to 2e-6 m, a value below 1 m to 6e-8 m: the rounding
+ * of the stored positions was most of the float build's slip error. The shifts are exact while
+ * |origin| < 2^24 (16,777 km; a cumulative wheel angle at 10 rad/s gets there in 19 days). Off, the
+ * double build computes exactly what the Python reference computes.
+ */
+#ifndef SLIP_LOCAL_ORIGIN
+#define SLIP_LOCAL_ORIGIN SLIP_REAL_IS_FLOAT
+#endif
+
 /** State of a Kalman filter. Caller-owned; treat the members as private. */
 typedef struct slip_kalman {
     uint32_t magic;                        /**< set by init */
@@ -210,11 +224,13 @@ typedef struct slip_kalman {
     slip_real_t q[SLIP_NX_MAX];            /**< nx */
     slip_real_t r[SLIP_NZ_MAX];            /**< nz */
     slip_real_t p0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx, used by reset */
-    /** nx: the estimate in x[cur]; a step writes x[cur ^ 1] and flips cur only when it is accepted, so
-     *  a rejected step leaves the state as it was without copying it first */
+    /** nx: the state relative to @c origin in x[cur]; a step writes x[cur ^ 1] and flips cur only when
+     *  it is accepted, so a rejected step leaves the state as it was without copying it first */
     slip_real_t x[2][SLIP_NX_MAX];
     slip_real_t P[2][SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx column-major: the covariance, in P[cur] */
     uint32_t cur;                          /**< 0 or 1: which buffer holds the accepted state */
+    slip_real_t origin[SLIP_NX_MAX];       /**< nx: local origin (see SLIP_LOCAL_ORIGIN; 0 when off) */
+    slip_real_t x_abs[SLIP_NX_MAX];        /**< nx: the estimate, x[cur] + origin */
     slip_kalman_work_t work;               /**< scratch */
 } slip_kalman_t;
 
