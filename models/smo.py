@@ -215,7 +215,7 @@ import control
 import numpy as np
 
 from .estimator import BufferedFunction, Estimator, InputError, Status, StepResult
-from .model import Model, wrap_angle
+from .model import Model
 
 #: Default gains per model. Single wheel: paper 000's values (L2 = 0.06 1/s both rigs, L3 = 1.6 rad/s
 #: linear rig, covers omega < 1.6 rad/s, i.e. x_dot <~ 0.16 (1 - i) m/s on r = 0.099 m); L1 = 0.2 m/s
@@ -363,6 +363,19 @@ def _clip(v, lo, hi):
     return ca.fmin(ca.fmax(v, lo), hi)
 
 
+def _wrap(a):
+    """Wrap to (-pi, pi] as atan2(sin a, cos a), without trig: a - 2 pi ceil((a - pi) / (2 pi)).
+
+    Exact (a itself) for a already in (-pi, pi]; one ceil instead of sin, cos and atan2 per wrap.
+    """
+    return a - 2 * np.pi * ca.ceil((a - np.pi) / (2 * np.pi))
+
+
+def _step_function(inputs, outputs, in_names, out_names) -> ca.Function:
+    """The smo_step Function, common subexpressions merged (ca.cse: e.g. cos(psi) of t and n once)."""
+    return ca.Function("smo_step", list(inputs), ca.cse(list(outputs)), list(in_names), list(out_names))
+
+
 def _violated(bound, L, active):
     return ca.if_else(active * (bound >= L) * (bound > 0), 1, 0)
 
@@ -393,7 +406,8 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     obs = model.observable(ca.vertcat(p, th, i_h, d_h), u)
     moving_i, moving_d = obs[3], obs[4]
     known = x_dot * t  # known part of p_dot (eq (6))
-    vel_model = x_dot * (t + ca.tan(d_h) * nv)  # eqs (3)-(4) at the current slip angle
+    tan_d_h = ca.tan(d_h)
+    vel_model = x_dot * (t + tan_d_h * nv)  # eqs (3)-(4) at the current slip angle
     omega_model = x_dot / (r * ca.fmax(1 - i_h, 1 - i_hi))  # eq (5); i_h <= i_hi < 1
 
     # -- theta channel, eq (7): no model term; masked: coast with eq (5)
@@ -446,7 +460,10 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     else:
         ok_d = act_d * (ca.fabs(ca.sin(phi)) >= sin_min) * (ca.fabs(y_d_r) >= sin_min * ca.fabs(x_dot)) \
             * (ca.fabs(y_d_r) > 0)
-    d_new = ca.if_else(ok_d, _clip(ca.atan(y_d_v / ca.if_else(ok_d, y_d_r, 1)), d_lo, d_hi), d_h)
+    ratio_d = y_d_v / ca.if_else(ok_d, y_d_r, 1)
+    d_new = ca.if_else(ok_d, _clip(ca.atan(ratio_d), d_lo, d_hi), d_h)
+    # tan(d_new) with tan(atan(y)) = y (tan is increasing on the bounds, inside (-pi/2, pi/2))
+    tan_d_new = ca.if_else(ok_d, _clip(ratio_d, np.tan(d_lo), np.tan(d_hi)), tan_d_h)
 
     # -- longitudinal slip, eq (12) matched: i = 1 - (x_dot)_lpf / (r (v_theta)_lpf)
     act_i = mT * moving_i
@@ -462,12 +479,12 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     th_ok = mT * m_prev[2]
     f_q_i, y_q_i = _lpf(g["f_q_i"], ca.if_else(th_ok, (zt - g["z_prev"][2]) / dt, 0), Ad, Bd, th_ok)
     if channel == "lateral":
-        model_d_new = ca.if_else(use_frame, ca.fabs(x_dot * ca.tan(d_new)),
-                                 ca.if_else(mX, ca.fabs(x_dot * ca.sin(phi) * ca.tan(d_new)),
-                                            ca.fabs(x_dot * ca.cos(phi) * ca.tan(d_new))))
+        model_d_new = ca.if_else(use_frame, ca.fabs(x_dot * tan_d_new),
+                                 ca.if_else(mX, ca.fabs(x_dot * ca.sin(phi) * tan_d_new),
+                                            ca.fabs(x_dot * ca.cos(phi) * tan_d_new)))
         pos_active = ca.fmax(mX, mY)
     else:
-        model_d_new = ca.fabs(x_dot * ca.sin(phi) * ca.tan(d_new))
+        model_d_new = ca.fabs(x_dot * ca.sin(phi) * tan_d_new)
         pos_active = mX
     b1, b3 = ca.fabs(y_q_d), ca.fabs(y_q_i)
     violation = ca.vertcat(_violated(b1, L1, pos_active), _violated(b3, L3, mT))
@@ -481,8 +498,8 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
                          z_prev_new, mask)
     s_all = ca.vertcat(s_out, s_th)
     eq = ca.vertcat(y_i_v, y_i_r, y_d_v, y_d_r)
-    step = ca.Function(
-        "smo_step", [xo, u, z, mask, dt, gains, lpf],
+    step = _step_function(
+        [xo, u, z, mask, dt, gains, lpf],
         [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
         ["xo", "u", "z", "mask", "dt", "gains", "lpf"],
         ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
@@ -532,20 +549,21 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
 
     obs = model.observable(ca.vertcat(p, ph, il, ir, al), u)
 
-    def kin(il_, ir_, al_):
+    def kin(il_, ir_, tan_al_):
         v_l = r * w_l * (1 - il_)
         v_r = r * w_r * (1 - ir_)
         V = (v_l + v_r) / 2
-        return V, V * ca.tan(al_), (v_r - v_l) / b
+        return V, V * tan_al_, (v_r - v_l) / b
 
-    V_h, lat_h, yaw_h = kin(il, ir, al)
+    tan_al = ca.tan(al)
+    V_h, lat_h, yaw_h = kin(il, ir, tan_al)
 
     # -- heading channel
     ph_pred = ph + dt * yaw_h * ca.if_else(mP, ff, 1)
-    s_ph = mP * wrap_angle(zphi - ph_pred)
+    s_ph = mP * _wrap(zphi - ph_pred)
     e_ph, v_ph = _inject(s_ph, Lw, L2, dt, implicit)
     ph_step = (ph_pred - ph) + s_ph - e_ph  # heading change over the step
-    ph_new = wrap_angle(ph + ph_step)
+    ph_new = _wrap(ph + ph_step)
     yaw_tot = ff * yaw_h + v_ph
     psi = ph + ph_step / 2  # midpoint frame
     t = ca.vertcat(ca.cos(psi), ca.sin(psi))
@@ -591,12 +609,15 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     lo, hi = bounds["i_r"]
     ir_new = ca.if_else(ok_r, _clip(1 - y_r_v / ca.if_else(ok_r, y_r_r, 1), lo, hi), ir)
     lo, hi = bounds["alpha"]
-    al_new = ca.if_else(ok_a, _clip(ca.atan(y_a_v / ca.if_else(ok_a, y_a_r, 1)), lo, hi), al)
+    ratio_a = y_a_v / ca.if_else(ok_a, y_a_r, 1)
+    al_new = ca.if_else(ok_a, _clip(ca.atan(ratio_a), lo, hi), al)
+    # tan(al_new) with tan(atan(y)) = y (tan is increasing on the bounds, inside (-pi/2, pi/2))
+    tan_al_new = ca.if_else(ok_a, _clip(ratio_a, np.tan(lo), np.tan(hi)), tan_al)
 
     # -- Lyapunov conditions: model at the current estimates, and filtered measured rates
-    V_n, lat_n, yaw_n = kin(il_new, ir_new, al_new)
+    V_n, lat_n, yaw_n = kin(il_new, ir_new, tan_al_new)
     yaw_ok = mP * m_prev[2]
-    rate_yaw = wrap_angle(zphi - z_prev[2]) / dt
+    rate_yaw = _wrap(zphi - z_prev[2]) / dt
     pos_ok = both * m_prev[0] * m_prev[1]
     rate_p = (zp - z_prev[:2]) / dt
     f_q_yaw, y_q_yaw = _lpf(g["f_q_yaw"], ca.if_else(yaw_ok, rate_yaw - ff * yaw_h, 0), Ad, Bd, yaw_ok)
@@ -615,8 +636,8 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
                          z_prev_new, mask)
     s_all = ca.vertcat(s_pos, s_ph)
     eq = ca.vertcat(y_l_v, y_l_r, y_r_v, y_r_r, y_a_v, y_a_r)
-    step = ca.Function(
-        "smo_step", [xo, u, z, mask, dt, gains, lpf],
+    step = _step_function(
+        [xo, u, z, mask, dt, gains, lpf],
         [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
         ["xo", "u", "z", "mask", "dt", "gains", "lpf"],
         ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
