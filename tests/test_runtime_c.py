@@ -719,3 +719,57 @@ def test_mhe_replay_defaults_match_python_defaults(mhe_build, tmp_path):
     assert p.returncode == 0, p.stderr
     out = np.genfromtxt(tmp_path / "out.csv", delimiter=",", names=True)
     _check_mhe_parity(sc, res, out)
+
+
+LOWPASS_DRIVER = r"""
+#include <stdio.h>
+#include "slipest/slipest.h"
+int main(void)
+{
+    double fc, dt;
+    int order, method, i;
+    while (scanf("%lf %lf %d %d", &fc, &dt, &order, &method) == 4) {
+        slip_real_t c[SLIP_LPF_NC_MAX];
+        slip_status_t s = slip_lowpass_design((slip_real_t)fc, (slip_real_t)dt, order, (slip_lpf_method_t)method, c);
+        printf("%d", (int)s);
+        for (i = 0; s == SLIP_OK && i < order * order + order; ++i) {
+            printf(" %.17g", (double)c[i]);
+        }
+        printf("\n");
+    }
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_c_lowpass_design_equals_python_control(builds, tmp_path, precision):
+    """slip_lowpass_design (slip_real_t arithmetic, no libm) against python-control's design, the reference:
+    double to 1e-12 (relative, at least absolute) on every order, method, cut-off and dt of the grid;
+    float (designed in float) to 1e-5."""
+    from slipest.models.smo import design_lowpass
+
+    build = builds[precision]
+    src = tmp_path / "lowpass_driver.c"
+    src.write_text(LOWPASS_DRIVER)
+    exe = tmp_path / "lowpass_driver"
+    cc = run([COMPILERS[precision], "-O2", "-o", exe, src, "-I", RUNTIME / "include", "-I", build / "include",
+              "-I", GENERATED, build / "libslipest_runtime.a", "-lm"])
+    assert cc.returncode == 0, cc.stdout + cc.stderr
+    cases = [(fc, dt, order, method) for fc in (0.1, 0.5, 2.0, 10.0) for dt in (0.001, 0.01, 0.05, 0.2)
+             for order in (1, 2, 3, 4) for method in (0, 1)]
+    p = run([exe], input="".join(f"{fc!r} {dt!r} {o} {m}\n" for fc, dt, o, m in cases))
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert len(lines) == len(cases)
+    worst = 0.0
+    for (fc, dt, order, method), line in zip(cases, lines):
+        status, *vals = line.split()
+        assert status == "0", (fc, dt, order, method, line)
+        want = design_lowpass(fc, dt, order, "zoh" if method == 0 else "tustin").coefficients
+        got = np.array([float(v) for v in vals])
+        err = float(np.max(np.abs(got - want) / np.maximum(1.0, np.abs(want))))
+        worst = max(worst, err)
+        # float: each squaring of the scaled exponential doubles the rounding (wc dt = 12.6: 5 squarings)
+        assert err <= (1e-5 if precision == "float" else 1e-12), (fc, dt, order, method, got, want)
+    print(f"lowpass {precision}: worst relative difference to python-control {worst:.2e}")

@@ -102,9 +102,10 @@ slip_status_t slip_smo_default_config(const slip_model_t *model, slip_smo_config
         if (e->model == model && e->smo_gains != NULL && fs != NULL && fs->n_in > 5
             && fs->numel_in[5] == e->n_smo_gains) {
             cfg->gains = e->smo_gains;
-            cfg->cutoff_hz = e->smo_cutoff_hz;
+            cfg->cutoff_hz = (slip_real_t)e->smo_cutoff_hz;
             cfg->filter_method = SLIP_LPF_ZOH;
             cfg->x0 = NULL;
+            cfg->dt = 0; /* the loop period is the caller's: designed at the first step unless set */
             return SLIP_OK;
         }
     }

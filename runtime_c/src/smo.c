@@ -1,6 +1,10 @@
 /* Sliding mode observer runner over the generated smo_init (x0, z0, m0) -> xo and
  * smo_step (xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq),
- * as Python's slipest.models.smo.SMO: the filter coefficients are designed for each new dt. */
+ * as Python's slipest.models.smo.SMO. Per step it only binds pointers, calls the step and checks the
+ * result: the step writes the next observer state into the spare half of a double buffer (an accepted
+ * step flips an index, a rejected one leaves the state as it was) and the other outputs straight into
+ * the caller's slip_smo_out_t; the filter coefficients are designed in init (cfg->dt) and again only
+ * for a step with another dt. */
 #include "internal.h"
 
 static const char *const init_in[] = {"x0", "z0", "m0", NULL};
@@ -44,7 +48,7 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     const slip_function_t *fi, *fs;
     int32_t i, nc, n_xo, ng, order;
     slip_status_t s;
-    double coef[SLIP_LPF_NC_MAX];
+    slip_real_t coef[SLIP_LPF_NC_MAX];
     slip_real_t zeros[SLIP_NX_MAX];
     if (smo == NULL || model == NULL || cfg == NULL || cfg->gains == NULL) {
         return SLIP_ERR_ARGUMENT;
@@ -71,7 +75,11 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
         || fs->numel_out[OUT_VIOL] != fs->numel_out[OUT_BOUND]) {
         return SLIP_ERR_MODEL;
     }
-    if (!slip_all_finite(cfg->gains, ng) || !isfinite(cfg->cutoff_hz)
+    if (fs->numel_out[OUT_VIOL] > SLIP_SMO_OUT_NUMEL_MAX || fs->numel_out[OUT_BOUND_MODEL] != fs->numel_out[OUT_VIOL]
+        || fs->numel_out[OUT_S] > SLIP_SMO_OUT_NUMEL_MAX || fs->numel_out[OUT_EQ] > SLIP_SMO_OUT_NUMEL_MAX) {
+        return SLIP_ERR_MODEL; /* the outputs are written straight into slip_smo_out_t */
+    }
+    if (!slip_all_finite(cfg->gains, ng) || !isfinite(cfg->cutoff_hz) || !isfinite(cfg->dt)
         || (cfg->x0 != NULL && !slip_all_finite(cfg->x0, model->nx))) {
         return SLIP_ERR_NONFINITE;
     }
@@ -80,8 +88,12 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
             return SLIP_ERR_ARGUMENT;
         }
     }
-    /* validates cutoff and method (as Python's design at dt = 0.01) */
-    s = slip_lowpass_design(cfg->cutoff_hz, 0.01, (int)order, cfg->filter_method, coef);
+    if (cfg->dt < 0) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    /* designs for the nominal dt (validates cutoff and method; with dt 0: as Python's check at dt = 0.01) */
+    s = slip_lowpass_design(cfg->cutoff_hz, cfg->dt > 0 ? cfg->dt : (slip_real_t)0.01, (int)order,
+                            cfg->filter_method, coef);
     if (s != SLIP_OK) {
         return s;
     }
@@ -93,7 +105,8 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
         return s;
     }
     /* accepted: commit */
-    memcpy(smo->xo, smo->work.res[0], (size_t)n_xo * sizeof *smo->xo);
+    smo->cur = 0;
+    memcpy(smo->xo[0], smo->work.res[0], (size_t)n_xo * sizeof smo->xo[0][0]);
     smo->model = model;
     smo->init_fn = fi;
     smo->step = fs;
@@ -101,10 +114,14 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     smo->n_gains = ng;
     smo->order = order;
     smo->n_lpf = nc;
+    smo->n_conditions = fs->numel_out[OUT_VIOL];
+    smo->n_s = fs->numel_out[OUT_S];
+    smo->n_eq = fs->numel_out[OUT_EQ];
     memcpy(smo->gains, cfg->gains, (size_t)ng * sizeof *smo->gains);
     smo->cutoff_hz = cfg->cutoff_hz;
     smo->filter_method = cfg->filter_method;
-    smo->lpf_dt = 0.0;
+    memcpy(smo->lpf, coef, (size_t)nc * sizeof *coef);
+    smo->lpf_dt = cfg->dt; /* 0: no step has dt 0, so the first step designs */
     smo->magic = SLIP_MAGIC_SMO;
     return SLIP_OK;
 }
@@ -130,19 +147,30 @@ slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_
     if (s != SLIP_OK) {
         return s;
     }
-    memcpy(smo->xo, smo->work.res[0], (size_t)smo->n_xo * sizeof *smo->xo);
+    memcpy(smo->xo[smo->cur], smo->work.res[0], (size_t)smo->n_xo * sizeof smo->xo[0][0]);
     return SLIP_OK;
+}
+
+/* 1 if all n values are finite: v - v is 0 for a finite v and NaN for an infinite or NaN one, and a sum
+ * with a NaN is NaN; branch-free, so cheaper than isfinite per value. */
+static int all_finite(const slip_real_t *v, int32_t n)
+{
+    slip_real_t acc = 0;
+    int32_t i;
+    for (i = 0; i < n; ++i) {
+        acc += v[i] - v[i];
+    }
+    return acc == 0;
 }
 
 slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
                             slip_real_t dt, slip_smo_out_t *out)
 {
     const slip_model_t *m;
-    const slip_function_t *fn;
     slip_smo_work_t *w;
     slip_real_t lpf[SLIP_LPF_NC_MAX];
-    const slip_real_t *lpf_use = smo == NULL ? NULL : smo->lpf;
-    int32_t i, nx, nk;
+    slip_real_t *xo_next;
+    int32_t i, nk, nxt;
     int any = 0;
     int new_lpf = 0;
     uint32_t warnings = 0;
@@ -151,43 +179,61 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
         return SLIP_ERR_ARGUMENT;
     }
     m = smo->model;
-    fn = smo->step;
     w = &smo->work;
-    nx = m->nx;
     s = slip_check_step_inputs(m, u, z, mask, dt, w->z, w->mask, &any);
     if (s != SLIP_OK) {
         return s;
     }
     w->dt = dt;
-    if ((double)dt != smo->lpf_dt) {
-        double coef[SLIP_LPF_NC_MAX];
-        s = slip_lowpass_design(smo->cutoff_hz, (double)dt, (int)smo->order, smo->filter_method, coef);
+    w->arg[6] = smo->lpf;
+    if (dt != smo->lpf_dt) {
+        s = slip_lowpass_design(smo->cutoff_hz, dt, (int)smo->order, smo->filter_method, lpf);
         if (s != SLIP_OK) {
             return s;
         }
-        for (i = 0; i < smo->n_lpf; ++i) {
-            lpf[i] = (slip_real_t)coef[i];
-        }
-        lpf_use = lpf;
+        w->arg[6] = lpf;
         new_lpf = 1;
     }
-    w->arg[0] = smo->xo;
+    nxt = 1 - smo->cur;
+    xo_next = smo->xo[nxt];
+    nk = smo->n_conditions;
+    w->arg[0] = smo->xo[smo->cur];
     w->arg[1] = u;
     w->arg[2] = w->z;
     w->arg[3] = w->mask;
     w->arg[4] = &w->dt;
     w->arg[5] = smo->gains;
-    w->arg[6] = lpf_use;
-    {
-        slip_work_view_t v = SLIP_WORK_VIEW(w, SLIP_SMO_IN_NUMEL_MAX);
-        if (!slip_bind_outputs(fn, &v)) {
-            return SLIP_ERR_MODEL;
-        }
+    w->res[OUT_XO] = xo_next;
+    if (out != NULL) {
+        w->res[OUT_X] = out->x;
+        w->res[OUT_VIOL] = out->violation;
+        w->res[OUT_OBS] = out->observable;
+        w->res[OUT_BOUND] = out->bound;
+        w->res[OUT_BOUND_MODEL] = out->bound_model;
+        w->res[OUT_S] = out->s;
+        w->res[OUT_EQ] = out->eq;
+    } else {
+        /* work->out holds every output (slip_function_matches checked the total at init) */
+        slip_real_t *o = w->out;
+        w->res[OUT_X] = o;
+        o += m->nx;
+        w->res[OUT_VIOL] = o;
+        o += nk;
+        w->res[OUT_OBS] = o;
+        o += m->nx;
+        w->res[OUT_BOUND] = o;
+        o += nk;
+        w->res[OUT_BOUND_MODEL] = o;
+        o += nk;
+        w->res[OUT_S] = o;
+        o += smo->n_s;
+        w->res[OUT_EQ] = o;
     }
-    if (fn->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+    if (smo->step->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;
     }
-    if (!slip_all_finite(w->res[OUT_XO], smo->n_xo) || !slip_all_finite(w->res[OUT_X], nx)) {
+    /* xo_next[0:nx] is the estimate x (the layout of smo_step): checking xo_next checks x */
+    if (!all_finite(xo_next, smo->n_xo)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
     for (i = 0; i < m->n_slip; ++i) {
@@ -195,7 +241,6 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
             warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
         }
     }
-    nk = fn->numel_out[OUT_VIOL];
     for (i = 0; i < nk; ++i) {
         if (w->res[OUT_VIOL][i] > 0) {
             warnings |= (uint32_t)SLIP_WARN_GAIN_VIOLATION;
@@ -205,23 +250,15 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
         warnings |= (uint32_t)SLIP_WARN_NO_MEASUREMENT;
     }
     /* accepted: commit */
-    memcpy(smo->xo, w->res[OUT_XO], (size_t)smo->n_xo * sizeof *smo->xo);
+    smo->cur = nxt;
     if (new_lpf) {
         memcpy(smo->lpf, lpf, (size_t)smo->n_lpf * sizeof *lpf);
-        smo->lpf_dt = (double)dt;
+        smo->lpf_dt = dt;
     }
     if (out != NULL) {
-        int32_t ns = fn->numel_out[OUT_S], ne = fn->numel_out[OUT_EQ];
-        memcpy(out->x, w->res[OUT_X], (size_t)nx * sizeof *out->x);
-        memcpy(out->observable, w->res[OUT_OBS], (size_t)nx * sizeof *out->x);
-        memcpy(out->violation, w->res[OUT_VIOL], (size_t)nk * sizeof *out->x);
-        memcpy(out->bound, w->res[OUT_BOUND], (size_t)nk * sizeof *out->x);
-        memcpy(out->bound_model, w->res[OUT_BOUND_MODEL], (size_t)fn->numel_out[OUT_BOUND_MODEL] * sizeof *out->x);
-        memcpy(out->s, w->res[OUT_S], (size_t)ns * sizeof *out->x);
-        memcpy(out->eq, w->res[OUT_EQ], (size_t)ne * sizeof *out->x);
         out->n_conditions = nk;
-        out->n_s = ns;
-        out->n_eq = ne;
+        out->n_s = smo->n_s;
+        out->n_eq = smo->n_eq;
         out->warnings = warnings;
     }
     return slip_status_from_warnings(warnings);
@@ -229,5 +266,5 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
 
 const slip_real_t *slip_smo_state(const slip_smo_t *smo)
 {
-    return smo == NULL || smo->magic != SLIP_MAGIC_SMO ? NULL : smo->xo;
+    return smo == NULL || smo->magic != SLIP_MAGIC_SMO ? NULL : smo->xo[smo->cur];
 }

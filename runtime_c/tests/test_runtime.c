@@ -177,12 +177,13 @@ static void test_lowpass(void)
     /* python: design_lowpass(0.5, 0.01, 2, "zoh").coefficients */
     static const double want[6] = {0.999513787443651, 0.03072320757558004, -0.030723207575580048,
                                    0.956064610610662, 0.0004862125563489253, 0.030723207575580048};
-    double c[SLIP_LPF_NC_MAX];
+    slip_real_t c[SLIP_LPF_NC_MAX];
     int i, order, method;
     strcpy(context, "lowpass");
-    CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 2, SLIP_LPF_ZOH, c), SLIP_OK);
+    CHECK_STATUS(slip_lowpass_design((slip_real_t)0.5, (slip_real_t)0.01, 2, SLIP_LPF_ZOH, c), SLIP_OK);
     for (i = 0; i < 6; ++i) {
-        CHECK(fabs(c[i] - want[i]) <= 1e-14);
+        /* float: designed in float (rounding of ~10 operations on values <= 1) */
+        CHECK(fabs((double)c[i] - want[i]) <= (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-14));
     }
     for (method = 0; method <= 1; ++method) {
         for (order = 1; order <= SLIP_LPF_ORDER_MAX; ++order) {
@@ -193,9 +194,9 @@ static void test_lowpass(void)
             CHECK_STATUS(slip_lowpass_design(2.0, 0.02, order, (slip_lpf_method_t)method, c), SLIP_OK);
             for (j = 0; j < n; ++j) {
                 for (k = 0; k < n; ++k) {
-                    a[j * n + k] = (j == k ? 1.0 : 0.0) - c[j * n + k];
+                    a[j * n + k] = (j == k ? 1.0 : 0.0) - (double)c[j * n + k];
                 }
-                b[j] = c[n * n + j];
+                b[j] = (double)c[n * n + j];
             }
             for (k = 0; k < n; ++k) {
                 for (j = k + 1; j < n; ++j) {
@@ -213,7 +214,7 @@ static void test_lowpass(void)
                 }
                 b[k] /= a[k * n + k];
             }
-            CHECK(fabs(b[0] - 1.0) < 1e-9);
+            CHECK(fabs(b[0] - 1.0) < (SLIP_REAL_IS_FLOAT ? 1e-4 : 1e-9));
         }
     }
     strcpy(context, "lowpass errors");
@@ -495,6 +496,7 @@ static void test_smo(const slip_model_t *m)
     cfg.cutoff_hz = 0.5;
     cfg.filter_method = SLIP_LPF_ZOH;
     cfg.x0 = NULL;
+    cfg.dt = 0;
     if (fs == NULL) {
         gains[0] = 1;
         CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_MODEL);
@@ -526,6 +528,11 @@ static void test_smo(const slip_model_t *m)
     cfg.filter_method = (slip_lpf_method_t)5;
     CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_ARGUMENT);
     cfg.filter_method = SLIP_LPF_TUSTIN;
+    cfg.dt = -dt;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_ARGUMENT);
+    cfg.dt = (slip_real_t)NAN;
+    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_NONFINITE);
+    cfg.dt = 0;
     CHECK(slip_smo_state(&smo) == NULL);
     for (i = 0; i < m->nz; ++i) {
         z[i] = (slip_real_t)(0.1 * (i + 1));
@@ -571,15 +578,23 @@ static void test_smo(const slip_model_t *m)
     memcpy(xbad, slip_smo_state(&smo), (size_t)nx * sizeof *xbad);
     xbad[nx - 1] = (slip_real_t)NAN;
     CHECK_STATUS(slip_smo_reset(&smo, xbad, NULL, NULL), SLIP_ERR_NONFINITE);
+    /* rejected inputs leave everything but the scratch as it was, both state buffers included */
+    CHECK(memcmp(&smo, &smo_copy, offsetof(slip_smo_t, work)) == 0);
     /* an observer state that overflows: non-finite result, rejected */
     for (i = 0; i < smo.n_xo; ++i) {
-        smo.xo[i] = (slip_real_t)(SLIP_REAL_IS_FLOAT ? 3e38 : 1.7e308);
+        smo.xo[smo.cur][i] = (slip_real_t)(SLIP_REAL_IS_FLOAT ? 3e38 : 1.7e308);
     }
     smo_copy = smo;
     s = slip_smo_step(&smo, u, z, NULL, (slip_real_t)1e-30, &out);
     CHECK(s == SLIP_ERR_NONFINITE_RESULT);
-    CHECK(memcmp(smo.xo, smo_copy.xo, sizeof smo.xo) == 0);
+    CHECK(smo.cur == smo_copy.cur);
+    CHECK(memcmp(slip_smo_state(&smo), smo_copy.xo[smo_copy.cur], sizeof smo.xo[0]) == 0);
     CHECK(smo.lpf_dt == smo_copy.lpf_dt);
+    CHECK(memcmp(smo.lpf, smo_copy.lpf, sizeof smo.lpf) == 0);
+    /* and with out NULL (outputs into the scratch) */
+    s = slip_smo_step(&smo, u, z, NULL, (slip_real_t)1e-30, NULL);
+    CHECK(s == SLIP_ERR_NONFINITE_RESULT);
+    CHECK(memcmp(slip_smo_state(&smo), smo_copy.xo[smo_copy.cur], sizeof smo.xo[0]) == 0);
     CHECK_STATUS(slip_smo_reset(&smo, x0, NULL, NULL), SLIP_OK);
 
     /* all masked */
@@ -607,7 +622,7 @@ static void test_smo(const slip_model_t *m)
     }
     for (j = 0; j < m->n_slip; ++j) {
         CHECK(out.observable[m->slip_index[j]] == 0);
-        CHECK(slip_smo_state(&smo)[m->slip_index[j]] == smo_copy.xo[m->slip_index[j]]);
+        CHECK(slip_smo_state(&smo)[m->slip_index[j]] == slip_smo_state(&smo_copy)[m->slip_index[j]]);
     }
 
     /* gains 0: every corrected channel violates its Lyapunov condition */
@@ -630,7 +645,31 @@ static void test_smo(const slip_model_t *m)
     sprintf(context, "%s smo dt", m->name);
     make_sample(m, slip_smo_state(&smo), 1.0, u, z);
     CHECK(!slip_status_is_error(slip_smo_step(&smo, u, z, NULL, (slip_real_t)0.05, &out)));
-    CHECK(smo.lpf_dt == (double)(slip_real_t)0.05);
+    CHECK(smo.lpf_dt == (slip_real_t)0.05);
+
+    /* nominal dt: designed in init; out NULL gives the same state as out given */
+    sprintf(context, "%s smo nominal dt", m->name);
+    {
+        slip_real_t c[SLIP_LPF_NC_MAX];
+        cfg.dt = dt;
+        CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_OK);
+        CHECK(smo.lpf_dt == dt);
+        CHECK_STATUS(slip_lowpass_design(cfg.cutoff_hz, dt, (int)smo.order, cfg.filter_method, c), SLIP_OK);
+        CHECK(memcmp(smo.lpf, c, (size_t)smo.n_lpf * sizeof c[0]) == 0);
+        smo_copy = smo;
+        for (k = 0; k < 20; ++k) {
+            make_sample(m, slip_smo_state(&smo), 1.0, u, z);
+            s = slip_smo_step(&smo, u, z, NULL, dt, &out);
+            CHECK(!slip_status_is_error(s));
+            CHECK(s == slip_status_from_warnings(out.warnings));
+            CHECK(memcmp(out.x, slip_smo_state(&smo), (size_t)nx * sizeof out.x[0]) == 0);
+            CHECK(slip_smo_step(&smo_copy, u, z, NULL, dt, NULL) == s);
+            CHECK(memcmp(slip_smo_state(&smo), slip_smo_state(&smo_copy), (size_t)smo.n_xo * sizeof out.x[0]) == 0);
+        }
+        CHECK(smo.lpf_dt == dt);
+        CHECK(memcmp(smo.lpf, c, (size_t)smo.n_lpf * sizeof c[0]) == 0);
+        cfg.dt = 0;
+    }
 }
 
 /* -- MHE ------------------------------------------------------------------------------------------ */

@@ -567,9 +567,10 @@ int main(int argc, char **argv)
                     gains[i] = (slip_real_t)o.gains[i];
                 }
                 scfg.gains = gains;
-                scfg.cutoff_hz = o.cutoff;
+                scfg.cutoff_hz = (slip_real_t)o.cutoff;
                 scfg.filter_method = o.tustin ? SLIP_LPF_TUSTIN : SLIP_LPF_ZOH;
                 scfg.x0 = x0;
+                scfg.dt = 0; /* designed for each new dt, as the Python runner */
                 s = slip_smo_init(&est.smo, m, &scfg);
                 if (s == SLIP_OK) {
                     s = slip_smo_reset(&est.smo, x0, z, mask);

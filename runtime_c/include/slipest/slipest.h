@@ -276,12 +276,19 @@ typedef enum slip_lpf_method {
 /** Configuration of an SMO. Arrays are read during init only. */
 typedef struct slip_smo_config {
     const slip_real_t *gains;  /**< the model's gains (ng = numel of the step's "gains" input), finite, >= 0; required */
-    double cutoff_hz;          /**< low-pass cut-off (Hz), finite, > 0 (Python default 0.5) */
+    slip_real_t cutoff_hz;     /**< low-pass cut-off (Hz), finite, > 0 (Python default 0.5) */
     slip_lpf_method_t filter_method; /**< discretisation of the low-pass filter */
     const slip_real_t *x0;     /**< nx: initial state (NULL: zeros) */
+    /** Nominal step (s): the filter is designed for it in init, and again only for a step with another dt.
+     *  0: designed at the first step (whose dt then costs a design). Finite, >= 0. */
+    slip_real_t dt;
 } slip_smo_config_t;
 
-/** Result of one SMO step (written only when the step succeeds). */
+/**
+ * Result of one SMO step. The generated step writes it in place (no copy): it is complete after a
+ * successful step; after SLIP_ERR_NONFINITE_RESULT or SLIP_ERR_EVAL it may be partly written (the
+ * observer state is unchanged even then); input and argument errors do not touch it.
+ */
 typedef struct slip_smo_out {
     slip_real_t x[SLIP_NX_MAX];                 /**< nx: state estimate after the step */
     slip_real_t observable[SLIP_NX_MAX];        /**< nx: 1 where updated, 0 where held */
@@ -302,12 +309,16 @@ typedef struct slip_smo {
     const slip_function_t *init_fn;             /**< its smo_init */
     const slip_function_t *step;                /**< its smo_step */
     int32_t n_xo, n_gains, order, n_lpf;        /**< sizes of the observer state, gains, filter */
+    int32_t n_conditions, n_s, n_eq;            /**< sizes of the violation, s and eq outputs */
     slip_real_t gains[SLIP_SMO_IN_NUMEL_MAX];       /**< n_gains */
-    double cutoff_hz;                           /**< filter cut-off */
+    slip_real_t cutoff_hz;                      /**< filter cut-off */
     slip_lpf_method_t filter_method;            /**< filter discretisation */
-    double lpf_dt;                              /**< dt of the cached coefficients (0: none) */
+    slip_real_t lpf_dt;                         /**< dt of the cached coefficients (0: none) */
     slip_real_t lpf[SLIP_LPF_NC_MAX];           /**< cached coefficients [Ad row-major, Bd] */
-    slip_real_t xo[SLIP_SMO_IN_NUMEL_MAX];          /**< n_xo: observer state; xo[0:nx] is the estimate */
+    /** Observer state, double-buffered: xo[cur] is the state (xo[cur][0:nx] the estimate); a step writes
+     *  xo[1 - cur] and an accepted step flips cur, so a rejected one leaves xo[cur] as it was. */
+    slip_real_t xo[2][SLIP_SMO_IN_NUMEL_MAX];
+    int32_t cur;                                /**< index of the current observer state in xo */
     slip_smo_work_t work;                       /**< scratch */
 } slip_smo_t;
 
@@ -321,7 +332,11 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
  * @p mask0 (NULL: all 1) is 1 and z0 is finite, as Python's SMO.reset(x0, z0).
  */
 slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_real_t *z0, const uint8_t *mask0);
-/** One step, arguments and errors as slip_ekf_step. May warn SLIP_WARN_GAIN_VIOLATION. */
+/**
+ * One step, arguments and errors as slip_ekf_step. May warn SLIP_WARN_GAIN_VIOLATION. @p out (may be
+ * NULL) is written in place by the generated step (see slip_smo_out_t). The filter is redesigned only
+ * when @p dt differs from the dt of the cached coefficients (cfg->dt at init, else the last new dt).
+ */
 slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
                             slip_real_t dt, slip_smo_out_t *out);
 /** Current estimate (nx values), NULL if not initialised. */
@@ -329,7 +344,8 @@ const slip_real_t *slip_smo_state(const slip_smo_t *smo);
 
 /**
  * The Python SMO runner's defaults for @p model, from the generated SLIP_<MODEL>_SMO_GAINS_INIT and
- * SLIP_<MODEL>_SMO_CUTOFF_HZ macros (zero-order hold, x0 NULL). @p cfg->gains then points to a
+ * SLIP_<MODEL>_SMO_CUTOFF_HZ macros (zero-order hold, x0 NULL, dt 0: set cfg->dt to the loop period
+ * to design the filter in init rather than at the first step). @p cfg->gains then points to a
  * constant table of the library. SLIP_ERR_MODEL if the model's generated code has no SMO defaults.
  */
 slip_status_t slip_smo_default_config(const slip_model_t *model, slip_smo_config_t *cfg);
@@ -337,9 +353,11 @@ slip_status_t slip_smo_default_config(const slip_model_t *model, slip_smo_config
 /**
  * Discretised Butterworth low-pass filter of the SMO, as Python's design_lowpass(cutoff_hz, dt,
  * order, method).coefficients: @p coef receives order^2 + order values [Ad row-major, Bd].
- * Computed in double.
+ * Computed in slip_real_t with arithmetic only (no libm, no double in the float build); the double build
+ * equals python-control's design to ~1e-15.
  */
-slip_status_t slip_lowpass_design(double cutoff_hz, double dt, int order, slip_lpf_method_t method, double *coef);
+slip_status_t slip_lowpass_design(slip_real_t cutoff_hz, slip_real_t dt, int order, slip_lpf_method_t method,
+                                  slip_real_t *coef);
 /**@}*/
 
 
