@@ -45,8 +45,6 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
-#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -65,24 +63,6 @@ static casadi_real casadi_fabs(casadi_real x) {
 }
 
 static casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
-
-static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmaxf(x, y);
-#endif
-}
-
-static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return fminf(x, y);
-#endif
-}
 
 /* Configuration this file was compiled with */
 void slip_skid_steer_smo_f_casadi_version(int* major, int* minor, int* patch) {
@@ -238,7 +218,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
-  casadi_real a72, a73, a74, a75;
+  casadi_real a72, a73, a74, a75, a76, a77;
   a00=arg[3]? arg[3][0] : 0;
   a01=arg[3]? arg[3][1] : 0;
   a02=(a00*a01);
@@ -445,30 +425,38 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a59=(a57/a59);
   a59=(a13-a59);
   a61=-1.f;
-  a59=casadi_fmax(a59,a61);
-  a62=9.4999999999999996e-01f;
-  a59=casadi_fmin(a59,a62);
-  a59=(a55?a59:0);
+  a62=(a59<a61);
+  a63=(a62?a61:0);
+  a62=(!a62);
+  a64=9.4999999999999996e-01f;
+  a65=(a64<a59);
+  a66=(a65?a64:0);
+  a65=(!a65);
+  a65=(a65?a59:0);
+  a66=(a66+a65);
+  a62=(a62?a66:0);
+  a63=(a63+a62);
+  a63=(a55?a63:0);
   a60=(a60?a17:0);
-  a59=(a59+a60);
-  if (res[0]!=0) res[0][3]=a59;
+  a63=(a63+a60);
+  if (res[0]!=0) res[0][3]=a63;
   a60=casadi_fabs(a11);
   a60=(a36<a60);
   a60=(a19*a60);
   a17=arg[0]? arg[0][12] : 0;
-  a63=(a25*a17);
-  a64=arg[0]? arg[0][13] : 0;
-  a65=(a48*a64);
-  a63=(a63+a65);
+  a62=(a25*a17);
+  a66=arg[0]? arg[0][13] : 0;
+  a65=(a48*a66);
+  a62=(a62+a65);
   a65=(a53*a12);
-  a63=(a63+a65);
-  a63=(a60?a63:0);
+  a62=(a62+a65);
+  a62=(a60?a62:0);
   a65=(!a60);
-  a66=(a65?a17:0);
-  a63=(a63+a66);
-  a66=casadi_fabs(a63);
-  a66=(a50<a66);
-  a66=(a60*a66);
+  a59=(a65?a17:0);
+  a62=(a62+a59);
+  a59=casadi_fabs(a62);
+  a59=(a50<a59);
+  a59=(a60*a59);
   a67=arg[0]? arg[0][10] : 0;
   a68=(a25*a67);
   a69=arg[0]? arg[0][11] : 0;
@@ -480,18 +468,26 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a68=(a60?a68:0);
   a70=(a65?a67:0);
   a68=(a68+a70);
-  a70=(a66?a63:0);
-  a71=(!a66);
+  a70=(a59?a62:0);
+  a71=(!a59);
   a72=(a71?a13:0);
   a70=(a70+a72);
   a70=(a68/a70);
   a70=(a13-a70);
-  a70=casadi_fmax(a70,a61);
-  a70=casadi_fmin(a70,a62);
-  a70=(a66?a70:0);
+  a72=(a70<a61);
+  a73=(a72?a61:0);
+  a72=(!a72);
+  a74=(a64<a70);
+  a64=(a74?a64:0);
+  a74=(!a74);
+  a74=(a74?a70:0);
+  a64=(a64+a74);
+  a72=(a72?a64:0);
+  a73=(a73+a72);
+  a73=(a59?a73:0);
   a71=(a71?a14:0);
-  a70=(a70+a71);
-  if (res[0]!=0) res[0][4]=a70;
+  a73=(a73+a71);
+  if (res[0]!=0) res[0][4]=a73;
   a16=(a16+a11);
   a16=casadi_fabs(a16);
   a16=(a16/a28);
@@ -512,38 +508,46 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a50=(a50<a14);
   a50=(a19*a50);
   a14=arg[0]? arg[0][14] : 0;
-  a62=(a25*a14);
-  a72=arg[0]? arg[0][15] : 0;
-  a73=(a48*a72);
-  a62=(a62+a73);
+  a72=(a25*a14);
+  a64=arg[0]? arg[0][15] : 0;
+  a74=(a48*a64);
+  a72=(a72+a74);
   a43=(a43?a44:0);
   a43=(a37-a43);
   a43=(a43/a09);
   a44=(a53*a43);
-  a62=(a62+a44);
-  a62=(a19?a62:0);
+  a72=(a72+a44);
+  a72=(a19?a72:0);
   a44=(a71?a14:0);
-  a62=(a62+a44);
+  a72=(a72+a44);
   a44=(a50?a16:0);
-  a73=(!a50);
-  a74=(a73?a13:0);
-  a44=(a44+a74);
-  a44=(a62/a44);
-  a74=atanf(a44);
-  a74=casadi_fmax(a74,a61);
-  a74=casadi_fmin(a74,a13);
-  a74=(a50?a74:0);
-  a45=(a73?a45:0);
-  a74=(a74+a45);
-  if (res[0]!=0) res[0][5]=a74;
+  a74=(!a50);
+  a70=(a74?a13:0);
+  a44=(a44+a70);
+  a44=(a72/a44);
+  a70=atanf(a44);
+  a75=(a70<a61);
+  a61=(a75?a61:0);
+  a75=(!a75);
+  a76=(a13<a70);
+  a77=(a76?a13:0);
+  a76=(!a76);
+  a76=(a76?a70:0);
+  a77=(a77+a76);
+  a75=(a75?a77:0);
+  a61=(a61+a75);
+  a61=(a50?a61:0);
+  a45=(a74?a45:0);
+  a61=(a61+a45);
+  if (res[0]!=0) res[0][5]=a61;
   if (res[0]!=0) res[0][6]=a57;
   a45=arg[6]? arg[6][2] : 0;
   a56=(a45*a56);
-  a61=arg[6]? arg[6][3] : 0;
-  a75=(a61*a58);
-  a56=(a56+a75);
-  a75=arg[6]? arg[6][5] : 0;
-  a27=(a75*a27);
+  a75=arg[6]? arg[6][3] : 0;
+  a77=(a75*a58);
+  a56=(a56+a77);
+  a77=arg[6]? arg[6][5] : 0;
+  a27=(a77*a27);
   a56=(a56+a27);
   a56=(a49?a56:0);
   a58=(a54?a58:0);
@@ -551,9 +555,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][7]=a56;
   if (res[0]!=0) res[0][8]=a51;
   a47=(a45*a47);
-  a56=(a61*a52);
+  a56=(a75*a52);
   a47=(a47+a56);
-  a56=(a75*a10);
+  a56=(a77*a10);
   a47=(a47+a56);
   a49=(a49?a47:0);
   a54=(a54?a52:0);
@@ -561,39 +565,39 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][9]=a49;
   if (res[0]!=0) res[0][10]=a68;
   a67=(a45*a67);
-  a49=(a61*a69);
+  a49=(a75*a69);
   a67=(a67+a49);
-  a41=(a75*a41);
+  a41=(a77*a41);
   a67=(a67+a41);
   a67=(a60?a67:0);
   a69=(a65?a69:0);
   a67=(a67+a69);
   if (res[0]!=0) res[0][11]=a67;
-  if (res[0]!=0) res[0][12]=a63;
+  if (res[0]!=0) res[0][12]=a62;
   a17=(a45*a17);
-  a67=(a61*a64);
+  a67=(a75*a66);
   a17=(a17+a67);
-  a67=(a75*a12);
+  a67=(a77*a12);
   a17=(a17+a67);
   a60=(a60?a17:0);
-  a65=(a65?a64:0);
+  a65=(a65?a66:0);
   a60=(a60+a65);
   if (res[0]!=0) res[0][13]=a60;
-  if (res[0]!=0) res[0][14]=a62;
+  if (res[0]!=0) res[0][14]=a72;
   a14=(a45*a14);
-  a60=(a61*a72);
+  a60=(a75*a64);
   a14=(a14+a60);
-  a43=(a75*a43);
+  a43=(a77*a43);
   a14=(a14+a43);
   a14=(a19?a14:0);
-  a72=(a71?a72:0);
-  a14=(a14+a72);
+  a64=(a71?a64:0);
+  a14=(a14+a64);
   if (res[0]!=0) res[0][15]=a14;
   if (res[0]!=0) res[0][16]=a16;
   a36=(a45*a36);
-  a14=(a61*a11);
+  a14=(a75*a11);
   a36=(a36+a14);
-  a40=(a75*a40);
+  a40=(a77*a40);
   a36=(a36+a40);
   a19=(a19?a36:0);
   a71=(a71?a11:0);
@@ -612,13 +616,12 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04-a40);
   a04=(a04/a09);
   a14=(a30*a04);
-  a72=arg[0]? arg[0][25] : 0;
-  a35=(a35-a72);
+  a64=arg[0]? arg[0][25] : 0;
+  a35=(a35-a64);
   a35=(a35/a09);
   a43=(a29*a35);
   a14=(a14+a43);
   a43=(a53*a14);
-  a43=(a19?a43:0);
   a11=(a11+a43);
   a11=(a19?a11:0);
   a43=(!a19);
@@ -626,10 +629,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11+a60);
   if (res[0]!=0) res[0][18]=a11;
   a71=(a45*a71);
-  a60=(a61*a36);
+  a60=(a75*a36);
   a71=(a71+a60);
-  a14=(a75*a14);
-  a14=(a19?a14:0);
+  a14=(a77*a14);
   a71=(a71+a14);
   a71=(a19?a71:0);
   a36=(a43?a36:0);
@@ -644,17 +646,15 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=(a29*a04);
   a30=(a30-a29);
   a29=(a53*a30);
-  a29=(a19?a29:0);
   a36=(a36+a29);
   a36=(a19?a36:0);
   a29=(a43?a71:0);
   a36=(a36+a29);
   if (res[0]!=0) res[0][20]=a36;
   a71=(a45*a71);
-  a29=(a61*a14);
+  a29=(a75*a14);
   a71=(a71+a29);
-  a30=(a75*a30);
-  a30=(a19?a30:0);
+  a30=(a77*a30);
   a71=(a71+a30);
   a19=(a19?a71:0);
   a43=(a43?a14:0);
@@ -676,7 +676,6 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a21-a23);
   a21=(a21/a09);
   a53=(a53*a21);
-  a53=(a19?a53:0);
   a25=(a25+a53);
   a25=(a19?a25:0);
   a53=(!a19);
@@ -684,11 +683,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a25+a09);
   if (res[0]!=0) res[0][22]=a25;
   a45=(a45*a43);
-  a61=(a61*a14);
-  a45=(a45+a61);
-  a75=(a75*a21);
-  a75=(a19?a75:0);
+  a75=(a75*a14);
   a45=(a45+a75);
+  a77=(a77*a21);
+  a45=(a45+a77);
   a19=(a19?a45:0);
   a53=(a53?a14:0);
   a19=(a19+a53);
@@ -700,7 +698,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][24]=a03;
   a34=(a01?a34:0);
   a03=(!a01);
-  a03=(a03?a72:0);
+  a03=(a03?a64:0);
   a34=(a34+a03);
   if (res[0]!=0) res[0][25]=a34;
   a20=(a07?a20:0);
@@ -713,14 +711,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][0]=a38;
   if (res[1]!=0) res[1][1]=a31;
   if (res[1]!=0) res[1][2]=a06;
-  if (res[1]!=0) res[1][3]=a59;
-  if (res[1]!=0) res[1][4]=a70;
-  if (res[1]!=0) res[1][5]=a74;
+  if (res[1]!=0) res[1][3]=a63;
+  if (res[1]!=0) res[1][4]=a73;
+  if (res[1]!=0) res[1][5]=a61;
   a11=casadi_fabs(a11);
   a39=(a39<=a11);
   a39=(a02*a39);
-  a74=(a05<a11);
-  a39=(a39*a74);
+  a61=(a05<a11);
+  a39=(a39*a61);
   a39=(a39?a13:0);
   if (res[2]!=0) res[2][0]=a39;
   a36=casadi_fabs(a36);
@@ -741,26 +739,34 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][1]=a13;
   if (res[3]!=0) res[3][2]=a13;
   if (res[3]!=0) res[3][3]=a55;
-  if (res[3]!=0) res[3][4]=a66;
+  if (res[3]!=0) res[3][4]=a59;
   if (res[3]!=0) res[3][5]=a50;
   if (res[4]!=0) res[4][0]=a11;
   if (res[4]!=0) res[4][1]=a36;
   if (res[4]!=0) res[4][2]=a25;
-  a59=(a13-a59);
-  a10=(a10*a59);
-  a13=(a13-a70);
+  a63=(a13-a63);
+  a10=(a10*a63);
+  a13=(a13-a73);
   a12=(a12*a13);
   a13=(a10+a12);
   a13=(a13/a28);
   a28=casadi_fabs(a13);
   if (res[5]!=0) res[5][0]=a28;
   a28=-1.5574077246549023e+00f;
-  a44=casadi_fmax(a44,a28);
-  a28=1.5574077246549023e+00f;
-  a44=casadi_fmin(a44,a28);
-  a50=(a50?a44:0);
-  a73=(a73?a46:0);
-  a50=(a50+a73);
+  a73=(a44<a28);
+  a28=(a73?a28:0);
+  a73=(!a73);
+  a63=1.5574077246549023e+00f;
+  a25=(a63<a44);
+  a63=(a25?a63:0);
+  a25=(!a25);
+  a25=(a25?a44:0);
+  a63=(a63+a25);
+  a73=(a73?a63:0);
+  a28=(a28+a73);
+  a50=(a50?a28:0);
+  a74=(a74?a46:0);
+  a50=(a50+a74);
   a13=(a13*a50);
   a13=casadi_fabs(a13);
   if (res[5]!=0) res[5][1]=a13;
@@ -780,8 +786,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[7]!=0) res[7][0]=a57;
   if (res[7]!=0) res[7][1]=a51;
   if (res[7]!=0) res[7][2]=a68;
-  if (res[7]!=0) res[7][3]=a63;
-  if (res[7]!=0) res[7][4]=a62;
+  if (res[7]!=0) res[7][3]=a62;
+  if (res[7]!=0) res[7][4]=a72;
   if (res[7]!=0) res[7][5]=a16;
   return 0;
 }

@@ -354,13 +354,18 @@ def _inject(s, L, L2, dt, implicit: bool):
 
 
 def _lpf(xf, u, Ad, Bd, active, flush=0):
-    """One filter step x <- Ad x + Bd u if active, else zeroed if flush, else frozen; (state, y = x[0])."""
+    """One filter step x <- Ad x + Bd u if active, else zeroed if flush, else frozen; (state, y = x[0]).
+
+    u is not used when inactive (if_else keeps xf exactly), so callers need not gate it.
+    """
     xn = ca.if_else(active, ca.mtimes(Ad, xf) + Bd * u, ca.if_else(flush, ca.DM.zeros(xf.numel()), xf))
     return xn, xn[0]
 
 
 def _clip(v, lo, hi):
-    return ca.fmin(ca.fmax(v, lo), hi)
+    """min(max(v, lo), hi) by comparisons: equal to fmin(fmax(v, lo), hi) for the finite v it gets (guarded
+    divisions), and no library call in C (newlib's fmaxf with its NaN checks: ~47 instructions on an M4F)."""
+    return ca.if_else(v < lo, lo, ca.if_else(v > hi, hi, v))
 
 
 def _wrap(a):
@@ -475,9 +480,9 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     i_new = ca.if_else(ok_i, _clip(1 - y_i_r / ca.if_else(ok_i, r * y_i_v, 1), i_lo, i_hi), i_h)
 
     # -- Lyapunov conditions with the current estimates and the filtered measured rates
-    f_q_d, y_q_d = _lpf(g["f_q_d"], ca.if_else(rate_ok, rate_d, 0), Ad, Bd, rate_ok)
+    f_q_d, y_q_d = _lpf(g["f_q_d"], rate_d, Ad, Bd, rate_ok)
     th_ok = mT * m_prev[2]
-    f_q_i, y_q_i = _lpf(g["f_q_i"], ca.if_else(th_ok, (zt - g["z_prev"][2]) / dt, 0), Ad, Bd, th_ok)
+    f_q_i, y_q_i = _lpf(g["f_q_i"], (zt - g["z_prev"][2]) / dt, Ad, Bd, th_ok)
     if channel == "lateral":
         model_d_new = ca.if_else(use_frame, ca.fabs(x_dot * tan_d_new),
                                  ca.if_else(mX, ca.fabs(x_dot * ca.sin(phi) * tan_d_new),
@@ -620,9 +625,9 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     rate_yaw = _wrap(zphi - z_prev[2]) / dt
     pos_ok = both * m_prev[0] * m_prev[1]
     rate_p = (zp - z_prev[:2]) / dt
-    f_q_yaw, y_q_yaw = _lpf(g["f_q_yaw"], ca.if_else(yaw_ok, rate_yaw - ff * yaw_h, 0), Ad, Bd, yaw_ok)
-    f_q_lon, y_q_lon = _lpf(g["f_q_lon"], ca.if_else(pos_ok, ca.dot(t, rate_p) - ff * V_h, 0), Ad, Bd, pos_ok)
-    f_q_lat, y_q_lat = _lpf(g["f_q_lat"], ca.if_else(pos_ok, ca.dot(nv, rate_p) - ff * lat_h, 0), Ad, Bd, pos_ok)
+    f_q_yaw, y_q_yaw = _lpf(g["f_q_yaw"], rate_yaw - ff * yaw_h, Ad, Bd, yaw_ok)
+    f_q_lon, y_q_lon = _lpf(g["f_q_lon"], ca.dot(t, rate_p) - ff * V_h, Ad, Bd, pos_ok)
+    f_q_lat, y_q_lat = _lpf(g["f_q_lat"], ca.dot(nv, rate_p) - ff * lat_h, Ad, Bd, pos_ok)
     b_lon, b_lat, b_yaw = ca.fabs(y_q_lon), ca.fabs(y_q_lat), ca.fabs(y_q_yaw)
     bound = ca.vertcat(b_lon, b_lat, b_yaw)
     # model expression at the current estimates (with feed-forward the unknown term is the error: 0)
