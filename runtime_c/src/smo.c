@@ -155,12 +155,16 @@ slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_
  * with a NaN is NaN; branch-free, so cheaper than isfinite per value. */
 static int all_finite(const slip_real_t *v, int32_t n)
 {
-    slip_real_t acc = 0;
+    slip_real_t a0 = 0, a1 = 0;
     int32_t i;
-    for (i = 0; i < n; ++i) {
-        acc += v[i] - v[i];
+    for (i = 0; i + 4 <= n; i += 4) { /* by 4: half the loop overhead of the M4F's ~5 instructions a value */
+        a0 += (v[i] - v[i]) + (v[i + 1] - v[i + 1]);
+        a1 += (v[i + 2] - v[i + 2]) + (v[i + 3] - v[i + 3]);
     }
-    return acc == 0;
+    for (; i < n; ++i) {
+        a0 += v[i] - v[i];
+    }
+    return a0 + a1 == 0;
 }
 
 slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
