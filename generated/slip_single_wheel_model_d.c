@@ -52,13 +52,13 @@ static const int32_t slip_single_wheel_d_ukf_step_numel_out[6] = {5, 25, 3, 1, 5
 static const char *const slip_single_wheel_d_smo_init_name_in[3] = {"x0", "z0", "m0"};
 static const char *const slip_single_wheel_d_smo_init_name_out[1] = {"xo"};
 static const int32_t slip_single_wheel_d_smo_init_numel_in[3] = {5, 3, 3};
-static const int32_t slip_single_wheel_d_smo_init_numel_out[1] = {23};
+static const int32_t slip_single_wheel_d_smo_init_numel_out[1] = {24};
 #endif
 #if SLIPEST_WITH_SMO
 static const char *const slip_single_wheel_d_smo_step_name_in[7] = {"xo", "u", "z", "mask", "dt", "gains", "lpf"};
 static const char *const slip_single_wheel_d_smo_step_name_out[8] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"};
-static const int32_t slip_single_wheel_d_smo_step_numel_in[7] = {23, 2, 3, 3, 1, 3, 6};
-static const int32_t slip_single_wheel_d_smo_step_numel_out[8] = {23, 5, 2, 5, 2, 2, 3, 4};
+static const int32_t slip_single_wheel_d_smo_step_numel_in[7] = {24, 2, 3, 3, 1, 3, 6};
+static const int32_t slip_single_wheel_d_smo_step_numel_out[8] = {24, 5, 2, 5, 2, 2, 3, 4};
 #endif
 
 /* Position of each function in slip_single_wheel_d_functions (with the estimators left in) */

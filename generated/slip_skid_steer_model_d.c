@@ -52,13 +52,13 @@ static const int32_t slip_skid_steer_d_ukf_step_numel_out[6] = {6, 36, 3, 1, 6, 
 static const char *const slip_skid_steer_d_smo_init_name_in[3] = {"x0", "z0", "m0"};
 static const char *const slip_skid_steer_d_smo_init_name_out[1] = {"xo"};
 static const int32_t slip_skid_steer_d_smo_init_numel_in[3] = {6, 3, 3};
-static const int32_t slip_skid_steer_d_smo_init_numel_out[1] = {30};
+static const int32_t slip_skid_steer_d_smo_init_numel_out[1] = {31};
 #endif
 #if SLIPEST_WITH_SMO
 static const char *const slip_skid_steer_d_smo_step_name_in[7] = {"xo", "u", "z", "mask", "dt", "gains", "lpf"};
 static const char *const slip_skid_steer_d_smo_step_name_out[8] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"};
-static const int32_t slip_skid_steer_d_smo_step_numel_in[7] = {30, 2, 3, 3, 1, 4, 6};
-static const int32_t slip_skid_steer_d_smo_step_numel_out[8] = {30, 6, 3, 6, 3, 3, 3, 6};
+static const int32_t slip_skid_steer_d_smo_step_numel_in[7] = {31, 2, 3, 3, 1, 4, 6};
+static const int32_t slip_skid_steer_d_smo_step_numel_out[8] = {31, 6, 3, 6, 3, 3, 3, 6};
 #endif
 
 /* Position of each function in slip_skid_steer_d_functions (with the estimators left in) */

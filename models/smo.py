@@ -15,7 +15,9 @@ Signatures (``no`` = observer state size, ``nf`` = filter order, ``nc = nf * nf 
 
 - ``xo``: the observer state; its named slices are ``SMO(...).layout.slices`` (position/heading
   estimates and held slips first, in the model's state order, so ``xo[:nx]`` is the estimate; then
-  the filter states; then the previous measurement and its mask for the measured-rate proxies);
+  ``tan``, the tangent of the slip angle estimate (delta / alpha: smo_init computes it, the step
+  carries it, so a step needs no tan: tan(atan(y)) = y); then the filter states; then the previous
+  measurement and its mask for the measured-rate proxies);
 - ``x``: the model-state estimate in the model's state order (``single_wheel``: X, Y, theta, i,
   delta; ``skid_steer``: X, Y, phi, i_l, i_r, alpha);
 - ``violation``: per Lyapunov condition (:data:`CONDITIONS`: ``single_wheel`` L1, L3;
@@ -395,7 +397,7 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     (i_lo, i_hi), (d_lo, d_hi) = spec.slip_bounds["i"], spec.slip_bounds["delta"]
     n = order
     lay, (xo, u, z, mask, dt, gains, lpf), Ad, Bd, g = _step_symbols(
-        (("p", 2), ("theta", 1), ("i", 1), ("delta", 1),
+        (("p", 2), ("theta", 1), ("i", 1), ("delta", 1), ("tan", 1),
          ("f_i_v", n), ("f_i_r", n), ("f_d_v", n), ("f_d_r", n),
          ("f_q_d", n), ("f_q_i", n), ("z_prev", 3), ("m_prev", 3)), n_gains=3, order=n)
     L1, L2, L3 = gains[0], gains[1], gains[2]
@@ -411,7 +413,7 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     obs = model.observable(ca.vertcat(p, th, i_h, d_h), u)
     moving_i, moving_d = obs[3], obs[4]
     known = x_dot * t  # known part of p_dot (eq (6))
-    tan_d_h = ca.tan(d_h)
+    tan_d_h = g["tan"]  # tan(d_h), carried in the state (set by smo_init, updated below): no tan per step
     vel_model = x_dot * (t + tan_d_h * nv)  # eqs (3)-(4) at the current slip angle
     omega_model = x_dot / (r * ca.fmax(1 - i_h, 1 - i_hi))  # eq (5); i_h <= i_hi < 1
 
@@ -499,7 +501,7 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     x_est = ca.vertcat(p_new, th_new, i_new, d_new)
     observable = ca.vertcat(1, 1, 1, ok_i, ok_d)
     z_prev_new = ca.if_else(mask, z, g["z_prev"])
-    xo_next = ca.vertcat(p_new, th_new, i_new, d_new, f_i_v, f_i_r, f_d_v, f_d_r, f_q_d, f_q_i,
+    xo_next = ca.vertcat(p_new, th_new, i_new, d_new, tan_d_new, f_i_v, f_i_r, f_d_v, f_d_r, f_q_d, f_q_i,
                          z_prev_new, mask)
     s_all = ca.vertcat(s_out, s_th)
     eq = ca.vertcat(y_i_v, y_i_r, y_d_v, y_d_r)
@@ -509,22 +511,24 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
         ["xo", "u", "z", "mask", "dt", "gains", "lpf"],
         ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
     )
-    init = _init_function(model, lay, ("p", "theta", "i", "delta"))
+    init = _init_function(model, lay, ("p", "theta", "i", "delta"), "delta")
     eq_names = ("omega_eq", "x_dot_lpf", "lat_eq" if channel == "lateral" else "x_eq",
                 "x_dot_lpf_lat" if channel == "lateral" else "neg_x_dot_sin_phi_lpf")
     return init, step, lay, eq_names
 
 
-def _init_function(model: Model, lay: _Layout, est_names):
+def _init_function(model: Model, lay: _Layout, est_names, tan_of: str):
+    """smo_init: the estimate x0, tan of its slip angle ``tan_of`` (slice "tan"), zero filters, z0 and m0."""
     x0 = ca.SX.sym("x0", model.nx)
     z0 = ca.SX.sym("z0", model.nz)
     m0 = ca.SX.sym("m0", model.nz)
-    parts = [x0]
-    rest = lay.n - model.nx - 2 * model.nz
+    assert sum(lay.slices[k].stop - lay.slices[k].start for k in est_names) == model.nx
+    assert lay.slices["tan"].start == model.nx
+    parts = [x0, ca.tan(x0[lay.slices[tan_of].start])]
+    rest = lay.n - model.nx - 1 - 2 * model.nz
     parts.append(ca.SX.zeros(rest))
     parts += [z0 * m0, m0]
     xo = ca.vertcat(*parts)
-    assert sum(lay.slices[k].stop - lay.slices[k].start for k in est_names) == model.nx
     return ca.Function("smo_init", [x0, z0, m0], [xo], ["x0", "z0", "m0"], ["xo"])
 
 
@@ -539,7 +543,7 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     bounds = spec.slip_bounds
     n = order
     lay, (xo, u, z, mask, dt, gains, lpf), Ad, Bd, g = _step_symbols(
-        (("p", 2), ("phi", 1), ("i_l", 1), ("i_r", 1), ("alpha", 1),
+        (("p", 2), ("phi", 1), ("i_l", 1), ("i_r", 1), ("alpha", 1), ("tan", 1),
          ("f_l_v", n), ("f_l_r", n), ("f_r_v", n), ("f_r_r", n), ("f_a_v", n), ("f_a_r", n),
          ("f_q_lon", n), ("f_q_lat", n), ("f_q_yaw", n), ("z_prev", 3), ("m_prev", 3)), n_gains=4, order=n)
     Lv, La, Lw, L2 = gains[0], gains[1], gains[2], gains[3]
@@ -560,7 +564,7 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
         V = (v_l + v_r) / 2
         return V, V * tan_al_, (v_r - v_l) / b
 
-    tan_al = ca.tan(al)
+    tan_al = g["tan"]  # tan(al), carried in the state (set by smo_init, updated below): no tan per step
     V_h, lat_h, yaw_h = kin(il, ir, tan_al)
 
     # -- heading channel
@@ -637,7 +641,7 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     x_est = ca.vertcat(p_new, ph_new, il_new, ir_new, al_new)
     observable = ca.vertcat(1, 1, 1, ok_l, ok_r, ok_a)
     z_prev_new = ca.if_else(mask, z, z_prev)
-    xo_next = ca.vertcat(x_est, f_l_v, f_l_r, f_r_v, f_r_r, f_a_v, f_a_r, f_q_lon, f_q_lat, f_q_yaw,
+    xo_next = ca.vertcat(x_est, tan_al_new, f_l_v, f_l_r, f_r_v, f_r_r, f_a_v, f_a_r, f_q_lon, f_q_lat, f_q_yaw,
                          z_prev_new, mask)
     s_all = ca.vertcat(s_pos, s_ph)
     eq = ca.vertcat(y_l_v, y_l_r, y_r_v, y_r_r, y_a_v, y_a_r)
@@ -647,7 +651,7 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
         ["xo", "u", "z", "mask", "dt", "gains", "lpf"],
         ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
     )
-    init = _init_function(model, lay, ("p", "phi", "i_l", "i_r", "alpha"))
+    init = _init_function(model, lay, ("p", "phi", "i_l", "i_r", "alpha"), "alpha")
     eq_names = ("v_l_eq", "r_w_l_lpf", "v_r_eq", "r_w_r_lpf", "lat_eq", "lon_eq")
     return init, step, lay, eq_names
 

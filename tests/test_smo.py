@@ -447,3 +447,47 @@ def test_p000_linear_noise_free_tracks_slip():
     assert rms < 0.035 and rms == pytest.approx(np.sqrt(np.mean((ref[1:] - i_true[1:]) ** 2)), rel=0.05)
     assert res.info["violation_counts"] == {"L1": 0, "L3": 0}
     assert np.all(res.x[:, 4] == 0)  # Y not measured on the linear rig: delta held
+
+
+def test_wrap_without_trig_equals_atan2_wrap():
+    """_wrap (one ceil) is the atan2(sin, cos) wrap: a itself inside (-pi, pi), always in (-pi, pi]."""
+    import casadi as ca
+
+    from slipest.models.smo import _wrap
+
+    a = ca.SX.sym("a")
+    f = ca.Function("w", [a], [_wrap(a)])
+    vals = np.concatenate([np.linspace(-50, 50, 20001), [np.pi, -np.pi, 3 * np.pi, -3 * np.pi, 0.0, 1e-300, -1e-300]])
+    got = np.array([float(f(v)) for v in vals])
+    want = np.arctan2(np.sin(vals), np.cos(vals))
+    assert np.all((got > -np.pi) & (got <= np.pi))
+    assert float(f(np.pi)) == np.pi and float(f(-np.pi)) == np.pi
+    inside = np.abs(vals) < np.pi
+    np.testing.assert_array_equal(got[inside], vals[inside])
+    # the same angle; at the branch point the atan2 form gives -pi or pi by the sign of the rounded sin(a)
+    diff = got - want
+    np.testing.assert_allclose(diff - 2 * np.pi * np.round(diff / (2 * np.pi)), 0, rtol=0, atol=1e-13)
+    assert np.count_nonzero(np.abs(diff) > 1e-13) <= 4
+
+
+@pytest.mark.parametrize("model", [SW, SK], ids=lambda m: m.name)
+def test_observer_state_carries_tan_of_the_slip_angle(model):
+    """The "tan" slice is tan of the slip angle estimate after init, reset and every step (tan(atan(y)) = y),
+    including steps where the angle is clipped to its bounds."""
+    from slipest.models import scenarios
+
+    name = "p000_2d" if model.name == "single_wheel" else "p001_radical_cornering"
+    sc = scenarios.make_scenario(name, noise="gaussian", seed=0)
+    smo = SMO(sc.model)
+    ia, it = model.nx - 1, smo.layout.slices["tan"].start
+    smo.reset(np.r_[np.zeros(model.nx - 1), 0.3])
+    assert smo.xo[it] == pytest.approx(np.tan(0.3), rel=1e-15)
+    smo.reset(z0=sc.Z[0])
+    worst, changed = 0.0, 0
+    for k in range(1, len(sc.t)):
+        before = smo.xo[ia]
+        smo.step(sc.U[k], sc.Z[k], sc.t[k] - sc.t[k - 1], sc.mask[k] if sc.mask is not None else None)
+        worst = max(worst, abs(smo.xo[it] - np.tan(smo.xo[ia])) / max(1.0, abs(smo.xo[it])))
+        changed += smo.xo[ia] != before
+    assert changed > len(sc.t) // 2  # the slip angle channel was active
+    assert worst <= 1e-14
