@@ -15,7 +15,9 @@ Signatures (``no`` = observer state size, ``nf`` = filter order, ``nc = nf * nf 
 
 - ``xo``: the observer state; its named slices are ``SMO(...).layout.slices`` (position/heading
   estimates and held slips first, in the model's state order, so ``xo[:nx]`` is the estimate; then
-  the filter states; then the previous measurement and its mask for the measured-rate proxies);
+  ``tan``, the tangent of the slip angle estimate (delta / alpha: smo_init computes it, the step
+  carries it, so a step needs no tan: tan(atan(y)) = y); then the filter states; then the previous
+  measurement and its mask for the measured-rate proxies);
 - ``x``: the model-state estimate in the model's state order (``single_wheel``: X, Y, theta, i,
   delta; ``skid_steer``: X, Y, phi, i_l, i_r, alpha);
 - ``violation``: per Lyapunov condition (:data:`CONDITIONS`: ``single_wheel`` L1, L3;
@@ -354,13 +356,23 @@ def _inject(s, L, L2, dt, implicit: bool):
 
 
 def _lpf(xf, u, Ad, Bd, active, flush=0):
-    """One filter step x <- Ad x + Bd u if active, else zeroed if flush, else frozen; (state, y = x[0])."""
+    """One filter step x <- Ad x + Bd u if active, else zeroed if flush, else frozen; (state, y = x[0]).
+
+    u is not used when inactive (if_else keeps xf exactly), so callers need not gate it.
+    """
     xn = ca.if_else(active, ca.mtimes(Ad, xf) + Bd * u, ca.if_else(flush, ca.DM.zeros(xf.numel()), xf))
     return xn, xn[0]
 
 
 def _clip(v, lo, hi):
-    return ca.fmin(ca.fmax(v, lo), hi)
+    """min(max(v, lo), hi) by comparisons: equal to fmin(fmax(v, lo), hi) for the finite v it gets (guarded
+    divisions), and no library call in C (newlib's fmaxf with its NaN checks: ~47 instructions on an M4F)."""
+    return ca.if_else(v < lo, lo, ca.if_else(v > hi, hi, v))
+
+
+def _step_function(inputs, outputs, in_names, out_names) -> ca.Function:
+    """The smo_step Function, common subexpressions merged (ca.cse: e.g. cos(psi) of t and n once)."""
+    return ca.Function("smo_step", list(inputs), ca.cse(list(outputs)), list(in_names), list(out_names))
 
 
 def _violated(bound, L, active):
@@ -377,7 +389,7 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     (i_lo, i_hi), (d_lo, d_hi) = spec.slip_bounds["i"], spec.slip_bounds["delta"]
     n = order
     lay, (xo, u, z, mask, dt, gains, lpf), Ad, Bd, g = _step_symbols(
-        (("p", 2), ("theta", 1), ("i", 1), ("delta", 1),
+        (("p", 2), ("theta", 1), ("i", 1), ("delta", 1), ("tan", 1),
          ("f_i_v", n), ("f_i_r", n), ("f_d_v", n), ("f_d_r", n),
          ("f_q_d", n), ("f_q_i", n), ("z_prev", 3), ("m_prev", 3)), n_gains=3, order=n)
     L1, L2, L3 = gains[0], gains[1], gains[2]
@@ -393,7 +405,8 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     obs = model.observable(ca.vertcat(p, th, i_h, d_h), u)
     moving_i, moving_d = obs[3], obs[4]
     known = x_dot * t  # known part of p_dot (eq (6))
-    vel_model = x_dot * (t + ca.tan(d_h) * nv)  # eqs (3)-(4) at the current slip angle
+    tan_d_h = g["tan"]  # tan(d_h), carried in the state (set by smo_init, updated below): no tan per step
+    vel_model = x_dot * (t + tan_d_h * nv)  # eqs (3)-(4) at the current slip angle
     omega_model = x_dot / (r * ca.fmax(1 - i_h, 1 - i_hi))  # eq (5); i_h <= i_hi < 1
 
     # -- theta channel, eq (7): no model term; masked: coast with eq (5)
@@ -446,7 +459,10 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     else:
         ok_d = act_d * (ca.fabs(ca.sin(phi)) >= sin_min) * (ca.fabs(y_d_r) >= sin_min * ca.fabs(x_dot)) \
             * (ca.fabs(y_d_r) > 0)
-    d_new = ca.if_else(ok_d, _clip(ca.atan(y_d_v / ca.if_else(ok_d, y_d_r, 1)), d_lo, d_hi), d_h)
+    ratio_d = y_d_v / ca.if_else(ok_d, y_d_r, 1)
+    d_new = ca.if_else(ok_d, _clip(ca.atan(ratio_d), d_lo, d_hi), d_h)
+    # tan(d_new) with tan(atan(y)) = y (tan is increasing on the bounds, inside (-pi/2, pi/2))
+    tan_d_new = ca.if_else(ok_d, _clip(ratio_d, np.tan(d_lo), np.tan(d_hi)), tan_d_h)
 
     # -- longitudinal slip, eq (12) matched: i = 1 - (x_dot)_lpf / (r (v_theta)_lpf)
     act_i = mT * moving_i
@@ -458,16 +474,16 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     i_new = ca.if_else(ok_i, _clip(1 - y_i_r / ca.if_else(ok_i, r * y_i_v, 1), i_lo, i_hi), i_h)
 
     # -- Lyapunov conditions with the current estimates and the filtered measured rates
-    f_q_d, y_q_d = _lpf(g["f_q_d"], ca.if_else(rate_ok, rate_d, 0), Ad, Bd, rate_ok)
+    f_q_d, y_q_d = _lpf(g["f_q_d"], rate_d, Ad, Bd, rate_ok)
     th_ok = mT * m_prev[2]
-    f_q_i, y_q_i = _lpf(g["f_q_i"], ca.if_else(th_ok, (zt - g["z_prev"][2]) / dt, 0), Ad, Bd, th_ok)
+    f_q_i, y_q_i = _lpf(g["f_q_i"], (zt - g["z_prev"][2]) / dt, Ad, Bd, th_ok)
     if channel == "lateral":
-        model_d_new = ca.if_else(use_frame, ca.fabs(x_dot * ca.tan(d_new)),
-                                 ca.if_else(mX, ca.fabs(x_dot * ca.sin(phi) * ca.tan(d_new)),
-                                            ca.fabs(x_dot * ca.cos(phi) * ca.tan(d_new))))
+        model_d_new = ca.if_else(use_frame, ca.fabs(x_dot * tan_d_new),
+                                 ca.if_else(mX, ca.fabs(x_dot * ca.sin(phi) * tan_d_new),
+                                            ca.fabs(x_dot * ca.cos(phi) * tan_d_new)))
         pos_active = ca.fmax(mX, mY)
     else:
-        model_d_new = ca.fabs(x_dot * ca.sin(phi) * ca.tan(d_new))
+        model_d_new = ca.fabs(x_dot * ca.sin(phi) * tan_d_new)
         pos_active = mX
     b1, b3 = ca.fabs(y_q_d), ca.fabs(y_q_i)
     violation = ca.vertcat(_violated(b1, L1, pos_active), _violated(b3, L3, mT))
@@ -477,32 +493,34 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     x_est = ca.vertcat(p_new, th_new, i_new, d_new)
     observable = ca.vertcat(1, 1, 1, ok_i, ok_d)
     z_prev_new = ca.if_else(mask, z, g["z_prev"])
-    xo_next = ca.vertcat(p_new, th_new, i_new, d_new, f_i_v, f_i_r, f_d_v, f_d_r, f_q_d, f_q_i,
+    xo_next = ca.vertcat(p_new, th_new, i_new, d_new, tan_d_new, f_i_v, f_i_r, f_d_v, f_d_r, f_q_d, f_q_i,
                          z_prev_new, mask)
     s_all = ca.vertcat(s_out, s_th)
     eq = ca.vertcat(y_i_v, y_i_r, y_d_v, y_d_r)
-    step = ca.Function(
-        "smo_step", [xo, u, z, mask, dt, gains, lpf],
+    step = _step_function(
+        [xo, u, z, mask, dt, gains, lpf],
         [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
         ["xo", "u", "z", "mask", "dt", "gains", "lpf"],
         ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
     )
-    init = _init_function(model, lay, ("p", "theta", "i", "delta"))
+    init = _init_function(model, lay, ("p", "theta", "i", "delta"), "delta")
     eq_names = ("omega_eq", "x_dot_lpf", "lat_eq" if channel == "lateral" else "x_eq",
                 "x_dot_lpf_lat" if channel == "lateral" else "neg_x_dot_sin_phi_lpf")
     return init, step, lay, eq_names
 
 
-def _init_function(model: Model, lay: _Layout, est_names):
+def _init_function(model: Model, lay: _Layout, est_names, tan_of: str):
+    """smo_init: the estimate x0, tan of its slip angle ``tan_of`` (slice "tan"), zero filters, z0 and m0."""
     x0 = ca.SX.sym("x0", model.nx)
     z0 = ca.SX.sym("z0", model.nz)
     m0 = ca.SX.sym("m0", model.nz)
-    parts = [x0]
-    rest = lay.n - model.nx - 2 * model.nz
+    assert sum(lay.slices[k].stop - lay.slices[k].start for k in est_names) == model.nx
+    assert lay.slices["tan"].start == model.nx
+    parts = [x0, ca.tan(x0[lay.slices[tan_of].start])]
+    rest = lay.n - model.nx - 1 - 2 * model.nz
     parts.append(ca.SX.zeros(rest))
     parts += [z0 * m0, m0]
     xo = ca.vertcat(*parts)
-    assert sum(lay.slices[k].stop - lay.slices[k].start for k in est_names) == model.nx
     return ca.Function("smo_init", [x0, z0, m0], [xo], ["x0", "z0", "m0"], ["xo"])
 
 
@@ -517,7 +535,7 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     bounds = spec.slip_bounds
     n = order
     lay, (xo, u, z, mask, dt, gains, lpf), Ad, Bd, g = _step_symbols(
-        (("p", 2), ("phi", 1), ("i_l", 1), ("i_r", 1), ("alpha", 1),
+        (("p", 2), ("phi", 1), ("i_l", 1), ("i_r", 1), ("alpha", 1), ("tan", 1),
          ("f_l_v", n), ("f_l_r", n), ("f_r_v", n), ("f_r_r", n), ("f_a_v", n), ("f_a_r", n),
          ("f_q_lon", n), ("f_q_lat", n), ("f_q_yaw", n), ("z_prev", 3), ("m_prev", 3)), n_gains=4, order=n)
     Lv, La, Lw, L2 = gains[0], gains[1], gains[2], gains[3]
@@ -532,13 +550,14 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
 
     obs = model.observable(ca.vertcat(p, ph, il, ir, al), u)
 
-    def kin(il_, ir_, al_):
+    def kin(il_, ir_, tan_al_):
         v_l = r * w_l * (1 - il_)
         v_r = r * w_r * (1 - ir_)
         V = (v_l + v_r) / 2
-        return V, V * ca.tan(al_), (v_r - v_l) / b
+        return V, V * tan_al_, (v_r - v_l) / b
 
-    V_h, lat_h, yaw_h = kin(il, ir, al)
+    tan_al = g["tan"]  # tan(al), carried in the state (set by smo_init, updated below): no tan per step
+    V_h, lat_h, yaw_h = kin(il, ir, tan_al)
 
     # -- heading channel
     ph_pred = ph + dt * yaw_h * ca.if_else(mP, ff, 1)
@@ -591,17 +610,20 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     lo, hi = bounds["i_r"]
     ir_new = ca.if_else(ok_r, _clip(1 - y_r_v / ca.if_else(ok_r, y_r_r, 1), lo, hi), ir)
     lo, hi = bounds["alpha"]
-    al_new = ca.if_else(ok_a, _clip(ca.atan(y_a_v / ca.if_else(ok_a, y_a_r, 1)), lo, hi), al)
+    ratio_a = y_a_v / ca.if_else(ok_a, y_a_r, 1)
+    al_new = ca.if_else(ok_a, _clip(ca.atan(ratio_a), lo, hi), al)
+    # tan(al_new) with tan(atan(y)) = y (tan is increasing on the bounds, inside (-pi/2, pi/2))
+    tan_al_new = ca.if_else(ok_a, _clip(ratio_a, np.tan(lo), np.tan(hi)), tan_al)
 
     # -- Lyapunov conditions: model at the current estimates, and filtered measured rates
-    V_n, lat_n, yaw_n = kin(il_new, ir_new, al_new)
+    V_n, lat_n, yaw_n = kin(il_new, ir_new, tan_al_new)
     yaw_ok = mP * m_prev[2]
     rate_yaw = wrap_angle(zphi - z_prev[2]) / dt
     pos_ok = both * m_prev[0] * m_prev[1]
     rate_p = (zp - z_prev[:2]) / dt
-    f_q_yaw, y_q_yaw = _lpf(g["f_q_yaw"], ca.if_else(yaw_ok, rate_yaw - ff * yaw_h, 0), Ad, Bd, yaw_ok)
-    f_q_lon, y_q_lon = _lpf(g["f_q_lon"], ca.if_else(pos_ok, ca.dot(t, rate_p) - ff * V_h, 0), Ad, Bd, pos_ok)
-    f_q_lat, y_q_lat = _lpf(g["f_q_lat"], ca.if_else(pos_ok, ca.dot(nv, rate_p) - ff * lat_h, 0), Ad, Bd, pos_ok)
+    f_q_yaw, y_q_yaw = _lpf(g["f_q_yaw"], rate_yaw - ff * yaw_h, Ad, Bd, yaw_ok)
+    f_q_lon, y_q_lon = _lpf(g["f_q_lon"], ca.dot(t, rate_p) - ff * V_h, Ad, Bd, pos_ok)
+    f_q_lat, y_q_lat = _lpf(g["f_q_lat"], ca.dot(nv, rate_p) - ff * lat_h, Ad, Bd, pos_ok)
     b_lon, b_lat, b_yaw = ca.fabs(y_q_lon), ca.fabs(y_q_lat), ca.fabs(y_q_yaw)
     bound = ca.vertcat(b_lon, b_lat, b_yaw)
     # model expression at the current estimates (with feed-forward the unknown term is the error: 0)
@@ -611,17 +633,17 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     x_est = ca.vertcat(p_new, ph_new, il_new, ir_new, al_new)
     observable = ca.vertcat(1, 1, 1, ok_l, ok_r, ok_a)
     z_prev_new = ca.if_else(mask, z, z_prev)
-    xo_next = ca.vertcat(x_est, f_l_v, f_l_r, f_r_v, f_r_r, f_a_v, f_a_r, f_q_lon, f_q_lat, f_q_yaw,
+    xo_next = ca.vertcat(x_est, tan_al_new, f_l_v, f_l_r, f_r_v, f_r_r, f_a_v, f_a_r, f_q_lon, f_q_lat, f_q_yaw,
                          z_prev_new, mask)
     s_all = ca.vertcat(s_pos, s_ph)
     eq = ca.vertcat(y_l_v, y_l_r, y_r_v, y_r_r, y_a_v, y_a_r)
-    step = ca.Function(
-        "smo_step", [xo, u, z, mask, dt, gains, lpf],
+    step = _step_function(
+        [xo, u, z, mask, dt, gains, lpf],
         [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
         ["xo", "u", "z", "mask", "dt", "gains", "lpf"],
         ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
     )
-    init = _init_function(model, lay, ("p", "phi", "i_l", "i_r", "alpha"))
+    init = _init_function(model, lay, ("p", "phi", "i_l", "i_r", "alpha"), "alpha")
     eq_names = ("v_l_eq", "r_w_l_lpf", "v_r_eq", "r_w_r_lpf", "lat_eq", "lon_eq")
     return init, step, lay, eq_names
 

@@ -89,3 +89,28 @@ def test_observability_flags_stopped_wheel():
     m = get_model("skid_steer")
     obs = m.observable([0, 0, 0, 0, 0, 0], [0.0, 3.0]).full().ravel()
     np.testing.assert_array_equal(obs, [1, 1, 1, 0, 1, 1])
+
+
+def test_wrap_angle_is_the_atan2_wrap_without_trig():
+    """wrap_angle (one ceil; SX and numpy alike) is the atan2(sin, cos) wrap: a itself inside (-pi, pi),
+    always in (-pi, pi], the same angle everywhere."""
+    import casadi as ca
+
+    from slipest.models.model import wrap_angle
+
+    a = ca.SX.sym("a")
+    f = ca.Function("w", [a], [wrap_angle(a)])
+    vals = np.concatenate([np.linspace(-50, 50, 20001), [np.pi, -np.pi, 3 * np.pi, -3 * np.pi, 0.0, 1e-300, -1e-300]])
+    got = np.array([float(f(v)) for v in vals])
+    np.testing.assert_array_equal(wrap_angle(vals), got)
+    want = np.arctan2(np.sin(vals), np.cos(vals))
+    assert np.all((got > -np.pi) & (got <= np.pi))
+    assert float(f(np.pi)) == np.pi and float(f(-np.pi)) == np.pi
+    inside = np.abs(vals) < np.pi
+    np.testing.assert_array_equal(got[inside], vals[inside])
+    # the same angle; at the branch point the atan2 form gives -pi or pi by the sign of the rounded sin(a)
+    diff = got - want
+    np.testing.assert_allclose(diff - 2 * np.pi * np.round(diff / (2 * np.pi)), 0, rtol=0, atol=1e-13)
+    assert np.count_nonzero(np.abs(diff) > 1e-13) <= 4
+    # its derivative is 1 (casadi's derivative of ceil is 0): the EKF's Jacobians see no wrap
+    assert float(ca.Function("d", [a], [ca.jacobian(wrap_angle(a), a)])(7.0)) == 1.0

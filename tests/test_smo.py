@@ -447,3 +447,26 @@ def test_p000_linear_noise_free_tracks_slip():
     assert rms < 0.035 and rms == pytest.approx(np.sqrt(np.mean((ref[1:] - i_true[1:]) ** 2)), rel=0.05)
     assert res.info["violation_counts"] == {"L1": 0, "L3": 0}
     assert np.all(res.x[:, 4] == 0)  # Y not measured on the linear rig: delta held
+
+
+@pytest.mark.parametrize("model", [SW, SK], ids=lambda m: m.name)
+def test_observer_state_carries_tan_of_the_slip_angle(model):
+    """The "tan" slice is tan of the slip angle estimate after init, reset and every step (tan(atan(y)) = y),
+    including steps where the angle is clipped to its bounds."""
+    from slipest.models import scenarios
+
+    name = "p000_2d" if model.name == "single_wheel" else "p001_radical_cornering"
+    sc = scenarios.make_scenario(name, noise="gaussian", seed=0)
+    smo = SMO(sc.model)
+    ia, it = model.nx - 1, smo.layout.slices["tan"].start
+    smo.reset(np.r_[np.zeros(model.nx - 1), 0.3])
+    assert smo.xo[it] == pytest.approx(np.tan(0.3), rel=1e-15)
+    smo.reset(z0=sc.Z[0])
+    worst, changed = 0.0, 0
+    for k in range(1, len(sc.t)):
+        before = smo.xo[ia]
+        smo.step(sc.U[k], sc.Z[k], sc.t[k] - sc.t[k - 1], sc.mask[k] if sc.mask is not None else None)
+        worst = max(worst, abs(smo.xo[it] - np.tan(smo.xo[ia])) / max(1.0, abs(smo.xo[it])))
+        changed += smo.xo[ia] != before
+    assert changed > len(sc.t) // 2  # the slip angle channel was active
+    assert worst <= 1e-14
