@@ -219,7 +219,9 @@ LS_RTOL = 1e-12
 SMALL_STEP = 1e-6
 EPS_ACTIVE = 1e-6
 #: Error-estimate stop of :func:`projected_gn_loop`: estimated error left <= EST_FACTOR * tol.
-EST_FACTOR = 0.1
+#: 0.5 (was 0.1): on the 2,710 p001 windows of scripts/bench_mhe_c.py the C MHE stays within 1.7e-7 of
+#: IPOPT (6x inside the 1e-6 agreement) with 2.43 instead of 2.68 iterations per step.
+EST_FACTOR = 0.5
 
 
 def _clip(v, LB, UB):
@@ -479,8 +481,9 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
     single max-norm ratio mixes metres and slips and under-estimated the slow slip rows 30x on the
     stop-and-go windows). Typical MHE windows: steps 1e-2, 5e-6, 1e-9 (rate ~1e-3): the second step
     already leaves ~1e-9, so the third iteration is skipped. Measured on the p001/p000 scenarios
-    (est_factor 0.1, tol 1e-7): error vs a GN solution converged to 1e-13 at most 2.6e-8 (2.6x the
-    1e-8 budget; 40x inside the 1e-6 IPOPT agreement), 2.7-2.9 iterations per window instead of 3.0.
+    (est_factor 0.1, tol 1e-7): error vs a GN solution converged to 1e-13 at most 2.6e-8, 2.7-2.9
+    iterations per window instead of 3.0; with the default 0.5: within 1.7e-7 of IPOPT on the 2,710
+    p001 windows of scripts/bench_mhe_c.py (6x inside the 1e-6 agreement), 2.43 iterations.
     """
     X = np.clip(np.asarray(X0, dtype=float), lb, ub)
     info = {}

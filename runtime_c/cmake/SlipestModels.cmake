@@ -176,7 +176,7 @@ macro(slipest_collect_models)
       "#endif\n")
     string(APPEND SLIPEST_MODEL_EXTRAS_DEFS
       "#ifndef SLIP_${_M}_MHE_EST_FACTOR\n"
-      "#define SLIP_${_M}_MHE_EST_FACTOR 0.1\n"
+      "#define SLIP_${_M}_MHE_EST_FACTOR 0.5\n"
       "#endif\n"
       "#ifdef SLIP_${_M}_MHE_MAX_ITER\n"
       "#define SLIP_${_M}_MHE_EXTRA SLIP_${_M}_MHE_MAX_ITER, SLIP_${_M}_MHE_N_LS, SLIP_${_M}_MHE_TOL, SLIP_${_M}_MHE_Q_FLOOR, SLIP_${_M}_MHE_EST_FACTOR\n"

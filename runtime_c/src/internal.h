@@ -29,16 +29,21 @@ typedef struct slip_model_extra {
 
 extern const slip_model_extra_t slip_compiled_extras[SLIP_MODEL_COUNT];
 
-/** 1 if all n values are finite. */
+/** 1 if all n values are finite: v - v is 0 for a finite v and NaN for an infinite or NaN one, and a sum
+ *  with a NaN is NaN; branch-free, so cheaper than isfinite per value (x86: 8 instructions a value with
+ *  isfinite; the M4F: ~5), and by 4 for half the loop overhead. */
 static inline int slip_all_finite(const slip_real_t *v, int32_t n)
 {
+    slip_real_t a0 = 0, a1 = 0;
     int32_t i;
-    for (i = 0; i < n; ++i) {
-        if (!isfinite(v[i])) {
-            return 0;
-        }
+    for (i = 0; i + 4 <= n; i += 4) {
+        a0 += (v[i] - v[i]) + (v[i + 1] - v[i + 1]);
+        a1 += (v[i + 2] - v[i + 2]) + (v[i + 3] - v[i + 3]);
     }
-    return 1;
+    for (; i < n; ++i) {
+        a0 += v[i] - v[i];
+    }
+    return a0 + a1 == 0;
 }
 
 /** An n x n matrix (column-major) given as a covariance: SLIP_ERR_NONFINITE if a value is not finite,

@@ -175,7 +175,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     slip_kalman_work_t *w;
     slip_real_t *x_next, *P_next, *innov, *obs, pivot;
     uint32_t next;
-    int32_t i, j, nx, nz;
+    int32_t i, nx, nz;
     int any = 0;
     uint32_t warnings = 0;
     slip_status_t s;
@@ -192,7 +192,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     }
 #if SLIP_LOCAL_ORIGIN
     for (i = 0; i < nx; ++i) { /* the measurements in the state's local frame */
-        j = m->translation_measurement[i];
+        int32_t j = m->translation_measurement[i];
         if (j >= 0 && w->mask[j] != 0) {
             w->z[j] -= k->origin[i];
         }
@@ -230,14 +230,8 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     if (!(pivot > 0)) {
         return SLIP_ERR_NOT_POSITIVE_DEFINITE;
     }
-    if (!slip_all_finite(x_next, nx)) {
+    if (!slip_all_finite(x_next, nx) || !slip_all_finite(P_next, nx * nx)) {
         return SLIP_ERR_NONFINITE_RESULT;
-    }
-    /* P_next is its lower triangle mirrored (slipest.models.sxlinalg.sym_lower): checking that covers it */
-    for (j = 0; j < nx; ++j) {
-        if (!slip_all_finite(P_next + j * nx + j, nx - j)) {
-            return SLIP_ERR_NONFINITE_RESULT;
-        }
     }
     for (i = 0; i < m->n_slip; ++i) {
         if (obs[m->slip_index[i]] == 0) {

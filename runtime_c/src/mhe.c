@@ -196,7 +196,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     n_ls = cfg->n_ls != 0 ? cfg->n_ls : (ex != NULL ? ex->mhe_n_ls : 8);
     tol = cfg->tol != 0.0 ? cfg->tol : (ex != NULL ? ex->mhe_tol : 1e-7);
     q_floor = cfg->q_floor != 0.0 ? cfg->q_floor : (ex != NULL ? ex->mhe_q_floor : 1e-10);
-    est_factor = cfg->est_factor != 0.0 ? cfg->est_factor : (ex != NULL ? ex->mhe_est_factor : 0.1);
+    est_factor = cfg->est_factor != 0.0 ? cfg->est_factor : (ex != NULL ? ex->mhe_est_factor : 0.5);
     if (max_iter < 1 || n_ls < 1 || !(tol > 0) || !(q_floor > 0) || isnan(est_factor)) {
         return SLIP_ERR_ARGUMENT;
     }

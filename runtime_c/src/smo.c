@@ -151,22 +151,6 @@ slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_
     return SLIP_OK;
 }
 
-/* 1 if all n values are finite: v - v is 0 for a finite v and NaN for an infinite or NaN one, and a sum
- * with a NaN is NaN; branch-free, so cheaper than isfinite per value. */
-static int all_finite(const slip_real_t *v, int32_t n)
-{
-    slip_real_t a0 = 0, a1 = 0;
-    int32_t i;
-    for (i = 0; i + 4 <= n; i += 4) { /* by 4: half the loop overhead of the M4F's ~5 instructions a value */
-        a0 += (v[i] - v[i]) + (v[i + 1] - v[i + 1]);
-        a1 += (v[i + 2] - v[i + 2]) + (v[i + 3] - v[i + 3]);
-    }
-    for (; i < n; ++i) {
-        a0 += v[i] - v[i];
-    }
-    return a0 + a1 == 0;
-}
-
 slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
                             slip_real_t dt, slip_smo_out_t *out)
 {
@@ -237,7 +221,7 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
         return SLIP_ERR_EVAL;
     }
     /* xo_next[0:nx] is the estimate x (the layout of smo_step): checking xo_next checks x */
-    if (!all_finite(xo_next, smo->n_xo)) {
+    if (!slip_all_finite(xo_next, smo->n_xo)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
     for (i = 0; i < m->n_slip; ++i) {

@@ -55,7 +55,7 @@ static void usage(void)
             "  --tol V           MHE convergence tolerance (default SLIP_<MODEL>_MHE_TOL)\n"
             "  --n-ls N          MHE line-search trials per iteration (default SLIP_<MODEL>_MHE_N_LS)\n"
             "  --q-floor V       MHE floor of the window's process noise (default SLIP_<MODEL>_MHE_Q_FLOOR)\n"
-            "  --est-factor V|off  MHE error-estimate stop factor (Python's projected_gn_loop est_factor; default 0.1)\n"
+            "  --est-factor V|off  MHE error-estimate stop factor (Python's projected_gn_loop est_factor; default 0.5)\n"
             "  --horizon N       MHE: fail (exit 2) unless the generated window length is N steps\n"
             "                    (N is fixed by the generated code; q/r/p0 as for the EKF)\n"
             "  --diagnostics     more columns: EKF/UKF nis, min_pivot, P_<state> (diagonal);\n"

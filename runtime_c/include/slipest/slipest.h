@@ -388,7 +388,7 @@ slip_status_t slip_lowpass_design(slip_real_t cutoff_hz, slip_real_t dt, int ord
 /**
  * Configuration of an MHE (Python's slipest.models.mhe.MHE). NULL / 0 members take the defaults: the
  * model's default tuning, its slip bounds, and the generated SLIP_<MODEL>_MHE_* constants (the Python
- * runner's defaults: max_iter 10, tol 1e-7, n_ls 8, q_floor 1e-10, est_factor 0.1). The window length N is fixed by
+ * runner's defaults: max_iter 10, tol 1e-7, n_ls 8, q_floor 1e-10, est_factor 0.5). The window length N is fixed by
  * the generated code (SLIP_<MODEL>_MHE_N). Arrays are read during init only.
  */
 typedef struct slip_mhe_config {
