@@ -8,15 +8,16 @@ from pathlib import Path
 
 from .generator import (DEFAULT_OUT, compare_files, estimators_option, generate_files, parse_precisions,
                         regenerate_command, resolve_models, write_files)
-from .registry import parse_estimators
+from .registry import mhe_window_option, parse_estimators, parse_mhe_window, with_mhe_window
 
 
 def run(model: str, precision: str = "both", out: str = DEFAULT_OUT, check: bool = False,
-        estimators: str | None = None, stdout=None) -> int:
-    """Generate or check; user errors raise ValueError (one line). Returns the exit code."""
+        estimators: str | None = None, mhe_window=None, stdout=None) -> int:
+    """Generate or check; user errors raise ValueError (one line). Returns the exit code.
+    ``mhe_window``: the MHE's window N (None: the Python MHE runner's default)."""
     stdout = stdout or sys.stdout
     precisions = parse_precisions(precision)
-    ests = parse_estimators(estimators)
+    ests = with_mhe_window(parse_estimators(estimators), parse_mhe_window(mhe_window))
     targets = resolve_models(model)
     t0 = time.perf_counter()
     files = generate_files(targets, precisions, ests)
@@ -44,7 +45,7 @@ def run(model: str, precision: str = "both", out: str = DEFAULT_OUT, check: bool
 def _command(target, precisions, out, model_arg, targets, ests) -> str:
     if len(targets) > 1:
         # One command for the whole selection, as the user wrote it.
-        cmd = f"slipest codegen --model {model_arg}" + estimators_option(ests)
+        cmd = f"slipest codegen --model {model_arg}" + estimators_option(ests) + mhe_window_option(ests)
         if len(precisions) == 1:
             cmd += f" --precision {precisions[0]}"
         return cmd + (f" --out {out}" if out != DEFAULT_OUT else "")

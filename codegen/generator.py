@@ -21,7 +21,7 @@ import numpy as np
 from slipest.models import MODELS, Model, ModelSpec
 
 from . import ctext
-from .registry import DEFAULT_ESTIMATORS, ESTIMATORS, EstimatorCodegen
+from .registry import DEFAULT_ESTIMATORS, ESTIMATORS, EstimatorCodegen, mhe_window_option
 
 #: Precision name -> (file/C-name suffix, C type).
 PRECISIONS: dict[str, tuple[str, str]] = {"double": ("d", "double"), "float": ("f", "float")}
@@ -171,7 +171,7 @@ def estimators_option(estimators) -> str:
 
 def regenerate_command(target: Target, precisions: tuple[str, ...], out: str | None = None,
                        estimators=DEFAULT_ESTIMATORS) -> str:
-    cmd = f"slipest codegen --model {target.arg}" + estimators_option(estimators)
+    cmd = f"slipest codegen --model {target.arg}" + estimators_option(estimators) + mhe_window_option(estimators)
     if tuple(precisions) != tuple(PRECISIONS):
         cmd += f" --precision {precisions[0]}"
     if out is not None:

@@ -43,7 +43,7 @@ def cmd_codegen(args, argv) -> int:
     from slipest.codegen import command
 
     return command.run(model=args.model, precision=args.precision, out=args.out, check=args.check,
-                       estimators=args.estimators)
+                       estimators=args.estimators, mhe_window=args.mhe_window)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -74,6 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", default="generated", help="output folder (default generated)")
     g.add_argument("--estimators", default="default",
                    help="estimators to generate: default (ekf, ukf, smo), all (+ mhe), or a comma list")
+    g.add_argument("--mhe-window", default=None, metavar="N",
+                   help="window length N of the generated MHE, an integer >= 2 (default: the Python MHE "
+                        "runner's, 20); needs the MHE among --estimators")
     g.add_argument("--check", action="store_true",
                    help="compare a fresh generation with --out; exit 1 with a diff if they differ")
     g.set_defaults(func=cmd_codegen)

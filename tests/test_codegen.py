@@ -546,6 +546,73 @@ def test_check_reports_an_edited_folder(fresh, tmp_path):
     assert len(r.stdout.splitlines()) < 400
 
 
+def _banner_command(path: Path) -> list[str]:
+    """The regenerate command of a generated file's banner, as argv after ``slipest codegen``."""
+    m = re.search(r"^ \* regenerate: slipest codegen (.*?)(?:   \(.*)?$", path.read_text(), re.M)
+    assert m, f"no regenerate line in {path}"
+    return m.group(1).split()
+
+
+def test_mhe_window_generates_and_its_banner_regenerates(tmp_path):
+    """--mhe-window 10: the MHE functions and SLIP_<MODEL>_MHE_N are generated at N = 10, every banner says
+    how, and that command (+ --out) regenerates the folder byte for byte."""
+    first = tmp_path / "n10"
+    r = run_cli("--model", "skid_steer", "--estimators", "ekf,smo,mhe", "--mhe-window", "10", "--precision",
+                "float", "--out", str(first))
+    assert r.returncode == 0, r.stdout + r.stderr
+    header = (first / "slip_skid_steer_model.h").read_text()
+    assert "#define SLIP_SKID_STEER_MHE_N 10\n" in header
+    assert "#define SLIP_SKID_STEER_MHE_GN_ITER_IN_DT_NUMEL 11\n" in header  # N + 1 nodes: what mhe.c sizes by
+    cmd = _banner_command(first / "slip_skid_steer_mhe_f.c")
+    assert cmd == ["--model", "skid_steer", "--estimators", "ekf,smo,mhe", "--mhe-window", "10", "--precision",
+                   "float"], cmd
+    assert "at window N = 10 (--mhe-window 10)" in (first / "slip_skid_steer_mhe_f.c").read_text()
+    for name in ("slip_skid_steer_ekf_f.c", "slip_skid_steer_model.h", "slip_skid_steer_model_f.c"):
+        assert _banner_command(first / name) == cmd, name
+    again = tmp_path / "again"
+    r = run_cli(*cmd, "--out", str(again))
+    assert r.returncode == 0, r.stdout + r.stderr
+    names = sorted(p.name for p in first.iterdir())
+    assert names == sorted(p.name for p in again.iterdir())
+    for name in names:
+        assert (first / name).read_bytes() == (again / name).read_bytes(), name
+    r = run_cli(*cmd, "--out", str(first), "--check")
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_mhe_window_default_changes_nothing(tmp_path):
+    """--mhe-window 20 (the Python MHE runner's default) writes what no option writes: generated/ and its
+    banners do not depend on spelling the default out."""
+    from slipest.models.mhe import MHE
+
+    import inspect
+
+    assert inspect.signature(MHE.__init__).parameters["N"].default == 20
+    plain, spelled = tmp_path / "plain", tmp_path / "spelled"
+    for out, extra in ((plain, ()), (spelled, ("--mhe-window", "20"))):
+        r = run_cli("--model", "single_wheel", "--estimators", "all", "--precision", "double", *extra,
+                    "--out", str(out))
+        assert r.returncode == 0, r.stdout + r.stderr
+    for p in plain.iterdir():
+        assert p.read_bytes() == (spelled / p.name).read_bytes(), p.name
+    assert "#define SLIP_SINGLE_WHEEL_MHE_N 20\n" in (plain / "slip_single_wheel_model.h").read_text()
+    assert "--mhe-window" not in (plain / "slip_single_wheel_mhe_d.c").read_text()
+
+
+@pytest.mark.parametrize("args", [("--estimators", "all", "--mhe-window", "1"),
+                                  ("--estimators", "all", "--mhe-window", "0"),
+                                  ("--estimators", "all", "--mhe-window", "-4"),
+                                  ("--estimators", "all", "--mhe-window", "2.5"),
+                                  ("--estimators", "all", "--mhe-window", "ten"),
+                                  ("--estimators", "ekf,smo", "--mhe-window", "10"),
+                                  ("--mhe-window", "10")])  # default estimators: no MHE
+def test_bad_mhe_window_is_one_line_exit_2(tmp_path, args):
+    r = run_cli("--model", "skid_steer", *args, "--out", str(tmp_path / "x"))
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert r.stderr.startswith("slipest: error: --mhe-window") and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (tmp_path / "x").exists()
+
+
 @pytest.mark.parametrize("bad", ["no_such_model", "no_such_module:x", "slipest.models:get_model",
                                  "slipest.models:NoSuchAttr"])
 def test_bad_model_is_one_line_exit_2(tmp_path, bad):
