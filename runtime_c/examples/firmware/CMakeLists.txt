@@ -11,6 +11,14 @@
 #
 # The scenario (scenario_data.c) is written into the build folder by make_scenario_data.py with
 # SLIPEST_PYTHON (a Python with slipest installed).
+#
+# The MHE: the committed generated/ has none (it is generated on request), so at configure time this
+# file runs, with SLIPEST_PYTHON,
+#     slipest codegen --model <SLIPEST_MODELS> --estimators ekf,smo,mhe --mhe-window <FW_MHE_WINDOW>
+#                     --precision <SLIPEST_PRECISION> --out <build>/generated-mhe<FW_MHE_WINDOW>
+# (about 3 s; files are rewritten only when their text changes) and builds the whole model, EKF and SMO
+# too, from that folder instead of SLIPEST_GENERATED_DIR (the same generator: the same EKF/SMO code).
+# -DFW_MHE_WINDOW=0: no MHE, EKF and SMO from SLIPEST_GENERATED_DIR.
 cmake_minimum_required(VERSION 3.20)
 project(slipest_firmware LANGUAGES C)
 
@@ -24,8 +32,33 @@ set(FW_SEED "0" CACHE STRING "Noise seed of the scenario")
 set(SLIPEST_BUILD_TOOLS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_MODELS "skid_steer" CACHE STRING "Models to compile in")
-# only the estimators the firmware runs: the model descriptor then references no other generated code
-set(SLIPEST_ESTIMATORS "ekf;smo" CACHE STRING "Generated estimators to compile in")
+set(FW_MHE_WINDOW "10" CACHE STRING "Window N of the firmware's MHE (generated into the build folder); 0: no MHE")
+# the runtime's cache entry first, so that the normal variable set below (the MHE's folder) wins over it
+set(SLIPEST_GENERATED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../../generated" CACHE PATH
+    "Folder of generated C (slipest codegen --out DIR); with FW_MHE_WINDOW > 0 the build folder's is used")
+if(NOT FW_MHE_WINDOW MATCHES "^[0-9]+$")
+  message(FATAL_ERROR "FW_MHE_WINDOW must be 0 (no MHE) or a window length >= 2, got '${FW_MHE_WINDOW}'")
+endif()
+if(FW_MHE_WINDOW GREATER 0)
+  if(NOT DEFINED SLIPEST_PRECISION)
+    set(SLIPEST_PRECISION "double")  # the runtime's default (the toolchain file sets it for the cores)
+  endif()
+  set(_fw_generated "${CMAKE_CURRENT_BINARY_DIR}/generated-mhe${FW_MHE_WINDOW}")
+  string(REPLACE ";" "," _fw_models "${SLIPEST_MODELS}")
+  execute_process(
+    COMMAND "${SLIPEST_PYTHON}" -m slipest codegen --model "${_fw_models}" --estimators ekf,smo,mhe
+            --mhe-window "${FW_MHE_WINDOW}" --precision "${SLIPEST_PRECISION}" --out "${_fw_generated}"
+    RESULT_VARIABLE _rc OUTPUT_VARIABLE _out ERROR_VARIABLE _err)
+  if(NOT _rc EQUAL 0)
+    message(FATAL_ERROR "generating the MHE (N = ${FW_MHE_WINDOW}) failed (${_rc}):\n${_out}${_err}")
+  endif()
+  message(STATUS "${_out}")
+  set(SLIPEST_GENERATED_DIR "${_fw_generated}")
+  # only the estimators the firmware runs: the descriptor then references no other generated code
+  set(SLIPEST_ESTIMATORS "ekf;smo;mhe" CACHE STRING "Generated estimators to compile in" FORCE)
+else()
+  set(SLIPEST_ESTIMATORS "ekf;smo" CACHE STRING "Generated estimators to compile in" FORCE)
+endif()
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../.. slipest_runtime)
 if(CMAKE_CROSSCOMPILING)
   # static firmware: no position-independent code (runtime_c asks for it for shared consumers)

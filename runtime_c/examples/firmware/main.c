@@ -1,12 +1,14 @@
 /*
- * slipest firmware example: the embedded scenario (scenario.h) through the EKF and the SMO of the
- * slipest C runtime, one estimator after the other, printing every estimate.
+ * slipest firmware example: the embedded scenario (scenario.h) through the EKF, the SMO and the MHE of
+ * the slipest C runtime, one estimator after the other, printing every estimate. The MHE runs when the
+ * model has one compiled in (CMakeLists.txt: FW_MHE_WINDOW, its window N), else it is skipped.
  *
  * Output (stdout: semihosting on the board), one line per step:
  *   <est> <k> <status> <x_0> ... <x_nx-1> | <bits of x_0> ... <bits of x_nx-1>
- * est: ekf or smo; k: sample (0 = the initial state); status: the warning bits of the step, or the
+ * est: ekf, smo or mhe; k: sample (0 = the initial state); status: the warning bits of the step, or the
  * negative error code of a rejected step; x_i: %.9g (float) or %.17g (double); bits: the IEEE-754 bits
- * in hex (8 digits float, 16 double), so a comparison is exact. Then "sizeof", "stack" and "done" lines.
+ * in hex (8 digits float, 16 double), so a comparison is exact. Then "sizeof", "mhe iterations", "stack"
+ * and "done" lines.
  * Exit code: 0 when every init and step succeeded, 1 otherwise (a fault exits 3 from the fault handler).
  *
  * Every step runs between slip_marker_begin() and slip_marker_end() (scripts/arm_costs.py counts the
@@ -19,18 +21,23 @@
 #include "scenario.h"
 #include "slipest/slipest.h"
 
-enum { EST_EKF = 0, EST_SMO = 1, EST_COUNT = 2 };
-static const char *const est_names[EST_COUNT] = {"ekf", "smo"};
+enum { EST_EKF = 0, EST_SMO = 1, EST_MHE = 2, EST_COUNT = 3 };
+static const char *const est_names[EST_COUNT] = {"ekf", "smo", "mhe"};
 
-/* Which estimator the current marker pair belongs to (read by scripts/arm_costs.py). */
+/* Which estimator the current marker pair belongs to: EST_EKF 0, EST_SMO 1, EST_MHE 2 (read by
+ * scripts/arm_costs.py). */
 volatile uint32_t fw_marker_tag;
 
 /* Caller-owned estimator structs and outputs: static, not on the stack. */
 static slip_ekf_t ekf;
 static slip_smo_t smo;
+static slip_mhe_t mhe;
 static slip_ekf_out_t ekf_out;
 static slip_smo_out_t smo_out;
+static slip_mhe_out_t mhe_out;
 static uint32_t stack_max[EST_COUNT];
+/* MHE Gauss-Newton iterations over the accepted steps, their maximum, and the steps that fell back */
+static long mhe_iter_sum, mhe_iter_max, mhe_fallbacks;
 
 static void print_state(const char *tag, int k, int status, const slip_real_t *x, int nx)
 {
@@ -71,8 +78,10 @@ static slip_status_t step_measured(int est, const slip_real_t *u, const slip_rea
     slip_marker_begin();
     if (est == EST_EKF) {
         s = slip_ekf_step(&ekf, u, z, mask, dt, &ekf_out);
-    } else {
+    } else if (est == EST_SMO) {
         s = slip_smo_step(&smo, u, z, mask, dt, &smo_out);
+    } else {
+        s = slip_mhe_step(&mhe, u, z, mask, dt, &mhe_out);
     }
     slip_marker_end();
     used = fw_stack_used();
@@ -80,6 +89,11 @@ static slip_status_t step_measured(int est, const slip_real_t *u, const slip_rea
         stack_max[est] = used;
     }
     return s;
+}
+
+static const slip_real_t *est_state(int est)
+{
+    return est == EST_EKF ? slip_ekf_state(&ekf) : est == EST_SMO ? slip_smo_state(&smo) : slip_mhe_state(&mhe);
 }
 
 /* Runs estimator est over the scenario; returns the number of failed inits / rejected steps. */
@@ -100,6 +114,11 @@ static int run(const slip_model_t *m, int est)
         slip_ekf_config_t cfg = {NULL, NULL, NULL, NULL}; /* the model's default tuning */
         cfg.x0 = x0;
         s = slip_ekf_init(&ekf, m, &cfg);
+    } else if (s == SLIP_OK && est == EST_MHE) {
+        slip_mhe_config_t cfg;
+        memset(&cfg, 0, sizeof cfg); /* the model's default tuning and the generated MHE constants */
+        cfg.x0 = x0;
+        s = slip_mhe_init(&mhe, m, &cfg);
     } else if (s == SLIP_OK) {
         slip_smo_config_t cfg;
         s = slip_smo_default_config(m, &cfg); /* the generated gains and cut-off */
@@ -117,17 +136,21 @@ static int run(const slip_model_t *m, int est)
         }
         return 1;
     }
-    x = est == EST_EKF ? slip_ekf_state(&ekf) : slip_smo_state(&smo);
+    x = est_state(est);
     print_state(est_names[est], 0, 0, x, m->nx);
     for (k = 1; k < n; ++k) {
         const slip_real_t dt = (slip_real_t)(fw_scenario_t[k] - fw_scenario_t[k - 1]);
         uint32_t warnings;
         s = step_measured(est, &fw_scenario_u[k * nu], &fw_scenario_z[k * nz], &fw_scenario_mask[k * nz], dt);
-        warnings = est == EST_EKF ? ekf_out.warnings : smo_out.warnings;
+        warnings = est == EST_EKF ? ekf_out.warnings : est == EST_SMO ? smo_out.warnings : mhe_out.warnings;
         if (slip_status_is_error(s)) {
             ++failures;
+        } else if (est == EST_MHE) {
+            mhe_iter_sum += (long)mhe_out.iterations;
+            mhe_iter_max = mhe_out.iterations > mhe_iter_max ? (long)mhe_out.iterations : mhe_iter_max;
+            mhe_fallbacks += mhe_out.converged ? 0 : 1;
         }
-        x = est == EST_EKF ? slip_ekf_state(&ekf) : slip_smo_state(&smo);
+        x = est_state(est);
         print_state(est_names[est], k, slip_status_is_error(s) ? (int)s : (int)warnings, x, m->nx);
     }
     return failures;
@@ -136,7 +159,7 @@ static int run(const slip_model_t *m, int est)
 int main(void)
 {
     const slip_model_t *m = slip_find_model(fw_scenario_model);
-    int est, failures = 0;
+    int est, failures = 0, n_est;
 
     if (fw_options.fault_test) {
         fw_trigger_fault();
@@ -151,17 +174,27 @@ int main(void)
         }
         return 1;
     }
+    /* the MHE is generated on request (CMakeLists.txt: FW_MHE_WINDOW); without it, EKF and SMO only */
+    n_est = slip_mhe_horizon(m) > 0 ? EST_COUNT : EST_MHE;
     if (!fw_options.quiet) {
-        printf("sizeof slip_ekf_t %u slip_ekf_out_t %u slip_smo_t %u slip_smo_out_t %u\n",
+        printf("sizeof slip_ekf_t %u slip_ekf_out_t %u slip_smo_t %u slip_smo_out_t %u slip_mhe_t %u "
+               "slip_mhe_out_t %u\n",
                (unsigned)sizeof(slip_ekf_t), (unsigned)sizeof(slip_ekf_out_t), (unsigned)sizeof(slip_smo_t),
-               (unsigned)sizeof(slip_smo_out_t));
+               (unsigned)sizeof(slip_smo_out_t), (unsigned)sizeof(slip_mhe_t), (unsigned)sizeof(slip_mhe_out_t));
+        printf("mhe window N %d\n", (int)slip_mhe_horizon(m));
     }
-    for (est = 0; est < EST_COUNT; ++est) {
+    for (est = 0; est < n_est; ++est) {
         failures += run(m, est);
     }
     if (!fw_options.quiet) {
-        printf("stack ekf %u smo %u\n", (unsigned)stack_max[EST_EKF], (unsigned)stack_max[EST_SMO]);
-        printf("done failures %d\n", failures);
+        if (n_est == EST_COUNT) {
+            printf("mhe iterations sum %ld max %ld fallbacks %ld\n", mhe_iter_sum, mhe_iter_max, mhe_fallbacks);
+        }
+        printf("stack ekf %u smo %u", (unsigned)stack_max[EST_EKF], (unsigned)stack_max[EST_SMO]);
+        if (n_est == EST_COUNT) {
+            printf(" mhe %u", (unsigned)stack_max[EST_MHE]);
+        }
+        printf("\ndone failures %d\n", failures);
     }
     return failures == 0 ? 0 : 1;
 }
