@@ -24,6 +24,10 @@ Tolerances (|firmware - host| <= tol * (1 + |host|), every state of every step):
 - The MHE's status bits and its iteration counts (sum and max over the steps, the steps that fell back
   to the EKF estimate) must be the same as the host's: a different convergence decision would show.
   Measured: float bit-identical, 252 iterations, max 10, 5 fallbacks; double 203, max 3, none.
+- The Cortex-M7 double MHE against the Python MHE runner at the same window (MHE(model, N=10), the
+  model's default tuning, as the firmware): 1e-12 scaled, the same status bits and iteration counts.
+  Measured: 9.0e-16 scaled (host double: 3.5e-17 abs), 203 iterations on both. (Float M4F against
+  it: 1.2e-6 on the slips.)
 
 The toolchain comes from scripts/install-arm-toolchain.sh (apt-get) when it is missing. Without it the
 tests skip, except in CI (env CI=true), where they fail.
@@ -213,3 +217,24 @@ def test_fault_is_reported_and_exits_nonzero(builds, tmp_path):
     text = p.stdout + p.stderr  # the fault handler writes with SYS_WRITE0: qemu's stderr
     assert "FAULT" in text and "CFSR=0x00010000" in text, text  # UsageFault UNDEFINSTR
     assert p.returncode == 3, p.returncode
+
+
+def test_firmware_mhe_matches_the_python_runner(outputs):
+    """The N = 10 MHE generated for the firmware is the Python runner's MHE(model, N=10): the M7 double
+    run against Estimator.run on the same scenario (same samples: make_scenario_data.py's defaults)."""
+    from slipest.models.mhe import MHE
+    from slipest.models.scenarios import make_scenario
+
+    sc = make_scenario("p001_gradual_cornering", noise="gaussian", seed=0, duration=2.0)
+    res = MHE(sc.model, N=MHE_WINDOW).run(sc.t, sc.U, sc.Z, mask=sc.mask)  # the model's default tuning
+    got = parse(outputs["m7"])
+    X = np.array([got[("mhe", k)][1] for k in range(len(sc.t))])
+    status = np.array([got[("mhe", k)][0] for k in range(len(sc.t))])
+    np.testing.assert_array_equal(status, res.status)
+    err = float(np.max(np.abs(X - res.x) / (1.0 + np.abs(res.x))))
+    assert err <= TOL["double"], f"m7 MHE vs the Python MHE (N = {MHE_WINDOW}): scaled error {err:.3g}"
+    it = MHE_ITERATIONS.search(outputs["m7"])
+    iters = np.asarray(res.info["iterations"])
+    fallbacks = int(np.sum(~np.asarray(res.info["converged"], dtype=bool)))
+    assert it and tuple(map(int, it.groups())) == (int(iters.sum()), int(iters.max()), fallbacks), it.groups()
+    print(f"m7 MHE vs Python MHE N={MHE_WINDOW}: scaled error {err:.3g}, {int(iters.sum())} iterations")
