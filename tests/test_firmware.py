@@ -238,3 +238,18 @@ def test_firmware_mhe_matches_the_python_runner(outputs):
     fallbacks = int(np.sum(~np.asarray(res.info["converged"], dtype=bool)))
     assert it and tuple(map(int, it.groups())) == (int(iters.sum()), int(iters.max()), fallbacks), it.groups()
     print(f"m7 MHE vs Python MHE N={MHE_WINDOW}: scaled error {err:.3g}, {int(iters.sum())} iterations")
+
+
+def test_firmware_without_the_mhe_gives_the_same_ekf_and_smo(builds, tmp_path):
+    """-DFW_MHE_WINDOW=0 builds EKF and SMO from SLIPEST_GENERATED_DIR (generated/) alone; their estimates
+    are bit for bit those of the MHE build, whose model comes from the folder generated at configure time."""
+    build = cmake_build(tmp_path / "host-float-no-mhe", "-DSLIPEST_PRECISION=float", "-DFW_MHE_WINDOW=0")
+    assert not list(build.glob("generated-mhe*"))
+    plain = run([build / "fw"], timeout=QEMU_TIMEOUT)
+    with_mhe = run([builds["host-float"] / "fw"], timeout=QEMU_TIMEOUT)
+    assert plain.returncode == 0 and with_mhe.returncode == 0, plain.stdout[-2000:] + plain.stderr
+    assert "mhe window N 0\n" in plain.stdout and not re.search(r"^mhe \d", plain.stdout, re.M)
+    a, b = parse(plain.stdout), parse(with_mhe.stdout)
+    assert a.keys() == {k for k in b if k[0] != "mhe"} and len(a) > 200
+    for key in a:
+        assert a[key][0] == b[key][0] and np.array_equal(a[key][1], b[key][1]), key
