@@ -185,9 +185,12 @@ def mhe_functions(model, N: int | None = None):
 def mhe_constants(model, N: int | None = None) -> dict:
     """The MHE runner's defaults the C driver loop needs: N, backtracking trials, iteration budget...
     (N: the generated window, None for the runner's default)."""
+    from slipest.models import mhe
+
     o = _mhe_options()
+    est = mhe.EST_FACTOR
     return {"N": o["N"] if N is None else N, "N_LS": o["n_ls"], "MAX_ITER": o["max_iter"], "TOL": o["tol"],
-            "Q_FLOOR": o["q_floor"]}
+            "Q_FLOOR": o["q_floor"], "EST_FACTOR": -1.0 if est is None else float(est)}
 
 
 def default_mhe_window() -> int:

@@ -61,6 +61,8 @@ IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 ESTIMATORS = ("ekf", "smo", "mhe")
 #: the MHE window of the firmware (its CMake's FW_MHE_WINDOW default)
 MHE_WINDOW = 10
+#: The firmware's MHE iteration budget per step (main.c FW_MHE_MAX_ITER: its real-time bound).
+FW_MHE_MAX_ITER = 3
 LINE = re.compile(r"^(ekf|smo|mhe) (\d+) (-?\d+) (.*)$")
 MHE_ITERATIONS = re.compile(r"^mhe iterations sum (\d+) max (\d+) fallbacks (\d+)$", re.M)
 
@@ -164,7 +166,7 @@ def test_firmware_runs_every_step(outputs, target):
         assert all(np.all(np.isfinite(v)) and v.size == 6 for _, v in steps)
     assert f"mhe window N {MHE_WINDOW}\n" in text, text[:500]
     it = MHE_ITERATIONS.search(text)
-    assert it and int(it.group(1)) > 0 and 1 <= int(it.group(2)) <= 10, text[-300:]  # max_iter 10
+    assert it and int(it.group(1)) > 0 and 1 <= int(it.group(2)) <= FW_MHE_MAX_ITER, text[-300:]
     # the MHE is not the EKF under another name: its estimates differ from the EKF's somewhere
     assert any(np.max(np.abs(got[("mhe", k)][1] - got[("ekf", k)][1])) > 1e-6 for k in range(1, k_max + 1))
     m = re.search(r"stack ekf (\d+) smo (\d+) mhe (\d+)", text)
@@ -226,7 +228,8 @@ def test_firmware_mhe_matches_the_python_runner(outputs):
     from slipest.models.scenarios import make_scenario
 
     sc = make_scenario("p001_gradual_cornering", noise="gaussian", seed=0, duration=2.0)
-    res = MHE(sc.model, N=MHE_WINDOW).run(sc.t, sc.U, sc.Z, mask=sc.mask)  # the model's default tuning
+    # the model's default tuning, the firmware's iteration budget (main.c FW_MHE_MAX_ITER)
+    res = MHE(sc.model, N=MHE_WINDOW, max_iter=FW_MHE_MAX_ITER).run(sc.t, sc.U, sc.Z, mask=sc.mask)
     got = parse(outputs["m7"])
     X = np.array([got[("mhe", k)][1] for k in range(len(sc.t))])
     status = np.array([got[("mhe", k)][0] for k in range(len(sc.t))])

@@ -31,8 +31,8 @@ enum { BT_X, BT_COST, BT_OK };
 enum { EKF_X, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 
 /* Python's projected_gn_loop constants (ls_beta, max_rate) */
-#define MHE_LS_BETA 0.5
-#define MHE_MAX_RATE 0.5
+#define MHE_LS_BETA ((slip_real_t)0.5)
+#define MHE_MAX_RATE ((slip_real_t)0.5)
 
 static const slip_model_extra_t *mhe_extra(const slip_model_t *m)
 {
@@ -234,7 +234,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     mhe->max_iter = max_iter;
     mhe->n_ls = n_ls;
     mhe->tol = (slip_real_t)tol;
-    mhe->est_factor = est_factor < 0 ? -1.0 : est_factor;
+    mhe->est_factor = est_factor < 0 ? (slip_real_t)-1 : (slip_real_t)est_factor;
     for (i = 0; i < nx; ++i) {
         mhe->q[i] = q[i];
         mhe->qw[i] = q[i] > (slip_real_t)q_floor ? q[i] : (slip_real_t)q_floor; /* numpy maximum */
@@ -286,9 +286,15 @@ static void mhe_put(slip_real_t *a, int32_t rows, int32_t nn, int full, int32_t 
     }
 }
 
+/* slipest.models.model.wrap_angle: a - 2 pi ceil((a - pi) / (2 pi)), in slip_real_t */
 static slip_real_t mhe_wrap(slip_real_t a)
 {
-    return (slip_real_t)atan2(sin((double)a), cos((double)a)); /* numpy's arctan2(sin, cos) */
+    const slip_real_t pi = (slip_real_t)3.141592653589793, two_pi = (slip_real_t)6.283185307179586;
+#if SLIP_REAL_IS_FLOAT
+    return a - two_pi * ceilf((a - pi) / two_pi);
+#else
+    return a - two_pi * ceil((a - pi) / two_pi);
+#endif
 }
 
 /* The bound window functions' data inputs (U .. ub): the same pointers for the iteration and the trial. */
@@ -319,7 +325,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     uint32_t warnings = 0;
     slip_real_t pivot, cost;
     const slip_real_t *x_ekf, *obs, *x_pred, *P_last;
-    double prev_step = 0.0;
+    slip_real_t prev_step = 0;
     slip_status_t s;
     if (mhe == NULL || mhe->magic != SLIP_MAGIC_MHE) {
         return SLIP_ERR_ARGUMENT;
@@ -441,25 +447,25 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     cost = (slip_real_t)NAN;
     for (n = 1; n <= mhe->max_iter; ++n) {
         const slip_real_t *X_next;
-        double step, alpha;
+        slip_real_t step, alpha; /* the loop in slip_real_t: no software double on a Cortex-M4F */
         if (mhe->iter->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
             converged = 0; /* a solver failure: not converged, the fallback is used */
             break;
         }
         X_next = w->res[IT_X_NEXT];
         cost = w->res[IT_COST_NEXT][0];
-        step = (double)w->res[IT_STEP_INF][0];
-        if (!slip_all_finite(X_next, nx * nn) || !isfinite(step)) {
+        step = w->res[IT_STEP_INF][0];
+        if (!slip_all_finite(X_next, nx * nn) || !slip_all_finite(&step, 1)) {
             converged = 0;
             break;
         }
-        alpha = (double)w->res[IT_ALPHA][0];
-        if (alpha == 0.0) {
-            double a = 1.0;
+        alpha = w->res[IT_ALPHA][0];
+        if (alpha == 0) {
+            slip_real_t a = 1;
             int32_t t;
             for (t = 0; t < mhe->n_ls - 1; ++t) {
                 a *= MHE_LS_BETA;
-                w->alpha = (slip_real_t)a;
+                w->alpha = a;
                 if (mhe->backtrack->eval(w->arg_bt, w->res_bt, w->iw, w->w, 0) != 0) {
                     break;
                 }
@@ -470,30 +476,31 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                     break;
                 }
             }
-            if (alpha == 0.0) {
+            if (alpha == 0) {
                 break; /* stalled: not converged */
             }
         }
         for (i = 0; i < nx; ++i) { /* per state (row of X), the largest step over the nodes */
-            double r = 0.0;
+            slip_real_t r = 0;
             for (j = 0; j < nn; ++j) {
-                double d = fabs((double)X_next[i + j * nx] - (double)w->X[i + j * nx]);
+                slip_real_t d = X_next[i + j * nx] - w->X[i + j * nx];
+                d = d < 0 ? -d : d;
                 r = d > r ? d : r;
             }
             w->row[i] = r;
         }
         memcpy(w->X, X_next, (size_t)(nx * nn) * sizeof *w->X);
         converged = w->res[IT_CONVERGED][0] != 0
-                    && (!have_prev || step <= MHE_MAX_RATE * prev_step || prev_step <= (double)mhe->tol);
-        full_step = alpha == 1.0;
+                    && (!have_prev || step <= MHE_MAX_RATE * prev_step || prev_step <= mhe->tol);
+        full_step = alpha == 1;
         if (!converged && mhe->est_factor >= 0 && full_step && have_prev_row) {
             /* two full steps in a row: every state's step contracted and the error left, estimated per
              * state as theta / (1 - theta) * step, is <= est_factor * tol */
             int all_contract = 1;
-            double est = 0.0;
+            slip_real_t est = 0;
             for (i = 0; i < nx; ++i) {
-                double r = w->row[i], pr = w->prev_row[i], theta;
-                theta = r == 0.0 ? 0.0 : pr == 0.0 ? (double)INFINITY : r / pr;
+                slip_real_t r = w->row[i], pr = w->prev_row[i], theta;
+                theta = r == 0 ? 0 : pr == 0 ? (slip_real_t)INFINITY : r / pr;
                 if (!(theta <= MHE_MAX_RATE)) {
                     all_contract = 0;
                     break;
@@ -502,7 +509,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                 est = theta > est ? theta : est;
             }
             if (all_contract) {
-                converged = est <= mhe->est_factor * (double)mhe->tol;
+                converged = est <= mhe->est_factor * mhe->tol;
             }
         }
         if (converged) {

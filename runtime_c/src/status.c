@@ -51,7 +51,7 @@ slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u
     if (u == NULL || (z == NULL && m->nz > 0)) {
         return SLIP_ERR_ARGUMENT;
     }
-    if (!isfinite(dt)) {
+    if (!slip_all_finite(&dt, 1)) { /* not isfinite: newlib makes it a __fpclassifyf call */
         return SLIP_ERR_NONFINITE;
     }
     if (!(dt > 0)) {
@@ -69,7 +69,7 @@ slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u
     }
     for (j = 0; j < m->nz; ++j) {
         int on = mask == NULL ? 1 : mask[j];
-        if (on && !isfinite(z[j])) {
+        if (on && !slip_all_finite(&z[j], 1)) {
             return SLIP_ERR_NONFINITE;
         }
         zbuf[j] = on ? z[j] : (slip_real_t)0;

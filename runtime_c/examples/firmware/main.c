@@ -97,6 +97,18 @@ static const slip_real_t *est_state(int est)
 }
 
 /* Runs estimator est over the scenario; returns the number of failed inits / rejected steps. */
+/* The MHE's real-time budget: at most FW_MHE_MAX_ITER Gauss-Newton iterations per step (then the EKF
+ * estimate is reported with SLIP_WARN_MHE_FALLBACK), which bounds the worst step (~55k instructions an
+ * iteration at N = 10 on the M4F float build: 3 fit the 200k of a 100 Hz loop at 100 MHz with 80% left).
+ * The float build's tolerance is above float resolution for the window's positions (1e-7, the double
+ * default, is not: most steps would then run out of iterations). */
+#ifndef FW_MHE_MAX_ITER
+#define FW_MHE_MAX_ITER 3
+#endif
+#ifndef FW_MHE_TOL
+#define FW_MHE_TOL (SLIP_REAL_IS_FLOAT ? 1e-5 : 0.0) /* 0: the generated default (1e-7) */
+#endif
+
 static int run(const slip_model_t *m, int est)
 {
     const int nu = fw_scenario_nu, nz = fw_scenario_nz;
@@ -118,12 +130,15 @@ static int run(const slip_model_t *m, int est)
         slip_mhe_config_t cfg;
         memset(&cfg, 0, sizeof cfg); /* the model's default tuning and the generated MHE constants */
         cfg.x0 = x0;
+        cfg.max_iter = FW_MHE_MAX_ITER;
+        cfg.tol = FW_MHE_TOL;
         s = slip_mhe_init(&mhe, m, &cfg);
     } else if (s == SLIP_OK) {
         slip_smo_config_t cfg;
         s = slip_smo_default_config(m, &cfg); /* the generated gains and cut-off */
         if (s == SLIP_OK) {
             cfg.x0 = x0;
+            cfg.dt = (slip_real_t)(fw_scenario_t[1] - fw_scenario_t[0]); /* the loop period: filter designed in init */
             s = slip_smo_init(&smo, m, &cfg);
         }
         if (s == SLIP_OK) {

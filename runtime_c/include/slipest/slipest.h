@@ -168,8 +168,8 @@ typedef struct slip_mhe_work {
     slip_real_t obs[SLIP_NX_MAX];                     /**< the EKF step's observability flags */
     slip_real_t P_new[SLIP_NX_MAX * SLIP_NX_MAX];     /**< the EKF step's covariance */
     slip_real_t zero[SLIP_NZ_MAX];                    /**< zeros: z and mask of the prediction-only EKF call */
-    double row[SLIP_NX_MAX];                          /**< per state, the largest step over the nodes */
-    double prev_row[SLIP_NX_MAX];                     /**< the same of the previous (full) step */
+    slip_real_t row[SLIP_NX_MAX];                     /**< per state, the largest step over the nodes */
+    slip_real_t prev_row[SLIP_NX_MAX];                /**< the same of the previous (full) step */
     slip_real_t alpha;                                /**< backtracking step as an input array */
     slip_real_t tol;                                  /**< tolerance as an input array */
     slip_kalman_work_t ekf;                           /**< the arrival-cost / fallback EKF step */
@@ -431,7 +431,7 @@ typedef struct slip_mhe {
     int32_t count;                         /**< samples in the window, 1..N+1 (1 after a reset) */
     int32_t max_iter, n_ls;                /**< iteration budget, line-search trials */
     slip_real_t tol;                       /**< convergence tolerance */
-    double est_factor;                     /**< error-estimate stop factor (< 0: off) */
+    slip_real_t est_factor;                /**< error-estimate stop factor (< 0: off) */
     slip_real_t q[SLIP_NX_MAX];            /**< nx: q of the EKF */
     slip_real_t qw[SLIP_NX_MAX];           /**< nx: q of the window, max(q, q_floor) */
     slip_real_t r[SLIP_NZ_MAX];            /**< nz */
