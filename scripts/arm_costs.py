@@ -76,9 +76,9 @@ def ensure_toolchain():
     sh(["sh", INSTALL])
 
 
-def build(target: str, folder: Path):
+def build(target: str, folder: Path, build_type: str = "Release"):
     cpu = TARGETS[target][0]
-    sh(["cmake", "-S", FIRMWARE, "-B", folder, "-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN}",
+    sh(["cmake", "-S", FIRMWARE, "-B", folder, f"-DCMAKE_BUILD_TYPE={build_type}", f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN}",
         f"-DSLIPEST_ARM_CPU={cpu}", f"-DSLIPEST_PYTHON={sys.executable}"])
     sh(["cmake", "--build", folder, "-j", str(os.cpu_count() or 2)])
 
@@ -316,6 +316,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="Cortex-M cost of the slipest estimators (unicorn, qemu, size)")
     ap.add_argument("--build", type=Path, default=ROOT / "build" / "arm-costs", help="build folder")
     ap.add_argument("--no-build", action="store_true", help="use the firmware already built in --build")
+    ap.add_argument("--build-type", default="Release", choices=("Release", "MinSizeRel", "RelWithDebInfo"),
+                    help="CMAKE_BUILD_TYPE of the firmware (arm-none-eabi-gcc: Release -O3, MinSizeRel -Os, "
+                         "RelWithDebInfo -O2 -g)")
     a = ap.parse_args(argv)
 
     ensure_toolchain()
@@ -323,7 +326,7 @@ def main(argv=None) -> int:
     for target, (_, prec, _, _) in TARGETS.items():
         folder = a.build / target
         if not a.no_build:
-            build(target, folder)
+            build(target, folder, a.build_type)
         elf = folder / "fw.elf"
         q = run_qemu(target, elf)
         with tempfile.TemporaryDirectory() as tmp:
@@ -352,7 +355,7 @@ def main(argv=None) -> int:
 
     n_mhe = {r["q"]["mhe_n"] for r in results.values()}
     print(f"## Cortex-M cost of the slipest estimators (skid_steer, 2 s p001_gradual_cornering, 100 steps, "
-          f"MHE N = {'/'.join(map(str, sorted(n_mhe)))})\n")
+          f"MHE N = {'/'.join(map(str, sorted(n_mhe)))}, CMAKE_BUILD_TYPE {a.build_type})\n")
     print("Instructions per step: executed instructions between the step markers of fw.elf, from qemu's")
     print("one-instruction-per-block exec trace (first step / median / max of the other steps); unicorn 2.1.4")
     print("on the same ELF as a cross-check (median; it does not report condition-failed IT-block instructions).")

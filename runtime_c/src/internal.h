@@ -46,23 +46,40 @@ static inline int slip_all_finite(const slip_real_t *v, int32_t n)
     return a0 + a1 == 0;
 }
 
+/** Relative tolerance of the covariance checks (symmetry, positive semi-definiteness) at init/reset. */
+#define SLIP_SYMMETRY_TOL ((slip_real_t)(SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12))
+
+static inline slip_real_t slip_abs(slip_real_t v)
+{
+    return v < 0 ? -v : v;
+}
+
+static inline slip_real_t slip_sqrt(slip_real_t v)
+{
+#if SLIP_REAL_IS_FLOAT
+    return sqrtf(v);
+#else
+    return sqrt(v);
+#endif
+}
+
 /** An n x n matrix (column-major) given as a covariance: SLIP_ERR_NONFINITE if a value is not finite,
  *  SLIP_ERR_ARGUMENT if it is not symmetric to rounding (relative to its largest entry, at least 1), else SLIP_OK. */
 static inline slip_status_t slip_check_symmetric(const slip_real_t *p, int32_t n)
 {
     int32_t i, j;
-    double scale = 1.0;
+    slip_real_t scale = 1;
     if (!slip_all_finite(p, n * n)) {
         return SLIP_ERR_NONFINITE;
     }
     for (i = 0; i < n * n; ++i) {
-        if (fabs((double)p[i]) > scale) {
-            scale = fabs((double)p[i]);
+        if (slip_abs(p[i]) > scale) {
+            scale = slip_abs(p[i]);
         }
     }
     for (j = 0; j < n; ++j) {
         for (i = 0; i < j; ++i) {
-            if (fabs((double)p[i + j * n] - (double)p[j + i * n]) > (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12) * scale) {
+            if (slip_abs(p[i + j * n] - p[j + i * n]) > SLIP_SYMMETRY_TOL * scale) {
                 return SLIP_ERR_ARGUMENT;
             }
         }

@@ -7,31 +7,31 @@ static const char *const kalman_out[] = {"x_next", "P_next", "innovation", "nis"
 
 enum { OUT_X, OUT_P, OUT_INNOV, OUT_NIS, OUT_OBS, OUT_PIVOT };
 
-/* Cholesky of a + tol I (n x n column-major, a copy): 1 if it succeeds (a is then PSD up to tol). */
+/* Cholesky of a + tol I (n x n column-major, a copy): 1 if it succeeds (a is then PSD up to tol). In
+ * slip_real_t: a float build links no software double (a Cortex-M4F has only a single-precision FPU). */
 static int kalman_psd(const slip_real_t *a, int32_t n, slip_real_t *l)
 {
     int32_t i, j, k;
-    double scale = 1.0;
+    slip_real_t scale = 1;
     for (i = 0; i < n * n; ++i) {
-        double v = fabs((double)a[i]);
-        if (v > scale) {
-            scale = v;
+        if (slip_abs(a[i]) > scale) {
+            scale = slip_abs(a[i]);
         }
     }
     for (j = 0; j < n; ++j) {
         for (i = j; i < n; ++i) {
-            double s = (double)a[i + j * n];
+            slip_real_t s = a[i + j * n];
             for (k = 0; k < j; ++k) {
-                s -= (double)l[i + k * n] * (double)l[j + k * n];
+                s -= l[i + k * n] * l[j + k * n];
             }
             if (i == j) {
-                s += (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12) * scale;
+                s += SLIP_SYMMETRY_TOL * scale;
                 if (!(s > 0)) {
                     return 0;
                 }
-                l[j + j * n] = (slip_real_t)sqrt(s);
+                l[j + j * n] = slip_sqrt(s);
             } else {
-                l[i + j * n] = (slip_real_t)(s / (double)l[j + j * n]);
+                l[i + j * n] = s / l[j + j * n];
             }
         }
     }
