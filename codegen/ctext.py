@@ -7,8 +7,10 @@ a comment (``/* ekf_step:(x[6],...) */``) or a string (``"x"``) is never touched
 - :func:`float_math`: the float build. CasADi writes ``casadi_real`` as ``float`` but still calls
   the double libm (``sin(x)``, ``fabs(x)``, ...) and writes double literals (``5.0e-01``); each
   call of a C99 <math.h> function, an identifier followed by ``(`` and not part of a longer
-  identifier, becomes its float form (``sinf(x)``), and each floating literal whose value is zero
-  or a normal float gets the ``f`` suffix (out-of-range literals are left as they are).
+  identifier, becomes its float form: slipest's own (``slip_sinf(x)``, :data:`SLIP_MATH_F`) for the
+  functions that newlib implements slowly and bulkily on a Cortex-M4F, libm's (``fabsf(x)``,
+  ``sqrtf(x)``: single instructions there) for the rest; and each floating literal whose value is
+  zero or a normal float gets the ``f`` suffix (out-of-range literals are left as they are).
 - :func:`void_unused_params`: CasADi's functions take ``(arg, res, iw, w, mem)`` whether they use
   them or not, which ``-Wextra`` (unused-parameter) rejects; add ``(void)name;`` for each parameter a
   function body never mentions.
@@ -28,6 +30,14 @@ MATH_FUNCTIONS = (
     "nexttoward", "pow", "remainder", "remquo", "rint", "round", "scalbln", "scalbn", "sin", "sinh",
     "sqrt", "tan", "tanh", "tgamma", "trunc",
 )
+
+#: The header of slipest's float math (codegen/c/slip_math_f.h, written into every generated folder
+#: with a float build) and the <math.h> functions it replaces in the float build: sin/cos/tan/atan/
+#: atan2 (newlib's pull ~10 kB of Payne-Hanek reduction into a Cortex-M4F firmware and differ from the
+#: host's glibc in the last bit), floor/ceil/fmin/fmax (calls in newlib; inline selects here).
+MATH_F_HEADER = "slip_math_f.h"
+SLIP_MATH_F = {name: f"slip_{name}f" for name in
+               ("sin", "cos", "tan", "atan", "atan2", "floor", "ceil", "fmin", "fmax")}
 
 _MATH_CALL = re.compile(r"(?<![\w.])(" + "|".join(sorted(MATH_FUNCTIONS, key=len, reverse=True)) + r")(\s*\()")
 # A C floating literal without suffix: 1.  1.5  .5  1.5e-3  1e-3  1.e+2 (not part of an identifier
@@ -99,13 +109,26 @@ def _suffix_literal(m: re.Match) -> str:
 
 
 def float_math(text: str) -> str:
-    """The float build's rewrite: float math calls and float literals (see the module docstring)."""
+    """The float build's rewrite: float math calls and float literals (see the module docstring).
+    When a call became a ``slip_*f`` one, ``#include "slip_math_f.h"`` follows ``#include <math.h>``."""
+    used = []
+
+    def call(m: re.Match) -> str:
+        name = SLIP_MATH_F.get(m.group(1))
+        if name is None:
+            return m.group(1) + "f" + m.group(2)
+        used.append(name)
+        return name + m.group(2)
 
     def fix(code: str) -> str:
-        code = _MATH_CALL.sub(lambda m: m.group(1) + "f" + m.group(2), code)
+        code = _MATH_CALL.sub(call, code)
         return _FLOAT_LITERAL.sub(_suffix_literal, code)
 
-    return map_code(text, fix)
+    text = map_code(text, fix)
+    inc = "#include <math.h>\n"
+    if used and inc in text:
+        text = text.replace(inc, inc + f'#include "{MATH_F_HEADER}"\n', 1)
+    return text
 
 
 def double_math_calls(text: str) -> list[str]:

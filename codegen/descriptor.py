@@ -22,6 +22,7 @@ Every generated folder holds this header and, per model M (e.g. skid_steer):
                              extern const slip_model_d_t slip_M_model_d / slip_model_f_t slip_M_model_f
   slip_M_model_d.c, _f.c     the descriptor of the double / float build
   slip_M_<est>_d.c/.h, _f    the estimator's CasADi functions, C names slip_M_<function>_d / _f
+  slip_math_f.h, slip_math_f.c   the float build's math (slip_sinf ...), called by the _f files
 
 A double build compiles the *_d.c files, a float build the *_f.c files; several models link into
 one program (every external name carries the model prefix). The two precisions use distinct types

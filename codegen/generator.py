@@ -182,10 +182,10 @@ def regenerate_command(target: Target, precisions: tuple[str, ...], out: str | N
 
 
 def banner(target: Target | None, what: str, precision: str | None, precisions: tuple[str, ...],
-           estimators=DEFAULT_ESTIMATORS) -> str:
+           estimators=DEFAULT_ESTIMATORS, agnostic: str = "model-agnostic descriptor types") -> str:
     lines = ["slipest generated code: DO NOT EDIT (regenerate instead; edits are lost).", ""]
     if target is None:
-        lines += ["model:      none (model-agnostic descriptor types, the same for every model)"]
+        lines += [f"model:      none ({agnostic}, the same for every model)"]
     else:
         spec = target.model.spec
         params = ", ".join(f"{k}={v!r}" for k, v in sorted(spec.parameters().items()))
@@ -339,9 +339,21 @@ def generate_files(targets: list[Target], precisions: tuple[str, ...],
     from . import descriptor
 
     files = {TYPES_HEADER: descriptor.types_header()}
+    if "float" in precisions:
+        files.update(math_f_files(precisions))
     for t in targets:
         files.update(model_files(t, precisions, estimators))
     return files
+
+
+def math_f_files(precisions: tuple[str, ...]) -> dict[str, str]:
+    """slip_math_f.h/.c: the float build's math (ctext.SLIP_MATH_F), copied from codegen/c/ with the
+    banner. Written into the generated folder rather than kept in runtime_c/ so that the folder alone
+    still compiles when a user copies it into a firmware tree (the float files include the header)."""
+    head = banner(None, "float math for the float build (sin, cos, tan, atan, atan2, floor, ceil, fmin, "
+                  "fmax)", None, precisions, agnostic="model-agnostic float math")
+    src = Path(__file__).resolve().parent / "c"
+    return {name: head + (src / name).read_text() for name in (ctext.MATH_F_HEADER, "slip_math_f.c")}
 
 
 def _descriptor(target, precisions, generated, infos, constants, selected):

@@ -30,6 +30,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_single_wheel_ekf_f.h"
 
@@ -68,7 +69,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fminf(x, y);
+  return slip_fminf(x, y);
 #endif
 }
 
@@ -105,32 +106,32 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a003=(a001/a002);
   a004=arg[2]? arg[2][0] : 0;
   a005=arg[2]? arg[2][1] : 0;
-  a006=cosf(a005);
+  a006=slip_cosf(a005);
   a007=arg[0]? arg[0][4] : 0;
-  a008=tanf(a007);
-  a009=sinf(a005);
+  a008=slip_tanf(a007);
+  a009=slip_sinf(a005);
   a008=(a008*a009);
   a006=(a006-a008);
   a006=(a004*a006);
-  a008=cosf(a005);
-  a009=tanf(a007);
-  a010=sinf(a005);
+  a008=slip_cosf(a005);
+  a009=slip_tanf(a007);
+  a010=slip_sinf(a005);
   a009=(a009*a010);
   a008=(a008-a009);
   a008=(a004*a008);
   a008=(2.f*a008);
   a006=(a006+a008);
-  a008=cosf(a005);
-  a009=tanf(a007);
-  a010=sinf(a005);
+  a008=slip_cosf(a005);
+  a009=slip_tanf(a007);
+  a010=slip_sinf(a005);
   a009=(a009*a010);
   a008=(a008-a009);
   a008=(a004*a008);
   a008=(2.f*a008);
   a006=(a006+a008);
-  a008=cosf(a005);
-  a009=tanf(a007);
-  a010=sinf(a005);
+  a008=slip_cosf(a005);
+  a009=slip_tanf(a007);
+  a010=slip_sinf(a005);
   a009=(a009*a010);
   a008=(a008-a009);
   a008=(a004*a008);
@@ -140,29 +141,29 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a006=arg[4]? arg[4][0] : 0;
   a008=arg[1]? arg[1][0] : 0;
   a002=(a001/a002);
-  a009=sinf(a005);
-  a010=cosf(a007);
+  a009=slip_sinf(a005);
+  a010=slip_cosf(a007);
   a010=casadi_sq(a010);
   a009=(a009/a010);
   a009=(a004*a009);
   a009=(-a009);
   a009=(2.f*a009);
-  a010=sinf(a005);
-  a011=cosf(a007);
+  a010=slip_sinf(a005);
+  a011=slip_cosf(a007);
   a011=casadi_sq(a011);
   a010=(a010/a011);
   a010=(a004*a010);
   a009=(a009-a010);
-  a010=sinf(a005);
-  a011=cosf(a007);
+  a010=slip_sinf(a005);
+  a011=slip_cosf(a007);
   a011=casadi_sq(a011);
   a010=(a010/a011);
   a010=(a004*a010);
   a010=(-a010);
   a010=(2.f*a010);
   a009=(a009+a010);
-  a010=sinf(a005);
-  a011=cosf(a007);
+  a010=slip_sinf(a005);
+  a011=slip_cosf(a007);
   a011=casadi_sq(a011);
   a010=(a010/a011);
   a010=(a004*a010);
@@ -193,27 +194,27 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a013=(a013/a016);
   a018=arg[4]? arg[4][1] : 0;
   a019=arg[1]? arg[1][1] : 0;
-  a020=cosf(a005);
-  a021=cosf(a007);
+  a020=slip_cosf(a005);
+  a021=slip_cosf(a007);
   a021=casadi_sq(a021);
   a020=(a020/a021);
   a020=(a004*a020);
-  a021=cosf(a005);
-  a022=cosf(a007);
+  a021=slip_cosf(a005);
+  a022=slip_cosf(a007);
   a022=casadi_sq(a022);
   a021=(a021/a022);
   a021=(a004*a021);
   a021=(2.f*a021);
   a020=(a020+a021);
-  a021=cosf(a005);
-  a022=cosf(a007);
+  a021=slip_cosf(a005);
+  a022=slip_cosf(a007);
   a022=casadi_sq(a022);
   a021=(a021/a022);
   a021=(a004*a021);
   a021=(2.f*a021);
   a020=(a020+a021);
-  a021=cosf(a005);
-  a022=cosf(a007);
+  a021=slip_cosf(a005);
+  a022=slip_cosf(a007);
   a022=casadi_sq(a022);
   a021=(a021/a022);
   a021=(a004*a021);
@@ -389,31 +390,31 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a063=arg[3]? arg[3][1] : 0;
   a062=(a062?a063:0);
   a063=arg[0]? arg[0][1] : 0;
-  a064=sinf(a005);
-  a065=tanf(a007);
-  a066=cosf(a005);
+  a064=slip_sinf(a005);
+  a065=slip_tanf(a007);
+  a066=slip_cosf(a005);
   a065=(a065*a066);
   a064=(a064+a065);
   a064=(a004*a064);
-  a065=sinf(a005);
-  a066=tanf(a007);
-  a067=cosf(a005);
+  a065=slip_sinf(a005);
+  a066=slip_tanf(a007);
+  a067=slip_cosf(a005);
   a066=(a066*a067);
   a065=(a065+a066);
   a065=(a004*a065);
   a065=(2.f*a065);
   a064=(a064+a065);
-  a065=sinf(a005);
-  a066=tanf(a007);
-  a067=cosf(a005);
+  a065=slip_sinf(a005);
+  a066=slip_tanf(a007);
+  a067=slip_cosf(a005);
   a066=(a066*a067);
   a065=(a065+a066);
   a065=(a004*a065);
   a065=(2.f*a065);
   a064=(a064+a065);
-  a065=sinf(a005);
-  a066=tanf(a007);
-  a005=cosf(a005);
+  a065=slip_sinf(a005);
+  a066=slip_tanf(a007);
+  a005=slip_cosf(a005);
   a066=(a066*a005);
   a065=(a065+a066);
   a065=(a004*a065);

@@ -30,6 +30,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_single_wheel_smo_f.h"
 
@@ -72,7 +73,7 @@ static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmaxf(x, y);
+  return slip_fmaxf(x, y);
 #endif
 }
 
@@ -81,7 +82,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fminf(x, y);
+  return slip_fminf(x, y);
 #endif
 }
 
@@ -238,7 +239,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a03*a00);
   a05=0.f;
   a06=arg[1]? arg[1][1] : 0;
-  a07=cosf(a06);
+  a07=slip_cosf(a06);
   a08=arg[0]? arg[0][0] : 0;
   a09=arg[4]? arg[4][0] : 0;
   a10=arg[1]? arg[1][0] : 0;
@@ -247,7 +248,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a08+a12);
   a12=(a04-a12);
   a13=(a07*a12);
-  a14=sinf(a06);
+  a14=slip_sinf(a06);
   a15=arg[2]? arg[2][1] : 0;
   a16=(a15*a01);
   a17=arg[0]? arg[0][1] : 0;
@@ -271,9 +272,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=(a23/a25);
   a25=(a07*a23);
   a25=(a22?a25:0);
-  a26=cosf(a06);
+  a26=slip_cosf(a06);
   a19=(a26*a19);
-  a27=sinf(a06);
+  a27=slip_sinf(a06);
   a12=(a27*a12);
   a19=(a19-a12);
   a12=casadi_fabs(a19);
@@ -294,7 +295,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(!a02);
   a30=(a20-a00);
   a31=arg[0]? arg[0][4] : 0;
-  a32=tanf(a31);
+  a32=slip_tanf(a31);
   a33=(a32*a27);
   a07=(a07-a33);
   a07=(a10*a07);
@@ -472,7 +473,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a57=(a57?a20:0);
   a56=(a56+a57);
   a56=(a54/a56);
-  a56=atanf(a56);
+  a56=slip_atanf(a56);
   a57=-1.5000000000000000e+00f;
   a56=casadi_fmax(a56,a57);
   a57=1.5000000000000000e+00f;
@@ -552,14 +553,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=(!a02);
   a04=(a04-a29);
   a04=(a04/a09);
-  a55=cosf(a06);
+  a55=slip_cosf(a06);
   a55=(a10*a55);
   a04=(a04-a55);
   a04=(a00?a04:0);
   a55=(!a00);
   a16=(a16-a53);
   a16=(a16/a09);
-  a28=sinf(a06);
+  a28=slip_sinf(a06);
   a28=(a10*a28);
   a16=(a16-a28);
   a55=(a55?a16:0);
@@ -657,21 +658,21 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][4]=a36;
   if (res[4]!=0) res[4][0]=a24;
   if (res[4]!=0) res[4][1]=a37;
-  a37=tanf(a56);
+  a37=slip_tanf(a56);
   a37=(a10*a37);
   a37=casadi_fabs(a37);
   a37=(a02?a37:0);
   a24=(!a02);
-  a36=sinf(a06);
+  a36=slip_sinf(a06);
   a36=(a10*a36);
-  a44=tanf(a56);
+  a44=slip_tanf(a56);
   a36=(a36*a44);
   a36=casadi_fabs(a36);
   a36=(a00?a36:0);
   a00=(!a00);
-  a06=cosf(a06);
+  a06=slip_cosf(a06);
   a06=(a10*a06);
-  a56=tanf(a56);
+  a56=slip_tanf(a56);
   a06=(a06*a56);
   a06=casadi_fabs(a06);
   a00=(a00?a06:0);

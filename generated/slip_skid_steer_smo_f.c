@@ -30,6 +30,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_skid_steer_smo_f.h"
 
@@ -71,7 +72,7 @@ static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmaxf(x, y);
+  return slip_fmaxf(x, y);
 #endif
 }
 
@@ -80,7 +81,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fminf(x, y);
+  return slip_fminf(x, y);
 #endif
 }
 
@@ -269,9 +270,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=(a18*a07);
   a20=(a06+a08);
   a20=(a19-a20);
-  a21=sinf(a20);
-  a20=cosf(a20);
-  a21=atan2f(a21,a20);
+  a21=slip_sinf(a20);
+  a20=slip_cosf(a20);
+  a21=slip_atan2f(a21,a20);
   a21=(a07*a21);
   a08=(a08+a21);
   a20=casadi_fabs(a21);
@@ -290,11 +291,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a24=2.f;
   a25=(a08/a24);
   a25=(a06+a25);
-  a26=cosf(a25);
+  a26=slip_cosf(a25);
   a27=arg[0]? arg[0][0] : 0;
   a28=(a04-a27);
   a29=(a26*a28);
-  a30=sinf(a25);
+  a30=slip_sinf(a25);
   a31=arg[2]? arg[2][1] : 0;
   a32=(a31*a01);
   a33=arg[0]? arg[0][1] : 0;
@@ -313,9 +314,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=(a38/a35);
   a35=(a26*a38);
   a35=(a37?a35:0);
-  a39=cosf(a25);
+  a39=slip_cosf(a25);
   a34=(a39*a34);
-  a25=sinf(a25);
+  a25=slip_sinf(a25);
   a28=(a25*a28);
   a34=(a34-a28);
   a28=casadi_fabs(a34);
@@ -339,7 +340,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a16=(a16/a24);
   a12=(a16*a26);
   a43=arg[0]? arg[0][5] : 0;
-  a44=tanf(a43);
+  a44=slip_tanf(a43);
   a44=(a16*a44);
   a45=(a44*a25);
   a12=(a12-a45);
@@ -398,9 +399,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=(a27+a28);
   if (res[0]!=0) res[0][1]=a27;
   a06=(a06+a08);
-  a08=sinf(a06);
-  a06=cosf(a06);
-  a08=atan2f(a08,a06);
+  a08=slip_sinf(a06);
+  a06=slip_cosf(a06);
+  a08=slip_atan2f(a08,a06);
   if (res[0]!=0) res[0][2]=a08;
   a06=(a02*a07);
   a28=5.0000000000000003e-02f;
@@ -544,7 +545,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a76=(a76?a13:0);
   a75=(a75+a76);
   a75=(a73/a75);
-  a75=atanf(a75);
+  a75=slip_atanf(a75);
   a75=casadi_fmax(a75,a59);
   a75=casadi_fmin(a75,a13);
   a75=(a46?a75:0);
@@ -686,9 +687,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a47=(a47+a45);
   a45=arg[0]? arg[0][26] : 0;
   a19=(a19-a45);
-  a71=sinf(a19);
-  a19=cosf(a19);
-  a71=atan2f(a71,a19);
+  a71=slip_sinf(a19);
+  a19=slip_cosf(a19);
+  a71=slip_atan2f(a71,a19);
   a71=(a71/a09);
   a49=(a49*a71);
   a49=(a06?a49:0);
@@ -772,7 +773,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13/a24);
   a24=casadi_fabs(a13);
   if (res[5]!=0) res[5][0]=a24;
-  a75=tanf(a75);
+  a75=slip_tanf(a75);
   a13=(a13*a75);
   a13=casadi_fabs(a13);
   if (res[5]!=0) res[5][1]=a13;

@@ -320,7 +320,9 @@ def main(argv=None) -> int:
         s = "f" if prec == "float" else "d"
         own = {"ekf": [f"slip_{MODEL}_ekf_{s}.c.obj", "kalman.c.obj"],
                "smo": [f"slip_{MODEL}_smo_{s}.c.obj", "smo.c.obj", "lowpass.c.obj"]}
-        shared = ["status.c.obj", "models.c.obj", "slip_models.c.obj", f"slip_{MODEL}_model_{s}.c.obj"]
+        # slip_math_f: the float build's sin/cos/atan2... (generated/slip_math_f.c), shared by both
+        shared = ["status.c.obj", "models.c.obj", "slip_models.c.obj", f"slip_{MODEL}_model_{s}.c.obj",
+                  "slip_math_f.c.obj"]
         dragged = [o for o in objs if re.match(rf"slip_{MODEL}_(ukf|mhe)_{s}\.c\.obj", o)]
         libs = library_members(folder, set(own["ekf"] + own["smo"] + shared))
         results[target] = dict(elf=elf, prec=prec, q=q, qcounts=qcounts, counts=counts, objs=objs, own=own, shared=shared, libs=libs,
@@ -353,7 +355,7 @@ def main(argv=None) -> int:
         libs_b = sum(t + d for t, d, _ in r["libs"].values())
         drag_b = flash(r["objs"], r["dragged"])
         elf_text, elf_data, elf_bss = (int(v) for v in sh(["arm-none-eabi-size", r["elf"]]).stdout.splitlines()[1].split()[:3])
-        print(f"{target} {r['prec']}: shared runtime objects (status, models, descriptor) {shared_b:,} B; newlib "
+        print(f"{target} {r['prec']}: shared runtime objects (status, models, descriptor, float math) {shared_b:,} B; newlib "
               f"members for the EKF/SMO objects {libs_b:,} B ({len(r['libs'])} members, largest: "
               f"{', '.join(f'{n} {t + d:,}' for n, (t, d, _) in sorted(r['libs'].items(), key=lambda kv: -kv[1][0])[:5])}); "
               f"other generated estimators compiled in {drag_b:,} B (SLIPEST_ESTIMATORS); the whole example fw.elf "

@@ -157,7 +157,9 @@ def test_every_file_has_the_banner(fresh):
         assert "regenerate: slipest codegen --model" in head, name
         m = re.search(r"^ \* model: +(\S+)", head, re.M)
         assert m, name
-        if name != "slip_model_types.h":
+        if name in ("slip_model_types.h", "slip_math_f.h", "slip_math_f.c"):  # model-agnostic
+            assert m.group(1) == "none", name
+        else:
             t = by_name[m.group(1)]
             assert name.startswith(t.prefix + "_"), name
             assert f"spec hash:  {t.model.spec_hash}" in head, name
@@ -280,11 +282,15 @@ def test_float_build_needs_no_double_on_cortex_m4f(fresh, tmp_path):
     sources = sorted(out / n for n in files if n.endswith("_f.c") and (out / n).stat().st_size <= LARGE_UNIT_BYTES)
     objs = compile_all(sources, tmp_path, ARM_CC, extra=ARM_FLAGS)
     double_libm = set(ctext.MATH_FUNCTIONS)
+    # nor newlib's float trigonometry, floor, fmin...: those calls go to slip_math_f.c
+    replaced = {name + "f" for name in ctext.SLIP_MATH_F}
     for src, obj in zip(sources, objs):
         r = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True, check=True)
         undefined = {line.split()[-1] for line in r.stdout.splitlines() if line.strip()}
         bad = sorted(u for u in undefined if u.startswith("__aeabi_d") or u in double_libm)
         assert not bad, f"{src.name} needs double arithmetic on a Cortex-M4F: {bad}"
+        libm = sorted(undefined & replaced)
+        assert not libm, f"{src.name} calls libm's {libm}, not slip_math_f's"
 
 
 # -- (e) numbers: generated C vs the CasADi Function ------------------------------------------------
@@ -478,7 +484,10 @@ def test_generated_function_matches_casadi(fresh, fresh_extra, objects, extra_ob
                                 numel_out))
         exe = tmp_path / f"drv_{s}"
         obj = objects(COMPILERS[0])[unit] if est.default else extra_objects(unit)
-        r = subprocess.run([COMPILERS[0], *CFLAGS, "-I", str(out), str(drv), str(obj), "-lm", "-o", str(exe)],
+        objs = [obj]
+        if precision == "float":  # the float units call slip_sinf ... (slip_math_f.c)
+            objs.append(objects(COMPILERS[0])["slip_math_f"] if est.default else extra_objects("slip_math_f"))
+        r = subprocess.run([COMPILERS[0], *CFLAGS, "-I", str(out), str(drv), *map(str, objs), "-lm", "-o", str(exe)],
                            capture_output=True, text=True)
         assert r.returncode == 0 and not r.stderr, r.stderr
         run = subprocess.run([str(exe)], capture_output=True, text=True)
@@ -567,13 +576,43 @@ def test_float_mapping_rewrites_only_code_calls():
         """)
     got = ctext.float_math(src)
     assert "/* sin(x) in a comment stays, 1.5 too */" in got
-    assert "a = sinf(b) + casadi_sin(c) + my_cos(d) + cosf (e) + atan2f(f, g);" in got
+    assert "a = slip_sinf(b) + casadi_sin(c) + my_cos(d) + slip_cosf (e) + slip_atan2f(f, g);" in got
     assert "h = fabsf(x)*2.5e-01f + 1.f + .5f + 1e-3f + 3 + 1e300 + 2.0f + w[1];" in got
     assert 's = "sqrt(1.0)";' in got
     assert "t = sqrtf(u) + powf(v, 2.f);" in got
     assert "199901L" in got
     assert ctext.double_math_calls(got) == []
     assert ctext.double_math_calls(src) == ["sin", "cos", "atan2", "fabs", "pow"]
+
+
+def test_float_mapping_uses_slip_math_f_and_includes_it():
+    src = "#include <math.h>\nx = floor(a) + ceil(b) + fmin(c, d) + fmax(e, f) + tan(g) + atan(h) + exp(i);\n"
+    got = ctext.float_math(src)
+    assert got == ('#include <math.h>\n#include "slip_math_f.h"\n'
+                   "x = slip_floorf(a) + slip_ceilf(b) + slip_fminf(c, d) + slip_fmaxf(e, f) + slip_tanf(g)"
+                   " + slip_atanf(h) + expf(i);\n")
+    # no slip_ call, no include
+    assert ctext.float_math("#include <math.h>\ny = sqrt(a);\n") == "#include <math.h>\ny = sqrtf(a);\n"
+
+
+def test_slip_math_f_declares_every_mapped_function(fresh):
+    """Every slip_*f name the float files call is declared in the generated slip_math_f.h, which
+    every float file calling one includes; a double-only generation writes no slip_math_f files."""
+    out, files, _ = fresh
+    header = files[ctext.MATH_F_HEADER]
+    assert "slip_math_f.c" in files
+    for name in ctext.SLIP_MATH_F.values():
+        assert re.search(rf"\bfloat {name}\(", header), name
+    called = set()
+    for name, text in files.items():
+        if name.endswith("_f.c") and name != "slip_math_f.c":
+            mine = set(re.findall(r"\b(slip_[a-z0-9]+f)\(", ctext.code_only(text))) & set(ctext.SLIP_MATH_F.values())
+            if mine:
+                assert '#include "slip_math_f.h"' in text, name
+            called |= mine
+    assert {"slip_sinf", "slip_cosf", "slip_atan2f"} <= called
+    double_only = generate_files(resolve_models("skid_steer"), ("double",))
+    assert not any("math_f" in n for n in double_only)
 
 
 def test_void_unused_params():

@@ -1,0 +1,85 @@
+/*
+ * Float math of the float build (slip_*_f.c): small, branch-light replacements for the libm calls the
+ * generated code makes, the same bits on every IEEE-754 single-precision target (no libm inside, no
+ * FMA contraction), e.g. a Cortex-M4F and the host that checks it.
+ *
+ * Accuracy (measured against the double libm, tests: runtime_c/tests/test_math_f.c):
+ *   slip_sinf, slip_cosf, slip_tanf   <= 2 ulp for every finite float (no range limit: a 2/pi table
+ *                                       and 64-bit integer products reduce any argument exactly)
+ *   slip_atanf, slip_atan2f           <= 2 ulp for every argument
+ *   slip_floorf, slip_ceilf, slip_fminf, slip_fmaxf: exact, as C99 (signed zeros, NaN operands).
+ * NaN in gives NaN out; sin/cos/tan(+-Inf) are NaN; atan/atan2 follow C99 Annex F for +-0 and +-Inf.
+ * floating-point exceptions flags and errno are not set as libm would (a firmware does not read them).
+ *
+ * Not valid under -ffast-math / -ffinite-math-only (the NaN tests x != x would be folded away).
+ */
+#ifndef SLIP_MATH_F_H
+#define SLIP_MATH_F_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* const (the result depends on the arguments only): gcc and clang then compute a repeated call once,
+ * as they do for libm's sinf (CasADi's generated code repeats calls like sin(a) in Jacobians). */
+#if defined(__GNUC__)
+#define SLIP_MATH_F_CONST __attribute__((const))
+#else
+#define SLIP_MATH_F_CONST
+#endif
+
+SLIP_MATH_F_CONST float slip_sinf(float x);
+SLIP_MATH_F_CONST float slip_cosf(float x);
+SLIP_MATH_F_CONST float slip_tanf(float x);
+SLIP_MATH_F_CONST float slip_atanf(float x);
+SLIP_MATH_F_CONST float slip_atan2f(float y, float x);
+
+/* Inline: a compare and a select on a single-precision FPU, where libm's fminf/fmaxf/floorf are
+ * calls (the Cortex-M4's FPv4 has no VMINNM/VRINTM). */
+
+/** C99 fminf: the other operand when one is NaN. */
+static inline float slip_fminf(float x, float y)
+{
+    return (x < y || y != y) ? x : y;
+}
+
+/** C99 fmaxf: the other operand when one is NaN. */
+static inline float slip_fmaxf(float x, float y)
+{
+    return (x > y || y != y) ? x : y;
+}
+
+/** C99 floorf (keeps -0). */
+static inline float slip_floorf(float x)
+{
+    /* |x| >= 2^23, Inf and NaN: already integral (or NaN), returned as they are */
+    if (x > -8388608.0f && x < 8388608.0f) {
+        float t = (float)(int32_t)x; /* exact: truncation toward zero */
+        if (t > x) {
+            t -= 1.0f;
+        }
+        return t == 0.0f ? x * 0.0f : t; /* floor(-0) = -0, floor(0.5) = +0 */
+    }
+    return x;
+}
+
+/** C99 ceilf (keeps -0, ceil(-0.5) = -0). */
+static inline float slip_ceilf(float x)
+{
+    if (x > -8388608.0f && x < 8388608.0f) {
+        float t = (float)(int32_t)x;
+        if (t < x) {
+            t += 1.0f;
+        }
+        return t == 0.0f ? x * 0.0f : t;
+    }
+    return x;
+}
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* SLIP_MATH_F_H */
