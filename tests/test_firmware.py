@@ -11,9 +11,11 @@
 
 Tolerances (|firmware - host| <= tol * (1 + |host|), every state of every step):
 
-- float, Cortex-M4F vs host float: 1e-5. Measured: bit-identical (0) on this scenario: the runtime
-  and the generated code are compiled with -std=c99 (no FMA contraction) on both, so only libm
-  (newlib's sinf/cosf/tanf/atanf vs glibc's) could differ, and did not here.
+- float, Cortex-M4F vs host float: 0, bit-identical. The runtime and the generated code are compiled
+  with -std=c99 (no FMA contraction) on both, and the float build's math is slipest's own
+  (generated/slip_math_f.c: IEEE float and integer arithmetic only), not newlib's vs glibc's; what is
+  left of libm (fabsf, sqrtf) is exact or correctly rounded on both. A model calling another libm
+  function (expf, logf...) could differ in the last bit: then this is where it shows.
 - double, Cortex-M7 vs host double: 1e-12. Measured: 1.0e-17 abs (EKF), 4.3e-19 (SMO), from newlib's
   double libm (sin/cos/tan) differing from glibc's in the last bit.
 
@@ -42,7 +44,7 @@ GENERATED = Path(os.environ.get("SLIPEST_TEST_GENERATED_DIR", ROOT / "generated"
 
 #: target: (SLIPEST_ARM_CPU, precision, qemu machine)
 TARGETS = {"m4f": ("cortex-m4f", "float", "mps2-an386"), "m7": ("cortex-m7", "double", "mps2-an500")}
-TOL = {"float": 1e-5, "double": 1e-12}
+TOL = {"float": 0.0, "double": 1e-12}
 QEMU_TIMEOUT = 120
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 
