@@ -17,6 +17,7 @@ fit's relative error; slip_math_f.c copies them (rounded to float by the compile
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 
@@ -79,8 +80,9 @@ def remez(target, weight, a, b, degree, iters=60, grid=200001):
 
 def main():
     pi4 = math.pi / 4
-    # atan's interval a little wider than tan(pi/8): the C picks the branch by a rounded comparison
-    tan_pi8 = math.tan(math.pi / 8) * (1 + 1e-4)
+    # atan: |t| <= 7/16 (the reduction of slip_math_f.c), a little wider: the C picks the branch by a
+    # rounded comparison
+    t_atan = 7 / 16 * (1 + 1e-4)
     fits = {
         # name: (target, weight, z range, degree of P)
         "sin": (_sin_p, lambda z: z * np.sqrt(z) / np.where(z > 0, np.sin(np.sqrt(z)), 1) + (z == 0) * 0,
@@ -88,7 +90,7 @@ def main():
         "cos": (_cos_p, lambda z: z * z / np.cos(np.sqrt(z)), (0.0, pi4 ** 2), 2),
         "tan": (_tan_p, lambda z: z * np.sqrt(z) / np.where(z > 0, np.tan(np.sqrt(z)), 1), (0.0, pi4 ** 2), 6),
         "atan": (_atan_p, lambda z: z * np.sqrt(z) / np.where(z > 0, np.arctan(np.sqrt(z)), 1),
-                 (0.0, tan_pi8 ** 2), 4),
+                 (0.0, t_atan ** 2), 4),
     }
     for name, (target, weight, (a, b), degree) in fits.items():
         # sin/tan/atan weights are 0/0 at z = 0 (-> 0): fit from a tiny z up
@@ -102,6 +104,30 @@ def main():
     for k in range(0, len(words), 6):
         print("   " + "".join(f" 0x{w:08x}u," for w in words[k:k + 6]))
     print(f"pi/2 * 2^31 rounded: 0x{(_pi_fixed(200) * 2 ** 30 + 2 ** 199) >> 200:08x}u")
+    print("atan bases as float hi + lo (exact rationals: pi by Machin, atan(1/2) by its series):")
+    for name, v in _atan_bases().items():
+        hi = float(np.float32(float(v)))
+        lo = float(np.float32(float(v - Fraction(hi))))
+        print(f"  {name:>14}: {_c_hex(hi)}, {_c_hex(lo)}")
+    pio2 = Fraction(_pi_fixed(300), 2 ** 301)
+    c1 = _truncate(pio2, -11)
+    c2 = _truncate(pio2 - c1, -23)
+    c3 = _truncate(pio2 - c1 - c2, -35)
+    print(f"Cody-Waite pi/2 = C1 + C2 + C3 + C4 (C1..C3 truncated at 2^-11, 2^-23, 2^-35): "
+          f"{', '.join(_c_hex(float(c)) for c in (c1, c2, c3))}, {_c_hex(float(pio2 - c1 - c2 - c3))}")
+
+
+def _truncate(v: Fraction, lsb_exp: int) -> Fraction:
+    return Fraction(int(v * 2 ** -lsb_exp), 2 ** -lsb_exp)
+
+
+def _atan_bases() -> dict:
+    pi = Fraction(_pi_fixed(300), 2 ** 300)
+    atan_half = sum(Fraction((-1) ** k, (2 * k + 1) * 2 ** (2 * k + 1)) for k in range(120))
+    bases = {"0": Fraction(0), "atan(1/2)": atan_half, "pi/4": pi / 4, "atan(2)": pi / 2 - atan_half,
+             "pi/2": pi / 2}
+    bases.update({f"pi - {k}": pi - v for k, v in list(bases.items())})
+    return bases
 
 
 def _c_hex(v) -> str:

@@ -6,8 +6,7 @@
  * 60-200 instructions a call; and the host's glibc and the target's newlib may round differently,
  * so the host float build would not predict the firmware bit for bit. This file is plain C99 float
  * and 32/64-bit integer arithmetic: the same bits wherever float is IEEE single and rounds to
- * nearest (x86-64 SSE, Cortex-M4F FPv4), provided no FMA contraction (the pragma below; gcc in
- * -std=c99 mode does not contract).
+ * nearest (x86-64 SSE, Cortex-M4F FPv4), without FMA contraction (the pragmas below).
  *
  * Method (as fdlibm/musl/SLEEF/Arm optimized-routines):
  * - sin/cos/tan: reduce x to r = x - n pi/2, |r| <= pi/4, then an odd/even minimax polynomial in r.
@@ -17,9 +16,9 @@
  *   times a 96-bit window of 2/pi picked by the exponent, a 2.62 fixed-point result, exact enough
  *   because no float lies closer than ~2^-29 quadrant to a multiple of pi/2). The remainder is
  *   carried as hi + lo floats into the polynomials.
- * - atan: |x| to [0, tan(pi/8)] by atan(x) = pi/2 - atan(1/x) and atan(x) = pi/4 + atan((x-1)/(x+1)),
- *   then an odd minimax polynomial; atan2 picks the same three branches from |y| and |x| with one
- *   division.
+ * - atan, atan2: atan(|y|/|x|) = base + atan(t), |t| <= 7/16, with fdlibm's breakpoints and bases
+ *   (0, atan(1/2), pi/4, atan(2), pi/2), t from |y| and |x| with an exact numerator and one division,
+ *   then an odd minimax polynomial; atan(x) is atan2(x, 1).
  * Coefficients: minimax (Remez) fits for relative error, scripts/fit_mathf.py (it also prints the
  * 2/pi table); the fitted kernels' relative errors are 3.8e-9 (sin), 2.6e-10 (cos), 1.3e-9 (tan),
  * 6.7e-10 (atan), well below a float ulp (6e-8), so the float rounding of the evaluation dominates.
@@ -29,8 +28,12 @@
 #include <stdint.h>
 #include <string.h>
 
+/* No a*b+c fused into an FMA (gcc does it in its GNU modes, clang by default where the FPU has one):
+ * the results would then differ from a host build in the last bit. */
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
 #endif
 
 static uint32_t bits_of(float x)
@@ -211,53 +214,80 @@ float slip_tanf(float x)
     return (n & 1u) ? -1.0f / t : t; /* odd quadrant: tan(r + pi/2) = -1/tan(r) */
 }
 
-/* atan(t) - t for |t| <= tan(pi/8) (a little more is fine): t z P(z) */
+/* atan(t) - t for |t| <= 7/16 (a little more is fine): t z P(z) */
 static float atan_poly(float t)
 {
     const float z = t * t;
-    const float p = -0x1.55554ap-2f + z * (0x1.999194p-3f + z * (-0x1.23b506p-3f
-                    + z * (0x1.b1ea5ep-4f + z * -0x1.f1e3e0p-5f)));
+    const float p = -0x1.555542p-2f + z * (0x1.998dbcp-3f + z * (-0x1.236bd6p-3f
+                    + z * (0x1.adb1f4p-4f + z * -0x1.dca93ep-5f)));
     return t * z * p;
 }
 
-/* hi + lo of 0, pi/4, pi/2 (the bases of atan) and of pi - each (atan2 with x < 0) */
-static const float base_hi[6] = {0.0f, 0x1.921fb6p-1f, 0x1.921fb6p0f, 0x1.921fb6p1f, 0x1.2d97c8p1f, 0x1.921fb6p0f};
-static const float base_lo[6] = {0.0f, -0x1.777a5cp-26f, -0x1.777a5cp-25f, -0x1.777a5cp-24f, -0x1.99bc5cp-28f,
-                                 -0x1.777a5cp-25f};
-#define TAN_PI8 0x1.a8279ap-2f  /* tan(pi/8) = 0.41421356 */
-#define TAN_3PI8 0x1.3504f4p1f  /* tan(3 pi/8) = 2.41421356 */
+/* hi + lo of the bases 0, atan(1/2), pi/4, atan(2), pi/2, then pi - each (atan2 with x < 0);
+ * scripts/fit_mathf.py prints them (and the pi/2, pi/4 parts used above) */
+static const float base_hi[10] = {
+    0.0f, 0x1.dac670p-2f, 0x1.921fb6p-1f, 0x1.1b6e1ap0f, 0x1.921fb6p0f,
+    0x1.921fb6p1f, 0x1.56c6e8p1f, 0x1.2d97c8p1f, 0x1.0468a8p1f, 0x1.921fb6p0f,
+};
+static const float base_lo[10] = {
+    0.0f, 0x1.586ed4p-28f, -0x1.777a5cp-26f, -0x1.a28838p-25f, -0x1.777a5cp-25f,
+    -0x1.777a5cp-24f, -0x1.8d014ap-24f, -0x1.99bc5cp-28f, 0x1.59c9bep-24f, -0x1.777a5cp-25f,
+};
 #define FLT_BIG 0x1.fffffep127f /* FLT_MAX: above it, Inf */
 
-/* base + atan(t) (base 0..2) or base - atan(t) (3..5), the small terms first */
+/* base + atan(t) (base 0..4) or base - atan(t) (5..9), the small terms first */
 static float atan_sum(int base, float t)
 {
     const float p = atan_poly(t);
-    if (base < 3) {
+    if (base < 5) {
         return base_hi[base] + (t + (p + base_lo[base]));
     }
     return base_hi[base] + ((base_lo[base] - p) - t);
+}
+
+/*
+ * atan(ay / ax) for ay, ax >= 0 (not both 0, finite, below 2^126) as base + atan(t), |t| <= 7/16,
+ * with fdlibm's breakpoints of ay/ax (7/16, 11/16, 19/16, 39/16) and bases atan(1/2), pi/4, atan(2)
+ * chosen so that the numerator of t is exact (Sterbenz: 2ay - ax, ay - ax, ay - 2ax) and one
+ * division rounds: the error of t is then small against the result.
+ */
+static float atan_ratio(float ay, float ax, int flip)
+{
+    float num, den;
+    int base;
+    if (ay < 0x1.cp-2f * ax) { /* ay/ax < 7/16 */
+        num = ay;
+        den = ax;
+        base = 0;
+    } else if (ay < 0x1.6p-1f * ax) { /* < 11/16: atan(1/2) + atan((2ay - ax) / (2ax + ay)) */
+        num = 2.0f * ay - ax;
+        den = 2.0f * ax + ay;
+        base = 1;
+    } else if (ay < 0x1.3p0f * ax) { /* < 19/16: pi/4 + atan((ay - ax) / (ay + ax)) */
+        num = ay - ax;
+        den = ay + ax;
+        base = 2;
+    } else if (ay < 0x1.38p1f * ax) { /* < 39/16: atan(2) + atan((ay - 2ax) / (ax + 2ay)) */
+        num = ay - 2.0f * ax;
+        den = ax + 2.0f * ay;
+        base = 3;
+    } else { /* pi/2 - atan(ax / ay); also ax = 0 */
+        num = -ax;
+        den = ay;
+        base = 4;
+    }
+    return atan_sum(base + (flip ? 5 : 0), num / den);
 }
 
 float slip_atanf(float x)
 {
     const uint32_t ix = bits_of(x);
     const float a = float_of(ix & 0x7fffffffu);
-    float t, r;
-    int base;
+    float r;
     if (a != a) {
         return x + x;
     }
-    if (a > TAN_3PI8) { /* also +Inf: -1/Inf = -0, atan = pi/2 */
-        t = -1.0f / a;
-        base = 2;
-    } else if (a > TAN_PI8) {
-        t = (a - 1.0f) / (a + 1.0f);
-        base = 1;
-    } else {
-        t = a;
-        base = 0;
-    }
-    r = atan_sum(base, t);
+    r = atan_ratio(a, 1.0f, 0); /* +Inf: pi/2 - atan(1/Inf) */
     return (ix >> 31) ? -r : r;
 }
 
@@ -267,38 +297,26 @@ float slip_atan2f(float y, float x)
     const uint32_t ixx = bits_of(x);
     float ay = float_of(iy & 0x7fffffffu);
     float ax = float_of(ixx & 0x7fffffffu);
-    float t, r;
-    int base;
+    const int flip = (int)(ixx >> 31); /* x < 0 or -0: pi - atan(|y/x|) */
+    float r;
     if (ax != ax || ay != ay) {
         return x + y;
     }
     if (ay == 0.0f || ax > FLT_BIG || ay > FLT_BIG) {
         /* C99 Annex F: y = +-0 gives 0 (x > 0) or pi (x < 0, or -0); an infinite x or y the limit */
+        int base;
         if (ax > FLT_BIG) {
-            base = ay > FLT_BIG ? 1 : 0;
+            base = ay > FLT_BIG ? 2 : 0;
         } else {
-            base = ay == 0.0f ? 0 : 2;
+            base = ay == 0.0f ? 0 : 4;
         }
-        t = 0.0f;
+        r = atan_sum(base + (flip ? 5 : 0), 0.0f);
     } else {
-        if (ax > 0x1p125f || ay > 0x1p125f) { /* ay + ax below must not overflow: scale (exact) */
+        if (ax > 0x1p125f || ay > 0x1p125f) { /* 2ax + ay must not overflow: scale both (exact) */
             ax *= 0.25f;
             ay *= 0.25f;
         }
-        if (ay <= TAN_PI8 * ax) {
-            t = ay / ax;
-            base = 0;
-        } else if (ay >= TAN_3PI8 * ax) { /* also x = +-0 */
-            t = -ax / ay;
-            base = 2;
-        } else {
-            t = (ay - ax) / (ay + ax);
-            base = 1;
-        }
+        r = atan_ratio(ay, ax, flip);
     }
-    if (ixx >> 31) { /* x < 0 or -0: pi - atan(|y/x|) */
-        base = 3 + base;
-    }
-    r = atan_sum(base, t);
     return (iy >> 31) ? -r : r;
 }
