@@ -123,8 +123,9 @@ static uint32_t reduce_large(uint32_t ix, float *hi, float *lo)
  */
 static uint32_t reduce_medium(float x, float *hi, float *lo)
 {
-    const int32_t n = (int32_t)(x * 0x1.45f306p-1f + (x < 0.0f ? -0.5f : 0.5f)); /* round(x 2/pi) */
-    const float fn = (float)n;
+    /* round(x 2/pi) to an integer: adding 1.5 * 2^23 leaves no fraction bits (|x 2/pi| < 2^22) */
+    const float fn = (x * 0x1.45f306p-1f + 0x1.8p23f) - 0x1.8p23f;
+    const int32_t n = (int32_t)fn;
     const float r = (x - fn * 0x1.920000p0f) - fn * 0x1.fb4000p-12f; /* exact */
     const float p = fn * 0x1.444000p-24f;                           /* exact */
     const float h = r - p;
