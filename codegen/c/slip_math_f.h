@@ -3,13 +3,17 @@
  * generated code makes, the same bits on every IEEE-754 single-precision target (no libm inside, no
  * FMA contraction), e.g. a Cortex-M4F and the host that checks it.
  *
- * Accuracy (measured against the double libm, tests: runtime_c/tests/test_math_f.c):
- *   slip_sinf, slip_cosf, slip_tanf   <= 2 ulp for every finite float (no range limit: a 2/pi table
- *                                       and 64-bit integer products reduce any argument exactly)
- *   slip_atanf, slip_atan2f           <= 2 ulp for every argument
+ * Accuracy, against the double libm (runtime_c/tests/test_math_f.c checks these bounds on a sweep
+ * of every exponent; "every float": each float argument was checked once, on the host):
+ *   slip_sinf, slip_cosf  < 1 ulp   every float: max 0.98 (sin), 0.97 (cos)
+ *   slip_tanf             < 2 ulp   every float: max 1.73
+ *   slip_atanf            < 1 ulp   every float: max 0.85
+ *   slip_atan2f           < 2 ulp   2e8 sampled pairs: max 1.47 (1.6 by the error analysis)
  *   slip_floorf, slip_ceilf, slip_fminf, slip_fmaxf: exact, as C99 (signed zeros, NaN operands).
+ * Range: sin, cos and tan take any float (|x| < 6400 rad a Cody-Waite reduction; beyond, an integer
+ * Payne-Hanek reduction with a 2/pi table: slower but as exact).
  * NaN in gives NaN out; sin/cos/tan(+-Inf) are NaN; atan/atan2 follow C99 Annex F for +-0 and +-Inf.
- * floating-point exceptions flags and errno are not set as libm would (a firmware does not read them).
+ * The floating-point exception flags and errno are not set as libm would set them.
  *
  * Not valid under -ffast-math / -ffinite-math-only (the NaN tests x != x would be folded away).
  */

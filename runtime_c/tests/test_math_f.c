@@ -1,13 +1,13 @@
 /*
- * slip_math_f (the float build's math, generated/slip_math_f.c) against the host's double libm
- * rounded to float: the max error in ulp of each function over a sweep of float bit patterns (the
+ * slip_math_f (the float build's math, generated/slip_math_f.c) against the host's double libm: the
+ * max error of each float result, in ulp of the exact result, over a sweep of float bit patterns (the
  * whole finite range, denser where the estimators live: |x| <= 64), the special values (+-0, +-Inf,
  * NaN, C99 Annex F cases of atan2), and exactness of floor/ceil/fmin/fmax against libm's.
  *
  *   test_math_f [STRIDE]   STRIDE (default 32771): test every STRIDE-th float bit pattern of the whole
  *                          range and every STRIDE/64-th below 64; 1 tests every float (slow: minutes).
- * Prints the max ulp error per function; exit 1 when one exceeds its bound (MAX_ULP) or a special
- * value or an exact function is wrong.
+ * Prints the max ulp error per function; exit 1 when one exceeds its documented bound (1 or 2 ulp),
+ * or a special value or an exact function is wrong.
  */
 #include <math.h>
 #include <stdint.h>
@@ -17,7 +17,6 @@
 
 #include "slip_math_f.h"
 
-#define MAX_ULP 2.0 /* documented bound of every function (slip_math_f.h) */
 
 static int failures;
 
@@ -53,6 +52,7 @@ static double ulp_err(float got, double ref)
 
 typedef struct {
     const char *name;
+    double bound; /* the documented bound (slip_math_f.h), ulp */
     double max;
     float worst_x, worst_y;
     long n;
@@ -157,8 +157,8 @@ static void specials(void)
 
 int main(int argc, char **argv)
 {
-    stat_t st[5] = {{"sinf", 0, 0, 0, 0}, {"cosf", 0, 0, 0, 0}, {"tanf", 0, 0, 0, 0}, {"atanf", 0, 0, 0, 0},
-                    {"atan2f", 0, 0, 0, 0}};
+    stat_t st[5] = {{"sinf", 1.0, 0, 0, 0, 0}, {"cosf", 1.0, 0, 0, 0, 0}, {"tanf", 2.0, 0, 0, 0, 0},
+                    {"atanf", 1.0, 0, 0, 0, 0}, {"atan2f", 2.0, 0, 0, 0, 0}};
     const uint32_t stride = argc > 1 ? (uint32_t)strtoul(argv[1], NULL, 10) : 32771u;
     const uint32_t fine = stride / 64u > 0u ? stride / 64u : 1u;
     const uint32_t below64 = u_of(64.0f);
@@ -213,13 +213,17 @@ int main(int argc, char **argv)
         check_exact((float)k * 0.125f, (float)k * -0.375f);
     }
     for (k = 0; k < 5; ++k) {
-        int bad = !(st[k].max <= MAX_ULP);
+        int bad = !(st[k].max <= st[k].bound);
         printf("%-7s max error %.3f ulp over %ld arguments (worst at %a", st[k].name, st[k].max, st[k].n,
                (double)st[k].worst_x);
         if (k == 4) {
             printf(", %a", (double)st[k].worst_y);
         }
-        printf(")%s\n", bad ? "  FAIL: above MAX_ULP" : "");
+        printf(")");
+        if (bad) {
+            printf("  FAIL: above %.0f ulp", st[k].bound);
+        }
+        printf("\n");
         failures += bad;
     }
     printf("%s\n", failures ? "FAILED" : "all passed");
