@@ -33,8 +33,9 @@ MATH_FUNCTIONS = (
 
 #: The header of slipest's float math (codegen/c/slip_math_f.h, written into every generated folder
 #: with a float build) and the <math.h> functions it replaces in the float build: sin/cos/tan/atan/
-#: atan2 (newlib's pull ~10 kB of Payne-Hanek reduction into a Cortex-M4F firmware and differ from the
-#: host's glibc in the last bit), floor/ceil/fmin/fmax (calls in newlib; inline selects here).
+#: atan2 (newlib's put 5.8 kB of fdlibm Payne-Hanek reduction into the Cortex-M4F firmware example and
+#: may differ from the host's glibc in the last bit), floor/ceil/fmin/fmax (calls in newlib; inline
+#: selects here).
 MATH_F_HEADER = "slip_math_f.h"
 SLIP_MATH_F = {name: f"slip_{name}f" for name in
                ("sin", "cos", "tan", "atan", "atan2", "floor", "ceil", "fmin", "fmax")}

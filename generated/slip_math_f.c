@@ -9,10 +9,10 @@
 /*
  * Float sin, cos, tan, atan, atan2 for the float build (see slip_math_f.h for the accuracy).
  *
- * Why not libm: newlib's float trigonometry pulls ~10 kB of flash into a Cortex-M4F firmware
- * (fdlibm's Payne-Hanek reduction __kernel_rem_pio2f/__ieee754_rem_pio2f and tables) and takes
- * 60-200 instructions a call; and the host's glibc and the target's newlib may round differently,
- * so the host float build would not predict the firmware bit for bit. This file is plain C99 float
+ * Why not libm: newlib's float trigonometry put 5.8 kB of flash into the EKF + SMO firmware example
+ * (fdlibm's Payne-Hanek reduction __kernel_rem_pio2f/__ieee754_rem_pio2f and tables; this file
+ * compiles to 2.7 kB at -O3 for the Cortex-M4F), and the host's glibc and the target's newlib may
+ * round differently, so the host float build would not predict the firmware bit for bit. This file is plain C99 float
  * and 32/64-bit integer arithmetic: the same bits wherever float is IEEE single and rounds to
  * nearest (x86-64 SSE, Cortex-M4F FPv4), without FMA contraction (the pragmas below).
  *
