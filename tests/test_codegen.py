@@ -615,6 +615,62 @@ def test_slip_math_f_declares_every_mapped_function(fresh):
     assert not any("math_f" in n for n in double_only)
 
 
+@needs_cc
+def test_float_math_calls_as_casadi_emits_them_match_casadi(tmp_path):
+    """floor, ceil, fmin, fmax, atan2, atan, tan, sin, cos as CasADi emits them (among them the angle
+    wrap x - 2 pi floor((x + pi) / (2 pi))), through the float rewrite and slip_math_f, against the
+    CasADi Function evaluated in double at the same (float) inputs."""
+    from slipest.codegen import generator
+
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    outs = [x - 2 * ca.pi * ca.floor((x + ca.pi) / (2 * ca.pi)), ca.ceil(x), ca.fmin(x, y), ca.fmax(x, y),
+            ca.atan2(y, x), ca.atan(y * 3), ca.tan(y), ca.sin(x), ca.cos(x)]
+    f = ca.Function("slip_probe_eval_f", [x, y], [ca.vertcat(*outs)])
+    c, h = generator._codegen("slip_probe_f", {"eval": f}, "float", {})
+    (tmp_path / "slip_probe_f.c").write_text(generator._finish_c("slip_probe_f", c, "float", ""))
+    (tmp_path / "slip_probe_f.h").write_text(generator._finish_h("slip_probe_f", h, "float", ""))
+    for name, text in generator.math_f_files(("float",)).items():
+        (tmp_path / name).write_text(text)
+    assert "slip_floorf(" in (tmp_path / "slip_probe_f.c").read_text()
+    rng = np.random.default_rng(7)
+    xs = rng.uniform(-20, 20, 4000).astype(np.float32)
+    ys = rng.uniform(-1.5, 1.5, 4000).astype(np.float32)
+    # away from the jumps of the wrap (x = odd multiples of pi) and of ceil (integers)
+    keep = (np.abs((xs + np.pi) / (2 * np.pi) - np.round((xs + np.pi) / (2 * np.pi))) > 1e-4) & \
+           (np.abs(xs - np.round(xs)) > 1e-4)
+    xs, ys = xs[keep], ys[keep]
+    (tmp_path / "main.c").write_text(f"""#include <stdio.h>
+#include "slip_probe_f.h"
+static const float xs[] = {{{", ".join(f"{float(v)!r}f" for v in xs)}}};
+static const float ys[] = {{{", ".join(f"{float(v)!r}f" for v in ys)}}};
+int main(void) {{
+    int k, i;
+    for (k = 0; k < (int)(sizeof xs / sizeof xs[0]); ++k) {{
+        const float *arg[2]; float out[9]; float *res[1]; int32_t iw[8]; float w[64];
+        arg[0] = &xs[k]; arg[1] = &ys[k]; res[0] = out;
+        if (slip_probe_eval_f(arg, res, iw, w, 0) != 0) return 2;
+        for (i = 0; i < 9; ++i) printf("%a ", (double)out[i]);
+        printf("\\n");
+    }}
+    return 0;
+}}
+""")
+    exe = tmp_path / "probe"
+    r = subprocess.run([COMPILERS[0], *CFLAGS, "-I", str(tmp_path), str(tmp_path / "main.c"),
+                        str(tmp_path / "slip_probe_f.c"), str(tmp_path / "slip_math_f.c"), "-lm", "-o", str(exe)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    run = subprocess.run([str(exe)], capture_output=True, text=True, check=True)
+    got = np.array([[float.fromhex(v) for v in line.split()] for line in run.stdout.splitlines()])
+    want = np.array([np.asarray(f(float(a), float(b))).ravel() for a, b in zip(xs, ys)])
+    assert got.shape == want.shape
+    np.testing.assert_array_equal(got[:, 1:4], want[:, 1:4])  # ceil, fmin, fmax: exact
+    # the wrap: float rounding of (x + pi) / (2 pi) and of the product, |x| <= 20
+    assert np.max(np.abs(got[:, 0] - want[:, 0])) <= 1e-5
+    # atan2, atan, tan, sin, cos: <= 2 ulp of the float inputs' exact results
+    assert np.all(np.abs(got[:, 4:] - want[:, 4:]) <= 2.4e-7 * np.maximum(np.abs(want[:, 4:]), 2.0 ** -20))
+
+
 def test_void_unused_params():
     src = "static int f(const double** arg, double** res, int* iw, double* w, int mem) {\n  res[0][0]=arg[0][0];\n" \
           "  return 0;\n}\nvoid g_release(int mem) {\n}\nint h(void) { return 1; }\n"
