@@ -31,6 +31,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_single_wheel_ekf_f.h"
 
@@ -70,7 +71,7 @@ static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmaxf(x, y);
+  return slip_fmaxf(x, y);
 #endif
 }
 
@@ -79,7 +80,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fminf(x, y);
+  return slip_fminf(x, y);
 #endif
 }
 
@@ -113,10 +114,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=3.f;
   a04=arg[2][0];
   a05=arg[2][1];
-  a06=cosf(a05);
+  a06=slip_cosf(a05);
   a07=arg[0][4];
-  a08=tanf(a07);
-  a05=sinf(a05);
+  a08=slip_tanf(a07);
+  a05=slip_sinf(a05);
   a09=(a08*a05);
   a09=(a06-a09);
   a09=(a04*a09);
@@ -128,7 +129,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00+a10);
   a10=arg[4][0];
   a09=arg[1][0];
-  a11=cosf(a07);
+  a11=slip_cosf(a07);
   a11=casadi_sq(a11);
   a12=(a05/a11);
   a12=(a04*a12);

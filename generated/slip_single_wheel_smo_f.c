@@ -31,6 +31,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_single_wheel_smo_f.h"
 
@@ -72,7 +73,7 @@ static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmaxf(x, y);
+  return slip_fmaxf(x, y);
 #endif
 }
 
@@ -107,7 +108,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[0][3]=a0;
   a0=arg[0][4];
   res[0][4]=a0;
-  a0=tanf(a0);
+  a0=slip_tanf(a0);
   res[0][5]=a0;
   a0=0.f;
   res[0][6]=a0;
@@ -232,7 +233,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a03*a00);
   a05=0.f;
   a06=arg[1][1];
-  a07=cosf(a06);
+  a07=slip_cosf(a06);
   a08=arg[0][0];
   a09=arg[4][0];
   a10=arg[1][0];
@@ -241,7 +242,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a08+a12);
   a12=(a04-a12);
   a13=(a07*a12);
-  a06=sinf(a06);
+  a06=slip_sinf(a06);
   a14=arg[2][1];
   a15=(a14*a01);
   a16=arg[0][1];
@@ -455,7 +456,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a60=(a59?a19:0);
   a27=(a27+a60);
   a27=(a58/a27);
-  a60=atanf(a27);
+  a60=slip_atanf(a27);
   a61=-1.5000000000000000e+00f;
   a62=(a60<a61);
   a61=(a62?a61:0);

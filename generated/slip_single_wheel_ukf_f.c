@@ -31,6 +31,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_single_wheel_ukf_f.h"
 
@@ -69,7 +70,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fminf(x, y);
+  return slip_fminf(x, y);
 #endif
 }
 
@@ -112,10 +113,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a004=3.f;
   a005=arg[2][0];
   a006=arg[2][1];
-  a007=cosf(a006);
+  a007=slip_cosf(a006);
   a008=arg[0][4];
-  a009=tanf(a008);
-  a006=sinf(a006);
+  a009=slip_tanf(a008);
+  a006=slip_sinf(a006);
   a010=(a009*a006);
   a010=(a007-a010);
   a010=(a005*a010);
@@ -136,7 +137,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a018=(a018/a015);
   a019=(a013*a018);
   a020=(a008+a019);
-  a021=tanf(a020);
+  a021=slip_tanf(a020);
   a022=(a021*a006);
   a022=(a007-a022);
   a022=(a005*a022);
@@ -160,7 +161,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a023=(a023/a025);
   a026=(a013*a023);
   a027=(a008+a026);
-  a028=tanf(a027);
+  a028=slip_tanf(a027);
   a029=(a028*a006);
   a029=(a007-a029);
   a029=(a005*a029);
@@ -192,7 +193,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a029=(a029/a034);
   a035=(a013*a029);
   a036=(a008+a035);
-  a037=tanf(a036);
+  a037=slip_tanf(a036);
   a038=(a037*a006);
   a038=(a007-a038);
   a038=(a005*a038);
@@ -234,7 +235,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a038=(a038/a043);
   a044=(a013*a038);
   a045=(a008+a044);
-  a046=tanf(a045);
+  a046=slip_tanf(a045);
   a047=(a046*a006);
   a047=(a007-a047);
   a047=(a005*a047);
@@ -258,7 +259,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a018=sqrtf(a047);
   a018=(a013*a018);
   a038=(a008+a018);
-  a029=tanf(a038);
+  a029=slip_tanf(a038);
   a023=(a029*a006);
   a023=(a007-a023);
   a023=(a005*a023);
@@ -272,7 +273,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a010=(a010+a023);
   a016=(a001-a016);
   a019=(a008-a019);
-  a023=tanf(a019);
+  a023=slip_tanf(a019);
   a050=(a023*a006);
   a050=(a007-a050);
   a050=(a005*a050);
@@ -285,7 +286,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a051=(a012*a016);
   a010=(a010+a051);
   a026=(a008-a026);
-  a051=tanf(a026);
+  a051=slip_tanf(a026);
   a050=(a051*a006);
   a050=(a007-a050);
   a050=(a005*a050);
@@ -298,7 +299,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a050=(a012*a052);
   a010=(a010+a050);
   a035=(a008-a035);
-  a050=tanf(a035);
+  a050=slip_tanf(a035);
   a053=(a050*a006);
   a053=(a007-a053);
   a053=(a005*a053);
@@ -311,7 +312,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a053=(a012*a054);
   a010=(a010+a053);
   a044=(a008-a044);
-  a053=tanf(a044);
+  a053=slip_tanf(a044);
   a055=(a053*a006);
   a055=(a007-a055);
   a055=(a005*a055);
@@ -324,7 +325,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a055=(a012*a056);
   a010=(a010+a055);
   a018=(a008-a018);
-  a055=tanf(a018);
+  a055=slip_tanf(a018);
   a057=(a055*a006);
   a057=(a007-a057);
   a057=(a005*a057);

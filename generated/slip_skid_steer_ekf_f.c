@@ -31,6 +31,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_skid_steer_ekf_f.h"
 
@@ -70,7 +71,7 @@ static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmaxf(x, y);
+  return slip_fmaxf(x, y);
 #endif
 }
 
@@ -79,7 +80,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fminf(x, y);
+  return slip_fminf(x, y);
 #endif
 }
 
@@ -128,10 +129,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=2.f;
   a11=(a11/a12);
   a13=arg[0][2];
-  a14=cosf(a13);
+  a14=slip_cosf(a13);
   a15=arg[0][5];
-  a16=tanf(a15);
-  a17=sinf(a13);
+  a16=slip_tanf(a15);
+  a17=slip_sinf(a13);
   a18=(a16*a17);
   a18=(a14-a18);
   a19=(a11*a18);
@@ -140,8 +141,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(2.f*a10);
   a21=(a20*a05);
   a21=(a13+a21);
-  a22=cosf(a21);
-  a21=sinf(a21);
+  a22=slip_cosf(a21);
+  a21=slip_sinf(a21);
   a23=(a16*a21);
   a23=(a22-a23);
   a24=(a11*a23);
@@ -150,8 +151,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=(a19+a24);
   a24=(a01*a05);
   a24=(a13+a24);
-  a25=cosf(a24);
-  a24=sinf(a24);
+  a25=slip_cosf(a24);
+  a24=slip_sinf(a24);
   a26=(a16*a24);
   a26=(a25-a26);
   a27=(a11*a26);
@@ -237,7 +238,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=arg[1][4];
   a48=(a18*a26);
   a28=(a28+a48);
-  a48=cosf(a15);
+  a48=slip_cosf(a15);
   a48=casadi_sq(a48);
   a21=(a21/a48);
   a21=(a11*a21);
@@ -578,7 +579,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=3.1415926535897931e+00f;
   a05=(a68-a10);
   a05=(a05/a02);
-  a05=ceilf(a05);
+  a05=slip_ceilf(a05);
   a05=(a02*a05);
   a68=(a68-a05);
   a68=(a25*a68);
@@ -640,7 +641,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13+a66);
   a10=(a13-a10);
   a10=(a10/a02);
-  a10=ceilf(a10);
+  a10=slip_ceilf(a10);
   a02=(a02*a10);
   a13=(a13-a02);
   res[0][2]=a13;

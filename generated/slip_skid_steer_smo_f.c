@@ -31,6 +31,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_skid_steer_smo_f.h"
 
@@ -97,7 +98,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[0][4]=a0;
   a0=arg[0][5];
   res[0][5]=a0;
-  a0=tanf(a0);
+  a0=slip_tanf(a0);
   res[0][6]=a0;
   a0=0.f;
   res[0][7]=a0;
@@ -256,7 +257,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a24=3.1415926535897931e+00f;
   a25=(a22-a24);
   a25=(a25/a23);
-  a25=ceilf(a25);
+  a25=slip_ceilf(a25);
   a25=(a23*a25);
   a22=(a22-a25);
   a22=(a07*a22);
@@ -277,11 +278,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=2.f;
   a29=(a19/a28);
   a29=(a06+a29);
-  a30=cosf(a29);
+  a30=slip_cosf(a29);
   a31=arg[0][0];
   a32=(a04-a31);
   a33=(a30*a32);
-  a29=sinf(a29);
+  a29=slip_sinf(a29);
   a34=arg[2][1];
   a35=(a34*a01);
   a36=arg[0][1];
@@ -374,7 +375,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06+a19);
   a19=(a06-a24);
   a19=(a19/a23);
-  a19=ceilf(a19);
+  a19=slip_ceilf(a19);
   a19=(a23*a19);
   a06=(a06-a19);
   res[0][2]=a06;
@@ -527,7 +528,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a69=(a73?a13:0);
   a44=(a44+a69);
   a44=(a71/a44);
-  a69=atanf(a44);
+  a69=slip_atanf(a44);
   a74=(a69<a60);
   a60=(a74?a60:0);
   a74=(!a74);
@@ -690,7 +691,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a21-a47);
   a24=(a21-a24);
   a24=(a24/a23);
-  a24=ceilf(a24);
+  a24=slip_ceilf(a24);
   a23=(a23*a24);
   a21=(a21-a23);
   a21=(a21/a09);

@@ -31,6 +31,7 @@ extern "C" {
 #endif
 
 #include <math.h>
+#include "slip_math_f.h"
 #include <stdint.h>
 #include "slip_skid_steer_ukf_f.h"
 
@@ -69,7 +70,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fminf(x, y);
+  return slip_fminf(x, y);
 #endif
 }
 
@@ -129,10 +130,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a014=2.f;
   a013=(a013/a014);
   a015=arg[0][2];
-  a016=cosf(a015);
+  a016=slip_cosf(a015);
   a017=arg[0][5];
-  a018=tanf(a017);
-  a019=sinf(a015);
+  a018=slip_tanf(a017);
+  a019=slip_sinf(a015);
   a020=(a018*a019);
   a020=(a016-a020);
   a020=(a013*a020);
@@ -141,8 +142,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a022=(2.f*a012);
   a023=(a021*a022);
   a023=(a015+a023);
-  a024=cosf(a023);
-  a023=sinf(a023);
+  a024=slip_cosf(a023);
+  a023=slip_sinf(a023);
   a025=(a018*a023);
   a025=(a024-a025);
   a025=(a013*a025);
@@ -151,8 +152,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a020=(a020+a025);
   a025=(a002*a022);
   a025=(a015+a025);
-  a026=cosf(a025);
-  a025=sinf(a025);
+  a026=slip_cosf(a025);
+  a025=slip_sinf(a025);
   a027=(a018*a025);
   a027=(a026-a027);
   a027=(a013*a027);
@@ -184,13 +185,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a043=(a043/a031);
   a044=(a029*a043);
   a045=(a015+a044);
-  a046=cosf(a045);
+  a046=slip_cosf(a045);
   a047=arg[1][5];
   a047=(a047/a031);
   a048=(a029*a047);
   a049=(a017+a048);
-  a050=tanf(a049);
-  a051=sinf(a045);
+  a050=slip_tanf(a049);
+  a051=slip_sinf(a045);
   a052=(a050*a051);
   a052=(a046-a052);
   a052=(a042*a052);
@@ -198,8 +199,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a037=(2.f*a041);
   a053=(a021*a037);
   a053=(a045+a053);
-  a054=cosf(a053);
-  a053=sinf(a053);
+  a054=slip_cosf(a053);
+  a053=slip_sinf(a053);
   a055=(a050*a053);
   a055=(a054-a055);
   a055=(a042*a055);
@@ -208,8 +209,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a052=(a052+a055);
   a055=(a002*a037);
   a055=(a045+a055);
-  a056=cosf(a055);
-  a055=sinf(a055);
+  a056=slip_cosf(a055);
+  a055=slip_sinf(a055);
   a057=(a050*a055);
   a057=(a056-a057);
   a057=(a042*a057);
@@ -248,15 +249,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a067=(a067/a058);
   a068=(a029*a067);
   a069=(a015+a068);
-  a070=cosf(a069);
+  a070=slip_cosf(a069);
   a071=arg[1][11];
   a072=(a047*a057);
   a071=(a071-a072);
   a071=(a071/a058);
   a072=(a029*a071);
   a073=(a017+a072);
-  a074=tanf(a073);
-  a075=sinf(a069);
+  a074=slip_tanf(a073);
+  a075=slip_sinf(a069);
   a076=(a074*a075);
   a076=(a070-a076);
   a076=(a066*a076);
@@ -264,8 +265,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a061=(2.f*a065);
   a077=(a021*a061);
   a077=(a069+a077);
-  a078=cosf(a077);
-  a077=sinf(a077);
+  a078=slip_cosf(a077);
+  a077=slip_sinf(a077);
   a079=(a074*a077);
   a079=(a078-a079);
   a079=(a066*a079);
@@ -274,8 +275,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a076=(a076+a079);
   a079=(a002*a061);
   a079=(a069+a079);
-  a080=cosf(a079);
-  a079=sinf(a079);
+  a080=slip_cosf(a079);
+  a079=slip_sinf(a079);
   a081=(a074*a079);
   a081=(a080-a081);
   a081=(a066*a081);
@@ -314,7 +315,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a091=(a091/a014);
   a092=(a029*a083);
   a093=(a015+a092);
-  a094=cosf(a093);
+  a094=slip_cosf(a093);
   a095=arg[1][17];
   a043=(a047*a043);
   a067=(a071*a067);
@@ -323,8 +324,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a095=(a095/a083);
   a083=(a029*a095);
   a043=(a017+a083);
-  a067=tanf(a043);
-  a096=sinf(a093);
+  a067=slip_tanf(a043);
+  a096=slip_sinf(a093);
   a097=(a067*a096);
   a097=(a094-a097);
   a097=(a091*a097);
@@ -332,8 +333,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a086=(2.f*a090);
   a098=(a021*a086);
   a098=(a093+a098);
-  a099=cosf(a098);
-  a098=sinf(a098);
+  a099=slip_cosf(a098);
+  a098=slip_sinf(a098);
   a100=(a067*a098);
   a100=(a099-a100);
   a100=(a091*a100);
@@ -342,8 +343,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a097=(a097+a100);
   a100=(a002*a086);
   a100=(a093+a100);
-  a101=cosf(a100);
-  a100=sinf(a100);
+  a101=slip_cosf(a100);
+  a100=slip_sinf(a100);
   a102=(a067*a100);
   a102=(a101-a102);
   a102=(a091*a102);
@@ -388,7 +389,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a112=(a112/a103);
   a103=(a029*a112);
   a034=(a017+a103);
-  a081=tanf(a034);
+  a081=slip_tanf(a034);
   a052=(a081*a019);
   a052=(a016-a052);
   a052=(a111*a052);
@@ -396,8 +397,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a106=(2.f*a110);
   a113=(a021*a106);
   a113=(a015+a113);
-  a114=cosf(a113);
-  a113=sinf(a113);
+  a114=slip_cosf(a113);
+  a113=slip_sinf(a113);
   a115=(a081*a113);
   a115=(a114-a115);
   a115=(a111*a115);
@@ -406,8 +407,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a052=(a052+a115);
   a115=(a002*a106);
   a115=(a015+a115);
-  a116=cosf(a115);
-  a115=sinf(a115);
+  a116=slip_cosf(a115);
+  a115=slip_sinf(a115);
   a117=(a081*a115);
   a117=(a116-a117);
   a117=(a111*a117);
@@ -444,7 +445,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a123=(a123/a118);
   a118=(a029*a123);
   a038=(a017+a118);
-  a107=tanf(a038);
+  a107=slip_tanf(a038);
   a087=(a107*a019);
   a087=(a016-a087);
   a087=(a122*a087);
@@ -452,8 +453,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(2.f*a121);
   a124=(a021*a062);
   a124=(a015+a124);
-  a125=cosf(a124);
-  a124=sinf(a124);
+  a125=slip_cosf(a124);
+  a124=slip_sinf(a124);
   a126=(a107*a124);
   a126=(a125-a126);
   a126=(a122*a126);
@@ -462,8 +463,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a087=(a087+a126);
   a126=(a002*a062);
   a126=(a015+a126);
-  a127=cosf(a126);
-  a126=sinf(a126);
+  a127=slip_cosf(a126);
+  a126=slip_sinf(a126);
   a128=(a107*a126);
   a128=(a127-a128);
   a128=(a122*a128);
@@ -486,7 +487,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a047=sqrtf(a128);
   a047=(a029*a047);
   a123=(a017+a047);
-  a112=tanf(a123);
+  a112=slip_tanf(a123);
   a095=(a112*a019);
   a095=(a016-a095);
   a095=(a013*a095);
@@ -514,10 +515,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a130=(a071+a129);
   a130=(a130/a014);
   a044=(a015-a044);
-  a131=cosf(a044);
+  a131=slip_cosf(a044);
   a048=(a017-a048);
-  a132=tanf(a048);
-  a133=sinf(a044);
+  a132=slip_tanf(a048);
+  a133=slip_sinf(a044);
   a134=(a132*a133);
   a134=(a131-a134);
   a134=(a130*a134);
@@ -525,8 +526,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a071=(2.f*a129);
   a135=(a021*a071);
   a135=(a044+a135);
-  a136=cosf(a135);
-  a135=sinf(a135);
+  a136=slip_cosf(a135);
+  a135=slip_sinf(a135);
   a137=(a132*a135);
   a137=(a136-a137);
   a137=(a130*a137);
@@ -535,8 +536,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a134=(a134+a137);
   a137=(a002*a071);
   a137=(a044+a137);
-  a138=cosf(a137);
-  a137=sinf(a137);
+  a138=slip_cosf(a137);
+  a137=slip_sinf(a137);
   a139=(a132*a137);
   a139=(a138-a139);
   a139=(a130*a139);
@@ -554,10 +555,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a140=(a134+a139);
   a140=(a140/a014);
   a068=(a015-a068);
-  a141=cosf(a068);
+  a141=slip_cosf(a068);
   a072=(a017-a072);
-  a142=tanf(a072);
-  a143=sinf(a068);
+  a142=slip_tanf(a072);
+  a143=slip_sinf(a068);
   a144=(a142*a143);
   a144=(a141-a144);
   a144=(a140*a144);
@@ -565,8 +566,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a134=(2.f*a139);
   a145=(a021*a134);
   a145=(a068+a145);
-  a146=cosf(a145);
-  a145=sinf(a145);
+  a146=slip_cosf(a145);
+  a145=slip_sinf(a145);
   a147=(a142*a145);
   a147=(a146-a147);
   a147=(a140*a147);
@@ -575,8 +576,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a144=(a144+a147);
   a147=(a002*a134);
   a147=(a068+a147);
-  a148=cosf(a147);
-  a147=sinf(a147);
+  a148=slip_cosf(a147);
+  a147=slip_sinf(a147);
   a149=(a142*a147);
   a149=(a148-a149);
   a149=(a140*a149);
@@ -594,10 +595,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a151=(a149+a150);
   a151=(a151/a014);
   a092=(a015-a092);
-  a152=cosf(a092);
+  a152=slip_cosf(a092);
   a083=(a017-a083);
-  a153=tanf(a083);
-  a154=sinf(a092);
+  a153=slip_tanf(a083);
+  a154=slip_sinf(a092);
   a155=(a153*a154);
   a155=(a152-a155);
   a155=(a151*a155);
@@ -605,8 +606,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a149=(2.f*a150);
   a156=(a021*a149);
   a156=(a092+a156);
-  a157=cosf(a156);
-  a156=sinf(a156);
+  a157=slip_cosf(a156);
+  a156=slip_sinf(a156);
   a158=(a153*a156);
   a158=(a157-a158);
   a158=(a151*a158);
@@ -615,8 +616,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a155=(a155+a158);
   a158=(a002*a149);
   a158=(a092+a158);
-  a159=cosf(a158);
-  a158=sinf(a158);
+  a159=slip_cosf(a158);
+  a158=slip_sinf(a158);
   a160=(a153*a158);
   a160=(a159-a160);
   a160=(a151*a160);
@@ -634,7 +635,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a161=(a006+a160);
   a161=(a161/a014);
   a103=(a017-a103);
-  a162=tanf(a103);
+  a162=slip_tanf(a103);
   a163=(a162*a019);
   a163=(a016-a163);
   a163=(a161*a163);
@@ -642,8 +643,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a006=(2.f*a160);
   a164=(a021*a006);
   a164=(a015+a164);
-  a165=cosf(a164);
-  a164=sinf(a164);
+  a165=slip_cosf(a164);
+  a164=slip_sinf(a164);
   a166=(a162*a164);
   a166=(a165-a166);
   a166=(a161*a166);
@@ -652,8 +653,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a163=(a163+a166);
   a166=(a002*a006);
   a166=(a015+a166);
-  a167=cosf(a166);
-  a166=sinf(a166);
+  a167=slip_cosf(a166);
+  a166=slip_sinf(a166);
   a168=(a162*a166);
   a168=(a167-a168);
   a168=(a161*a168);
@@ -668,7 +669,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a168=(a009+a004);
   a168=(a168/a014);
   a118=(a017-a118);
-  a169=tanf(a118);
+  a169=slip_tanf(a118);
   a170=(a169*a019);
   a170=(a016-a170);
   a170=(a168*a170);
@@ -676,8 +677,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a009=(2.f*a004);
   a021=(a021*a009);
   a021=(a015+a021);
-  a171=cosf(a021);
-  a021=sinf(a021);
+  a171=slip_cosf(a021);
+  a021=slip_sinf(a021);
   a172=(a169*a021);
   a172=(a171-a172);
   a172=(a168*a172);
@@ -686,8 +687,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a170=(a170+a172);
   a172=(a002*a009);
   a172=(a015+a172);
-  a173=cosf(a172);
-  a172=sinf(a172);
+  a173=slip_cosf(a172);
+  a172=slip_sinf(a172);
   a174=(a169*a172);
   a174=(a173-a174);
   a174=(a168*a174);
@@ -697,7 +698,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a174=(a028*a170);
   a027=(a027+a174);
   a047=(a017-a047);
-  a174=tanf(a047);
+  a174=slip_tanf(a047);
   a175=(a174*a019);
   a175=(a016-a175);
   a175=(a013*a175);
@@ -1239,7 +1240,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a016=(a016+a022);
   a016=(a003*a016);
   a016=(a015+a016);
-  a022=sinf(a016);
+  a022=slip_sinf(a016);
   a012=(a000*a022);
   a041=(a024*a041);
   a159=(a037+a041);
@@ -1247,7 +1248,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a159=(a159+a037);
   a159=(a003*a159);
   a045=(a045+a159);
-  a159=sinf(a045);
+  a159=slip_sinf(a045);
   a159=(a028*a159);
   a012=(a012+a159);
   a065=(a024*a065);
@@ -1256,7 +1257,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a159=(a159+a061);
   a159=(a003*a159);
   a069=(a069+a159);
-  a159=sinf(a069);
+  a159=slip_sinf(a069);
   a159=(a028*a159);
   a012=(a012+a159);
   a090=(a024*a090);
@@ -1265,7 +1266,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a159=(a159+a086);
   a159=(a003*a159);
   a093=(a093+a159);
-  a159=sinf(a093);
+  a159=slip_sinf(a093);
   a159=(a028*a159);
   a012=(a012+a159);
   a110=(a024*a110);
@@ -1274,7 +1275,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a159=(a159+a106);
   a159=(a003*a159);
   a159=(a015+a159);
-  a106=sinf(a159);
+  a106=slip_sinf(a159);
   a106=(a028*a106);
   a012=(a012+a106);
   a121=(a024*a121);
@@ -1283,7 +1284,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a106=(a106+a062);
   a106=(a003*a106);
   a106=(a015+a106);
-  a062=sinf(a106);
+  a062=slip_sinf(a106);
   a062=(a028*a062);
   a012=(a012+a062);
   a022=(a028*a022);
@@ -1294,7 +1295,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(a062+a071);
   a062=(a003*a062);
   a044=(a044+a062);
-  a062=sinf(a044);
+  a062=slip_sinf(a044);
   a062=(a028*a062);
   a012=(a012+a062);
   a139=(a024*a139);
@@ -1303,7 +1304,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(a062+a134);
   a062=(a003*a062);
   a068=(a068+a062);
-  a062=sinf(a068);
+  a062=slip_sinf(a068);
   a062=(a028*a062);
   a012=(a012+a062);
   a150=(a024*a150);
@@ -1312,7 +1313,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(a062+a149);
   a062=(a003*a062);
   a092=(a092+a062);
-  a062=sinf(a092);
+  a062=slip_sinf(a092);
   a062=(a028*a062);
   a012=(a012+a062);
   a160=(a024*a160);
@@ -1321,7 +1322,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(a062+a006);
   a062=(a003*a062);
   a062=(a015+a062);
-  a006=sinf(a062);
+  a006=slip_sinf(a062);
   a006=(a028*a006);
   a012=(a012+a006);
   a024=(a024*a004);
@@ -1330,54 +1331,54 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a004=(a004+a009);
   a003=(a003*a004);
   a015=(a015+a003);
-  a003=sinf(a015);
+  a003=slip_sinf(a015);
   a003=(a028*a003);
   a012=(a012+a003);
   a012=(a012+a022);
-  a022=cosf(a016);
+  a022=slip_cosf(a016);
   a003=(a000*a022);
-  a004=cosf(a045);
+  a004=slip_cosf(a045);
   a004=(a028*a004);
   a003=(a003+a004);
-  a004=cosf(a069);
+  a004=slip_cosf(a069);
   a004=(a028*a004);
   a003=(a003+a004);
-  a004=cosf(a093);
+  a004=slip_cosf(a093);
   a004=(a028*a004);
   a003=(a003+a004);
-  a004=cosf(a159);
+  a004=slip_cosf(a159);
   a004=(a028*a004);
   a003=(a003+a004);
-  a004=cosf(a106);
+  a004=slip_cosf(a106);
   a004=(a028*a004);
   a003=(a003+a004);
   a022=(a028*a022);
   a003=(a003+a022);
-  a004=cosf(a044);
+  a004=slip_cosf(a044);
   a004=(a028*a004);
   a003=(a003+a004);
-  a004=cosf(a068);
+  a004=slip_cosf(a068);
   a004=(a028*a004);
   a003=(a003+a004);
-  a004=cosf(a092);
+  a004=slip_cosf(a092);
   a004=(a028*a004);
   a003=(a003+a004);
-  a004=cosf(a062);
+  a004=slip_cosf(a062);
   a004=(a028*a004);
   a003=(a003+a004);
-  a004=cosf(a015);
+  a004=slip_cosf(a015);
   a004=(a028*a004);
   a003=(a003+a004);
   a003=(a003+a022);
-  a012=atan2f(a012,a003);
-  a003=sinf(a012);
+  a012=slip_atan2f(a012,a003);
+  a003=slip_sinf(a012);
   a022=(a000*a003);
   a016=(a016-a012);
   a004=6.2831853071795862e+00f;
   a009=3.1415926535897931e+00f;
   a024=(a016-a009);
   a024=(a024/a004);
-  a024=ceilf(a024);
+  a024=slip_ceilf(a024);
   a024=(a004*a024);
   a016=(a016-a024);
   a024=(a176*a016);
@@ -1385,7 +1386,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a045=(a045-a012);
   a160=(a045-a009);
   a160=(a160/a004);
-  a160=ceilf(a160);
+  a160=slip_ceilf(a160);
   a160=(a004*a160);
   a045=(a045-a160);
   a160=(a028*a045);
@@ -1394,7 +1395,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a069=(a069-a012);
   a149=(a069-a009);
   a149=(a149/a004);
-  a149=ceilf(a149);
+  a149=slip_ceilf(a149);
   a149=(a004*a149);
   a069=(a069-a149);
   a149=(a028*a069);
@@ -1403,7 +1404,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a093=(a093-a012);
   a150=(a093-a009);
   a150=(a150/a004);
-  a150=ceilf(a150);
+  a150=slip_ceilf(a150);
   a150=(a004*a150);
   a093=(a093-a150);
   a150=(a028*a093);
@@ -1412,7 +1413,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a159=(a159-a012);
   a134=(a159-a009);
   a134=(a134/a004);
-  a134=ceilf(a134);
+  a134=slip_ceilf(a134);
   a134=(a004*a134);
   a159=(a159-a134);
   a134=(a028*a159);
@@ -1421,7 +1422,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a106=(a106-a012);
   a139=(a106-a009);
   a139=(a139/a004);
-  a139=ceilf(a139);
+  a139=slip_ceilf(a139);
   a139=(a004*a139);
   a106=(a106-a139);
   a139=(a028*a106);
@@ -1433,7 +1434,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a044=(a044-a012);
   a129=(a044-a009);
   a129=(a129/a004);
-  a129=ceilf(a129);
+  a129=slip_ceilf(a129);
   a129=(a004*a129);
   a044=(a044-a129);
   a129=(a028*a044);
@@ -1442,7 +1443,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a068=(a068-a012);
   a121=(a068-a009);
   a121=(a121/a004);
-  a121=ceilf(a121);
+  a121=slip_ceilf(a121);
   a121=(a004*a121);
   a068=(a068-a121);
   a121=(a028*a068);
@@ -1451,7 +1452,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a092=(a092-a012);
   a110=(a092-a009);
   a110=(a110/a004);
-  a110=ceilf(a110);
+  a110=slip_ceilf(a110);
   a110=(a004*a110);
   a092=(a092-a110);
   a110=(a028*a092);
@@ -1460,7 +1461,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a062=(a062-a012);
   a086=(a062-a009);
   a086=(a086/a004);
-  a086=ceilf(a086);
+  a086=slip_ceilf(a086);
   a086=(a004*a086);
   a062=(a062-a086);
   a086=(a028*a062);
@@ -1469,7 +1470,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a015=(a015-a012);
   a090=(a015-a009);
   a090=(a090/a004);
-  a090=ceilf(a090);
+  a090=slip_ceilf(a090);
   a090=(a004*a090);
   a015=(a015-a090);
   a090=(a028*a015);
@@ -1480,7 +1481,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a061=(a006/a178);
   a065=(a029*a061);
   a037=(a012+a065);
-  a041=sinf(a037);
+  a041=slip_sinf(a037);
   a041=(a028*a041);
   a022=(a022+a041);
   a041=(a024*a191);
@@ -1513,7 +1514,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a156=(a156/a171);
   a157=(a029*a156);
   a152=(a012+a157);
-  a143=sinf(a152);
+  a143=slip_sinf(a152);
   a143=(a028*a143);
   a022=(a022+a143);
   a024=(a024*a016);
@@ -1550,7 +1551,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a090=sqrtf(a071);
   a029=(a029*a090);
   a086=(a012+a029);
-  a110=sinf(a086);
+  a110=slip_sinf(a086);
   a110=(a028*a110);
   a022=(a022+a110);
   a003=(a028*a003);
@@ -1558,52 +1559,52 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a022=(a022+a003);
   a022=(a022+a003);
   a065=(a012-a065);
-  a110=sinf(a065);
+  a110=slip_sinf(a065);
   a110=(a028*a110);
   a022=(a022+a110);
   a157=(a012-a157);
-  a110=sinf(a157);
+  a110=slip_sinf(a157);
   a110=(a028*a110);
   a022=(a022+a110);
   a029=(a012-a029);
-  a110=sinf(a029);
+  a110=slip_sinf(a029);
   a110=(a028*a110);
   a022=(a022+a110);
   a022=(a022+a003);
   a022=(a022+a003);
   a022=(a022+a003);
-  a003=cosf(a012);
+  a003=slip_cosf(a012);
   a110=(a000*a003);
-  a121=cosf(a037);
+  a121=slip_cosf(a037);
   a121=(a028*a121);
   a110=(a110+a121);
-  a121=cosf(a152);
+  a121=slip_cosf(a152);
   a121=(a028*a121);
   a110=(a110+a121);
-  a121=cosf(a086);
+  a121=slip_cosf(a086);
   a121=(a028*a121);
   a110=(a110+a121);
   a003=(a028*a003);
   a110=(a110+a003);
   a110=(a110+a003);
   a110=(a110+a003);
-  a121=cosf(a065);
+  a121=slip_cosf(a065);
   a121=(a028*a121);
   a110=(a110+a121);
-  a121=cosf(a157);
+  a121=slip_cosf(a157);
   a121=(a028*a121);
   a110=(a110+a121);
-  a121=cosf(a029);
+  a121=slip_cosf(a029);
   a121=(a028*a121);
   a110=(a110+a121);
   a110=(a110+a003);
   a110=(a110+a003);
   a110=(a110+a003);
-  a022=atan2f(a022,a110);
+  a022=slip_atan2f(a022,a110);
   a110=(a012-a022);
   a003=(a110-a009);
   a003=(a003/a004);
-  a003=ceilf(a003);
+  a003=slip_ceilf(a003);
   a003=(a004*a003);
   a110=(a110-a003);
   a110=(a174*a110);
@@ -1612,7 +1613,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a037=(a037-a022);
   a129=(a037-a009);
   a129=(a129/a004);
-  a129=ceilf(a129);
+  a129=slip_ceilf(a129);
   a129=(a004*a129);
   a037=(a037-a129);
   a037=(a174*a037);
@@ -1622,7 +1623,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a152=(a152-a022);
   a139=(a152-a009);
   a139=(a139/a004);
-  a139=ceilf(a139);
+  a139=slip_ceilf(a139);
   a139=(a004*a139);
   a152=(a152-a139);
   a152=(a174*a152);
@@ -1632,7 +1633,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a086=(a086-a022);
   a134=(a086-a009);
   a134=(a134/a004);
-  a134=ceilf(a134);
+  a134=slip_ceilf(a134);
   a134=(a004*a134);
   a086=(a086-a134);
   a086=(a174*a086);
@@ -1647,7 +1648,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a065=(a065-a022);
   a160=(a065-a009);
   a160=(a160/a004);
-  a160=ceilf(a160);
+  a160=slip_ceilf(a160);
   a160=(a004*a160);
   a065=(a065-a160);
   a065=(a174*a065);
@@ -1657,7 +1658,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a157=(a157-a022);
   a143=(a157-a009);
   a143=(a143/a004);
-  a143=ceilf(a143);
+  a143=slip_ceilf(a143);
   a143=(a004*a143);
   a157=(a157-a143);
   a157=(a174*a157);
@@ -1667,7 +1668,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a029=(a029-a022);
   a140=(a029-a009);
   a140=(a140/a004);
-  a140=ceilf(a140);
+  a140=slip_ceilf(a140);
   a140=(a004*a140);
   a029=(a029-a140);
   a029=(a174*a029);
@@ -1768,7 +1769,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a143=(a143-a022);
   a022=(a143-a009);
   a022=(a022/a004);
-  a022=ceilf(a022);
+  a022=slip_ceilf(a022);
   a022=(a004*a022);
   a143=(a143-a022);
   a174=(a174*a143);
@@ -1882,7 +1883,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a012=(a012+a139);
   a009=(a012-a009);
   a009=(a009/a004);
-  a009=ceilf(a009);
+  a009=slip_ceilf(a009);
   a004=(a004*a009);
   a012=(a012-a004);
   res[0][2]=a012;

@@ -157,7 +157,9 @@ def test_every_file_has_the_banner(fresh):
         assert "regenerate: slipest codegen --model" in head, name
         m = re.search(r"^ \* model: +(\S+)", head, re.M)
         assert m, name
-        if name != "slip_model_types.h":
+        if name in ("slip_model_types.h", "slip_math_f.h", "slip_math_f.c"):  # model-agnostic
+            assert m.group(1) == "none", name
+        else:
             t = by_name[m.group(1)]
             assert name.startswith(t.prefix + "_"), name
             assert f"spec hash:  {t.model.spec_hash}" in head, name
@@ -280,11 +282,15 @@ def test_float_build_needs_no_double_on_cortex_m4f(fresh, tmp_path):
     sources = sorted(out / n for n in files if n.endswith("_f.c") and (out / n).stat().st_size <= LARGE_UNIT_BYTES)
     objs = compile_all(sources, tmp_path, ARM_CC, extra=ARM_FLAGS)
     double_libm = set(ctext.MATH_FUNCTIONS)
+    # nor newlib's float trigonometry, floor, fmin...: those calls go to slip_math_f.c
+    replaced = {name + "f" for name in ctext.SLIP_MATH_F}
     for src, obj in zip(sources, objs):
         r = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True, check=True)
         undefined = {line.split()[-1] for line in r.stdout.splitlines() if line.strip()}
         bad = sorted(u for u in undefined if u.startswith("__aeabi_d") or u in double_libm)
         assert not bad, f"{src.name} needs double arithmetic on a Cortex-M4F: {bad}"
+        libm = sorted(undefined & replaced)
+        assert not libm, f"{src.name} calls libm's {libm}, not slip_math_f's"
 
 
 # -- (e) numbers: generated C vs the CasADi Function ------------------------------------------------
@@ -478,7 +484,10 @@ def test_generated_function_matches_casadi(fresh, fresh_extra, objects, extra_ob
                                 numel_out))
         exe = tmp_path / f"drv_{s}"
         obj = objects(COMPILERS[0])[unit] if est.default else extra_objects(unit)
-        r = subprocess.run([COMPILERS[0], *CFLAGS, "-I", str(out), str(drv), str(obj), "-lm", "-o", str(exe)],
+        objs = [obj]
+        if precision == "float":  # the float units call slip_sinf ... (slip_math_f.c)
+            objs.append(objects(COMPILERS[0])["slip_math_f"] if est.default else extra_objects("slip_math_f"))
+        r = subprocess.run([COMPILERS[0], *CFLAGS, "-I", str(out), str(drv), *map(str, objs), "-lm", "-o", str(exe)],
                            capture_output=True, text=True)
         assert r.returncode == 0 and not r.stderr, r.stderr
         run = subprocess.run([str(exe)], capture_output=True, text=True)
@@ -636,7 +645,7 @@ def test_float_mapping_rewrites_only_code_calls():
         """)
     got = ctext.float_math(src)
     assert "/* sin(x) in a comment stays, 1.5 too */" in got
-    assert "a = sinf(b) + casadi_sin(c) + my_cos(d) + cosf (e) + atan2f(f, g);" in got
+    assert "a = slip_sinf(b) + casadi_sin(c) + my_cos(d) + slip_cosf (e) + slip_atan2f(f, g);" in got
     assert "h = fabsf(x)*2.5e-01f + 1.f + .5f + 1e-3f + 3 + 1e300 + 2.0f + w[1];" in got
     assert 's = "sqrt(1.0)";' in got
     assert "t = sqrtf(u) + powf(v, 2.f);" in got
@@ -665,6 +674,92 @@ def test_generated_functions_have_no_null_checks(fresh):
     for name in units:
         assert ctext.null_checks(files[name]) == [], name
         assert generator.CALLING_NOTE in files[name] and generator.CALLING_NOTE in files[name[:-1] + "h"], name
+
+
+def test_float_mapping_uses_slip_math_f_and_includes_it():
+    src = "#include <math.h>\nx = floor(a) + ceil(b) + fmin(c, d) + fmax(e, f) + tan(g) + atan(h) + exp(i);\n"
+    got = ctext.float_math(src)
+    assert got == ('#include <math.h>\n#include "slip_math_f.h"\n'
+                   "x = slip_floorf(a) + slip_ceilf(b) + slip_fminf(c, d) + slip_fmaxf(e, f) + slip_tanf(g)"
+                   " + slip_atanf(h) + expf(i);\n")
+    # no slip_ call, no include
+    assert ctext.float_math("#include <math.h>\ny = sqrt(a);\n") == "#include <math.h>\ny = sqrtf(a);\n"
+
+
+def test_slip_math_f_declares_every_mapped_function(fresh):
+    """Every slip_*f name the float files call is declared in the generated slip_math_f.h, which
+    every float file calling one includes; a double-only generation writes no slip_math_f files."""
+    out, files, _ = fresh
+    header = files[ctext.MATH_F_HEADER]
+    assert "slip_math_f.c" in files
+    for name in ctext.SLIP_MATH_F.values():
+        assert re.search(rf"\bfloat {name}\(", header), name
+    called = set()
+    for name, text in files.items():
+        if name.endswith("_f.c") and name != "slip_math_f.c":
+            mine = set(re.findall(r"\b(slip_[a-z0-9]+f)\(", ctext.code_only(text))) & set(ctext.SLIP_MATH_F.values())
+            if mine:
+                assert '#include "slip_math_f.h"' in text, name
+            called |= mine
+    assert {"slip_sinf", "slip_cosf", "slip_atan2f"} <= called
+    double_only = generate_files(resolve_models("skid_steer"), ("double",))
+    assert not any("math_f" in n for n in double_only)
+
+
+@needs_cc
+def test_float_math_calls_as_casadi_emits_them_match_casadi(tmp_path):
+    """floor, ceil, fmin, fmax, atan2, atan, tan, sin, cos as CasADi emits them (among them the angle
+    wrap x - 2 pi floor((x + pi) / (2 pi))), through the float rewrite and slip_math_f, against the
+    CasADi Function evaluated in double at the same (float) inputs."""
+    from slipest.codegen import generator
+
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    outs = [x - 2 * ca.pi * ca.floor((x + ca.pi) / (2 * ca.pi)), ca.ceil(x), ca.fmin(x, y), ca.fmax(x, y),
+            ca.atan2(y, x), ca.atan(y * 3), ca.tan(y), ca.sin(x), ca.cos(x)]
+    f = ca.Function("slip_probe_eval_f", [x, y], [ca.vertcat(*outs)])
+    c, h = generator._codegen("slip_probe_f", {"eval": f}, "float", {})
+    (tmp_path / "slip_probe_f.c").write_text(generator._finish_c("slip_probe_f", c, "float", ""))
+    (tmp_path / "slip_probe_f.h").write_text(generator._finish_h("slip_probe_f", h, "float", ""))
+    for name, text in generator.math_f_files(("float",)).items():
+        (tmp_path / name).write_text(text)
+    assert "slip_floorf(" in (tmp_path / "slip_probe_f.c").read_text()
+    rng = np.random.default_rng(7)
+    xs = rng.uniform(-20, 20, 4000).astype(np.float32)
+    ys = rng.uniform(-1.5, 1.5, 4000).astype(np.float32)
+    # away from the jumps of the wrap (x = odd multiples of pi) and of ceil (integers)
+    keep = (np.abs((xs + np.pi) / (2 * np.pi) - np.round((xs + np.pi) / (2 * np.pi))) > 1e-4) & \
+           (np.abs(xs - np.round(xs)) > 1e-4)
+    xs, ys = xs[keep], ys[keep]
+    (tmp_path / "main.c").write_text(f"""#include <stdio.h>
+#include "slip_probe_f.h"
+static const float xs[] = {{{", ".join(f"{float(v)!r}f" for v in xs)}}};
+static const float ys[] = {{{", ".join(f"{float(v)!r}f" for v in ys)}}};
+int main(void) {{
+    int k, i;
+    for (k = 0; k < (int)(sizeof xs / sizeof xs[0]); ++k) {{
+        const float *arg[2]; float out[9]; float *res[1]; int32_t iw[8]; float w[64];
+        arg[0] = &xs[k]; arg[1] = &ys[k]; res[0] = out;
+        if (slip_probe_eval_f(arg, res, iw, w, 0) != 0) return 2;
+        for (i = 0; i < 9; ++i) printf("%a ", (double)out[i]);
+        printf("\\n");
+    }}
+    return 0;
+}}
+""")
+    exe = tmp_path / "probe"
+    r = subprocess.run([COMPILERS[0], *CFLAGS, "-I", str(tmp_path), str(tmp_path / "main.c"),
+                        str(tmp_path / "slip_probe_f.c"), str(tmp_path / "slip_math_f.c"), "-lm", "-o", str(exe)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    run = subprocess.run([str(exe)], capture_output=True, text=True, check=True)
+    got = np.array([[float.fromhex(v) for v in line.split()] for line in run.stdout.splitlines()])
+    want = np.array([np.asarray(f(float(a), float(b))).ravel() for a, b in zip(xs, ys)])
+    assert got.shape == want.shape
+    np.testing.assert_array_equal(got[:, 1:4], want[:, 1:4])  # ceil, fmin, fmax: exact
+    # the wrap: float rounding of (x + pi) / (2 pi) and of the product, |x| <= 20
+    assert np.max(np.abs(got[:, 0] - want[:, 0])) <= 1e-5
+    # atan2, atan, tan, sin, cos: <= 2 ulp of the float inputs' exact results
+    assert np.all(np.abs(got[:, 4:] - want[:, 4:]) <= 2.4e-7 * np.maximum(np.abs(want[:, 4:]), 2.0 ** -20))
 
 
 def test_void_unused_params():
