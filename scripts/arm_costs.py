@@ -429,7 +429,7 @@ def main(argv=None) -> int:
     rows = [
         ("EKF instructions per step (max over the steps)", max(c["ekf"]), 3000),
         ("SMO instructions per step (max over steps 2..100)", max(c["smo"][1:]), 300),
-        ("SMO first step (also designs the low-pass filter for dt: double, software on the M4F)", c["smo"][0], 300),
+        ("SMO first step (the low-pass filter is designed in init for cfg.dt: the example sets it)", c["smo"][0], 300),
         (f"MHE N={n} instructions per step (max over the steps)", max(c["mhe"]), 200000),
         (f"MHE N={n} instructions per step (median of steps 2..100, for reference)", int(statistics.median(c["mhe"][1:])),
          200000),
