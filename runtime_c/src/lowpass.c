@@ -20,11 +20,6 @@ static const slip_real_t butter_poly[SLIP_LPF_ORDER_MAX][N1] = {
     {1.0, 2.613125929752754, 3.4142135623730967, 2.613125929752754, 1.0},
 };
 
-static slip_real_t absr(slip_real_t x)
-{
-    return x < 0 ? -x : x;
-}
-
 /* c = a b, m x m row-major */
 static void matmul(int m, const slip_real_t *a, const slip_real_t *b, slip_real_t *c)
 {
@@ -49,7 +44,7 @@ static void expm(int m, const slip_real_t *a, slip_real_t *e)
     for (i = 0; i < m; ++i) {
         slip_real_t row = 0;
         for (j = 0; j < m; ++j) {
-            row += absr(a[i * m + j]);
+            row += slip_abs(a[i * m + j]);
         }
         if (row > norm) {
             norm = row;
@@ -75,8 +70,8 @@ static void expm(int m, const slip_real_t *a, slip_real_t *e)
         for (i = 0; i < m * m; ++i) {
             term[i] = tmp[i] * inv_k;
             e[i] += term[i];
-            if (absr(term[i]) > mx) {
-                mx = absr(term[i]);
+            if (slip_abs(term[i]) > mx) {
+                mx = slip_abs(term[i]);
             }
         }
         if (mx < EXPM_TOL) {
@@ -96,7 +91,7 @@ static int solve(int n, slip_real_t *a, slip_real_t *b, int nr)
     for (k = 0; k < n; ++k) {
         int p = k;
         for (i = k + 1; i < n; ++i) {
-            if (absr(a[i * n + k]) > absr(a[p * n + k])) {
+            if (slip_abs(a[i * n + k]) > slip_abs(a[p * n + k])) {
                 p = i;
             }
         }
@@ -147,7 +142,7 @@ slip_status_t slip_lowpass_design(slip_real_t cutoff_hz, slip_real_t dt, int ord
     if (coef == NULL || n < 1 || n > SLIP_LPF_ORDER_MAX || (method != SLIP_LPF_ZOH && method != SLIP_LPF_TUSTIN)) {
         return SLIP_ERR_ARGUMENT;
     }
-    if (!isfinite(cutoff_hz) || !isfinite(dt)) {
+    if (!slip_all_finite(&cutoff_hz, 1) || !slip_all_finite(&dt, 1)) {
         return SLIP_ERR_NONFINITE;
     }
     if (!(cutoff_hz > 0) || !(dt > 0)) {
@@ -210,10 +205,5 @@ slip_status_t slip_lowpass_design(slip_real_t cutoff_hz, slip_real_t dt, int ord
             coef[n * n + i] = rhs[i * nr + n];
         }
     }
-    for (i = 0; i < n * n + n; ++i) {
-        if (!isfinite(coef[i])) {
-            return SLIP_ERR_NONFINITE_RESULT;
-        }
-    }
-    return SLIP_OK;
+    return slip_all_finite(coef, n * n + n) ? SLIP_OK : SLIP_ERR_NONFINITE_RESULT;
 }
