@@ -11,6 +11,15 @@ from __future__ import annotations
 import casadi as ca
 
 
+def reciprocal(d: ca.SX) -> ca.SX:
+    """1 / d as ``0.5 * (2 / d)``, the same value (a power-of-two scaling is exact) unless 2 / d
+    overflows (|d| < 2 / DBL_MAX), so that one division serves a row of products: CasADi rewrites
+    ``x * (1 / d)`` back into ``x / d``, but not this form, and the compiler may not fold it either.
+    A division costs a Zen 2 core 13 cycles of latency and 4-5 of throughput, a product 3 and 0.5:
+    the EKF step's 42 divisions by 3 pivots were a quarter of its time."""
+    return 0.5 * (2 / d)
+
+
 def chol_lower(S: ca.SX) -> tuple[ca.SX, ca.SX]:
     """Lower Cholesky factor L of symmetric S (S = L L^T) and the smallest pivot (diagonal of D)."""
     n = S.shape[0]
@@ -20,9 +29,10 @@ def chol_lower(S: ca.SX) -> tuple[ca.SX, ca.SX]:
         d = S[j, j] - sum((L[j, k] ** 2 for k in range(j)), ca.SX(0))
         pivots.append(d)
         L[j, j] = ca.sqrt(d)
+        inv = reciprocal(L[j, j])
         for i in range(j + 1, n):
             s = S[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))
-            L[i, j] = s / L[j, j]
+            L[i, j] = s * inv
     min_pivot = pivots[0]
     for p in pivots[1:]:
         min_pivot = ca.fmin(min_pivot, p)
@@ -34,7 +44,8 @@ def solve_lower(L: ca.SX, B: ca.SX) -> ca.SX:
     n = L.shape[0]
     X = ca.SX.zeros(n, B.shape[1])
     for i in range(n):
-        X[i, :] = (B[i, :] - sum((L[i, k] * X[k, :] for k in range(i)), ca.SX.zeros(1, B.shape[1]))) / L[i, i]
+        X[i, :] = (B[i, :] - sum((L[i, k] * X[k, :] for k in range(i)), ca.SX.zeros(1, B.shape[1]))) \
+            * reciprocal(L[i, i])
     return X
 
 
@@ -43,7 +54,8 @@ def solve_upper_t(L: ca.SX, B: ca.SX) -> ca.SX:
     n = L.shape[0]
     X = ca.SX.zeros(n, B.shape[1])
     for i in reversed(range(n)):
-        X[i, :] = (B[i, :] - sum((L[k, i] * X[k, :] for k in range(i + 1, n)), ca.SX.zeros(1, B.shape[1]))) / L[i, i]
+        X[i, :] = (B[i, :] - sum((L[k, i] * X[k, :] for k in range(i + 1, n)), ca.SX.zeros(1, B.shape[1]))) \
+            * reciprocal(L[i, i])
     return X
 
 
