@@ -3,7 +3,7 @@
  *
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: min_speed=0.005, r=0.099
- * spec hash:  f2ce3c21179b84b1
+ * spec hash:  5c6300cd86ed9602
  * estimator:  descriptor of ekf, ukf, smo
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
@@ -23,7 +23,7 @@ extern "C" {
 #define SLIP_SINGLE_WHEEL_NU 2
 #define SLIP_SINGLE_WHEEL_NZ 3
 #define SLIP_SINGLE_WHEEL_N_SLIP 2
-#define SLIP_SINGLE_WHEEL_SPEC_HASH "f2ce3c21179b84b1"
+#define SLIP_SINGLE_WHEEL_SPEC_HASH "5c6300cd86ed9602"
 #define SLIP_SINGLE_WHEEL_HAS_DEFAULT_TUNING 1
 
 /* Index of each state, input and measurement */

@@ -3,7 +3,7 @@
  *
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: min_speed=0.005, r=0.099
- * spec hash:  f2ce3c21179b84b1
+ * spec hash:  5c6300cd86ed9602
  * estimator:  descriptor of ekf, ukf, smo
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2

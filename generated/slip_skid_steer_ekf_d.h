@@ -3,7 +3,7 @@
  *
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: b=0.5, min_wheel_speed=0.05, r=0.15
- * spec hash:  5d284edbefc10a6d
+ * spec hash:  4074ef0b14f161bf
  * estimator:  ekf (EKF step, slipest.models.ekf.ekf_step_function: (x, P, u, z, mask, dt, q, r) -> (x_next, P_next, innovation, nis, observable, min_pivot))
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2

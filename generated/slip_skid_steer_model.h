@@ -3,7 +3,7 @@
  *
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: b=0.5, min_wheel_speed=0.05, r=0.15
- * spec hash:  5d284edbefc10a6d
+ * spec hash:  4074ef0b14f161bf
  * estimator:  descriptor of ekf, ukf, smo
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
@@ -23,7 +23,7 @@ extern "C" {
 #define SLIP_SKID_STEER_NU 2
 #define SLIP_SKID_STEER_NZ 3
 #define SLIP_SKID_STEER_N_SLIP 3
-#define SLIP_SKID_STEER_SPEC_HASH "5d284edbefc10a6d"
+#define SLIP_SKID_STEER_SPEC_HASH "4074ef0b14f161bf"
 #define SLIP_SKID_STEER_HAS_DEFAULT_TUNING 1
 
 /* Index of each state, input and measurement */

@@ -3,7 +3,7 @@
  *
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: b=0.5, min_wheel_speed=0.05, r=0.15
- * spec hash:  5d284edbefc10a6d
+ * spec hash:  4074ef0b14f161bf
  * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq))
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2

@@ -3,7 +3,7 @@
  *
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: b=0.5, min_wheel_speed=0.05, r=0.15
- * spec hash:  5d284edbefc10a6d
+ * spec hash:  4074ef0b14f161bf
  * estimator:  ukf (UKF step (scaled UT, default alpha/beta/kappa), slipest.models.ukf.ukf_step_function: the EKF step's signature)
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2

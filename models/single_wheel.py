@@ -25,6 +25,7 @@ import dataclasses
 import casadi as ca
 
 from .model import ModelSpec
+from .sxlinalg import tan as sx_tan
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,8 +51,8 @@ class SingleWheel(ModelSpec):
         _, _, _, i, delta = ca.vertsplit(x)
         x_dot, phi = ca.vertsplit(u)
         return ca.vertcat(
-            x_dot * (ca.cos(phi) - ca.tan(delta) * ca.sin(phi)),
-            x_dot * (ca.sin(phi) + ca.tan(delta) * ca.cos(phi)),
+            x_dot * (ca.cos(phi) - sx_tan(delta) * ca.sin(phi)),
+            x_dot * (ca.sin(phi) + sx_tan(delta) * ca.cos(phi)),
             x_dot / (self.r * (1 - i)),
             0,
             0,

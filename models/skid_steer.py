@@ -34,6 +34,7 @@ import casadi as ca
 import numpy as np
 
 from .model import ModelSpec
+from .sxlinalg import tan as sx_tan
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,8 +69,8 @@ class SkidSteer(ModelSpec):
         v_l, v_r = self.side_speeds(x, u)
         V = (v_l + v_r) / 2
         return ca.vertcat(
-            V * (ca.cos(phi) - ca.tan(alpha) * ca.sin(phi)),
-            V * (ca.sin(phi) + ca.tan(alpha) * ca.cos(phi)),
+            V * (ca.cos(phi) - sx_tan(alpha) * ca.sin(phi)),
+            V * (ca.sin(phi) + sx_tan(alpha) * ca.cos(phi)),
             (v_r - v_l) / self.b,
             0,
             0,

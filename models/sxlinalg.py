@@ -20,6 +20,13 @@ def reciprocal(d: ca.SX) -> ca.SX:
     return 0.5 * (2 / d)
 
 
+def tan(a: ca.SX) -> ca.SX:
+    """tan(a) as sin(a) * reciprocal(cos(a)): the same function, and in generated code one sin/cos pair
+    and one division for the value and its derivative, where ``casadi.tan``'s derivative 1 / cos^2
+    becomes a division in every Jacobian entry it reaches (six in the skid-steer EKF step)."""
+    return ca.sin(a) * reciprocal(ca.cos(a))
+
+
 def chol_lower(S: ca.SX) -> tuple[ca.SX, ca.SX]:
     """Lower Cholesky factor L of symmetric S (S = L L^T) and the smallest pivot (diagonal of D)."""
     n = S.shape[0]

@@ -244,14 +244,14 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     /* accepted: commit */
     k->cur = next;
     kalman_set_origin(k, x_next);
-    if (out != NULL) {
-        memcpy(out->x, k->x_abs, (size_t)nx * sizeof *x_next);
+    if (out != NULL) { /* loops, not memcpy calls: a few values each (the calls were ~5% of a host step) */
         for (i = 0; i < nx; ++i) {
+            out->x[i] = k->x_abs[i];
             out->p_diag[i] = P_next[i + i * nx];
+            out->observable[i] = obs[i];
         }
-        memcpy(out->observable, obs, (size_t)nx * sizeof *obs);
-        if (nz > 0) {
-            memcpy(out->innovation, innov, (size_t)nz * sizeof *innov);
+        for (i = 0; i < nz; ++i) {
+            out->innovation[i] = innov[i];
         }
         out->nis = innov[nz];
         out->min_pivot = pivot;
