@@ -18,7 +18,7 @@ One step is one pure CasADi SX Function, ``ekf_step``::
 - covariance of that gain, P = (I - K' H_m) P_p (I - K' H_m)^T + K' R K'^T (the Joseph form, valid for
   any gain), written out: with M = K S K^T = W^T W it is P_p - D M - M D + D M D, i.e.
   P[i, j] = P_p[i, j] - max(obs_i, obs_j) M[i, j] (obs in {0, 1}). The same matrix as the Joseph
-  product (to rounding: 2e-18 on the skid-steer) for 816 instead of 1,074 operations in the generated
+  product (to rounding: 2e-18 on the skid-steer) for about 810 instead of 1,074 operations in the generated
   C; a held state's row and column keep P_p exactly. (Unlike the Joseph product, P_p - M is not
   positive semi-definite by construction in finite precision; the long-run tests check P stays
   positive definite, in C also in float);
