@@ -87,6 +87,14 @@ static inline slip_status_t slip_check_symmetric(const slip_real_t *p, int32_t n
     return SLIP_OK;
 }
 
+/**
+ * 1 if the Cholesky factorisation of a + rel_tol * max(1, max |a_ij|) I (n x n, column-major, lower
+ * triangle read) succeeds; @p l receives the factor (n*n scratch). rel_tol 0: a is positive definite;
+ * SLIP_SYMMETRY_TOL: positive semi-definite to rounding. In slip_real_t: a float build links no
+ * software double for it (a Cortex-M4F has a single-precision FPU only).
+ */
+int slip_cholesky_ok(const slip_real_t *a, int32_t n, slip_real_t rel_tol, slip_real_t *l);
+
 /** A view of a family's work struct (slip_kalman_work_t, slip_smo_work_t) with its capacities. */
 typedef struct slip_work_view {
     const slip_real_t **arg;

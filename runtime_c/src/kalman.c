@@ -7,37 +7,6 @@ static const char *const kalman_out[] = {"x_next", "P_next", "innovation", "nis"
 
 enum { OUT_X, OUT_P, OUT_INNOV, OUT_NIS, OUT_OBS, OUT_PIVOT };
 
-/* Cholesky of a + tol I (n x n column-major, a copy): 1 if it succeeds (a is then PSD up to tol). In
- * slip_real_t: a float build links no software double (a Cortex-M4F has only a single-precision FPU). */
-static int kalman_psd(const slip_real_t *a, int32_t n, slip_real_t *l)
-{
-    int32_t i, j, k;
-    slip_real_t scale = 1;
-    for (i = 0; i < n * n; ++i) {
-        if (slip_abs(a[i]) > scale) {
-            scale = slip_abs(a[i]);
-        }
-    }
-    for (j = 0; j < n; ++j) {
-        for (i = j; i < n; ++i) {
-            slip_real_t s = a[i + j * n];
-            for (k = 0; k < j; ++k) {
-                s -= l[i + k * n] * l[j + k * n];
-            }
-            if (i == j) {
-                s += SLIP_SYMMETRY_TOL * scale;
-                if (!(s > 0)) {
-                    return 0;
-                }
-                l[j + j * n] = slip_sqrt(s);
-            } else {
-                l[i + j * n] = s / l[j + j * n];
-            }
-        }
-    }
-    return 1;
-}
-
 static slip_status_t kalman_check_p(const slip_real_t *p, int32_t n, slip_kalman_work_t *work)
 {
     slip_status_t s = slip_check_symmetric(p, n);
@@ -45,7 +14,7 @@ static slip_status_t kalman_check_p(const slip_real_t *p, int32_t n, slip_kalman
         return s;
     }
     /* the scratch output area is large enough for an nx*nx factor (it holds P_next) */
-    if (!kalman_psd(p, n, work->out)) {
+    if (!slip_cholesky_ok(p, n, SLIP_SYMMETRY_TOL, work->out)) { /* semi-definite to rounding */
         return SLIP_ERR_NOT_POSITIVE_DEFINITE;
     }
     return SLIP_OK;

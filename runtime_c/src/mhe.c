@@ -121,29 +121,12 @@ int32_t slip_mhe_horizon(const slip_model_t *model)
 /* P finite, symmetric (to rounding) and positive definite (plain Cholesky): the arrival cost's weight. */
 static slip_status_t mhe_check_p(const slip_real_t *p, int32_t n)
 {
-    double l[SLIP_NX_MAX * SLIP_NX_MAX];
-    int32_t i, j, k;
+    slip_real_t l[SLIP_NX_MAX * SLIP_NX_MAX];
     slip_status_t st = slip_check_symmetric(p, n);
     if (st != SLIP_OK) {
         return st;
     }
-    for (j = 0; j < n; ++j) {
-        for (i = j; i < n; ++i) {
-            double s = (double)p[i + j * n];
-            for (k = 0; k < j; ++k) {
-                s -= l[i + k * n] * l[j + k * n];
-            }
-            if (i == j) {
-                if (!(s > 0)) {
-                    return SLIP_ERR_NOT_POSITIVE_DEFINITE;
-                }
-                l[j + j * n] = sqrt(s);
-            } else {
-                l[i + j * n] = s / l[j + j * n];
-            }
-        }
-    }
-    return SLIP_OK;
+    return slip_cholesky_ok(p, n, 0, l) ? SLIP_OK : SLIP_ERR_NOT_POSITIVE_DEFINITE;
 }
 
 /* Python's MHE._reset: one sample (the reset's) in the window, every node at x0, every covariance P0. */
@@ -483,8 +466,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         for (i = 0; i < nx; ++i) { /* per state (row of X), the largest step over the nodes */
             slip_real_t r = 0;
             for (j = 0; j < nn; ++j) {
-                slip_real_t d = X_next[i + j * nx] - w->X[i + j * nx];
-                d = d < 0 ? -d : d;
+                slip_real_t d = slip_abs(X_next[i + j * nx] - w->X[i + j * nx]);
                 r = d > r ? d : r;
             }
             w->row[i] = r;

@@ -134,3 +134,32 @@ int slip_bind_outputs(const slip_function_t *fn, const slip_work_view_t *v)
     }
     return 1;
 }
+
+int slip_cholesky_ok(const slip_real_t *a, int32_t n, slip_real_t rel_tol, slip_real_t *l)
+{
+    int32_t i, j, k;
+    slip_real_t scale = 1;
+    for (i = 0; i < n * n; ++i) {
+        if (slip_abs(a[i]) > scale) {
+            scale = slip_abs(a[i]);
+        }
+    }
+    for (j = 0; j < n; ++j) {
+        for (i = j; i < n; ++i) {
+            slip_real_t s = a[i + j * n];
+            for (k = 0; k < j; ++k) {
+                s -= l[i + k * n] * l[j + k * n];
+            }
+            if (i == j) {
+                s += rel_tol * scale;
+                if (!(s > 0)) {
+                    return 0;
+                }
+                l[j + j * n] = slip_sqrt(s);
+            } else {
+                l[i + j * n] = s / l[j + j * n];
+            }
+        }
+    }
+    return 1;
+}
