@@ -76,10 +76,11 @@ def ensure_toolchain():
     sh(["sh", INSTALL])
 
 
-def build(target: str, folder: Path, build_type: str = "Release"):
+def build(target: str, folder: Path, build_type: str = "Release", mhe_window: int | None = None):
     cpu = TARGETS[target][0]
+    window = [] if mhe_window is None else [f"-DFW_MHE_WINDOW={mhe_window}"]
     sh(["cmake", "-S", FIRMWARE, "-B", folder, f"-DCMAKE_BUILD_TYPE={build_type}", f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN}",
-        f"-DSLIPEST_ARM_CPU={cpu}", f"-DSLIPEST_PYTHON={sys.executable}"])
+        f"-DSLIPEST_ARM_CPU={cpu}", f"-DSLIPEST_PYTHON={sys.executable}", *window])
     sh(["cmake", "--build", folder, "-j", str(os.cpu_count() or 2)])
 
 
@@ -312,6 +313,41 @@ def library_members(folder: Path, roots: set[str]) -> dict[str, tuple[int, int, 
     return sizes
 
 
+def linked_sizes(folder: Path) -> dict[str, int]:
+    """{input file of fw.elf: bytes of its .text/.rodata/.data input sections the linker kept} from fw.map
+    (with --gc-sections: only what the firmware references). Keys as in the map, e.g.
+    ``libslipest_runtime.a(kalman.c.obj)``, ``libc.a(lib_a-strcmp.o)``."""
+    text = (folder / "fw.map").read_text()
+    mm = text[text.index("Linker script and memory map"):]
+    sizes: dict[str, int] = {}
+    for sec, size, path in re.findall(r"^ (\.(?:text|rodata|data)\S*)\s+0x[0-9a-f]+\s+0x([0-9a-f]+)\s+(\S+)$", mm, re.M):
+        key = Path(path).name
+        sizes[key] = sizes.get(key, 0) + int(size, 16)
+    return sizes
+
+
+def member_name(key: str) -> str:
+    """``libc.a(lib_a-strcmp.o)`` -> ``lib_a-strcmp.o``."""
+    return re.sub(r".*\((.*)\)$", r"\1", key)
+
+
+def ekf_smo_linked(folder: Path) -> tuple[int, dict[str, int]]:
+    """Flash of the EKF and SMO in a firmware that has only them (FW_MHE_WINDOW=0): the kept sections of
+    every slipest object (generated + runtime) and of the newlib/libgcc members they pulled in
+    (transitively, from the map's archive-member list); not the example's main, printf or scenario data."""
+    linked = linked_sizes(folder)
+    # mhe.c is linked because the example's main.c calls slip_mhe_init (which then reports that the
+    # model has no MHE); a firmware that uses only the EKF and SMO does not call it
+    ours = {k: v for k, v in linked.items() if k.startswith("libslipest_runtime.a(") and k != "libslipest_runtime.a(mhe.c.obj)"}
+    roots = {member_name(k) for k in ours}
+    libs = library_members(folder, roots)
+    for member in libs:
+        for k, v in linked.items():
+            if k.endswith(f"({member})"):
+                ours[k] = v
+    return sum(ours.values()), ours
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="Cortex-M cost of the slipest estimators (unicorn, qemu, size)")
     ap.add_argument("--build", type=Path, default=ROOT / "build" / "arm-costs", help="build folder")
@@ -419,6 +455,16 @@ def main(argv=None) -> int:
     print("(__aeabi_d*, __*df3: software double; __fpclassifyf: newlib's isfinite; fmaxf/fminf: library calls)")
     print()
 
+    # the budget's "EKF + SMO code": what a firmware with only those two links in
+    only = a.build / "m4f-ekf-smo"
+    if not a.no_build:
+        build("m4f", only, a.build_type, mhe_window=0)
+    only_total, only_parts = ekf_smo_linked(only)
+    parts = sorted(((member_name(k), v) for k, v in only_parts.items()), key=lambda kv: -kv[1])
+    print(f"m4f float, firmware with EKF and SMO only (FW_MHE_WINDOW=0), bytes linked into fw.elf "
+          f"(--gc-sections; text + rodata + data): {only_total:,}: " + ", ".join(f"{k} {v:,}" for k, v in parts))
+    print()
+
     r = results["m4f"]
     c, sz, objs = r["qcounts"], r["q"]["sizeof"], r["objs"]
     ekf_smo_flash = (flash(objs, r["own"]["ekf"] + r["own"]["smo"] + r["shared"])
@@ -435,6 +481,8 @@ def main(argv=None) -> int:
          200000),
         ("EKF + SMO code: own objects + shared runtime (its descriptor has the MHE's slots here) + newlib members (B)",
          ekf_smo_flash, 16 * 1024),
+        ("EKF + SMO code linked into a firmware with only them (FW_MHE_WINDOW=0): slipest + newlib bytes (B)",
+         only_total, 16 * 1024),
         ("EKF RAM: slip_ekf_t (state + scratch) + slip_ekf_out_t + stack of one step (B)", ekf_ram, 2 * 1024),
         (f"MHE N={n} RAM: slip_mhe_t (window + scratch) + slip_mhe_out_t + stack of one step (B)", mhe_ram, 32 * 1024),
     ]

@@ -29,6 +29,17 @@ typedef struct slip_model_extra {
 
 extern const slip_model_extra_t slip_compiled_extras[SLIP_MODEL_COUNT];
 
+/** 1 if the two NUL-terminated names are equal. The lookups by name run only at init; newlib's strcmp
+ *  (word at a time) is 732 bytes of flash on a Cortex-M4F, this loop about 20. */
+static inline int slip_name_equal(const char *a, const char *b)
+{
+    while (*a != '\0' && *a == *b) {
+        ++a;
+        ++b;
+    }
+    return *a == *b;
+}
+
 /** 1 if all n values are finite: v - v is 0 for a finite v and NaN for an infinite or NaN one, and a sum
  *  with a NaN is NaN; branch-free, so cheaper than isfinite per value (x86: 8 instructions a value with
  *  isfinite; the M4F: ~5), and by 4 for half the loop overhead. */

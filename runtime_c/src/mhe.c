@@ -50,6 +50,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **it, cons
                          const slip_function_t **ekf, int32_t *N)
 {
     int32_t nx, nn, i;
+    *N = 0; /* also on failure: gcc -Os (no MHE compiled in) cannot see that the caller then returns */
     if (m == NULL || m->nx < 1 || m->nx > SLIP_NX_MAX || m->nz < 0 || m->nz > SLIP_NZ_MAX || m->nu > SLIP_NU_MAX) {
         return 0;
     }

@@ -21,7 +21,7 @@ const slip_model_t *slip_find_model(const char *name)
         return NULL;
     }
     for (i = 0; i < SLIP_MODEL_COUNT; ++i) {
-        if (strcmp(slip_compiled_models[i]->name, name) == 0) {
+        if (slip_name_equal(slip_compiled_models[i]->name, name)) {
             return slip_compiled_models[i];
         }
     }
@@ -35,7 +35,7 @@ const slip_function_t *slip_model_function(const slip_model_t *model, const char
         return NULL;
     }
     for (i = 0; i < model->n_functions; ++i) {
-        if (strcmp(model->functions[i].name, name) == 0) {
+        if (slip_name_equal(model->functions[i].name, name)) {
             return &model->functions[i];
         }
     }
@@ -49,7 +49,7 @@ static int slip_index_of(int32_t n, const char *const *names, const char *name)
         return -1;
     }
     for (i = 0; i < n; ++i) {
-        if (strcmp(names[i], name) == 0) {
+        if (slip_name_equal(names[i], name)) {
             return (int)i;
         }
     }

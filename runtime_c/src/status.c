@@ -84,7 +84,7 @@ static int slip_names_match(int32_t n, const char *const *names, const char *con
 {
     int32_t i;
     for (i = 0; i < n; ++i) {
-        if (want[i] == NULL || names[i] == NULL || strcmp(names[i], want[i]) != 0) {
+        if (want[i] == NULL || names[i] == NULL || !slip_name_equal(names[i], want[i])) {
             return 0;
         }
     }
