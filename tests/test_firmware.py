@@ -97,8 +97,8 @@ def toolchain():
             pytest.skip(msg)
 
 
-def cmake_build(build: Path, *defs: str) -> Path:
-    cfg = run(["cmake", "-S", FIRMWARE, "-B", build, "-DCMAKE_BUILD_TYPE=Release",
+def cmake_build(build: Path, *defs: str, build_type: str = "Release") -> Path:
+    cfg = run(["cmake", "-S", FIRMWARE, "-B", build, f"-DCMAKE_BUILD_TYPE={build_type}",
                f"-DSLIPEST_PYTHON={sys.executable}", f"-DSLIPEST_GENERATED_DIR={GENERATED}", *defs])
     assert cfg.returncode == 0, cfg.stdout + cfg.stderr
     b = run(["cmake", "--build", build, "-j", str(os.cpu_count() or 2)])
@@ -255,6 +255,20 @@ def test_firmware_without_the_mhe_gives_the_same_ekf_and_smo(builds, tmp_path):
     assert plain.returncode == 0 and with_mhe.returncode == 0, plain.stdout[-2000:] + plain.stderr
     assert "mhe window N 0\n" in plain.stdout and not re.search(r"^mhe \d", plain.stdout, re.M)
     a, b = parse(plain.stdout), parse(with_mhe.stdout)
+    assert a.keys() == {k for k in b if k[0] != "mhe"} and len(a) > 200
+    for key in a:
+        assert a[key][0] == b[key][0] and np.array_equal(a[key][1], b[key][1]), key
+
+
+def test_m4f_size_build_without_the_mhe_runs_and_matches(builds, outputs, tmp_path):
+    """The configuration scripts/arm_costs.py measures the EKF + SMO flash of: Cortex-M4F, -Os
+    (MinSizeRel), no MHE compiled in. It builds warning-free (-Werror), runs under qemu, and its EKF and
+    SMO estimates are bit for bit those of the -O3 firmware (no floating-point contraction either way)."""
+    build = cmake_build(tmp_path / "m4f-os-no-mhe", f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN}", "-DSLIPEST_ARM_CPU=cortex-m4f",
+                        "-DFW_MHE_WINDOW=0", build_type="MinSizeRel")
+    p = qemu(TARGETS["m4f"][2], build / "fw.elf")
+    assert "FAULT" not in p.stdout + p.stderr and p.returncode == 0, p.stdout[-3000:] + p.stderr
+    a, b = parse(p.stdout), parse(outputs["m4f"])
     assert a.keys() == {k for k in b if k[0] != "mhe"} and len(a) > 200
     for key in a:
         assert a[key][0] == b[key][0] and np.array_equal(a[key][1], b[key][1]), key
