@@ -445,6 +445,8 @@ def test_built_with_both_compilers(builds):
     """The strict build above used gcc (double) and, when installed, clang (float)."""
     ids = {p: (b / "CMakeCache.txt").read_text() for p, b in builds.items()}
     assert "CMAKE_C_COMPILER:" in ids["double"]
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        assert shutil.which("clang"), "CI: clang missing (./tasks test installs it: scripts/install-test-tools.sh)"
     if shutil.which("clang"):
         assert "clang" in [l for l in ids["float"].splitlines() if l.startswith("CMAKE_C_COMPILER:")][0]
 

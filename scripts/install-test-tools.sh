@@ -1,0 +1,28 @@
+#!/bin/sh
+# System tools the tests need beyond python3, gcc and cmake, installed with apt-get when missing
+# (Debian/Ubuntu, as root or with sudo; `./tasks test` runs this first):
+#   clang                   the second compiler of the strict -Werror runtime build (tests/test_runtime_c.py)
+#   the Cortex-M toolchain  arm-none-eabi-gcc, newlib, qemu-system-arm (scripts/install-arm-toolchain.sh)
+# Without root or sudo it only says what is missing: the tests that need it then skip (outside CI) or fail.
+set -eu
+cd "$(dirname "$0")"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then SUDO="sudo -n"; else SUDO="none"; fi
+fi
+if ! command -v clang >/dev/null 2>&1; then
+    if [ "$SUDO" = none ]; then
+        echo "install-test-tools: clang missing (apt-get install clang): the strict build uses gcc only" >&2
+    else
+        echo "install-test-tools: installing clang"
+        export DEBIAN_FRONTEND=noninteractive
+        $SUDO apt-get install -y -qq --no-install-recommends clang >/dev/null \
+            || { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq --no-install-recommends clang >/dev/null; }
+    fi
+fi
+if [ "$SUDO" = none ]; then
+    command -v arm-none-eabi-gcc >/dev/null 2>&1 && command -v qemu-system-arm >/dev/null 2>&1 \
+        || echo "install-test-tools: the Cortex-M toolchain is missing and needs root: see scripts/install-arm-toolchain.sh" >&2
+    exit 0
+fi
+sh ./install-arm-toolchain.sh
