@@ -7,6 +7,9 @@ CasADi Functions every estimator uses:
 
 - ``f_cont(x, u) -> x_dot``: continuous dynamics;
 - ``f_disc(x, u, dt) -> x_next``: one classical RK4 step with the input held constant over ``dt``;
+- ``f_inc(x, u, dt) -> x_next - x``: the same step's increment (``f_disc = x + f_inc``, the very same
+  expression), for the UKF's differences of propagated sigma points (no subtraction of two absolute
+  positions; angle states are not wrapped by either);
 - ``h(x, u) -> z``: measurement function;
 - ``F(x, u, dt) -> d f_disc / dx`` and ``H(x, u) -> d h / dx``: exact Jacobians (``casadi.jacobian``);
 - ``observable(x, u) -> m``: per state, 1 where the state is observable at this operating point and
@@ -89,8 +92,10 @@ class Model:
         if xdot.numel() != self.nx or z.numel() != self.nz or obs.numel() != self.nx:
             raise ValueError(f"{spec.name}: dynamics/measurement/observability sizes do not match the names")
         self.f_cont = ca.Function("f_cont", [x, u], [xdot], ["x", "u"], ["xdot"])
-        x_next = self.rk4(x, u, dt)
+        inc = self.rk4_increment(x, u, dt)
+        x_next = x + inc  # = self.rk4(x, u, dt), the same expression
         self.f_disc = ca.Function("f_disc", [x, u, dt], [x_next], ["x", "u", "dt"], ["x_next"])
+        self.f_inc = ca.Function("f_inc", [x, u, dt], [inc], ["x", "u", "dt"], ["inc"])
         self.h = ca.Function("h", [x, u], [z], ["x", "u"], ["z"])
         self.F = ca.Function("F", [x, u, dt], [ca.jacobian(x_next, x)], ["x", "u", "dt"], ["F"])
         self.H = ca.Function("H", [x, u], [ca.jacobian(z, x)], ["x", "u"], ["H"])
@@ -98,12 +103,16 @@ class Model:
 
     def rk4(self, x, u, dt):
         """One classical Runge-Kutta 4 step of the continuous dynamics, input held over dt."""
+        return x + self.rk4_increment(x, u, dt)
+
+    def rk4_increment(self, x, u, dt):
+        """The increment ``dt/6 (k1 + 2 k2 + 2 k3 + k4)`` of :meth:`rk4`: ``rk4(x, u, dt) - x`` exactly."""
         f = self.spec.dynamics
         k1 = ca.vec(f(x, u))
         k2 = ca.vec(f(x + dt / 2 * k1, u))
         k3 = ca.vec(f(x + dt / 2 * k2, u))
         k4 = ca.vec(f(x + dt * k3, u))
-        return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
     # -- index helpers -------------------------------------------------------------------------
     def state_index(self, name: str) -> int:
@@ -144,6 +153,26 @@ class Model:
             if len(readers) == 1 and not self.angle_measurement_mask[readers[0]] \
                     and ca.is_equal(z[readers[0]], x[i]):
                 out[i] = readers[0]
+        return out
+
+    @cached_property
+    def measured_state(self) -> np.ndarray:
+        """Per measurement, the index of the state it reads as it is (h_j(x, u) is x_i identically), else -1.
+
+        For such a measurement, h_j(x + s) - h_j(x) is s_i exactly: the UKF uses that instead of the
+        difference of two evaluated measurements (angles included: the heading measurement of the
+        skid-steer reads phi). Unlike :attr:`translation_measurement` this says nothing about the
+        dynamics.
+        """
+        x = ca.SX.sym("x", self.nx)
+        u = ca.SX.sym("u", self.nu)
+        z = self.h(x, u)
+        out = np.full(self.nz, -1, dtype=int)
+        for j in range(self.nz):
+            for i in range(self.nx):
+                if ca.is_equal(z[j], x[i]):
+                    out[j] = i
+                    break
         return out
 
     def slip_bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -19,7 +19,7 @@ L is the lower Cholesky factor from :func:`slipest.models.sxlinalg.chol_lower` (
 
 Predict (additive process noise, added after the transform as in the EKF)::
 
-    Y_i  = f_disc(chi_i(x, P), u, dt)                              (RK4, the model's f_disc)
+    Y_i  = f_disc(chi_i(x, P), u, dt) = x + D0_i + inc_i,   D0_i = chi_i - x,   inc_i = f_inc(x + D0_i, u, dt)
     x_p  = mean_W(Y)                                               (circular for angle states)
     P_p  = sum_i Wc_i d_i d_i^T + diag(q * obs) dt,   d_i = wrap(Y_i - x_p)
 
@@ -37,6 +37,29 @@ augmenting the propagated points with +-sqrt(Q) ones; FilterPy redraws too)::
     x+   = wrap(x_p + K y)
     P+   = P_p - K Pxz^T - Pxz K^T + K S K^T,   then (P+ + P+^T) / 2
     nis  = y^T S^-1 y
+
+How the sums are formed: about the centre point, from differences that never subtract two absolute
+values. The weights sum to 1, so with the centre differences g_i = Y_i - Y_0 (g_0 = 0)::
+
+    x_p = Y_0 + dx,   dx = sum_i Wm_i g_i             (angle rows: atan2(sum Wm_i sin g_i, sum Wm_i cos g_i),
+                                                        the circular mean rotated by -Y_0; x_p wrapped)
+    d_i = wrap(g_i - dx),   g_i = D0_i + (inc_i - inc_0)         (RK4 increments, Model.f_inc)
+
+and the same for the measurements, with G_i = Z_i - Z_0 taken as s_i[k] itself for a measurement that
+reads state k as it is (``Model.measured_state``: the skid-steer's X, Y, phi, the wheel's X, Y,
+theta), else as the difference of the two evaluated measurements; z_hat = Z_0 + mean_W(G),
+e_i = mask * wrap(G_i - mean_W(G)). In exact arithmetic this is the transform above (the circular mean
+is rotation invariant); it is why the float build of the generated C is accurate. Written directly,
+the Y_i are absolute positions (up to ~1 m in the float C's local frame, SLIP_LOCAL_ORIGIN, and the
+heading up to pi), the mean has the weight Wm_0 = -1 on Y_0 (default alpha, kappa), and d_i = Y_i - x_p
+is a sigma-sized difference of two such numbers: a relative error of ulp(|Y|) / std(Y) in every d_i.
+Measured in the double run of p001_stop_and_go (10 s): ulp(|Y_0|) / std(Y) has median 1.8e-4 (X),
+8.8e-5 (Y), 3.1e-5 (phi), and up to 4.7e-4; the slips' rows 4e-7. The float C's largest slip error,
+relative to the run's largest |slip|, went from 1.77e-4 to 3.3e-5 on stop-and-go (scripts/parity_c.py;
+all five scenarios 7.0e-6 / 3.2e-5 / 1.77e-4 / 6.8e-5 / 3.1e-5 -> 2.0e-6 / 7.6e-6 / 3.3e-5 / 1.7e-5 /
+7.2e-6), with fewer operations (skid-steer step 4,740 -> 4,361 instructions, single wheel 3,090 ->
+2,805: g_0 = 0 and the measured-state rows drop out). The double results moved by rounding only
+(states <= 5e-13, relative NIS <= 1e-11).
 
 ``P+`` is the covariance of ``x - x+`` for *any* gain K under the transform's statistical
 linearisation (the UKF's counterpart of the EKF's Joseph form; for a linear model it is exactly the
@@ -122,21 +145,27 @@ def ut_weights(n: int, alpha: float, beta: float, kappa: float) -> tuple[np.ndar
     return wm, wc, float(c)
 
 
-def _weighted_mean(Y: ca.SX, wm: np.ndarray, angle_mask) -> ca.SX:
-    """Weighted mean of the columns of Y; rows flagged in angle_mask by the circular mean."""
+def _centred_mean(d: ca.SX, wm: np.ndarray, angle_mask) -> ca.SX:
+    """Offset of the weighted mean of the points Y_0 + d_i from Y_0, given the columns d_i = Y_i - Y_0.
+
+    The weights sum to 1, so mean_W(Y) = Y_0 + sum_i W_i d_i; angle rows take the circular mean about
+    Y_0, atan2(sum_i W_i sin d_i, sum_i W_i cos d_i) (the circular mean of the Y_i rotated by -Y_0: the
+    same angle, by rotation invariance). d_0 = 0 (structurally in the step), so W_0 drops out of the
+    linear rows: no weight -1 times an absolute position.
+    """
     w = ca.DM(wm)
     rows = []
-    for j in range(Y.shape[0]):
+    for j in range(d.shape[0]):
         if angle_mask[j]:
-            rows.append(ca.atan2(ca.mtimes(ca.sin(Y[j, :]), w), ca.mtimes(ca.cos(Y[j, :]), w)))
+            rows.append(ca.atan2(ca.mtimes(ca.sin(d[j, :]), w), ca.mtimes(ca.cos(d[j, :]), w)))
         else:
-            rows.append(ca.mtimes(Y[j, :], w))
+            rows.append(ca.mtimes(d[j, :], w))
     return ca.vertcat(*rows)
 
 
-def _residuals(Y: ca.SX, m: ca.SX, angle_mask) -> ca.SX:
-    """Columns Y_i - m, angle rows wrapped to (-pi, pi]."""
-    D = Y - ca.repmat(m, 1, Y.shape[1])
+def _centred_residuals(d: ca.SX, dm: ca.SX, angle_mask) -> ca.SX:
+    """Columns Y_i - mean = d_i - dm, angle rows wrapped to (-pi, pi]."""
+    D = d - ca.repmat(dm, 1, d.shape[1])
     return ca.vertcat(*[wrap_angle(D[j, :]) if angle_mask[j] else D[j, :] for j in range(D.shape[0])])
 
 
@@ -160,18 +189,25 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
 
     obs = model.observable(x, u)
 
-    # predict
+    # predict: differences of the propagated points from Y_0 by differences of RK4 increments,
+    # Y_i - Y_0 = D0_i + (inc_i - inc_0), never by subtracting two absolute positions
     D0, piv_P = _sigma_offsets(P, c)  # reads P's lower triangle only, like the EKF
-    Y = ca.horzcat(*[model.f_disc(x + D0[:, i], u, dt) for i in range(N)])
-    x_p = _weighted_mean(Y, wm, amx)
-    D = _residuals(Y, x_p, amx)
+    inc = ca.horzcat(*[model.f_inc(x + D0[:, i], u, dt) for i in range(N)])
+    d = D0 + (inc - ca.repmat(inc[:, 0], 1, N))
+    dx = _centred_mean(d, wm, amx)
+    x_p = wrap_masked(x + inc[:, 0] + dx, amx)  # Y_0 + dx; the angle rows wrapped like atan2's
+    D = _centred_residuals(d, dx, amx)
     P_p = sym_lower(D @ Wc @ D.T + ca.diag(q * obs) * dt)
 
-    # update, sigma points redrawn from (x_p, P_p)
+    # update, sigma points redrawn from (x_p, P_p); Z_i - Z_0 is s_i itself for a measurement that reads a
+    # state as it is, else the difference of the two evaluated measurements
     Sx, piv_Pp = _sigma_offsets(P_p, c)
     Z = ca.horzcat(*[model.h(x_p + Sx[:, i], u) for i in range(N)])
-    z_hat = _weighted_mean(Z, wm, amz)
-    E = ca.diag(mask) @ _residuals(Z, z_hat, amz)
+    ms = model.measured_state
+    dZ = ca.vertcat(*[Sx[ms[j], :] if ms[j] >= 0 else Z[j, :] - Z[j, 0] for j in range(model.nz)])
+    dz = _centred_mean(dZ, wm, amz)
+    z_hat = Z[:, 0] + dz
+    E = ca.diag(mask) @ _centred_residuals(dZ, dz, amz)
     S = sym_lower(E @ Wc @ E.T + ca.diag(mask * r + (1 - mask)))
     Pxz = Sx @ Wc @ E.T
     L, piv_S = chol_lower(S)

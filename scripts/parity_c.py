@@ -7,7 +7,7 @@ build/runtime_c-<precision> on first use). Double: the largest absolute differen
 the Python runner on the inputs the float build receives (t, u, z rounded to float32), the largest slip
 difference absolute and relative to the run's largest |slip|. Usage::
 
-    .venv/bin/python scripts/parity_c.py [--duration 10]
+    .venv/bin/python scripts/parity_c.py [--duration 10] [--estimator ukf ...] [--per-scenario]
 """
 
 from __future__ import annotations
@@ -39,8 +39,10 @@ def differences(est_name: str, scenario: str, precision: str, duration: float, e
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--estimator", action="append", help="only these estimators (repeatable)")
+    ap.add_argument("--per-scenario", action="store_true", help="also print the float figures per scenario")
     a = ap.parse_args(argv)
-    ests = [e for e in ("ekf", "ukf", "smo") if e in runtime.C_ESTIMATORS]
+    ests = [e for e in ("ekf", "ukf", "smo") if e in runtime.C_ESTIMATORS and (not a.estimator or e in a.estimator)]
     exe = {p: runtime.replay_executable(p) for p in ("double", "float")}
     print("| estimator | double: max abs, any state | float: max abs slip | float: relative to max abs slip |")
     print("|---|---|---|---|")
@@ -48,6 +50,9 @@ def main(argv=None) -> int:
         dbl = max(differences(est_name, s, "double", a.duration, exe["double"])[0] for s in scenarios.SCENARIOS)
         flt = [differences(est_name, s, "float", a.duration, exe["float"])[1:] for s in scenarios.SCENARIOS]
         print(f"| {est_name} | {dbl:.2g} | {max(f[0] for f in flt):.2g} | {max(f[1] for f in flt):.2g} |")
+        if a.per_scenario:
+            for s, f in zip(scenarios.SCENARIOS, flt):
+                print(f"|   {est_name} {s} | | {f[0]:.3g} | {f[1]:.3g} |")
     return 0
 
 

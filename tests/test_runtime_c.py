@@ -38,11 +38,11 @@ TOL_DOUBLE = 1e-9
 #: float: max |C - Python| of the slips (slip angle included) relative to max |slip| of the run, the
 #: Python reference run on the inputs the float build receives (t, u, z rounded to float32: a float API
 #: cannot pass more, and 2e-6 m of rounding at 30 m moves the slips by ~1e-5). Measured on these 10 s
-#: runs: EKF <= 3.0e-5, UKF <= 1.8e-4 (stop-and-go; its sigma-point sums have a negative centre weight,
-#: -1 at the default alpha and kappa), SMO <= 1.4e-5. The positions are kept relative to a local origin
-#: in the float build (SLIP_LOCAL_ORIGIN, EKF/UKF): without it, the rounding of the stored positions
-#: made the EKF's 1.3e-4 and the UKF's 9e-4.
-TOL_FLOAT_REL = {"ekf": 1e-4, "ukf": 2e-4, "smo": 1e-4}
+#: runs: EKF <= 3.0e-5, UKF <= 3.3e-5 (stop-and-go; 1.8e-4 before its sigma-point sums were formed
+#: about the centre point from differences of RK4 increments, see models/ukf.py), SMO <= 1.4e-5. The
+#: positions are kept relative to a local origin in the float build (SLIP_LOCAL_ORIGIN, EKF/UKF):
+#: without it, the rounding of the stored positions made the EKF's 1.3e-4 and the UKF's 9e-4.
+TOL_FLOAT_REL = {"ekf": 1e-4, "ukf": 1e-4, "smo": 1e-4}
 
 
 def generated_estimators() -> list[str]:
