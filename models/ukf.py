@@ -53,12 +53,13 @@ is rotation invariant); it is why the float build of the generated C is accurate
 the Y_i are absolute positions (up to ~1 m in the float C's local frame, SLIP_LOCAL_ORIGIN, and the
 heading up to pi), the mean has the weight Wm_0 = -1 on Y_0 (default alpha, kappa), and d_i = Y_i - x_p
 is a sigma-sized difference of two such numbers: a relative error of ulp(|Y|) / std(Y) in every d_i.
-Measured in the double run of p001_stop_and_go (10 s): ulp(|Y_0|) / std(Y) has median 1.8e-4 (X),
+Measured in the double run of p001_stop_and_go (10 s): 2^-23 |Y_0| / std(Y) has median 1.8e-4 (X),
 8.8e-5 (Y), 3.1e-5 (phi), and up to 4.7e-4; the slips' rows 4e-7. The float C's largest slip error,
 relative to the run's largest |slip|, went from 1.77e-4 to 3.3e-5 on stop-and-go (scripts/parity_c.py;
 all five scenarios 7.0e-6 / 3.2e-5 / 1.77e-4 / 6.8e-5 / 3.1e-5 -> 2.0e-6 / 7.6e-6 / 3.3e-5 / 1.7e-5 /
 7.2e-6), with fewer operations (skid-steer step 4,740 -> 4,361 instructions, single wheel 3,090 ->
-2,805: g_0 = 0 and the measured-state rows drop out). The double results moved by rounding only
+2,805: g_0 = 0 and the measured-state rows drop out) and faster (double C, scripts/bench_c.py, old
+and new run alternately: skid-steer 1,361 -> 1,211 ns median, single wheel 610 -> 540). The double results moved by rounding only
 (states <= 5e-13, relative NIS <= 1e-11).
 
 ``P+`` is the covariance of ``x - x+`` for *any* gain K under the transform's statistical
