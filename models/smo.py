@@ -349,25 +349,38 @@ def _inject(s, L, L2, dt, implicit: bool):
     """Correction of one sliding channel: error after the step e and injection v = (s - e) / dt."""
     if implicit:
         over = ca.fabs(s) - L * dt
-        e = ca.if_else(over > 0, ca.sign(s) * over / (1 + L2 * dt), 0)
+        e = (over > 0) * (ca.sign(s) * over / (1 + L2 * dt))
     else:
         e = s - dt * (L * ca.sign(s) + L2 * s)
     return e, (s - e) / dt
 
 
+def _pick(c, a, b):
+    """``a`` where c is 1, ``b`` where c is 0, for c exactly 0.0 or 1.0 (a comparison, a product of them, a
+    mask) and finite a, b: c a + (1 - c) b is then a or b exactly (x + 0 = x; only the sign of a zero can
+    differ). Not if_else: CasADi writes that as two selects and an add, and a Cortex-M4F (no VSEL) spends
+    a compare, a flag transfer and an IT block on each select; here it is two multiply-adds. Every
+    operand in this module is finite for finite inputs (divisions are guarded); a non-finite one would
+    make the result NaN and the runners reject the step, state kept."""
+    return c * a + (1 - c) * b
+
+
 def _lpf(xf, u, Ad, Bd, active, flush=0):
     """One filter step x <- Ad x + Bd u if active, else zeroed if flush, else frozen; (state, y = x[0]).
 
-    u is not used when inactive (if_else keeps xf exactly), so callers need not gate it.
-    """
-    xn = ca.if_else(active, ca.mtimes(Ad, xf) + Bd * u, ca.if_else(flush, ca.DM.zeros(xf.numel()), xf))
+    u must be finite also when inactive (:func:`_pick`); every caller's is."""
+    kept = xf if isinstance(flush, (int, float)) and flush == 0 else _pick(flush, ca.DM.zeros(xf.numel()), xf)
+    xn = _pick(active, ca.mtimes(Ad, xf) + Bd * u, kept)
     return xn, xn[0]
 
 
 def _clip(v, lo, hi):
     """min(max(v, lo), hi) by comparisons: equal to fmin(fmax(v, lo), hi) for the finite v it gets (guarded
-    divisions), and no library call in C (newlib's fmaxf with its NaN checks: ~47 instructions on an M4F)."""
-    return ca.if_else(v < lo, lo, ca.if_else(v > hi, hi, v))
+    divisions), and no library call in C (newlib's fmaxf with its NaN checks: ~47 instructions on an M4F).
+    Selected by multiply-adds as :func:`_pick` (lo < hi, both finite: the slip bounds)."""
+    assert np.isfinite(lo) and np.isfinite(hi) and lo < hi
+    below, above = v < lo, v > hi
+    return below * lo + above * hi + (1 - below - above) * v  # as _pick: exactly lo, hi or v
 
 
 def _step_function(inputs, outputs, in_names, out_names) -> ca.Function:
@@ -376,7 +389,13 @@ def _step_function(inputs, outputs, in_names, out_names) -> ca.Function:
 
 
 def _violated(bound, L, active):
-    return ca.if_else(active * (bound >= L) * (bound > 0), 1, 0)
+    """1.0 where the condition failed on an active channel, else 0.0 (a product of 0/1 values: no select)."""
+    return active * (bound >= L) * (bound > 0)
+
+
+def _charged(y, ref, min_charge: float):
+    """|y| >= min_charge |ref| (the ``min_charge`` hold); with min_charge 0 always true: no comparison."""
+    return 1 if min_charge == 0 else ca.fabs(y) >= min_charge * ca.fabs(ref)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -410,7 +429,7 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     omega_model = x_dot / (r * ca.fmax(1 - i_h, 1 - i_hi))  # eq (5); i_h <= i_hi < 1
 
     # -- theta channel, eq (7): no model term; masked: coast with eq (5)
-    th_pred = th + dt * ca.if_else(mT, 0, omega_model)
+    th_pred = th + dt * ((1 - mT) * omega_model)
     s_th = mT * (zt - th_pred)
     e_th, v_th = _inject(s_th, L3, L2, dt, implicit)
     th_new = th_pred + s_th - e_th
@@ -430,8 +449,8 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     p_axis = p_pred_ax + s_ax - ca.vertcat(e_x, e_y)
     if channel == "lateral":
         use_frame = both
-        p_new = ca.if_else(use_frame, p_frame, p_axis)
-        s_out = ca.if_else(use_frame, ca.vertcat(s_lon, s_lat), s_ax)
+        p_new = _pick(use_frame, p_frame, p_axis)
+        s_out = _pick(use_frame, ca.vertcat(s_lon, s_lat), s_ax)
     else:
         use_frame = 0
         p_new = p_axis
@@ -444,8 +463,8 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
         act_d = both * moving_d
         v_d, reg_d = v_lat, x_dot  # (L1 sign(s_lat))_eq = x_dot tan(delta)
         # the proxy follows the position channel in use: lateral, or X / Y alone
-        rate_ok = ca.if_else(both, m_prev[0] * m_prev[1], mX * m_prev[0] + mY * m_prev[1])
-        rate_d = ca.if_else(both, ca.dot(nv, zp - zp_prev[:2]) / dt, ca.if_else(mX, rate_x, rate_y))
+        rate_ok = _pick(both, m_prev[0] * m_prev[1], mX * m_prev[0] + mY * m_prev[1])
+        rate_d = _pick(both, ca.dot(nv, zp - zp_prev[:2]) / dt, _pick(mX, rate_x, rate_y))
     else:
         act_d = mX * moving_d
         v_d, reg_d = v_x, -x_dot * ca.sin(phi)  # (L1 sign(s1))_eq = -x_dot sin(phi) tan(delta)
@@ -455,14 +474,14 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     f_d_v, y_d_v = _lpf(g["f_d_v"], v_d, Ad, Bd, act_d, fl_d)
     f_d_r, y_d_r = _lpf(g["f_d_r"], reg_d, Ad, Bd, act_d, fl_d)
     if channel == "lateral":
-        ok_d = act_d * (ca.fabs(y_d_r) > vmin) * (ca.fabs(y_d_r) >= min_charge * ca.fabs(reg_d))
+        ok_d = act_d * (ca.fabs(y_d_r) > vmin) * _charged(y_d_r, reg_d, min_charge)
     else:
         ok_d = act_d * (ca.fabs(ca.sin(phi)) >= sin_min) * (ca.fabs(y_d_r) >= sin_min * ca.fabs(x_dot)) \
             * (ca.fabs(y_d_r) > 0)
-    ratio_d = y_d_v / ca.if_else(ok_d, y_d_r, 1)
-    d_new = ca.if_else(ok_d, _clip(ca.atan(ratio_d), d_lo, d_hi), d_h)
+    ratio_d = y_d_v / _pick(ok_d, y_d_r, 1)
+    d_new = _pick(ok_d, _clip(ca.atan(ratio_d), d_lo, d_hi), d_h)
     # tan(d_new) with tan(atan(y)) = y (tan is increasing on the bounds, inside (-pi/2, pi/2))
-    tan_d_new = ca.if_else(ok_d, _clip(ratio_d, np.tan(d_lo), np.tan(d_hi)), tan_d_h)
+    tan_d_new = _pick(ok_d, _clip(ratio_d, np.tan(d_lo), np.tan(d_hi)), tan_d_h)
 
     # -- longitudinal slip, eq (12) matched: i = 1 - (x_dot)_lpf / (r (v_theta)_lpf)
     act_i = mT * moving_i
@@ -470,16 +489,16 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     f_i_v, y_i_v = _lpf(g["f_i_v"], v_th, Ad, Bd, act_i, fl_i)
     f_i_r, y_i_r = _lpf(g["f_i_r"], x_dot, Ad, Bd, act_i, fl_i)
     ok_i = act_i * (ca.fabs(r * y_i_v) > vmin) * (ca.fabs(y_i_r) > vmin) \
-        * (ca.fabs(y_i_r) >= min_charge * ca.fabs(x_dot))
-    i_new = ca.if_else(ok_i, _clip(1 - y_i_r / ca.if_else(ok_i, r * y_i_v, 1), i_lo, i_hi), i_h)
+        * _charged(y_i_r, x_dot, min_charge)
+    i_new = _pick(ok_i, _clip(1 - y_i_r / _pick(ok_i, r * y_i_v, 1), i_lo, i_hi), i_h)
 
     # -- Lyapunov conditions with the current estimates and the filtered measured rates
     f_q_d, y_q_d = _lpf(g["f_q_d"], rate_d, Ad, Bd, rate_ok)
     th_ok = mT * m_prev[2]
     f_q_i, y_q_i = _lpf(g["f_q_i"], (zt - g["z_prev"][2]) / dt, Ad, Bd, th_ok)
     if channel == "lateral":
-        model_d_new = ca.if_else(use_frame, ca.fabs(x_dot * tan_d_new),
-                                 ca.if_else(mX, ca.fabs(x_dot * ca.sin(phi) * tan_d_new),
+        model_d_new = _pick(use_frame, ca.fabs(x_dot * tan_d_new),
+                            _pick(mX, ca.fabs(x_dot * ca.sin(phi) * tan_d_new),
                                             ca.fabs(x_dot * ca.cos(phi) * tan_d_new)))
         pos_active = ca.fmax(mX, mY)
     else:
@@ -560,7 +579,7 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     V_h, lat_h, yaw_h = kin(il, ir, tan_al)
 
     # -- heading channel
-    ph_pred = ph + dt * yaw_h * ca.if_else(mP, ff, 1)
+    ph_pred = ph + dt * yaw_h * (mP * ff + (1 - mP))
     s_ph = mP * wrap_angle(zphi - ph_pred)
     e_ph, v_ph = _inject(s_ph, Lw, L2, dt, implicit)
     ph_step = (ph_pred - ph) + s_ph - e_ph  # heading change over the step
@@ -584,8 +603,8 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     e_x, _ = _inject(s_ax[0], Lv + La, L2, dt, implicit)
     e_y, _ = _inject(s_ax[1], Lv + La, L2, dt, implicit)
     p_axis = p_pred_ax + s_ax - ca.vertcat(e_x, e_y)
-    p_new = ca.if_else(both, p_frame, p_axis)
-    s_pos = ca.if_else(both, ca.vertcat(s_lon, s_lat), s_ax)
+    p_new = _pick(both, p_frame, p_axis)
+    s_pos = _pick(both, ca.vertcat(s_lon, s_lat), s_ax)
     lon_tot = ff * V_h + v_lon
     lat_tot = ff * lat_h + v_lat
 
@@ -601,19 +620,19 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     f_r_r, y_r_r = _lpf(g["f_r_r"], r * w_r, Ad, Bd, act_r, fl_r)
     f_a_v, y_a_v = _lpf(g["f_a_v"], lat_tot, Ad, Bd, act_a, fl_a)
     f_a_r, y_a_r = _lpf(g["f_a_r"], lon_tot, Ad, Bd, act_a, fl_a)
-    ok_l = act_l * (ca.fabs(y_l_r) > vmin) * (ca.fabs(y_l_r) >= min_charge * ca.fabs(r * w_l))
-    ok_r = act_r * (ca.fabs(y_r_r) > vmin) * (ca.fabs(y_r_r) >= min_charge * ca.fabs(r * w_r))
+    ok_l = act_l * (ca.fabs(y_l_r) > vmin) * _charged(y_l_r, r * w_l, min_charge)
+    ok_r = act_r * (ca.fabs(y_r_r) > vmin) * _charged(y_r_r, r * w_r, min_charge)
     V_reg = r * (w_l * (1 - il) + w_r * (1 - ir)) / 2
-    ok_a = act_a * (ca.fabs(y_a_r) > vmin) * (ca.fabs(y_a_r) >= min_charge * ca.fabs(V_reg))
+    ok_a = act_a * (ca.fabs(y_a_r) > vmin) * _charged(y_a_r, V_reg, min_charge)
     lo, hi = bounds["i_l"]
-    il_new = ca.if_else(ok_l, _clip(1 - y_l_v / ca.if_else(ok_l, y_l_r, 1), lo, hi), il)
+    il_new = _pick(ok_l, _clip(1 - y_l_v / _pick(ok_l, y_l_r, 1), lo, hi), il)
     lo, hi = bounds["i_r"]
-    ir_new = ca.if_else(ok_r, _clip(1 - y_r_v / ca.if_else(ok_r, y_r_r, 1), lo, hi), ir)
+    ir_new = _pick(ok_r, _clip(1 - y_r_v / _pick(ok_r, y_r_r, 1), lo, hi), ir)
     lo, hi = bounds["alpha"]
-    ratio_a = y_a_v / ca.if_else(ok_a, y_a_r, 1)
-    al_new = ca.if_else(ok_a, _clip(ca.atan(ratio_a), lo, hi), al)
+    ratio_a = y_a_v / _pick(ok_a, y_a_r, 1)
+    al_new = _pick(ok_a, _clip(ca.atan(ratio_a), lo, hi), al)
     # tan(al_new) with tan(atan(y)) = y (tan is increasing on the bounds, inside (-pi/2, pi/2))
-    tan_al_new = ca.if_else(ok_a, _clip(ratio_a, np.tan(lo), np.tan(hi)), tan_al)
+    tan_al_new = _pick(ok_a, _clip(ratio_a, np.tan(lo), np.tan(hi)), tan_al)
 
     # -- Lyapunov conditions: model at the current estimates, and filtered measured rates
     V_n, lat_n, yaw_n = kin(il_new, ir_new, tan_al_new)
