@@ -349,7 +349,7 @@ def _inject(s, L, L2, dt, implicit: bool):
     """Correction of one sliding channel: error after the step e and injection v = (s - e) / dt."""
     if implicit:
         over = ca.fabs(s) - L * dt
-        e = (over > 0) * (ca.sign(s) * over / (1 + L2 * dt))
+        e = (over > 0) * (ca.copysign(over, s) / (1 + L2 * dt))  # = sign(s) over there: s != 0
     else:
         e = s - dt * (L * ca.sign(s) + L2 * s)
     return e, (s - e) / dt
