@@ -511,7 +511,7 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
 
     x_est = ca.vertcat(p_new, th_new, i_new, d_new)
     observable = ca.vertcat(1, 1, 1, ok_i, ok_d)
-    z_prev_new = ca.if_else(mask, z, g["z_prev"])
+    z_prev_new = _pick(mask, z, g["z_prev"])  # z: masked entries 0 (the runners; zp above needs it too)
     xo_next = ca.vertcat(p_new, th_new, i_new, d_new, tan_d_new, f_i_v, f_i_r, f_d_v, f_d_r, f_q_d, f_q_i,
                          z_prev_new, mask)
     s_all = ca.vertcat(s_out, s_th)
@@ -535,7 +535,9 @@ def _init_function(model: Model, lay: _Layout, est_names, tan_of: str):
     m0 = ca.SX.sym("m0", model.nz)
     assert sum(lay.slices[k].stop - lay.slices[k].start for k in est_names) == model.nx
     assert lay.slices["tan"].start == model.nx
-    parts = [x0, ca.tan(x0[lay.slices[tan_of].start])]
+    # sin / cos: the float C then needs no tanf beside the sin and cos the step calls
+    a0 = x0[lay.slices[tan_of].start]
+    parts = [x0, ca.sin(a0) / ca.cos(a0)]
     rest = lay.n - model.nx - 1 - 2 * model.nz
     parts.append(ca.SX.zeros(rest))
     parts += [z0 * m0, m0]
@@ -651,7 +653,7 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
 
     x_est = ca.vertcat(p_new, ph_new, il_new, ir_new, al_new)
     observable = ca.vertcat(1, 1, 1, ok_l, ok_r, ok_a)
-    z_prev_new = ca.if_else(mask, z, z_prev)
+    z_prev_new = _pick(mask, z, z_prev)  # z: masked entries 0 (the runners; zp above needs it too)
     xo_next = ca.vertcat(x_est, tan_al_new, f_l_v, f_l_r, f_r_v, f_r_r, f_a_v, f_a_r, f_q_lon, f_q_lat, f_q_yaw,
                          z_prev_new, mask)
     s_all = ca.vertcat(s_pos, s_ph)
