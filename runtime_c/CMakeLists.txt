@@ -53,6 +53,12 @@ target_include_directories(slipest_runtime PRIVATE src)
 # the same switches for every user of the descriptors (slot NULL = estimator not compiled in)
 target_compile_definitions(slipest_runtime PUBLIC ${SLIPEST_GENERATED_DEFINITIONS})
 target_compile_options(slipest_runtime PRIVATE ${SLIPEST_STRICT_FLAGS})
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  # libm's errno is never read here: sqrt is then the one instruction (no errno wrapper, no call for a
+  # negative argument; on a Cortex-M4F newlib's sqrtf wrapper is ~100 bytes); results are the same
+  target_compile_options(slipest_generated PRIVATE -fno-math-errno)
+  target_compile_options(slipest_runtime PRIVATE -fno-math-errno)
+endif()
 if(UNIX)
   target_link_libraries(slipest_runtime PUBLIC m)  # libm, by name (the export stays relocatable)
 endif()

@@ -285,9 +285,9 @@ def object_sizes(folder: Path) -> dict[str, tuple[int, int, int]]:
     return res
 
 
-def library_members(folder: Path, roots: set[str]) -> dict[str, tuple[int, int, int]]:
+def library_members(folder: Path, roots: set[str], map_name: str = "fw.map") -> dict[str, tuple[int, int, int]]:
     """newlib members the link map says were included for @p roots (transitively): {member: sizes}."""
-    text = (folder / "fw.map").read_text()
+    text = (folder / map_name).read_text()
     head = text.split("Discarded input sections")[0].split("Memory Configuration")[0]
     pairs = re.findall(r"^(\S+\.a\((\S+?)\))\n\s+(\S+)", head, flags=re.M)
     need, keep, changed = set(roots), {}, True
@@ -313,14 +313,14 @@ def library_members(folder: Path, roots: set[str]) -> dict[str, tuple[int, int, 
     return sizes
 
 
-def linked_sizes(folder: Path) -> dict[str, int]:
-    """{input file of fw.elf: bytes of its .text/.rodata/.data input sections the linker kept} from fw.map
-    (with --gc-sections: only what the firmware references). Keys as in the map, e.g.
+def linked_sizes(map_file: Path) -> dict[str, int]:
+    """{input file: bytes of its .text/.rodata/.data input sections the linker kept} from a link map
+    (with --gc-sections: only what the program references). Keys as in the map, e.g.
     ``libslipest_runtime.a(kalman.c.obj)``, ``libc.a(lib_a-strcmp.o)``."""
-    text = (folder / "fw.map").read_text()
+    text = map_file.read_text()
     mm = text[text.index("Linker script and memory map"):]
     sizes: dict[str, int] = {}
-    for sec, size, path in re.findall(r"^ (\.(?:text|rodata|data)\S*)\s+0x[0-9a-f]+\s+0x([0-9a-f]+)\s+(\S+)$", mm, re.M):
+    for _, size, path in re.findall(r"^ (\.(?:text|rodata|data)\S*)\s+0x[0-9a-f]+\s+0x([0-9a-f]+)\s+(\S+)$", mm, re.M):
         key = Path(path).name
         sizes[key] = sizes.get(key, 0) + int(size, 16)
     return sizes
@@ -332,15 +332,14 @@ def member_name(key: str) -> str:
 
 
 def ekf_smo_linked(folder: Path) -> tuple[int, dict[str, int]]:
-    """Flash of the EKF and SMO in a firmware that has only them (FW_MHE_WINDOW=0): the kept sections of
-    every slipest object (generated + runtime) and of the newlib/libgcc members they pulled in
-    (transitively, from the map's archive-member list); not the example's main, printf or scenario data."""
-    linked = linked_sizes(folder)
-    # mhe.c is linked because the example's main.c calls slip_mhe_init (which then reports that the
-    # model has no MHE); a firmware that uses only the EKF and SMO does not call it
-    ours = {k: v for k, v in linked.items() if k.startswith("libslipest_runtime.a(") and k != "libslipest_runtime.a(mhe.c.obj)"}
-    roots = {member_name(k) for k in ours}
-    libs = library_members(folder, roots)
+    """Flash of the EKF and SMO as a controller links them: control_loop.elf (the README's fixed-rate
+    EKF + SMO loop, runtime_c/examples/firmware/control_loop.c) of a build with only those two compiled in
+    (FW_MHE_WINDOW=0). The kept sections of every slipest object (generated + runtime) and of the
+    newlib/libgcc members they pulled in (transitively, from the map's archive-member list); not the
+    loop's own code, printf or the scenario data."""
+    linked = linked_sizes(folder / "control_loop.map")
+    ours = {k: v for k, v in linked.items() if k.startswith("libslipest_runtime.a(")}
+    libs = library_members(folder, {member_name(k) for k in ours}, "control_loop.map")
     for member in libs:
         for k, v in linked.items():
             if k.endswith(f"({member})"):
@@ -461,8 +460,9 @@ def main(argv=None) -> int:
         build("m4f", only, a.build_type, mhe_window=0)
     only_total, only_parts = ekf_smo_linked(only)
     parts = sorted(((member_name(k), v) for k, v in only_parts.items()), key=lambda kv: -kv[1])
-    print(f"m4f float, firmware with EKF and SMO only (FW_MHE_WINDOW=0), bytes linked into fw.elf "
-          f"(--gc-sections; text + rodata + data): {only_total:,}: " + ", ".join(f"{k} {v:,}" for k, v in parts))
+    print(f"m4f float, the README's EKF + SMO control loop (control_loop.elf, only those two compiled in: "
+          f"FW_MHE_WINDOW=0), slipest and newlib bytes linked (--gc-sections; text + rodata + data): "
+          f"{only_total:,}: " + ", ".join(f"{k} {v:,}" for k, v in parts))
     print()
 
     r = results["m4f"]
@@ -481,7 +481,7 @@ def main(argv=None) -> int:
          200000),
         ("EKF + SMO code: own objects + shared runtime (its descriptor has the MHE's slots here) + newlib members (B)",
          ekf_smo_flash, 16 * 1024),
-        ("EKF + SMO code linked into a firmware with only them (FW_MHE_WINDOW=0): slipest + newlib bytes (B)",
+        ("EKF + SMO code as a controller links it (control_loop.elf: slipest + newlib bytes) (B)",
          only_total, 16 * 1024),
         ("EKF RAM: slip_ekf_t (state + scratch) + slip_ekf_out_t + stack of one step (B)", ekf_ram, 2 * 1024),
         (f"MHE N={n} RAM: slip_mhe_t (window + scratch) + slip_mhe_out_t + stack of one step (B)", mhe_ram, 32 * 1024),

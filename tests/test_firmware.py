@@ -272,3 +272,27 @@ def test_m4f_size_build_without_the_mhe_runs_and_matches(builds, outputs, tmp_pa
     assert a.keys() == {k for k in b if k[0] != "mhe"} and len(a) > 200
     for key in a:
         assert a[key][0] == b[key][0] and np.array_equal(a[key][1], b[key][1]), key
+    check_control_loop(qemu(TARGETS["m4f"][2], build / "control_loop.elf"), b)
+
+
+def check_control_loop(p: subprocess.CompletedProcess, firmware: dict):
+    """control_loop (the README's fixed-rate EKF + SMO loop) exited 0 and its last EKF and SMO estimates
+    (status and exact bits) are the firmware's at the same sample."""
+    assert "FAULT" not in p.stdout + p.stderr and p.returncode == 0, p.stdout[-3000:] + p.stderr
+    last = parse(p.stdout)
+    assert {k[0] for k in last} == {"ekf", "smo"} and len(last) == 2, p.stdout
+    for key, (status, values) in last.items():
+        assert key in firmware and firmware[key][0] == status and np.array_equal(firmware[key][1], values), key
+
+
+@pytest.mark.parametrize("target", list(TARGETS))
+def test_control_loop_example_matches_the_firmware(builds, outputs, target):
+    """The README's control loop, built as control_loop.elf beside fw.elf, on both cores."""
+    check_control_loop(qemu(TARGETS[target][2], builds[target] / "control_loop.elf"), parse(outputs[target]))
+
+
+def test_control_loop_example_on_the_host(builds):
+    for prec in ("float", "double"):
+        fw = run([builds[f"host-{prec}"] / "fw"], timeout=QEMU_TIMEOUT)
+        assert fw.returncode == 0, fw.stdout[-2000:] + fw.stderr
+        check_control_loop(run([builds[f"host-{prec}"] / "control_loop"], timeout=QEMU_TIMEOUT), parse(fw.stdout))

@@ -40,10 +40,20 @@ static inline int slip_name_equal(const char *a, const char *b)
     return *a == *b;
 }
 
+/* slip_all_finite: inline where speed is asked for; with -Os one external copy in status.c (which
+ * defines SLIP_DEFINE_ALL_FINITE): gcc -Os does not inline it and would give every file a copy (5 x
+ * 132 bytes on a Cortex-M4F). */
+#if defined(__OPTIMIZE_SIZE__)
+int slip_all_finite(const slip_real_t *v, int32_t n);
+#define SLIP_ALL_FINITE_LINKAGE
+#else
+#define SLIP_ALL_FINITE_LINKAGE static inline
+#endif
+#if !defined(__OPTIMIZE_SIZE__) || defined(SLIP_DEFINE_ALL_FINITE)
 /** 1 if all n values are finite: v - v is 0 for a finite v and NaN for an infinite or NaN one, and a sum
  *  with a NaN is NaN; branch-free, so cheaper than isfinite per value (x86: 8 instructions a value with
  *  isfinite; the M4F: ~5), and by 4 for half the loop overhead. */
-static inline int slip_all_finite(const slip_real_t *v, int32_t n)
+SLIP_ALL_FINITE_LINKAGE int slip_all_finite(const slip_real_t *v, int32_t n)
 {
     slip_real_t a0 = 0, a1 = 0;
     int32_t i;
@@ -56,6 +66,7 @@ static inline int slip_all_finite(const slip_real_t *v, int32_t n)
     }
     return a0 + a1 == 0;
 }
+#endif
 
 /** Relative tolerance of the covariance checks (symmetry, positive semi-definiteness) at init/reset. */
 #define SLIP_SYMMETRY_TOL ((slip_real_t)(SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12))

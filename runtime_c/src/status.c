@@ -1,4 +1,5 @@
 /* Status helpers, models compiled in, and checks shared by the estimators. */
+#define SLIP_DEFINE_ALL_FINITE /* -Os: the one copy of slip_all_finite (internal.h) */
 #include "internal.h"
 
 int slip_status_is_error(slip_status_t s)
