@@ -11,6 +11,16 @@
  * sample per step. The window arrays are kept in node order (the generated functions take them so):
  * sliding is a shift by one column, the same copy a ring buffer would need to linearise them.
  *
+ * Local origin (SLIP_LOCAL_ORIGIN, on in the float build): the translation states (positions; see
+ * slip_model_t::translation_measurement) with infinite bounds are kept relative to an origin that moves
+ * by whole units after each step so that the estimate stays below 1 in magnitude; the whole window
+ * moves with it (the trajectory Xwin, the arrival means Xhat, the stored measurements Z of those states,
+ * the current estimate x) and each new measurement is taken relative to it. The window cost is invariant
+ * under that shift (the states read by no dynamics, only by their own measurement; every residual is a
+ * difference of two shifted values), so the solver sees the same problem, resolved to 6e-8 m rather
+ * than 2e-6 m at 30 m or 4.9e-4 m at 4 km. Every output adds the origin back (x_abs). Off (the double
+ * build), origin stays 0 and the arithmetic is exactly Python's.
+ *
  * Rejection: the only step failures (input checks, the EKF step) are detected before anything is
  * written; after them the step always completes (a solver failure is a fallback, not an error). */
 #include "internal.h"
@@ -129,11 +139,83 @@ static slip_status_t mhe_check_p(const slip_real_t *p, int32_t n)
     return slip_cholesky_ok(p, n, 0, l) ? SLIP_OK : SLIP_ERR_NOT_POSITIVE_DEFINITE;
 }
 
-/* Python's MHE._reset: one sample (the reset's) in the window, every node at x0, every covariance P0. */
-static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0, const slip_real_t *P0)
+/* State i is kept relative to the local origin: a translation state, unbounded (a shift of a bounded
+ * one would move its bounds too). Never with SLIP_LOCAL_ORIGIN off. */
+static int mhe_local(const slip_mhe_t *e, int32_t i)
+{
+#if SLIP_LOCAL_ORIGIN
+    return e->model->translation_measurement[i] >= 0 && e->lb[i] == -(slip_real_t)INFINITY
+           && e->ub[i] == (slip_real_t)INFINITY;
+#else
+    (void)e;
+    (void)i;
+    return 0;
+#endif
+}
+
+/* The whole-unit shift that brings x below 1 in magnitude (0 if it is already, or too large to move
+ * exactly). trunc(x) lies in (x / 2, x] for |x| >= 1, so x - trunc(x) is exact (Sterbenz), and so is
+ * origin + trunc(x) while the origin is an integer below 2^24 (kalman.c's rule). */
+static slip_real_t mhe_shift(slip_real_t x)
+{
+    return (x >= 1 || x <= -1) && x < (slip_real_t)1e9 && x > (slip_real_t)-1e9 ? (slip_real_t)(int32_t)x
+                                                                                 : (slip_real_t)0;
+}
+
+/* x_abs = x + origin for every state (x itself where the origin is not used: bit for bit, -0 kept). */
+static void mhe_set_abs(slip_mhe_t *e)
+{
+    int32_t i;
+    for (i = 0; i < e->model->nx; ++i) {
+        e->x_abs[i] = mhe_local(e, i) ? e->x[i] + e->origin[i] : e->x[i];
+    }
+}
+
+/* After a step: moves the origin of each local state by mhe_shift(x[i]), and the window with it: x,
+ * the window solution Xwin and the arrival means Xhat (every node: the inactive ones too hold local
+ * values), the stored measurements of that state (where measured: masked entries stay 0) and @p also
+ * (the step's EKF estimate, reported with the same origin). The window's values are within its span of
+ * x, so their shifts by an integer are exact too. */
+static void mhe_move_origin(slip_mhe_t *e, slip_real_t *also)
 {
     const slip_model_t *m = e->model;
-    int32_t nx = m->nx, nn = e->N + 1, j;
+    int32_t nx = m->nx, nz = m->nz, nn = e->N + 1, i, j;
+    for (i = 0; i < nx; ++i) {
+        slip_real_t s;
+        int32_t k;
+        if (!mhe_local(e, i)) {
+            continue;
+        }
+        s = mhe_shift(e->x[i]);
+        if (s == 0) {
+            continue;
+        }
+        k = m->translation_measurement[i];
+        e->x[i] -= s;
+        also[i] -= s;
+        e->origin[i] += s;
+        for (j = 0; j < nn; ++j) {
+            e->Xwin[i + j * nx] -= s;
+            e->Xhat[i + j * nx] -= s;
+            if (e->M[k + j * nz] != 0) {
+                e->Z[k + j * nz] -= s;
+            }
+        }
+    }
+    mhe_set_abs(e);
+}
+
+/* Python's MHE._reset: one sample (the reset's) in the window, every node at x0, every covariance P0
+ * (x0 in model coordinates: the origin restarts at mhe_shift(x0) for the local states). */
+static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const slip_real_t *P0)
+{
+    const slip_model_t *m = e->model;
+    int32_t nx = m->nx, nn = e->N + 1, i, j;
+    slip_real_t x0[SLIP_NX_MAX];
+    for (i = 0; i < nx; ++i) {
+        e->origin[i] = mhe_local(e, i) ? mhe_shift(x0_abs[i]) : (slip_real_t)0;
+        x0[i] = mhe_local(e, i) ? x0_abs[i] - e->origin[i] : x0_abs[i]; /* bit for bit off (-0 kept) */
+    }
     e->count = 1;
     memset(e->U, 0, sizeof e->U);
     memset(e->Z, 0, sizeof e->Z);
@@ -145,6 +227,7 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0, const slip_re
         memcpy(e->Pbuf + j * nx * nx, P0, (size_t)(nx * nx) * sizeof *P0);
     }
     memcpy(e->x, x0, (size_t)nx * sizeof *x0);
+    mhe_set_abs(e);
 }
 
 slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg)
@@ -255,7 +338,7 @@ slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_
 
 const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe)
 {
-    return mhe == NULL || mhe->magic != SLIP_MAGIC_MHE ? NULL : mhe->x;
+    return mhe == NULL || mhe->magic != SLIP_MAGIC_MHE ? NULL : mhe->x_abs;
 }
 
 /* Python's put(): when the window is full, shift every column left by one; then column c = col. */
@@ -324,6 +407,12 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     s = slip_check_step_inputs(m, u, z, mask, dt, wk->z, wk->mask, &any);
     if (s != SLIP_OK) {
         return s;
+    }
+    for (i = 0; i < nx; ++i) { /* the measurements of the local states relative to the origin */
+        int32_t k = m->translation_measurement[i];
+        if (mhe_local(mhe, i) && wk->mask[k] != 0) {
+            wk->z[k] -= mhe->origin[i];
+        }
     }
     /* bind every output first: nothing can fail once the window is modified */
     {
@@ -549,9 +638,12 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     if (mhe->count < nn) {
         ++mhe->count;
     }
+    mhe_move_origin(mhe, w->x_ekf); /* and x_abs */
     if (out != NULL) {
-        memcpy(out->x, mhe->x, (size_t)nx * sizeof *mhe->x);
-        memcpy(out->x_ekf, x_ekf, (size_t)nx * sizeof *x_ekf);
+        memcpy(out->x, mhe->x_abs, (size_t)nx * sizeof *mhe->x_abs);
+        for (i = 0; i < nx; ++i) {
+            out->x_ekf[i] = mhe_local(mhe, i) ? x_ekf[i] + mhe->origin[i] : x_ekf[i];
+        }
         memcpy(out->observable, obs, (size_t)nx * sizeof *obs);
         for (i = 0; i < nx; ++i) {
             out->p_bar_diag[i] = mhe->Pbuf[i + i * nx];

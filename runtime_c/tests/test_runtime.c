@@ -752,6 +752,101 @@ static int mhe_same_state(const slip_mhe_t *a, const slip_mhe_t *b)
     return memcmp(a, b, offsetof(slip_mhe_t, work)) == 0;
 }
 
+/* SLIP_LOCAL_ORIGIN in the MHE: a run shifted by 4096 m (float resolution 4.9e-4 m there) gives the
+ * slips, iteration counts and convergence decisions of the unshifted run, bit for bit in the float build
+ * (the window is kept relative to the local origin: both solve the same windows); the estimates are
+ * reported in model coordinates (out.x, out.x_ekf, slip_mhe_state). Without the local origin the float
+ * windows at 4096 m lose the positions' resolution and the slips differ. */
+static void test_mhe_local_origin(const slip_model_t *m)
+{
+    static slip_mhe_t a, b;
+    static slip_ekf_t gen, pred;
+    static const uint8_t none[SLIP_NZ_MAX] = {0};
+    slip_ekf_out_t og;
+    slip_real_t u_pred[SLIP_NU_MAX];
+    const double offset = 4096.0;
+    slip_mhe_config_t cfg;
+    slip_mhe_out_t oa, ob;
+    slip_real_t x0[SLIP_NX_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX], zb[SLIP_NZ_MAX];
+    int32_t i, k, nx = m->nx, shifted = 0, n_conv = 0, same_path = 1;
+    double worst_slip = 0.0, worst_pos = 0.0, moved = 0.0;
+    const slip_real_t dt = (slip_real_t)0.02;
+    sprintf(context, "%s mhe local origin", m->name);
+    if (slip_mhe_horizon(m) == 0 || !m->has_default_tuning) {
+        return;
+    }
+    memset(&cfg, 0, sizeof cfg);
+#if SLIP_REAL_IS_FLOAT
+    cfg.tol = 1e-5; /* the firmware's: the default 1e-7 is below float resolution */
+#endif
+    for (i = 0; i < nx; ++i) {
+        x0[i] = (slip_real_t)0;
+    }
+    CHECK_STATUS(slip_mhe_init(&a, m, &cfg), SLIP_OK);
+    for (i = 0; i < nx; ++i) {
+        if (m->translation_measurement[i] >= 0) {
+            x0[i] = (slip_real_t)offset;
+            ++shifted;
+        }
+    }
+    CHECK(shifted > 0);
+    cfg.x0 = x0;
+    CHECK_STATUS(slip_mhe_init(&b, m, &cfg), SLIP_OK);
+    for (i = 0; i < nx; ++i) {
+        CHECK(slip_mhe_state(&b)[i] == x0[i]);
+    }
+    CHECK_STATUS(slip_ekf_init(&gen, m, NULL), SLIP_OK);
+    for (k = 0; k < 300; ++k) {
+        /* data consistent with the model: the prediction of an EKF (gen) with nothing measured */
+        pred = gen;
+        make_sample(m, slip_ekf_state(&gen), 8.0, u, z);
+        CHECK(slip_ekf_step(&pred, u, z, none, dt, &og) >= SLIP_OK);
+        memcpy(u_pred, u, sizeof u);
+        make_sample(m, slip_ekf_state(&pred), 8.0, u, z);
+        memcpy(u, u_pred, sizeof u);
+        for (i = 0; i < m->nz; ++i) { /* millimetre steps: z + offset is exact in float too */
+            z[i] = (slip_real_t)(floor((double)z[i] * 1024.0 + 0.5) / 1024.0);
+            zb[i] = z[i];
+        }
+        for (i = 0; i < nx; ++i) {
+            if (m->translation_measurement[i] >= 0) {
+                zb[m->translation_measurement[i]] = (slip_real_t)(z[m->translation_measurement[i]] + offset);
+            }
+        }
+        CHECK(slip_ekf_step(&gen, u, z, NULL, dt, &og) >= SLIP_OK);
+        CHECK(!slip_status_is_error(slip_mhe_step(&a, u, z, NULL, dt, &oa)));
+        CHECK(!slip_status_is_error(slip_mhe_step(&b, u, zb, NULL, dt, &ob)));
+        n_conv += oa.converged;
+        if (oa.iterations != ob.iterations || oa.converged != ob.converged) {
+            same_path = 0;
+        }
+        for (i = 0; i < m->n_slip; ++i) {
+            int32_t j = m->slip_index[i];
+            double d = fabs((double)ob.x[j] - (double)oa.x[j]);
+            worst_slip = d > worst_slip ? d : worst_slip;
+        }
+    }
+    for (i = 0; i < nx; ++i) {
+        if (m->translation_measurement[i] >= 0) {
+            double d = fabs((double)ob.x[i] - offset - (double)oa.x[i]);
+            worst_pos = d > worst_pos ? d : worst_pos;
+            CHECK(fabs((double)ob.x_ekf[i] - offset - (double)oa.x_ekf[i]) <= (SLIP_REAL_IS_FLOAT ? 1e-3 : 1e-9));
+            moved = moved > fabs((double)oa.x[i]) ? moved : fabs((double)oa.x[i]);
+        }
+        CHECK(slip_mhe_state(&b)[i] == ob.x[i]);
+    }
+    CHECK(moved > 3.0); /* the origin moved during the run */
+    CHECK(n_conv > 150);
+#if SLIP_LOCAL_ORIGIN
+    CHECK(same_path);
+    CHECK(worst_slip == 0.0);
+#else
+    (void)same_path;
+    CHECK(worst_slip <= 1e-6);
+#endif
+    CHECK(worst_pos <= (SLIP_REAL_IS_FLOAT ? 1e-3 : 1e-9)); /* reported at 4096 m: float's resolution there */
+}
+
 static void test_mhe(const slip_model_t *m)
 {
     slip_mhe_config_t cfg;
@@ -972,6 +1067,7 @@ int main(void)
         test_local_origin(m, 1);
         test_smo(m);
         test_mhe(m);
+        test_mhe_local_origin(m);
     }
     printf("test_runtime (%s): %d checks, %d failures\n", SLIP_REAL_IS_FLOAT ? "float" : "double", checks, failures);
     return failures == 0 ? 0 : 1;

@@ -210,7 +210,9 @@ typedef struct slip_kalman_out {
  * invariant under that shift. Float resolves 30 m to 2e-6 m, a value below 1 m to 6e-8 m: the rounding
  * of the stored positions was most of the float build's slip error. The shifts are exact while
  * |origin| < 2^24 (16,777 km; a cumulative wheel angle at 10 rad/s gets there in 19 days). Off, the
- * double build computes exactly what the Python reference computes.
+ * double build computes exactly what the Python reference computes. The MHE keeps its whole window
+ * (trajectory, measurements, arrival-cost means, warm start) relative to such an origin too, for the
+ * translation states whose bounds are infinite (a bounded one is left in model coordinates).
  */
 #ifndef SLIP_LOCAL_ORIGIN
 #define SLIP_LOCAL_ORIGIN SLIP_REAL_IS_FLOAT
@@ -438,7 +440,11 @@ typedef struct slip_mhe {
     slip_real_t lb[SLIP_NX_MAX];           /**< nx: bounds */
     slip_real_t ub[SLIP_NX_MAX];           /**< nx */
     slip_real_t p0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx, used by reset */
-    slip_real_t x[SLIP_NX_MAX];            /**< nx: current estimate */
+    /** nx: current estimate, relative to @c origin (as every state of the window below: the
+     *  translation states are stored relative to it with SLIP_LOCAL_ORIGIN, and their measurements in Z) */
+    slip_real_t x[SLIP_NX_MAX];
+    slip_real_t origin[SLIP_NX_MAX];       /**< nx: local origin (see SLIP_LOCAL_ORIGIN; 0 when off) */
+    slip_real_t x_abs[SLIP_NX_MAX];        /**< nx: the estimate, x + origin */
     slip_real_t U[SLIP_NU_MAX * SLIP_MHE_NODES_MAX];  /**< (nu, N+1) inputs per node (node 0 the oldest sample) */
     slip_real_t DT[SLIP_MHE_NODES_MAX];               /**< (N+1) time steps per node */
     slip_real_t Z[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX];  /**< (nz, N+1) measurements (masked entries 0) */
