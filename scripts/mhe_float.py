@@ -6,8 +6,10 @@ runner unless --window) into build/mhe_float/generated, builds slip_replay in fl
 installed) into build/mhe_float/runtime, then per scenario (``--duration`` s) runs the Python MHE
 (compare tuning, double, on the inputs the float build receives: t, u, z rounded to float32) once
 and the float replay (``--diagnostics``) at each ``--tol``, and prints per scenario and tol: steps,
-fallbacks (SLIP_WARN_MHE_FALLBACK), mean / max Gauss-Newton iterations and the largest slip
-difference from the Python reference (absolute, and relative to the run's largest |slip|). The
+fallbacks (Python's at its own tol, and the C replay's: SLIP_WARN_MHE_FALLBACK), mean / max Gauss-Newton
+iterations and the largest slip difference from the Python reference (absolute, relative to the run's
+largest |slip|, and absolute over the steps where both converged: a fallback of either reports the
+EKF estimate). The
 Python reference runs at its own tolerance (the runner's default); only the C replay's --tol
 changes. Usage::
 
@@ -80,8 +82,9 @@ def main(argv=None) -> int:
     exe = build(a.build, a.window)
     tols = [float(t) for t in a.tol.split(",")]
     names = scenarios.SCENARIOS if a.scenarios == "all" else a.scenarios.split(",")
-    print("| scenario | tol | steps | fallbacks | iterations mean / max | max abs slip diff | relative |")
-    print("|---|---|---|---|---|---|---|")
+    print("| scenario | tol | steps | Python fallbacks | C fallbacks | iterations mean / max | max abs slip diff "
+          "| relative | max abs slip diff, both converged |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in names:
         sc = scenarios.make_scenario(name, duration=a.duration)
         for arr in (sc.t, sc.U, sc.Z):
@@ -91,6 +94,7 @@ def main(argv=None) -> int:
             from slipest.models.mhe import MHE
             est = MHE(sc.model, est.tuning, N=a.window)
         ref = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+        ref_fb = int(np.count_nonzero(~ref.info["converged"]))
         slip = sc.model.slip_index
         for tol in tols:
             out = replay(exe, est, sc, tol, a.max_iter)
@@ -98,10 +102,12 @@ def main(argv=None) -> int:
             steps = out.size - 1  # row 0: the initial state
             fb = int(np.count_nonzero(out["converged"][1:] == 0))
             it = out["iterations"][1:]
-            d = np.abs(X[:, slip] - ref.x[:, slip]).max()
+            dd = np.abs(X[:, slip] - ref.x[:, slip]).max(axis=1)
+            d = dd.max()
             rel = d / np.abs(ref.x[:, slip]).max()
-            print(f"| {name} | {tol:g} | {steps} | {fb} | {it.mean():.2f} / {int(it.max())} | {d:.2g} | {rel:.2g} |",
-                  flush=True)
+            both = np.concatenate([[True], (out["converged"][1:] == 1) & ref.info["converged"]])
+            print(f"| {name} | {tol:g} | {steps} | {ref_fb} | {fb} | {it.mean():.2f} / {int(it.max())} | {d:.2g} "
+                  f"| {rel:.2g} | {dd[both].max():.2g} |", flush=True)
     return 0
 
 

@@ -44,6 +44,34 @@ enum { EKF_X, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 #define MHE_LS_BETA ((slip_real_t)0.5)
 #define MHE_MAX_RATE ((slip_real_t)0.5)
 
+#if SLIP_REAL_IS_FLOAT
+/* The float build's line search. The generated Armijo test (slipest.models.mhe._armijo) allows
+ * LS_RTOL = 1e-12 relative for the rounding of the cost: right in double, 8e-6 float units in float,
+ * where the window cost (squared residuals weighted up to 1 / sqrt(4.5e-8) on the positions) is
+ * computed to ~2e-5 relative (measured: the full GN step near a solution "increased" the cost by up to
+ * 2.4e-4 at f = 14 while it predicted a decrease of 2e-6). So once the step is small, every full step is
+ * rejected on rounding, the halvings too, and the window stalls (not converged: EKF fallback). Here a
+ * rejected full step is tested again, and the halvings, with the allowance MHE_LS_RTOL_FLOAT (2^-13,
+ * 1024 float units, 6x the noise measured) of the same test; the convergence decision is unchanged (the
+ * driver's contraction and error-estimate tests), as the generated small-step rule relies on too. */
+#define MHE_LS_SIGMA ((slip_real_t)1e-4) /* slipest.models.mhe.LS_SIGMA */
+#define MHE_LS_RTOL_FLOAT ((slip_real_t)1.220703125e-4)
+
+/* The Armijo test at the trial (Xa, fa) of step a along the iteration's D (w->res: its GA, dec, cost at
+ * w->X), with the float allowance. */
+static int mhe_armijo_float(const slip_mhe_work_t *w, const slip_real_t *Xa, slip_real_t fa, slip_real_t a,
+                            int32_t n)
+{
+    const slip_real_t *GA = w->res[IT_GA];
+    slip_real_t f0 = w->res[IT_COST][0], pred = a * w->res[IT_DEC][0];
+    int32_t i;
+    for (i = 0; i < n; ++i) {
+        pred += GA[i] * (w->X[i] - Xa[i]);
+    }
+    return f0 - fa >= MHE_LS_SIGMA * pred - MHE_LS_RTOL_FLOAT * (1 + slip_abs(f0));
+}
+#endif
+
 static const slip_model_extra_t *mhe_extra(const slip_model_t *m)
 {
     int i;
@@ -535,13 +563,21 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         if (alpha == 0) {
             slip_real_t a = 1;
             int32_t t;
-            for (t = 0; t < mhe->n_ls - 1; ++t) {
-                a *= MHE_LS_BETA;
+            /* double: the n_ls - 1 halvings; float: the full step again first (MHE_LS_RTOL_FLOAT) */
+            for (t = SLIP_REAL_IS_FLOAT ? -1 : 0; t < mhe->n_ls - 1; ++t) {
+                int ok;
+                if (t >= 0) {
+                    a *= MHE_LS_BETA;
+                }
                 w->alpha = a;
                 if (mhe->backtrack->eval(w->arg_bt, w->res_bt, w->iw, w->w, 0) != 0) {
                     break;
                 }
-                if (w->res_bt[BT_OK][0] != 0) {
+                ok = w->res_bt[BT_OK][0] != 0;
+#if SLIP_REAL_IS_FLOAT
+                ok = ok || mhe_armijo_float(w, w->res_bt[BT_X], w->res_bt[BT_COST][0], a, nx * nn);
+#endif
+                if (ok) {
                     X_next = w->res_bt[BT_X];
                     alpha = a;
                     cost = w->res_bt[BT_COST][0];
