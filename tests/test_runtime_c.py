@@ -520,14 +520,14 @@ def _mhe_generated(folder: Path) -> bool:
 @pytest.fixture(scope="module")
 def mhe_generated(tmp_path_factory) -> Path:
     """A generated folder with the MHE: generated/ if it has it, else the MHE's C generated into a
-    temporary folder (slipest codegen --estimators all, double only)."""
+    temporary folder (slipest codegen --estimators all, both precisions: ~5 s)."""
     if _mhe_generated(GENERATED):
         return GENERATED
     import sys
 
     gen = tmp_path_factory.mktemp("generated_mhe")
     p = run([sys.executable, "-m", "slipest", "codegen", "--model", "all", "--estimators", "all", "--precision",
-             "double", "--out", gen])
+             "both", "--out", gen])
     assert p.returncode == 0, p.stdout + p.stderr
     assert _mhe_generated(gen)
     return gen
@@ -541,6 +541,16 @@ def mhe_build(builds, mhe_generated, tmp_path_factory):
         return builds["double"]
     return cmake_build(RUNTIME, tmp_path_factory.mktemp("runtime_c_mhe"), "-DSLIPEST_PRECISION=double",
                        f"-DSLIPEST_GENERATED_DIR={mhe_generated}", cc=COMPILERS["double"])
+
+
+@pytest.fixture(scope="module")
+def mhe_build_float(builds, mhe_generated, tmp_path_factory):
+    """The float build with the generated MHE: the main one if generated/ has it, else one of the
+    temporary folder."""
+    if mhe_generated == GENERATED:
+        return builds["float"]
+    return cmake_build(RUNTIME, tmp_path_factory.mktemp("runtime_c_mhe_float"), "-DSLIPEST_PRECISION=float",
+                       f"-DSLIPEST_GENERATED_DIR={mhe_generated}", cc=COMPILERS["float"])
 
 
 _MHE_CACHE: dict = {}
@@ -660,6 +670,50 @@ def test_mhe_ctest_with_generated_mhe(mhe_build):
     """The C unit tests on a build that has the MHE (fallback with max_iter 1, rejected steps keep the window)."""
     p = run(["ctest", "--output-on-failure"], cwd=mhe_build)
     assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_mhe_ctest_float_with_generated_mhe(mhe_build_float):
+    """The C unit tests on a float build with the MHE: among them test_mhe_local_origin, a float MHE at
+    4096 m giving the slips, iterations and convergence decisions of one at the origin bit for bit
+    (SLIP_LOCAL_ORIGIN)."""
+    p = run(["ctest", "--output-on-failure"], cwd=mhe_build_float)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "test_runtime (float)" in run([mhe_build_float / "tests" / "test_runtime"]).stdout
+
+
+#: Float MHE against the double Python MHE at the firmware's tol 1e-5 (scripts/mhe_float.py prints the
+#: figures): no fallback on any scenario (before the local origin and the float line-search allowance
+#: of mhe.c: 31-143 per scenario), slips within this of Python's (relative to max |slip|) where Python
+#: converged. Measured on these 4 s runs (Python on the unrounded inputs): <= 1.1e-4
+#: (p001_gradual_cornering, 6.6e-6 absolute; p000: <= 1.6e-5).
+TOL_MHE_FLOAT_REL = 3e-4
+
+
+@pytest.mark.parametrize("scenario", scenarios.SCENARIOS)
+def test_mhe_float_replay_converges(mhe_build_float, tmp_path, scenario):
+    """The float C MHE (SLIP_LOCAL_ORIGIN, float line-search allowance) at --tol 1e-5: every window
+    converges in <= 10 iterations (2.0-2.2 per step) and the slips follow the double Python MHE."""
+    from slipest.codegen.runtime import replay_args as runtime_replay_args
+
+    sc, est, res, _ = mhe_python_run(scenario)
+    args = runtime_replay_args(est)
+    args[args.index("--tol") + 1] = "1e-05"
+    write_log(tmp_path / "log.csv", sc)
+    out_csv = tmp_path / "mhe.csv"
+    p = run([replay_exe(mhe_build_float), "--model", sc.model.name, "--estimator", "mhe", *args, "--diagnostics",
+             "--out", out_csv, tmp_path / "log.csv"])
+    assert p.returncode == 0, p.stderr
+    out = np.genfromtxt(out_csv, delimiter=",", names=True)
+    conv = out["converged"][1:].astype(int)
+    assert np.all(conv == 1), f"{np.count_nonzero(conv == 0)} of {conv.size} float windows fell back"
+    assert out["iterations"][1:].mean() <= 2.5
+    m = sc.model
+    X = np.column_stack([out[n] for n in m.states])
+    both = np.concatenate([[True], res.info["converged"]])
+    d = _state_diff(m, X, res.x)[both][:, m.slip_index].max()
+    rel = d / np.abs(res.x[:, m.slip_index]).max()
+    print(f"{scenario}: float MHE slips vs Python: {d:.2g} abs, {rel:.2g} relative")
+    assert rel <= TOL_MHE_FLOAT_REL, f"float MHE slips {rel:.3g} relative from Python's"
 
 
 def test_mhe_bench_and_horizon(mhe_build, tmp_path):
