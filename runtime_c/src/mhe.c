@@ -11,6 +11,16 @@
  * sample per step. The window arrays are kept in node order (the generated functions take them so):
  * sliding is a shift by one column, the same copy a ring buffer would need to linearise them.
  *
+ * Local origin (SLIP_LOCAL_ORIGIN, on in the float build): the translation states (positions; see
+ * slip_model_t::translation_measurement) with infinite bounds are kept relative to an origin that moves
+ * by whole units after each step so that the estimate stays below 1 in magnitude; the whole window
+ * moves with it (the trajectory Xwin, the arrival means Xhat, the stored measurements Z of those states,
+ * the current estimate x) and each new measurement is taken relative to it. The window cost is invariant
+ * under that shift (the states read by no dynamics, only by their own measurement; every residual is a
+ * difference of two shifted values), so the solver sees the same problem, resolved to 6e-8 m rather
+ * than 2e-6 m at 30 m or 4.9e-4 m at 4 km. Every output adds the origin back (x_abs). Off (the double
+ * build), origin stays 0 and the arithmetic is exactly Python's.
+ *
  * Rejection: the only step failures (input checks, the EKF step) are detected before anything is
  * written; after them the step always completes (a solver failure is a fallback, not an error). */
 #include "internal.h"
@@ -33,6 +43,34 @@ enum { EKF_X, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 /* Python's projected_gn_loop constants (ls_beta, max_rate) */
 #define MHE_LS_BETA ((slip_real_t)0.5)
 #define MHE_MAX_RATE ((slip_real_t)0.5)
+
+#if SLIP_REAL_IS_FLOAT
+/* The float build's line search. The generated Armijo test (slipest.models.mhe._armijo) allows
+ * LS_RTOL = 1e-12 relative for the rounding of the cost: right in double, 8e-6 float units in float,
+ * where the window cost (squared residuals weighted up to 1 / sqrt(4.5e-8) on the positions) is
+ * computed to ~2e-5 relative (measured: the full GN step near a solution "increased" the cost by up to
+ * 2.4e-4 at f = 14 while it predicted a decrease of 2e-6). So once the step is small, every full step is
+ * rejected on rounding, the halvings too, and the window stalls (not converged: EKF fallback). Here a
+ * rejected full step is tested again, and the halvings, with the allowance MHE_LS_RTOL_FLOAT (2^-13,
+ * 1024 float units, 6x the noise measured) of the same test; the convergence decision is unchanged (the
+ * driver's contraction and error-estimate tests), as the generated small-step rule relies on too. */
+#define MHE_LS_SIGMA ((slip_real_t)1e-4) /* slipest.models.mhe.LS_SIGMA */
+#define MHE_LS_RTOL_FLOAT ((slip_real_t)1.220703125e-4)
+
+/* The Armijo test at the trial (Xa, fa) of step a along the iteration's D (w->res: its GA, dec, cost at
+ * w->X), with the float allowance. */
+static int mhe_armijo_float(const slip_mhe_work_t *w, const slip_real_t *Xa, slip_real_t fa, slip_real_t a,
+                            int32_t n)
+{
+    const slip_real_t *GA = w->res[IT_GA];
+    slip_real_t f0 = w->res[IT_COST][0], pred = a * w->res[IT_DEC][0];
+    int32_t i;
+    for (i = 0; i < n; ++i) {
+        pred += GA[i] * (w->X[i] - Xa[i]);
+    }
+    return f0 - fa >= MHE_LS_SIGMA * pred - MHE_LS_RTOL_FLOAT * (1 + slip_abs(f0));
+}
+#endif
 
 static const slip_model_extra_t *mhe_extra(const slip_model_t *m)
 {
@@ -130,11 +168,83 @@ static slip_status_t mhe_check_p(const slip_real_t *p, int32_t n)
     return slip_cholesky_ok(p, n, 0, l) ? SLIP_OK : SLIP_ERR_NOT_POSITIVE_DEFINITE;
 }
 
-/* Python's MHE._reset: one sample (the reset's) in the window, every node at x0, every covariance P0. */
-static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0, const slip_real_t *P0)
+/* State i is kept relative to the local origin: a translation state, unbounded (a shift of a bounded
+ * one would move its bounds too). Never with SLIP_LOCAL_ORIGIN off. */
+static int mhe_local(const slip_mhe_t *e, int32_t i)
+{
+#if SLIP_LOCAL_ORIGIN
+    return e->model->translation_measurement[i] >= 0 && e->lb[i] == -(slip_real_t)INFINITY
+           && e->ub[i] == (slip_real_t)INFINITY;
+#else
+    (void)e;
+    (void)i;
+    return 0;
+#endif
+}
+
+/* The whole-unit shift that brings x below 1 in magnitude (0 if it is already, or too large to move
+ * exactly). trunc(x) lies in (x / 2, x] for |x| >= 1, so x - trunc(x) is exact (Sterbenz), and so is
+ * origin + trunc(x) while the origin is an integer below 2^24 (kalman.c's rule). */
+static slip_real_t mhe_shift(slip_real_t x)
+{
+    return (x >= 1 || x <= -1) && x < (slip_real_t)1e9 && x > (slip_real_t)-1e9 ? (slip_real_t)(int32_t)x
+                                                                                 : (slip_real_t)0;
+}
+
+/* x_abs = x + origin for every state (x itself where the origin is not used: bit for bit, -0 kept). */
+static void mhe_set_abs(slip_mhe_t *e)
+{
+    int32_t i;
+    for (i = 0; i < e->model->nx; ++i) {
+        e->x_abs[i] = mhe_local(e, i) ? e->x[i] + e->origin[i] : e->x[i];
+    }
+}
+
+/* After a step: moves the origin of each local state by mhe_shift(x[i]), and the window with it: x,
+ * the window solution Xwin and the arrival means Xhat (every node: the inactive ones too hold local
+ * values), the stored measurements of that state (where measured: masked entries stay 0) and @p also
+ * (the step's EKF estimate, reported with the same origin). The window's values are within its span of
+ * x, so their shifts by an integer are exact too. */
+static void mhe_move_origin(slip_mhe_t *e, slip_real_t *also)
 {
     const slip_model_t *m = e->model;
-    int32_t nx = m->nx, nn = e->N + 1, j;
+    int32_t nx = m->nx, nz = m->nz, nn = e->N + 1, i, j;
+    for (i = 0; i < nx; ++i) {
+        slip_real_t s;
+        int32_t k;
+        if (!mhe_local(e, i)) {
+            continue;
+        }
+        s = mhe_shift(e->x[i]);
+        if (s == 0) {
+            continue;
+        }
+        k = m->translation_measurement[i];
+        e->x[i] -= s;
+        also[i] -= s;
+        e->origin[i] += s;
+        for (j = 0; j < nn; ++j) {
+            e->Xwin[i + j * nx] -= s;
+            e->Xhat[i + j * nx] -= s;
+            if (e->M[k + j * nz] != 0) {
+                e->Z[k + j * nz] -= s;
+            }
+        }
+    }
+    mhe_set_abs(e);
+}
+
+/* Python's MHE._reset: one sample (the reset's) in the window, every node at x0, every covariance P0
+ * (x0 in model coordinates: the origin restarts at mhe_shift(x0) for the local states). */
+static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const slip_real_t *P0)
+{
+    const slip_model_t *m = e->model;
+    int32_t nx = m->nx, nn = e->N + 1, i, j;
+    slip_real_t x0[SLIP_NX_MAX];
+    for (i = 0; i < nx; ++i) {
+        e->origin[i] = mhe_local(e, i) ? mhe_shift(x0_abs[i]) : (slip_real_t)0;
+        x0[i] = mhe_local(e, i) ? x0_abs[i] - e->origin[i] : x0_abs[i]; /* bit for bit off (-0 kept) */
+    }
     e->count = 1;
     memset(e->U, 0, sizeof e->U);
     memset(e->Z, 0, sizeof e->Z);
@@ -146,6 +256,7 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0, const slip_re
         memcpy(e->Pbuf + j * nx * nx, P0, (size_t)(nx * nx) * sizeof *P0);
     }
     memcpy(e->x, x0, (size_t)nx * sizeof *x0);
+    mhe_set_abs(e);
 }
 
 slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg)
@@ -256,7 +367,7 @@ slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_
 
 const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe)
 {
-    return mhe == NULL || mhe->magic != SLIP_MAGIC_MHE ? NULL : mhe->x;
+    return mhe == NULL || mhe->magic != SLIP_MAGIC_MHE ? NULL : mhe->x_abs;
 }
 
 /* Python's put(): when the window is full, shift every column left by one; then column c = col. */
@@ -325,6 +436,12 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     s = slip_check_step_inputs(m, u, z, mask, dt, wk->z, wk->mask, &any);
     if (s != SLIP_OK) {
         return s;
+    }
+    for (i = 0; i < nx; ++i) { /* the measurements of the local states relative to the origin */
+        int32_t k = m->translation_measurement[i];
+        if (mhe_local(mhe, i) && wk->mask[k] != 0) {
+            wk->z[k] -= mhe->origin[i];
+        }
     }
     /* bind every output first: nothing can fail once the window is modified */
     {
@@ -447,13 +564,21 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         if (alpha == 0) {
             slip_real_t a = 1;
             int32_t t;
-            for (t = 0; t < mhe->n_ls - 1; ++t) {
-                a *= MHE_LS_BETA;
+            /* double: the n_ls - 1 halvings; float: the full step again first (MHE_LS_RTOL_FLOAT) */
+            for (t = SLIP_REAL_IS_FLOAT ? -1 : 0; t < mhe->n_ls - 1; ++t) {
+                int ok;
+                if (t >= 0) {
+                    a *= MHE_LS_BETA;
+                }
                 w->alpha = a;
                 if (mhe->backtrack->eval(w->arg_bt, w->res_bt, w->iw, w->w, 0) != 0) {
                     break;
                 }
-                if (w->res_bt[BT_OK][0] != 0) {
+                ok = w->res_bt[BT_OK][0] != 0;
+#if SLIP_REAL_IS_FLOAT
+                ok = ok || mhe_armijo_float(w, w->res_bt[BT_X], w->res_bt[BT_COST][0], a, nx * nn);
+#endif
+                if (ok) {
                     X_next = w->res_bt[BT_X];
                     alpha = a;
                     cost = w->res_bt[BT_COST][0];
@@ -550,9 +675,12 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     if (mhe->count < nn) {
         ++mhe->count;
     }
+    mhe_move_origin(mhe, w->x_ekf); /* and x_abs */
     if (out != NULL) {
-        memcpy(out->x, mhe->x, (size_t)nx * sizeof *mhe->x);
-        memcpy(out->x_ekf, x_ekf, (size_t)nx * sizeof *x_ekf);
+        memcpy(out->x, mhe->x_abs, (size_t)nx * sizeof *mhe->x_abs);
+        for (i = 0; i < nx; ++i) {
+            out->x_ekf[i] = mhe_local(mhe, i) ? x_ekf[i] + mhe->origin[i] : x_ekf[i];
+        }
         memcpy(out->observable, obs, (size_t)nx * sizeof *obs);
         for (i = 0; i < nx; ++i) {
             out->p_bar_diag[i] = mhe->Pbuf[i + i * nx];
