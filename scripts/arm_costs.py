@@ -44,6 +44,7 @@ import os
 import re
 import shutil
 import statistics
+import struct
 import subprocess
 import sys
 import tempfile
@@ -101,8 +102,31 @@ def run_qemu(target: str, elf: Path) -> dict:
         sys.exit(f"arm_costs: {target}: the firmware did not run {', '.join(ESTIMATORS)} (an MHE build: "
                  f"FW_MHE_WINDOW > 0):\n{r.stdout[-1000:]}")
     steps = len(re.findall(r"^ekf [1-9]\d* ", r.stdout, flags=re.M))
-    return {"sizeof": sizes, "stack": stack, "steps": steps, "mhe_n": int(window.group(1)),
+    return {"sizeof": sizes, "stack": stack, "steps": steps, "mhe_n": int(window.group(1)), "estimates": estimates(r.stdout),
             "mhe_iterations": {"sum": int(it.group(1)), "max": int(it.group(2)), "fallbacks": int(it.group(3))}}
+
+
+def estimates(text: str) -> dict[tuple[str, int], tuple[int, list[float]]]:
+    """{(estimator, sample): (status, state)} from the firmware's lines, the state from its exact bits
+    (main.c: ``<est> <k> <status> <values> | <bits>``, 8 hex digits a float, 16 a double)."""
+    out = {}
+    for est, k, status, rest in re.findall(r"^(ekf|smo|mhe) (\d+) (-?\d+) (.*)$", text, flags=re.M):
+        words = rest.split("|")[1].split()
+        fmt, size = ("<f", 4) if len(words[0]) == 8 else ("<d", 8)
+        out[(est, int(k))] = (int(status), [struct.unpack(fmt, int(w, 16).to_bytes(size, "little"))[0] for w in words])
+    return out
+
+
+def float_vs_double(f: dict, d: dict, slip_index=(3, 4, 5), position_index=(0, 1)) -> dict[str, tuple]:
+    """Per estimator: (max |slip diff|, max |position diff| (m), samples, samples whose status differs)
+    between the float and the double firmware's estimates (skid_steer: X, Y, phi, i_l, i_r, alpha)."""
+    res = {}
+    for est in ESTIMATORS:
+        keys = sorted(k for k in f if k[0] == est and k in d)
+        slip = max(abs(f[k][1][i] - d[k][1][i]) for k in keys for i in slip_index)
+        pos = max(abs(f[k][1][i] - d[k][1][i]) for k in keys for i in position_index)
+        res[est] = (slip, pos, len(keys), sum(f[k][0] != d[k][0] for k in keys))
+    return res
 
 
 # -- qemu exec trace: instructions per step (primary) ---------------------------------------------------
@@ -452,6 +476,12 @@ def main(argv=None) -> int:
             print(f"{target} {est}: unicorn instructions of a steady-state step by function (mean of steps 2..100, "
                   f"total {total:,.0f}): {shown}")
     print("(__aeabi_d*, __*df3: software double; __fpclassifyf: newlib's isfinite; fmaxf/fminf: library calls)")
+    print()
+
+    fd = float_vs_double(results["m4f"]["q"]["estimates"], results["m7"]["q"]["estimates"])
+    print("Float against double (the M4F float firmware against the M7 double one, every sample): "
+          + "; ".join(f"{est} slips {v[0]:.2g}, position {v[1]:.2g} m, status differs on {v[3]} of {v[2]}"
+                      for est, v in fd.items()))
     print()
 
     # the budget's "EKF + SMO code": what a firmware with only those two links in
