@@ -499,7 +499,7 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     if channel == "lateral":
         model_d_new = _pick(use_frame, ca.fabs(x_dot * tan_d_new),
                             _pick(mX, ca.fabs(x_dot * ca.sin(phi) * tan_d_new),
-                                            ca.fabs(x_dot * ca.cos(phi) * tan_d_new)))
+                                  ca.fabs(x_dot * ca.cos(phi) * tan_d_new)))
         pos_active = ca.fmax(mX, mY)
     else:
         model_d_new = ca.fabs(x_dot * ca.sin(phi) * tan_d_new)

@@ -40,16 +40,18 @@ static inline int slip_name_equal(const char *a, const char *b)
     return *a == *b;
 }
 
-/* slip_all_finite: inline where speed is asked for; with -Os one external copy in status.c (which
- * defines SLIP_DEFINE_ALL_FINITE): gcc -Os does not inline it and would give every file a copy (5 x
- * 132 bytes on a Cortex-M4F). */
-#if defined(__OPTIMIZE_SIZE__)
+/* slip_all_finite: inline where speed is asked for; a file compiled with -Os calls the one external
+ * copy in status.c (which defines SLIP_DEFINE_ALL_FINITE, whatever its own flags): gcc -Os does not
+ * inline it and would give every file a copy (5 x 132 bytes on a Cortex-M4F). */
+#if defined(SLIP_DEFINE_ALL_FINITE)
 int slip_all_finite(const slip_real_t *v, int32_t n);
 #define SLIP_ALL_FINITE_LINKAGE
+#elif defined(__OPTIMIZE_SIZE__)
+int slip_all_finite(const slip_real_t *v, int32_t n);
 #else
 #define SLIP_ALL_FINITE_LINKAGE static inline
 #endif
-#if !defined(__OPTIMIZE_SIZE__) || defined(SLIP_DEFINE_ALL_FINITE)
+#if defined(SLIP_DEFINE_ALL_FINITE) || !defined(__OPTIMIZE_SIZE__)
 /** 1 if all n values are finite: v - v is 0 for a finite v and NaN for an infinite or NaN one, and a sum
  *  with a NaN is NaN; branch-free, so cheaper than isfinite per value (x86: 8 instructions a value with
  *  isfinite; the M4F: ~5), and by 4 for half the loop overhead. */
