@@ -40,22 +40,10 @@ static inline int slip_name_equal(const char *a, const char *b)
     return *a == *b;
 }
 
-/* slip_all_finite: inline where speed is asked for; a file compiled with -Os calls the one external
- * copy in status.c (which defines SLIP_DEFINE_ALL_FINITE, whatever its own flags): gcc -Os does not
- * inline it and would give every file a copy (5 x 132 bytes on a Cortex-M4F). */
-#if defined(SLIP_DEFINE_ALL_FINITE)
-int slip_all_finite(const slip_real_t *v, int32_t n);
-#define SLIP_ALL_FINITE_LINKAGE
-#elif defined(__OPTIMIZE_SIZE__)
-int slip_all_finite(const slip_real_t *v, int32_t n);
-#else
-#define SLIP_ALL_FINITE_LINKAGE static inline
-#endif
-#if defined(SLIP_DEFINE_ALL_FINITE) || !defined(__OPTIMIZE_SIZE__)
 /** 1 if all n values are finite: v - v is 0 for a finite v and NaN for an infinite or NaN one, and a sum
  *  with a NaN is NaN; branch-free, so cheaper than isfinite per value (x86: 8 instructions a value with
  *  isfinite; the M4F: ~5), and by 4 for half the loop overhead. */
-SLIP_ALL_FINITE_LINKAGE int slip_all_finite(const slip_real_t *v, int32_t n)
+static inline int slip_all_finite_here(const slip_real_t *v, int32_t n)
 {
     slip_real_t a0 = 0, a1 = 0;
     int32_t i;
@@ -68,6 +56,15 @@ SLIP_ALL_FINITE_LINKAGE int slip_all_finite(const slip_real_t *v, int32_t n)
     }
     return a0 + a1 == 0;
 }
+
+/* slip_all_finite: inline where speed is asked for; in a file compiled with -Os, a call of the one
+ * external copy in status.c (slip_all_finite_shared): gcc -Os does not inline it and would give every
+ * file its own copy (5 x 132 bytes on a Cortex-M4F). */
+int slip_all_finite_shared(const slip_real_t *v, int32_t n);
+#if defined(__OPTIMIZE_SIZE__)
+#define slip_all_finite slip_all_finite_shared
+#else
+#define slip_all_finite slip_all_finite_here
 #endif
 
 /** Relative tolerance of the covariance checks (symmetry, positive semi-definiteness) at init/reset. */

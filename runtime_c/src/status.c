@@ -1,6 +1,10 @@
 /* Status helpers, models compiled in, and checks shared by the estimators. */
-#define SLIP_DEFINE_ALL_FINITE /* -Os: the one copy of slip_all_finite (internal.h) */
 #include "internal.h"
+
+int slip_all_finite_shared(const slip_real_t *v, int32_t n)
+{
+    return slip_all_finite_here(v, n);
+}
 
 int slip_status_is_error(slip_status_t s)
 {
