@@ -78,21 +78,24 @@ def main(argv=None) -> int:
     ap.add_argument("--build", type=Path, default=ROOT / "build" / "mhe_float",
                     help="folder of the generated C and the float build")
     ap.add_argument("--scenarios", default="all")
+    ap.add_argument("--python-tol", type=float, default=None,
+                    help="tolerance of the Python reference (default the runner's, 1e-7); the C replay's is --tol")
     a = ap.parse_args(argv)
     exe = build(a.build, a.window)
     tols = [float(t) for t in a.tol.split(",")]
     names = scenarios.SCENARIOS if a.scenarios == "all" else a.scenarios.split(",")
     print("| scenario | tol | steps | Python fallbacks | C fallbacks | iterations mean / max | max abs slip diff "
-          "| relative | max abs slip diff, both converged |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| relative | max abs slip diff, both converged | relative, both converged |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name in names:
         sc = scenarios.make_scenario(name, duration=a.duration)
         for arr in (sc.t, sc.U, sc.Z):
             arr[...] = arr.astype(np.float32)
         est = build_estimator("mhe", sc)
-        if a.window:
+        if a.window or a.python_tol:
             from slipest.models.mhe import MHE
-            est = MHE(sc.model, est.tuning, N=a.window)
+            opts = {k: v for k, v in (("N", a.window), ("tol", a.python_tol)) if v}
+            est = MHE(sc.model, est.tuning, **{"N": est.N, **opts})
         ref = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
         ref_fb = int(np.count_nonzero(~ref.info["converged"]))
         slip = sc.model.slip_index
@@ -107,7 +110,8 @@ def main(argv=None) -> int:
             rel = d / np.abs(ref.x[:, slip]).max()
             both = np.concatenate([[True], (out["converged"][1:] == 1) & ref.info["converged"]])
             print(f"| {name} | {tol:g} | {steps} | {ref_fb} | {fb} | {it.mean():.2f} / {int(it.max())} | {d:.2g} "
-                  f"| {rel:.2g} | {dd[both].max():.2g} |", flush=True)
+                  f"| {rel:.2g} | {dd[both].max():.2g} | {dd[both].max() / np.abs(ref.x[:, slip]).max():.2g} |",
+                  flush=True)
     return 0
 
 

@@ -42,7 +42,7 @@ TOL_DOUBLE = 1e-9
 #: about the centre point from differences of RK4 increments, see models/ukf.py), SMO <= 1.4e-5. The
 #: positions are kept relative to a local origin in the float build (SLIP_LOCAL_ORIGIN, EKF/UKF):
 #: without it, the rounding of the stored positions made the EKF's 1.3e-4 and the UKF's 9e-4.
-TOL_FLOAT_REL = {"ekf": 1e-4, "ukf": 1e-4, "smo": 1e-4}
+TOL_FLOAT_REL = {"ekf": 1e-4, "ukf": 1e-4, "smo": 1e-4, "mhe": 1e-4}  # mhe: test_mhe_float_replay_converges
 
 
 def generated_estimators() -> list[str]:
@@ -683,23 +683,29 @@ def test_mhe_ctest_float_with_generated_mhe(mhe_build_float):
     assert "test_runtime (float)" in run([mhe_build_float / "tests" / "test_runtime"]).stdout
 
 
-#: Float MHE against the double Python MHE at the firmware's tol 1e-5 (scripts/mhe_float.py prints the
-#: figures): no fallback on any scenario (before the local origin and the float line-search allowance
-#: of mhe.c: 31-143 per scenario), slips within this of Python's (relative to max |slip|) where Python
-#: converged. Measured on these 4 s runs (Python on the unrounded inputs): <= 1.1e-4
-#: (p001_gradual_cornering, 6.6e-6 absolute; p000: <= 1.6e-5).
-TOL_MHE_FLOAT_REL = 3e-4
+#: Float MHE at the firmware's tol 1e-5 against the double Python MHE at the same tol, on the inputs the
+#: float build receives (t, u, z rounded to float32, as TOL_FLOAT_REL's runs): no fallback on any
+#: scenario (before the local origin and the float line-search allowance of mhe.c: 31-143 per scenario)
+#: and the slips within TOL_FLOAT_REL's 1e-4 of Python's relative to max |slip|. Measured on these 4 s
+#: runs (scripts/mhe_float.py --tol 1e-5 --python-tol 1e-5): <= 3.0e-5 (p001_stop_and_go).
+MHE_FLOAT_TOL = 1e-5
 
 
 @pytest.mark.parametrize("scenario", scenarios.SCENARIOS)
 def test_mhe_float_replay_converges(mhe_build_float, tmp_path, scenario):
     """The float C MHE (SLIP_LOCAL_ORIGIN, float line-search allowance) at --tol 1e-5: every window
-    converges in <= 10 iterations (2.0-2.2 per step) and the slips follow the double Python MHE."""
+    converges (2.0-2.2 iterations per step) and the slips follow the double Python MHE's."""
     from slipest.codegen.runtime import replay_args as runtime_replay_args
+    from slipest.models.mhe import MHE
 
-    sc, est, res, _ = mhe_python_run(scenario)
+    sc = scenarios.make_scenario(scenario, duration=MHE_DURATION)
+    for a in (sc.t, sc.U, sc.Z):
+        a[...] = a.astype(np.float32)
+    est = MHE(sc.model, build_estimator("mhe", sc).tuning, tol=MHE_FLOAT_TOL)
+    res = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+    assert res.info["converged"].all()
     args = runtime_replay_args(est)
-    args[args.index("--tol") + 1] = "1e-05"
+    assert float(args[args.index("--tol") + 1]) == MHE_FLOAT_TOL
     write_log(tmp_path / "log.csv", sc)
     out_csv = tmp_path / "mhe.csv"
     p = run([replay_exe(mhe_build_float), "--model", sc.model.name, "--estimator", "mhe", *args, "--diagnostics",
@@ -711,11 +717,10 @@ def test_mhe_float_replay_converges(mhe_build_float, tmp_path, scenario):
     assert out["iterations"][1:].mean() <= 2.5
     m = sc.model
     X = np.column_stack([out[n] for n in m.states])
-    both = np.concatenate([[True], res.info["converged"]])
-    d = _state_diff(m, X, res.x)[both][:, m.slip_index].max()
+    d = _state_diff(m, X, res.x)[:, m.slip_index].max()
     rel = d / np.abs(res.x[:, m.slip_index]).max()
     print(f"{scenario}: float MHE slips vs Python: {d:.2g} abs, {rel:.2g} relative")
-    assert rel <= TOL_MHE_FLOAT_REL, f"float MHE slips {rel:.3g} relative from Python's"
+    assert rel <= TOL_FLOAT_REL["mhe"], f"float MHE slips {rel:.3g} relative from Python's"
 
 
 def test_mhe_bench_and_horizon(mhe_build, tmp_path):
