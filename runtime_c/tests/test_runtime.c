@@ -64,6 +64,22 @@ static void make_sample(const slip_model_t *m, const slip_real_t *x, double spee
     }
 }
 
+/* The local-origin tests' measurements: z rounded to millimetre steps (z + offset is then exact in float
+ * too) and zb = z with the translation measurements moved by offset. */
+static void offset_sample(const slip_model_t *m, double offset, slip_real_t *z, slip_real_t *zb)
+{
+    int32_t i;
+    for (i = 0; i < m->nz; ++i) {
+        z[i] = (slip_real_t)(floor((double)z[i] * 1024.0 + 0.5) / 1024.0);
+        zb[i] = z[i];
+    }
+    for (i = 0; i < m->nx; ++i) {
+        if (m->translation_measurement[i] >= 0) {
+            zb[m->translation_measurement[i]] = (slip_real_t)(z[m->translation_measurement[i]] + offset);
+        }
+    }
+}
+
 static int slip_all_finite_test(const slip_real_t *v, int32_t n)
 {
     int32_t i;
@@ -518,15 +534,7 @@ static void test_local_origin(const slip_model_t *m, int ukf)
         memcpy(u_pred, u, sizeof u);
         make_sample(m, kf_x(&pred), 8.0, u, z);
         memcpy(u, u_pred, sizeof u); /* the input of the prediction */
-        for (i = 0; i < m->nz; ++i) { /* millimetre steps: z + offset is exact in float too */
-            z[i] = (slip_real_t)(floor((double)z[i] * 1024.0 + 0.5) / 1024.0);
-            zb[i] = z[i];
-        }
-        for (i = 0; i < nx; ++i) {
-            if (m->translation_measurement[i] >= 0) {
-                zb[m->translation_measurement[i]] = (slip_real_t)(z[m->translation_measurement[i]] + offset);
-            }
-        }
+        offset_sample(m, offset, z, zb);
         CHECK(kf_step(&a, u, z, NULL, (slip_real_t)0.02, &oa) >= SLIP_OK); /* OK or a warning */
         CHECK(kf_step(&b, u, zb, NULL, (slip_real_t)0.02, &ob) >= SLIP_OK);
     }
@@ -804,15 +812,7 @@ static void test_mhe_local_origin(const slip_model_t *m)
         memcpy(u_pred, u, sizeof u);
         make_sample(m, slip_ekf_state(&pred), 8.0, u, z);
         memcpy(u, u_pred, sizeof u);
-        for (i = 0; i < m->nz; ++i) { /* millimetre steps: z + offset is exact in float too */
-            z[i] = (slip_real_t)(floor((double)z[i] * 1024.0 + 0.5) / 1024.0);
-            zb[i] = z[i];
-        }
-        for (i = 0; i < nx; ++i) {
-            if (m->translation_measurement[i] >= 0) {
-                zb[m->translation_measurement[i]] = (slip_real_t)(z[m->translation_measurement[i]] + offset);
-            }
-        }
+        offset_sample(m, offset, z, zb);
         CHECK(slip_ekf_step(&gen, u, z, NULL, dt, &og) >= SLIP_OK);
         CHECK(!slip_status_is_error(slip_mhe_step(&a, u, z, NULL, dt, &oa)));
         CHECK(!slip_status_is_error(slip_mhe_step(&b, u, zb, NULL, dt, &ob)));

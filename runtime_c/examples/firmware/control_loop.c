@@ -4,7 +4,7 @@
  * two estimators links in, the figure scripts/arm_costs.py reports as the EKF + SMO flash. The sensors
  * are the embedded scenario (scenario.h) and the timer interrupt is a loop over its samples.
  *
- * Prints the last estimate of each estimator in main.c's format ("<est> <k> <warnings> <x...> | <bits>"),
+ * Prints the last estimate of each estimator as main.c does (fw_print.h),
  * so tests/test_firmware.py can check it against the full firmware; exit code 0 when every init and
  * step succeeded, else 1.
  */
@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "fw_platform.h"
+#include "fw_print.h"
 #include "scenario.h"
 #include "slipest/slipest.h"
 
@@ -68,28 +69,6 @@ static void timer_irq(slip_real_t dt) /* every period */
 }
 /* ------------------------------------------------------------------------------------------------ */
 
-static void print_last(const char *tag, uint32_t warnings, const slip_real_t *x)
-{
-    int i;
-    printf("%s %d %u", tag, sample, (unsigned)warnings);
-    for (i = 0; i < 6; ++i) {
-        printf(" %.9g", (double)x[i]);
-    }
-    printf(" |");
-    for (i = 0; i < 6; ++i) {
-#if SLIP_REAL_IS_FLOAT
-        uint32_t b;
-        memcpy(&b, &x[i], sizeof b);
-        printf(" %08lx", (unsigned long)b);
-#else
-        uint32_t b[2];
-        memcpy(b, &x[i], sizeof b); /* little-endian: b[1] is the high word */
-        printf(" %08lx%08lx", (unsigned long)b[1], (unsigned long)b[0]);
-#endif
-    }
-    printf("\n");
-}
-
 int main(void)
 {
     slip_task_init((slip_real_t)(fw_scenario_t[1] - fw_scenario_t[0]));
@@ -98,8 +77,8 @@ int main(void)
     }
     --sample;
     if (failures == 0) {
-        print_last("ekf", ekf_out.warnings, slip_ekf_state(&ekf));
-        print_last("smo", smo_out.warnings, slip_smo_state(&smo));
+        fw_print_state("ekf", sample, (int)ekf_out.warnings, slip_ekf_state(&ekf), 6); /* skid_steer: 6 states */
+        fw_print_state("smo", sample, (int)smo_out.warnings, slip_smo_state(&smo), 6);
     }
     printf("control_loop: %d samples, %d failures\n", sample + 1, failures);
     fw_exit(failures == 0 ? 0 : 1);

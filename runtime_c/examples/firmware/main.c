@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "fw_platform.h"
+#include "fw_print.h"
 #include "scenario.h"
 #include "slipest/slipest.h"
 
@@ -41,31 +42,9 @@ static long mhe_iter_sum, mhe_iter_max, mhe_fallbacks;
 
 static void print_state(const char *tag, int k, int status, const slip_real_t *x, int nx)
 {
-    int i;
-    if (fw_options.quiet) {
-        return;
+    if (!fw_options.quiet) {
+        fw_print_state(tag, k, status, x, nx);
     }
-    printf("%s %d %d", tag, k, status);
-    for (i = 0; i < nx; ++i) {
-#if SLIP_REAL_IS_FLOAT
-        printf(" %.9g", (double)x[i]);
-#else
-        printf(" %.17g", x[i]);
-#endif
-    }
-    printf(" |");
-    for (i = 0; i < nx; ++i) {
-#if SLIP_REAL_IS_FLOAT
-        uint32_t b;
-        memcpy(&b, &x[i], sizeof b);
-        printf(" %08lx", (unsigned long)b);
-#else
-        uint32_t b[2];
-        memcpy(b, &x[i], sizeof b); /* little-endian: b[1] is the high word */
-        printf(" %08lx%08lx", (unsigned long)b[1], (unsigned long)b[0]);
-#endif
-    }
-    printf("\n");
 }
 
 static slip_status_t step_measured(int est, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
