@@ -4,6 +4,7 @@
 #   clang                   the second compiler of the strict -Werror runtime build (tests/test_runtime_c.py)
 #   the Cortex-M toolchain  arm-none-eabi-gcc, newlib, qemu-system-arm (scripts/install-arm-toolchain.sh)
 # Without root or sudo it only says what is missing: the tests that need it then skip (outside CI) or fail.
+# It never fails itself, so that `./tasks test` always runs the tests.
 set -eu
 cd "$(dirname "$0")"
 SUDO=""
@@ -17,7 +18,8 @@ if ! command -v clang >/dev/null 2>&1; then
         echo "install-test-tools: installing clang"
         export DEBIAN_FRONTEND=noninteractive
         $SUDO apt-get install -y -qq --no-install-recommends clang >/dev/null \
-            || { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq --no-install-recommends clang >/dev/null; }
+            || { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq --no-install-recommends clang >/dev/null; } \
+            || echo "install-test-tools: installing clang failed: the strict build uses gcc only (fails in CI)" >&2
     fi
 fi
 if [ "$SUDO" = none ]; then
@@ -25,4 +27,5 @@ if [ "$SUDO" = none ]; then
         || echo "install-test-tools: the Cortex-M toolchain is missing and needs root: see scripts/install-arm-toolchain.sh" >&2
     exit 0
 fi
-sh ./install-arm-toolchain.sh
+# a failure here must not stop the tests: tests/test_firmware.py then says what is missing (skip, or fail in CI)
+sh ./install-arm-toolchain.sh || echo "install-test-tools: the Cortex-M toolchain did not install" >&2
