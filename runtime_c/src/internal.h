@@ -67,6 +67,16 @@ int slip_all_finite_shared(const slip_real_t *v, int32_t n);
 #define slip_all_finite slip_all_finite_here
 #endif
 
+/** The local origin's move for a translation state x (SLIP_LOCAL_ORIGIN): the whole-unit shift that
+ *  brings x below 1 in magnitude, 0 if it is already (or too large to move exactly). trunc(x) lies in
+ *  (x / 2, x] for |x| >= 1, so x - trunc(x) is exact (Sterbenz), and so is origin + trunc(x) while the
+ *  origin is an integer below 2^24. */
+static inline slip_real_t slip_origin_shift(slip_real_t x)
+{
+    return (x >= 1 || x <= -1) && x < (slip_real_t)1e9 && x > (slip_real_t)-1e9 ? (slip_real_t)(int32_t)x
+                                                                                 : (slip_real_t)0;
+}
+
 /** Relative tolerance of the covariance checks (symmetry, positive semi-definiteness) at init/reset. */
 #define SLIP_SYMMETRY_TOL ((slip_real_t)(SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12))
 

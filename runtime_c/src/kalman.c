@@ -21,17 +21,15 @@ static slip_status_t kalman_check_p(const slip_real_t *p, int32_t n, slip_kalman
 }
 
 /* With SLIP_LOCAL_ORIGIN: moves the origin of each translation state by whole units so that
- * |x[i]| < 1. trunc(x) lies in (x / 2, x] for |x| >= 1, so x - trunc(x) is exact (Sterbenz), and so is
- * origin + trunc(x) while the origin is an integer below 2^24. Then x_abs = x + origin. */
+ * |x[i]| < 1 (slip_origin_shift). Then x_abs = x + origin. */
 static void kalman_set_origin(slip_kalman_t *k, slip_real_t *x)
 {
     const slip_model_t *m = k->model;
     int32_t i;
     for (i = 0; i < m->nx; ++i) {
 #if SLIP_LOCAL_ORIGIN
-        if (m->translation_measurement[i] >= 0 && (x[i] >= 1 || x[i] <= -1) && x[i] < (slip_real_t)1e9
-            && x[i] > (slip_real_t)-1e9) {
-            slip_real_t shift = (slip_real_t)(int32_t)x[i];
+        slip_real_t shift = m->translation_measurement[i] >= 0 ? slip_origin_shift(x[i]) : (slip_real_t)0;
+        if (shift != 0) {
             x[i] -= shift;
             k->origin[i] += shift;
         }

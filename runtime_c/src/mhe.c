@@ -182,15 +182,6 @@ static int mhe_local(const slip_mhe_t *e, int32_t i)
 #endif
 }
 
-/* The whole-unit shift that brings x below 1 in magnitude (0 if it is already, or too large to move
- * exactly). trunc(x) lies in (x / 2, x] for |x| >= 1, so x - trunc(x) is exact (Sterbenz), and so is
- * origin + trunc(x) while the origin is an integer below 2^24 (kalman.c's rule). */
-static slip_real_t mhe_shift(slip_real_t x)
-{
-    return (x >= 1 || x <= -1) && x < (slip_real_t)1e9 && x > (slip_real_t)-1e9 ? (slip_real_t)(int32_t)x
-                                                                                 : (slip_real_t)0;
-}
-
 /* x_abs = x + origin for every state (x itself where the origin is not used: bit for bit, -0 kept). */
 static void mhe_set_abs(slip_mhe_t *e)
 {
@@ -200,8 +191,8 @@ static void mhe_set_abs(slip_mhe_t *e)
     }
 }
 
-/* After a step: moves the origin of each local state by mhe_shift(x[i]), and the window with it: x,
- * the window solution Xwin and the arrival means Xhat (every node: the inactive ones too hold local
+/* After a step: moves the origin of each local state by slip_origin_shift(x[i]), and the window with
+ * it: x, the window solution Xwin and the arrival means Xhat (every node: the inactive ones too hold local
  * values), the stored measurements of that state (where measured: masked entries stay 0) and @p also
  * (the step's EKF estimate, reported with the same origin). The window's values are within its span of
  * x, so their shifts by an integer are exact too. */
@@ -215,7 +206,7 @@ static void mhe_move_origin(slip_mhe_t *e, slip_real_t *also)
         if (!mhe_local(e, i)) {
             continue;
         }
-        s = mhe_shift(e->x[i]);
+        s = slip_origin_shift(e->x[i]);
         if (s == 0) {
             continue;
         }
@@ -235,14 +226,14 @@ static void mhe_move_origin(slip_mhe_t *e, slip_real_t *also)
 }
 
 /* Python's MHE._reset: one sample (the reset's) in the window, every node at x0, every covariance P0
- * (x0 in model coordinates: the origin restarts at mhe_shift(x0) for the local states). */
+ * (x0 in model coordinates: the origin restarts at slip_origin_shift(x0) for the local states). */
 static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const slip_real_t *P0)
 {
     const slip_model_t *m = e->model;
     int32_t nx = m->nx, nn = e->N + 1, i, j;
     slip_real_t x0[SLIP_NX_MAX];
     for (i = 0; i < nx; ++i) {
-        e->origin[i] = mhe_local(e, i) ? mhe_shift(x0_abs[i]) : (slip_real_t)0;
+        e->origin[i] = mhe_local(e, i) ? slip_origin_shift(x0_abs[i]) : (slip_real_t)0;
         x0[i] = mhe_local(e, i) ? x0_abs[i] - e->origin[i] : x0_abs[i]; /* bit for bit off (-0 kept) */
     }
     e->count = 1;
