@@ -151,7 +151,7 @@ class Model:
                 continue
             readers = [j for j in range(self.nz) if ca.depends_on(z[j], x[i])]
             if len(readers) == 1 and not self.angle_measurement_mask[readers[0]] \
-                    and ca.is_equal(z[readers[0]], x[i]):
+                    and self.measured_state[readers[0]] == i:
                 out[i] = readers[0]
         return out
 
