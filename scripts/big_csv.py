@@ -34,7 +34,7 @@ HEADER = "t_enc,wheel_l,wheel_r,gps_time,ant1_lat,ant1_lon,ant1_alt,ant2_lat,ant
 
 
 def write_log(path: Path, megabytes: float):
-    """A circle at 1.5 m/s: wheel rows every 20 ms, a GNSS row every 100 ms, until the size is reached."""
+    """A circle at 1.5 m/s (two antennas 0.5 m apart, as examples/vehicles/skid_steer_csv.toml): wheel rows every 20 ms, a GNSS row every 100 ms, until the size is reached."""
     target = megabytes * 1e6
     lat0, lon0, m_per_deg = 48.1, 11.5, 111_320.0
     size, k = 0, 0
@@ -50,7 +50,9 @@ def write_log(path: Path, megabytes: float):
                     a = 0.05 * t
                     x, y = 30 * math.cos(a), 30 * math.sin(a)
                     la1, lo1 = lat0 + y / m_per_deg, lon0 + x / (m_per_deg * math.cos(math.radians(lat0)))
-                    la2, lo2 = la1 + 5e-7, lo1 + 5e-7
+                    # the front antenna 0.5 m ahead along the direction of travel (the vehicle file's baseline)
+                    x2, y2 = x - 0.5 * math.sin(a), y + 0.5 * math.cos(a)
+                    la2, lo2 = lat0 + y2 / m_per_deg, lon0 + x2 / (m_per_deg * math.cos(math.radians(lat0)))
                     lines.append(f",,,{t + 0.004:.3f},{la1:.9f},{lo1:.9f},500.0,{la2:.9f},{lo2:.9f},500.0,1.5\n")
             k += 1
             chunk = "".join(lines)
