@@ -529,4 +529,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import docpage  # scripts/docpage.py: the docs page of what this prints
+    sys.exit(docpage.main(main, lambda rest: "cortex-m-" + docpage.option(rest, "--build-type", "Release").lower(), 'Cortex-M cost of the estimators (qemu, unicorn, arm-none-eabi-size)'))

@@ -166,4 +166,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    import docpage  # scripts/docpage.py: the docs page of what this prints
+    if "--child" in sys.argv:  # one timed run of the parent's: no page
+        raise SystemExit(main())
+    sys.exit(docpage.main(main, "backend-c", 'slipest estimate --backend c: the in-process C against the subprocess path'))

@@ -115,4 +115,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    import docpage  # scripts/docpage.py: the docs page of what this prints
+    sys.exit(docpage.main(main, "c-runtime", 'C runtime: time per step, the Python runners as peers'))

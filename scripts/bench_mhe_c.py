@@ -355,4 +355,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import docpage  # scripts/docpage.py: the docs page of what this prints
+    sys.exit(docpage.main(main, "mhe-c", "MHE in C against casadi's sqpmethod + qrqp generated to C"))

@@ -12,6 +12,7 @@ same process. Usage::
 from __future__ import annotations
 
 import argparse
+import sys
 import statistics
 import time
 
@@ -70,13 +71,13 @@ def filterpy_ukf_run(sc, tuning, steps):
     return (time.perf_counter() - t0) / steps
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenario", default="p001_gradual_cornering")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--estimators", default=",".join(estimators.NAMES))
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     sc = scenarios.make_scenario(args.scenario)
     steps = min(args.steps, len(sc.t) - 1)
     t, U, Z, M = sc.t[: steps + 1], sc.U[: steps + 1], sc.Z[: steps + 1], sc.mask[: steps + 1]
@@ -98,4 +99,5 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    import docpage  # scripts/docpage.py: the docs page of what this prints
+    sys.exit(docpage.main(main, "python", 'Python runners: time per step, FilterPy as the peer'))

@@ -96,4 +96,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    import docpage  # scripts/docpage.py: the docs page of what this prints
+    sys.exit(docpage.main(main, "mhe-float", 'The float MHE in C against the double Python runner'))

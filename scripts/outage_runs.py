@@ -155,4 +155,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import docpage  # scripts/docpage.py: the docs page of what this prints
+    sys.exit(docpage.main(main, "outage-runs", 'Outage runs: 10^6 C steps through GNSS outages'))

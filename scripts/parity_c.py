@@ -13,6 +13,7 @@ difference absolute and relative to the run's largest |slip|. Usage::
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -56,4 +57,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    import docpage  # scripts/docpage.py: the docs page of what this prints
+    sys.exit(docpage.main(main, "parity-c", 'The C runtime against the Python runners: largest differences'))
