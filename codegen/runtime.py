@@ -1,7 +1,9 @@
 """Build the C runtime (runtime_c/) for Python: its shared library (``slipest.c``) and its tools.
 
-One CMake build folder per precision and generated folder, under ``build/`` of the repository,
-configured on first use and built incrementally afterwards::
+One CMake build folder per precision and generated folder, configured on first use and built
+incrementally afterwards: under ``build/`` of a repository checkout; for an installed slipest (a
+wheel carries runtime_c/ and generated/ beside this package) under the user's cache folder
+(``$XDG_CACHE_HOME/slipest``, default ``~/.cache/slipest``), never in site-packages::
 
     from slipest.codegen import runtime
     folder = runtime.build("double")                     # build/runtime_c-double-generated-<hash>
@@ -25,6 +27,8 @@ from pathlib import Path
 
 from slipest.models import estimators
 
+#: The repository checkout, or the installed ``slipest`` package folder (which holds runtime_c/ and
+#: generated/ as package data).
 REPO = Path(__file__).resolve().parents[1]
 RUNTIME_DIR = REPO / "runtime_c"
 GENERATED_DIR = REPO / "generated"
@@ -52,12 +56,19 @@ def generated_estimators(generated: Path | str | None = None) -> tuple[str, ...]
 C_ESTIMATORS = generated_estimators()
 
 
+def build_root() -> Path:
+    """build/ of a repository checkout; for an installed slipest the user's cache folder."""
+    if (REPO / "pyproject.toml").is_file():
+        return REPO / "build"
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "slipest"
+
+
 def build_folder(precision: str, generated: Path | str | None = None) -> Path:
-    """The cached build of ``precision`` for the generated folder: build/runtime_c-<precision>-<folder
+    """The cached build of ``precision`` for the generated folder: <build root>/runtime_c-<precision>-<folder
     name>-<hash of its absolute path>."""
     gen = Path(generated or GENERATED_DIR).resolve()
     key = hashlib.sha256(str(gen).encode()).hexdigest()[:8]
-    return REPO / "build" / f"runtime_c-{precision}-{gen.name}-{key}"
+    return build_root() / f"runtime_c-{precision}-{gen.name}-{key}"
 
 
 def build(precision: str = "double", generated: Path | str | None = None, targets=("slipest_runtime_shared",),
@@ -70,7 +81,8 @@ def build(precision: str = "double", generated: Path | str | None = None, target
         raise ValueError(f"precision must be double or float, got {precision!r}")
     gen = Path(generated or GENERATED_DIR).resolve()
     if not (RUNTIME_DIR / "CMakeLists.txt").is_file():
-        raise RuntimeBuildError(f"{RUNTIME_DIR}: no runtime_c sources (slipest installed without its repository?)")
+        raise RuntimeBuildError(f"{RUNTIME_DIR}: no runtime_c sources (reinstall slipest from a wheel, which carries "
+                                "them, or use a repository checkout)")
     if not (gen / "slip_model_types.h").is_file():
         raise RuntimeBuildError(f"{gen}: not a generated folder (no slip_model_types.h; run: slipest codegen --out DIR)")
     cc = os.environ.get("CC", "cc")

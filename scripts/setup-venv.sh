@@ -14,8 +14,12 @@ if ! "$python" -m venv --help >/dev/null 2>&1 || ! "$python" -c "import ensurepi
     fi
 fi
 if [ ! -x "$venv/bin/python" ]; then
+    echo "setup: [1/3] creating the venv $venv" >&2
     "$python" -m venv "$venv"
 fi
+echo "setup: [2/3] upgrading pip" >&2
 "$venv/bin/python" -m pip install -q --upgrade pip
-"$venv/bin/python" -m pip install -q -e ".[test]"
+# pip's own lines and progress bars: the first install downloads about 300 MB (casadi, matplotlib, ...)
+echo "setup: [3/3] installing slipest (editable) with its test and docs extras: about 2 minutes the first time" >&2
+"$venv/bin/python" -m pip install --progress-bar on -e ".[test,docs]" | { grep -v "^Requirement already satisfied" || true; }
 echo "setup: $venv ready" >&2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 import os
 import sys
 from pathlib import Path
@@ -10,6 +11,53 @@ from pathlib import Path
 
 class CliError(Exception):
     """A user error: printed as one line, exit code 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with errors on one line: the command, what is wrong, the closest option to an unknown
+    one, and where the help is (argparse prints the usage block and, for an unknown option of a
+    subcommand, the top-level usage)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def unknown_option_error(parser: argparse.ArgumentParser, args, extras: list[str]) -> str:
+    """The one line for arguments no (sub)command takes: the first unknown option, with the closest
+    option of the subcommand it was given to."""
+    sub = _subparsers(parser).get(getattr(args, "command", None), parser)
+    options = [o for a in sub._actions for o in a.option_strings]
+    word = next((x for x in extras if x.startswith("-")), extras[0])
+    name = word.split("=", 1)[0]
+    if not name.startswith("-"):
+        return f"{sub.prog}: error: unexpected argument {word!r} (see {sub.prog} --help)"
+    close = difflib.get_close_matches(name, options, n=1, cutoff=0.7)
+    hint = f"; did you mean {close[0]}?" if close else f"; its options: {', '.join(o for o in options if o.startswith('--'))}"
+    return f"{sub.prog}: error: unknown option {name}{hint}"
+
+
+def _subparsers(parser) -> dict:
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            return dict(a.choices)
+    return {}
+
+
+def scenario_lines() -> list[str]:
+    """One line per scenario `slipest compare` runs: name, model, noise models, description."""
+    from slipest.models import scenarios
+    from slipest.models.simulator import catalogue
+
+    lines = []
+    for n in scenarios.ALL_SCENARIOS:
+        if n in catalogue.SPECS:
+            model, desc = catalogue.SPECS[n].kind, catalogue.SPECS[n].description
+        else:
+            sc = scenarios.make_scenario(n, duration=0.5)
+            model, desc = sc.model.name, sc.description
+        noise = ",".join(scenarios.valid_noise_models(n))
+        lines.append(f"{n:<24s} {model:<13s} noise {noise:<28s} {desc}")
+    return lines
 
 
 def cmd_estimate(args, argv) -> int:
@@ -24,12 +72,15 @@ def cmd_compare(args, argv) -> int:
     from slipest import compare, report
     from slipest.models import estimators, scenarios
 
+    if args.list_scenarios:
+        print("\n".join(scenario_lines()))
+        return 0
     names = compare.parse_list(args.scenario, scenarios.ALL_SCENARIOS, "scenario")
     ests = compare.parse_list(args.estimators, estimators.NAMES, "estimator")
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be > 0, got {args.duration}")
     report.check_out_dir(Path(args.out))
-    progress = report.Progress()
+    progress = report.Progress(total=len(names) * len(ests))
     print(f"slipest compare: {len(names)} scenario(s) x {len(ests)} estimator(s), noise {args.noise}, "
           f"seed {args.seed}", file=sys.stderr)
     results = compare.run_compare(names, ests, args.noise, args.seed, progress=progress, duration=args.duration)
@@ -52,6 +103,16 @@ def cmd_simulate(args, argv) -> int:
     return 0
 
 
+def cmd_runtime_path(args, argv) -> int:
+    from slipest.codegen import runtime
+
+    folder = runtime.GENERATED_DIR if args.generated else runtime.RUNTIME_DIR
+    if not (folder / ("slip_model_types.h" if args.generated else "CMakeLists.txt")).is_file():
+        raise CliError(f"{folder}: not found (this slipest was installed without its C runtime)")
+    print(folder)
+    return 0
+
+
 def cmd_codegen(args, argv) -> int:
     from slipest.codegen import command
 
@@ -60,10 +121,18 @@ def cmd_codegen(args, argv) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from importlib.metadata import PackageNotFoundError, version
+
     from slipest.models.estimators import NAMES
+    from slipest.models.scenarios import ALL_SCENARIOS
 
     names = ",".join(NAMES)
-    p = argparse.ArgumentParser(prog="slipest", description="Wheel-slip estimation for ground vehicles.")
+    try:
+        ver = version("slipest")
+    except PackageNotFoundError:
+        ver = "unknown (not installed)"
+    p = Parser(prog="slipest", description="Wheel-slip estimation for ground vehicles.")
+    p.add_argument("--version", action="version", version=f"slipest {ver}")
     sub = p.add_subparsers(dest="command", required=True)
     e = sub.add_parser("estimate", help="estimate wheel slip from a recorded log (CSV or ROS 1/2 bag)")
     e.add_argument("log", help="CSV file, ROS 1 .bag, or ROS 2 bag (folder with metadata.yaml, .mcap, .db3)")
@@ -73,8 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--out", default="out/estimate", help="output folder (default out/estimate)")
     e.set_defaults(func=cmd_estimate)
     c = sub.add_parser("compare", help="run EKF/UKF/SMO/MHE on the papers' scenarios and write a report")
-    c.add_argument("--scenario", default="all", help="scenario name (the papers' and the simulator's sim_*), comma "
-                                                     "list, or all (default)")
+    c.add_argument("--scenario", default="all", help="scenario name, comma list, or all (default): "
+                                                     f"{', '.join(ALL_SCENARIOS)} (--list-scenarios describes them)")
+    c.add_argument("--list-scenarios", action="store_true", help="print each scenario's model, noise models and "
+                                                                 "description, and exit")
     c.add_argument("--estimators", default="all", help=f"comma list of {names}, or all (default)")
     c.add_argument("--noise", default="gaussian", help="noise model: gaussian (default), gnss (paper 001), "
                                                        "uniform5 (paper 000), none")
@@ -107,7 +178,31 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--check", action="store_true",
                    help="compare a fresh generation with --out; exit 1 with a diff if they differ")
     g.set_defaults(func=cmd_codegen)
+    r = sub.add_parser("runtime-path", help="print the folder of the C runtime's sources and CMake package "
+                                            "(cmake -S \"$(slipest runtime-path)\" -B build)")
+    r.add_argument("--generated", action="store_true", help="the generated C folder beside it instead")
+    r.set_defaults(func=cmd_runtime_path)
     return p
+
+
+def os_error_line(e: OSError) -> str:
+    """An operating-system error as one line naming the path and what is wrong with it, without the
+    "[Errno 17]" of Python's text (a raw message of a library's OSError is kept)."""
+    import errno
+
+    from slipest.report import one_line
+
+    if not e.filename:
+        return one_line(e.strerror or e)
+    path, what = os.fsdecode(e.filename), e.strerror or one_line(e)
+    if e.errno == errno.EEXIST and os.path.lexists(path) and not os.path.isdir(path):
+        what = "a file is in the way: a folder is needed there (choose another --out or remove the file)"
+    elif e.errno == errno.ENOTDIR:
+        what = "a part of this path is a file, not a folder (choose another --out)"
+    elif e.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        what = f"{e.strerror.lower()}: choose another --out, or a folder you may write to"
+    other = f" (and {os.fsdecode(e.filename2)})" if e.filename2 else ""
+    return f"{path}{other}: {what}"
 
 
 #: The last words of an unexpected error: where to send it.
@@ -122,10 +217,16 @@ def main(argv: list[str] | None = None) -> int:
 
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extras = parser.parse_known_args(argv)
+    if extras:
+        print(unknown_option_error(parser, args, extras), file=sys.stderr)
+        return 2
     try:
         return args.func(args, argv)
-    except (CliError, ValueError, OSError) as e:
+    except OSError as e:
+        print(f"slipest: error: {os_error_line(e)}", file=sys.stderr)
+        return 2
+    except (CliError, ValueError) as e:
         print(f"slipest: error: {one_line(e)}", file=sys.stderr)
         return 2
     except MemoryError:

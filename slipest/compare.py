@@ -37,6 +37,9 @@ def parse_list(text: str, known: tuple[str, ...], what: str) -> list[str]:
     for n in names:
         if n not in known:
             raise ValueError(f"unknown {what} {n!r}; known: {', '.join(known)} or all")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"{what} {', '.join(twice)} given twice in {text!r}: name each {what} once")
     return names
 
 

@@ -343,6 +343,8 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
         except ValueError as e:
             raise EstimateError(f"{n}: {e}") from None
     runs = {}
+    if progress is not None:
+        progress.total = len(ests)
     for n, est in ests.items():
         if progress is not None:
             progress.start(f"{Path(log_path).name} / {n}")

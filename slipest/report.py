@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import shutil
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -17,15 +18,24 @@ LINE_STYLES = {"ekf": "-.", "ukf": ":", "smo": "--", "mhe": "-"}
 
 
 class Progress:
-    """One line per (scenario or log, estimator) on stderr, updated in place on a terminal."""
+    """One line per (scenario or log, estimator) on stderr, updated in place on a terminal, with the
+    overall count of those jobs, the time so far and an estimate of the time left (from the work done:
+    the fraction of all jobs' steps, so a slow estimator late in the list makes it optimistic)."""
 
-    def __init__(self, stream=sys.stderr):
+    def __init__(self, stream=sys.stderr, total: int = 0, clock=time.monotonic):
         self.stream = stream
         self.tty = stream.isatty()
         self.label = ""
         self.last = -1
+        self.total = total
+        self.job = 0
+        self.clock = clock
+        self.t0 = None
 
     def start(self, label: str):
+        if self.t0 is None:
+            self.t0 = self.clock()
+        self.job += 1
         self.label, self.last = label, -1
         self(0, 1)
 
@@ -35,9 +45,29 @@ class Progress:
         if pct // step != self.last // step or pct == 100:
             if pct != self.last:
                 end = "\r" if self.tty and pct < 100 else "\n"
-                self.stream.write(f"  {self.label:<40s} {pct:3d}%{end}")
+                self.stream.write(f"  {self.counter()}{self.label:<40s} {pct:3d}%{self.eta(k / max(n, 1))}{end}")
                 self.stream.flush()
             self.last = pct
+
+    def counter(self) -> str:
+        if self.total <= 1:
+            return ""
+        w = len(str(self.total))
+        return f"[{self.job:{w}d}/{self.total}] "
+
+    def eta(self, frac_of_job: float) -> str:
+        """", 0:12 elapsed, about 0:40 left" over all the jobs (nothing before 1 s or without a total)."""
+        if self.total <= 1 or self.t0 is None:
+            return ""
+        elapsed = self.clock() - self.t0
+        done = (self.job - 1 + min(max(frac_of_job, 0.0), 1.0)) / self.total
+        left = "" if done <= 0 or elapsed < 1.0 or done >= 1 else f", about {_mmss(elapsed / done - elapsed)} left"
+        return f"  {_mmss(elapsed)} elapsed{left}"
+
+
+def _mmss(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
 
 
 def one_line(text) -> str:

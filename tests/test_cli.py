@@ -82,3 +82,85 @@ def test_existing_foreign_folder_is_not_overwritten(tmp_path):
                 "--out", str(out))
     assert r.returncode == 2 and "not a slipest report folder" in r.stderr
     assert (out / "thesis.tex").read_text() == "precious"
+
+
+# -- the terminal: version, scenarios, one-line errors, progress ------------------------------------------------------
+
+def test_version():
+    from importlib.metadata import version
+
+    r = run_cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"slipest {version('slipest')}"
+
+
+def test_compare_lists_its_scenarios():
+    from slipest.models import scenarios
+
+    r = run_cli("compare", "--list-scenarios")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert [ln.split()[0] for ln in lines] == list(scenarios.ALL_SCENARIOS)
+    assert "paper 000 linear rig" in lines[0] and "single_wheel" in lines[0] and "uniform5" in lines[0]
+    help_text = " ".join(run_cli("compare", "--help").stdout.split())
+    assert all(n in help_text for n in scenarios.ALL_SCENARIOS) and "--list-scenarios" in help_text
+
+
+@pytest.mark.parametrize("args, line", [
+    (["compare", "--scenarios", "all"], "slipest compare: error: unknown option --scenarios; did you mean --scenario?"),
+    (["estimate", "x.csv", "--vehicle", "v.toml", "--backed", "c"],
+     "slipest estimate: error: unknown option --backed; did you mean --backend?"),
+    (["compare", "--duration", "x"], "slipest compare: error: argument --duration: invalid float value: 'x' "
+                                     "(see slipest compare --help)"),
+    (["compare", "--estimators", "ekf,ukf,ekf"],
+     "slipest: error: estimator ekf given twice in 'ekf,ukf,ekf': name each estimator once"),
+    (["compare", "--scenario", "p000_linear,p000_linear"],
+     "slipest: error: scenario p000_linear given twice in 'p000_linear,p000_linear': name each scenario once"),
+])
+def test_bad_command_lines_give_one_line(args, line):
+    r = run_cli(*args)
+    assert r.returncode == 2 and r.stderr == line + "\n" and r.stdout == ""
+
+
+def test_a_file_in_the_way_is_one_line_naming_it(tmp_path):
+    (tmp_path / "afile").write_text("")
+    for args in (["codegen", "--model", "single_wheel", "--precision", "double", "--out", str(tmp_path / "afile")],
+                 ["simulate", "sim_rig", "--duration", "1", "--out", str(tmp_path / "afile" / "x")]):
+        r = run_cli(*args)
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.splitlines() == [f"slipest: error: {tmp_path / 'afile'}: a file is in the way: a folder is "
+                                         "needed there (choose another --out or remove the file)"]
+        assert "Errno" not in r.stderr
+
+
+def test_progress_counts_the_jobs_and_estimates_the_time_left():
+    import io
+
+    from slipest.report import Progress
+
+    class Clock:
+        t = 100.0
+
+        def __call__(self):
+            return self.t
+
+    out, clock = io.StringIO(), Clock()
+    p = Progress(out, total=4, clock=clock)
+    p.start("a / ekf")
+    clock.t += 10.0
+    p(1, 1)                                   # job 1 of 4 done after 10 s: 30 s left
+    p.start("a / ukf")
+    clock.t += 5.0
+    p(1, 2)                                   # 1.5 of 4 after 15 s: 25 s left
+    lines = out.getvalue().splitlines()
+    assert lines[1].startswith("  [1/4] a / ekf") and lines[1].endswith("100%  0:10 elapsed, about 0:30 left")
+    assert lines[3].startswith("  [2/4] a / ukf") and lines[3].endswith(" 50%  0:15 elapsed, about 0:25 left")
+
+
+def test_runtime_path_names_the_runtime_sources():
+    from slipest.codegen import runtime
+
+    r = run_cli("runtime-path")
+    assert r.returncode == 0 and r.stdout.strip() == str(runtime.RUNTIME_DIR)
+    assert (runtime.RUNTIME_DIR / "CMakeLists.txt").is_file()
+    r = run_cli("runtime-path", "--generated")
+    assert r.returncode == 0 and (__import__("pathlib").Path(r.stdout.strip()) / "slip_model_types.h").is_file()
