@@ -4,42 +4,16 @@ One step is one pure CasADi SX Function, ``ekf_step``::
 
     (x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot)
 
-(``p``: the model's parameter vector, :attr:`slipest.models.model.Model.p`.)
+(``p``: the model's parameter vector, :attr:`slipest.models.model.Model.p`.) A square-root filter: it
+carries L, the lower Cholesky factor of the covariance P = L L^T, and forms every factor with
+:func:`slipest.models.sxlinalg.tria`, so the covariance is positive semi-definite by construction in
+float and double. Predict: RK4 with the exact Jacobian, process noise only on states observable now
+(a held slip keeps its estimate and variance). Update: masked innovation, the innovation covariance
+factored from its square roots, the gain rows of unobservable states zeroed, the Joseph-form
+covariance as a square root (the Schmidt-Kalman update of held states). Slips projected onto the
+model's slip bounds (Simon 2010, sec. 2.4). ``nis`` = y^T S^-1 y; ``min_pivot`` <= 0 rejects the step.
 
-A square-root filter: the state is (x, L) with L the lower Cholesky factor of the covariance,
-P = L L^T (the input's upper triangle is not read). Every factor is computed by
-:func:`slipest.models.sxlinalg.tria` (L with L L^T = G G^T for a compound G), whose pivots are sums
-of squares: the covariance the filter carries is L L^T itself, positive semi-definite by definition in
-float and double alike, and definite when every pivot is > 0, which the runners require of a step.
-(The previous form, P_p - max(obs_i, obs_j) M with M = K S K^T, took 1,335 SX operations for the
-skid-steer step instead of 2,359, but is a difference of two large matrices: after long GNSS outages
-or a huge wheel speed it produced accepted covariances with negative variances, after which every fix
-was rejected: 430,044 of 10^6 steps of the float C in scripts/outage_runs.py.)
-
-- predict: x_p = f_disc(x, u, dt) (RK4), with F the exact Jacobian
-  P_p = F P F^T + diag(q * obs) dt = A A^T for A = [F L, diag(sqrt(q * obs * dt))], L_p = tria(A);
-  process noise is not added to a state that is unobservable now (``observable`` 0), so a held slip
-  keeps its estimate and its variance;
-- update: y = mask * (z - h(x_p)) (angle measurements wrapped; a masked z entry is not read, so a
-  NaN there is harmless also when the Function is called directly), H_m = diag(mask) H, W = H_m L_p,
-  R~ = diag(mask r + (1 - mask)) (a masked row is a decoupled unit row, so it contributes nothing),
-  S = H_m P_p H_m^T + R~ = C C^T with C = tria([R~^1/2, W]) (the innovation covariance factored from
-  its square roots, never formed), the optimal gain K = P_p H_m^T S^-1 = L_p (C^-T C^-1 W)^T with its
-  rows zeroed for unobservable states (K' = D K, D = diag(obs)), x = x_p + K' y (angle states wrapped);
-- covariance of that gain, the Joseph form P = (I - K' H_m) P_p (I - K' H_m)^T + K' R~ K'^T (valid for
-  any gain) as a square root: P = G G^T with G = [L_p - K' W, K' R~^1/2], L_next = tria(G). A held
-  state's row of G is its row of L_p (its gain row is 0), so its variance stays P_p's (to the rounding
-  of the re-triangularisation, a few units in the last place per step) while its cross-covariances
-  get the update: the Schmidt-Kalman ("consider") update of the held states;
-- P_next = L_next L_next^T (its lower triangle mirrored, :func:`slipest.models.sxlinalg.sym_lower`:
-  exactly symmetric), for the caller; the runners carry L_next;
-- the slips are kept in their physical range, the model's slip bounds (the MHE's constraints):
-  after the update each one is projected onto its interval (estimate projection with the identity
-  weight, Simon 2010, "Kalman filtering with state constraints: a survey of linear and nonlinear
-  algorithms", sec. 2.4): the other states are not moved and L is not changed (the projected
-  covariance would be singular);
-- nis = y^T S^-1 y = ||C^-1 y||^2 (normalised innovation squared), min_pivot = the smallest pivot of
-  the three factors (L_p, C, L_next): <= 0 (or NaN) and the step is rejected.
+The derivation, step by step: docs/estimators/ekf.md (the docs site's "Estimators / EKF").
 
 The Python runner is :class:`KalmanRunner` (shared with the UKF of :mod:`slipest.models.ukf`, which
 differs only in its step Function); :class:`EKF` is that runner with this Function.

@@ -1,80 +1,20 @@
 """Moving horizon estimator: a window of N steps, least squares with an EKF arrival cost, slip bounds.
 
-Window NLP (one per sample k, fixed size N+1 nodes; when full, nodes j = 0..N are the samples k-N..k)
------------------------------------------------------------------------------------------------------
+One window NLP per sample (N+1 nodes, multiple shooting, one fixed size from the first sample on):
+cost 1/2 ||r(w)||^2 with the arrival cost on node 0 (``L_bar^-1 wrap(x_0 - x_bar)``), the process
+residuals ``W_j^-1/2 wrap(x_j - f_disc(x_{j-1}, u_j, dt_j))`` with ``W_j = diag(max(q, q_floor)) dt_j``,
+the masked measurement residuals (node 0's masked out: it is inside the prior), slip bounds on every
+node. The arrival cost is the filtering update of Rao, Rawlings and Lee (2003) with the covariance of
+an EKF run at the head of the window (:func:`slipest.models.ekf.ekf_step_function`, square-root);
+its estimate is the fallback (``Status.NOT_CONVERGED``). Unobservable slips are held in the reported
+estimate (``Status.SLIP_HELD``).
 
-Decision variables: the N+1 states of the window, ``X = [x_0 .. x_N]`` (multiple shooting), stored
-column-wise, ``w = vec(X)`` (``nx (N+1)`` values). The cost is ``1/2 ||r(w)||^2`` with the residual
-blocks (``wrap`` = angle wrap to (-pi, pi] of the angle entries, the function of
-:func:`slipest.models.model.wrap_angle`, the libm-free ceil form):
+Solvers: ``solver="gn"`` (the one shipped as C), structured Gauss-Newton with a projected-Newton
+active set (Bertsekas 1982), one iteration = one SX Function (:func:`gn_iteration_function`);
+``solver="ipopt"``, the reference oracle (:func:`solve_window_ipopt`).
 
-- arrival cost on node 0 (always the oldest sample of the window):
-  ``L_bar^-1 wrap(x_0 - x_bar)`` with ``P_bar = L_bar L_bar^T`` (the arrival EKF's Cholesky factor,
-  an input of the Function: no factorisation inside), i.e. ``||x_0 - x_bar||^2_{P_bar^-1}``;
-- process noise, stage j-1 -> j (node j active):
-  ``W_j^-1/2 wrap(x_j - f_disc(x_{j-1}, u_j, dt_j))`` with ``W_j = diag(max(q, q_floor)) dt_j``
-  (``q`` = ``Tuning.q`` for every state: the random-walk slips and the kinematic states; states with
-  q = 0 get the floor ``q_floor`` (:class:`MHEOptions`) rather than being eliminated, so every model has the
-  same structure and every process block is the identity on ``x_j``: the Gauss-Newton matrix is then
-  positive definite whatever the data);
-- measurement, node j: ``R^-1/2 m_j * wrap(z_j - h(x_j, u_j))`` with ``R = diag(Tuning.r)`` and the mask
-  ``m_j`` (0 for a missing measurement; node 0's measurement is always masked out: it is already
-  inside the filtered prior, see below);
-- inactive nodes (window not yet full): ``x_j - x_bar`` (unit weight, decoupled: their process and
-  measurement residuals are masked, so they sit at ``x_bar`` and change nothing else). The problem
-  has ONE fixed size from the first sample on: before N+1 samples exist, sample s is node s, the
-  trailing nodes are inactive (``node`` flags 0), and the arrival cost is the reset's ``(x0, P0)`` at
-  sample 0. The C runtime keeps one fixed-N problem and a count of the filled nodes.
-
-Bounds ``lb <= x_j <= ub`` on every node: ``model.slip_bounds()`` by default (slips only; the other
-states are unbounded), or ``bounds=(lo, hi)``.
-
-Input convention (the recording's, :mod:`slipest.models.model`): node j carries its sample's input
-``u_j`` (acting over ``(t_{j-1}, t_j]``), ``dt_j = t_j - t_{j-1}`` and measurement ``z_j``; the stage
-into node j integrates with ``(u_j, dt_j)``. ``u_0`` and ``dt_0`` are not used in the dynamics.
-
-Arrival cost update (the filtering update of Rao, Rawlings and Lee 2003, with an EKF covariance)
-----------------------------------------------------------------------------------------------
-
-The runner keeps, per sample s of the window, the MHE's *filtered* estimate ``xhat_s`` (the estimate
-it reported after sample s, i.e. the newest node of the window solved at time s) and a covariance
-``P_s`` from an EKF recursion run at the head of the window: at each new sample k,
-
-    (x_ekf, L_k, ...) = ekf_step(xhat_{k-1}, L_{k-1}, u_k, z_k, mask_k, dt_k, q, r, p)
-
-(:func:`slipest.models.ekf.ekf_step_function`: predict + Joseph update in square-root form, so P_k =
-L_k L_k^T is positive definite by construction in float and double; exact Jacobians linearised at
-the MHE's own previous estimate; process noise not added to unobservable states, so a held slip keeps
-its variance). The runner keeps the factors L_s, and the window takes L_bar as it is. The arrival
-cost of the window at time k is ``x_bar = xhat_{k-N}``, ``P_bar = P_{k-N}``
-(``(x0, P0)`` while k < N): the filtered estimate and its covariance at the sample that is now the
-window start, so the window uses each measurement ``z_{k-N+1} .. z_k`` exactly once (node 0's
-measurement is masked out), with no double counting. For a linear Gaussian model this makes the MHE
-equal to the Kalman filter at the newest node (tested); here the covariance follows the EKF
-linearised along the MHE's estimates (changing q changes P_bar), not fixed weights. The EKF estimate
-``x_ekf`` of the same recursion is the fallback when the solver does not converge
-(``Status.NOT_CONVERGED``); if every window fails, the MHE therefore is exactly the EKF. We use the
-filtered estimate rather than the smoothed window-start estimate ``x_{k-N|k-1}`` of the previous
-window: the smoothed one already contains ``z_{k-N+1}..z_{k-1}``, which the new window uses again.
-
-Unobservable states (``model.observable`` 0 at the new sample, e.g. the slip of a stopped wheel):
-inside the window they keep their random walk (a slip can change across a stop, as in stop-and-go)
-and simply get no information from the stopped stages; the problem stays well-posed through the
-arrival cost (P_bar positive definite) and the process residuals (identity on every x_{j+1}), so the
-GN matrix is positive definite whatever the data. The *reported* estimate of such a slip is held at
-its previous value, as the EKF holds it (the window's value would otherwise wander through the
-arrival cost's slip-pose correlations while nothing is measured), and the step is flagged
-``Status.SLIP_HELD``. The held value is also the filtered estimate later used as arrival mean.
-
-Solvers
--------
-
-- ``solver="gn"`` (the one to ship as C): structured Gauss-Newton with a projected-Newton active set
-  (Bertsekas 1982), one iteration = one SX Function (:attr:`MHE.iteration_function`, see
-  :func:`gn_iteration_function`). The GN fixed point is the KKT point of the bounded least squares
-  (the gradient of 1/2||r||^2 is J^T r), so it agrees with IPOPT's solution.
-- ``solver="ipopt"``: casadi.nlpsol('ipopt') with the exact Hessian on the same NLP, tight tolerances:
-  the reference oracle (:func:`solve_window_ipopt`).
+The window NLP, the arrival cost and why it uses the filtered estimate: docs/estimators/mhe.md (the
+docs site's "Estimators / MHE").
 """
 
 from __future__ import annotations

@@ -1,210 +1,25 @@
 """Sliding mode observer (SMO) of paper 000 for the single wheel, and its skid-steer analogue.
 
 Each observer is one pure CasADi SX Function for one step, plus one for the initial observer state;
-the :class:`SMO` runner (and later the C runtime) only holds the observer state vector and calls
-them. Everything tunable is *data*: the gains and the low-pass filter coefficients are inputs of the
-step Function, so the generated C does not change when they do. Structural choices (discretisation,
-filter order, slip angle channel and its ``sin_min``, feed-forward, ``on_stop``, ``min_charge``) are
-fixed when the Function is built.
-
-Signatures (``no`` = observer state size, ``nf`` = filter order, ``nc = nf * nf + nf``)::
+the :class:`SMO` runner (and the C runtime) only holds the observer state vector and calls them.
+Everything tunable is *data* (gains, low-pass coefficients: inputs of the step Function); structural
+choices (discretisation, filter order, slip angle channel, feed-forward, ``on_stop``, ``min_charge``)
+are fixed when the Function is built::
 
     smo_init(x0[nx], z0[nz], m0[nz], p[np]) -> xo[no]
     smo_step(xo[no], u[nu], z[nz], mask[nz], dt, gains[ng], lpf[nc], p[np])
         -> (xo_next[no], x[nx], violation[nk], observable[nx], bound[nk], bound_model[nk], s[3], eq[ne])
 
-- ``xo``: the observer state; its named slices are ``SMO(...).layout.slices`` (position/heading
-  estimates and held slips first, in the model's state order, so ``xo[:nx]`` is the estimate; then
-  ``tan``, the tangent of the slip angle estimate (delta / alpha: smo_init computes it, the step
-  carries it, so a step needs no tan: tan(atan(y)) = y); then the filter states; then the previous
-  measurement and its mask for the measured-rate proxies);
-- ``x``: the model-state estimate in the model's state order (``single_wheel``: X, Y, theta, i,
-  delta; ``skid_steer``: X, Y, phi, i_l, i_r, alpha);
-- ``violation``: per Lyapunov condition (:data:`CONDITIONS`: ``single_wheel`` L1, L3;
-  ``skid_steer`` Lv, La, Lw) 1.0 where it failed at this step, else 0.0; ``bound`` is the
-  upper-bound proxy it was checked against, ``bound_model`` the model expression at the current
-  estimates (diagnostic, see "Lyapunov conditions at run time");
-- ``observable``: per model state 1 where the estimate was updated at this step, 0 where it was held
-  (wheel stopped, channel masked, singular geometry, filter not yet charged);
-- ``s``: the sliding variables (measurement minus prediction, before the correction) of the position
-  channels, in the (t, n) frame when both X and Y were corrected together, else per axis (X, Y),
-  then theta / phi; ``eq``: the filtered equivalent controls and their matched regressors
-  (``SMO.eq_names``);
-- ``gains``: ``single_wheel`` [L1, L2, L3]; ``skid_steer`` [Lv, La, Lw, L2];
-- ``lpf``: [Ad (row-major, nf x nf), Bd (nf)] of the discretised low-pass filter (below).
+Paper 000 (papers/NOTES.md): observer eqs (6)-(7), error dynamics (8)-(9), Lyapunov condition
+L > |d|^+, equivalent controls (10)-(11) and the slips from them, eq (12); the lateral extension
+(slip angle from the lateral position error, no sin(phi) singularity) and the skid-steer analogue
+(conditions Lv > |V|^+, La > |V tan alpha|^+, Lw > |phi_dot|^+). Discretised implicitly (backward
+Euler with the set-valued sign, Acary and Brogliato 2010: no chattering); equivalent controls through
+a matched Butterworth low-pass (python-control, zero-order hold or Tustin); Lyapunov conditions
+checked at run time against measured-rate proxies.
 
-Paper 000, single wheel (NOTES.md eqs (6)-(12))
------------------------------------------------
-Observer (6)-(7)::
-
-    Xhat_dot     = x_dot cos(phi) + L1 sign(X - Xhat) + L2 (X - Xhat)
-    thetahat_dot = L3 sign(theta - thetahat) + L2 (theta - thetahat)
-
-Error dynamics (8)-(9) with s1 = X - Xhat, s2 = theta - thetahat::
-
-    s1_dot = d1 - L1 sign(s1) - L2 s1,   d1 = -x_dot sin(phi) tan(delta)
-    s2_dot = d2 - L3 sign(s2) - L2 s2,   d2 = omega = x_dot / (r (1 - i))
-
-With V = s^2 / 2, V_dot = s d - L |s| - L2 s^2 <= -(L - |d|) |s|, so if L > |d|^+ (an upper bound of
-|d|) then V_dot <= -eta sqrt(2 V), eta = L - |d|^+, and s reaches 0 in finite time
-t_r <= |s(0)| / eta (paper 000 sec. 3). On the sliding surface s = s_dot = 0, so the equivalent
-value of the switching term equals the unknown term (eqs (10)-(11)): (L1 sign(s1))_eq = d1,
-(L3 sign(s2))_eq = omega, and eq (12): i = 1 - x_dot / (r (L3 sign(s2))_eq),
-tan(delta) = -(L1 sign(s1))_eq / (x_dot sin phi). The latter is singular where sin(phi) = 0: X then
-carries no slip angle information (the wheel moves along X).
-
-*Lateral extension* (``slip_angle_channel="lateral"``, the default). With t = (cos phi, sin phi),
-n = (-sin phi, cos phi), eqs (3)-(4) read p_dot = x_dot t + x_dot tan(delta) n for p = (X, Y). The
-observer on the position vector::
-
-    phat_dot = x_dot t + t (L1 sign(s_lon) + L2 s_lon) + n (L1 sign(s_lat) + L2 s_lat),
-    e = p - phat,  s_lon = t.e,  s_lat = n.e
-
-gives, since t_dot = phi_dot n and n_dot = -phi_dot t::
-
-    s_lon_dot =  phi_dot s_lat                  - L1 sign(s_lon) - L2 s_lon
-    s_lat_dot = -phi_dot s_lon + x_dot tan(delta) - L1 sign(s_lat) - L2 s_lat
-
-With V = |e|^2 / 2 = (s_lon^2 + s_lat^2) / 2 the frame-rotation terms cancel exactly
-(phi_dot s_lat s_lon - phi_dot s_lon s_lat = 0), and
-V_dot <= -L1 |s_lon| - (L1 - |x_dot tan delta|) |s_lat| - L2 |e|^2 <= -eta |e|, eta = L1 - |x_dot tan delta|^+.
-Lyapunov condition of the extension: **L1 > |x_dot tan delta|^+**; |e| reaches 0 within |e(0)| / eta.
-On the surface (L1 sign(s_lat))_eq = x_dot tan(delta), so delta = atan((L1 sign(s_lat))_eq / x_dot):
-no sin(phi) in the denominator, hence no singularity; it needs both X and Y. The paper's X-only form
-is ``slip_angle_channel="x"``; it holds delta wherever |sin phi| < ``sin_min`` (default 0.2) or the
-filtered regressor |(x_dot sin phi)_lpf| < sin_min |x_dot|, instead of dividing by ~0.
-
-With Y masked (the linear rig) the position is corrected along X only (eq (6)) and the slip angle
-channel has nothing to work with: delta is held (``observable`` 0, ``SLIP_HELD``) in both modes when
-the lateral form lacks X or Y (and in the X form where sin(phi) is small, which on the linear rig is
-always).
-
-Skid-steer analogue (model ``skid_steer``)
-------------------------------------------
-Model: p_dot = V t + V tan(alpha) n, phi_dot = (v_r - v_l) / b, V = (v_l + v_r) / 2,
-v_{l,r} = r w_{l,r} (1 - i_{l,r}), t, n from the heading phi. Observer states phat (2), phihat; with
-e = p - phat, s_lon = t.e, s_lat = n.e, s_phi = wrap(phi - phihat), t and n from the measured
-heading::
-
-    phat_dot   = t (Lv sign(s_lon) + L2 s_lon) + n (La sign(s_lat) + L2 s_lat)
-    phihat_dot = Lw sign(s_phi) + L2 s_phi
-
-Error dynamics as above with the unknown terms V (longitudinal), V tan(alpha) (lateral) and phi_dot
-(heading); the frame-rotation terms cancel in V = |e|^2 / 2 as for the single wheel, so we do not
-keep them in the conditions. Lyapunov conditions: **Lv > |V|^+, La > |V tan alpha|^+,
-Lw > |phi_dot|^+**; |e| reaches 0 within |e(0)| / min(Lv - |V|^+, La - |V tan alpha|^+) and s_phi
-within |s_phi(0)| / (Lw - |phi_dot|^+). On the surface (Lv sign)_eq = V, (La sign)_eq = V tan(alpha),
-(Lw sign)_eq = phi_dot; then v_r = V + b phi_dot / 2, v_l = V - b phi_dot / 2,
-i_{l,r} = 1 - v_{l,r} / (r w_{l,r}), alpha = atan((La sign)_eq / V): per-wheel slip from the wheel
-channels, slip angle from the lateral position error, no sin(phi) singularity.
-
-*Feed-forward or not.* ``feedforward=True`` adds the model's prediction with the current slip
-estimates (V_hat t + V_hat tan(alpha_hat) n, phi_dot_hat) to the observer, so the switching terms
-only cover the estimation error and the gains can be small; the slip then comes from the filtered
-*total* (feed-forward + injection), which on the sliding surface is again the measured velocity. The
-default is ``feedforward=False`` (the paper's structure) because (a) its Lyapunov conditions bound
-known physical quantities (speed, yaw rate), so the gains follow from the vehicle's speed envelope,
-while the feed-forward form's conditions bound the unknown slip *error* (|r w (i - i_hat)|), largest
-exactly when it matters (start, slip changes) and in the worst case as large as the speed itself;
-(b) without feed-forward the observer does not depend on its own slip estimates, so the estimate is
-an open-loop function of the measurements and the finite-time argument above is the whole proof
-(with feed-forward, off the sliding surface the slip estimate and the observer form a loop); (c)
-the "less chattering" argument does not apply to the implicit discretisation used here, which does
-not chatter; (d) measured (skid-steer, slowly varying slips and speeds, dt 0.01 and 0.05 s, position
-noise 2 mm and 2 cm, heading noise 1 mrad and 10 mrad): the RMS slip errors of feed-forward with gains
-4 to 10x smaller were within about 15 % of the default's, as often better as worse: once sliding
-(|noise / dt| < L) the injection is s / dt whatever the gain. Masked channels coast with the model's
-prediction at the current estimates in both modes.
-
-Discretisation (``discretisation="implicit"``, default; ``"explicit"`` = explicit Euler)
--------------------------------------------------------------------------------------------
-One step follows slipest's time convention (predict over dt with u[k], correct with z[k]): the
-prediction integrates the known part of the model (x_dot t for the single wheel's position,
-nothing for theta and for the skid-steer without feed-forward), the sliding variable is
-s = z - prediction, and the correction solves the backward-Euler step of e_dot = -L sign(e) - L2 e
-with the set-valued sign (Acary and Brogliato 2010)::
-
-    e = 0                                      if |s| <= L dt
-    e = (s - L dt sign(s)) / (1 + L2 dt)       otherwise,      injection v = (s - e) / dt.
-
-Once the sliding mode is reached (|d| < L) the error after each step is exactly 0 and
-v = s / dt = d averaged over the interval: no chattering, |v| <= L + L2 |e| as in continuous time,
-and in the reaching phase |e| falls by at least (L - |d|^+) dt per step, i.e. it reaches the
-boundary layer |s| <= L dt within |s(0)| / (L - |d|^+) (+ one step). The explicit form
-e = s - dt (L sign(s) + L2 s) is offered for comparison; it chatters with amplitude ~ L dt. On the
-sliding surface v = L sign(.) (e = 0), so the filtered injection is the paper's (L sign)_eq; off the
-surface it also includes L2 e, which makes the long-run average of v equal to d for any gains with
-L2 > 0 (the error then stays bounded, by (|d| - L) / L2 at worst, so the sum of v dt follows the
-measured displacement), so no bias from the boundary layer.
-
-The single wheel's (t, n) frame is the input phi of the interval (held over it, as in the model's
-``f_disc``). The skid-steer projection frame for a step is the midpoint of the previous and the new
-heading estimate (on the surface: of the two measured headings): the chord of an arc with constant
-yaw rate and sideslip points along the mid heading + alpha, so the projection is second-order
-accurate (relative error (phi_dot dt)^2 / 24 in the speed).
-
-Equivalent control: low-pass filter, matched
---------------------------------------------
-(.)_eq is a Butterworth low-pass filter (paper 000 gives no cut-off), order and cut-off
-``cutoff_hz`` from :class:`SMOOptions`. Why its defaults (0.5 Hz for both models: a 2nd-order
-Butterworth settles in ~ 1 / cutoff = 2 s, shorter than a paper 000 run at one slip level and
-than paper 001's slip changes; measured on the skid-steer with 2 cm position noise it gives about
-0.4 times the slip noise of a 1 Hz cut-off, and lag is what limits it below 0.25 Hz). Second order because the injection carries the
-*differentiated* position noise (v ~ (n_k - n_{k-1}) / dt): a first-order filter times s is flat at
-high frequency, a second-order one still rolls off at -20 dB/decade. Designed with python-control
-as a continuous state space in normalised companion coordinates (x1 = y, x_{j+1} = y^(j) / wc^j, so
-the state means the same for every dt) and discretised with ``control.sample_system`` by
-zero-order hold (default: exact for the injection, which is constant over each interval by
-construction) or Tustin (``filter_method="tustin"``: Ad, Bd of the bilinear transform, i.e. the
-trapezoidal rule on the state with the input held). The step uses x_f <- Ad x_f + Bd u and reads
-y = x_f[0] after the update (C = e1, no one-sample delay); DC gain C (I - Ad)^-1 Bd = -C A^-1 B = 1
-for both methods. The runner designs the filter for the dt
-of each step (cached per dt).
-
-*Matched filtering*: the known regressor goes through the same filter as the injection, and the slip
-is the ratio of the two filter outputs, e.g. i = 1 - (x_dot)_lpf / (r (v_theta)_lpf). For a constant
-slip this ratio is exact whatever the speed profile (the filter is linear and v = k * regressor),
-whereas 1 - x_dot / (r (v)_lpf) is biased by the filter's lag whenever the speed changes (stop and
-go). It also makes the zero initial filter state harmless (both outputs start from 0 together).
-
-A channel's filters are updated only when its measurement is present and the model says the slip
-is observable (``model.observable``); otherwise they are frozen and the slip is held (the last
-value), ``observable`` 0, status ``SLIP_HELD``. Every division is guarded (filtered denominator above
-the model's speed threshold, else hold); slips are clipped to the model's ``slip_bounds``.
-``on_stop="freeze"`` (default) keeps the filters through a standstill, so a constant slip continues
-exactly after the restart; ``on_stop="flush"`` zeroes them while the wheel is stopped, so the estimate
-after a restart uses only new data (the zero state is harmless for the matched ratio), which helps
-when the slip changes across the stop (braking before, traction after) but is noisier right after the
-restart; ``min_charge`` (default 0) additionally holds the slip until the regressor's filter output
-has reached that fraction of the current regressor. Measured on p001_stop_and_go, RMS of i_l, i_r
-while moving, 0.5 Hz: noise-free freeze 0.156/0.132, flush 0.116/0.097; 2 cm GNSS noise freeze
-0.169/0.171, flush 0.185/0.249, flush with min_charge 0.5 0.206/0.167. The noisy case decides the
-default. (That scenario's slip follows the acceleration within ~1 s: the filter's lag dominates; a
-2 Hz cut-off gives 0.04 without noise but 0.29 with GNSS noise.)
-
-Measurement mask: a masked channel skips its correction and coasts with the model's prediction at
-the current slip estimates (theta with eq (5), the position with eqs (3)-(4) or the skid-steer
-kinematics); its filters are frozen. If only one of X, Y is present, that axis is corrected alone
-(eq (6) and its Y analogue; skid-steer gain Lv + La >= |X_dot|) and the other coasts.
-
-Lyapunov conditions at run time
--------------------------------
-Checked every step on every corrected channel: ``violation = (bound >= L) and (bound > 0)``. The
-proxy |d|^+ of each unknown term is the *measured rate* of that channel minus the prediction's known
-part, low-pass filtered with the same filter: (theta_k - theta_{k-1}) / dt for L3 (the wheel speed
-omega); the lateral component n.(p_k - p_{k-1}) / dt (lateral form) or
-(X_k - X_{k-1}) / dt - x_dot cos(phi) (X form) for L1; for the skid-steer the (t, n) components of
-the position increment over dt (V and V tan alpha) and wrap(phi_k - phi_{k-1}) / dt (phi_dot). It
-is an estimate of the current |d| from the data alone, not a guaranteed bound: choose the gains with
-a margin. The model expression at the current slip estimates (e.g. |x_dot| / (r (1 - i_hat)),
-|x_dot tan delta_hat|, |V_hat|) is output as ``bound_model`` but not used for the flag: the slip
-estimate is computed from the very injection whose validity is in question (in the reaching phase
-and when the gain is too small the injection saturates at ~L, so the estimate-based expression sits
-near L and neither confirms nor refutes the condition, and flags spuriously during a normal reaching
-phase), whereas the measured rate does not depend on the observer. The proxy needs two consecutive
-measurements of the channel; until then (and while a channel is masked) it is held.
-In the X form with Y present, Y is corrected by its own per-axis channel (gain L1, unknown term
-x_dot cos(phi) tan(delta)); the paper has no Y channel and its condition is not reported.
+The derivation, the choices and their measurements: docs/estimators/smo.md (the docs site's
+"Estimators / SMO").
 """
 
 from __future__ import annotations

@@ -5,121 +5,17 @@ One step is one pure CasADi SX Function, ``ukf_step``, with the signature of the
 
     (x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot)
 
-A square-root UKF (van der Merwe and Wan, "The square-root unscented Kalman filter for state and
-parameter estimation", ICASSP 2001): the state is (x, L), L the lower Cholesky factor of the
-covariance, and every covariance is factored from its square roots by
-:func:`slipest.models.sxlinalg.tria`, so it is positive semi-definite by construction in float and
-double (see :mod:`slipest.models.ekf`); this needs every covariance weight Wc_i >= 0 (checked by
-:func:`ut_weights`).
+A square-root UKF (van der Merwe and Wan, ICASSP 2001) on the scaled unscented transform (Julier, ACC
+2002; the parametrisation of Wan and van der Merwe 2000 that FilterPy's ``MerweScaledSigmaPoints``
+uses): additive process noise, sigma points redrawn for the update, angle means circular and
+residuals wrapped, the gain rows of unobservable states zeroed with the covariance of that gain (the
+UKF's Joseph form), every covariance factored from its square roots (every weight Wc_i >= 0,
+checked by :func:`ut_weights`). The sums are formed about the centre point from differences (the
+float build's accuracy). ``DEFAULT_ALPHA = 1/sqrt(2)``, beta = 2, kappa = 0: Julier and Uhlmann's
+n + kappa = 3 for the six-state skid-steer.
 
-Equations (n = nx states, N = 2n + 1 sigma points, obs = ``model.observable(x, u, p)``):
-
-Scaled unscented transform (Julier, "The scaled unscented transformation", ACC 2002; in the
-parametrisation of Wan and van der Merwe, "The unscented Kalman filter for nonlinear estimation",
-AS-SPCC 2000, and van der Merwe's thesis 2004, the one FilterPy's ``MerweScaledSigmaPoints`` uses)::
-
-    lambda = alpha^2 (n + kappa) - n,       c = n + lambda = alpha^2 (n + kappa)
-    Wm_0 = lambda / c,   Wc_0 = Wm_0 + (1 - alpha^2 + beta),   Wm_i = Wc_i = 1 / (2c)  (i = 1..2n)
-    chi_0 = m,  chi_i = m + sqrt(c) L[:, i],  chi_(n+i) = m - sqrt(c) L[:, i],   P = L L^T
-
-L is the filter's factor itself (no Cholesky factorisation, no inverse anywhere).
-
-Predict (additive process noise, added after the transform as in the EKF)::
-
-    Y_i  = f_disc(chi_i(x, P), u, dt) = x + D0_i + inc_i,   D0_i = chi_i - x,   inc_i = f_inc(x + D0_i, u, dt)
-    x_p  = mean_W(Y)                                               (circular for angle states)
-    P_p  = sum_i Wc_i d_i d_i^T + diag(q * obs) dt,   d_i = wrap(Y_i - x_p)
-         = A A^T,  A = [d_i sqrt(Wc_i) .., diag(sqrt(q * obs * dt))],   L_p = tria(A)
-
-Update, with sigma points redrawn from (x_p, P_p) so that the process noise reaches the measurement
-statistics (the additive-noise UKF of Wan and van der Merwe, who give redrawing as the alternative to
-augmenting the propagated points with +-sqrt(Q) ones; FilterPy redraws too)::
-
-    s_i  = chi_i(x_p, P_p) - x_p                                    (the offsets +-sqrt(c) L_p[:, i])
-    Z_i  = h(x_p + s_i, u),        z_hat = mean_W(Z)                (circular for angle measurements)
-    e_i  = mask * wrap(Z_i - z_hat)
-    S    = sum_i Wc_i e_i e_i^T + R~ = C C^T,  C = tria([e_i sqrt(Wc_i) .., R~^1/2]),
-           R~ = diag(mask r + (1 - mask))                           (masked rows: decoupled unit rows)
-    Pxz  = sum_i Wc_i s_i e_i^T
-    K    = Pxz S^-1  by the solves with C, then diag(obs) K          (rows of unobservable states zeroed)
-    y    = mask * wrap(z - z_hat)
-    x+   = wrap(x_p + K y)
-    P+   = P_p - K Pxz^T - Pxz K^T + K S K^T
-         = sum_i Wc_i (s_i - K e_i)(s_i - K e_i)^T + K R~ K^T     (sum_i Wc_i s_i s_i^T = P_p exactly)
-    L+   = tria([(s_i - K e_i) sqrt(Wc_i) .., K R~^1/2])
-    nis  = y^T S^-1 y = ||C^-1 y||^2
-
-How the sums are formed: about the centre point, from differences that never subtract two absolute
-values. The weights sum to 1, so with the centre differences g_i = Y_i - Y_0 (g_0 = 0)::
-
-    x_p = Y_0 + dx,   dx = sum_i Wm_i g_i             (angle rows: atan2(sum Wm_i sin g_i, sum Wm_i cos g_i),
-                                                        the circular mean rotated by -Y_0; x_p wrapped)
-    d_i = wrap(g_i - dx),   g_i = D0_i + (inc_i - inc_0)         (RK4 increments, Model.f_inc)
-
-and the same for the measurements, with G_i = Z_i - Z_0 taken as s_i[k] itself for a measurement that
-reads state k as it is (``Model.measured_state``: the skid-steer's X, Y, phi, the wheel's X, Y,
-theta), else as the difference of the two evaluated measurements; z_hat = Z_0 + mean_W(G),
-e_i = mask * wrap(G_i - mean_W(G)). In exact arithmetic this is the transform above (the circular mean
-is rotation invariant); it is why the float build of the generated C is accurate. Written directly,
-the Y_i are absolute positions (up to ~1 m in the float C's local frame, SLIP_LOCAL_ORIGIN, and the
-heading up to pi), the mean has the weight Wm_0 = -1 on Y_0 (default alpha, kappa), and d_i = Y_i - x_p
-is a sigma-sized difference of two such numbers: a relative error of ulp(|Y|) / std(Y) in every d_i.
-Measured in the double run of p001_stop_and_go (10 s): 2^-23 |Y_0| / std(Y) has median 1.8e-4 (X),
-8.8e-5 (Y), 3.1e-5 (phi), and up to 4.7e-4; the slips' rows 4e-7. The float C's largest slip error,
-relative to the run's largest |slip|, went from 1.77e-4 to 3.3e-5 on stop-and-go (scripts/parity_c.py;
-all five scenarios 7.0e-6 / 3.2e-5 / 1.77e-4 / 6.8e-5 / 3.1e-5 -> 2.0e-6 / 7.6e-6 / 3.3e-5 / 1.7e-5 /
-7.2e-6), with fewer operations (skid-steer step 4,740 -> 4,361 instructions, single wheel 3,090 ->
-2,805: g_0 = 0 and the measured-state rows drop out) and faster (double C, scripts/bench_c.py, old
-and new run alternately: skid-steer 1,361 -> 1,211 ns median, single wheel 610 -> 540). The double results moved by rounding only
-(states <= 5e-13, relative NIS <= 1e-11).
-
-``P+`` is the covariance of ``x - x+`` for *any* gain K under the transform's statistical
-linearisation (the UKF's counterpart of the EKF's Joseph form; for a linear model it is exactly the
-Joseph form, since then Pxz = P_p H^T and S = H P_p H^T + R). For the optimal gain it reduces to the
-familiar P_p - K S K^T; it is needed because the gain rows of held states are zeroed: such a state
-keeps its estimate and its variance (row j of K is 0, so P+[j, j] = P_p[j, j]). With no process
-noise on it either, a stopped wheel's slip is held: to rounding, since its predicted mean and
-variance come out of the weighted sums of the transform (the EKF holds it bit for bit).
-
-Masking exactly as the EKF: a masked measurement gives a zero residual column and a unit diagonal
-entry of S decoupled from the rest, so its gain column is 0. A masked z entry is never read
-(``if_else``), so a NaN there is harmless also when the Function is called directly.
-
-Angles: ``mean_W`` of an angle entry is the weighted circular mean
-``atan2(sum_i W_i sin a_i, sum_i W_i cos a_i)`` (as in FilterPy's documented ``x_mean_fn`` for
-angles; Labbe, "Kalman and Bayesian Filters in Python", ch. 10); residuals of angle entries are
-wrapped to (-pi, pi]. The redrawn offsets s_i are used as they are: they are the exact
-"sigma point minus mean", equal to its wrapped form while the heading spread is below pi.
-
-``min_pivot`` is the smallest pivot of the three factors of the step (L_p, C, L+): <= 0 (or NaN)
-means one of them is not that of a positive definite matrix, and the runner rejects the step (state
-kept). The slips are then projected onto the model's slip bounds, as in the EKF
-(:func:`slipest.models.ekf.project_slips`): tan(alpha) has period pi, so without it the sideslip
-could leave for +-pi/2 and settle near pi after a long outage, where the model cannot tell.
-
-Choice of alpha (``DEFAULT_ALPHA = 1/sqrt(2)``, with beta = 2, kappa = 0). With kappa = 0 the sigma
-points sit at +-alpha sqrt(n) standard deviations along each Cholesky direction and the weights
-depend on alpha only: Wm_0 = 1 - 1/alpha^2, Wc_0 = 4 - 1/alpha^2 - alpha^2.
-
-- alpha = 1e-3 (a common default) gives Wm_0 = -999999 and Wc_0 ~ -1e6 with spread 0.0024 sigma:
-  the transform degenerates into a finite-difference linearisation (an EKF with a second-order mean
-  correction, so an EKF-vs-UKF comparison would compare the EKF with itself), the means and
-  covariances are differences of terms 1e6 times larger than the result (about 6 digits lost:
-  harmless in double, fatal in the float build of the generated C), and the negative Wc_0 can make
-  the covariances indefinite.
-- with beta = 2, alpha in [0.518, 1.93] makes every Wc_i >= 0: then P_p, S and P+ are sums of
-  outer products with nonnegative weights (plus Q, R), whose square roots the step factors; the
-  square-root form needs it (:func:`ut_weights` rejects a negative weight), and the weights are
-  O(1) (no cancellation in float).
-- The spread should stay where the Gaussian has its mass and away from the models' singularities
-  (1/(1 - i) at i = 1 in the single wheel's eq (5), tan(alpha) at pi/2) and from heading wrap-around.
-  Julier and Uhlmann's rule n + kappa = 3 (sigma points at +-sqrt(3) sigma, matching the fourth
-  moment of a Gaussian along each axis) is the usual choice; with kappa = 0 it is alpha = sqrt(3/n),
-  i.e. 1/sqrt(2) for paper 001's six-state skid-steer model (1.58 sigma for the five-state wheel).
-  Then Wm_0 = 1 - 2 = -1, Wc_0 = 1.5 > 0, Wm_i = Wc_i = 1/6 (n = 6): moderate weights, spread
-  1.7 sigma. alpha = 1 (spread 2.45 sigma) would also keep the weights >= 0, but early on (slip
-  std 0.3) it puts sigma points at i_hat +- 0.67, which reaches the wheel's singularity i = 1 from
-  i_hat = 0.33 on; with 1/sqrt(2) that takes i_hat = 0.53.
+The equations, how the sums are formed, and the choice of alpha: docs/estimators/ukf.md (the docs
+site's "Estimators / UKF").
 """
 
 from __future__ import annotations
