@@ -101,6 +101,12 @@ def check_out_dir(out: Path):
 
     First puts back a report that a run killed in the middle of replacing it left aside
     (:func:`recover_killed_runs`), so the check sees what is really there."""
+    for up in out.parents:  # a file where a folder of the path must be: said now, not after the run
+        if up.exists():
+            if not up.is_dir():
+                raise ValueError(f"{up}: a file is in the way: a folder is needed there (choose another --out "
+                                 "or remove the file)")
+            break
     recover_killed_runs(out.parent)
     if out.exists() and (not out.is_dir() or (not (out / "report.md").exists() and any(out.iterdir()))):
         raise ValueError(f"{out}: exists and is not a slipest report folder; choose another --out")

@@ -130,6 +130,10 @@ def test_a_file_in_the_way_is_one_line_naming_it(tmp_path):
         assert r.stderr.splitlines() == [f"slipest: error: {tmp_path / 'afile'}: a file is in the way: a folder is "
                                          "needed there (choose another --out or remove the file)"]
         assert "Errno" not in r.stderr
+    r = run_cli("compare", "--scenario", "p000_linear", "--estimators", "ekf", "--out", str(tmp_path / "afile" / "r"))
+    assert r.returncode == 2 and r.stderr.splitlines() == [  # before the run, not after it
+        f"slipest: error: {tmp_path / 'afile'}: a file is in the way: a folder is needed there (choose another "
+        "--out or remove the file)"]
 
 
 def test_progress_counts_the_jobs_and_estimates_the_time_left():
