@@ -21,5 +21,6 @@ echo "setup: [2/3] upgrading pip" >&2
 "$venv/bin/python" -m pip install -q --upgrade pip
 # pip's own lines and progress bars: the first install downloads about 300 MB (casadi, matplotlib, ...)
 echo "setup: [3/3] installing slipest (editable) with its test and docs extras: about 2 minutes the first time" >&2
-"$venv/bin/python" -m pip install --progress-bar on -e ".[test,docs]" | { grep -v "^Requirement already satisfied" || true; }
+PYTHONUNBUFFERED=1 "$venv/bin/python" -m pip install --progress-bar on -e ".[test,docs]" \
+    | { grep --line-buffered -v "^Requirement already satisfied" || true; }
 echo "setup: $venv ready" >&2
