@@ -54,6 +54,7 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions: [docs/griffe_rst.py:RstRoles]
             docstring_style: sphinx
             show_source: false
             show_root_heading: true
