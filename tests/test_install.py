@@ -31,6 +31,7 @@ needs_tools = pytest.mark.skipif(not (shutil.which("cmake") and shutil.which(os.
 
 
 def run(cmd, cwd, env=None, timeout=600):
+    print(f"$ (cd {cwd}) {' '.join(map(str, cmd))}")  # pytest -s shows the commands
     p = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     assert p.returncode == 0, f"{' '.join(map(str, cmd))} exited {p.returncode}:\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}"
     return p
