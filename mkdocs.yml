@@ -33,10 +33,6 @@ nav:
       - MHE in C: bench/mhe-c.md
       - "--backend c": bench/backend-c.md
       - Cortex-M, Release: bench/cortex-m-release.md
-      - Cortex-M, MinSizeRel: bench/cortex-m-minsizerel.md
-      - Large CSV log: bench/big-csv.md
-      - Outage runs: bench/outage-runs.md
-      - Fuzzing: bench/fuzz.md
 markdown_extensions:
   - admonition
   - tables
