@@ -127,7 +127,7 @@ class KalmanRunner(Estimator):
 
     name = "kalman"
 
-    def __init__(self, model: Model, tuning: Tuning | None = None):
+    def __init__(self, model: Model, tuning: Tuning | None = None, *, x0=None, P0=None, z0=None):
         super().__init__(model)
         self.tuning = (tuning or default_tuning(model)).check(model)
         if np.any(np.asarray(self.tuning.init_std, dtype=float) <= 0):
@@ -140,6 +140,7 @@ class KalmanRunner(Estimator):
         self.x = None
         self.L = None
         self.P = None
+        self._set_initial(x0, z0, P0=P0)
 
     def _build_step_function(self) -> ca.Function:
         raise NotImplementedError
@@ -164,10 +165,11 @@ class KalmanRunner(Estimator):
     def state_estimate(self):
         return self.x.copy()
 
-    def _step(self, u, z, dt, mask):
+    def _step(self, u, z, dt, mask, r=None):
         n = self.model.nx
+        r = self.tuning.r if r is None else r
         x_new, L_new, P_new, innov, nis, obs, min_pivot = self._call(self.x, self.L, u, z, mask, dt, self.tuning.q,
-                                                                     self.tuning.r, self.model.p)
+                                                                     r, self.model.p)
         if not min_pivot.item() > 0:
             raise FloatingPointError(f"{self.name}: a covariance of the step is not positive definite "
                                      f"(min_pivot {min_pivot.item():.3g}); state kept")
@@ -189,7 +191,12 @@ class KalmanRunner(Estimator):
 
 
 class EKF(KalmanRunner):
-    """EKF runner: holds (x, L) and calls :func:`ekf_step_function`'s Function."""
+    """EKF runner: holds (x, L) and calls :func:`ekf_step_function`'s Function.
+
+    ``EKF(model, tuning=None, *, x0=None, P0=None, z0=None)``: ``tuning`` None takes the model's
+    default; ``x0`` (or ``z0``, a first measurement: measured states from it, slips 0) and ``P0``
+    (default ``tuning.p0``) set the initial state, so ``step``/``predict`` work at once and
+    :meth:`run` starts from it (without them: ``reset`` first; run starts from its first sample)."""
 
     name = "ekf"
 

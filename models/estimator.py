@@ -1,14 +1,15 @@
-"""What every estimator shares: input checks, status flags, tuning, and the step/run runner API.
+"""What every estimator shares: input checks, status flags, tuning, and the runner API.
 
 Each estimator is, first, a pure CasADi Function for one step (``step_function``); the Python
-runner here and the C runtime only hold the state and call it. A runner is used like this::
+runner here and the C runtime only hold the state and call it. A runner is used like this
+(FilterPy's names where they fit; the whole text: docs/python-api.md)::
 
     from slipest.models import get_model
     from slipest.models.ekf import EKF
-    ekf = EKF(get_model("skid_steer"))          # default tuning of the model
-    ekf.reset(x0)                               # or let run() start from the first measurement
+    ekf = EKF(get_model("skid_steer"), x0=x0)   # or z0=first measurement; or reset(x0) later
     res = ekf.step(u, z, dt)                    # one sample; res.x, res.status, res.info
-    out = ekf.run(t, U, Z)                      # a whole recording into arrays (RunResult)
+    ekf.predict(u, dt); ekf.update(z)           # the same step in two calls
+    out = ekf.run(t, U, Z)                      # a whole recording from the initial state (RunResult)
 
 A rejected input raises :class:`InputError` and leaves the estimator's state as it was.
 """
@@ -257,9 +258,9 @@ def check_step_inputs(model: Model, u, z, dt, mask):
     z = as_vector(z, model.nz, "z")
     mask = np.ones(model.nz) if mask is None else as_vector(mask, model.nz, "mask")
     if not np.all((mask == 0) | (mask == 1)):
-        raise InputError(f"mask: entries must be 0 or 1, got {list(mask)}")
+        raise InputError(f"mask: entries must be 0 or 1, got {[float(v) for v in mask]}")
     if not np.all(np.isfinite(u)):
-        raise InputError(f"u: non-finite input {list(u)} ({', '.join(model.inputs)})")
+        raise InputError(f"u: non-finite input {[float(v) for v in u]} ({', '.join(model.inputs)})")
     bad = (mask == 1) & ~np.isfinite(z)
     if np.any(bad):
         names = [m for m, b in zip(model.measurements, bad) if b]
@@ -310,19 +311,40 @@ def check_recording(model: Model, t, U, Z, mask=None):
 
 
 class Estimator:
-    """Base runner. Subclasses implement ``_reset(x0)`` and ``_step(u, z, dt, mask) -> (commit, result)``.
+    """Base runner. Subclasses implement ``_reset(x0)`` and ``_step(u, z, dt, mask, r) -> (commit, result)``
+    (``r``: the measurement variances of this step, or None for the tuning's; only runners whose
+    :attr:`takes_R` is true get one).
 
     ``_step`` must not modify the estimator's state; it returns a ``commit`` callable that does, so a
     step whose result is rejected (non-finite output) leaves the state as it was.
     """
 
     name = "estimator"
+    #: Whether a per-call measurement noise ``R`` is used (the filters and the MHE; the SMO has none),
+    #: and what to say when it is not.
+    takes_R = True
+    no_R_reason = "its settings are given at construction"
 
     def __init__(self, model: Model):
         if not isinstance(model, Model):
             raise TypeError(f"expected a slipest Model, got {type(model).__name__}")
         self.model = model
         self.initialised = False
+        #: Time of the current state: set by :meth:`run` (its last sample), advanced by each accepted
+        #: step and predict when known; None after a reset (the runner does not know the clock).
+        self.t_last: float | None = None
+        self._initial: dict = {}
+        self._pending = None  # (state before, u, dt) of the last predict(), until update() or step()
+
+    def _set_initial(self, x0=None, z0=None, **more):
+        """The constructor's initial state: reset to it now (so step() works at once) and keep it as
+        the state :meth:`run` starts from. ``more``: the runner's other reset keywords (P0)."""
+        given = {k: v for k, v in dict(x0=x0, z0=z0, **more).items() if v is not None}
+        if given and x0 is None and z0 is None:
+            raise InputError(f"{self.name}: {', '.join(given)} given without x0 or z0 (the initial state)")
+        if given:
+            self.reset(**given)
+        self._initial = given
 
     # -- public API -----------------------------------------------------------------------------
     def reset(self, x0=None, z0=None):
@@ -333,41 +355,165 @@ class Estimator:
             x0 = self.model.initial_state(as_vector(z0, self.model.nz, "z0"))
         x0 = as_vector(x0, self.model.nx, "x0")
         if not np.all(np.isfinite(x0)):
-            raise InputError(f"x0: non-finite initial state {list(x0)}")
+            raise InputError(f"x0: non-finite initial state {[float(v) for v in x0]}")
         check_in_range("x0", self.model.states, x0, self.model.state_range)
         self._reset(x0)
         self.initialised = True
+        self.t_last = None
+        self._pending = None
 
-    def step(self, u, z, dt, mask=None) -> StepResult:
-        """Predict over ``dt`` with input ``u``, then correct with measurement ``z`` (mask 0 = missing)."""
+    def _require_state(self, what: str):
         if not self.initialised:
-            raise InputError(f"{self.name}: call reset(x0) before step()")
+            raise InputError(f"{self.name}: no state to {what} from: construct it with x0= (or z0=, a first "
+                             f"measurement), or call reset(x0) / reset(z0=z) first")
+
+    def measurement_variances(self, R) -> np.ndarray | None:
+        """A per-call measurement noise ``R`` as the nz variances the step takes (None: the tuning's).
+
+        ``R``: nz variances, or a diagonal (nz, nz) matrix (the channels are independent in every
+        estimator here), each in [VARIANCE_MIN, VARIANCE_MAX] (:mod:`slipest.models.ranges`); a masked
+        channel's entry is not read but still checked. InputError otherwise, and for a runner without a
+        measurement noise model (:attr:`takes_R` false)."""
+        if R is None:
+            return None
+        if not self.takes_R:
+            raise InputError(f"{self.name}: a per-call R is not used here: {self.no_R_reason}")
+        nz = self.model.nz
+        a = np.asarray(R, dtype=float)
+        if a.shape == (nz, nz):
+            if np.any(a - np.diag(np.diag(a))):
+                raise InputError("R: only a diagonal R is supported (independent channels); got off-diagonal entries")
+            a = np.diag(a).copy()
+        a = as_vector(a, nz, "R (variances)")
+        for name, v in zip(self.model.measurements, a):
+            bad = ranges.check_range(f"R: {name}", v, ranges.VARIANCE_MIN, ranges.VARIANCE_MAX)
+            if bad:
+                raise InputError(bad)
+        return a
+
+    def step(self, u, z, dt, mask=None, R=None) -> StepResult:
+        """Predict over ``dt`` with input ``u``, then correct with measurement ``z`` (mask 0 = missing).
+
+        ``R``: this step's measurement noise (:meth:`measurement_variances`), None for the tuning's."""
+        self._require_state("step")
         u, z, dt, mask = check_step_inputs(self.model, u, z, dt, mask)
-        commit, result = self._step(u, z, dt, mask)
+        result = self._commit_step(u, z, dt, mask, self.measurement_variances(R))
+        self._pending = None
+        return result
+
+    def predict(self, u, dt) -> StepResult:
+        """The prediction over ``dt`` with input ``u``: the step with every measurement masked (status
+        ``NO_MEASUREMENT``), committed, so :meth:`state_estimate` (and the filters' ``P``) are the prior.
+
+        A following :meth:`update` replaces it by the whole step ``step(u, z, dt)`` from the state before
+        this call: ``predict(u, dt); update(z, mask)`` gives exactly ``step(u, z, dt, mask)``. Each
+        estimator's step is one Function (prediction and correction together), so this is also what
+        predict/update mean for the SMO (the prediction is its coasting with the model at the current
+        slips) and the MHE (a window whose newest node has no measurement). Several predicts in a
+        row each predict from the last; update corrects the last one."""
+        self._require_state("predict")
+        nz = self.model.nz
+        u, _, dt, none = check_step_inputs(self.model, u, np.zeros(nz), dt, np.zeros(nz))
+        before = self._snapshot()
+        result = self._commit_step(u, np.zeros(nz), dt, none, None)
+        self._pending = (before, u, dt)
+        return result
+
+    def update(self, z, mask=None, R=None) -> StepResult:
+        """Correct the pending :meth:`predict` with measurement ``z`` (mask 0 = missing; ``R`` as in
+        :meth:`step`): the state becomes that of ``step(u, z, dt, mask, R)`` with the predict's u and dt.
+
+        Without a pending predict (none yet, or already updated): InputError naming the alternatives
+        (every channel measured at one time goes into one update; a step predicts and corrects)."""
+        self._require_state("update")
+        if self._pending is None:
+            raise InputError(f"{self.name}: update() corrects the prediction of predict(u, dt) and none is pending "
+                             f"(call predict(u, dt) first; pass every channel of one time in one update(z, mask); "
+                             f"or use step(u, z, dt))")
+        before, u, dt = self._pending
+        _, z, dt, mask = check_step_inputs(self.model, u, z, dt, mask)
+        r = self.measurement_variances(R)
+        prior = self._snapshot()
+        self._restore(before)
+        try:
+            result = self._commit_step(u, z, dt, mask, r)
+        except BaseException:
+            self._restore(prior)
+            raise
+        self._pending = None
+        return result
+
+    def _commit_step(self, u, z, dt, mask, r) -> StepResult:
+        """One checked step: the subclass's ``_step``, its estimate checked, then committed."""
+        commit, result = self._step(u, z, dt, mask) if r is None else self._step(u, z, dt, mask, r=r)
         if not np.all(np.isfinite(result.x)):
             raise FloatingPointError(f"{self.name}: step produced a non-finite estimate; state kept")
         commit()
+        if self.t_last is not None:
+            self.t_last += dt
         return result
 
-    def run(self, t, U, Z, mask=None, x0=None, progress: Callable[[int, int], None] | None = None) -> RunResult:
+    def _snapshot(self) -> dict:
+        """The runner's attributes (arrays, dicts and lists copied): what :meth:`update` goes back to.
+        Every attribute, not a list of the state's, so that one added to a runner is not forgotten."""
+        def copy(v):
+            return v.copy() if isinstance(v, (np.ndarray, dict, list)) else v
+        return {k: copy(v) for k, v in vars(self).items() if k != "_pending"}
+
+    def _restore(self, snapshot: dict):
+        vars(self).update(snapshot)
+
+    def _start_run(self, x0, z0):
+        """The reset of a run: ``x0`` if given (with the constructor's P0), else the constructor's
+        initial state, else the recording's first measurement ``z0``."""
+        start = dict(self._initial)
+        if x0 is not None:
+            start.pop("z0", None)
+            start["x0"] = x0
+        elif not start:
+            start["z0"] = z0
+        self.reset(**start)
+
+    def run(self, t, U, Z, mask=None, x0=None, progress: Callable[[int, int], None] | None = None,
+            continue_: bool = False) -> RunResult:
         """Run a whole recording (time convention in :mod:`slipest.models.model`).
 
-        Sample 0 initialises the estimator (from ``x0`` or from ``Z[0]``); each later sample is one
-        ``step(U[k], Z[k], t[k] - t[k-1], mask[k])``. Returns the estimate after every sample.
+        By default the run starts afresh: sample 0 initialises the estimator (from ``x0``, else the
+        constructor's initial state, else ``Z[0]``); each later sample is one
+        ``step(U[k], Z[k], t[k] - t[k-1], mask[k])``. ``continue_=True`` goes on from the current state
+        instead (a recording cut in pieces): sample 0 is then a step too, over ``t[0] - t_last`` (the
+        time of the state, known after an earlier run). Returns the estimate after every sample; the
+        ``info`` arrays have a row per step (K - 1 rows, K when continuing).
         """
         m = self.model
         t, U, Z, M = check_recording(m, t, U, Z, mask)
         K = t.size
         dts = np.diff(t)
-        self.reset(x0=x0, z0=None if x0 is not None else np.where(M[0] == 1, Z[0], np.nan))
         xs = np.empty((K, m.nx))
         status = np.zeros(K, dtype=np.int64)
-        xs[0] = self.state_estimate()
         infos: dict[str, list] = {}
+        if continue_:
+            if x0 is not None:
+                raise InputError("run: x0 starts afresh; continue_=True goes on from the current state: give one")
+            self._require_state("continue")
+            if self.t_last is None:
+                raise InputError(f"{self.name}: run(continue_=True) needs the time of the current state, which "
+                                 f"only a run() gives (after reset() or step() alone it is unknown)")
+            if not t[0] > self.t_last:
+                raise InputError(f"run(continue_=True): t[0] = {t[0]:g} must be after the state's time "
+                                 f"{self.t_last:g}")
+            dts = np.concatenate([[t[0] - self.t_last], dts])
+            first = 0
+        else:
+            self._start_run(x0, np.where(M[0] == 1, Z[0], np.nan))
+            xs[0] = self.state_estimate()
+            dts = np.concatenate([[np.nan], dts])
+            first = 1
+        self.t_last = None  # the steps below do not advance an old clock; set to t[-1] at the end
         t_start = time.perf_counter()
-        for k in range(1, K):
+        for k in range(first, K):
             try:
-                res = self.step(U[k], Z[k], dts[k - 1], M[k])
+                res = self.step(U[k], Z[k], dts[k], M[k])
             except InputError as e:
                 raise InputError(f"sample {k} (t = {t[k]:g}): {e}") from None
             xs[k] = res.x
@@ -377,8 +523,9 @@ class Estimator:
             if progress is not None:
                 progress(k, K - 1)
         elapsed = time.perf_counter() - t_start
+        self.t_last = float(t[-1])
         info = {key: np.asarray(v) for key, v in infos.items()}
-        return RunResult(self.name, t, xs, status, info, elapsed / max(K - 1, 1))
+        return RunResult(self.name, t, xs, status, info, elapsed / max(K - first, 1))
 
     def state_estimate(self) -> np.ndarray:
         """Current estimate of the model state."""

@@ -170,7 +170,8 @@ class Window:
 
     X0: (nx, N+1) initial guess (warm start, inside the bounds); U: (nu, N+1) inputs per node;
     DT: (N+1,) time steps per node (dt_j = t_j - t_{j-1}; > 0 everywhere, DT[0] unused); Z, M: (nz, N+1)
-    measurements and their mask (0 = not used; column 0 always 0); node: (N+1,) 1 for a node holding
+    measurements and their mask (0 = not used; column 0 always 0; a node whose step had its own R
+    (``MHE.step(..., R=)``) carries the weights sqrt(r / R) instead of its 1s); node: (N+1,) 1 for a node holding
     a sample (node 0 always), 0 for a trailing inactive node (window not yet full); xbar, Lbar:
     arrival-cost mean (nx,) and the lower Cholesky factor (nx, nx) of its covariance (upper triangle
     not read); q: (nx,) process-noise intensities (already
@@ -631,7 +632,8 @@ class MHE(Estimator):
       ``model.slip_bounds()``;
     - ``options``: :class:`MHEOptions` (window N, solver, iteration budget, tolerance, line search,
       q_floor, est_factor; None: the defaults); keyword ``overrides`` replace single fields
-      (``MHE(model, N=10, max_iter=3)``). The settings are also attributes (``mhe.N``, ``mhe.tol`` ...).
+      (``MHE(model, N=10, max_iter=3)``). The settings are also attributes (``mhe.N``, ``mhe.tol`` ...);
+    - ``x0``, ``P0``, ``z0``: the initial state, as :class:`slipest.models.ekf.EKF`'s.
 
     Window layout: node 0 always holds the oldest sample of the window (the arrival node). Before
     N+1 samples exist, sample s sits at node s and the trailing nodes are inactive (``node`` 0:
@@ -659,7 +661,7 @@ class MHE(Estimator):
     options_class = MHEOptions
 
     def __init__(self, model: Model, tuning: Tuning | None = None, bounds=None, options: MHEOptions | None = None,
-                 **overrides):
+                 *, x0=None, P0=None, z0=None, **overrides):
         super().__init__(model)
         self.tuning = (tuning or default_tuning(model)).check(model)
         self._L0 = checked_covariance(self.tuning.p0, model.nx, "tuning P0 (it weights the arrival cost)")[1]
@@ -680,6 +682,7 @@ class MHE(Estimator):
         self.residual_function = residual_function(model, self.N)
         self.ekf_function = ekf_step_function(model)
         self._window = None
+        self._set_initial(x0, z0, P0=P0)
 
     # -- state ---------------------------------------------------------------------------------
     def _reset(self, x0):
@@ -712,9 +715,13 @@ class MHE(Estimator):
         return None if self._window is None else self._window.copy()
 
     # -- one step --------------------------------------------------------------------------------
-    def _step(self, u, z, dt, mask):
+    def _step(self, u, z, dt, mask, r=None):
         m, N = self.model, self.N
-        q, r = self.tuning.q, self.tuning.r
+        q = self.tuning.q
+        # a step's own R: the arrival EKF takes it; the window (one R for all nodes) weights this node's
+        # residuals by sqrt(r / r_k) through its mask column (the same cost as a per-node R)
+        weight = mask if r is None else mask * np.sqrt(self.tuning.r / r)
+        r = self.tuning.r if r is None else r
         # EKF step from the previous estimate: arrival covariance recursion and fallback estimate
         out = self.ekf_function(self.x, self.Lbuf[:, :, self.count - 1], u, z, mask, dt, q, r, m.p)
         x_ekf, L_new, _, _, _, obs, min_pivot = (np.array(o.full()) for o in out)
@@ -736,7 +743,7 @@ class MHE(Estimator):
             a[..., c] = col
             return a
 
-        U, DT, Z, M = put(self.U, u), put(self.DT, dt), put(self.Z, z), put(self.M, mask)
+        U, DT, Z, M = put(self.U, u), put(self.DT, dt), put(self.Z, z), put(self.M, weight)
         Lbuf = put(self.Lbuf, L_new)
         Xhat = put(self.Xhat, x_ekf)  # newest column replaced by the MHE estimate below
         xbar, Lbar = Xhat[:, 0].copy(), Lbuf[:, :, 0].copy()
@@ -750,7 +757,7 @@ class MHE(Estimator):
         X0[:, c + 1:] = xbar[:, None]
         X0 = np.clip(X0, self.lb[:, None], self.ub[:, None])
         win = Window(X0=X0, U=U, DT=DT, Z=Z, M=M_win, node=node, xbar=xbar, Lbar=Lbar, q=self.q_window.copy(),
-                     r=np.array(r, dtype=float), lb=self.lb.copy(), ub=self.ub.copy(), p=m.p.copy())
+                     r=np.array(self.tuning.r, dtype=float), lb=self.lb.copy(), ub=self.ub.copy(), p=m.p.copy())
         if self.solver == "gn":
             X, converged, iters, gn_info = solve_window_gn(m, win, self.options, self.iteration_function,
                                                            self.backtrack_function)

@@ -782,7 +782,9 @@ class SMO(Estimator):
     ``gains``: dict of the model's gain names (missing ones take :data:`DEFAULT_GAINS`), all >= 0.
     ``options``: :class:`SMOOptions` (the low-pass filter, designed for the dt of each step and cached
     per dt, and the observer's structure; None: the defaults); keyword ``overrides`` replace single
-    fields, None leaving the field as it is (``SMO(model, cutoff_hz=1.0)``). ``violations`` counts the
+    fields, None leaving the field as it is (``SMO(model, cutoff_hz=1.0)``). ``x0`` / ``z0``: the
+    initial state, as :class:`slipest.models.ekf.EKF`'s (no P0: the observer has no covariance; no
+    per-call R either). ``violations`` counts the
     steps at which each Lyapunov condition failed since the last reset (also
     ``info["violation_counts"]`` of :meth:`run`).
     """
@@ -790,8 +792,12 @@ class SMO(Estimator):
     name = "smo"
     #: Its options (keywords of the constructor too).
     options_class = SMOOptions
+    #: No measurement noise model: a per-call R is an error (its gains and filter are its settings).
+    takes_R = False
+    no_R_reason = "the observer has no measurement noise model (its gains and low-pass filter are its settings)"
 
-    def __init__(self, model: Model, gains: dict | None = None, options: SMOOptions | None = None, **overrides):
+    def __init__(self, model: Model, gains: dict | None = None, options: SMOOptions | None = None, *, x0=None,
+                 z0=None, **overrides):
         super().__init__(model)
         kind = model.spec.kind  # the observer equations are derived per model kind
         if kind not in DEFAULT_GAINS:
@@ -822,6 +828,7 @@ class SMO(Estimator):
         self.xo = None
         self._buffer = None
         self.violations = {c: 0 for c in self.conditions}
+        self._set_initial(x0, z0)
 
     # -- filter coefficients per dt ---------------------------------------------------------------
     def lowpass(self, dt: float) -> LowPass:

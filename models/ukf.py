@@ -243,16 +243,16 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
 class UKF(KalmanRunner):
     """UKF runner: holds (x, L) and calls :func:`ukf_step_function`'s Function.
 
-    Same API and status flags as :class:`slipest.models.ekf.EKF`; alpha, beta and kappa must give
+    Same API, initial state keywords and status flags as :class:`slipest.models.ekf.EKF`; alpha, beta and kappa must give
     nonnegative covariance weights (:func:`ut_weights`).
     """
 
     name = "ukf"
 
     def __init__(self, model: Model, tuning: Tuning | None = None, alpha: float = DEFAULT_ALPHA,
-                 beta: float = DEFAULT_BETA, kappa: float = DEFAULT_KAPPA):
+                 beta: float = DEFAULT_BETA, kappa: float = DEFAULT_KAPPA, *, x0=None, P0=None, z0=None):
         self.alpha, self.beta, self.kappa = alpha, beta, kappa
-        super().__init__(model, tuning)
+        super().__init__(model, tuning, x0=x0, P0=P0, z0=z0)
 
     def _build_step_function(self) -> ca.Function:
         return ukf_step_function(self.model, self.alpha, self.beta, self.kappa)

@@ -181,6 +181,8 @@ class CRunner(Estimator):
     fill its config (``_config``) and say which out-struct members make the step ``info`` (``_info``)."""
 
     _c = ""
+    takes_R = False
+    no_R_reason = "the C runtime takes R at init (its tuning); a per-call R is the Python runners'"
 
     def __init__(self, model: Model, precision: str = "double", generated: Path | str | None = None,
                  build_dir: Path | str | None = None, log=sys.stderr):
@@ -293,6 +295,8 @@ class CRunner(Estimator):
             raise InputError(f"x0: non-finite initial state {list(x0)}")
         self._reset(x0, zv, **kw)
         self.initialised = True
+        self.t_last = None
+        self._pending = None
 
     def _measurement(self, z) -> tuple[np.ndarray, np.ndarray]:
         """(z with non-finite entries 0, mask 1 where finite) in the C's types."""
@@ -313,20 +317,36 @@ class CRunner(Estimator):
     def _accepted(self, info: dict):
         """Bookkeeping of an accepted step (the SMO's violation counts)."""
 
+    def _snapshot(self) -> dict:
+        """As the Python runners', with the bytes of the C state (for predict/update)."""
+        snap = super()._snapshot()
+        snap["_c_state"] = bytes(self.runtime.ffi.buffer(self._est))
+        return snap
+
+    def _restore(self, snapshot: dict):
+        snapshot = dict(snapshot)
+        self.runtime.ffi.buffer(self._est)[:] = snapshot.pop("_c_state")
+        super()._restore(snapshot)
+
     def run(self, t, U, Z, mask=None, x0=None, progress=None, keep_rejected: bool = False,
-            timed: bool = False) -> RunResult:
-        """As :meth:`Estimator.run` (same checks, reset, steps and results), the steps in one C loop.
+            timed: bool = False, continue_: bool = False) -> RunResult:
+        """As :meth:`Estimator.run` (same checks, reset, steps and results), the steps in one C loop
+        (``continue_=True``: the Python loop of :meth:`Estimator.run`, one C step per sample).
 
         ``keep_rejected``: a step whose result the C rejects keeps the state and the run goes on, the
         next step predicting over the interval since the last accepted one (as ``slipest estimate``
         does); its status is the C's negative code, its estimate the kept state, its info rows NaN.
         ``timed``: ``info["step_ns"]``, each C step's duration (clock_gettime, in C).
         """
+        if continue_:
+            if keep_rejected or timed:
+                raise InputError(f"{self.name} (C): run(continue_=True) runs step by step: no keep_rejected, timed")
+            return Estimator.run(self, t, U, Z, mask, x0=x0, progress=progress, continue_=True)
         m, rt = self.model, self.runtime
         ffi = rt.ffi
         t, U, Z, M = check_recording(m, t, U, Z, mask)
         K = t.size
-        self.reset(x0=x0, z0=None if x0 is not None else np.where(M[0] == 1, Z[0], np.nan))
+        self._start_run(x0, np.where(M[0] == 1, Z[0], np.nan))
         x_start = self.state_estimate()
         n = K - 1
         with np.errstate(over="ignore"):
@@ -362,6 +382,7 @@ class CRunner(Estimator):
         st = np.concatenate([[0], np.where(ok, rec["warnings"].astype(np.int64), status)])
         if progress is not None:
             progress(n, n)
+        self.t_last = float(t[last_ok[-1]])  # the time of the last accepted sample
         return RunResult(self.name, t, x_all[last_ok], st, info, elapsed / max(n, 1))
 
     def _accepted_run(self, info: dict):
