@@ -181,7 +181,7 @@ ESTIMATORS: tuple[EstimatorCodegen, ...] = (
         functions=("smo_init", "smo_step"),
         summary="SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: "
                 "smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, "
-                "violation, observable, bound, bound_model, s, eq)",
+                "violation, observable, bound, bound_model, s, eq, model_observable)",
         unavailable="the SMO needs observer equations derived for the model; slipest.models.smo has them "
                     "for single_wheel and skid_steer",
         defaults=SMO_DEFAULTS,

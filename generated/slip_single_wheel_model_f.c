@@ -69,9 +69,9 @@ static const int32_t slip_single_wheel_f_smo_init_numel_out[1] = {24};
 #endif
 #if SLIPEST_WITH_SMO
 static const char *const slip_single_wheel_f_smo_step_name_in[8] = {"xo", "u", "z", "mask", "dt", "gains", "lpf", "p"};
-static const char *const slip_single_wheel_f_smo_step_name_out[8] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"};
+static const char *const slip_single_wheel_f_smo_step_name_out[9] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq", "model_observable"};
 static const int32_t slip_single_wheel_f_smo_step_numel_in[8] = {24, 2, 3, 3, 1, 3, 6, 2};
-static const int32_t slip_single_wheel_f_smo_step_numel_out[8] = {24, 5, 2, 5, 2, 2, 3, 4};
+static const int32_t slip_single_wheel_f_smo_step_numel_out[9] = {24, 5, 2, 5, 2, 2, 3, 4, 5};
 #endif
 
 /* Position of each function in slip_single_wheel_f_functions (with the estimators left in) */
@@ -110,8 +110,8 @@ static const slip_function_f_t slip_single_wheel_f_functions[slip_single_wheel_f
 #endif
 #if SLIPEST_WITH_SMO
     {"smo_step", "smo", "slip_single_wheel_smo_step_f", slip_single_wheel_smo_step_f,
-     8, 8, slip_single_wheel_f_smo_step_name_in, slip_single_wheel_f_smo_step_name_out, slip_single_wheel_f_smo_step_numel_in, slip_single_wheel_f_smo_step_numel_out,
-     8, 8, 0, 0},
+     8, 9, slip_single_wheel_f_smo_step_name_in, slip_single_wheel_f_smo_step_name_out, slip_single_wheel_f_smo_step_numel_in, slip_single_wheel_f_smo_step_numel_out,
+     8, 9, 0, 0},
 #endif
     {0}
 };

@@ -4,7 +4,7 @@
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: r [m], min_speed [m/s] (run-time input p)
  * spec hash:  8b45dade2001f072 (structure)
- * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq))
+ * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable))
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
@@ -218,7 +218,7 @@ int slip_single_wheel_smo_init_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
   return 0;
 }
 
-/* slip_single_wheel_smo_step_f:(xo[24],u[2],z[3],mask[3],dt,gains[3],lpf[6],p[2])->(xo_next[24],x[5],violation[2],observable[5],bound[2],bound_model[2],s[3],eq[4]) */
+/* slip_single_wheel_smo_step_f:(xo[24],u[2],z[3],mask[3],dt,gains[3],lpf[6],p[2])->(xo_next[24],x[5],violation[2],observable[5],bound[2],bound_model[2],s[3],eq[4],model_observable[5]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -226,7 +226,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
-  casadi_real a60, a61, a62, a63, a64, a65, a66;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67;
   a00=arg[3][0];
   a01=arg[3][1];
   a02=(a00*a01);
@@ -414,129 +414,129 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a56=(a56*a32);
   a55=(a55+a56);
   res[0][3]=a55;
-  a40=(a02*a40);
-  a56=arg[0][12];
-  a32=(a42*a56);
-  a58=arg[0][13];
-  a49=(a45*a58);
-  a32=(a32+a49);
-  a32=(a32+a54);
-  a32=(a40*a32);
-  a54=(a23-a40);
-  a49=(a54*a56);
-  a32=(a32+a49);
-  a49=casadi_fabs(a32);
-  a37=(a37<a49);
-  a37=(a40*a37);
-  a49=-1.5000000000000000e+00f;
-  a57=arg[0][10];
-  a59=(a42*a57);
-  a60=arg[0][11];
-  a61=(a45*a60);
-  a59=(a59+a61);
+  a56=(a02*a40);
+  a32=arg[0][12];
+  a58=(a42*a32);
+  a49=arg[0][13];
+  a57=(a45*a49);
+  a58=(a58+a57);
+  a58=(a58+a54);
+  a58=(a56*a58);
+  a54=(a23-a56);
+  a57=(a54*a32);
+  a58=(a58+a57);
+  a57=casadi_fabs(a58);
+  a37=(a37<a57);
+  a37=(a56*a37);
+  a57=-1.5000000000000000e+00f;
+  a59=arg[0][10];
+  a60=(a42*a59);
+  a61=arg[0][11];
+  a62=(a45*a61);
+  a60=(a60+a62);
   a25=(a18-a25);
   a25=(a25/a09);
-  a61=(a47*a25);
-  a59=(a59+a61);
-  a59=(a40*a59);
-  a61=(a54*a57);
-  a59=(a59+a61);
-  a61=(a37*a32);
-  a62=(a23-a37);
-  a61=(a61+a62);
-  a61=(a59/a61);
-  a63=slip_atanf(a61);
-  a64=(a63<a49);
-  a49=(a49*a64);
-  a65=1.5000000000000000e+00f;
-  a66=(a65<a63);
-  a65=(a65*a66);
-  a49=(a49+a65);
+  a62=(a47*a25);
+  a60=(a60+a62);
+  a60=(a56*a60);
+  a62=(a54*a59);
+  a60=(a60+a62);
+  a62=(a37*a58);
+  a63=(a23-a37);
+  a62=(a62+a63);
+  a62=(a60/a62);
+  a64=slip_atanf(a62);
+  a65=(a64<a57);
+  a57=(a57*a65);
+  a66=1.5000000000000000e+00f;
+  a67=(a66<a64);
+  a66=(a66*a67);
+  a57=(a57+a66);
+  a65=(a23-a65);
+  a65=(a65-a67);
+  a65=(a65*a64);
+  a57=(a57+a65);
+  a57=(a37*a57);
+  a65=arg[0][4];
+  a65=(a63*a65);
+  a57=(a57+a65);
+  res[0][4]=a57;
+  a65=-1.4101419947171719e+01f;
+  a64=(a62<a65);
+  a65=(a65*a64);
+  a67=1.4101419947171719e+01f;
+  a66=(a67<a62);
+  a67=(a67*a66);
+  a65=(a65+a67);
   a64=(a23-a64);
   a64=(a64-a66);
-  a64=(a64*a63);
-  a49=(a49+a64);
-  a49=(a37*a49);
-  a64=arg[0][4];
-  a64=(a62*a64);
-  a49=(a49+a64);
-  res[0][4]=a49;
-  a64=-1.4101419947171719e+01f;
-  a63=(a61<a64);
-  a64=(a64*a63);
-  a66=1.4101419947171719e+01f;
-  a65=(a66<a61);
-  a66=(a66*a65);
-  a64=(a64+a66);
-  a63=(a23-a63);
-  a63=(a63-a65);
-  a63=(a63*a61);
-  a64=(a64+a63);
-  a64=(a37*a64);
-  a62=(a62*a27);
-  a64=(a64+a62);
-  res[0][5]=a64;
+  a64=(a64*a62);
+  a65=(a65+a64);
+  a65=(a37*a65);
+  a63=(a63*a27);
+  a65=(a65+a63);
+  res[0][5]=a65;
   res[0][6]=a44;
-  a62=arg[6][2];
-  a43=(a62*a43);
+  a63=arg[6][2];
+  a43=(a63*a43);
   a27=arg[6][3];
-  a63=(a27*a46);
-  a43=(a43+a63);
-  a63=arg[6][5];
-  a39=(a63*a39);
+  a64=(a27*a46);
+  a43=(a43+a64);
+  a64=arg[6][5];
+  a39=(a64*a39);
   a43=(a43+a39);
   a43=(a41*a43);
   a46=(a48*a46);
   a43=(a43+a46);
   res[0][7]=a43;
   res[0][8]=a52;
-  a51=(a62*a51);
+  a51=(a63*a51);
   a43=(a27*a53);
   a51=(a51+a43);
-  a43=(a63*a10);
+  a43=(a64*a10);
   a51=(a51+a43);
   a41=(a41*a51);
   a48=(a48*a53);
   a41=(a41+a48);
   res[0][9]=a41;
-  res[0][10]=a59;
-  a57=(a62*a57);
-  a41=(a27*a60);
-  a57=(a57+a41);
-  a25=(a63*a25);
-  a57=(a57+a25);
-  a57=(a40*a57);
-  a60=(a54*a60);
-  a57=(a57+a60);
-  res[0][11]=a57;
-  res[0][12]=a32;
-  a56=(a62*a56);
-  a57=(a27*a58);
-  a56=(a56+a57);
-  a56=(a56+a43);
-  a40=(a40*a56);
-  a54=(a54*a58);
-  a40=(a40+a54);
-  res[0][13]=a40;
-  a40=arg[0][21];
+  res[0][10]=a60;
+  a59=(a63*a59);
+  a41=(a27*a61);
+  a59=(a59+a41);
+  a25=(a64*a25);
+  a59=(a59+a25);
+  a59=(a56*a59);
+  a61=(a54*a61);
+  a59=(a59+a61);
+  res[0][11]=a59;
+  res[0][12]=a58;
+  a32=(a63*a32);
+  a59=(a27*a49);
+  a32=(a32+a59);
+  a32=(a32+a43);
+  a56=(a56*a32);
+  a54=(a54*a49);
+  a56=(a56+a54);
+  res[0][13]=a56;
+  a56=arg[0][21];
   a54=arg[0][22];
-  a58=(a40*a54);
-  a58=(a02*a58);
-  a40=(a00*a40);
+  a49=(a56*a54);
+  a49=(a02*a49);
+  a56=(a00*a56);
   a54=(a01*a54);
-  a40=(a40+a54);
-  a40=(a12*a40);
-  a58=(a58+a40);
-  a40=arg[0][14];
-  a54=(a42*a40);
-  a56=arg[0][15];
-  a43=(a45*a56);
+  a56=(a56+a54);
+  a56=(a12*a56);
+  a49=(a49+a56);
+  a56=arg[0][14];
+  a54=(a42*a56);
+  a32=arg[0][15];
+  a43=(a45*a32);
   a54=(a54+a43);
   a43=arg[0][19];
   a15=(a15-a43);
   a06=(a06*a15);
-  a57=arg[0][18];
-  a04=(a04-a57);
+  a59=arg[0][18];
+  a04=(a04-a59);
   a05=(a05*a04);
   a06=(a06-a05);
   a06=(a06/a09);
@@ -552,49 +552,49 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06+a04);
   a04=(a47*a06);
   a54=(a54+a04);
-  a54=(a58*a54);
-  a04=(a23-a58);
-  a15=(a04*a40);
+  a54=(a49*a54);
+  a04=(a23-a49);
+  a15=(a04*a56);
   a54=(a54+a15);
   res[0][14]=a54;
-  a40=(a62*a40);
-  a15=(a27*a56);
-  a40=(a40+a15);
-  a06=(a63*a06);
-  a40=(a40+a06);
-  a58=(a58*a40);
-  a04=(a04*a56);
-  a58=(a58+a04);
-  res[0][15]=a58;
-  a58=arg[0][23];
-  a58=(a21*a58);
+  a56=(a63*a56);
+  a15=(a27*a32);
+  a56=(a56+a15);
+  a06=(a64*a06);
+  a56=(a56+a06);
+  a49=(a49*a56);
+  a04=(a04*a32);
+  a49=(a49+a04);
+  res[0][15]=a49;
+  a49=arg[0][23];
+  a49=(a21*a49);
   a04=arg[0][16];
   a42=(a42*a04);
-  a56=arg[0][17];
-  a45=(a45*a56);
+  a32=arg[0][17];
+  a45=(a45*a32);
   a42=(a42+a45);
   a45=arg[0][20];
   a35=(a35-a45);
   a35=(a35/a09);
   a47=(a47*a35);
   a42=(a42+a47);
-  a42=(a58*a42);
-  a47=(a23-a58);
+  a42=(a49*a42);
+  a47=(a23-a49);
   a09=(a47*a04);
   a42=(a42+a09);
   res[0][16]=a42;
-  a62=(a62*a04);
-  a27=(a27*a56);
-  a62=(a62+a27);
-  a63=(a63*a35);
-  a62=(a62+a63);
-  a58=(a58*a62);
-  a47=(a47*a56);
-  a58=(a58+a47);
-  res[0][17]=a58;
+  a63=(a63*a04);
+  a27=(a27*a32);
+  a63=(a63+a27);
+  a64=(a64*a35);
+  a63=(a63+a64);
+  a49=(a49*a63);
+  a47=(a47*a32);
+  a49=(a49+a47);
+  res[0][17]=a49;
   a03=(a00*a03);
-  a57=(a26*a57);
-  a03=(a03+a57);
+  a59=(a26*a59);
+  a03=(a03+a59);
   res[0][18]=a03;
   a14=(a01*a14);
   a08=(a08*a43);
@@ -611,7 +611,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[1][1]=a22;
   res[1][2]=a16;
   res[1][3]=a55;
-  res[1][4]=a49;
+  res[1][4]=a57;
   a01=casadi_fmax(a00,a01);
   a54=casadi_fabs(a54);
   a20=(a20<=a54);
@@ -632,22 +632,22 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[3][4]=a37;
   res[4][0]=a54;
   res[4][1]=a42;
-  a10=(a10*a64);
+  a10=(a10*a65);
   a10=casadi_fabs(a10);
   a10=(a02*a10);
-  a17=(a17*a64);
+  a17=(a17*a65);
   a17=casadi_fabs(a17);
   a00=(a00*a17);
-  a11=(a11*a64);
+  a11=(a11*a65);
   a11=casadi_fabs(a11);
   a26=(a26*a11);
   a00=(a00+a26);
   a00=(a12*a00);
   a10=(a10+a00);
   res[5][0]=a10;
-  a23=(a23-a55);
-  a23=casadi_fmax(a23,a34);
-  a31=(a31*a23);
+  a55=(a23-a55);
+  a55=casadi_fmax(a55,a34);
+  a31=(a31*a55);
   a24=(a24/a31);
   res[5][1]=a24;
   a13=(a02*a13);
@@ -661,8 +661,13 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[6][2]=a36;
   res[7][0]=a44;
   res[7][1]=a52;
-  res[7][2]=a59;
-  res[7][3]=a32;
+  res[7][2]=a60;
+  res[7][3]=a58;
+  res[8][0]=a23;
+  res[8][1]=a23;
+  res[8][2]=a23;
+  res[8][3]=a40;
+  res[8][4]=a40;
   return 0;
 }
 
@@ -686,7 +691,7 @@ void slip_single_wheel_smo_step_f_decref(void) {
 
 casadi_int slip_single_wheel_smo_step_f_n_in(void) { return 8;}
 
-casadi_int slip_single_wheel_smo_step_f_n_out(void) { return 8;}
+casadi_int slip_single_wheel_smo_step_f_n_out(void) { return 9;}
 
 casadi_real slip_single_wheel_smo_step_f_default_in(casadi_int i) {
   switch (i) {
@@ -718,6 +723,7 @@ const char* slip_single_wheel_smo_step_f_name_out(casadi_int i) {
     case 5: return "bound_model";
     case 6: return "s";
     case 7: return "eq";
+    case 8: return "model_observable";
     default: return 0;
   }
 }
@@ -746,13 +752,14 @@ const casadi_int* slip_single_wheel_smo_step_f_sparsity_out(casadi_int i) {
     case 5: return casadi_s2;
     case 6: return casadi_s1;
     case 7: return casadi_s6;
+    case 8: return casadi_s0;
     default: return 0;
   }
 }
 
 int slip_single_wheel_smo_step_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 8;
-  if (sz_res) *sz_res = 8;
+  if (sz_res) *sz_res = 9;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -760,7 +767,7 @@ int slip_single_wheel_smo_step_f_work(casadi_int *sz_arg, casadi_int* sz_res, ca
 
 int slip_single_wheel_smo_step_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 8*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 8*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 9*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

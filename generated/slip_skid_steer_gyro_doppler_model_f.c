@@ -69,9 +69,9 @@ static const int32_t slip_skid_steer_gyro_doppler_f_smo_init_numel_out[1] = {32}
 #endif
 #if SLIPEST_WITH_SMO
 static const char *const slip_skid_steer_gyro_doppler_f_smo_step_name_in[8] = {"xo", "u", "z", "mask", "dt", "gains", "lpf", "p"};
-static const char *const slip_skid_steer_gyro_doppler_f_smo_step_name_out[8] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"};
+static const char *const slip_skid_steer_gyro_doppler_f_smo_step_name_out[9] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq", "model_observable"};
 static const int32_t slip_skid_steer_gyro_doppler_f_smo_step_numel_in[8] = {32, 2, 6, 6, 1, 4, 6, 5};
-static const int32_t slip_skid_steer_gyro_doppler_f_smo_step_numel_out[8] = {32, 7, 3, 7, 3, 3, 3, 6};
+static const int32_t slip_skid_steer_gyro_doppler_f_smo_step_numel_out[9] = {32, 7, 3, 7, 3, 3, 3, 6, 7};
 #endif
 
 /* Position of each function in slip_skid_steer_gyro_doppler_f_functions (with the estimators left in) */
@@ -110,8 +110,8 @@ static const slip_function_f_t slip_skid_steer_gyro_doppler_f_functions[slip_ski
 #endif
 #if SLIPEST_WITH_SMO
     {"smo_step", "smo", "slip_skid_steer_gyro_doppler_smo_step_f", slip_skid_steer_gyro_doppler_smo_step_f,
-     8, 8, slip_skid_steer_gyro_doppler_f_smo_step_name_in, slip_skid_steer_gyro_doppler_f_smo_step_name_out, slip_skid_steer_gyro_doppler_f_smo_step_numel_in, slip_skid_steer_gyro_doppler_f_smo_step_numel_out,
-     8, 8, 0, 0},
+     8, 9, slip_skid_steer_gyro_doppler_f_smo_step_name_in, slip_skid_steer_gyro_doppler_f_smo_step_name_out, slip_skid_steer_gyro_doppler_f_smo_step_numel_in, slip_skid_steer_gyro_doppler_f_smo_step_numel_out,
+     8, 9, 0, 0},
 #endif
     {0}
 };

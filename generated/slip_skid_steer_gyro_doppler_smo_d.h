@@ -4,7 +4,7 @@
  * model:      skid_steer_gyro_doppler (slipest.models.skid_steer.SkidSteerGyroDoppler)
  * parameters: r [m], b [m], min_wheel_speed [rad/s], velocity_x [m], velocity_y [m] (run-time input p)
  * spec hash:  0704191f3d5273c5 (structure)
- * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq))
+ * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable))
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer_gyro_doppler   (--out DIR for another folder than generated/)
@@ -59,7 +59,7 @@ const int32_t* slip_skid_steer_gyro_doppler_smo_step_d_sparsity_out(int32_t i);
 int slip_skid_steer_gyro_doppler_smo_step_d_work(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
 int slip_skid_steer_gyro_doppler_smo_step_d_work_bytes(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
 #define slip_skid_steer_gyro_doppler_smo_step_d_SZ_ARG 8
-#define slip_skid_steer_gyro_doppler_smo_step_d_SZ_RES 8
+#define slip_skid_steer_gyro_doppler_smo_step_d_SZ_RES 9
 #define slip_skid_steer_gyro_doppler_smo_step_d_SZ_IW 0
 #define slip_skid_steer_gyro_doppler_smo_step_d_SZ_W 0
 void slip_skid_steer_gyro_doppler_smo_d_casadi_version(int* major, int* minor, int* patch);

@@ -13,10 +13,11 @@
 typedef enum slip_status {
     SLIP_OK = 0,                         /**< success, no warning */
     /* warnings: success; one bit each, the bits of Python's slipest.models.estimator.Status */
-    SLIP_WARN_SLIP_HELD = 1,             /**< a slip was unobservable (wheel almost stopped ...): its estimate was held, not updated */
+    SLIP_WARN_SLIP_HELD = 1,             /**< held, stopped: a slip was unobservable by the model now (wheel almost stopped: Model.observable 0); its estimate was held, not updated */
     SLIP_WARN_GAIN_VIOLATION = 2,        /**< SMO: a Lyapunov gain condition of paper 000 did not hold at this step */
     SLIP_WARN_NOT_CONVERGED = 4,         /**< MHE: the window did not converge in its iteration budget; the EKF fallback estimate was used */
     SLIP_WARN_NO_MEASUREMENT = 8,        /**< every measurement was masked: prediction only */
+    SLIP_WARN_SLIP_UNOBSERVED = 32,      /**< held, unobservable by design: the vehicle moves but this step's measurements could not inform a slip (a channel it needs masked or absent, or no information in this geometry); its estimate was not updated */
     /* errors: the estimator state is unchanged */
     SLIP_ERR_ARGUMENT = -1,              /**< NULL pointer, bad size, dt <= 0, mask not 0/1, bad config, not initialised */
     SLIP_ERR_NONFINITE = -2,             /**< a non-finite input (u, dt, unmasked z, x0, tuning) */
@@ -29,16 +30,23 @@ typedef enum slip_status {
 } slip_status_t;
 
 /** Every warning bit (of slip_*_out_t::warnings). */
-#define SLIP_WARNING_MASK 15u
+#define SLIP_WARNING_MASK 47u
+
+/** The warnings that mean "held" (slipest.models.status.HELD_BITS): stopped or unobservable by design. */
+#define SLIP_HELD_BITS 33u
+
+/** A Kalman step does not inform a slip the model says is observable when its variance after the
+ *  update is above (1 - SLIP_UNINFORMED_REL) times P[i, i] + q_i dt (slipest.models.status.UNINFORMED_REL). */
+#define SLIP_UNINFORMED_REL 0.0001
 
 /** Number of warnings. */
-#define SLIP_N_WARNINGS 4
+#define SLIP_N_WARNINGS 5
 
 /** The warnings, most severe first: a step returns the first one it raised (initialiser of a
  *  slip_status_t array of SLIP_N_WARNINGS). */
-#define SLIP_WARNINGS_BY_SEVERITY {SLIP_WARN_NOT_CONVERGED, SLIP_WARN_GAIN_VIOLATION, SLIP_WARN_SLIP_HELD, SLIP_WARN_NO_MEASUREMENT}
+#define SLIP_WARNINGS_BY_SEVERITY {SLIP_WARN_NOT_CONVERGED, SLIP_WARN_GAIN_VIOLATION, SLIP_WARN_SLIP_HELD, SLIP_WARN_SLIP_UNOBSERVED, SLIP_WARN_NO_MEASUREMENT}
 
 /** X macro over every status code, X(code), e.g. for a table of names. */
-#define SLIP_STATUS_LIST(X) X(SLIP_OK) X(SLIP_WARN_SLIP_HELD) X(SLIP_WARN_GAIN_VIOLATION) X(SLIP_WARN_NOT_CONVERGED) X(SLIP_WARN_NO_MEASUREMENT) X(SLIP_ERR_ARGUMENT) X(SLIP_ERR_NONFINITE) X(SLIP_ERR_NOT_POSITIVE_DEFINITE) X(SLIP_ERR_NONFINITE_RESULT) X(SLIP_ERR_MODEL) X(SLIP_ERR_EVAL) X(SLIP_ERR_MHE_NOT_CONVERGED) X(SLIP_ERR_RANGE)
+#define SLIP_STATUS_LIST(X) X(SLIP_OK) X(SLIP_WARN_SLIP_HELD) X(SLIP_WARN_GAIN_VIOLATION) X(SLIP_WARN_NOT_CONVERGED) X(SLIP_WARN_NO_MEASUREMENT) X(SLIP_WARN_SLIP_UNOBSERVED) X(SLIP_ERR_ARGUMENT) X(SLIP_ERR_NONFINITE) X(SLIP_ERR_NOT_POSITIVE_DEFINITE) X(SLIP_ERR_NONFINITE_RESULT) X(SLIP_ERR_MODEL) X(SLIP_ERR_EVAL) X(SLIP_ERR_MHE_NOT_CONVERGED) X(SLIP_ERR_RANGE)
 
 #endif /* SLIP_STATUS_H */

@@ -53,6 +53,7 @@ import numpy as np
 from .estimator import (BufferedFunction, Estimator, InputError, StepResult, Status, Tuning, checked_covariance,
                         default_tuning)
 from .model import Model, wrap_angle
+from .status import UNINFORMED_REL
 from .sxlinalg import chol_solve, lower, smallest, solve_lower, sym_lower, tria
 
 
@@ -110,6 +111,32 @@ def ekf_step_function(model: Model) -> ca.Function:
     L_new, piv_new = tria(ca.horzcat(L_p - K @ W, K @ R_sqrt))  # Joseph form, square root
     return kalman_step_function("ekf_step", inputs, kalman_outputs(model, x_new, L_new, y, C, obs,
                                                                    [piv_p, piv_S, piv_new]))
+
+
+def factor_diag(L: np.ndarray) -> np.ndarray:
+    """diag(L L^T) for lower-triangular L, summed as the C runtime sums it (k = 0..i in order)."""
+    out = np.zeros(L.shape[0])
+    for i in range(L.shape[0]):
+        for k in range(i + 1):
+            out[i] += L[i, k] * L[i, k]
+    return out
+
+
+def held_status(model: Model, L_prev: np.ndarray, p_next_diag: np.ndarray, q, obs, dt: float) -> Status:
+    """The "held" bits of a Kalman step (the C runtime's slip_kalman_held): ``SLIP_HELD`` where a slip is
+    unobservable by the model (``obs`` 0: stopped, its gain row zeroed), ``SLIP_UNOBSERVED`` where it is
+    observable but the update removed less than :data:`~slipest.models.status.UNINFORMED_REL` of its
+    predicted variance ``P[i, i] + q_i dt`` (a slip is a random walk: its row of F is the identity), i.e.
+    this step's measurements could not inform it (a channel it needs masked, or no information in this
+    geometry: the linear rig's slip angle)."""
+    status = Status.OK
+    prev = factor_diag(L_prev)
+    for k in model.slip_index:
+        if obs[k] == 0:
+            status |= Status.SLIP_HELD
+        elif p_next_diag[k] > (1 - UNINFORMED_REL) * (prev[k] + q[k] * obs[k] * dt):
+            status |= Status.SLIP_UNOBSERVED
+    return status
 
 
 class KalmanRunner(Estimator):
@@ -177,9 +204,7 @@ class KalmanRunner(Estimator):
             raise FloatingPointError(f"{self.name}: the step's covariance or NIS is not finite; state kept")
         L_new = L_new.reshape(n, n, order="F")
         P_new = P_new.reshape(n, n, order="F")
-        status = Status.OK
-        if np.any(obs.reshape(-1)[self.model.slip_index] == 0):
-            status |= Status.SLIP_HELD
+        status = held_status(self.model, self.L, np.diag(P_new), self.tuning.q, obs.reshape(-1), dt)
         if not np.any(mask):
             status |= Status.NO_MEASUREMENT
 

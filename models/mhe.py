@@ -84,7 +84,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from .ekf import ekf_step_function, wrap_masked
+from .ekf import ekf_step_function, factor_diag, held_status, wrap_masked
 from .estimator import (Estimator, InputError, Status, StepResult, Tuning, as_number, checked_covariance,
                         default_tuning, options_with)
 from .model import Model, wrap_angle
@@ -725,6 +725,7 @@ class MHE(Estimator):
         # EKF step from the previous estimate: arrival covariance recursion and fallback estimate
         out = self.ekf_function(self.x, self.Lbuf[:, :, self.count - 1], u, z, mask, dt, q, r, m.p)
         x_ekf, L_new, _, _, _, obs, min_pivot = (np.array(o.full()) for o in out)
+        L_prev = self.Lbuf[:, :, self.count - 1]
         x_ekf = x_ekf.reshape(-1)
         obs = obs.reshape(-1)
         if not min_pivot.item() > 0:
@@ -778,8 +779,8 @@ class MHE(Estimator):
         else:
             x_new = x_ekf
             status |= Status.NOT_CONVERGED
-        if held.size:
-            status |= Status.SLIP_HELD
+        # held, stopped or unobservable by design: the arrival EKF's test (the same information)
+        status |= held_status(m, L_prev, factor_diag(L_new.reshape(m.nx, m.nx, order="F")), q, obs, dt)
         if not np.any(mask):
             status |= Status.NO_MEASUREMENT
         Xhat[:, c] = x_new
@@ -797,15 +798,6 @@ class MHE(Estimator):
         info = {"iterations": iters, "converged": converged, "cost": cost, "x_ekf": x_ekf,
                 "P_bar_diag": factor_diag(Lbar), "n_active": act}
         return commit, StepResult(x_new.copy(), status, info)
-
-
-def factor_diag(L: np.ndarray) -> np.ndarray:
-    """diag(L L^T) for lower-triangular L, summed as the C runtime sums it (k = 0..i in order)."""
-    out = np.zeros(L.shape[0])
-    for i in range(L.shape[0]):
-        for k in range(i + 1):
-            out[i] += L[i, k] * L[i, k]
-    return out
 
 
 def wrap_masked_np(v: np.ndarray, angle_mask) -> np.ndarray:

@@ -11,7 +11,8 @@ Signatures (``no`` = observer state size, ``nf`` = filter order, ``nc = nf * nf 
 
     smo_init(x0[nx], z0[nz], m0[nz], p[np]) -> xo[no]
     smo_step(xo[no], u[nu], z[nz], mask[nz], dt, gains[ng], lpf[nc], p[np])
-        -> (xo_next[no], x[nx], violation[nk], observable[nx], bound[nk], bound_model[nk], s[3], eq[ne])
+        -> (xo_next[no], x[nx], violation[nk], observable[nx], bound[nk], bound_model[nk], s[3], eq[ne],
+            model_observable[nx])
 
 - ``xo``: the observer state; its named slices are ``SMO(...).layout.slices`` (position/heading
   estimates and held slips first, in the model's state order, so ``xo[:nx]`` is the estimate; then
@@ -25,7 +26,10 @@ Signatures (``no`` = observer state size, ``nf`` = filter order, ``nc = nf * nf 
   upper-bound proxy it was checked against, ``bound_model`` the model expression at the current
   estimates (diagnostic, see "Lyapunov conditions at run time");
 - ``observable``: per model state 1 where the estimate was updated at this step, 0 where it was held
-  (wheel stopped, channel masked, singular geometry, filter not yet charged);
+  (wheel stopped, channel masked, singular geometry, filter not yet charged); ``model_observable``:
+  the model's own observability at this step (``Model.observable``, 0: wheel stopped), which tells the
+  two reasons of a hold apart (status ``SLIP_HELD``: stopped; ``SLIP_UNOBSERVED``: held although the
+  model says observable, i.e. unobservable by design of the measurements or the observer);
 - ``s``: the sliding variables (measurement minus prediction, before the correction) of the position
   channels, in the (t, n) frame when both X and Y were corrected together, else per axis (X, Y),
   then theta / phi; ``eq``: the filtered equivalent controls and their matched regressors
@@ -596,9 +600,9 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     eq = ca.vertcat(y_i_v, y_i_r, y_d_v, y_d_r)
     step = _step_function(
         [xo, u, z_in, m_in, dt, gains, lpf, params],
-        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
+        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq, obs],
         ["xo", "u", "z", "mask", "dt", "gains", "lpf", "p"],
-        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
+        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq", "model_observable"],
     )
     init = _init_function(model, lay, ("p", "theta", "i", "delta"), "delta")
     eq_names = ("omega_eq", "x_dot_lpf", "lat_eq" if channel == "lateral" else "x_eq",
@@ -743,9 +747,9 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     eq = ca.vertcat(y_l_v, y_l_r, y_r_v, y_r_r, y_a_v, y_a_r)
     step = _step_function(
         [xo, u, z_in, m_in, dt, gains, lpf, params],
-        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
+        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq, obs],
         ["xo", "u", "z", "mask", "dt", "gains", "lpf", "p"],
-        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
+        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq", "model_observable"],
     )
     init = _init_function(model, lay, ("p", "phi", "i_l", "i_r", "alpha", "extra"), "alpha")
     eq_names = ("v_l_eq", "r_w_l_lpf", "v_r_eq", "r_w_r_lpf", "lat_eq", "lon_eq")
@@ -876,12 +880,15 @@ class SMO(Estimator):
 
     def _step(self, u, z, dt, mask):
         out = self._call(self.xo, u, z, mask, dt, self.gains_vector, self.lpf_coefficients(dt), self.model.p)
-        xo_next, x, viol, obs, bound, bound_model, s, eq = out
+        xo_next, x, viol, obs, bound, bound_model, s, eq, model_obs = out
         if not np.all(np.isfinite(xo_next)):
             raise FloatingPointError(f"{self.name}: step produced a non-finite observer state; state kept")
         status = Status.OK
-        if np.any(obs[self.model.slip_index] == 0):
-            status |= Status.SLIP_HELD
+        held = self.model.slip_index[obs[self.model.slip_index] == 0]
+        if np.any(model_obs[held] == 0):
+            status |= Status.SLIP_HELD  # stopped
+        if np.any(model_obs[held] != 0):
+            status |= Status.SLIP_UNOBSERVED  # moving, but the observer has nothing to update it from
         if np.any(viol > 0):
             status |= Status.GAIN_VIOLATION
         if not np.any(mask):

@@ -31,8 +31,11 @@ WARNINGS: tuple[StatusCode, ...] = (
     StatusCode("NOT_CONVERGED", 4, "MHE: the window did not converge in its iteration budget; the EKF fallback "
                                    "estimate was used"),
     StatusCode("GAIN_VIOLATION", 2, "SMO: a Lyapunov gain condition of paper 000 did not hold at this step"),
-    StatusCode("SLIP_HELD", 1, "a slip was unobservable (wheel almost stopped ...): its estimate was held, "
-                               "not updated"),
+    StatusCode("SLIP_HELD", 1, "held, stopped: a slip was unobservable by the model now (wheel almost stopped: "
+                               "Model.observable 0); its estimate was held, not updated"),
+    StatusCode("SLIP_UNOBSERVED", 32, "held, unobservable by design: the vehicle moves but this step's measurements "
+                                      "could not inform a slip (a channel it needs masked or absent, or no "
+                                      "information in this geometry); its estimate was not updated"),
     StatusCode("NO_MEASUREMENT", 8, "every measurement was masked: prediction only"),
 )
 
@@ -67,6 +70,18 @@ _check_table()
 
 #: All warning bits.
 WARNING_MASK = sum(w.value for w in WARNINGS)
+
+#: "Held" (one meaning for every estimator: this step's measurements could not inform a slip, and it
+#: kept its estimate), for either reason: stopped (SLIP_HELD) or unobservable by design (SLIP_UNOBSERVED).
+HELD_BITS = sum(w.value for w in WARNINGS if w.name in ("SLIP_HELD", "SLIP_UNOBSERVED"))
+
+#: When a Kalman step (the EKF, the UKF, the MHE's arrival EKF) counts as not informing a slip that the
+#: model says is observable (SLIP_UNOBSERVED): its variance after the update is above
+#: (1 - UNINFORMED_REL) times its predicted variance P[i, i] + q_i dt (a slip is a random walk), i.e.
+#: the measurements removed less than this fraction of it. 1e-4: far above the rounding of the
+#: square-root update in float (~1e-7 relative), far below what an informed slip loses per step
+#: (the process noise q dt it gains back, 10 % and more of its variance on the papers' rigs).
+UNINFORMED_REL = 1e-4
 
 #: Status bits of one step (``StepResult.status``, ``RunResult.status``); the members and values of
 #: :data:`WARNINGS`, plus ``OK``.

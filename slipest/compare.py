@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import dataclasses
 import shlex
-import textwrap
 from pathlib import Path
 
 import numpy as np
 
 from slipest.models import estimators, metrics, scenarios, simulator
 from slipest.models.estimator import RunResult, Status, Tuning, default_tuning
-from slipest.report import LINE_STYLES, Progress, fmt_abs, fmt_pct, markdown_table
+from slipest.models.status import UNINFORMED_REL
+from slipest.report import Progress, fmt_abs, fmt_pct, markdown_table, write_slip_figure
 
 
 def build_estimator(name: str, scenario):
@@ -153,15 +153,33 @@ def timing_table(results: list[ScenarioResult]) -> str:
     return markdown_table(["scenario"] + [f"{e} us/step" for e in ests], rows)
 
 
+def held_pct(r: RunResult, flag: Status) -> str:
+    """Percent of the run's steps with ``flag`` (the held reasons are reported as shares of the steps)."""
+    n = max(len(r.t) - 1, 1)
+    return f"{100.0 * r.count(flag) / n:.1f}"
+
+
 def status_table(results: list[ScenarioResult]) -> str:
     ests = list(results[0].runs)
-    flags = [Status.SLIP_HELD, Status.GAIN_VIOLATION, Status.NOT_CONVERGED]
     rows = []
     for res in results:
         for e in ests:
             r = res.runs[e]
-            rows.append([res.scenario.name, e, str(len(r.t) - 1)] + [str(r.count(f)) for f in flags])
-    return markdown_table(["scenario", "estimator", "steps"] + [f.name.lower() for f in flags], rows)
+            rows.append([res.scenario.name, e, str(len(r.t) - 1), held_pct(r, Status.SLIP_HELD),
+                         held_pct(r, Status.SLIP_UNOBSERVED)]
+                        + [str(r.count(f)) for f in (Status.GAIN_VIOLATION, Status.NOT_CONVERGED)])
+    return markdown_table(["scenario", "estimator", "steps", "held: stopped %", "held: unobservable by design %",
+                           "gain_violation", "not_converged"], rows)
+
+
+#: What the status table's columns mean (report.md).
+STATUS_NOTE = ("\"Held\" means the same for every estimator: at that step the measurements could not inform a "
+               "slip, and its estimate was kept. *Stopped*: the model says the slip is unobservable now (the wheel "
+               "almost stopped; the same test in every estimator). *Unobservable by design*: the vehicle moves, but "
+               "the measurements there are cannot inform the slip (a channel it needs is absent, as the linear "
+               "rig's Y for the slip angle, or the geometry gives no information; the SMO also while its filters "
+               "charge after a start). A Kalman filter (and the MHE's arrival EKF) counts a slip as not informed "
+               f"when its update removes less than {100 * UNINFORMED_REL:g} % of its predicted variance.")
 
 
 # -- files ----------------------------------------------------------------------------------------
@@ -185,34 +203,21 @@ def write_csv(path: Path, res: ScenarioResult):
     np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.17g")
 
 
-def write_figure(path: Path, res: ScenarioResult):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def scored_slips(sc) -> list[str]:
+    """The slips the report scores: paper 000's tables the ones it reports, the others every slip."""
+    return list(sc.reported_slips) if sc.paper == "000" else list(sc.model.spec.slip_states)
 
+
+def write_figure(path: Path, res: ScenarioResult):
+    """Every scored slip against the truth (the samples not scored shaded), +-2 sigma bands, where each
+    estimator held the slips, and the filters' NIS (:func:`slipest.report.write_slip_figure`)."""
     sc = res.scenario
     m = sc.model
-    slips = list(sc.reported_slips)
-    fig, axes = plt.subplots(len(slips), 1, figsize=(9, 3.2 * len(slips)), sharex=True, squeeze=False)
-    for ax, slip in zip(axes[:, 0], slips):
-        j = m.state_index(slip)
-        ax.plot(sc.t, sc.x_true[:, j], "k", lw=2.5, alpha=0.5, label="truth")
-        for e, r in res.runs.items():
-            ax.plot(sc.t, r.x[:, j], LINE_STYLES.get(e, "-"), lw=1.2, label=e.upper())
-        unit = "rad" if slip in ("delta", "alpha") else ""
-        ax.set_ylabel(f"{slip} {unit}".strip())
-        ax.grid(alpha=0.3)
-        lo = min(sc.x_true[:, j].min(), 0.0)
-        hi = sc.x_true[:, j].max()
-        pad = 0.5 * (hi - lo) + 0.05
-        ax.set_ylim(lo - pad, hi + pad)
-    title = textwrap.shorten(sc.description, 110, placeholder="...")
-    axes[0, 0].set_title(f"{sc.name} (noise {sc.noise}, seed {sc.seed}): {title}", fontsize=8)
-    axes[0, 0].legend(loc="upper right", fontsize=8, ncol=5)
-    axes[-1, 0].set_xlabel("time (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    slips = [(s, m.state_index(s)) for s in scored_slips(sc)]
+    write_slip_figure(path, sc.t, slips, {e: (r.x, r.status, r.info) for e, r in res.runs.items()},
+                      title=f"{sc.name}: noise {sc.noise}, seed {sc.seed}", subtitle=sc.description,
+                      truth={j: sc.x_true[:, j] for _, j in slips},
+                      unscored={j: ~res.defined[:, j] for _, j in slips}, mask=sc.mask)
 
 
 def build_report(results: list[ScenarioResult], argv: list[str]) -> tuple[str, str]:
@@ -235,7 +240,7 @@ def build_report(results: list[ScenarioResult], argv: list[str]) -> tuple[str, s
                      f"every longitudinal slip over the next {simulator.SETTLE_HOLD:g} s falls under "
                      f"{simulator.SETTLE_THRESHOLD:g} (\"-\": not before the start's run ends).\n\n" + startup_table(sim))
     parts.append("## Python time per step (us)\n\n" + timing_table(results))
-    parts.append("## Status counts\n\n" + status_table(results))
+    parts.append("## Status counts\n\n" + STATUS_NOTE + "\n\n" + status_table(results))
     tables = "\n\n".join(parts)
     figs = "\n".join(f"![{r.scenario.name}]({r.scenario.name}.png)" for r in results)
     report = (f"# slipest compare\n\nCommand: `slipest {' '.join(argv)}`\n\n" + tables

@@ -187,13 +187,14 @@ def slip_table(model, runs: dict[str, Run]) -> str:
 
 
 def status_table(runs: dict[str, Run], K: int) -> str:
-    flags = [Status.SLIP_HELD, Status.GAIN_VIOLATION, Status.NOT_CONVERGED, Status.NO_MEASUREMENT]
+    flags = [Status.SLIP_HELD, Status.SLIP_UNOBSERVED, Status.GAIN_VIOLATION, Status.NOT_CONVERGED,
+             Status.NO_MEASUREMENT]
     rows = []
     for e, r in runs.items():
         rows.append([e, str(K - 1)] + [str(r.count(f)) for f in flags]
                     + [str(r.rejected), str(r.recovered), f"{r.seconds_per_step * 1e6:.0f}"])
-    return markdown_table(["estimator", "steps", "held", "violation", "not converged", "no measurement",
-                           "rejected", "recovered", "us/step"], rows)
+    return markdown_table(["estimator", "steps", "held: stopped", "held: unobservable by design", "violation",
+                           "not converged", "no measurement", "rejected", "recovered", "us/step"], rows)
 
 
 def reference_table(model, runs: dict[str, Run], stream: logs.SampleStream) -> str:
@@ -261,7 +262,10 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
                      + markdown_table(["estimator", "max |C - Python|, all states", "slips"], c_rows))
     parts.append("## Slip estimates\n\nOver every step after the first (held values included).\n\n"
                  + slip_table(model, runs))
-    parts.append("## Status counts\n\nSteps flagged: held (slip unobservable, estimate held), violation (SMO "
+    parts.append("## Status counts\n\nSteps flagged: held (this step's measurements could not inform a slip, "
+                 "the same meaning for every estimator; stopped: the model says the slip is unobservable now, the "
+                 "wheel almost stopped; unobservable by design: moving, but no measurement there informs it), "
+                 "violation (SMO "
                  "Lyapunov condition), not converged (MHE used its EKF fallback), no measurement (no fix "
                  "attached: prediction only); rejected steps (estimate not finite: state kept) and the "
                  "recoveries after them.\n\n" + status_table(runs, stream.K))

@@ -12,8 +12,20 @@ import numpy as np
 
 from slipest.files import fsync_tree, new_temp_dir, recover_killed_runs, replace_dir
 
+#: How each estimator is drawn in the figures: colour, line style and width, and draw order
+#: (``zorder``): the widest, palest line (the MHE's) at the bottom and the thin dotted EKF on top, so
+#: that estimators that agree (EKF, UKF and MHE often do to the line width) all stay visible.
+STYLES = {
+    "mhe": {"color": "tab:red", "ls": "-", "lw": 3.2, "alpha": 0.45, "zorder": 3},
+    "smo": {"color": "tab:green", "ls": "-.", "lw": 1.4, "alpha": 1.0, "zorder": 4},
+    "ukf": {"color": "tab:orange", "ls": "--", "lw": 1.7, "alpha": 1.0, "zorder": 5},
+    "ekf": {"color": "tab:blue", "ls": ":", "lw": 1.8, "alpha": 1.0, "zorder": 6},
+}
 #: Line style of each estimator in the figures.
-LINE_STYLES = {"ekf": "-.", "ukf": ":", "smo": "--", "mhe": "-"}
+LINE_STYLES = {e: s["ls"] for e, s in STYLES.items()}
+#: The covariance a run's ``info`` carries per step (its diagonal), for the +-2 sigma bands: the filters'
+#: own, the MHE's arrival covariance (the filtered covariance N steps back: wider than its window's).
+SIGMA_KEYS = {"ekf": "P_diag", "ukf": "P_diag", "mhe": "P_bar_diag"}
 
 
 class Progress:
@@ -102,3 +114,129 @@ def write_outputs(out: Path, files: dict):
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+# -- figures ----------------------------------------------------------------------------------------
+
+def intervals(t: np.ndarray, flags: np.ndarray) -> list[tuple[float, float]]:
+    """(start, width) of each run of flagged samples; sample k covers (t[k-1], t[k]] (sample 0: a point)."""
+    out = []
+    k, K = 0, len(t)
+    while k < K:
+        if flags[k]:
+            j = k
+            while j + 1 < K and flags[j + 1]:
+                j += 1
+            a = t[k - 1] if k > 0 else t[0]
+            out.append((float(a), float(t[j] - a)))
+            k = j + 1
+        else:
+            k += 1
+    return out
+
+
+def write_slip_figure(path, t, slips, runs: dict, title: str, subtitle: str = "", xlabel: str = "time (s)",
+                      truth: dict | None = None, reference: dict | None = None, unscored: dict | None = None,
+                      mask: np.ndarray | None = None):
+    """The figure of ``compare`` and ``estimate``: one panel per slip, then the NIS panel.
+
+    ``slips``: (name, state index) of each slip panel; ``runs``: name -> (x (K, nx), status (K,), info
+    with one row per step 1..K-1); ``truth`` / ``reference``: state index -> (K,) values (a line / dots);
+    ``unscored``: state index -> (K,) True where that slip is not scored (shaded grey); ``mask``: (K, nz)
+    the measurements present per sample, the NIS's degrees of freedom. Per slip panel: every run's line
+    (:data:`STYLES`) and +-2 sigma bands of the runs with a covariance (:data:`SIGMA_KEYS`); then a
+    "held" panel, a row per run where it held a slip (dark: stopped; pale: unobservable by design). NIS
+    panel: each filter's normalised innovation squared and the 95 % band of the chi-square distribution
+    with as many degrees of freedom as measurements present (a consistent filter has ~95 % inside).
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+    from scipy.stats import chi2
+
+    from slipest.models.estimator import Status
+
+    names = [e for e in STYLES if e in runs] + [e for e in runs if e not in STYLES]
+    nis_runs = [e for e in names if "nis" in runs[e][2] and mask is not None]
+    heights = [2.5] * len(slips) + [0.25 * len(names) + 0.35] + ([2.2] if nis_runs else [])
+    fig, axes = plt.subplots(len(heights), 1, figsize=(10, sum(heights) + 1.2), sharex=True, squeeze=False,
+                             layout="constrained", gridspec_kw={"height_ratios": heights})
+    axes = axes[:, 0]
+    ts = t[1:]
+    colors = {}
+    for ax, (slip, j) in zip(axes, slips):
+        lo_hi = []
+        if unscored is not None and np.any(unscored[j]):
+            for a, w in intervals(t, unscored[j]):
+                ax.axvspan(a, a + w, facecolor="none", edgecolor="0.6", hatch="//", zorder=0, lw=0)
+        if truth is not None:
+            ax.plot(t, truth[j], color="k", lw=0.9, zorder=8, label="truth")
+            lo_hi.append(truth[j])
+        if reference is not None and j in reference:
+            ax.plot(t, reference[j], ".", color="0.35", ms=2, zorder=8, label="reference")
+            lo_hi.append(reference[j])
+        for e in names:
+            x, status, info = runs[e]
+            st = STYLES.get(e, {"color": None, "ls": "-", "lw": 1.2, "alpha": 1.0, "zorder": 4})
+            line, = ax.plot(t, x[:, j], ls=st["ls"], lw=st["lw"], color=st["color"], alpha=st["alpha"],
+                            zorder=st["zorder"], label=e.upper())
+            colors[e] = line.get_color()
+            lo_hi.append(x[1:, j])
+            key = SIGMA_KEYS.get(e)
+            if key in info and len(info[key]):
+                sd = np.sqrt(np.asarray(info[key], dtype=float)[:, j])
+                ax.fill_between(ts, x[1:, j] - 2 * sd, x[1:, j] + 2 * sd, color=colors[e], alpha=0.13, lw=0,
+                                zorder=1)
+        vals = np.concatenate([np.asarray(v, dtype=float).ravel() for v in lo_hi])
+        vals = vals[np.isfinite(vals)]
+        if vals.size:
+            lo, hi = np.percentile(vals, [0.5, 99.5])
+            pad = 0.15 * (hi - lo) + 0.02
+            ax.set_ylim(lo - pad, hi + pad)
+        ax.set_ylabel(f"{slip} (rad)" if slip in ("alpha", "delta") else f"{slip} (-)")
+        ax.grid(alpha=0.3)
+    # held: a row per run (the status bits are per step, for any of its slips)
+    ax = axes[len(slips)]
+    for i, e in enumerate(names):
+        status = np.asarray(runs[e][1])
+        for bit, alpha in ((Status.SLIP_HELD, 0.9), (Status.SLIP_UNOBSERVED, 0.35)):
+            spans = intervals(t, (status & int(bit)) != 0)
+            if spans:
+                ax.broken_barh(spans, (i - 0.4, 0.8), color=colors.get(e, "0.4"), alpha=alpha, lw=0)
+    ax.set_yticks(range(len(names)), [e.upper() for e in names], fontsize=7)
+    ax.set_ylim(len(names) - 0.5, -0.5)
+    ax.set_ylabel("held", fontsize=8)
+    ax.grid(alpha=0.3, axis="x")
+    if nis_runs:
+        ax = axes[-1]
+        dof = mask[1:].sum(axis=1)
+        ok = dof > 0
+        lo = np.where(ok, chi2.ppf(0.025, np.maximum(dof, 1)), np.nan)
+        hi = np.where(ok, chi2.ppf(0.975, np.maximum(dof, 1)), np.nan)
+        ax.fill_between(ts, lo, hi, step="pre", color="0.8", alpha=0.7, lw=0, zorder=0,
+                        label="chi-square 95 % band")
+        for e in nis_runs:
+            nis = np.asarray(runs[e][2]["nis"], dtype=float)
+            st = STYLES.get(e, {"color": None, "ls": "-", "lw": 1.0, "alpha": 1.0, "zorder": 4})
+            inside = ok & (nis >= lo) & (nis <= hi)
+            share = 100.0 * np.count_nonzero(inside) / max(np.count_nonzero(ok), 1)
+            ax.plot(ts[ok], np.maximum(nis[ok], 1e-4), ls="-", lw=0.6, color=st["color"],
+                    alpha=0.8 if st["alpha"] == 1.0 else st["alpha"], zorder=st["zorder"],
+                    label=f"{e.upper()} NIS ({share:.0f} % in band)")
+        ax.set_yscale("log")
+        ax.set_ylabel("NIS")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(loc="upper right", fontsize=7, ncol=3)
+    axes[-1].set_xlabel(xlabel)
+    handles, labels = axes[0].get_legend_handles_labels()
+    handles += [Patch(facecolor="none", edgecolor="0.6", hatch="//", label="not scored"), Patch(color="0.4", alpha=0.9, label="held: stopped"),
+                Patch(color="0.4", alpha=0.35, label="held: unobservable by design"),
+                Patch(color="0.4", alpha=0.13, label="+-2 sigma (MHE: arrival)")]
+    if unscored is None or not any(np.any(v) for v in unscored.values()):
+        handles.pop(len(handles) - 4)
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 6), fontsize=8, frameon=False)
+    import textwrap
+    fig.suptitle(title + ("\n" + textwrap.fill(subtitle, 130) if subtitle else ""), fontsize=9)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

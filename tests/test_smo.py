@@ -5,6 +5,7 @@ import pytest
 
 from slipest.models import get_model
 from slipest.models.estimator import InputError, Status
+from slipest.models.status import HELD_BITS
 from slipest.models.smo import CONDITIONS, DEFAULT_GAINS, SMO, SMOOptions, butterworth, design_lowpass
 
 SW = get_model("single_wheel")
@@ -219,7 +220,8 @@ def test_x_form_holds_where_sin_phi_is_small():
     k = np.flatnonzero(small)
     assert k.size > 50
     np.testing.assert_array_equal(res.x[k, 4], res.x[k - 1, 4])  # held, not divided by ~0
-    assert np.all(res.status[k] & int(Status.SLIP_HELD))
+    assert np.all(res.status[k] & int(Status.SLIP_UNOBSERVED))  # held by design (geometry), not stopped
+    assert not np.any(res.status[k] & int(Status.SLIP_HELD))
     assert np.all(res.info["observable"][k - 1, 4] == 0)
     big = late & (s > 0.6)
     np.testing.assert_allclose(res.x[big, 4], d_true, atol=2e-3)
@@ -237,7 +239,8 @@ def test_linear_rig_y_masked_holds_delta_and_tracks_slip():
         smo = SMO(SW, slip_angle_channel=channel)
         res = smo.run(np.arange(K) * dt, U, Z, mask=mask, x0=np.r_[X[0, :3], 0.0, 0.1])
         assert np.all(res.x[:, 4] == 0.1)  # nothing to estimate delta from: held
-        assert np.all(res.status[1:] & int(Status.SLIP_HELD))
+        assert np.all(res.status[1:] & int(Status.SLIP_UNOBSERVED))  # by design (no Y), not stopped
+        assert not np.any(res.status[1:] & int(Status.SLIP_HELD))
         assert abs(res.x[-1, 3] - 0.4) < 1e-4
         np.testing.assert_allclose(res.x[-1, 0], X[-1, 0], atol=1e-9)  # X corrected alone (eq (6))
         # Y coasts with eq (4) at the held delta: x_dot (sin 0 + tan(0.1) cos 0) t
@@ -345,7 +348,7 @@ def test_masked_theta_coasts_with_eq5():
     smo.reset([0.0, 0.0, 1.0, 0.3, 0.0])
     res = smo.step([0.07, 0.0], [0.0007, 0.0, np.nan], 0.01, mask=[1, 1, 0])
     assert res.x[2] == pytest.approx(1.0 + 0.01 * 0.07 / (R * 0.7), abs=1e-14)
-    assert res.info["observable"][3] == 0 and res.status & Status.SLIP_HELD
+    assert res.info["observable"][3] == 0 and res.status & Status.SLIP_UNOBSERVED  # moving: not "stopped"
     res = smo.step([0.07, 0.0], [np.nan] * 3, 0.01, mask=[0, 0, 0])
     assert res.status & Status.NO_MEASUREMENT and np.all(np.isfinite(res.x))
 
@@ -395,7 +398,8 @@ def test_constructor_checks_and_function_signature():
     assert smo.gains == {**DEFAULT_GAINS["skid_steer"], "Lw": 5.0}
     f = smo.step_function
     assert f.name_in() == ["xo", "u", "z", "mask", "dt", "gains", "lpf", "p"]
-    assert f.name_out() == ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"]
+    assert f.name_out() == ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq",
+                            "model_observable"]
     assert f.size1_in(0) == smo.layout.n == f.size1_out(0)
     assert f.size1_in(5) == 4 and f.size1_in(6) == 6 and f.size1_out(1) == SK.nx and f.size1_out(2) == 3
     # gains and filter coefficients are data: the same Function with other values behaves differently
@@ -424,7 +428,7 @@ def test_flush_on_stop_restarts_from_new_data():
     assert np.all(fl.x[300:400, 3] == fl.x[299, 3]) and np.all(fl.status[300:400] & int(Status.SLIP_HELD))
     # flushed: exact as soon as the new data is used (matched ratio from a zero state); frozen: still
     # mixing the pre-stop slip
-    k = 400 + int(np.argmax((fl.status[400:] & int(Status.SLIP_HELD)) == 0))
+    k = 400 + int(np.argmax((fl.status[400:] & HELD_BITS) == 0))  # held stopped, then while charging
     assert k < 460  # min_charge 0.5 reached in ~0.45 s
     assert abs(fl.x[k + 10, 3] + 0.2) < 1e-6
     assert abs(fr.x[k + 10, 3] + 0.2) > 0.05

@@ -64,9 +64,9 @@ macro(slipest_collect_models)
     foreach(k SZ_IW SZ_W IN_NUMEL OUT_NUMEL OUT_TOTAL)
       set(SLIPEST_${fam}_${k}_MAX 1)
     endforeach()
-    # the runtime's own signatures bind up to 9 inputs / 8 outputs, whatever is generated
+    # the runtime's own signatures bind up to 9 inputs / 9 outputs (smo_step), whatever is generated
     set(SLIPEST_${fam}_SZ_ARG_MAX 9)
-    set(SLIPEST_${fam}_SZ_RES_MAX 8)
+    set(SLIPEST_${fam}_SZ_RES_MAX 9)
   endforeach()
   # MHE: sized only by the models that have it (and only if SLIPEST_ESTIMATORS selects it)
   foreach(k SZ_IW SZ_W IN_NUMEL OUT_NUMEL OUT_TOTAL NODES)

@@ -197,11 +197,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
         || !slip_all_finite(nis, 1)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
-    for (i = 0; i < m->n_slip; ++i) {
-        if (obs[m->slip_index[i]] == 0) {
-            warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
-        }
-    }
+    warnings |= slip_kalman_held(m, k->L[k->cur], k->L[next], P_next, k->q, obs, dt);
     if (!any) {
         warnings |= (uint32_t)SLIP_WARN_NO_MEASUREMENT;
     }
@@ -222,6 +218,37 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
         out->warnings = warnings;
     }
     return slip_status_from_warnings(warnings);
+}
+
+/* diag(L L^T)[i] of a column-major lower factor, summed k = 0..i (Python's slipest.models.ekf.factor_diag) */
+static slip_real_t factor_diag_entry(const slip_real_t *L, int32_t nx, int32_t i)
+{
+    slip_real_t s = 0;
+    int32_t k;
+    for (k = 0; k <= i; ++k) {
+        s += L[i + k * nx] * L[i + k * nx];
+    }
+    return s;
+}
+
+uint32_t slip_kalman_held(const slip_model_t *m, const slip_real_t *L_prev, const slip_real_t *L_next,
+                          const slip_real_t *p_next, const slip_real_t *q, const slip_real_t *obs, slip_real_t dt)
+{
+    uint32_t warnings = 0;
+    int32_t i, nx = m->nx;
+    for (i = 0; i < m->n_slip; ++i) {
+        int32_t j = m->slip_index[i];
+        if (obs[j] == 0) {
+            warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
+        } else {
+            slip_real_t after = p_next != NULL ? p_next[j + j * nx] : factor_diag_entry(L_next, nx, j);
+            slip_real_t predicted = factor_diag_entry(L_prev, nx, j) + q[j] * obs[j] * dt;
+            if (after > ((slip_real_t)1 - (slip_real_t)SLIP_UNINFORMED_REL) * predicted) {
+                warnings |= (uint32_t)SLIP_WARN_SLIP_UNOBSERVED;
+            }
+        }
+    }
+    return warnings;
 }
 
 slip_status_t slip_ekf_init(slip_ekf_t *ekf, const slip_model_t *model, const slip_ekf_config_t *cfg)

@@ -1,5 +1,6 @@
 /* Sliding mode observer runner over the generated smo_init (x0, z0, m0, p) -> xo and
- * smo_step (xo, u, z, mask, dt, gains, lpf, p) -> (xo_next, x, violation, observable, bound, bound_model, s, eq),
+ * smo_step (xo, u, z, mask, dt, gains, lpf, p) -> (xo_next, x, violation, observable, bound, bound_model, s, eq,
+ * model_observable),
  * as Python's slipest.models.smo.SMO. Per step it only binds pointers, calls the step and checks the
  * result: the step writes the next observer state into the spare half of a double buffer (an accepted
  * step flips an index, a rejected one leaves the state as it was) and the other outputs straight into
@@ -11,9 +12,9 @@ static const char *const init_in[] = {"x0", "z0", "m0", "p", NULL};
 static const char *const init_out[] = {"xo", NULL};
 static const char *const step_in[] = {"xo", "u", "z", "mask", "dt", "gains", "lpf", "p", NULL};
 static const char *const step_out[] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq",
-                                       NULL};
+                                       "model_observable", NULL};
 
-enum { OUT_XO, OUT_X, OUT_VIOL, OUT_OBS, OUT_BOUND, OUT_BOUND_MODEL, OUT_S, OUT_EQ };
+enum { OUT_XO, OUT_X, OUT_VIOL, OUT_OBS, OUT_BOUND, OUT_BOUND_MODEL, OUT_S, OUT_EQ, OUT_MODEL_OBS };
 
 /* xo = smo_init(x0, z0 masked, m0) into work->res[0] (scratch only: nothing else is written) */
 static slip_status_t smo_eval_init(const slip_model_t *m, const slip_function_t *init_fn, int32_t n_xo,
@@ -74,6 +75,7 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     }
     if (order > SLIP_LPF_ORDER_MAX || fi->numel_out[0] != n_xo || fs->numel_out[OUT_XO] != n_xo
         || fs->numel_out[OUT_X] != model->nx || fs->numel_out[OUT_OBS] != model->nx || n_xo < model->nx
+        || fs->numel_out[OUT_MODEL_OBS] != model->nx
         || fs->numel_in[1] != model->nu || fs->numel_in[2] != model->nz || fi->numel_in[0] != model->nx
         || fs->numel_in[7] != model->n_params || fi->numel_in[3] != model->n_params
         || fs->numel_out[OUT_VIOL] != fs->numel_out[OUT_BOUND]) {
@@ -217,6 +219,7 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
         w->res[OUT_BOUND_MODEL] = out->bound_model;
         w->res[OUT_S] = out->s;
         w->res[OUT_EQ] = out->eq;
+        w->res[OUT_MODEL_OBS] = out->model_observable;
     } else {
         /* work->out holds every output (slip_function_matches checked the total at init) */
         slip_real_t *o = w->out;
@@ -233,6 +236,8 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
         w->res[OUT_S] = o;
         o += smo->n_s;
         w->res[OUT_EQ] = o;
+        o += smo->n_eq;
+        w->res[OUT_MODEL_OBS] = o;
     }
     if (smo->step->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;
@@ -241,9 +246,10 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     if (!slip_all_finite(xo_next, smo->n_xo)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
-    for (i = 0; i < m->n_slip; ++i) {
-        if (w->res[OUT_OBS][m->slip_index[i]] == 0) {
-            warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
+    for (i = 0; i < m->n_slip; ++i) { /* held: stopped (the model says so) or unobservable by design */
+        int32_t j = m->slip_index[i];
+        if (w->res[OUT_OBS][j] == 0) {
+            warnings |= (uint32_t)(w->res[OUT_MODEL_OBS][j] == 0 ? SLIP_WARN_SLIP_HELD : SLIP_WARN_SLIP_UNOBSERVED);
         }
     }
     for (i = 0; i < nk; ++i) {

@@ -168,6 +168,7 @@ typedef struct slip_mhe_work {
     slip_real_t zero[SLIP_NZ_MAX];                    /**< zeros: z and mask of the prediction-only EKF call */
     slip_real_t row[SLIP_NX_MAX];                     /**< per state, the largest step over the nodes */
     slip_real_t prev_row[SLIP_NX_MAX];                /**< the same of the previous (full) step */
+    uint32_t held;                                    /**< the EKF step's held warnings (stopped, unobserved) */
     slip_real_t alpha;                                /**< backtracking step as an input array */
     slip_real_t tol;                                  /**< tolerance as an input array */
     slip_kalman_work_t ekf;                           /**< the arrival-cost / fallback EKF step */
@@ -333,6 +334,8 @@ typedef struct slip_smo_out {
     slip_real_t bound_model[SLIP_SMO_OUT_NUMEL_MAX];/**< per condition: the model expression at the estimates */
     slip_real_t s[SLIP_SMO_OUT_NUMEL_MAX];          /**< sliding variables */
     slip_real_t eq[SLIP_SMO_OUT_NUMEL_MAX];         /**< filtered equivalent controls and regressors */
+    slip_real_t model_observable[SLIP_NX_MAX];  /**< nx: the model's observability (0: stopped; a held state
+                                                     with 1 is unobservable by design: SLIP_WARN_SLIP_UNOBSERVED) */
     int32_t n_conditions;                       /**< entries of violation / bound / bound_model */
     int32_t n_s, n_eq;                          /**< entries of s / eq */
     uint32_t warnings;                          /**< bitmask of SLIP_WARN_* of this step */
@@ -490,7 +493,8 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
  * the arrival mean, projected onto the bounds) is solved by projected Gauss-Newton (Python's
  * projected_gn_loop). Not
  * converged in max_iter iterations (or stalled, or non-finite): the EKF estimate is reported,
- * out->converged = 0 and SLIP_WARN_NOT_CONVERGED. Unobservable slips are held (SLIP_WARN_SLIP_HELD).
+ * out->converged = 0 and SLIP_WARN_NOT_CONVERGED. Unobservable slips are held (SLIP_WARN_SLIP_HELD); a slip
+ * the arrival EKF's update does not inform is flagged SLIP_WARN_SLIP_UNOBSERVED (as the EKF's).
  */
 slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
                             slip_real_t dt, slip_mhe_out_t *out);
