@@ -17,7 +17,7 @@ typedef enum slip_status {
     SLIP_WARN_GAIN_VIOLATION = 2,        /**< SMO: a Lyapunov gain condition of paper 000 did not hold at this step */
     SLIP_WARN_NOT_CONVERGED = 4,         /**< MHE: the window did not converge in its iteration budget; the EKF fallback estimate was used */
     SLIP_WARN_NO_MEASUREMENT = 8,        /**< every measurement was masked: prediction only */
-    SLIP_WARN_SLIP_UNOBSERVED = 32,      /**< held, unobservable by design: the vehicle moves but this step's measurements could not inform a slip (a channel it needs masked or absent, or no information in this geometry); its estimate was not updated */
+    SLIP_WARN_SLIP_UNOBSERVED = 32,      /**< held, unobservable by design: the vehicle moves and measurements came, but they could not inform a slip (a channel it needs masked or absent, or no information in this geometry); its estimate was not updated */
     /* errors: the estimator state is unchanged */
     SLIP_ERR_ARGUMENT = -1,              /**< NULL pointer, bad size, dt <= 0, mask not 0/1, bad config, not initialised */
     SLIP_ERR_NONFINITE = -2,             /**< a non-finite input (u, dt, unmasked z, x0, tuning) */

@@ -122,19 +122,21 @@ def factor_diag(L: np.ndarray) -> np.ndarray:
     return out
 
 
-def held_status(model: Model, L_prev: np.ndarray, p_next_diag: np.ndarray, q, obs, dt: float) -> Status:
+def held_status(model: Model, L_prev: np.ndarray, p_next_diag: np.ndarray, q, obs, dt: float,
+                measured: bool = True) -> Status:
     """The "held" bits of a Kalman step (the C runtime's slip_kalman_held): ``SLIP_HELD`` where a slip is
     unobservable by the model (``obs`` 0: stopped, its gain row zeroed), ``SLIP_UNOBSERVED`` where it is
     observable but the update removed less than :data:`~slipest.models.status.UNINFORMED_REL` of its
     predicted variance ``P[i, i] + q_i dt`` (a slip is a random walk: its row of F is the identity), i.e.
     this step's measurements could not inform it (a channel it needs masked, or no information in this
-    geometry: the linear rig's slip angle)."""
+    geometry: the linear rig's slip angle). A step without any measurement (``measured`` False) is
+    ``NO_MEASUREMENT`` (the caller's bit), not "by design": it gets no ``SLIP_UNOBSERVED``."""
     status = Status.OK
     prev = factor_diag(L_prev)
     for k in model.slip_index:
         if obs[k] == 0:
             status |= Status.SLIP_HELD
-        elif p_next_diag[k] > (1 - UNINFORMED_REL) * (prev[k] + q[k] * obs[k] * dt):
+        elif measured and p_next_diag[k] > (1 - UNINFORMED_REL) * (prev[k] + q[k] * obs[k] * dt):
             status |= Status.SLIP_UNOBSERVED
     return status
 
@@ -204,7 +206,7 @@ class KalmanRunner(Estimator):
             raise FloatingPointError(f"{self.name}: the step's covariance or NIS is not finite; state kept")
         L_new = L_new.reshape(n, n, order="F")
         P_new = P_new.reshape(n, n, order="F")
-        status = held_status(self.model, self.L, np.diag(P_new), self.tuning.q, obs.reshape(-1), dt)
+        status = held_status(self.model, self.L, np.diag(P_new), self.tuning.q, obs.reshape(-1), dt, bool(np.any(mask)))
         if not np.any(mask):
             status |= Status.NO_MEASUREMENT
 

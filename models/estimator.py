@@ -403,7 +403,7 @@ class Estimator:
 
     def predict(self, u, dt) -> StepResult:
         """The prediction over ``dt`` with input ``u``: the step with every measurement masked (status
-        ``NO_MEASUREMENT``, its slips held), committed, so :meth:`state_estimate` (and the filters' ``P``) are the prior.
+        ``NO_MEASUREMENT``), committed, so :meth:`state_estimate` (and the filters' ``P``) are the prior.
 
         A following :meth:`update` replaces it by the whole step ``step(u, z, dt)`` from the state before
         this call: ``predict(u, dt); update(z, mask)`` gives exactly ``step(u, z, dt, mask)``. Each

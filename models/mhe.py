@@ -780,7 +780,8 @@ class MHE(Estimator):
             x_new = x_ekf
             status |= Status.NOT_CONVERGED
         # held, stopped or unobservable by design: the arrival EKF's test (the same information)
-        status |= held_status(m, L_prev, factor_diag(L_new.reshape(m.nx, m.nx, order="F")), q, obs, dt)
+        status |= held_status(m, L_prev, factor_diag(L_new.reshape(m.nx, m.nx, order="F")), q, obs, dt,
+                              bool(np.any(mask)))
         if not np.any(mask):
             status |= Status.NO_MEASUREMENT
         Xhat[:, c] = x_new

@@ -887,7 +887,7 @@ class SMO(Estimator):
         held = self.model.slip_index[obs[self.model.slip_index] == 0]
         if np.any(model_obs[held] == 0):
             status |= Status.SLIP_HELD  # stopped
-        if np.any(model_obs[held] != 0):
+        if np.any(model_obs[held] != 0) and np.any(mask):
             status |= Status.SLIP_UNOBSERVED  # moving, but the observer has nothing to update it from
         if np.any(viol > 0):
             status |= Status.GAIN_VIOLATION

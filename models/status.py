@@ -33,8 +33,8 @@ WARNINGS: tuple[StatusCode, ...] = (
     StatusCode("GAIN_VIOLATION", 2, "SMO: a Lyapunov gain condition of paper 000 did not hold at this step"),
     StatusCode("SLIP_HELD", 1, "held, stopped: a slip was unobservable by the model now (wheel almost stopped: "
                                "Model.observable 0); its estimate was held, not updated"),
-    StatusCode("SLIP_UNOBSERVED", 32, "held, unobservable by design: the vehicle moves but this step's measurements "
-                                      "could not inform a slip (a channel it needs masked or absent, or no "
+    StatusCode("SLIP_UNOBSERVED", 32, "held, unobservable by design: the vehicle moves and measurements came, but "
+                                      "they could not inform a slip (a channel it needs masked or absent, or no "
                                       "information in this geometry); its estimate was not updated"),
     StatusCode("NO_MEASUREMENT", 8, "every measurement was masked: prediction only"),
 )

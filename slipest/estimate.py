@@ -25,13 +25,15 @@ import numpy as np
 from slipest import logs
 from slipest.models import estimators as registry  # `estimators` is estimate()'s argument
 from slipest.models.estimator import Status
-from slipest.report import LINE_STYLES, check_out_dir, fmt_abs, markdown_table, write_outputs
+from slipest.report import check_out_dir, fmt_abs, markdown_table, write_outputs, write_slip_figure
 
 #: Status bit of ``estimates.csv`` beyond :class:`Status` (clear of its bits): the step's estimate was rejected (non-finite
 #: or a covariance not positive definite); the estimator kept its state and the next step predicts over
 #: the whole interval since the last accepted step.
 REJECTED = 1 << 8
 BACKENDS = ("python", "c")
+#: The step info the figure draws (+-2 sigma bands, the NIS), kept per step by run_estimator.
+FIGURE_INFO = ("P_diag", "P_bar_diag", "nis")
 
 
 class EstimateError(ValueError):
@@ -95,7 +97,8 @@ def run_c_backend(ests: dict, stream: logs.SampleStream, py_runs: dict, skipped:
         rejected = res.status < 0
         recovered = int(np.count_nonzero(~rejected[1:] & rejected[:-1]))
         status = np.where(rejected, REJECTED, res.status)
-        c_runs[name] = Run(name, res.x, status, int(rejected.sum()), recovered, res.seconds_per_step)
+        c_runs[name] = Run(name, res.x, status, int(rejected.sum()), recovered, res.seconds_per_step,
+                           {k: v for k, v in res.info.items() if k in FIGURE_INFO})
         slips = est.model.slip_index
         rows.append([name, f"{float(np.max(np.abs(res.x - py_runs[name].x))):.3g}",
                      f"{float(np.max(np.abs(res.x[:, slips] - py_runs[name].x[:, slips]))):.3g}"])
@@ -117,8 +120,10 @@ def build_estimator(name: str, vehicle: logs.Vehicle, model):
 class Run:
     """One estimator's estimates over the stream."""
 
-    def __init__(self, name, x, status, rejected, recovered, seconds_per_step):
+    def __init__(self, name, x, status, rejected, recovered, seconds_per_step, info=None):
         self.name = name
+        #: per key, one row per step 1..K-1 (a rejected step's rows NaN): the figure's sigma bands and NIS
+        self.info = info or {}
         self.x = x
         self.status = status
         self.rejected = rejected
@@ -144,6 +149,7 @@ def run_estimator(est, stream: logs.SampleStream, progress=None) -> Run:
     rejected = recovered = 0
     pending = False
     t_start = time.perf_counter()
+    info: dict[str, np.ndarray] = {}
     for k in range(1, K):
         try:
             res = est.step(U[k], Z[k], t[k] - last, M[k])
@@ -161,10 +167,16 @@ def run_estimator(est, stream: logs.SampleStream, progress=None) -> Run:
             pending = False
         xs[k] = res.x
         status[k] = int(res.status)
+        for key in FIGURE_INFO:
+            if key in res.info:
+                v = np.asarray(res.info[key], dtype=float)
+                if key not in info:
+                    info[key] = np.full((K - 1,) + v.shape, np.nan)
+                info[key][k - 1] = v
         if progress is not None:
             progress(k, K - 1)
     elapsed = time.perf_counter() - t_start
-    return Run(est.name, xs, status, rejected, recovered, elapsed / max(K - 1, 1))
+    return Run(est.name, xs, status, rejected, recovered, elapsed / max(K - 1, 1), info)
 
 
 # -- report -------------------------------------------------------------------------------------
@@ -304,32 +316,14 @@ def write_csv(path: Path, model, stream: logs.SampleStream, runs: dict[str, Run]
 
 
 def write_figure(path: Path, model, stream: logs.SampleStream, runs: dict[str, Run], title: str):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    slips = list(model.spec.slip_states)
-    fig, axes = plt.subplots(len(slips), 1, figsize=(9, 2.8 * len(slips)), sharex=True, squeeze=False)
-    for ax, s in zip(axes[:, 0], slips):
-        j = model.state_index(s)
-        if s in stream.reference:
-            ax.plot(stream.t, stream.reference[s], ".", color="0.6", ms=2, label="reference")
-        for e, r in runs.items():
-            ax.plot(stream.t, r.x[:, j], LINE_STYLES.get(e, "-"), lw=1.2, label=e.upper())
-        ax.set_ylabel(f"{s} rad" if s in ("alpha", "delta") else s)
-        ax.grid(alpha=0.3)
-        vals = np.concatenate([r.x[1:, j] for r in runs.values()])
-        vals = vals[np.isfinite(vals)]
-        if vals.size:
-            lo, hi = np.percentile(vals, [0.5, 99.5])
-            pad = 0.3 * (hi - lo) + 0.02
-            ax.set_ylim(lo - pad, hi + pad)
-    axes[0, 0].set_title(title, fontsize=8)
-    axes[0, 0].legend(loc="upper right", fontsize=8, ncol=5)
-    axes[-1, 0].set_xlabel("time since the first step (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    """Every slip (the reference where the log has one; not scored where it has none), +-2 sigma bands,
+    where each estimator held the slips, and the filters' NIS (:func:`slipest.report.write_slip_figure`)."""
+    slips = [(s, model.state_index(s)) for s in model.spec.slip_states]
+    ref = {model.state_index(s): v for s, v in stream.reference.items()}
+    unscored = {j: ~np.isfinite(v) for j, v in ref.items()} or None
+    write_slip_figure(path, stream.t, slips, {e: (r.x, r.status, r.info) for e, r in runs.items()}, title=title,
+                      xlabel="time since the first step (s)", reference=ref or None, unscored=unscored,
+                      mask=stream.mask)
 
 
 def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str = "python",

@@ -167,7 +167,7 @@ def write_slip_figure(path, t, slips, runs: dict, title: str, subtitle: str = ""
     colors = {}
     for ax, (slip, j) in zip(axes, slips):
         lo_hi = []
-        if unscored is not None and np.any(unscored[j]):
+        if unscored is not None and np.any(unscored.get(j, False)):
             for a, w in intervals(t, unscored[j]):
                 ax.axvspan(a, a + w, facecolor="none", edgecolor="0.6", hatch="//", zorder=0, lw=0)
         if truth is not None:
@@ -212,16 +212,19 @@ def write_slip_figure(path, t, slips, runs: dict, title: str, subtitle: str = ""
         ax = axes[-1]
         dof = mask[1:].sum(axis=1)
         ok = dof > 0
-        lo = np.where(ok, chi2.ppf(0.025, np.maximum(dof, 1)), np.nan)
-        hi = np.where(ok, chi2.ppf(0.975, np.maximum(dof, 1)), np.nan)
-        ax.fill_between(ts, lo, hi, step="pre", color="0.8", alpha=0.7, lw=0, zorder=0,
-                        label="chi-square 95 % band")
+        # the band of the last step with measurements carried over the steps without (a GNSS fix every
+        # few encoder steps would otherwise cut it into slivers)
+        last = np.maximum.accumulate(np.where(ok, np.arange(dof.size), 0))
+        band_dof = np.maximum(dof[last], 1)
+        ax.fill_between(ts, chi2.ppf(0.025, band_dof), chi2.ppf(0.975, band_dof), step="pre", color="0.8",
+                        alpha=0.7, lw=0, zorder=0, label="chi-square 95 % band")
+        lo, hi = chi2.ppf(0.025, np.maximum(dof, 1)), chi2.ppf(0.975, np.maximum(dof, 1))
         for e in nis_runs:
             nis = np.asarray(runs[e][2]["nis"], dtype=float)
             st = STYLES.get(e, {"color": None, "ls": "-", "lw": 1.0, "alpha": 1.0, "zorder": 4})
             inside = ok & (nis >= lo) & (nis <= hi)
             share = 100.0 * np.count_nonzero(inside) / max(np.count_nonzero(ok), 1)
-            ax.plot(ts[ok], np.maximum(nis[ok], 1e-4), ls="-", lw=0.6, color=st["color"],
+            ax.plot(ts[ok], np.maximum(nis[ok], 1e-4), ls="-", lw=0.6, marker=".", ms=2, color=st["color"],
                     alpha=0.8 if st["alpha"] == 1.0 else st["alpha"], zorder=st["zorder"],
                     label=f"{e.upper()} NIS ({share:.0f} % in band)")
         ax.set_yscale("log")

@@ -59,7 +59,7 @@ def test_predict_then_update_is_step(name, model, sc):
             mask[1] = 0  # a channel missing now and then
         want = a.step(sc.U[k], sc.Z[k], dt, mask)
         prior = b.predict(sc.U[k], dt)
-        assert prior.status & prior.status.NO_MEASUREMENT and prior.status & prior.status.SLIP_UNOBSERVED
+        assert prior.status & prior.status.NO_MEASUREMENT and not prior.status & prior.status.SLIP_UNOBSERVED
         np.testing.assert_array_equal(b.state_estimate(), prior.x)
         got = b.update(sc.Z[k], mask)
         np.testing.assert_array_equal(got.x, want.x)

@@ -137,9 +137,11 @@ static inline int slip_in_range(const slip_real_t *v, int32_t n, const slip_real
 /* The "held" warnings of a Kalman step (Python's slipest.models.ekf.held_status): SLIP_WARN_SLIP_HELD
  * where a slip's obs is 0 (stopped), SLIP_WARN_SLIP_UNOBSERVED where it is observable but its variance after
  * the update (p_next: the full covariance, column-major; NULL: diag(L_next L_next^T)) stays above
- * (1 - SLIP_UNINFORMED_REL) (diag(L_prev L_prev^T) + q obs dt). */
+ * (1 - SLIP_UNINFORMED_REL) (diag(L_prev L_prev^T) + q obs dt), and only if something was measured
+ * (measured != 0: a step without any measurement is SLIP_WARN_NO_MEASUREMENT, not "by design"). */
 uint32_t slip_kalman_held(const slip_model_t *m, const slip_real_t *L_prev, const slip_real_t *L_next,
-                          const slip_real_t *p_next, const slip_real_t *q, const slip_real_t *obs, slip_real_t dt);
+                          const slip_real_t *p_next, const slip_real_t *q, const slip_real_t *obs, slip_real_t dt,
+                          int measured);
 
 slip_status_t slip_covariance_factor(const slip_model_t *m, const slip_real_t *p, slip_real_t *p_sym, slip_real_t *l);
 

@@ -197,7 +197,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
         || !slip_all_finite(nis, 1)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
-    warnings |= slip_kalman_held(m, k->L[k->cur], k->L[next], P_next, k->q, obs, dt);
+    warnings |= slip_kalman_held(m, k->L[k->cur], k->L[next], P_next, k->q, obs, dt, any);
     if (!any) {
         warnings |= (uint32_t)SLIP_WARN_NO_MEASUREMENT;
     }
@@ -232,7 +232,8 @@ static slip_real_t factor_diag_entry(const slip_real_t *L, int32_t nx, int32_t i
 }
 
 uint32_t slip_kalman_held(const slip_model_t *m, const slip_real_t *L_prev, const slip_real_t *L_next,
-                          const slip_real_t *p_next, const slip_real_t *q, const slip_real_t *obs, slip_real_t dt)
+                          const slip_real_t *p_next, const slip_real_t *q, const slip_real_t *obs, slip_real_t dt,
+                          int measured)
 {
     uint32_t warnings = 0;
     int32_t i, nx = m->nx;
@@ -240,7 +241,7 @@ uint32_t slip_kalman_held(const slip_model_t *m, const slip_real_t *L_prev, cons
         int32_t j = m->slip_index[i];
         if (obs[j] == 0) {
             warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
-        } else {
+        } else if (measured) {
             slip_real_t after = p_next != NULL ? p_next[j + j * nx] : factor_diag_entry(L_next, nx, j);
             slip_real_t predicted = factor_diag_entry(L_prev, nx, j) + q[j] * obs[j] * dt;
             if (after > ((slip_real_t)1 - (slip_real_t)SLIP_UNINFORMED_REL) * predicted) {

@@ -459,7 +459,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     memcpy(w->x_ekf, wk->res[EKF_X], (size_t)nx * sizeof *w->x_ekf);
     memcpy(w->obs, wk->res[EKF_OBS], (size_t)nx * sizeof *w->obs);
     memcpy(w->L_new, wk->res[EKF_L], (size_t)(nx * nx) * sizeof *w->L_new);
-    w->held = slip_kalman_held(m, L_last, w->L_new, NULL, mhe->q, w->obs, dt);
+    w->held = slip_kalman_held(m, L_last, w->L_new, NULL, mhe->q, w->obs, dt, any);
     /* the new node's warm start: f_disc from the previous window's newest node, i.e. the same EKF step
      * without measurements (K = 0: x_next = f_disc(x, u, dt), angles wrapped; the window residuals
      * wrap every angle difference, so a 2 pi shift of an angle changes nothing) */

@@ -249,7 +249,11 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     for (i = 0; i < m->n_slip; ++i) { /* held: stopped (the model says so) or unobservable by design */
         int32_t j = m->slip_index[i];
         if (w->res[OUT_OBS][j] == 0) {
-            warnings |= (uint32_t)(w->res[OUT_MODEL_OBS][j] == 0 ? SLIP_WARN_SLIP_HELD : SLIP_WARN_SLIP_UNOBSERVED);
+            if (w->res[OUT_MODEL_OBS][j] == 0) {
+                warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
+            } else if (any) { /* nothing measured: SLIP_WARN_NO_MEASUREMENT, not "by design" */
+                warnings |= (uint32_t)SLIP_WARN_SLIP_UNOBSERVED;
+            }
         }
     }
     for (i = 0; i < nk; ++i) {

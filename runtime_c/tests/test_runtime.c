@@ -559,9 +559,9 @@ static void test_kalman(const slip_model_t *m, int ukf)
         z[j] = (slip_real_t)NAN;
     }
     s = kf_step(f, u, z, none, dt, &out);
-    /* moving, nothing measured: every slip held, unobservable by design (not stopped) */
-    CHECK(s == SLIP_WARN_SLIP_UNOBSERVED);
-    CHECK((out.warnings & SLIP_WARN_SLIP_HELD) == 0);
+    /* moving, nothing measured: no-measurement (neither stopped nor unobservable by design) */
+    CHECK(s == SLIP_WARN_NO_MEASUREMENT);
+    CHECK((out.warnings & SLIP_HELD_BITS) == 0);
     CHECK((out.warnings & SLIP_WARN_NO_MEASUREMENT) != 0);
     CHECK(out.nis == 0);
 
@@ -803,8 +803,7 @@ static void test_smo(const slip_model_t *m)
     s = slip_smo_step(&smo, u, z, mask, dt, &out);
     CHECK(!slip_status_is_error(s));
     CHECK((out.warnings & SLIP_WARN_NO_MEASUREMENT) != 0);
-    CHECK((out.warnings & SLIP_HELD_BITS) != 0); /* held: stopped or (moving) unobservable by design */
-    CHECK((out.warnings & SLIP_WARN_SLIP_HELD) == 0 || out.model_observable[m->slip_index[0]] == 0);
+    CHECK((out.warnings & SLIP_WARN_SLIP_UNOBSERVED) == 0); /* nothing measured: not "by design" */
 
     /* stopped wheel: slips held */
     sprintf(context, "%s smo stopped", m->name);
