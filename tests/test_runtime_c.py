@@ -299,6 +299,34 @@ def test_c_rejects_as_python_and_keeps_its_state(builds, est_name):
         assert np.abs(cr.step(sc.U[k], sc.Z[k], dt).x - py.step(sc.U[k], sc.Z[k], dt).x).max() <= TOL_DOUBLE
 
 
+@pytest.mark.parametrize("est_name", ["ekf", "smo"])
+def test_c_predict_update_is_step_and_runs_continue(builds, est_name):
+    """The C runners' predict + update is their step (the C state saved and put back, bit for bit), as
+    the Python runners'; a run continued from an earlier one is the whole run; no per-call R (the C
+    takes R at init)."""
+    from slipest.models.estimator import InputError
+
+    sc = scenarios.make_scenario("p001_stop_and_go", duration=1.5)
+    py = build_estimator(est_name, sc)
+    a, b = c_runner(py, builds["double"]), c_runner(py, builds["double"])
+    for r in (a, b):
+        r.reset(z0=sc.Z[0])
+    for k in range(1, 30):
+        dt = sc.t[k] - sc.t[k - 1]
+        want = a.step(sc.U[k], sc.Z[k], dt, sc.mask[k])
+        b.predict(sc.U[k], dt)
+        got = b.update(sc.Z[k], sc.mask[k])
+        np.testing.assert_array_equal(got.x, want.x)
+        assert got.status == want.status
+    with pytest.raises(InputError, match="per-call R is not used"):
+        a.step(sc.U[30], sc.Z[30], 0.02, R=[1.0, 1.0, 1.0])
+    whole = a.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+    a.run(sc.t[:40], sc.U[:40], sc.Z[:40], mask=sc.mask[:40])
+    rest = a.run(sc.t[40:], sc.U[40:], sc.Z[40:], mask=sc.mask[40:], continue_=True)
+    np.testing.assert_array_equal(rest.x, whole.x[40:])
+    np.testing.assert_array_equal(rest.status, whole.status[40:])
+
+
 @pytest.mark.parametrize("est_name", ["ekf", "ukf", "smo"])
 def test_c_run_stops_or_keeps_going_as_python(builds, est_name):
     """run: a bad sample stops it with the Python run's InputError message (same sample, same words): a
