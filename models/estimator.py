@@ -456,9 +456,13 @@ class Estimator:
     def _snapshot(self) -> dict:
         """The runner's attributes (arrays, dicts and lists copied): what :meth:`update` goes back to.
         Every attribute, not a list of the state's, so that one added to a runner is not forgotten."""
-        def copy(v):
-            return v.copy() if isinstance(v, (np.ndarray, dict, list)) else v
-        return {k: copy(v) for k, v in vars(self).items() if k != "_pending"}
+        def copy(k, v):
+            keep = k in self._snapshot_by_reference or not isinstance(v, (np.ndarray, dict, list))
+            return v if keep else v.copy()
+        return {k: copy(k, v) for k, v in vars(self).items() if k != "_pending"}
+
+    #: Attributes :meth:`_snapshot` keeps as they are, not copied (the C runners' buffers the C reads).
+    _snapshot_by_reference: tuple[str, ...] = ()
 
     def _restore(self, snapshot: dict):
         vars(self).update(snapshot)

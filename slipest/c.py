@@ -317,6 +317,9 @@ class CRunner(Estimator):
     def _accepted(self, info: dict):
         """Bookkeeping of an accepted step (the SMO's violation counts)."""
 
+    #: the arrays the C reads its inputs from and writes its out struct into: bound to C pointers
+    _snapshot_by_reference = ("_u", "_z", "_mask", "_out_record")
+
     def _snapshot(self) -> dict:
         """As the Python runners', with the bytes of the C state (for predict/update)."""
         snap = super()._snapshot()
