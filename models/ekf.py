@@ -27,6 +27,7 @@ import numpy as np
 from .estimator import (BufferedFunction, Estimator, InputError, StepResult, Status, Tuning, checked_covariance,
                         default_tuning)
 from .model import Model, wrap_angle
+from .status import UNINFORMED_REL
 from .sxlinalg import chol_solve, lower, smallest, solve_lower, sym_lower, tria
 
 
@@ -86,6 +87,34 @@ def ekf_step_function(model: Model) -> ca.Function:
                                                                    [piv_p, piv_S, piv_new]))
 
 
+def factor_diag(L: np.ndarray) -> np.ndarray:
+    """diag(L L^T) for lower-triangular L, summed as the C runtime sums it (k = 0..i in order)."""
+    out = np.zeros(L.shape[0])
+    for i in range(L.shape[0]):
+        for k in range(i + 1):
+            out[i] += L[i, k] * L[i, k]
+    return out
+
+
+def held_status(model: Model, L_prev: np.ndarray, p_next_diag: np.ndarray, q, obs, dt: float,
+                measured: bool = True) -> Status:
+    """The "held" bits of a Kalman step (the C runtime's slip_kalman_held): ``SLIP_HELD`` where a slip is
+    unobservable by the model (``obs`` 0: stopped, its gain row zeroed), ``SLIP_UNOBSERVED`` where it is
+    observable but the update removed less than :data:`~slipest.models.status.UNINFORMED_REL` of its
+    predicted variance ``P[i, i] + q_i dt`` (a slip is a random walk: its row of F is the identity), i.e.
+    this step's measurements could not inform it (a channel it needs masked, or no information in this
+    geometry: the linear rig's slip angle). A step without any measurement (``measured`` False) is
+    ``NO_MEASUREMENT`` (the caller's bit), not "by design": it gets no ``SLIP_UNOBSERVED``."""
+    status = Status.OK
+    prev = factor_diag(L_prev)
+    for k in model.slip_index:
+        if obs[k] == 0:
+            status |= Status.SLIP_HELD
+        elif measured and p_next_diag[k] > (1 - UNINFORMED_REL) * (prev[k] + q[k] * obs[k] * dt):
+            status |= Status.SLIP_UNOBSERVED
+    return status
+
+
 class KalmanRunner(Estimator):
     """Runner shared by the Kalman filters (EKF, UKF): holds (x, L) and calls a step Function.
 
@@ -101,7 +130,7 @@ class KalmanRunner(Estimator):
 
     name = "kalman"
 
-    def __init__(self, model: Model, tuning: Tuning | None = None):
+    def __init__(self, model: Model, tuning: Tuning | None = None, *, x0=None, P0=None, z0=None):
         super().__init__(model)
         self.tuning = (tuning or default_tuning(model)).check(model)
         if np.any(np.asarray(self.tuning.init_std, dtype=float) <= 0):
@@ -114,6 +143,7 @@ class KalmanRunner(Estimator):
         self.x = None
         self.L = None
         self.P = None
+        self._set_initial(x0, z0, P0=P0)
 
     def _build_step_function(self) -> ca.Function:
         raise NotImplementedError
@@ -138,10 +168,11 @@ class KalmanRunner(Estimator):
     def state_estimate(self):
         return self.x.copy()
 
-    def _step(self, u, z, dt, mask):
+    def _step(self, u, z, dt, mask, r=None):
         n = self.model.nx
+        r = self.tuning.r if r is None else r
         x_new, L_new, P_new, innov, nis, obs, min_pivot = self._call(self.x, self.L, u, z, mask, dt, self.tuning.q,
-                                                                     self.tuning.r, self.model.p)
+                                                                     r, self.model.p)
         if not min_pivot.item() > 0:
             raise FloatingPointError(f"{self.name}: a covariance of the step is not positive definite "
                                      f"(min_pivot {min_pivot.item():.3g}); state kept")
@@ -149,9 +180,7 @@ class KalmanRunner(Estimator):
             raise FloatingPointError(f"{self.name}: the step's covariance or NIS is not finite; state kept")
         L_new = L_new.reshape(n, n, order="F")
         P_new = P_new.reshape(n, n, order="F")
-        status = Status.OK
-        if np.any(obs.reshape(-1)[self.model.slip_index] == 0):
-            status |= Status.SLIP_HELD
+        status = held_status(self.model, self.L, np.diag(P_new), self.tuning.q, obs.reshape(-1), dt, bool(np.any(mask)))
         if not np.any(mask):
             status |= Status.NO_MEASUREMENT
 
@@ -163,7 +192,12 @@ class KalmanRunner(Estimator):
 
 
 class EKF(KalmanRunner):
-    """EKF runner: holds (x, L) and calls :func:`ekf_step_function`'s Function."""
+    """EKF runner: holds (x, L) and calls :func:`ekf_step_function`'s Function.
+
+    ``EKF(model, tuning=None, *, x0=None, P0=None, z0=None)``: ``tuning`` None takes the model's
+    default; ``x0`` (or ``z0``, a first measurement: measured states from it, slips 0) and ``P0``
+    (default ``tuning.p0``) set the initial state, so ``step``/``predict`` work at once and
+    :meth:`run` starts from it (without them: ``reset`` first; run starts from its first sample)."""
 
     name = "ekf"
 

@@ -8,7 +8,8 @@ are fixed when the Function is built::
 
     smo_init(x0[nx], z0[nz], m0[nz], p[np]) -> xo[no]
     smo_step(xo[no], u[nu], z[nz], mask[nz], dt, gains[ng], lpf[nc], p[np])
-        -> (xo_next[no], x[nx], violation[nk], observable[nx], bound[nk], bound_model[nk], s[3], eq[ne])
+        -> (xo_next[no], x[nx], violation[nk], observable[nx], bound[nk], bound_model[nk], s[3], eq[ne],
+            model_observable[nx])
 
 Paper 000 (papers/NOTES.md): observer eqs (6)-(7), error dynamics (8)-(9), Lyapunov condition
 L > |d|^+, equivalent controls (10)-(11) and the slips from them, eq (12); the lateral extension
@@ -411,9 +412,9 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
     eq = ca.vertcat(y_i_v, y_i_r, y_d_v, y_d_r)
     step = _step_function(
         [xo, u, z_in, m_in, dt, gains, lpf, params],
-        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
+        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq, obs],
         ["xo", "u", "z", "mask", "dt", "gains", "lpf", "p"],
-        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
+        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq", "model_observable"],
     )
     init = _init_function(model, lay, ("p", "theta", "i", "delta"), "delta")
     eq_names = ("omega_eq", "x_dot_lpf", "lat_eq" if channel == "lateral" else "x_eq",
@@ -558,9 +559,9 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     eq = ca.vertcat(y_l_v, y_l_r, y_r_v, y_r_r, y_a_v, y_a_r)
     step = _step_function(
         [xo, u, z_in, m_in, dt, gains, lpf, params],
-        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
+        [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq, obs],
         ["xo", "u", "z", "mask", "dt", "gains", "lpf", "p"],
-        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
+        ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq", "model_observable"],
     )
     init = _init_function(model, lay, ("p", "phi", "i_l", "i_r", "alpha", "extra"), "alpha")
     eq_names = ("v_l_eq", "r_w_l_lpf", "v_r_eq", "r_w_r_lpf", "lat_eq", "lon_eq")
@@ -597,7 +598,9 @@ class SMO(Estimator):
     ``gains``: dict of the model's gain names (missing ones take :data:`DEFAULT_GAINS`), all >= 0.
     ``options``: :class:`SMOOptions` (the low-pass filter, designed for the dt of each step and cached
     per dt, and the observer's structure; None: the defaults); keyword ``overrides`` replace single
-    fields, None leaving the field as it is (``SMO(model, cutoff_hz=1.0)``). ``violations`` counts the
+    fields, None leaving the field as it is (``SMO(model, cutoff_hz=1.0)``). ``x0`` / ``z0``: the
+    initial state, as :class:`slipest.models.ekf.EKF`'s (no P0: the observer has no covariance; no
+    per-call R either). ``violations`` counts the
     steps at which each Lyapunov condition failed since the last reset (also
     ``info["violation_counts"]`` of :meth:`run`).
     """
@@ -605,8 +608,12 @@ class SMO(Estimator):
     name = "smo"
     #: Its options (keywords of the constructor too).
     options_class = SMOOptions
+    #: No measurement noise model: a per-call R is an error (its gains and filter are its settings).
+    takes_R = False
+    no_R_reason = "the observer has no measurement noise model (its gains and low-pass filter are its settings)"
 
-    def __init__(self, model: Model, gains: dict | None = None, options: SMOOptions | None = None, **overrides):
+    def __init__(self, model: Model, gains: dict | None = None, options: SMOOptions | None = None, *, x0=None,
+                 z0=None, **overrides):
         super().__init__(model)
         kind = model.spec.kind  # the observer equations are derived per model kind
         if kind not in DEFAULT_GAINS:
@@ -637,6 +644,7 @@ class SMO(Estimator):
         self.xo = None
         self._buffer = None
         self.violations = {c: 0 for c in self.conditions}
+        self._set_initial(x0, z0)
 
     # -- filter coefficients per dt ---------------------------------------------------------------
     def lowpass(self, dt: float) -> LowPass:
@@ -684,12 +692,15 @@ class SMO(Estimator):
 
     def _step(self, u, z, dt, mask):
         out = self._call(self.xo, u, z, mask, dt, self.gains_vector, self.lpf_coefficients(dt), self.model.p)
-        xo_next, x, viol, obs, bound, bound_model, s, eq = out
+        xo_next, x, viol, obs, bound, bound_model, s, eq, model_obs = out
         if not np.all(np.isfinite(xo_next)):
             raise FloatingPointError(f"{self.name}: step produced a non-finite observer state; state kept")
         status = Status.OK
-        if np.any(obs[self.model.slip_index] == 0):
-            status |= Status.SLIP_HELD
+        held = self.model.slip_index[obs[self.model.slip_index] == 0]
+        if np.any(model_obs[held] == 0):
+            status |= Status.SLIP_HELD  # stopped
+        if np.any(model_obs[held] != 0) and np.any(mask):
+            status |= Status.SLIP_UNOBSERVED  # moving, but the observer has nothing to update it from
         if np.any(viol > 0):
             status |= Status.GAIN_VIOLATION
         if not np.any(mask):
