@@ -7,12 +7,13 @@ One step is one pure CasADi SX Function, ``ekf_step``::
 (``p``: the model's parameter vector, :attr:`slipest.models.model.Model.p`.)
 
 A square-root filter: the state is (x, L) with L the lower Cholesky factor of the covariance,
-P = L L^T (the input's upper triangle is not read). Every factor is computed by
-:func:`slipest.models.sxlinalg.tria` (L with L L^T = G G^T for a compound G), whose pivots are sums
-of squares: the covariance the filter carries is L L^T itself, positive semi-definite by definition in
+P = L L^T (the input's upper triangle is not read). The predicted factor is computed by
+:func:`slipest.models.sxlinalg.tria` (L with L L^T = G G^T for a compound G), the update by scalar
+square-root updates and rank-one updates; every pivot of each is a sum of squares (or a product of
+positive numbers): the covariance the filter carries is L L^T itself, positive semi-definite by definition in
 float and double alike, and definite when every pivot is > 0, which the runners require of a step.
-(The previous form, P_p - max(obs_i, obs_j) M with M = K S K^T, took 1,335 SX operations for the
-skid-steer step instead of 2,359, but is a difference of two large matrices: after long GNSS outages
+(An earlier form, P_p - max(obs_i, obs_j) M with M = K S K^T, took 1,335 SX operations for the
+skid-steer step instead of 2,359 (the batch square-root form; 1,525 now), but is a difference of two large matrices: after long GNSS outages
 or a huge wheel speed it produced accepted covariances with negative variances, after which every fix
 was rejected: 430,044 of 10^6 steps of the float C in scripts/outage_runs.py.)
 
@@ -20,17 +21,25 @@ was rejected: 430,044 of 10^6 steps of the float C in scripts/outage_runs.py.)
   P_p = F P F^T + diag(q * obs) dt = A A^T for A = [F L, diag(sqrt(q * obs * dt))], L_p = tria(A);
   process noise is not added to a state that is unobservable now (``observable`` 0), so a held slip
   keeps its estimate and its variance;
-- update: y = mask * (z - h(x_p)) (angle measurements wrapped; a masked z entry is not read, so a
-  NaN there is harmless also when the Function is called directly), H_m = diag(mask) H, W = H_m L_p,
-  R~ = diag(mask r + (1 - mask)) (a masked row is a decoupled unit row, so it contributes nothing),
-  S = H_m P_p H_m^T + R~ = C C^T with C = tria([R~^1/2, W]) (the innovation covariance factored from
-  its square roots, never formed), the optimal gain K = P_p H_m^T S^-1 = L_p (C^-T C^-1 W)^T with its
-  rows zeroed for unobservable states (K' = D K, D = diag(obs)), x = x_p + K' y (angle states wrapped);
-- covariance of that gain, the Joseph form P = (I - K' H_m) P_p (I - K' H_m)^T + K' R~ K'^T (valid for
-  any gain) as a square root: P = G G^T with G = [L_p - K' W, K' R~^1/2], L_next = tria(G). A held
-  state's row of G is its row of L_p (its gain row is 0), so its variance stays P_p's (to the rounding
-  of the re-triangularisation, a few units in the last place per step) while its cross-covariances
-  get the update: the Schmidt-Kalman ("consider") update of the held states;
+- update, one scalar measurement at a time (R is diagonal, so this is the batch update to rounding):
+  y = mask * (z - h(x_p)) (angle measurements wrapped; a masked z entry is not read, so a NaN there is
+  harmless also when the Function is called directly), H the Jacobian of h at x_p, and for each
+  channel k with h_k = mask_k H[k, :] and r~_k = mask_k r_k + (1 - mask_k) (a masked channel is a
+  zero row of unit variance: it changes nothing, exactly): Carlson's triangular square-root update
+  (:func:`slipest.models.sxlinalg.scalar_update`) L <- L+ with L+ L+^T = P - e e^T / alpha,
+  e = P h_k^T, alpha = h_k P h_k^T + r~_k, and the correction dx <- dx + e (y_k - h_k dx) / alpha.
+  For a measurement that reads a state (the GNSS pose: H selects X, Y, phi, the first states) the
+  update touches only the factor's first k + 1 columns. Every alpha and every new diagonal entry is a
+  positive number by construction (sums of squares plus r, products of positive numbers);
+- held states (``observable`` 0): the batch filter's gain K' = D K (D = diag(obs), the rows of held
+  states zeroed) with the Joseph-form covariance P = (I - K' H_m) P_p (I - K' H_m)^T + K' R~ K'^T, the
+  Schmidt-Kalman ("consider") update. Since H_m P_p = S K^T this is P = P_opt + (I - D) K S K^T (I - D)
+  with P_opt the optimal update and K S K^T = sum_k e_k e_k^T / alpha_k, so the sequential optimal
+  update is followed by rank-one *updates* (:func:`slipest.models.sxlinalg.rank_one_update`, positive
+  definite by construction) with v_k = (1 - obs) e_k / sqrt(alpha_k), and x = x_p + D dx: a held
+  state keeps its estimate and its variance (to rounding) while its cross-covariances get the update.
+  Equal to the batch Joseph form to rounding (tests/test_filters.py checks it against a numpy Joseph
+  form, <= 1e-12 relative);
 - P_next = L_next L_next^T (its lower triangle mirrored, :func:`slipest.models.sxlinalg.sym_lower`:
   exactly symmetric), for the caller; the runners carry L_next;
 - the slips are kept in their physical range, the model's slip bounds (the MHE's constraints):
@@ -38,8 +47,16 @@ was rejected: 430,044 of 10^6 steps of the float C in scripts/outage_runs.py.)
   weight, Simon 2010, "Kalman filtering with state constraints: a survey of linear and nonlinear
   algorithms", sec. 2.4): the other states are not moved and L is not changed (the projected
   covariance would be singular);
-- nis = y^T S^-1 y = ||C^-1 y||^2 (normalised innovation squared), min_pivot = the smallest pivot of
-  the three factors (L_p, C, L_next): <= 0 (or NaN) and the step is rejected.
+- nis = y^T S^-1 y = sum_k nu_k^2 / alpha_k with nu_k = y_k - h_k dx the sequential innovations
+  (normalised innovation squared), min_pivot = the smallest of the pivots of L_p, the alphas (the
+  pivots of S's Cholesky factor) and the squared diagonal of L_next: <= 0 (or NaN) and the step is
+  rejected.
+
+Operation count (skid-steer, SX instructions after common subexpressions, as generated): 1,958 for
+the batch square-root form with three triangularisations (C = tria([R~^1/2, W]), L_next =
+tria([L_p - K' W, K' R~^1/2])), 1,525 for this one; the predict's tria of [F L, Q^1/2] is most of the
+rest beside the model (f_disc and F): F is upper triangular (the pose depends on the slips, not the
+reverse) and L lower, so F L is not triangular and the predict needs a full re-triangularisation.
 
 The Python runner is :class:`KalmanRunner` (shared with the UKF of :mod:`slipest.models.ukf`, which
 differs only in its step Function); :class:`EKF` is that runner with this Function.
@@ -53,7 +70,7 @@ import numpy as np
 from .estimator import (BufferedFunction, Estimator, InputError, StepResult, Status, Tuning, checked_covariance,
                         default_tuning)
 from .model import Model, wrap_angle
-from .sxlinalg import chol_solve, lower, smallest, solve_lower, sym_lower, tria
+from .sxlinalg import lower, rank_one_update, reciprocal, scalar_update, smallest, solve_lower, sym_lower, tria
 
 
 def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
@@ -94,6 +111,7 @@ def kalman_outputs(model: Model, x_new, L_new, y, S_chol, obs, pivots) -> list:
 
 def ekf_step_function(model: Model) -> ca.Function:
     inputs = x, L_in, u, z, mask, dt, q, r, p = kalman_step_symbols(model)
+    n = model.nx
 
     obs = model.observable(x, u, p)
     x_p = model.f_disc(x, u, dt, p)
@@ -102,14 +120,24 @@ def ekf_step_function(model: Model) -> ca.Function:
 
     z_safe = ca.if_else(mask > 0.5, z, 0)  # a masked entry is never read: NaN there is harmless
     y = mask * wrap_masked(z_safe - model.h(x_p, u, p), model.angle_measurement_mask)
-    W = ca.diag(mask) @ model.H(x_p, u, p) @ L_p
-    R_sqrt = ca.diag(ca.sqrt(mask * r + (1 - mask)))
-    C, piv_S = tria(ca.horzcat(R_sqrt, W))  # S = C C^T
-    K = ca.diag(obs) @ L_p @ chol_solve(C, W).T  # P_p H^T S^-1, rows of held states zeroed
-    x_new = wrap_masked(x_p + K @ y, model.angle_state_mask)
-    L_new, piv_new = tria(ca.horzcat(L_p - K @ W, K @ R_sqrt))  # Joseph form, square root
-    return kalman_step_function("ekf_step", inputs, kalman_outputs(model, x_new, L_new, y, C, obs,
-                                                                   [piv_p, piv_S, piv_new]))
+    H = model.H(x_p, u, p)
+    L, dx, nis, alphas, held_terms = L_p, ca.SX.zeros(n), ca.SX(0), [], []
+    for k in range(model.nz):
+        h = mask[k] * H[k, :]
+        L, e, alpha = scalar_update(L, (h @ L).T, mask[k] * r[k] + (1 - mask[k]))
+        nu = y[k] - h @ dx  # the sequential innovation
+        inv_alpha = reciprocal(alpha)
+        dx = dx + e * (nu * inv_alpha)
+        nis = nis + nu * nu * inv_alpha
+        alphas.append(alpha)
+        held_terms.append((1 - obs) * e * reciprocal(ca.sqrt(alpha)))
+    for v in held_terms:  # the consider update of the held states: P_opt + (I - D) K S K^T (I - D)
+        L = rank_one_update(L, v)
+    L_new = ca.densify(L)
+    x_new = wrap_masked(x_p + obs * dx, model.angle_state_mask)
+    pivots = [piv_p, *alphas, *(L_new[i, i] * L_new[i, i] for i in range(n))]
+    return kalman_step_function("ekf_step", inputs, [project_slips(model, x_new), L_new, sym_lower(L_new @ L_new.T),
+                                                     y, nis, obs, smallest(pivots)])
 
 
 class KalmanRunner(Estimator):

@@ -110,3 +110,66 @@ def sym_lower(M: ca.SX) -> ca.SX:
 def chol_solve(L: ca.SX, B: ca.SX) -> ca.SX:
     """X with (L L^T) X = B."""
     return solve_upper_t(L, solve_lower(L, B))
+
+
+def _nonzero(v) -> bool:
+    """False for an SX value that is structurally 0 (a constant zero), so the loops below skip it."""
+    return not ca.SX(v).is_zero()
+
+
+def scalar_update(L: ca.SX, f: ca.SX, r: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Carlson's square-root measurement update of one scalar measurement, for a lower-triangular L.
+
+    With P = L L^T, a measurement row h of variance r and f = L^T h^T, returns (L+, e, alpha):
+    L+ lower triangular with L+ L+^T = L (I - f f^T / alpha) L^T = P - e e^T / alpha, e = L f = P h^T
+    (the unnormalised gain, K = e / alpha) and alpha = r + f^T f, the innovation variance. Carlson
+    1973, "Fast triangular formulation of the square root filter" (Bierman 1977, "Factorization
+    methods for discrete sequential estimation", sec. V.3), written for a lower factor: the columns
+    are taken from the last to the first, with alpha_j = r + sum_{l >= j} f_l^2 and
+    L+[i, j] = b_j L[i, j] - c_j e_i, b_j = sqrt(alpha_{j+1} / alpha_j), c_j = f_j / sqrt(alpha_{j+1} alpha_j).
+
+    Positive definite by construction: every alpha_j is r plus squares, so b_j > 0, and the diagonal
+    entry L+[j, j] = b_j L[j, j] (e_j is still 0 there: L is lower triangular), a positive number times
+    the old diagonal. A column with f_j structurally 0 is skipped (b = 1, c = 0): for a measurement
+    that reads state k, f_j = L[k, j] is 0 for j > k, so only columns 0..k are touched; with f = 0
+    numerically (a masked measurement, r = 1) every b is sqrt(1) = 1 and c = 0: L+ = L exactly.
+    """
+    n = L.shape[0]
+    L = ca.SX(L)
+    e = [ca.SX(0)] * n
+    a = r
+    for j in reversed(range(n)):
+        if not _nonzero(f[j]):
+            continue
+        a_next = a + f[j] * f[j]
+        b = ca.sqrt(a * reciprocal(a_next))
+        c = f[j] * reciprocal(ca.sqrt(a * a_next))
+        for i in range(j, n):
+            s = L[i, j]
+            L[i, j] = b * s - c * e[i]
+            e[i] = e[i] + f[j] * s
+        a = a_next
+    return L, ca.vertcat(*e), a
+
+
+def rank_one_update(L: ca.SX, v: ca.SX) -> ca.SX:
+    """Lower-triangular L+ with L+ L+^T = L L^T + v v^T (the Cholesky rank-one update, Golub and Van Loan
+    2013, sec. 6.5.4, by Givens rotations). Each new pivot is sqrt(L[k, k]^2 + v_k^2) >= |L[k, k]|: an
+    update (never a downdate) keeps the factor positive definite by construction. Entries of v that are
+    structurally 0 from the start are skipped (their columns are unchanged)."""
+    n = L.shape[0]
+    L = ca.SX(L)
+    v = [v[i] for i in range(n)]
+    for k in range(n):
+        if not _nonzero(v[k]):
+            continue
+        d = ca.sqrt(L[k, k] * L[k, k] + v[k] * v[k])
+        inv = reciprocal(L[k, k])
+        c, s = d * inv, v[k] * inv
+        inv_c = reciprocal(c)
+        L[k, k] = d
+        for i in range(k + 1, n):
+            li = (L[i, k] + s * v[i]) * inv_c
+            v[i] = c * v[i] - s * li
+            L[i, k] = li
+    return L

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from slipest.models import Model, ModelSpec, get_model, wrap_angle
-from slipest.models.ekf import EKF, ekf_step_function
+from slipest.models.ekf import EKF, ekf_step_function, project_slips
 from slipest.models.estimator import InputError, Status, Tuning
 from slipest.models.ukf import DEFAULT_ALPHA, UKF, ukf_step_function, ut_weights
 
@@ -732,3 +732,71 @@ def test_sideslip_stays_in_its_range_after_an_outage(cls):
         lo, hi = sc.model.slip_bounds()
         assert np.all(res.x[:, k] >= lo[k]) and np.all(res.x[:, k] <= hi[k])
         assert abs(res.x[-1, k] - sc.x_true[-1, k]) < 0.05, (seed, res.x[-1, k])
+
+
+# ------------------------------------------------------------------------------------------------
+# Issue 13: the sequential square-root update equals the batch Joseph form
+
+
+def joseph_reference(model, x, P, u, z, mask, dt, q, r):
+    """One EKF step in numpy, written from the textbook, not from the step Function: the covariance as a
+    matrix, P_p = F P F^T + diag(q obs) dt, the batch gain K = P_p H^T S^-1 with the rows of held states
+    zeroed (K' = D K), x = x_p + K' y and the Joseph form (I - K' H) P_p (I - K' H)^T + K' R K'^T, masked
+    channels dropped (their rows and columns removed)."""
+    obs = dm(model.observable, x, u, model.p).ravel()
+    x_p = dm(model.f_disc, x, u, dt, model.p).ravel()
+    F = dm(model.F, x, u, dt, model.p)
+    P_p = F @ P @ F.T + np.diag(q * obs * dt)
+    keep = mask > 0.5
+    H = dm(model.H, x_p, u, model.p)[keep]
+    y = (z - dm(model.h, x_p, u, model.p).ravel())[keep]
+    ang = np.asarray(model.angle_measurement_mask, dtype=bool)[keep]
+    y[ang] = wrap_angle(y[ang])
+    S = H @ P_p @ H.T + np.diag(r[keep])
+    K = np.diag(obs) @ np.linalg.solve(S, H @ P_p).T
+    A = np.eye(model.nx) - K @ H
+    x_new = x_p + K @ y
+    x_new[model.angle_state_mask] = wrap_angle(x_new[model.angle_state_mask])
+    return x_new, A @ P_p @ A.T + K @ np.diag(r[keep]) @ K.T, y @ np.linalg.solve(S, y)
+
+
+@pytest.mark.parametrize("name", ["skid_steer", "single_wheel", "skid_steer_gyro_doppler"])
+def test_ekf_step_equals_batch_joseph_form(name):
+    """Every step of a run (moving, stopped wheels: held slips, masked channels) against
+    :func:`joseph_reference` from the same (x, P): estimate, covariance and NIS within 1e-12 relative."""
+    model = get_model(name)
+    ekf = EKF(model)
+    step = ekf.step_function
+    rng = np.random.default_rng(5)
+    dt = 0.05
+    x = np.zeros(model.nx)
+    x[3:6] = [0.2, 0.1, 0.05][: model.nx - 3] if model.nx > 5 else [0.2, 0.1]
+    L = np.linalg.cholesky(np.diag(rng.uniform(0.01, 0.2, model.nx)) + 0.01)
+    s = ca.SX.sym("s", model.nx)
+    project = ca.Function("project", [s], [project_slips(model, s)])  # the slip bounds, as the EKF's
+    held_seen = masked_seen = 0
+    for k in range(300):
+        if model.name == "single_wheel":
+            u = np.array([0.0 if 100 <= k < 130 else 0.3 + 0.1 * np.sin(0.05 * k), 0.02 * k])
+        else:
+            w = 0.0 if 100 <= k < 130 else 4 + np.sin(0.05 * k)
+            u = np.array([w, 0.0 if 200 <= k < 220 else w + 1.5])
+        z = dm(model.h, x, u, model.p).ravel() + rng.normal(0, 0.05, model.nz)
+        mask = (rng.uniform(size=model.nz) > 0.25).astype(float)
+        q, r = np.asarray(ekf.tuning.q, float), np.asarray(ekf.tuning.r, float)
+        x_ref, P_ref, nis_ref = joseph_reference(model, x, L @ L.T, u, z, mask, dt, q, r)
+        x_new, L_new, P_new, _innov, nis, obs, pivot = (np.array(v) for v in step(x, L, u, z, mask, dt, q, r, model.p))
+        x_ref = dm(project, x_ref).ravel()
+        n = model.nx
+        P_new = P_new.reshape(n, n, order="F")
+        L_new = L_new.reshape(n, n, order="F")
+        assert pivot.item() > 0
+        np.testing.assert_allclose(x_new.ravel(), x_ref, rtol=1e-12, atol=1e-12 * max(1.0, np.max(np.abs(x_ref))))
+        sd = np.sqrt(np.diag(P_ref))
+        np.testing.assert_allclose(P_new / np.outer(sd, sd), P_ref / np.outer(sd, sd), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(L_new @ L_new.T, P_new, rtol=1e-15, atol=1e-15 * np.max(np.abs(P_new)))
+        np.testing.assert_allclose(nis.item(), nis_ref, rtol=1e-12, atol=1e-15)
+        held_seen += int(np.any(obs.ravel() == 0))
+        masked_seen += int(np.any(mask == 0))
+        x, L = x_new.ravel(), L_new
+    assert held_seen >= 20 and masked_seen >= 100
