@@ -8,16 +8,18 @@ from pathlib import Path
 
 from .common import DEFAULT_OUT, estimators_option, regenerate_command
 from .generator import compare_files, generate_files, parse_precisions, resolve_models, write_files
-from .registry import mhe_window_option, parse_estimators, parse_mhe_window, with_mhe_window
+from .registry import (mhe_window_option, parse_estimators, parse_mhe_window, smo_profile_option, with_mhe_window,
+                       with_smo_profile)
 
 
 def run(model: str, precision: str = "both", out: str = DEFAULT_OUT, check: bool = False,
-        estimators: str | None = None, mhe_window=None, stdout=None) -> int:
+        estimators: str | None = None, mhe_window=None, stdout=None, smo_profile: str | None = None) -> int:
     """Generate or check; user errors raise ValueError (one line). Returns the exit code.
-    ``mhe_window``: the MHE's window N (None: the Python MHE runner's default)."""
+    ``mhe_window``: the MHE's window N (None: the Python MHE runner's default); ``smo_profile``: the
+    SMO's profile (None: SMOOptions' default)."""
     stdout = stdout or sys.stdout
     precisions = parse_precisions(precision)
-    ests = with_mhe_window(parse_estimators(estimators), parse_mhe_window(mhe_window))
+    ests = with_smo_profile(with_mhe_window(parse_estimators(estimators), parse_mhe_window(mhe_window)), smo_profile)
     targets = resolve_models(model)
     # estimators asked for by name must exist for every model; the default set and `all` skip with a note
     required = () if estimators in (None, "", "default", "all") else tuple(e.name for e in ests)
@@ -50,7 +52,7 @@ def run(model: str, precision: str = "both", out: str = DEFAULT_OUT, check: bool
 def _command(target, precisions, out, model_arg, targets, ests) -> str:
     if len(targets) > 1:
         # One command for the whole selection, as the user wrote it.
-        cmd = f"slipest codegen --model {model_arg}" + estimators_option(ests) + mhe_window_option(ests)
+        cmd = f"slipest codegen --model {model_arg}" + estimators_option(ests) + mhe_window_option(ests) + smo_profile_option(ests)
         if len(precisions) == 1:
             cmd += f" --precision {precisions[0]}"
         return cmd + (f" --out {out}" if out != DEFAULT_OUT else "")

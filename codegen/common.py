@@ -15,7 +15,7 @@ import casadi as ca
 from slipest.models import Model
 
 from . import ctext
-from .registry import DEFAULT_ESTIMATORS, ESTIMATORS, mhe_window_option
+from .registry import DEFAULT_ESTIMATORS, ESTIMATORS, mhe_window_option, smo_profile_option
 
 #: Precision name -> (file/C-name suffix, C type).
 PRECISIONS: dict[str, tuple[str, str]] = {"double": ("d", "double"), "float": ("f", "float")}
@@ -88,7 +88,8 @@ def estimators_option(estimators) -> str:
 
 def regenerate_command(target: Target, precisions: tuple[str, ...], out: str | None = None,
                        estimators=DEFAULT_ESTIMATORS) -> str:
-    cmd = f"slipest codegen --model {target.arg}" + estimators_option(estimators) + mhe_window_option(estimators)
+    cmd = f"slipest codegen --model {target.arg}" + estimators_option(estimators) + mhe_window_option(estimators) \
+        + smo_profile_option(estimators)
     if tuple(precisions) != tuple(PRECISIONS):
         cmd += f" --precision {precisions[0]}"
     if out is not None:

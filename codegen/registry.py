@@ -74,20 +74,23 @@ class EstimatorCodegen:
     unavailable: str = "its builder returned no functions for it"
     #: The run-time defaults emitted into the descriptor (None: the estimator has none).
     defaults: EstimatorDefaults | None = None
+    #: Functions of ``functions`` that a builder may leave out (their descriptor slots NULL), e.g. the
+    #: SMO's smo_check, generated for the lean profile only.
+    optional: tuple[str, ...] = ()
 
     def build(self, model) -> dict[str, ca.Function] | None:
         """The estimator's Functions for ``model``, by function name, in ``functions`` order (None:
-        no such estimator for this model)."""
+        no such estimator for this model; an :attr:`optional` one may be absent)."""
         got = _resolve(self.builder)(model, **self.params)
         if got is None:
             return None
         if isinstance(got, ca.Function):
             got = [got]
         if isinstance(got, Mapping):
-            missing = [n for n in self.functions if n not in got]
+            missing = [n for n in self.functions if n not in got and n not in self.optional]
             if missing:
                 raise ValueError(f"{self.builder} returned no function {', '.join(missing)}")
-            return {n: got[n] for n in self.functions}
+            return {n: got[n] for n in self.functions if n in got}
         got = list(got)
         if len(got) != len(self.functions):
             raise ValueError(f"{self.builder} returned {len(got)} functions, the registry expects "
@@ -134,6 +137,9 @@ SMO_DEFAULTS = EstimatorDefaults(
         DefaultsField("feedforward", "int", "skid-steer: 1 with the model's prediction fed forward (generated)"),
         DefaultsField("on_stop", "string", "filters through a standstill, \"freeze\" or \"flush\" (generated)"),
         DefaultsField("min_charge", "real", "filter charge needed before a slip is updated (generated)"),
+        DefaultsField("profile", "string", "\"full\" or \"lean\" (lean: first-order filters, smo_check generated, "
+                                           "called once per check_period)"),
+        DefaultsField("check_period", "real", "lean profile: the window (s) of a Lyapunov check by smo_check"),
     ),
     values="slipest.codegen.registry:smo_defaults",
     doc="The SMO runner's defaults (slipest.models.smo.SMOOptions, gains DEFAULT_GAINS[model])",
@@ -178,10 +184,12 @@ ESTIMATORS: tuple[EstimatorCodegen, ...] = (
     EstimatorCodegen(
         name="smo",
         builder="slipest.codegen.registry:smo_functions",
-        functions=("smo_init", "smo_step"),
+        functions=("smo_init", "smo_step", "smo_check"),
+        optional=("smo_check",),
         summary="SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: "
                 "smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, "
-                "violation, observable, bound, bound_model, s, eq)",
+                "violation, observable, bound, bound_model, s, eq); the lean profile's smo_check(xo, u, z, mask, "
+                "gains) -> (xo_next, violation, bound)",
         unavailable="the SMO needs observer equations derived for the model; slipest.models.smo has them "
                     "for single_wheel and skid_steer",
         defaults=SMO_DEFAULTS,
@@ -210,21 +218,28 @@ def ukf_constants(model) -> dict[str, float]:
     return {"ALPHA": float(ukf.DEFAULT_ALPHA), "BETA": float(ukf.DEFAULT_BETA), "KAPPA": float(ukf.DEFAULT_KAPPA)}
 
 
-def smo_functions(model):
-    """smo_init and smo_step as the SMO runner builds them by default (None: no SMO for this model)."""
+def smo_functions(model, profile: str | None = None):
+    """smo_init and smo_step (and the lean profile's smo_check) as the SMO runner builds them with its
+    default options and ``profile`` (None: SMOOptions' default); None: no SMO for this model."""
     from slipest.models import smo
 
     if model.spec.kind not in smo.DEFAULT_GAINS:
         return None
-    init, step, _layout, _eq = smo.smo_functions(model, smo.SMOOptions())
-    return {"smo_init": init, "smo_step": step}
+    init, step, _layout, _eq, check = smo.smo_functions(model, _smo_options(profile))
+    return {"smo_init": init, "smo_step": step, **({"smo_check": check} if check is not None else {})}
 
 
-def smo_defaults(model) -> dict:
+def _smo_options(profile: str | None):
+    from slipest.models import smo
+
+    return smo.SMOOptions() if profile is None else smo.SMOOptions(profile=profile)
+
+
+def smo_defaults(model, profile: str | None = None) -> dict:
     """The SMO's defaults struct of ``model`` (see :data:`SMO_DEFAULTS`)."""
     from slipest.models import smo
 
-    o = smo.SMOOptions()
+    o = _smo_options(profile)
     names = smo.GAIN_NAMES[model.spec.kind]
     return {"n_gains": len(names), "gain_names": list(names),
             "gains": [float(smo.DEFAULT_GAINS[model.spec.kind][k]) for k in names],
@@ -296,6 +311,31 @@ def with_mhe_window(estimators: tuple[EstimatorCodegen, ...], N: int | None) -> 
                 default_n, f"at window N = {N} (--mhe-window {N})"))
         out.append(e)
     return tuple(out)
+
+
+def with_smo_profile(estimators: tuple[EstimatorCodegen, ...], profile: str | None) -> tuple[EstimatorCodegen, ...]:
+    """``estimators`` with the SMO generated in ``profile`` (``--smo-profile``; None or SMOOptions'
+    default: unchanged, so the default generation does not depend on whether the option was spelled out)."""
+    from slipest.models.smo import PROFILES, SMOOptions
+
+    if profile is None or profile == SMOOptions.profile:
+        return estimators
+    if profile not in PROFILES:
+        raise ValueError(f"--smo-profile must be one of {', '.join(PROFILES)}, got {profile!r}")
+    if not any(e.name == "smo" for e in estimators):
+        raise ValueError("--smo-profile: the SMO is not among the estimators generated")
+    return tuple(dataclasses.replace(e, params={"profile": profile},
+                                     summary=e.summary.replace("the SMO runner's default options",
+                                                               f"the {profile} profile (--smo-profile {profile})"))
+                 if e.name == "smo" else e for e in estimators)
+
+
+def smo_profile_option(estimators) -> str:
+    """The ``--smo-profile`` option that reproduces ``estimators`` ("" for the default profile)."""
+    for e in estimators:
+        if e.name == "smo" and "profile" in e.params:
+            return f" --smo-profile {e.params['profile']}"
+    return ""
 
 
 def mhe_window_option(estimators) -> str:

@@ -78,6 +78,8 @@ typedef struct slip_smo_defaults_d {
     int32_t feedforward;  /**< skid-steer: 1 with the model's prediction fed forward (generated) */
     const char *on_stop;  /**< filters through a standstill, "freeze" or "flush" (generated) */
     double min_charge;  /**< filter charge needed before a slip is updated (generated) */
+    const char *profile;  /**< "full" or "lean" (lean: first-order filters, smo_check generated, called once per check_period) */
+    double check_period;  /**< lean profile: the window (s) of a Lyapunov check by smo_check */
 } slip_smo_defaults_d_t;
 
 /** The MHE runner's defaults (slipest.models.mhe.MHEOptions; N: the generated window), double build. */
@@ -154,6 +156,7 @@ typedef struct slip_model_d {
     const slip_function_d_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
     const slip_function_d_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_d_t *smo_step;  /**< smo: smo_step, NULL if not generated */
+    const slip_function_d_t *smo_check;  /**< smo: smo_check, NULL if not generated */
     const slip_function_d_t *mhe_gn_iter;  /**< mhe: mhe_gn_iter, NULL if not generated */
     const slip_function_d_t *mhe_gn_backtrack;  /**< mhe: mhe_gn_backtrack, NULL if not generated */
     const slip_function_d_t *mhe_cost;  /**< mhe: mhe_cost, NULL if not generated */
@@ -175,6 +178,8 @@ typedef struct slip_smo_defaults_f {
     int32_t feedforward;  /**< skid-steer: 1 with the model's prediction fed forward (generated) */
     const char *on_stop;  /**< filters through a standstill, "freeze" or "flush" (generated) */
     float min_charge;  /**< filter charge needed before a slip is updated (generated) */
+    const char *profile;  /**< "full" or "lean" (lean: first-order filters, smo_check generated, called once per check_period) */
+    float check_period;  /**< lean profile: the window (s) of a Lyapunov check by smo_check */
 } slip_smo_defaults_f_t;
 
 /** The MHE runner's defaults (slipest.models.mhe.MHEOptions; N: the generated window), float build. */
@@ -251,6 +256,7 @@ typedef struct slip_model_f {
     const slip_function_f_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
     const slip_function_f_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_f_t *smo_step;  /**< smo: smo_step, NULL if not generated */
+    const slip_function_f_t *smo_check;  /**< smo: smo_check, NULL if not generated */
     const slip_function_f_t *mhe_gn_iter;  /**< mhe: mhe_gn_iter, NULL if not generated */
     const slip_function_f_t *mhe_gn_backtrack;  /**< mhe: mhe_gn_backtrack, NULL if not generated */
     const slip_function_f_t *mhe_cost;  /**< mhe: mhe_cost, NULL if not generated */

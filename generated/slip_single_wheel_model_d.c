@@ -132,6 +132,8 @@ static const slip_smo_defaults_d_t slip_single_wheel_d_smo_defaults = {
     .feedforward = 0,
     .on_stop = "freeze",
     .min_charge = 0.0,
+    .profile = "full",
+    .check_period = 1.0,
 };
 #endif
 
@@ -191,6 +193,7 @@ const slip_model_d_t slip_single_wheel_model_d = {
 #else
     .smo_step = NULL,
 #endif
+    .smo_check = NULL,  /* not generated */
     .mhe_gn_iter = NULL,  /* not generated */
     .mhe_gn_backtrack = NULL,  /* not generated */
     .mhe_cost = NULL,  /* not generated */

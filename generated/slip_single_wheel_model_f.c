@@ -132,6 +132,8 @@ static const slip_smo_defaults_f_t slip_single_wheel_f_smo_defaults = {
     .feedforward = 0,
     .on_stop = "freeze",
     .min_charge = 0.0f,
+    .profile = "full",
+    .check_period = 1.0f,
 };
 #endif
 
@@ -191,6 +193,7 @@ const slip_model_f_t slip_single_wheel_model_f = {
 #else
     .smo_step = NULL,
 #endif
+    .smo_check = NULL,  /* not generated */
     .mhe_gn_iter = NULL,  /* not generated */
     .mhe_gn_backtrack = NULL,  /* not generated */
     .mhe_cost = NULL,  /* not generated */

@@ -4,7 +4,7 @@
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: r [m], b [m], min_wheel_speed [rad/s] (run-time input p)
  * spec hash:  6d182ef95b93936e (structure)
- * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq))
+ * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound))
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)

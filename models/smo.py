@@ -205,6 +205,21 @@ phase), whereas the measured rate does not depend on the observer. The proxy nee
 measurements of the channel; until then (and while a channel is masked) it is held.
 In the X form with Y present, Y is corrected by its own per-axis channel (gain L1, unknown term
 x_dot cos(phi) tan(delta)); the paper has no Y channel and its condition is not reported.
+
+Lean profile (``SMOOptions(profile="lean")``, ``slipest codegen --smo-profile lean``, ``[smo] profile``)
+-----------------------------------------------------------------------------------------------------------
+The same observer with first-order filters (one state per equivalent control, ``order`` 1) and no
+per-step proxies: the step carries only the window's time ``t_win`` (and the skid-steer's summed
+heading change ``h_win`` and heading error at the window start ``e_ref``, the single wheel's known
+displacement ``k_win``), its ``violation``, ``bound`` and ``bound_model`` outputs are 0, and a second
+Function ``smo_check(xo, u, z, mask, gains, p) -> (xo_next, violation, bound)`` evaluates the
+conditions against the mean measured rates over the window (the same proxies as above, a window mean
+instead of a low-pass filter) and starts the next window. The runners (Python and C) call it at the
+first step whose window reaches ``check_period`` (1 s) and at the first step after an init/reset
+without z0 (which starts the first window; with z0 it starts there), so each condition is checked
+once per second instead of every step; a violation sets ``GAIN_VIOLATION`` on that step.
+``bound_model`` is not computed. scripts/smo_lean_accuracy.py writes docs/smo_lean.md: the lean
+against the full observer on every scenario.
 """
 
 from __future__ import annotations
@@ -240,6 +255,11 @@ CONDITIONS = {"single_wheel": ("L1", "L3"), "skid_steer": ("Lv", "La", "Lw")}
 #: Discretisations of the equivalent-control low-pass filter (``filter_method``); the position of each
 #: is its value in the C runtime (slip_lpf_method_t).
 FILTER_METHODS = ("zoh", "tustin")
+#: Profiles (``profile``): "full", the observer with its per-step Lyapunov-condition proxies, and
+#: "lean", first-order filters and the conditions checked by ``smo_check`` once per ``check_period``.
+PROFILES = ("full", "lean")
+#: The low-pass filter order of each profile (``order`` None).
+PROFILE_ORDER = {"full": 2, "lean": 1}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -255,8 +275,9 @@ class SMOOptions:
 
     #: Low-pass cut-off (Hz) of the equivalent control (why this value: module doc, "Equivalent control").
     cutoff_hz: float = 0.5
-    #: Butterworth order of the low-pass filter, 1 to 4.
-    order: int = 2
+    #: Butterworth order of the low-pass filter, 1 to 4 (None: the profile's, :data:`PROFILE_ORDER`; the
+    #: lean profile is first order only).
+    order: int | None = None
     #: Discretisation of the low-pass filter, one of :data:`FILTER_METHODS`.
     filter_method: str = "zoh"
     #: Observer discretisation: "implicit" (backward Euler with the set-valued sign) or "explicit".
@@ -273,14 +294,26 @@ class SMOOptions:
     min_charge: float = 0.0
     #: Filter designs kept per dt by the Python runner.
     cache_size: int = 1024
+    #: "full" or "lean" (:data:`PROFILES`): the lean observer has first-order filters and no per-step
+    #: Lyapunov proxies; its conditions are checked by the ``smo_check`` Function at the first step whose
+    #: window (the time since init/reset or the last check) reaches ``check_period``, from the mean
+    #: measured rates over that window.
+    profile: str = "full"
+    #: Lean profile: the window (s) of a Lyapunov check. 1 s: the mean rates' noise is then that of the
+    #: full profile's 0.5 Hz proxy filters (a second-order Butterworth averages over ~ 1 / cutoff).
+    check_period: float = 1.0
 
     def __post_init__(self):
+        if self.profile not in PROFILES:
+            raise InputError(f"profile: one of {', '.join(PROFILES)}, got {self.profile!r}")
+        if self.order is None:
+            object.__setattr__(self, "order", PROFILE_ORDER[self.profile])
         for name in ("order", "cache_size"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer, float)) or int(v) != v:
                 raise InputError(f"{name}: expected an integer, got {v!r}")
             object.__setattr__(self, name, int(v))
-        for name in ("cutoff_hz", "sin_min", "min_charge"):
+        for name in ("cutoff_hz", "sin_min", "min_charge", "check_period"):
             object.__setattr__(self, name, as_number(name, getattr(self, name)))
         butterworth(self.cutoff_hz, self.order)  # validates cut-off and order
         if self.filter_method not in FILTER_METHODS:
@@ -299,11 +332,15 @@ class SMOOptions:
             raise InputError(f"min_charge: must be in [0, 1), got {self.min_charge}")
         if self.cache_size < 1:
             raise InputError(f"cache_size: must be >= 1, got {self.cache_size}")
+        if self.profile == "lean" and self.order != 1:
+            raise InputError(f"order: the lean profile has first-order filters (order 1), got {self.order}")
+        if not 0 < self.check_period <= 3600:
+            raise InputError(f"check_period: must be in (0, 3600] s, got {self.check_period}")
 
     def structure(self) -> dict:
         """The options the step Function is built with (the keywords of the model's builder)."""
         return {k: getattr(self, k) for k in ("order", "discretisation", "slip_angle_channel", "sin_min",
-                                              "feedforward", "on_stop", "min_charge")}
+                                              "feedforward", "on_stop", "min_charge", "profile", "check_period")}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -316,7 +353,7 @@ def butterworth_poly(order: int) -> np.ndarray:
     return np.real(np.poly(poles))
 
 
-def butterworth(cutoff_hz: float, order: int = SMOOptions.order) -> control.StateSpace:
+def butterworth(cutoff_hz: float, order: int = PROFILE_ORDER["full"]) -> control.StateSpace:
     """Continuous unity-DC-gain Butterworth low-pass as a python-control state space.
 
     Normalised companion coordinates: x1 = y, x_{j+1} = y^(j) / wc^j (wc = 2 pi cutoff_hz), so
@@ -361,7 +398,7 @@ class LowPass:
         return float(np.linalg.solve(np.eye(n) - self.Ad, self.Bd.reshape(n))[0])
 
 
-def design_lowpass(cutoff_hz: float, dt: float, order: int = SMOOptions.order,
+def design_lowpass(cutoff_hz: float, dt: float, order: int = PROFILE_ORDER["full"],
                    method: str = SMOOptions.filter_method) -> LowPass:
     """Butterworth low-pass (python-control) discretised over ``dt`` by ``control.sample_system``.
 
@@ -478,14 +515,15 @@ def _charged(y, ref, min_charge: float):
 # Single wheel (paper 000)
 # ------------------------------------------------------------------------------------------------
 def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: str, sin_min: float,
-                            flush: float, min_charge: float):
+                            flush: float, min_charge: float, lean: bool = False):
     spec = model.spec
     n = order
     lay, (xo, u, z, mask, dt, gains, lpf, params), Ad, Bd, g, (z_in, m_in) = _step_symbols(
         (("p", 2), ("theta", 1), ("i", 1), ("delta", 1), ("tan", 1),
          ("f_i_v", n), ("f_i_r", n), ("f_d_v", n), ("f_d_r", n),
-         ("f_q_d", n), ("f_q_i", n), ("z_prev", 3), ("m_prev", 3)), n_gains=3, order=n, n_p=model.n_p,
-        nz=model.nz)
+         *((("t_win", 1), ("k_win", 2)) if lean else (("f_q_d", n), ("f_q_i", n))), ("z_prev", 3), ("m_prev", 3)),
+        n_gains=3,
+        order=n, n_p=model.n_p, nz=model.nz)
     sym = spec.symbolic(params)  # the parameters as inputs of the Functions
     r, vmin = sym.r, sym.min_speed
     (i_lo, i_hi), (d_lo, d_hi) = spec.slip_bounds["i"], spec.slip_bounds["delta"]
@@ -570,6 +608,17 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
         * _charged(y_i_r, x_dot, min_charge)
     i_new = _pick(ok_i, _clip(1 - y_i_r / _pick(ok_i, r * y_i_v, 1), i_lo, i_hi), i_h)
 
+    eq_names = ("omega_eq", "x_dot_lpf", "lat_eq" if channel == "lateral" else "x_eq",
+                "x_dot_lpf_lat" if channel == "lateral" else "neg_x_dot_sin_phi_lpf")
+    if lean:  # no proxies in the step: the window's time, the window's first measurement kept for smo_check
+        x_est = ca.vertcat(p_new, th_new, i_new, d_new)
+        return _lean_functions(model, lay, g, (xo, u, z_in, m_in, dt, gains, lpf, params),
+                               ca.vertcat(x_est, tan_d_new, f_i_v, f_i_r, f_d_v, f_d_r, g["t_win"] + dt,
+                                          g["k_win"] + dt * known, zp_prev, m_prev),
+                               x_est, ca.vertcat(1, 1, 1, ok_i, ok_d), ca.vertcat(s_out, s_th),
+                               ca.vertcat(y_i_v, y_i_r, y_d_v, y_d_r), ("p", "theta", "i", "delta"), "delta",
+                               eq_names, _single_wheel_check(model, lay, channel))
+
     # -- Lyapunov conditions with the current estimates and the filtered measured rates
     f_q_d, y_q_d = _lpf(g["f_q_d"], rate_d, Ad, Bd, rate_ok)
     th_ok = mT * m_prev[2]
@@ -601,9 +650,106 @@ def _single_wheel_functions(model: Model, order: int, implicit: bool, channel: s
         ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"],
     )
     init = _init_function(model, lay, ("p", "theta", "i", "delta"), "delta")
-    eq_names = ("omega_eq", "x_dot_lpf", "lat_eq" if channel == "lateral" else "x_eq",
-                "x_dot_lpf_lat" if channel == "lateral" else "neg_x_dot_sin_phi_lpf")
-    return init, step, lay, eq_names
+    return init, step, lay, eq_names, None
+
+
+# ------------------------------------------------------------------------------------------------
+# Lean profile: the step without proxies, and smo_check on a decimated schedule
+# ------------------------------------------------------------------------------------------------
+CHECK_INPUTS = ("xo", "u", "z", "mask", "gains", "p")
+CHECK_OUTPUTS = ("xo_next", "violation", "bound")
+
+
+def _lean_functions(model, lay, g, inputs, xo_next, x_est, observable, s_all, eq, est_names, tan_of, eq_names, check):
+    """(init, step, layout, eq names, check) of a lean observer: the step's outputs as the full one's (the
+    runtimes call both alike), its ``violation``, ``bound`` and ``bound_model`` 0 (``smo_check`` gives the
+    first two on its schedule; the model expression at the estimates is not computed)."""
+    nk = len(CONDITIONS[model.spec.kind])
+    zeros = ca.SX.zeros(nk)
+    step = _step_function(list(inputs), [xo_next, x_est, zeros, observable, zeros, zeros, s_all, eq],
+                          ["xo", "u", "z", "mask", "dt", "gains", "lpf", "p"],
+                          ["xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq"])
+    return _init_function(model, lay, est_names, tan_of), step, lay, eq_names, check
+
+
+def _check_symbols(model, lay, n_gains):
+    """Inputs of smo_check and the pieces it reads: the window's time and first measurement (z_prev,
+    m_prev: set by smo_init from z0, then by each check), the measurement now."""
+    xo = ca.SX.sym("xo", lay.n)
+    u, z_in, m_in = ca.SX.sym("u", model.nu), ca.SX.sym("z", model.nz), ca.SX.sym("mask", model.nz)
+    gains, params = ca.SX.sym("gains", n_gains), ca.SX.sym("p", model.n_p)
+    g = {k: xo[sl] for k, sl in lay.slices.items()}
+    z, mask = z_in[:SMO_CHANNELS], m_in[:SMO_CHANNELS]
+    return (xo, u, z_in, m_in, gains, params), g, z, mask
+
+
+def _check_function(lay, inputs, g, z, mask, violation, bound, restart) -> ca.Function:
+    """smo_check: the conditions over the window that ends now, and the observer state with the next
+    window started (its time 0, its first measurement this one, the model's window sums ``restart``)."""
+    xo = inputs[0]
+    xo_next = ca.SX(xo)
+    xo_next[lay.slices["t_win"]] = 0
+    for k, v in restart.items():
+        xo_next[lay.slices[k]] = v
+    xo_next[lay.slices["z_prev"]] = _pick(mask, z * mask, g["z_prev"])
+    xo_next[lay.slices["m_prev"]] = mask
+    return ca.Function("smo_check", list(inputs), ca.cse([xo_next, violation, bound]), list(CHECK_INPUTS),
+                       list(CHECK_OUTPUTS))
+
+
+def _skid_steer_check(model, lay) -> ca.Function:
+    """The skid-steer conditions Lv > |V|, La > |V tan alpha|, Lw > |phi_dot| against the mean measured
+    rates over the window (its position chord in the frame of its mid heading, which for a constant
+    yaw rate and sideslip the chord follows: the (t, n) components are V and V tan alpha averaged; the
+    measured heading change over its length), as the full profile's proxies but a window mean instead
+    of a low-pass filter, and evaluated once per window. The heading change is the observer's, summed
+    by the steps without wrapping (``h_win``: a window may turn by more than pi), corrected by the
+    observer's heading error at both ends (small, so wrapping it is unambiguous): the measured change."""
+    inputs, g, z, mask = _check_symbols(model, lay, 4)
+    Lv, La, Lw = inputs[4][0], inputs[4][1], inputs[4][2]
+    inv_t = 1 / g["t_win"]  # > 0: a check follows a step (dt > 0)
+    zp, zphi = z[:2] * mask[:2], z[2] * mask[2]
+    m_prev, z_prev = g["m_prev"], g["z_prev"]
+    yaw_ok = mask[2] * m_prev[2]
+    e_now = mask[2] * wrap_angle(zphi - g["phi"])
+    dphi = g["h_win"] + e_now - g["e_ref"]
+    psi = g["phi"] - g["h_win"] / 2  # the observer's mid heading
+    t = ca.vertcat(ca.cos(psi), ca.sin(psi))
+    nv = ca.vertcat(-ca.sin(psi), ca.cos(psi))
+    pos_ok = mask[0] * mask[1] * m_prev[0] * m_prev[1]
+    chord = (zp - z_prev[:2]) * inv_t
+    b_lon, b_lat, b_yaw = pos_ok * ca.fabs(ca.dot(t, chord)), pos_ok * ca.fabs(ca.dot(nv, chord)), \
+        yaw_ok * ca.fabs(dphi * inv_t)
+    violation = ca.vertcat(_violated(b_lon, Lv, pos_ok), _violated(b_lat, La, pos_ok), _violated(b_yaw, Lw, yaw_ok))
+    return _check_function(lay, inputs, g, z, mask, violation, ca.vertcat(b_lon, b_lat, b_yaw),
+                           {"h_win": 0, "e_ref": e_now})
+
+
+def _single_wheel_check(model, lay, channel: str) -> ca.Function:
+    """The single wheel's conditions (L1 on the slip angle channel, L3 > omega) against the mean measured
+    rates over the window, as the full profile's proxies (module doc) but a window mean: the position
+    displacement less the known part x_dot t integrated over the window by the steps (``k_win``), i.e.
+    the mean of the unknown term x_dot tan(delta) n; its norm in the lateral form (the frame turns with
+    phi over the window), its X or Y component alone when only one is measured, and in the X form."""
+    inputs, g, z, mask = _check_symbols(model, lay, 3)
+    L1, L3 = inputs[4][0], inputs[4][2]
+    inv_t = 1 / g["t_win"]  # > 0: a check follows a step (dt > 0)
+    zp, zt = z[:2] * mask[:2], z[2] * mask[2]
+    m_prev, z_prev = g["m_prev"], g["z_prev"]
+    mX, mY = mask[0], mask[1]
+    d = (zp - z_prev[:2] - g["k_win"]) * inv_t  # mean of x_dot tan(delta) n over the window
+    rate_x, rate_y = d[0], d[1]
+    if channel == "lateral":
+        both = mX * mY
+        rate_ok = _pick(both, m_prev[0] * m_prev[1], mX * m_prev[0] + mY * m_prev[1])
+        rate_d = _pick(both, ca.norm_2(d), _pick(mX, rate_x, rate_y))
+        pos_active = ca.fmax(mX, mY)
+    else:
+        rate_ok, rate_d, pos_active = mX * m_prev[0], rate_x, mX
+    th_ok = mask[2] * m_prev[2]
+    b1, b3 = rate_ok * ca.fabs(rate_d), th_ok * ca.fabs((zt - z_prev[2]) * inv_t)
+    violation = ca.vertcat(_violated(b1, L1, pos_active * rate_ok), _violated(b3, L3, th_ok))
+    return _check_function(lay, inputs, g, z, mask, violation, ca.vertcat(b1, b3), {"k_win": ca.SX.zeros(2)})
 
 
 def _init_function(model: Model, lay: _Layout, est_names, tan_of: str):
@@ -628,15 +774,15 @@ def _init_function(model: Model, lay: _Layout, est_names, tan_of: str):
 # Skid-steer analogue
 # ------------------------------------------------------------------------------------------------
 def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward: bool, flush: float,
-                          min_charge: float):
+                          min_charge: float, lean: bool = False):
     spec = model.spec
     bounds = spec.slip_bounds
     n = order
+    proxies = (("t_win", 1), ("h_win", 1), ("e_ref", 1)) if lean else (("f_q_lon", n), ("f_q_lat", n), ("f_q_yaw", n))
     lay, (xo, u, z, mask, dt, gains, lpf, params), Ad, Bd, g, (z_in, m_in) = _step_symbols(
         (("p", 2), ("phi", 1), ("i_l", 1), ("i_r", 1), ("alpha", 1), ("extra", model.nx - 6), ("tan", 1),
          ("f_l_v", n), ("f_l_r", n), ("f_r_v", n), ("f_r_r", n), ("f_a_v", n), ("f_a_r", n),
-         ("f_q_lon", n), ("f_q_lat", n), ("f_q_yaw", n), ("z_prev", 3), ("m_prev", 3)), n_gains=4, order=n,
-        n_p=model.n_p, nz=model.nz)
+         *proxies, ("z_prev", 3), ("m_prev", 3)), n_gains=4, order=n, n_p=model.n_p, nz=model.nz)
     sym = spec.symbolic(params)  # the parameters as inputs of the Functions
     r, b = sym.r, sym.b
     vmin = r * sym.min_wheel_speed
@@ -717,6 +863,19 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     # tan(al_new) with tan(atan(y)) = y (tan is increasing on the bounds, inside (-pi/2, pi/2))
     tan_al_new = _pick(ok_a, _clip(ratio_a, np.tan(lo), np.tan(hi)), tan_al)
 
+    x_est = ca.vertcat(p_new, ph_new, il_new, ir_new, al_new, g["extra"])
+    observable = ca.vertcat(1, 1, 1, ok_l, ok_r, ok_a, ca.SX.ones(model.nx - 6))
+    s_all = ca.vertcat(s_pos, s_ph)
+    eq = ca.vertcat(y_l_v, y_l_r, y_r_v, y_r_r, y_a_v, y_a_r)
+    filters = (f_l_v, f_l_r, f_r_v, f_r_r, f_a_v, f_a_r)
+    if lean:  # no proxies in the step: the window's time, the window's first measurement kept for smo_check
+        return _lean_functions(model, lay, g, (xo, u, z_in, m_in, dt, gains, lpf, params),
+                               ca.vertcat(x_est, tan_al_new, *filters, g["t_win"] + dt, g["h_win"] + ph_step,
+                                          g["e_ref"], z_prev, m_prev),
+                               x_est, observable, s_all, eq, ("p", "phi", "i_l", "i_r", "alpha", "extra"), "alpha",
+                               ("v_l_eq", "r_w_l_lpf", "v_r_eq", "r_w_r_lpf", "lat_eq", "lon_eq"),
+                               _skid_steer_check(model, lay))
+
     # -- Lyapunov conditions: model at the current estimates, and filtered measured rates
     V_n, lat_n, yaw_n = kin(il_new, ir_new, tan_al_new)
     yaw_ok = mP * m_prev[2]
@@ -734,13 +893,8 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
 
     # a model's states beyond the skid-steer's (the gyro bias): kept as initialised, the observer reads
     # no channel of them
-    x_est = ca.vertcat(p_new, ph_new, il_new, ir_new, al_new, g["extra"])
-    observable = ca.vertcat(1, 1, 1, ok_l, ok_r, ok_a, ca.SX.ones(model.nx - 6))
     z_prev_new = _pick(mask, z, z_prev)  # z: masked entries 0 (the runners; zp above needs it too)
-    xo_next = ca.vertcat(x_est, tan_al_new, f_l_v, f_l_r, f_r_v, f_r_r, f_a_v, f_a_r, f_q_lon, f_q_lat, f_q_yaw,
-                         z_prev_new, mask)
-    s_all = ca.vertcat(s_pos, s_ph)
-    eq = ca.vertcat(y_l_v, y_l_r, y_r_v, y_r_r, y_a_v, y_a_r)
+    xo_next = ca.vertcat(x_est, tan_al_new, *filters, f_q_lon, f_q_lat, f_q_yaw, z_prev_new, mask)
     step = _step_function(
         [xo, u, z_in, m_in, dt, gains, lpf, params],
         [xo_next, x_est, violation, observable, bound, bound_model, s_all, eq],
@@ -749,22 +903,26 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     )
     init = _init_function(model, lay, ("p", "phi", "i_l", "i_r", "alpha", "extra"), "alpha")
     eq_names = ("v_l_eq", "r_w_l_lpf", "v_r_eq", "r_w_r_lpf", "lat_eq", "lon_eq")
-    return init, step, lay, eq_names
+    return init, step, lay, eq_names, None
 
 
 def smo_functions(model: Model, options: SMOOptions | None = None, **overrides):
-    """(init Function, step Function, layout, eq names) of the SMO for ``model`` (see module doc), built
-    with the structural options of ``options`` (None: :class:`SMOOptions`' defaults) and ``overrides``."""
+    """(init Function, step Function, layout, eq names, check Function or None) of the SMO for ``model``
+    (see module doc), built with the structural options of ``options`` (None: :class:`SMOOptions`'
+    defaults) and ``overrides``; the check Function (``smo_check``) only for the lean profile."""
     o = options_with(SMOOptions, options, overrides, "smo")
     implicit = o.discretisation == "implicit"
     flush = 1.0 if o.on_stop == "flush" else 0.0
+    lean = o.profile == "lean"
     if model.spec.kind == "single_wheel":
         if o.feedforward:
             raise InputError("feedforward: only for skid_steer (the single wheel follows paper 000)")
         return _single_wheel_functions(model, o.order, implicit, o.slip_angle_channel, o.sin_min, flush,
-                                       o.min_charge)
+                                       o.min_charge, lean)
     if model.spec.kind == "skid_steer":
-        return _skid_steer_functions(model, o.order, implicit, bool(o.feedforward), flush, o.min_charge)
+        if lean and o.feedforward:
+            raise InputError("feedforward: not in the lean profile (its window check bounds the measured rates)")
+        return _skid_steer_functions(model, o.order, implicit, bool(o.feedforward), flush, o.min_charge, lean)
     raise InputError(f"smo: no observer for model {model.name!r} (single_wheel, skid_steer)")
 
 
@@ -815,7 +973,10 @@ class SMO(Estimator):
             self.gains[k] = v
         self.gains_vector = np.array([self.gains[k] for k in names])
         self.cutoff_hz, self.order, self.filter_method = o.cutoff_hz, o.order, o.filter_method
-        self.init_function, self.step_function, self.layout, self.eq_names = smo_functions(model, o)
+        self.init_function, self.step_function, self.layout, self.eq_names, self.check_function = \
+            smo_functions(model, o)
+        self.check_period = o.check_period
+        self._window = 0.0
         self.conditions = CONDITIONS[kind]
         self._cache: collections.OrderedDict[float, np.ndarray] = collections.OrderedDict()
         self._cache_size = o.cache_size
@@ -849,6 +1010,7 @@ class SMO(Estimator):
                 m0 = np.isfinite(z0).astype(float)
                 self.xo = np.array(self.init_function(self.state_estimate(), np.where(m0 == 1, z0, 0.0), m0,
                                                       self.model.p).full()).reshape(-1)
+                self._window = 0.0  # lean: z0 starts the first window
 
     def channels(self) -> tuple[str, ...]:
         """The first :data:`SMO_CHANNELS` measurements: the observer's equations read no others."""
@@ -858,6 +1020,9 @@ class SMO(Estimator):
         nz = self.model.nz
         self.xo = np.array(self.init_function(x0, np.zeros(nz), np.zeros(nz), self.model.p).full()).reshape(-1)
         self.violations = {c: 0 for c in self.conditions}
+        # lean: time since the last check; a reset without z0 has no window start: the first step starts it
+        self._window = self.check_period
+        self.checks = 0  # lean: smo_check calls since the reset
 
     def state_estimate(self):
         return self.xo[: self.model.nx].copy()
@@ -870,6 +1035,11 @@ class SMO(Estimator):
     def _step(self, u, z, dt, mask):
         out = self._call(self.xo, u, z, mask, dt, self.gains_vector, self.lpf_coefficients(dt), self.model.p)
         xo_next, x, viol, obs, bound, bound_model, s, eq = out
+        window = self._window + dt  # as the step sums the observer's t_win (after a reset without z0: due)
+        due = self.check_function is not None and window >= self.check_period
+        if due:  # lean: the conditions over the window since the last check, and the next window started
+            xo_next, viol, bound = (np.array(v.full()).reshape(-1) for v in self.check_function(
+                xo_next, u, z, mask, self.gains_vector, self.model.p))
         if not np.all(np.isfinite(xo_next)):
             raise FloatingPointError(f"{self.name}: step produced a non-finite observer state; state kept")
         status = Status.OK
@@ -882,6 +1052,8 @@ class SMO(Estimator):
 
         def commit():
             self.xo = xo_next
+            self._window = 0.0 if due else window
+            self.checks += int(due)
             for c, v in zip(self.conditions, viol):
                 if v > 0:
                     self.violations[c] += 1
@@ -892,4 +1064,6 @@ class SMO(Estimator):
     def run(self, *args, **kwargs):
         res = super().run(*args, **kwargs)
         res.info["violation_counts"] = dict(self.violations)
+        # the condition checks of the run: every step but the first (full), the smo_check calls (lean)
+        res.info["checks"] = self.checks if self.check_function is not None else max(len(res.x) - 1, 0)
         return res

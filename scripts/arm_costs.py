@@ -80,9 +80,10 @@ def ensure_toolchain():
     sh(["sh", INSTALL])
 
 
-def build(target: str, folder: Path, build_type: str = "Release", mhe_window: int | None = None):
+def build(target: str, folder: Path, build_type: str = "Release", mhe_window: int | None = None,
+          smo_profile: str = "full"):
     cpu = TARGETS[target][0]
-    window = [] if mhe_window is None else [f"-DFW_MHE_WINDOW={mhe_window}"]
+    window = ([] if mhe_window is None else [f"-DFW_MHE_WINDOW={mhe_window}"]) + [f"-DFW_SMO_PROFILE={smo_profile}"]
     sh(["cmake", "-S", FIRMWARE, "-B", folder, f"-DCMAKE_BUILD_TYPE={build_type}", f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN}",
         f"-DSLIPEST_ARM_CPU={cpu}", f"-DSLIPEST_PYTHON={sys.executable}", *window])
     sh(["cmake", "--build", folder, "-j", str(os.cpu_count() or 2)])
@@ -380,6 +381,8 @@ def main(argv=None) -> int:
     ap.add_argument("--build-type", default="Release", choices=("Release", "MinSizeRel", "RelWithDebInfo"),
                     help="CMAKE_BUILD_TYPE of the firmware (arm-none-eabi-gcc: Release -O3, MinSizeRel -Os, "
                          "RelWithDebInfo -O2 -g)")
+    ap.add_argument("--smo-profile", default="full", choices=("full", "lean"),
+                    help="the SMO's profile in the firmware (FW_SMO_PROFILE; slipest codegen --smo-profile)")
     a = ap.parse_args(argv)
 
     ensure_toolchain()
@@ -387,7 +390,7 @@ def main(argv=None) -> int:
     for target, (_, prec, _, _) in TARGETS.items():
         folder = a.build / target
         if not a.no_build:
-            build(target, folder, a.build_type)
+            build(target, folder, a.build_type, smo_profile=a.smo_profile)
         elf = folder / "fw.elf"
         q = run_qemu(target, elf)
         with tempfile.TemporaryDirectory() as tmp:
@@ -489,11 +492,11 @@ def main(argv=None) -> int:
     # the budget's "EKF + SMO code": what a firmware with only those two links in
     only = a.build / "m4f-ekf-smo"
     if not a.no_build:
-        build("m4f", only, a.build_type, mhe_window=0)
+        build("m4f", only, a.build_type, mhe_window=0, smo_profile=a.smo_profile)
     only_total, only_parts = ekf_smo_linked(only)
     parts = sorted(((member_name(k), v) for k, v in only_parts.items()), key=lambda kv: -kv[1])
-    print(f"m4f float, the README's EKF + SMO control loop (control_loop.elf, only those two compiled in: "
-          f"FW_MHE_WINDOW=0), slipest and newlib bytes linked (--gc-sections; text + rodata + data): "
+    print(f"m4f float, the README's EKF + SMO ({a.smo_profile}) control loop (control_loop.elf, only those two "
+          f"compiled in: FW_MHE_WINDOW=0), slipest and newlib bytes linked (--gc-sections; text + rodata + data): "
           f"{only_total:,}: " + ", ".join(f"{k} {v:,}" for k, v in parts))
     print()
 

@@ -56,7 +56,7 @@ def cmd_codegen(args, argv) -> int:
     from slipest.codegen import command
 
     return command.run(model=args.model, precision=args.precision, out=args.out, check=args.check,
-                       estimators=args.estimators, mhe_window=args.mhe_window)
+                       estimators=args.estimators, mhe_window=args.mhe_window, smo_profile=args.smo_profile)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -104,6 +104,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--mhe-window", default=None, metavar="N",
                    help="window length N of the generated MHE, an integer >= 2 (default: the Python MHE "
                         "runner's, 20); needs the MHE among --estimators")
+    g.add_argument("--smo-profile", default=None, choices=("full", "lean"),
+                   help="the generated SMO's profile (default full; lean: first-order filters, the Lyapunov "
+                        "conditions checked once per check_period by smo_check)")
     g.add_argument("--check", action="store_true",
                    help="compare a fresh generation with --out; exit 1 with a diff if they differ")
     g.set_defaults(func=cmd_codegen)

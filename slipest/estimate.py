@@ -106,8 +106,8 @@ def build_estimator(name: str, vehicle: logs.Vehicle, model):
     """One estimator from the vehicle file: its tuning ([noise]) and the [smo]/[mhe] options."""
     options = {}
     if name == "smo":
-        gains = {k: v for k, v in vehicle.smo.items() if k != "cutoff_hz"}
-        options = {"gains": gains or None, "cutoff_hz": vehicle.smo.get("cutoff_hz")}
+        gains = {k: v for k, v in vehicle.smo.items() if k not in logs.vehicle.SMO_OPTION_KEYS}
+        options = {"gains": gains or None, "cutoff_hz": vehicle.smo.get("cutoff_hz"), "profile": vehicle.smo.get("profile")}
     elif name == "mhe":
         # vehicle-file key -> MHE option
         options = {logs.vehicle.MHE_OPTION[key]: v for key, v in vehicle.mhe.items()}

@@ -236,7 +236,7 @@ def test_models_link_together_and_descriptors_are_right(fresh, objects, tmp_path
             got = line.split()
             assert got[:len(want)] == want, line
             assert float(got[len(want)]) == pytest.approx(q, rel=1e-6)
-            fns = [f"{fn}" for e in DEFAULT_ESTIMATORS for fn in e.functions]
+            fns = [f"{fn}" for e in DEFAULT_ESTIMATORS for fn in e.functions if fn not in e.optional]
             assert [g.split(":")[0] for g in got[len(want) + 1:]] == fns
 
 
@@ -264,8 +264,8 @@ int main(void) {{
                         *map(str, objs), "-lm", "-o", str(exe)], capture_output=True, text=True)
     assert r.returncode == 0 and not r.stderr, r.stderr
     got = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
-    n_all = sum(len(e.functions) for e in DEFAULT_ESTIMATORS)
-    assert got == [str(n_all - len(est.functions)), "1"]
+    n_all = sum(len(set(e.functions) - set(e.optional)) for e in DEFAULT_ESTIMATORS)
+    assert got == [str(n_all - len(set(est.functions) - set(est.optional))), "1"]
 
 
 DEFAULTS_DRIVER = r"""#include <stdio.h>
@@ -278,9 +278,9 @@ DEFAULTS_DRIVER = r"""#include <stdio.h>
         const slip_smo_defaults_##S##_t *d = m->smo_defaults; \
         printf("smo %%d", (int)d->n_gains); \
         for (i = 0; i < d->n_gains; ++i) printf(" %%s=%%.17g", d->gain_names[i], (double)d->gains[i]); \
-        printf(" %%.17g %%d %%d %%s %%s %%.17g %%d %%s %%.17g\n", (double)d->cutoff_hz, (int)d->filter_method, \
-               (int)d->order, d->discretisation, d->slip_angle_channel, (double)d->sin_min, (int)d->feedforward, \
-               d->on_stop, (double)d->min_charge); \
+        printf(" %%.17g %%d %%d %%s %%s %%.17g %%d %%s %%.17g %%s %%.17g\n", (double)d->cutoff_hz, \
+               (int)d->filter_method, (int)d->order, d->discretisation, d->slip_angle_channel, (double)d->sin_min, \
+               (int)d->feedforward, d->on_stop, (double)d->min_charge, d->profile, (double)d->check_period); \
     } \
     if (m->mhe_defaults == NULL) { \
         printf("mhe NULL\n"); \
@@ -310,7 +310,7 @@ def _expected_defaults(model, with_mhe: bool) -> tuple[list, list]:
         names = smo.GAIN_NAMES[kind]
         smo_line = ["smo", len(names), *[(n, smo.DEFAULT_GAINS[kind][n]) for n in names], o.cutoff_hz,
                     smo.FILTER_METHODS.index(o.filter_method), o.order, o.discretisation, o.slip_angle_channel,
-                    o.sin_min, int(o.feedforward), o.on_stop, o.min_charge]
+                    o.sin_min, int(o.feedforward), o.on_stop, o.min_charge, o.profile, o.check_period]
     else:
         smo_line = ["smo", "NULL"]
     o = mhe.MHEOptions()
@@ -554,12 +554,14 @@ FLOAT_RTOL_OUTPUT = {("smo_step", "bound"): 2e-3,
                      ("mhe_gn_iter", "X_next"): 2e-3, ("mhe_gn_iter", "D"): 5e-2,
                      ("mhe_gn_iter", "step_inf"): 5e-2, ("mhe_gn_iter", "cost_next"): 1e-3,
                      ("mhe_gn_iter", "dec"): 1e-3}
-NUMERIC_CASES = [(e, fn, m) for e in ESTIMATORS for fn in e.functions
+#: (an optional function, e.g. the lean SMO's smo_check, is not in the default generation: tests/test_smo_lean.py
+#: checks its C against Python)
+NUMERIC_CASES = [(e, fn, m) for e in ESTIMATORS for fn in e.functions if fn not in e.optional
                  for m in (("skid_steer", "single_wheel") if e.default else ("single_wheel",))]
 
 
 def test_every_generated_function_has_a_numeric_check():
-    missing = [fn for e in ESTIMATORS for fn in e.functions if fn not in NUMERIC_INPUTS]
+    missing = [fn for e in ESTIMATORS for fn in e.functions if fn not in NUMERIC_INPUTS and fn not in e.optional]
     assert not missing, f"add input generators to NUMERIC_INPUTS for {missing}"
 
 

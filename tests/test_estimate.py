@@ -559,6 +559,8 @@ VEHICLE_CASES = {
                          "[mhe] horizon: N: expected an integer from 1 to 500, got 100000000"),
     "SMO cut-off 0": (lambda t: t + "\n[smo]\ncutoff_hz = 0\n", "cutoff_hz =",
                       "[smo] cutoff_hz: cutoff_hz: must be finite and > 0, got 0"),
+    "SMO profile": (lambda t: t + "\n[smo]\nprofile = \"tiny\"\n", "profile =",
+                    "[smo] profile: expected one of 'full', 'lean', got 'tiny'"),
     "wheel radius in mm": (lambda t: t.replace("wheel_radius = 0.15", "wheel_radius = 150"), "wheel_radius =",
                            "[vehicle] wheel_radius: must be in (0, 10], got 150"),
     "antenna std too large": (lambda t: t.replace("antenna_std = 0.0003", "antenna_std = 1e9"), "antenna_std =",

@@ -83,11 +83,12 @@ def test_compare_builds_from_the_scenario():
 def test_estimate_builds_from_the_vehicle_file(tmp_path):
     text = (ROOT / "examples" / "vehicles" / "skid_steer_csv.toml").read_text()
     veh = tmp_path / "v.toml"
-    veh.write_text(text + "\n[smo]\nLw = 3.5\ncutoff_hz = 2.0\n\n[mhe]\nhorizon = 7\nmax_iter = 3\n")
+    veh.write_text(text + "\n[smo]\nLw = 3.5\ncutoff_hz = 2.0\nprofile = \"lean\"\n\n[mhe]\nhorizon = 7\nmax_iter = 3\n")
     vehicle = logs.load_vehicle(veh)
     model = vehicle.model()
     smo = estimate.build_estimator("smo", vehicle, model)
     assert smo.gains["Lw"] == 3.5 and smo.cutoff_hz == 2.0 and smo.model is model
+    assert smo.options.profile == "lean" and smo.order == 1 and smo.check_function is not None
     mhe = estimate.build_estimator("mhe", vehicle, model)
     assert (mhe.N, mhe.max_iter) == (7, 3) and mhe.tuning == vehicle.tuning
     ekf = estimate.build_estimator("ekf", vehicle, model)

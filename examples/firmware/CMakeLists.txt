@@ -35,21 +35,42 @@ set(SLIPEST_BUILD_TOOLS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_MODELS "skid_steer" CACHE STRING "Models to compile in")
 set(FW_MHE_WINDOW "10" CACHE STRING "Window N of the firmware's MHE (generated into the build folder); 0: no MHE")
+set(FW_SMO_PROFILE "full" CACHE STRING "The SMO's profile (slipest codegen --smo-profile): full or lean; lean is \
+generated into the build folder")
 # the runtime's cache entry first, so that the normal variable set below (the MHE's folder) wins over it
 set(SLIPEST_GENERATED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../generated" CACHE PATH
     "Folder of generated C (slipest codegen --out DIR); with FW_MHE_WINDOW > 0 the build folder's is used")
 if(NOT FW_MHE_WINDOW MATCHES "^[0-9]+$")
   message(FATAL_ERROR "FW_MHE_WINDOW must be 0 (no MHE) or a window length >= 2, got '${FW_MHE_WINDOW}'")
 endif()
+if(NOT FW_SMO_PROFILE MATCHES "^(full|lean)$")
+  message(FATAL_ERROR "FW_SMO_PROFILE must be full or lean, got '${FW_SMO_PROFILE}'")
+endif()
+if(FW_MHE_WINDOW EQUAL 0 AND FW_SMO_PROFILE STREQUAL "lean")
+  if(NOT DEFINED SLIPEST_PRECISION)
+    set(SLIPEST_PRECISION "double")
+  endif()
+  set(_fw_generated "${CMAKE_CURRENT_BINARY_DIR}/generated-smo-lean")
+  string(REPLACE ";" "," _fw_models "${SLIPEST_MODELS}")
+  execute_process(
+    COMMAND "${SLIPEST_PYTHON}" -m slipest codegen --model "${_fw_models}" --estimators ekf,smo --smo-profile lean
+            --precision "${SLIPEST_PRECISION}" --out "${_fw_generated}"
+    RESULT_VARIABLE _rc OUTPUT_VARIABLE _out ERROR_VARIABLE _err)
+  if(NOT _rc EQUAL 0)
+    message(FATAL_ERROR "generating the lean SMO failed (${_rc}):\n${_out}${_err}")
+  endif()
+  set(SLIPEST_GENERATED_DIR "${_fw_generated}")
+endif()
 if(FW_MHE_WINDOW GREATER 0)
   if(NOT DEFINED SLIPEST_PRECISION)
     set(SLIPEST_PRECISION "double")  # the runtime's default (the toolchain file sets it for the cores)
   endif()
-  set(_fw_generated "${CMAKE_CURRENT_BINARY_DIR}/generated-mhe${FW_MHE_WINDOW}")
+  set(_fw_generated "${CMAKE_CURRENT_BINARY_DIR}/generated-mhe${FW_MHE_WINDOW}-smo-${FW_SMO_PROFILE}")
   string(REPLACE ";" "," _fw_models "${SLIPEST_MODELS}")
   execute_process(
     COMMAND "${SLIPEST_PYTHON}" -m slipest codegen --model "${_fw_models}" --estimators ekf,smo,mhe
-            --mhe-window "${FW_MHE_WINDOW}" --precision "${SLIPEST_PRECISION}" --out "${_fw_generated}"
+            --mhe-window "${FW_MHE_WINDOW}" --smo-profile "${FW_SMO_PROFILE}" --precision "${SLIPEST_PRECISION}"
+            --out "${_fw_generated}"
     RESULT_VARIABLE _rc OUTPUT_VARIABLE _out ERROR_VARIABLE _err)
   if(NOT _rc EQUAL 0)
     message(FATAL_ERROR "generating the MHE (N = ${FW_MHE_WINDOW}) failed (${_rc}):\n${_out}${_err}")

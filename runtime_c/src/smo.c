@@ -13,6 +13,9 @@ static const char *const step_in[] = {"xo", "u", "z", "mask", "dt", "gains", "lp
 static const char *const step_out[] = {"xo_next", "x", "violation", "observable", "bound", "bound_model", "s", "eq",
                                        NULL};
 
+static const char *const check_in[] = {"xo", "u", "z", "mask", "gains", "p", NULL};
+static const char *const check_out[] = {"xo_next", "violation", "bound", NULL};
+
 enum { OUT_XO, OUT_X, OUT_VIOL, OUT_OBS, OUT_BOUND, OUT_BOUND_MODEL, OUT_S, OUT_EQ };
 
 /* xo = smo_init(x0, z0 masked, m0) into work->res[0] (scratch only: nothing else is written) */
@@ -47,7 +50,7 @@ static slip_status_t smo_eval_init(const slip_model_t *m, const slip_function_t 
 
 slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const slip_smo_config_t *cfg)
 {
-    const slip_function_t *fi, *fs;
+    const slip_function_t *fi, *fs, *fc;
     int32_t i, nc, n_xo, ng, order;
     slip_status_t s;
     slip_real_t coef[SLIP_LPF_NC_MAX];
@@ -61,11 +64,18 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     }
     fi = slip_model_function(model, "smo_init");
     fs = slip_model_function(model, "smo_step");
+    fc = slip_model_function(model, "smo_check"); /* the lean profile only */
     {
         slip_work_view_t v = SLIP_WORK_VIEW(&smo->work, SLIP_SMO_IN_NUMEL_MAX);
-        if (!slip_function_matches(fi, init_in, init_out, &v) || !slip_function_matches(fs, step_in, step_out, &v)) {
+        if (!slip_function_matches(fi, init_in, init_out, &v) || !slip_function_matches(fs, step_in, step_out, &v)
+            || (fc != NULL && !slip_function_matches(fc, check_in, check_out, &v))) {
             return SLIP_ERR_MODEL;
         }
+    }
+    if (fc != NULL && (fc->numel_in[0] != fs->numel_in[0] || fc->numel_out[0] != fs->numel_in[0]
+                       || fc->numel_out[1] != fs->numel_out[OUT_VIOL] || fc->numel_out[2] != fs->numel_out[OUT_BOUND]
+                       || model->smo_defaults == NULL || !(model->smo_defaults->check_period > 0))) {
+        return SLIP_ERR_MODEL;
     }
     n_xo = fs->numel_in[0];
     ng = fs->numel_in[5];
@@ -125,6 +135,9 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     memcpy(smo->params, params, sizeof params);
     smo->init_fn = fi;
     smo->step = fs;
+    smo->check = fc;
+    smo->check_period = fc != NULL ? model->smo_defaults->check_period : (slip_real_t)0;
+    smo->check_window = smo->check_period; /* no z0: the first step starts the first window */
     smo->n_xo = n_xo;
     smo->n_gains = ng;
     smo->order = order;
@@ -164,6 +177,38 @@ slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_
         return s;
     }
     memcpy(smo->xo[smo->cur], smo->work.res[0], (size_t)smo->n_xo * sizeof smo->xo[0][0]);
+    smo->check_window = z0 != NULL ? (slip_real_t)0 : smo->check_period; /* z0 starts the first window */
+    return SLIP_OK;
+}
+
+/* The lean profile's Lyapunov check over the window that ends with this step: smo_check(xo_next, ...)
+ * -> (xo_next with the next window started, violation, bound), the state into work->xo_check and
+ * copied back over xo_next, violation and bound into the step's outputs. */
+static slip_status_t smo_eval_check(slip_smo_t *smo, slip_real_t *xo_next, const slip_real_t *u, slip_real_t *viol,
+                                    slip_real_t *bound)
+{
+    slip_smo_work_t *w = &smo->work;
+    slip_real_t *step_res[3];
+    int eval_failed;
+    memcpy(step_res, w->res, sizeof step_res); /* the step's output pointers: the caller reads them after */
+    w->arg[0] = xo_next;
+    w->arg[1] = u;
+    w->arg[2] = w->z;
+    w->arg[3] = w->mask;
+    w->arg[4] = smo->gains;
+    w->arg[5] = smo->params;
+    w->res[0] = w->xo_check;
+    w->res[1] = viol;
+    w->res[2] = bound;
+    eval_failed = smo->check->eval(w->arg, w->res, w->iw, w->w, 0) != 0;
+    memcpy(w->res, step_res, sizeof step_res);
+    if (eval_failed) {
+        return SLIP_ERR_EVAL;
+    }
+    if (!slip_all_finite(w->xo_check, smo->n_xo)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    memcpy(xo_next, w->xo_check, (size_t)smo->n_xo * sizeof *xo_next);
     return SLIP_OK;
 }
 
@@ -175,6 +220,7 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     slip_real_t lpf[SLIP_LPF_NC_MAX];
     slip_real_t *xo_next;
     int32_t i, nk, nxt;
+    slip_real_t window = 0;
     int any = 0;
     int new_lpf = 0;
     uint32_t warnings = 0;
@@ -241,6 +287,16 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     if (!slip_all_finite(xo_next, smo->n_xo)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
+    if (smo->check != NULL) { /* lean: the conditions once per window, as Python's SMO runner */
+        window = smo->check_window + dt;
+        if (window >= smo->check_period) {
+            s = smo_eval_check(smo, xo_next, u, w->res[OUT_VIOL], w->res[OUT_BOUND]);
+            if (s != SLIP_OK) {
+                return s;
+            }
+            window = 0;
+        }
+    }
     for (i = 0; i < m->n_slip; ++i) {
         if (w->res[OUT_OBS][m->slip_index[i]] == 0) {
             warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
@@ -256,6 +312,7 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     }
     /* accepted: commit */
     smo->cur = nxt;
+    smo->check_window = window;
     if (new_lpf) {
         memcpy(smo->lpf, lpf, (size_t)smo->n_lpf * sizeof *lpf);
         smo->lpf_dt = dt;

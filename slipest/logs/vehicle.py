@@ -81,7 +81,10 @@ SIGNAL_KEYS_CSV = {"column", "x", "y", "lat", "lon", "alt", "time", "time_unit",
                    "frame", "use"}
 SIGNAL_KEYS_BAG = {"topic", "field", "joint", "x", "y", "lat", "lon", "alt", "stamp", "time_offset", "unit",
                    "scale", "frame", "use"}
-SMO_KEYS = {"skid_steer": {"Lv", "La", "Lw", "L2", "cutoff_hz"}, "single_wheel": {"L1", "L2", "L3", "cutoff_hz"}}
+SMO_KEYS = {"skid_steer": {"Lv", "La", "Lw", "L2", "cutoff_hz", "profile"},
+            "single_wheel": {"L1", "L2", "L3", "cutoff_hz", "profile"}}
+#: [smo] keys that are SMOOptions fields (the others are gains).
+SMO_OPTION_KEYS = ("cutoff_hz", "profile")
 MHE_KEYS = {"horizon", "max_iter"}
 #: [mhe] key -> its MHEOptions field (the estimate command passes them as such).
 MHE_OPTION = {"horizon": "N", "max_iter": "max_iter"}
@@ -377,6 +380,11 @@ def load_vehicle(path) -> Vehicle:
 
             _number(path, "smo", k, v)
             _checked(path, "smo", k, lambda: SMOOptions(cutoff_hz=v))
+        elif k == "profile":  # "full" or "lean" (SMOOptions.profile)
+            from slipest.models.smo import PROFILES
+
+            if v not in PROFILES:
+                _fail(path, "smo", k, f"expected one of {', '.join(repr(p) for p in PROFILES)}, got {v!r}")
         else:
             _number(path, "smo", k, v, limits="smo_gain")
     mhe = doc.get("mhe", {})

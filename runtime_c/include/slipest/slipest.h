@@ -143,6 +143,7 @@ typedef struct slip_smo_work {
     int32_t iw[SLIP_SMO_SZ_IW_MAX];                   /**< integer work */
     slip_real_t w[SLIP_SMO_SZ_W_MAX];                 /**< real work */
     slip_real_t out[SLIP_SMO_OUT_TOTAL_MAX];          /**< all outputs of one call, before they are accepted */
+    slip_real_t xo_check[SLIP_SMO_IN_NUMEL_MAX];      /**< lean: smo_check's observer state, before it is accepted */
     slip_real_t z[SLIP_NZ_MAX];                       /**< measurement with masked entries zeroed */
     slip_real_t mask[SLIP_NZ_MAX];                    /**< mask as reals */
     slip_real_t dt;                                   /**< dt as an input array */
@@ -344,6 +345,9 @@ typedef struct slip_smo {
     const slip_model_t *model;                  /**< the model */
     const slip_function_t *init_fn;             /**< its smo_init */
     const slip_function_t *step;                /**< its smo_step */
+    const slip_function_t *check;               /**< the lean profile's smo_check (NULL: the full profile) */
+    slip_real_t check_period;                   /**< lean: the window (s) of a Lyapunov check (smo_defaults) */
+    slip_real_t check_window;                   /**< lean: time since init/reset or the last check */
     int32_t n_xo, n_gains, order, n_lpf;        /**< sizes of the observer state, gains, filter */
     int32_t n_conditions, n_s, n_eq;            /**< sizes of the violation, s and eq outputs */
     slip_real_t gains[SLIP_SMO_IN_NUMEL_MAX];       /**< n_gains */
