@@ -16,11 +16,13 @@
 # The MHE: the committed generated/ has none (it is generated on request), so at configure time this
 # file runs, with SLIPEST_PYTHON,
 #     slipest codegen --model <SLIPEST_MODELS> --estimators ekf,smo,mhe --mhe-window <FW_MHE_WINDOW>
-#                     --precision <SLIPEST_PRECISION> --out <build>/generated-mhe<FW_MHE_WINDOW>
+#                     --smo-profile <FW_SMO_PROFILE> --precision <SLIPEST_PRECISION>
+#                     --out <build>/generated-mhe<FW_MHE_WINDOW>-smo-<FW_SMO_PROFILE>
 # (about 1.5 s; files are rewritten only when their text changes, so a re-configure recompiles nothing
 # that did not change; re-run cmake after editing the Python model) and builds the whole model, EKF and
 # SMO too, from that folder instead of SLIPEST_GENERATED_DIR (the same generator: the same EKF/SMO code).
-# -DFW_MHE_WINDOW=0: no MHE, EKF and SMO from SLIPEST_GENERATED_DIR.
+# -DFW_MHE_WINDOW=0: no MHE, EKF and SMO from SLIPEST_GENERATED_DIR (with -DFW_SMO_PROFILE=lean: generated
+# into <build>/generated-smo-lean).
 cmake_minimum_required(VERSION 3.20)
 project(slipest_firmware LANGUAGES C)
 
