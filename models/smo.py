@@ -906,11 +906,19 @@ def _skid_steer_functions(model: Model, order: int, implicit: bool, feedforward:
     return init, step, lay, eq_names, None
 
 
+def smo_options(options: SMOOptions | None, overrides: dict, what: str) -> SMOOptions:
+    """``options`` with ``overrides`` (:func:`slipest.models.estimator.options_with`); a ``profile`` given
+    without an ``order`` takes that profile's order (:data:`PROFILE_ORDER`), not the one of ``options``."""
+    if "profile" in overrides and "order" not in overrides:
+        overrides = {**overrides, "order": None}
+    return options_with(SMOOptions, options, overrides, what)
+
+
 def smo_functions(model: Model, options: SMOOptions | None = None, **overrides):
     """(init Function, step Function, layout, eq names, check Function or None) of the SMO for ``model``
     (see module doc), built with the structural options of ``options`` (None: :class:`SMOOptions`'
     defaults) and ``overrides``; the check Function (``smo_check``) only for the lean profile."""
-    o = options_with(SMOOptions, options, overrides, "smo")
+    o = smo_options(options, overrides, "smo")
     implicit = o.discretisation == "implicit"
     flush = 1.0 if o.on_stop == "flush" else 0.0
     lean = o.profile == "lean"
@@ -954,8 +962,7 @@ class SMO(Estimator):
         kind = model.spec.kind  # the observer equations are derived per model kind
         if kind not in DEFAULT_GAINS:
             raise InputError(f"smo: no observer for model {model.name!r} (single_wheel, skid_steer)")
-        self.options = o = options_with(SMOOptions, options, {k: v for k, v in overrides.items() if v is not None},
-                                        "SMO")
+        self.options = o = smo_options(options, {k: v for k, v in overrides.items() if v is not None}, "SMO")
         names = GAIN_NAMES[kind]
         given = dict(gains or {})
         unknown = set(given) - set(names)
