@@ -1071,6 +1071,4 @@ class SMO(Estimator):
     def run(self, *args, **kwargs):
         res = super().run(*args, **kwargs)
         res.info["violation_counts"] = dict(self.violations)
-        # the condition checks of the run: every step but the first (full), the smo_check calls (lean)
-        res.info["checks"] = self.checks if self.check_function is not None else max(len(res.x) - 1, 0)
         return res

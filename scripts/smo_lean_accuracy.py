@@ -29,9 +29,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(sc, options):
+    """The run and its number of condition checks: every step but the first (full), the smo_check calls (lean)."""
     ref = build_estimator("smo", sc)
     smo = SMO(sc.model, gains=ref.gains, options=options)
-    return smo.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+    res = smo.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+    res.info["checks"] = smo.checks if smo.check_function is not None else len(sc.t) - 1
+    return res
 
 
 def main(argv=None) -> int:

@@ -71,8 +71,8 @@ def test_checks_once_per_period_and_flag_a_small_gain():
     flagged = np.flatnonzero(res.status & int(Status.GAIN_VIOLATION))
     period = round(LEAN.check_period / dt)
     # the first step starts the first window (the reset had no z0), then one check per period
-    assert res.info["checks"] == 1 + (K - 2) // period
-    assert smo.violations["Lw"] == len(flagged) == res.info["checks"] - 1 and smo.violations["Lv"] == 0
+    assert smo.checks == 1 + (K - 2) // period
+    assert smo.violations["Lw"] == len(flagged) == smo.checks - 1 and smo.violations["Lv"] == 0
     # a window ends at the first step where the summed dt reaches the period (100 or 101 sums of 0.01)
     assert flagged[0] in (1 + period, 2 + period) and set(np.diff(flagged)) <= {period, period + 1}
     np.testing.assert_allclose(res.info["bound"][flagged - 1, 2], 4.8, rtol=0.02)  # the mean yaw rate (info from step 1)
