@@ -8,9 +8,9 @@ One step is one pure CasADi SX Function, ``ekf_step``::
 carries L, the lower Cholesky factor of the covariance P = L L^T, and forms every factor with
 :func:`slipest.models.sxlinalg.tria`, so the covariance is positive semi-definite by construction in
 float and double. Predict: RK4 with the exact Jacobian, process noise only on states observable now
-(a held slip keeps its estimate and variance). Update: masked innovation, the innovation covariance
-factored from its square roots, the gain rows of unobservable states zeroed, the Joseph-form
-covariance as a square root (the Schmidt-Kalman update of held states). Slips projected onto the
+(a held slip keeps its estimate and variance). Update: one scalar square-root (Carlson) update per
+channel, then rank-one updates that give held states the Schmidt-Kalman (Joseph-form) covariance:
+equal to the batch Joseph form to rounding. Slips projected onto the
 model's slip bounds (Simon 2010, sec. 2.4). ``nis`` = y^T S^-1 y; ``min_pivot`` <= 0 rejects the step.
 
 The derivation, step by step: docs/estimators/ekf.md (the docs site's "Estimators / EKF").
@@ -28,7 +28,7 @@ from .estimator import (BufferedFunction, Estimator, InputError, StepResult, Sta
                         default_tuning)
 from .model import Model, wrap_angle
 from .status import UNINFORMED_REL
-from .sxlinalg import chol_solve, lower, smallest, solve_lower, sym_lower, tria
+from .sxlinalg import lower, rank_one_update, reciprocal, scalar_update, smallest, solve_lower, sym_lower, tria
 
 
 def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
@@ -69,6 +69,7 @@ def kalman_outputs(model: Model, x_new, L_new, y, S_chol, obs, pivots) -> list:
 
 def ekf_step_function(model: Model) -> ca.Function:
     inputs = x, L_in, u, z, mask, dt, q, r, p = kalman_step_symbols(model)
+    n = model.nx
 
     obs = model.observable(x, u, p)
     x_p = model.f_disc(x, u, dt, p)
@@ -77,14 +78,24 @@ def ekf_step_function(model: Model) -> ca.Function:
 
     z_safe = ca.if_else(mask > 0.5, z, 0)  # a masked entry is never read: NaN there is harmless
     y = mask * wrap_masked(z_safe - model.h(x_p, u, p), model.angle_measurement_mask)
-    W = ca.diag(mask) @ model.H(x_p, u, p) @ L_p
-    R_sqrt = ca.diag(ca.sqrt(mask * r + (1 - mask)))
-    C, piv_S = tria(ca.horzcat(R_sqrt, W))  # S = C C^T
-    K = ca.diag(obs) @ L_p @ chol_solve(C, W).T  # P_p H^T S^-1, rows of held states zeroed
-    x_new = wrap_masked(x_p + K @ y, model.angle_state_mask)
-    L_new, piv_new = tria(ca.horzcat(L_p - K @ W, K @ R_sqrt))  # Joseph form, square root
-    return kalman_step_function("ekf_step", inputs, kalman_outputs(model, x_new, L_new, y, C, obs,
-                                                                   [piv_p, piv_S, piv_new]))
+    H = model.H(x_p, u, p)
+    L, dx, nis, alphas, held_terms = L_p, ca.SX.zeros(n), ca.SX(0), [], []
+    for k in range(model.nz):
+        h = mask[k] * H[k, :]
+        L, e, alpha = scalar_update(L, (h @ L).T, mask[k] * r[k] + (1 - mask[k]))
+        nu = y[k] - h @ dx  # the sequential innovation
+        inv_alpha = reciprocal(alpha)
+        dx = dx + e * (nu * inv_alpha)
+        nis = nis + nu * nu * inv_alpha
+        alphas.append(alpha)
+        held_terms.append((1 - obs) * e * reciprocal(ca.sqrt(alpha)))
+    for v in held_terms:  # the consider update of the held states: P_opt + (I - D) K S K^T (I - D)
+        L = rank_one_update(L, v)
+    L_new = ca.densify(L)
+    x_new = wrap_masked(x_p + obs * dx, model.angle_state_mask)
+    pivots = [piv_p, *alphas, *(L_new[i, i] * L_new[i, i] for i in range(n))]
+    return kalman_step_function("ekf_step", inputs, [project_slips(model, x_new), L_new, sym_lower(L_new @ L_new.T),
+                                                     y, nis, obs, smallest(pivots)])
 
 
 def factor_diag(L: np.ndarray) -> np.ndarray:
