@@ -150,8 +150,14 @@ MHE_DEFAULTS = EstimatorDefaults(
         DefaultsField("est_factor", "real", "error-estimate stop factor (projected_gn_loop's est_factor); < 0: off"),
         DefaultsField("ls_beta", "real", "backtracking factor: trials at alpha = ls_beta, ls_beta^2, ..."),
         DefaultsField("max_rate", "real", "contraction a converged iteration needs (step <= max_rate * previous)"),
-        DefaultsField("ls_sigma", "real", "Armijo constant of the generated line-search test "
-                                          "(slipest.models.mhe.LS_SIGMA)"),
+        DefaultsField("ls_sigma", "real", "Armijo constant of the line-search test (slipest.models.mhe.LS_SIGMA)"),
+        DefaultsField("ls_rtol", "real", "rounding allowance of the Armijo test, relative to 1 + |cost| "
+                                         "(slipest.models.mhe.LS_RTOL; the float build uses its own)"),
+        DefaultsField("small_step", "real", "a full step this small is taken without the Armijo test "
+                                            "(slipest.models.mhe.SMALL_STEP)"),
+        DefaultsField("eps_active", "real", "largest distance to a bound of an active variable "
+                                            "(slipest.models.mhe.EPS_ACTIVE)"),
+        DefaultsField("rti", "int", "1: real-time iteration (one Gauss-Newton iteration per step), 0: converged"),
     ),
     values="slipest.codegen.registry:mhe_defaults",
     doc="The MHE runner's defaults (slipest.models.mhe.MHEOptions; N: the generated window)",
@@ -189,16 +195,12 @@ ESTIMATORS: tuple[EstimatorCodegen, ...] = (
     EstimatorCodegen(
         name="mhe",
         builder="slipest.codegen.registry:mhe_functions",
-        functions=("mhe_gn_iter", "mhe_gn_backtrack", "mhe_cost"),
-        summary="MHE projected Gauss-Newton iteration (full-step trial), backtracking trial and window cost at "
-                "the MHE runner's default N, slipest.models.mhe.gn_iteration_function / gn_backtrack_function / "
-                "cost_function",
+        functions=("mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost"),
+        summary="MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, "
+                "gradient and Gauss-Newton blocks, and their costs alone (runtime_c/src/mhe.c solves the "
+                "window with them, any N); default window at the MHE runner's default N",
         constants="slipest.codegen.registry:mhe_constants",
         defaults=MHE_DEFAULTS,
-        # Not by default: ~1 MB of C per model and precision at N = 20 (gcc -O2 20-60 s and clang -O2
-        # minutes per unit), which every build of generated/ would compile; runtime_c/src/mhe.c runs it
-        # when generated on request (`slipest codegen --estimators all`, `--mhe-window N` for another N).
-        default=False,
     ),
 )
 
@@ -233,28 +235,29 @@ def smo_defaults(model) -> dict:
 
 
 def mhe_functions(model, N: int | None = None):
-    """The Functions the MHE runner calls (slipest.models.mhe.MHE), at window length N (None: the
-    runner's default)."""
+    """The stage Functions the C runtime's MHE calls (slipest.models.mhe.stage_functions). N, the default
+    window written into the descriptor (:func:`mhe_defaults`), does not change them: their size is that of
+    one stage."""
     from slipest.models import mhe
 
-    N = default_mhe_window() if N is None else N
-    return {"mhe_gn_iter": mhe.gn_iteration_function(model, N), "mhe_gn_backtrack": mhe.gn_backtrack_function(model, N),
-            "mhe_cost": mhe.cost_function(model, N)}
+    return mhe.stage_functions(model)
 
 
 def mhe_constants(model, N: int | None = None) -> dict:
-    """SLIP_<MODEL>_MHE_N: the generated window, for sizing at compile time (N None: the runner's default)."""
+    """SLIP_<MODEL>_MHE_N: the default window, which sizes the runtime's buffers unless CMake's
+    SLIPEST_MHE_N_MAX says otherwise (N None: the runner's default)."""
     return {"N": default_mhe_window() if N is None else N}
 
 
 def mhe_defaults(model, N: int | None = None) -> dict:
-    """The MHE's defaults struct (see :data:`MHE_DEFAULTS`), N the generated window."""
+    """The MHE's defaults struct (see :data:`MHE_DEFAULTS`), N the default window."""
     from slipest.models import mhe
 
     o = mhe.MHEOptions()
     return {"N": o.N if N is None else N, "max_iter": o.max_iter, "n_ls": o.n_ls, "tol": o.tol, "q_floor": o.q_floor,
             "est_factor": -1.0 if o.est_factor is None else o.est_factor, "ls_beta": o.ls_beta,
-            "max_rate": o.max_rate, "ls_sigma": mhe.LS_SIGMA}
+            "max_rate": o.max_rate, "ls_sigma": mhe.LS_SIGMA, "ls_rtol": mhe.LS_RTOL, "small_step": mhe.SMALL_STEP,
+            "eps_active": mhe.EPS_ACTIVE, "rti": int(o.rti)}
 
 
 def default_mhe_window() -> int:

@@ -90,7 +90,11 @@ typedef struct slip_mhe_defaults_d {
     double est_factor;  /**< error-estimate stop factor (projected_gn_loop's est_factor); < 0: off */
     double ls_beta;  /**< backtracking factor: trials at alpha = ls_beta, ls_beta^2, ... */
     double max_rate;  /**< contraction a converged iteration needs (step <= max_rate * previous) */
-    double ls_sigma;  /**< Armijo constant of the generated line-search test (slipest.models.mhe.LS_SIGMA) */
+    double ls_sigma;  /**< Armijo constant of the line-search test (slipest.models.mhe.LS_SIGMA) */
+    double ls_rtol;  /**< rounding allowance of the Armijo test, relative to 1 + |cost| (slipest.models.mhe.LS_RTOL; the float build uses its own) */
+    double small_step;  /**< a full step this small is taken without the Armijo test (slipest.models.mhe.SMALL_STEP) */
+    double eps_active;  /**< largest distance to a bound of an active variable (slipest.models.mhe.EPS_ACTIVE) */
+    int32_t rti;  /**< 1: real-time iteration (one Gauss-Newton iteration per step), 0: converged */
 } slip_mhe_defaults_d_t;
 
 /** Calling convention of a generated function, double build. */
@@ -154,9 +158,10 @@ typedef struct slip_model_d {
     const slip_function_d_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
     const slip_function_d_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_d_t *smo_step;  /**< smo: smo_step, NULL if not generated */
-    const slip_function_d_t *mhe_gn_iter;  /**< mhe: mhe_gn_iter, NULL if not generated */
-    const slip_function_d_t *mhe_gn_backtrack;  /**< mhe: mhe_gn_backtrack, NULL if not generated */
-    const slip_function_d_t *mhe_cost;  /**< mhe: mhe_cost, NULL if not generated */
+    const slip_function_d_t *mhe_arrival;  /**< mhe: mhe_arrival, NULL if not generated */
+    const slip_function_d_t *mhe_stage;  /**< mhe: mhe_stage, NULL if not generated */
+    const slip_function_d_t *mhe_arrival_cost;  /**< mhe: mhe_arrival_cost, NULL if not generated */
+    const slip_function_d_t *mhe_stage_cost;  /**< mhe: mhe_stage_cost, NULL if not generated */
     const slip_smo_defaults_d_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_d_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
 } slip_model_d_t;
@@ -187,7 +192,11 @@ typedef struct slip_mhe_defaults_f {
     float est_factor;  /**< error-estimate stop factor (projected_gn_loop's est_factor); < 0: off */
     float ls_beta;  /**< backtracking factor: trials at alpha = ls_beta, ls_beta^2, ... */
     float max_rate;  /**< contraction a converged iteration needs (step <= max_rate * previous) */
-    float ls_sigma;  /**< Armijo constant of the generated line-search test (slipest.models.mhe.LS_SIGMA) */
+    float ls_sigma;  /**< Armijo constant of the line-search test (slipest.models.mhe.LS_SIGMA) */
+    float ls_rtol;  /**< rounding allowance of the Armijo test, relative to 1 + |cost| (slipest.models.mhe.LS_RTOL; the float build uses its own) */
+    float small_step;  /**< a full step this small is taken without the Armijo test (slipest.models.mhe.SMALL_STEP) */
+    float eps_active;  /**< largest distance to a bound of an active variable (slipest.models.mhe.EPS_ACTIVE) */
+    int32_t rti;  /**< 1: real-time iteration (one Gauss-Newton iteration per step), 0: converged */
 } slip_mhe_defaults_f_t;
 
 /** Calling convention of a generated function, float build. */
@@ -251,9 +260,10 @@ typedef struct slip_model_f {
     const slip_function_f_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
     const slip_function_f_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_f_t *smo_step;  /**< smo: smo_step, NULL if not generated */
-    const slip_function_f_t *mhe_gn_iter;  /**< mhe: mhe_gn_iter, NULL if not generated */
-    const slip_function_f_t *mhe_gn_backtrack;  /**< mhe: mhe_gn_backtrack, NULL if not generated */
-    const slip_function_f_t *mhe_cost;  /**< mhe: mhe_cost, NULL if not generated */
+    const slip_function_f_t *mhe_arrival;  /**< mhe: mhe_arrival, NULL if not generated */
+    const slip_function_f_t *mhe_stage;  /**< mhe: mhe_stage, NULL if not generated */
+    const slip_function_f_t *mhe_arrival_cost;  /**< mhe: mhe_arrival_cost, NULL if not generated */
+    const slip_function_f_t *mhe_stage_cost;  /**< mhe: mhe_stage_cost, NULL if not generated */
     const slip_smo_defaults_f_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_f_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
 } slip_model_f_t;

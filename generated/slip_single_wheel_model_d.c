@@ -4,7 +4,7 @@
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: r [m], min_speed [m/s] (run-time input p)
  * spec hash:  8b45dade2001f072 (structure)
- * estimator:  descriptor of ekf, ukf, smo
+ * estimator:  descriptor of ekf, ukf, smo, mhe
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
@@ -23,6 +23,9 @@
 #endif
 #if SLIPEST_WITH_SMO
 #include "slip_single_wheel_smo_d.h"
+#endif
+#if SLIPEST_WITH_MHE
+#include "slip_single_wheel_mhe_d.h"
 #endif
 
 static const char *const slip_single_wheel_d_state_names[5] = {"X", "Y", "theta", "i", "delta"};
@@ -73,6 +76,30 @@ static const char *const slip_single_wheel_d_smo_step_name_out[8] = {"xo_next", 
 static const int32_t slip_single_wheel_d_smo_step_numel_in[8] = {24, 2, 3, 3, 1, 3, 6, 2};
 static const int32_t slip_single_wheel_d_smo_step_numel_out[8] = {24, 5, 2, 5, 2, 2, 3, 4};
 #endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_single_wheel_d_mhe_arrival_name_in[3] = {"x0", "xbar", "Lbar"};
+static const char *const slip_single_wheel_d_mhe_arrival_name_out[3] = {"cost", "g", "H"};
+static const int32_t slip_single_wheel_d_mhe_arrival_numel_in[3] = {5, 5, 25};
+static const int32_t slip_single_wheel_d_mhe_arrival_numel_out[3] = {1, 5, 25};
+#endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_single_wheel_d_mhe_stage_name_in[11] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"};
+static const char *const slip_single_wheel_d_mhe_stage_name_out[6] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc"};
+static const int32_t slip_single_wheel_d_mhe_stage_numel_in[11] = {5, 5, 2, 1, 3, 3, 1, 5, 5, 3, 2};
+static const int32_t slip_single_wheel_d_mhe_stage_numel_out[6] = {1, 5, 5, 25, 25, 25};
+#endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_single_wheel_d_mhe_arrival_cost_name_in[3] = {"x0", "xbar", "Lbar"};
+static const char *const slip_single_wheel_d_mhe_arrival_cost_name_out[1] = {"cost"};
+static const int32_t slip_single_wheel_d_mhe_arrival_cost_numel_in[3] = {5, 5, 25};
+static const int32_t slip_single_wheel_d_mhe_arrival_cost_numel_out[1] = {1};
+#endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_single_wheel_d_mhe_stage_cost_name_in[11] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"};
+static const char *const slip_single_wheel_d_mhe_stage_cost_name_out[1] = {"cost"};
+static const int32_t slip_single_wheel_d_mhe_stage_cost_numel_in[11] = {5, 5, 2, 1, 3, 3, 1, 5, 5, 3, 2};
+static const int32_t slip_single_wheel_d_mhe_stage_cost_numel_out[1] = {1};
+#endif
 
 /* Position of each function in slip_single_wheel_d_functions (with the estimators left in) */
 enum slip_single_wheel_d_function_index {
@@ -87,6 +114,18 @@ enum slip_single_wheel_d_function_index {
 #endif
 #if SLIPEST_WITH_SMO
     slip_single_wheel_d_index_smo_step,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_single_wheel_d_index_mhe_arrival,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_single_wheel_d_index_mhe_stage,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_single_wheel_d_index_mhe_arrival_cost,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_single_wheel_d_index_mhe_stage_cost,
 #endif
     slip_single_wheel_d_n_functions
 };
@@ -113,6 +152,26 @@ static const slip_function_d_t slip_single_wheel_d_functions[slip_single_wheel_d
      8, 8, slip_single_wheel_d_smo_step_name_in, slip_single_wheel_d_smo_step_name_out, slip_single_wheel_d_smo_step_numel_in, slip_single_wheel_d_smo_step_numel_out,
      8, 8, 0, 0},
 #endif
+#if SLIPEST_WITH_MHE
+    {"mhe_arrival", "mhe", "slip_single_wheel_mhe_arrival_d", slip_single_wheel_mhe_arrival_d,
+     3, 3, slip_single_wheel_d_mhe_arrival_name_in, slip_single_wheel_d_mhe_arrival_name_out, slip_single_wheel_d_mhe_arrival_numel_in, slip_single_wheel_d_mhe_arrival_numel_out,
+     3, 3, 0, 0},
+#endif
+#if SLIPEST_WITH_MHE
+    {"mhe_stage", "mhe", "slip_single_wheel_mhe_stage_d", slip_single_wheel_mhe_stage_d,
+     11, 6, slip_single_wheel_d_mhe_stage_name_in, slip_single_wheel_d_mhe_stage_name_out, slip_single_wheel_d_mhe_stage_numel_in, slip_single_wheel_d_mhe_stage_numel_out,
+     11, 6, 0, 0},
+#endif
+#if SLIPEST_WITH_MHE
+    {"mhe_arrival_cost", "mhe", "slip_single_wheel_mhe_arrival_cost_d", slip_single_wheel_mhe_arrival_cost_d,
+     3, 1, slip_single_wheel_d_mhe_arrival_cost_name_in, slip_single_wheel_d_mhe_arrival_cost_name_out, slip_single_wheel_d_mhe_arrival_cost_numel_in, slip_single_wheel_d_mhe_arrival_cost_numel_out,
+     3, 1, 0, 0},
+#endif
+#if SLIPEST_WITH_MHE
+    {"mhe_stage_cost", "mhe", "slip_single_wheel_mhe_stage_cost_d", slip_single_wheel_mhe_stage_cost_d,
+     11, 1, slip_single_wheel_d_mhe_stage_cost_name_in, slip_single_wheel_d_mhe_stage_cost_name_out, slip_single_wheel_d_mhe_stage_cost_numel_in, slip_single_wheel_d_mhe_stage_cost_numel_out,
+     11, 1, 0, 0},
+#endif
     {0}
 };
 
@@ -132,6 +191,23 @@ static const slip_smo_defaults_d_t slip_single_wheel_d_smo_defaults = {
     .feedforward = 0,
     .on_stop = "freeze",
     .min_charge = 0.0,
+};
+#endif
+#if SLIPEST_WITH_MHE
+static const slip_mhe_defaults_d_t slip_single_wheel_d_mhe_defaults = {
+    .N = 20,
+    .max_iter = 10,
+    .n_ls = 8,
+    .tol = 1e-07,
+    .q_floor = 1e-10,
+    .est_factor = 0.5,
+    .ls_beta = 0.5,
+    .max_rate = 0.5,
+    .ls_sigma = 0.0001,
+    .ls_rtol = 1e-12,
+    .small_step = 1e-06,
+    .eps_active = 1e-06,
+    .rti = 0,
 };
 #endif
 
@@ -191,13 +267,34 @@ const slip_model_d_t slip_single_wheel_model_d = {
 #else
     .smo_step = NULL,
 #endif
-    .mhe_gn_iter = NULL,  /* not generated */
-    .mhe_gn_backtrack = NULL,  /* not generated */
-    .mhe_cost = NULL,  /* not generated */
+#if SLIPEST_WITH_MHE
+    .mhe_arrival = &slip_single_wheel_d_functions[slip_single_wheel_d_index_mhe_arrival],
+#else
+    .mhe_arrival = NULL,
+#endif
+#if SLIPEST_WITH_MHE
+    .mhe_stage = &slip_single_wheel_d_functions[slip_single_wheel_d_index_mhe_stage],
+#else
+    .mhe_stage = NULL,
+#endif
+#if SLIPEST_WITH_MHE
+    .mhe_arrival_cost = &slip_single_wheel_d_functions[slip_single_wheel_d_index_mhe_arrival_cost],
+#else
+    .mhe_arrival_cost = NULL,
+#endif
+#if SLIPEST_WITH_MHE
+    .mhe_stage_cost = &slip_single_wheel_d_functions[slip_single_wheel_d_index_mhe_stage_cost],
+#else
+    .mhe_stage_cost = NULL,
+#endif
 #if SLIPEST_WITH_SMO
     .smo_defaults = &slip_single_wheel_d_smo_defaults,
 #else
     .smo_defaults = NULL,
 #endif
-    .mhe_defaults = NULL,  /* not generated */
+#if SLIPEST_WITH_MHE
+    .mhe_defaults = &slip_single_wheel_d_mhe_defaults,
+#else
+    .mhe_defaults = NULL,
+#endif
 };

@@ -130,6 +130,11 @@ class MHEOptions:
     ls_beta: float = 0.5
     #: Contraction a converged iteration needs: step_inf <= max_rate * the previous step_inf.
     max_rate: float = 0.5
+    #: Real-time iteration (estimator ``mhe_rti``): one Gauss-Newton iteration per step from the shifted
+    #: window (the projected step, so the iterate stays inside the bounds), its result the estimate;
+    #: the EKF fallback only when that step is not taken (line search stalled) or not finite.
+    #: ``max_iter`` and the convergence tests are then not used.
+    rti: bool = False
 
     def __post_init__(self):
         for name, most in (("N", N_MAX), ("max_iter", MAX_ITER_MAX), ("n_ls", N_LS_MAX)):
@@ -140,6 +145,11 @@ class MHEOptions:
             object.__setattr__(self, name, int(v))
         if self.solver not in ("gn", "ipopt"):
             raise InputError(f"solver: expected 'gn' or 'ipopt', got {self.solver!r}")
+        if not isinstance(self.rti, (bool, np.bool_)):
+            raise InputError(f"rti: expected True or False, got {self.rti!r}")
+        object.__setattr__(self, "rti", bool(self.rti))
+        if self.rti and self.solver != "gn":
+            raise InputError("rti: the real-time iteration is a Gauss-Newton mode (solver 'gn')")
         for name in ("tol", "q_floor"):
             v = as_number(name, getattr(self, name))
             if not (np.isfinite(v) and v > 0):
@@ -280,6 +290,66 @@ def cost_function(model: Model, N: int) -> ca.Function:
         return ca.Function("mhe_cost", [X, *p], [0.5 * ca.dot(res, res)], ["X", *_PARAM_NAMES], ["cost"])
 
     return _cached(("cost", _model_key(model), N), build)
+
+
+#: The per-stage functions the C runtime's structured MHE calls (runtime_c/src/mhe.c), by name.
+STAGE_FUNCTIONS = ("mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost")
+_STAGE_IN = ["x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"]
+
+
+def _stage_residual(model: Model, x_prev, x, u, dt, z, m, node, xbar, q, r, p):
+    """The residual blocks of stage j-1 -> j and node j, as in :func:`_residual` (process, pin, measurement)."""
+    ang_x, ang_z = model.angle_state_mask, model.angle_measurement_mask
+    x_pred = model.f_disc(x_prev, u, dt, p)
+    return ca.vertcat(node / ca.sqrt(q * dt) * wrap_masked(x - x_pred, ang_x), (1 - node) * (x - xbar),
+                      m / ca.sqrt(r) * wrap_masked(z - model.h(x, u, p), ang_z))
+
+
+def stage_functions(model: Model) -> dict[str, ca.Function]:
+    """The window NLP stage by stage, for a structured solver (the C runtime's; :data:`STAGE_FUNCTIONS`).
+
+    The window cost of :func:`cost_function` is ``f = f_arr(x_0) + sum_{j=1..N} f_j(x_{j-1}, x_j)`` with
+    ``f_arr`` the arrival cost and ``f_j`` stage j's process, pin and measurement residuals (node 0's
+    measurement is always masked, so it has none). With the residual ``r_j`` and its Jacobians
+    ``A = d r_j / d x_{j-1}``, ``B = d r_j / d x_j``, the Gauss-Newton matrix ``J^T J`` is block
+    tridiagonal: diagonal block j = ``B_j^T B_j + A_{j+1}^T A_{j+1}`` (plus the arrival's on node 0),
+    off-diagonal block (j-1, j) = ``A_j^T B_j``; the gradient ``J^T r`` adds ``A_j^T r_j`` to node j-1
+    and ``B_j^T r_j`` to node j. Every function's size is that of one stage, whatever N:
+
+    - ``mhe_arrival(x0, xbar, Lbar) -> (cost, g, H)``: ``r = Lbar^-1 wrap(x0 - xbar)``, ``g = J^T r``,
+      ``H = J^T J`` (nx x nx);
+    - ``mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p) -> (cost, g_prev, g, H_pp, H_pc, H_cc)``:
+      ``1/2 ||r_j||^2``, ``A^T r``, ``B^T r``, ``A^T A``, ``A^T B``, ``B^T B`` (q already floored, m the
+      window's mask of node j, node its flag);
+    - ``mhe_arrival_cost``, ``mhe_stage_cost``: the costs alone, for the line search's trials.
+
+    The matrices are dense (column-major); the wrap's derivative is 1 (its ceil is piecewise constant).
+    """
+
+    def build():
+        nx, nu, nz = model.nx, model.nu, model.nz
+        x0, xbar, Lbar = ca.SX.sym("x0", nx), ca.SX.sym("xbar", nx), ca.SX.sym("Lbar", nx, nx)
+        ra = solve_lower(lower(Lbar), wrap_masked(x0 - xbar, model.angle_state_mask))
+        Ja = ca.jacobian(ra, x0)
+        ca_arr = 0.5 * ca.dot(ra, ra)
+        arr = ca.Function("mhe_arrival", [x0, xbar, Lbar],
+                          ca.cse([ca_arr, ca.densify(Ja.T @ ra), ca.densify(Ja.T @ Ja)]),
+                          ["x0", "xbar", "Lbar"], ["cost", "g", "H"])
+        arr_cost = ca.Function("mhe_arrival_cost", [x0, xbar, Lbar], [ca.cse(ca_arr)], ["x0", "xbar", "Lbar"],
+                               ["cost"])
+        ins = [ca.SX.sym("x_prev", nx), ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("dt"),
+               ca.SX.sym("z", nz), ca.SX.sym("m", nz), ca.SX.sym("node"), ca.SX.sym("xbar", nx),
+               ca.SX.sym("q", nx), ca.SX.sym("r", nz), ca.SX.sym("p", model.n_p)]
+        rs = _stage_residual(model, *ins)
+        A, B = ca.jacobian(rs, ins[0]), ca.jacobian(rs, ins[1])
+        cs = 0.5 * ca.dot(rs, rs)
+        outs = ca.cse([cs, ca.densify(A.T @ rs), ca.densify(B.T @ rs), ca.densify(A.T @ A), ca.densify(A.T @ B),
+                       ca.densify(B.T @ B)])
+        stage = ca.Function("mhe_stage", ins, outs, _STAGE_IN, ["cost", "g_prev", "g", "H_pp", "H_pc", "H_cc"])
+        stage_cost = ca.Function("mhe_stage_cost", ins, [ca.cse(cs)], _STAGE_IN, ["cost"])
+        return dict(zip(STAGE_FUNCTIONS, (arr, stage, arr_cost, stage_cost)))
+
+    return _cached(("stages", _model_key(model)), build)
 
 
 #: Outputs of the iteration Functions after the new iterate (``X_next`` / ``w_next``).
@@ -562,6 +632,7 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
     prev_step = None
     prev_row = None  # per-row max |step| of the previous iteration when it was a full step, else None
     n = 0
+    taken = 0  # iterations whose step was taken
     for n in range(1, max_iter + 1):
         out = iterate(X)
         X_next = np.asarray(out[0].full())
@@ -583,6 +654,7 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
                 break  # stalled
         row = np.max(np.abs(X_next - X), axis=1) if X.ndim == 2 else np.abs(X_next - X)
         X = X_next
+        taken += 1
         converged = bool(info["converged"]) and (prev_step is None or info["step_inf"] <= max_rate * prev_step
                                                  or prev_step <= tol)
         full = info["alpha"] == 1.0
@@ -597,6 +669,7 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
         prev_row = row if full else None
     for key in ("D", "GA", "dec"):
         info.pop(key, None)
+    info["taken"] = taken
     return X, converged, n, info
 
 
@@ -652,6 +725,7 @@ class MHE(Estimator):
     :meth:`last_window` returns the last window's NLP data (for :func:`solve_window_ipopt`).
     Step ``info``: ``iterations``, ``converged``, ``cost``, ``x_ekf`` (the fallback estimate),
     ``P_bar_diag`` (diagonal of the arrival covariance used), ``n_active`` (active bounds at the end).
+    With ``rti=True`` (:attr:`MHEOptions.rti`) one iteration per step; ``converged`` then says its step was taken.
     """
 
     name = "mhe"
@@ -752,8 +826,10 @@ class MHE(Estimator):
         win = Window(X0=X0, U=U, DT=DT, Z=Z, M=M_win, node=node, xbar=xbar, Lbar=Lbar, q=self.q_window.copy(),
                      r=np.array(r, dtype=float), lb=self.lb.copy(), ub=self.ub.copy(), p=m.p.copy())
         if self.solver == "gn":
-            X, converged, iters, gn_info = solve_window_gn(m, win, self.options, self.iteration_function,
-                                                           self.backtrack_function)
+            o = dataclasses.replace(self.options, max_iter=1) if self.options.rti else self.options
+            X, converged, iters, gn_info = solve_window_gn(m, win, o, self.iteration_function, self.backtrack_function)
+            if o.rti:
+                converged = gn_info["taken"] == 1  # the one iteration's step was taken: its window is the estimate
             cost = gn_info.get("cost_next", np.nan)
         else:
             X, converged, st = solve_window_ipopt(m, win, max_iter=max(self.max_iter, 100))

@@ -529,8 +529,8 @@ class SMO(CRunner):
 class MHE(_Tuned):
     """The C runtime's MHE (slip_mhe_*, projected Gauss-Newton over the generated window). None settings
     take the runtime's defaults (the generated model's tuning and slip bounds, its SLIP_<MODEL>_MHE_*
-    constants); ``N`` (if given) must be the generated window; ``est_factor`` "off" turns the error-estimate
-    stop off."""
+    constants); ``N`` (None: the descriptor's default) up to the build's ``slip_mhe_horizon_max()``;
+    ``est_factor`` "off" turns the error-estimate stop off; ``rti`` True: the real-time iteration mode."""
 
     name = "mhe"
     _c = "mhe"
@@ -538,16 +538,21 @@ class MHE(_Tuned):
 
     def __init__(self, model: Model, tuning: Tuning | None = None, N: int | None = None, bounds=None,
                  max_iter: int | None = None, tol: float | None = None, n_ls: int | None = None,
-                 q_floor: float | None = None, est_factor: float | str | None = None, loop: dict | None = None,
-                 **build):
+                 q_floor: float | None = None, est_factor: float | str | None = None, rti: bool | None = None,
+                 loop: dict | None = None, **build):
         self._bounds = bounds
-        self._opts = {"max_iter": max_iter, "tol": tol, "n_ls": n_ls, "q_floor": q_floor}
+        self._opts = {"max_iter": max_iter, "tol": tol, "n_ls": n_ls, "q_floor": q_floor, "N": N}
         self._est_factor = -1.0 if est_factor == "off" else est_factor
+        self._rti = rti
+        self.rti = bool(rti)
+        self.N = N
         super().__init__(model, tuning, **build)
-        self.N = int(self.runtime.lib.slip_mhe_horizon(self._desc))
-        if N is not None and N != self.N:
-            raise BindingError(f"mhe: the generated C of {model.name} has N = {self.N}, not {N} "
-                               f"(slipest codegen --estimators all --mhe-window {N})")
+        n_max = int(self.runtime.lib.slip_mhe_horizon_max())
+        if N is not None and not 1 <= N <= n_max:
+            raise BindingError(f"mhe: this C build holds windows N = 1 to {n_max}, not {N} "
+                               f"(CMake -DSLIPEST_MHE_N_MAX={N})")
+        if N is None:
+            self.N = int(self.runtime.lib.slip_mhe_horizon(self._desc))
         if loop is not None:  # the loop's constants of a Python runner (ls_beta, max_rate): the runtime's
             self._check_generated(loop, self._desc.mhe_defaults)
 
@@ -564,6 +569,8 @@ class MHE(_Tuned):
                 setattr(cfg, k, v)
         if self._est_factor is not None:
             cfg.est_factor = float(self._est_factor)
+        if self._rti is not None:
+            cfg.rti = 1 if self._rti else -1
 
     def _info(self, rec):
         nx = self.model.nx
@@ -598,7 +605,7 @@ def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
         o = py.options
         return MHE, {"tuning": py.tuning, "N": py.N, "bounds": (py.lb, py.ub), "max_iter": py.max_iter,
                      "tol": py.tol, "n_ls": py.n_ls, "q_floor": py.q_floor,
-                     "est_factor": "off" if py.est_factor is None else py.est_factor,
+                     "est_factor": "off" if py.est_factor is None else py.est_factor, "rti": o.rti,
                      "loop": {"ls_beta": o.ls_beta, "max_rate": o.max_rate}}
     raise BindingError(f"{py.name}: not in the C runtime (it runs {', '.join(RUNNERS)})")
 

@@ -1,15 +1,20 @@
-/* Moving horizon estimator runner over the generated
- *   mhe_gn_iter(X, U, DT, Z, M, node, xbar, Lbar, q, r, lb, ub, p, tol)
- *     -> (X_next, D, GA, dec, cost, cost_next, step_inf, pg_inf, alpha, n_active, converged)
- *   mhe_gn_backtrack(X, D, GA, dec, cost, alpha, U, DT, Z, M, node, xbar, Lbar, q, r, lb, ub, p)
- *     -> (X_trial, cost_trial, ok)
- * and the model's ekf_step (arrival covariance recursion, as its Cholesky factor Lbar, and fallback estimate), as Python's
- * slipest.models.mhe.MHE (solver "gn", warm start "ekf") with its driver loop projected_gn_loop.
+/* Moving horizon estimator runner: Python's slipest.models.mhe.MHE (solver "gn") with its driver loop
+ * projected_gn_loop, the window solved stage by stage. The generated functions are those of one stage
+ * (slipest.models.mhe.stage_functions, their size independent of N):
+ *   mhe_arrival(x0, xbar, Lbar) -> (cost, g, H)                         the arrival cost on node 0
+ *   mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p)
+ *     -> (cost, g_prev, g, H_pp, H_pc, H_cc)                            stage j-1 -> j and node j
+ *   mhe_arrival_cost, mhe_stage_cost                                    the costs alone (line search)
+ * and the model's ekf_step (arrival covariance recursion, as its Cholesky factor Lbar, and fallback estimate).
+ * One Gauss-Newton iteration (slipest.models.mhe._projected_gn, the same formulas) assembles the
+ * gradient and the block-tridiagonal Gauss-Newton matrix from the stages, takes Bertsekas' projected
+ * active set, and solves the reduced system by a block Cholesky factorisation (the Riccati recursion of
+ * the least squares: per node one nx x nx factor and one coupling block), O(N nx^3) operations and
+ * O(N nx^2) memory, N up to SLIP_MHE_NODES_MAX - 1 chosen at init.
  *
  * Window layout (as Python): node 0 is always the oldest sample of the window. Before N+1 samples
  * exist, sample s sits at node s and the trailing nodes are inactive; then the window slides by one
- * sample per step. The window arrays are kept in node order (the generated functions take them so):
- * sliding is a shift by one column, the same copy a ring buffer would need to linearise them.
+ * sample per step. The window arrays are kept in node order: sliding is a shift by one column.
  *
  * Local origin (SLIP_LOCAL_ORIGIN, on in the float build): the translation states (positions; see
  * slip_model_t::translation_measurement) with infinite bounds are kept relative to an origin that moves
@@ -19,130 +24,110 @@
  * under that shift (the states read by no dynamics, only by their own measurement; every residual is a
  * difference of two shifted values), so the solver sees the same problem, resolved to 6e-8 m rather
  * than 2e-6 m at 30 m or 4.9e-4 m at 4 km. Every output adds the origin back (x_abs). Off (the double
- * build), origin stays 0 and the arithmetic is exactly Python's.
+ * build), origin stays 0.
  *
  * Rejection: the only step failures (input checks, the EKF step) are detected before anything is
  * written; after them the step always completes (a solver failure is a fallback, not an error). */
 #include "internal.h"
 
-static const char *const iter_in[] = {"X", "U", "DT", "Z", "M", "node", "xbar", "Lbar", "q", "r", "lb", "ub", "p",
-                                      "tol", NULL};
-static const char *const iter_out[] = {"X_next", "D", "GA", "dec", "cost", "cost_next", "step_inf", "pg_inf",
-                                       "alpha", "n_active", "converged", NULL};
-static const char *const bt_in[] = {"X", "D", "GA", "dec", "cost", "alpha", "U", "DT", "Z", "M", "node", "xbar",
-                                    "Lbar", "q", "r", "lb", "ub", "p", NULL};
-static const char *const bt_out[] = {"X_trial", "cost_trial", "ok", NULL};
+static const char *const arr_in[] = {"x0", "xbar", "Lbar", NULL};
+static const char *const arr_out[] = {"cost", "g", "H", NULL};
+static const char *const cost_out[] = {"cost", NULL};
+static const char *const stage_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", NULL};
+static const char *const stage_out[] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc", NULL};
 
-enum { IT_X_NEXT, IT_D, IT_GA, IT_DEC, IT_COST, IT_COST_NEXT, IT_STEP_INF, IT_PG_INF, IT_ALPHA, IT_N_ACTIVE,
-       IT_CONVERGED };
-enum { BT_X, BT_COST, BT_OK };
 enum { EKF_X, EKF_L, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 
 #if SLIP_REAL_IS_FLOAT
-/* The float build's line search. The generated Armijo test (slipest.models.mhe._armijo) allows
- * LS_RTOL = 1e-12 relative for the rounding of the cost: right in double, 8e-6 float units in float,
- * where the window cost (squared residuals weighted up to 1 / sqrt(4.5e-8) on the positions) is
- * computed to ~2e-5 relative (measured: the full GN step near a solution "increased" the cost by up to
- * 2.4e-4 at f = 14 while it predicted a decrease of 2e-6). So once the step is small, every full step is
- * rejected on rounding, the halvings too, and the window stalls (not converged: EKF fallback). Here a
- * rejected full step is tested again, and the halvings, with the allowance MHE_LS_RTOL_FLOAT (2^-13,
- * 1024 float units, 6x the noise measured) of the same test; the convergence decision is unchanged (the
- * driver's contraction and error-estimate tests), as the generated small-step rule relies on too; the
- * Armijo constant is the generated test's (mhe_defaults->ls_sigma). */
-#define MHE_LS_RTOL_FLOAT ((slip_real_t)1.220703125e-4)
-
-/* The Armijo test at the trial (Xa, fa) of step a along the iteration's D (w->res: its GA, dec, cost at
- * w->X), with the float allowance. */
-static int mhe_armijo_float(const slip_mhe_work_t *w, const slip_real_t *Xa, slip_real_t fa, slip_real_t a,
-                            int32_t n, slip_real_t ls_sigma)
-{
-    const slip_real_t *GA = w->res[IT_GA];
-    slip_real_t f0 = w->res[IT_COST][0], pred = a * w->res[IT_DEC][0];
-    int32_t i;
-    for (i = 0; i < n; ++i) {
-        pred += GA[i] * (w->X[i] - Xa[i]);
-    }
-    return f0 - fa >= ls_sigma * pred - MHE_LS_RTOL_FLOAT * (1 + slip_abs(f0));
-}
+/* The float build's rounding allowance of the Armijo test. slipest.models.mhe.LS_RTOL = 1e-12 relative
+ * is right in double, 8e-6 float units in float, where the window cost (squared residuals weighted up
+ * to 1 / sqrt(4.5e-8) on the positions) is computed to ~2e-5 relative (measured: the full GN step near
+ * a solution "increased" the cost by up to 2.4e-4 at f = 14 while it predicted a decrease of 2e-6). So
+ * once the step is small every full step would be rejected on rounding, the halvings too, and the
+ * window stall (not converged: EKF fallback). 2^-13 (1024 float units, 6x the noise measured); the
+ * convergence decision is unchanged (the driver's contraction and error-estimate tests). */
+#define MHE_LS_RTOL ((slip_real_t)1.220703125e-4)
+#else
+#define MHE_LS_RTOL ((slip_real_t)d->ls_rtol)
 #endif
 
-/* The three generated functions of the model and N, checked against this build's capacities. 0 if unusable. */
-static int mhe_functions(const slip_model_t *m, const slip_function_t **it, const slip_function_t **bt,
-                         const slip_function_t **ekf, int32_t *N)
+/* The four stage functions and the EKF step of the model, checked against this build's capacities. 0 if unusable. */
+static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const slip_function_t **ekf)
 {
-    int32_t nx, nn, i;
-    *N = 0; /* also on failure: gcc -Os (no MHE compiled in) cannot see that the caller then returns */
-    if (m == NULL || m->nx < 1 || m->nx > SLIP_NX_MAX || m->nz < 0 || m->nz > SLIP_NZ_MAX || m->nu > SLIP_NU_MAX) {
+    static const char *const names[4] = {"mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost"};
+    int32_t nx, nu, nz, np, i;
+    if (m == NULL || m->nx < 1 || m->nx > SLIP_NX_MAX || m->nz < 0 || m->nz > SLIP_NZ_MAX || m->nu > SLIP_NU_MAX
+        || m->mhe_defaults == NULL) {
         return 0;
     }
     nx = m->nx;
-    *it = slip_model_function(m, "mhe_gn_iter");
-    *bt = slip_model_function(m, "mhe_gn_backtrack");
+    nu = m->nu;
+    nz = m->nz;
+    np = m->n_params;
+    for (i = 0; i < 4; ++i) {
+        f[i] = slip_model_function(m, names[i]);
+    }
     *ekf = slip_model_function(m, "ekf_step");
     {
         /* capacities only (slip_function_matches reads no pointer of the view) */
         slip_work_view_t v = {NULL, NULL, NULL, SLIP_MHE_SZ_ARG_MAX, SLIP_MHE_SZ_RES_MAX, SLIP_MHE_SZ_IW_MAX,
-                              SLIP_MHE_SZ_W_MAX, SLIP_MHE_OUT_TOTAL_MAX, SLIP_MHE_IN_NUMEL_MAX};
+                              SLIP_MHE_SZ_W_MAX, 1 + 2 * SLIP_NX_MAX + 3 * SLIP_NX_MAX * SLIP_NX_MAX,
+                              SLIP_NX_MAX * SLIP_NX_MAX};
         slip_work_view_t vk = {NULL, NULL, NULL, SLIP_KALMAN_SZ_ARG_MAX, SLIP_KALMAN_SZ_RES_MAX, SLIP_KALMAN_SZ_IW_MAX,
                                SLIP_KALMAN_SZ_W_MAX, SLIP_KALMAN_OUT_TOTAL_MAX, SLIP_NX_MAX * SLIP_NX_MAX};
-        if (!slip_function_matches(*it, iter_in, iter_out, &v) || !slip_function_matches(*bt, bt_in, bt_out, &v)
+        if (!slip_function_matches(f[0], arr_in, arr_out, &v) || !slip_function_matches(f[1], stage_in, stage_out, &v)
+            || !slip_function_matches(f[2], arr_in, cost_out, &v) || !slip_function_matches(f[3], stage_in, cost_out, &v)
             || !slip_function_matches(*ekf, slip_kalman_in, slip_kalman_out, &vk)) {
             return 0;
         }
     }
-    nn = (*it)->numel_in[2]; /* DT: N+1 */
-    if (nn < 2 || nn > SLIP_MHE_NODES_MAX) {
-        return 0;
-    }
     {
-        /* iteration: X U DT Z M node xbar Lbar q r lb ub p tol; backtrack: X D GA dec cost alpha U ... ub p */
-        const int32_t np = m->n_params;
-        const int32_t want_it[14] = {nx * nn, m->nu * nn, nn, m->nz * nn, m->nz * nn, nn, nx, nx * nx, nx, m->nz,
-                                     nx, nx, np, 1};
-        const int32_t want_bt[18] = {nx * nn, nx * nn, nx * nn, 1, 1, 1, m->nu * nn, nn, m->nz * nn, m->nz * nn,
-                                     nn, nx, nx * nx, nx, m->nz, nx, nx, np};
-        for (i = 0; i < 14; ++i) {
-            if ((*it)->numel_in[i] != want_it[i]) {
-                return 0;
-            }
-        }
-        for (i = 0; i < 18; ++i) {
-            if ((*bt)->numel_in[i] != want_bt[i]) {
-                return 0;
-            }
-        }
+        const int32_t want_arr[3] = {nx, nx, nx * nx};
+        const int32_t want_stage[11] = {nx, nx, nu, 1, nz, nz, 1, nx, nx, nz, np};
+        const int32_t want_out[6] = {1, nx, nx, nx * nx, nx * nx, nx * nx};
         for (i = 0; i < 3; ++i) {
-            if ((*it)->numel_out[i] != nx * nn) {
+            if (f[0]->numel_in[i] != want_arr[i] || f[2]->numel_in[i] != want_arr[i]
+                || f[0]->numel_out[i] != want_out[i == 2 ? 3 : i]) {
                 return 0;
             }
         }
-        for (i = 3; i < 11; ++i) {
-            if ((*it)->numel_out[i] != 1) {
+        for (i = 0; i < 11; ++i) {
+            if (f[1]->numel_in[i] != want_stage[i] || f[3]->numel_in[i] != want_stage[i]) {
                 return 0;
             }
         }
-        if ((*bt)->numel_out[BT_X] != nx * nn || (*bt)->numel_out[BT_COST] != 1 || (*bt)->numel_out[BT_OK] != 1) {
+        for (i = 0; i < 6; ++i) {
+            if (f[1]->numel_out[i] != want_out[i]) {
+                return 0;
+            }
+        }
+        if (f[2]->numel_out[0] != 1 || f[3]->numel_out[0] != 1) {
             return 0;
         }
-        if ((*ekf)->numel_in[0] != nx || (*ekf)->numel_in[1] != nx * nx || (*ekf)->numel_in[2] != m->nu
-            || (*ekf)->numel_in[3] != m->nz || (*ekf)->numel_in[8] != m->n_params || (*ekf)->numel_out[EKF_X] != nx
-            || (*ekf)->numel_out[EKF_L] != nx * nx
-            || (*ekf)->numel_out[EKF_OBS] != nx || (*ekf)->numel_out[EKF_PIVOT] != 1) {
+        if ((*ekf)->numel_in[0] != nx || (*ekf)->numel_in[1] != nx * nx || (*ekf)->numel_in[2] != nu
+            || (*ekf)->numel_in[3] != nz || (*ekf)->numel_in[8] != np || (*ekf)->numel_out[EKF_X] != nx
+            || (*ekf)->numel_out[EKF_L] != nx * nx || (*ekf)->numel_out[EKF_OBS] != nx
+            || (*ekf)->numel_out[EKF_PIVOT] != 1) {
             return 0;
         }
     }
-    if (m->mhe_defaults == NULL || m->mhe_defaults->N != nn - 1) {
-        return 0; /* the descriptor's MHE defaults belong to the generated window */
-    }
-    *N = nn - 1;
     return 1;
 }
 
 int32_t slip_mhe_horizon(const slip_model_t *model)
 {
-    const slip_function_t *it, *bt, *ekf;
+    const slip_function_t *f[4], *ekf;
     int32_t N;
-    return mhe_functions(model, &it, &bt, &ekf, &N) ? N : 0;
+    if (!mhe_functions(model, f, &ekf)) {
+        return 0;
+    }
+    N = model->mhe_defaults->N;
+    return N >= 1 && N < SLIP_MHE_NODES_MAX ? N : 0;
+}
+
+int32_t slip_mhe_horizon_max(void)
+{
+    return SLIP_MHE_NODES_MAX - 1;
 }
 
 /* State i is kept relative to the local origin: a translation state, unbounded (a shift of a bounded
@@ -229,13 +214,13 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const sli
 
 slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg)
 {
-    static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0, 0.0, NULL};
+    static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0, 0.0, NULL, 0, 0};
     slip_real_t params[SLIP_NP_MAX];
-    const slip_function_t *it, *bt, *ekf;
+    const slip_function_t *f[4], *ekf;
     const slip_mhe_defaults_t *d;
     const slip_real_t *q, *r, *p0;
     slip_real_t zeros[SLIP_NX_MAX];
-    int32_t N, i, nx, nz, max_iter, n_ls;
+    int32_t N, i, nx, nz, max_iter, n_ls, rti;
     double tol, q_floor, est_factor;
     slip_status_t s;
     if (mhe == NULL || model == NULL) {
@@ -244,10 +229,15 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     if (cfg == NULL) {
         cfg = &none;
     }
-    if (!mhe_functions(model, &it, &bt, &ekf, &N)) {
+    if (!mhe_functions(model, f, &ekf)) {
         return SLIP_ERR_MODEL;
     }
     d = model->mhe_defaults; /* non-NULL: mhe_functions checked it */
+    N = cfg->N != 0 ? cfg->N : d->N;
+    rti = cfg->rti != 0 ? cfg->rti > 0 : d->rti != 0;
+    if (N < 1 || N >= SLIP_MHE_NODES_MAX) {
+        return SLIP_ERR_ARGUMENT; /* the window does not fit this build's SLIP_MHE_NODES_MAX */
+    }
     nx = model->nx;
     nz = model->nz;
     q = cfg->q != NULL ? cfg->q : model->q;
@@ -292,9 +282,11 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     /* accepted */
     mhe->model = model;
     memcpy(mhe->params, params, sizeof params);
-    mhe->iter = it;
-    mhe->backtrack = bt;
+    for (i = 0; i < 4; ++i) {
+        mhe->fn[i] = f[i];
+    }
     mhe->ekf = ekf;
+    mhe->rti = rti;
     mhe->N = N;
     mhe->max_iter = max_iter;
     mhe->n_ls = n_ls;
@@ -365,22 +357,298 @@ static slip_real_t mhe_wrap(slip_real_t a)
 #endif
 }
 
-/* The bound window functions' data inputs (U .. ub): the same pointers for the iteration and the trial. */
-static void mhe_bind_params(slip_mhe_t *e, const slip_real_t **a)
+/* ---- one stage at a time ------------------------------------------------------------------------ */
+
+/* Binds the inputs of stage j (1..N) of the window at iterate X: x_{j-1}, x_j and node j's data. */
+static void mhe_stage_args(const slip_mhe_t *e, const slip_real_t *X, int32_t j, const slip_real_t **a)
+{
+    const slip_mhe_work_t *w = &e->work;
+    int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz;
+    a[0] = X + (j - 1) * nx;
+    a[1] = X + j * nx;
+    a[2] = e->U + j * nu;
+    a[3] = e->DT + j;
+    a[4] = e->Z + j * nz;
+    a[5] = w->Mwin + j * nz;
+    a[6] = w->node + j;
+    a[7] = e->Xhat; /* xbar: node 0's filtered estimate (the pin of inactive nodes) */
+    a[8] = e->qw;
+    a[9] = e->r;
+    a[10] = e->params;
+}
+
+static int mhe_eval(const slip_function_t *fn, slip_mhe_work_t *w)
+{
+    return fn->eval(w->arg, w->res, w->iw, w->w, 0) == 0;
+}
+
+/* The window cost at X (arrival + every stage, in node order). 0 if an evaluation failed. */
+static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
-    a[0] = e->U;
-    a[1] = e->DT;
-    a[2] = e->Z;
-    a[3] = w->Mwin;
-    a[4] = w->node;
-    a[5] = e->Xhat;            /* xbar: node 0's filtered estimate */
-    a[6] = e->Lbuf;            /* Lbar: node 0's covariance factor */
-    a[7] = e->qw;
-    a[8] = e->r;
-    a[9] = e->lb;
-    a[10] = e->ub;
-    a[11] = e->params;
+    slip_real_t c, f;
+    int32_t j;
+    w->arg[0] = X;
+    w->arg[1] = e->Xhat;
+    w->arg[2] = e->Lbuf;
+    w->res[0] = &c;
+    if (!mhe_eval(e->fn[2], w)) {
+        return 0;
+    }
+    f = c;
+    for (j = 1; j <= e->N; ++j) {
+        mhe_stage_args(e, X, j, w->arg);
+        if (!mhe_eval(e->fn[3], w)) {
+            return 0;
+        }
+        f += c;
+    }
+    *cost = f;
+    return 1;
+}
+
+/* The Gauss-Newton system at X: w->G = J^T r (nx, N+1), the diagonal blocks w->Hd[j] and the
+ * off-diagonal blocks w->He[j] = H_{j-1, j} (j >= 1) of J^T J, and the cost. 0 if an evaluation failed. */
+static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
+{
+    slip_mhe_work_t *w = &e->work;
+    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j;
+    slip_real_t f;
+    const slip_real_t *o = w->out, *gp = o + 1, *gc = gp + nx, *Hpp = gc + nx, *Hpc = Hpp + n2, *Hcc = Hpc + n2;
+    w->arg[0] = X;
+    w->arg[1] = e->Xhat;
+    w->arg[2] = e->Lbuf;
+    w->res[0] = w->out;
+    w->res[1] = w->G;
+    w->res[2] = w->Hd;
+    if (!mhe_eval(e->fn[0], w)) {
+        return 0;
+    }
+    f = w->out[0];
+    for (i = nx; i < nx * nn; ++i) {
+        w->G[i] = 0;
+    }
+    w->res[1] = w->out + 1;
+    for (i = 2; i <= 5; ++i) {
+        w->res[i] = w->res[i - 1] + (i <= 2 ? nx : i == 3 ? nx : n2);
+    }
+    for (j = 1; j < nn; ++j) {
+        slip_real_t *Hd0 = w->Hd + (j - 1) * n2, *Hd1 = w->Hd + j * n2, *g0 = w->G + (j - 1) * nx, *g1 = w->G + j * nx;
+        mhe_stage_args(e, X, j, w->arg);
+        if (!mhe_eval(e->fn[1], w)) {
+            return 0;
+        }
+        f += o[0];
+        for (i = 0; i < nx; ++i) {
+            g0[i] += gp[i];
+            g1[i] += gc[i];
+        }
+        for (i = 0; i < n2; ++i) {
+            Hd0[i] += Hpp[i];
+            Hd1[i] = Hcc[i];
+        }
+        memcpy(w->He + j * n2, Hpc, (size_t)n2 * sizeof *Hpc);
+    }
+    *cost = f;
+    return 1;
+}
+
+/* In place: the lower Cholesky factor of the symmetric a (n x n, column-major, lower triangle read),
+ * the reciprocals of its diagonal in inv. 0 if a pivot is not > 0 (or NaN). */
+static int mhe_chol(slip_real_t *a, slip_real_t *inv, int32_t n)
+{
+    int32_t i, j, k;
+    for (j = 0; j < n; ++j) {
+        slip_real_t s = a[j + j * n];
+        for (k = 0; k < j; ++k) {
+            s -= a[j + k * n] * a[j + k * n];
+        }
+        if (!(s > 0)) {
+            return 0;
+        }
+        s = slip_sqrt(s);
+        a[j + j * n] = s;
+        inv[j] = 1 / s;
+        for (i = j + 1; i < n; ++i) {
+            slip_real_t t = a[i + j * n];
+            for (k = 0; k < j; ++k) {
+                t -= a[i + k * n] * a[j + k * n];
+            }
+            a[i + j * n] = t * inv[j];
+        }
+    }
+    return 1;
+}
+
+/* In place: b = L^-1 b (forward substitution), L lower with the reciprocal diagonal inv. */
+static void mhe_solve_l(const slip_real_t *l, const slip_real_t *inv, slip_real_t *b, int32_t n)
+{
+    int32_t i, k;
+    for (i = 0; i < n; ++i) {
+        slip_real_t t = b[i];
+        for (k = 0; k < i; ++k) {
+            t -= l[i + k * n] * b[k];
+        }
+        b[i] = t * inv[i];
+    }
+}
+
+/* In place: b = L^-T b (back substitution). */
+static void mhe_solve_lt(const slip_real_t *l, const slip_real_t *inv, slip_real_t *b, int32_t n)
+{
+    int32_t i, k;
+    for (i = n - 1; i >= 0; --i) {
+        slip_real_t t = b[i];
+        for (k = i + 1; k < n; ++k) {
+            t -= l[k + i * n] * b[k];
+        }
+        b[i] = t * inv[i];
+    }
+}
+
+/* The reduced Gauss-Newton system (Python's _projected_gn: the rows and columns of the active variables
+ * replaced by the identity, right-hand side -g on the free ones, 0 on the active) solved in w->D by the
+ * block Cholesky factorisation of its block-tridiagonal matrix: with L_j L_j^T = Hr_jj - C_j C_j^T and
+ * C_j^T = L_{j-1}^-1 Hr_{j-1,j} (stored over He[j]), forward y_j = L_j^-1 (b_j - C_j y_{j-1}), back
+ * D_j = L_j^-T (y_j - C_{j+1}^T D_{j+1}). Hd is overwritten by the factors. 0 if a pivot is not > 0. */
+static int mhe_reduced_solve(slip_mhe_t *e)
+{
+    slip_mhe_work_t *w = &e->work;
+    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, a, b, k, j;
+    for (j = 0; j < nn; ++j) {
+        slip_real_t *L = w->Hd + j * n2, *inv = w->inv + j * nx, *y = w->D + j * nx;
+        const uint8_t *act = w->act + j * nx;
+        for (a = 0; a < nx; ++a) { /* reduction of the diagonal block and of the right-hand side */
+            y[a] = act[a] ? (slip_real_t)0 : -w->G[a + j * nx];
+            for (b = a; b < nx; ++b) {
+                if (act[a] || act[b]) {
+                    L[b + a * nx] = a == b ? (slip_real_t)1 : (slip_real_t)0;
+                }
+            }
+        }
+        if (j > 0) {
+            slip_real_t *Ct = w->He + j * n2;
+            const slip_real_t *Lp = w->Hd + (j - 1) * n2, *invp = w->inv + (j - 1) * nx, *yp = w->D + (j - 1) * nx;
+            const uint8_t *actp = w->act + (j - 1) * nx;
+            for (b = 0; b < nx; ++b) { /* column b of Hr_{j-1,j}, then C_j^T column b */
+                slip_real_t *col = Ct + b * nx;
+                for (a = 0; a < nx; ++a) {
+                    if (actp[a] || act[b]) {
+                        col[a] = 0;
+                    }
+                }
+                mhe_solve_l(Lp, invp, col, nx);
+            }
+            for (b = 0; b < nx; ++b) { /* Hr_jj - C_j C_j^T (lower triangle), b_j - C_j y_{j-1} */
+                const slip_real_t *cb = Ct + b * nx;
+                slip_real_t t = 0;
+                for (a = b; a < nx; ++a) {
+                    const slip_real_t *ca = Ct + a * nx;
+                    slip_real_t s = 0;
+                    for (k = 0; k < nx; ++k) {
+                        s += ca[k] * cb[k];
+                    }
+                    L[a + b * nx] -= s;
+                }
+                for (k = 0; k < nx; ++k) {
+                    t += cb[k] * yp[k];
+                }
+                y[b] -= t;
+            }
+        }
+        if (!mhe_chol(L, inv, nx)) {
+            return 0;
+        }
+        mhe_solve_l(L, inv, y, nx);
+    }
+    for (j = nn - 1; j >= 0; --j) {
+        slip_real_t *x = w->D + j * nx;
+        if (j < nn - 1) {
+            const slip_real_t *Ct = w->He + (j + 1) * n2, *xn = w->D + (j + 1) * nx;
+            for (a = 0; a < nx; ++a) {
+                slip_real_t t = 0;
+                for (k = 0; k < nx; ++k) {
+                    t += Ct[a + k * nx] * xn[k];
+                }
+                x[a] -= t;
+            }
+        }
+        mhe_solve_lt(w->Hd + j * n2, w->inv + j * nx, x, nx);
+    }
+    return 1;
+}
+
+static slip_real_t mhe_clip(slip_real_t v, slip_real_t lo, slip_real_t hi)
+{
+    v = v > lo ? v : lo; /* casadi fmin(fmax(v, lb), ub) */
+    return v < hi ? v : hi;
+}
+
+/* Bertsekas (1982) eq. (32) with the rounding allowance: Python's slipest.models.mhe._armijo at the
+ * trial Xa (cost fa) of step a, w->GA / w->dec / f0 the iteration's at w->X. */
+static int mhe_armijo(const slip_mhe_t *e, const slip_real_t *Xa, slip_real_t f0, slip_real_t fa, slip_real_t a)
+{
+    const slip_mhe_defaults_t *d = e->model->mhe_defaults;
+    const slip_mhe_work_t *w = &e->work;
+    int32_t i, n = e->model->nx * (e->N + 1);
+    slip_real_t pred = a * w->dec;
+    for (i = 0; i < n; ++i) {
+        pred += w->GA[i] * (w->X[i] - Xa[i]);
+    }
+    return f0 - fa >= (slip_real_t)d->ls_sigma * pred - MHE_LS_RTOL * (1 + slip_abs(f0));
+}
+
+/* One projected Gauss-Newton iteration at w->X (Python's _projected_gn): the full step's trial in w->X1
+ * with its cost, the direction w->D, w->GA, w->dec; *alpha 1 if the full step passed (Armijo or a
+ * step <= small_step), else 0; *step (step_inf), *conv (step_inf and pg_inf <= tol), *f0 the cost at X.
+ * 0 if an evaluation failed or the reduced system is not positive definite. */
+static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_real_t *step, slip_real_t *alpha,
+                         int *conv)
+{
+    const slip_mhe_defaults_t *d = e->model->mhe_defaults;
+    slip_mhe_work_t *w = &e->work;
+    int32_t nx = e->model->nx, n = nx * (e->N + 1), n2 = nx * nx, i;
+    slip_real_t pg = 0, eps, st = 0, dec = 0;
+    if (!mhe_system(e, w->X, f0)) {
+        return 0;
+    }
+    for (i = 0; i < n; ++i) { /* scaled projected gradient, in state units */
+        int32_t a = i % nx;
+        slip_real_t hd = w->Hd[(i / nx) * n2 + a * (nx + 1)];
+        slip_real_t v = slip_abs(w->X[i] - mhe_clip(w->X[i] - w->G[i] / hd, e->lb[a], e->ub[a]));
+        w->hd[i] = hd;
+        pg = v > pg ? v : pg;
+    }
+    eps = (slip_real_t)d->eps_active < pg ? (slip_real_t)d->eps_active : pg;
+    for (i = 0; i < n; ++i) {
+        int32_t a = i % nx;
+        w->act[i] = (uint8_t)((w->X[i] <= e->lb[a] + eps && w->G[i] > 0) || (w->X[i] >= e->ub[a] - eps && w->G[i] < 0));
+    }
+    if (!mhe_reduced_solve(e)) {
+        return 0;
+    }
+    for (i = 0; i < n; ++i) {
+        int32_t a = i % nx;
+        slip_real_t v;
+        if (w->act[i]) { /* active: the scaled gradient step onto the bound */
+            w->D[i] = -w->G[i] / w->hd[i];
+            w->GA[i] = w->G[i];
+        } else {
+            dec -= w->G[i] * w->D[i];
+            w->GA[i] = 0;
+        }
+        w->X1[i] = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
+        v = slip_abs(w->X1[i] - w->X[i]);
+        st = v > st ? v : st;
+    }
+    w->dec = dec;
+    if (!mhe_cost(e, w->X1, f1)) {
+        return 0;
+    }
+    *step = st;
+    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1 : (slip_real_t)0;
+    *conv = st <= e->tol && pg <= e->tol;
+    return 1;
 }
 
 slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
@@ -390,7 +658,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     const slip_mhe_defaults_t *d;
     slip_mhe_work_t *w;
     slip_kalman_work_t *wk;
-    int32_t nx, nu, nz, N, nn, c, i, j, n, iters, n_active;
+    int32_t nx, nu, nz, N, nn, c, i, j, n, iters, n_active, max_iter, taken;
     int any = 0, full, converged, have_prev, have_prev_row, full_step;
     uint32_t warnings = 0;
     slip_real_t pivot, cost;
@@ -422,12 +690,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     /* bind every output first: nothing can fail once the window is modified */
     {
         slip_work_view_t vk = SLIP_WORK_VIEW(wk, SLIP_NX_MAX * SLIP_NX_MAX);
-        slip_work_view_t vi = {w->arg, w->res, w->out, SLIP_MHE_SZ_ARG_MAX, SLIP_MHE_SZ_RES_MAX, SLIP_MHE_SZ_IW_MAX,
-                               SLIP_MHE_SZ_W_MAX, SLIP_MHE_OUT_TOTAL_MAX, SLIP_MHE_IN_NUMEL_MAX};
-        slip_work_view_t vb = {w->arg_bt, w->res_bt, w->out_bt, SLIP_MHE_SZ_ARG_MAX, SLIP_MHE_SZ_RES_MAX,
-                               SLIP_MHE_SZ_IW_MAX, SLIP_MHE_SZ_W_MAX, SLIP_MHE_OUT_TOTAL_MAX, SLIP_MHE_IN_NUMEL_MAX};
-        if (!slip_bind_outputs(mhe->ekf, &vk) || !slip_bind_outputs(mhe->iter, &vi)
-            || !slip_bind_outputs(mhe->backtrack, &vb)) {
+        if (!slip_bind_outputs(mhe->ekf, &vk)) {
             return SLIP_ERR_MODEL;
         }
     }
@@ -507,58 +770,40 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     }
     memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X);
 
-    /* projected Gauss-Newton: Python's projected_gn_loop */
-    w->tol = mhe->tol;
-    w->arg[0] = w->X;
-    mhe_bind_params(mhe, w->arg + 1);
-    w->arg[13] = &w->tol;
-    w->arg_bt[0] = w->X;
-    w->arg_bt[1] = w->res[IT_D];
-    w->arg_bt[2] = w->res[IT_GA];
-    w->arg_bt[3] = w->res[IT_DEC];
-    w->arg_bt[4] = w->res[IT_COST];
-    w->arg_bt[5] = &w->alpha;
-    mhe_bind_params(mhe, w->arg_bt + 6);
+    /* projected Gauss-Newton: Python's projected_gn_loop (real-time iteration: one iteration, taken) */
     converged = 0;
     have_prev = 0;
     have_prev_row = 0;
+    taken = 0;
     cost = (slip_real_t)NAN;
-    for (n = 1; n <= mhe->max_iter; ++n) {
-        const slip_real_t *X_next;
-        slip_real_t step, alpha; /* the loop in slip_real_t: no software double on a Cortex-M4F */
-        if (mhe->iter->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+    max_iter = mhe->rti ? 1 : mhe->max_iter;
+    for (n = 1; n <= max_iter; ++n) {
+        slip_real_t step, alpha, f0, f1; /* the loop in slip_real_t: no software double on a Cortex-M4F */
+        int conv;
+        if (!mhe_iteration(mhe, &f0, &f1, &step, &alpha, &conv)) {
             converged = 0; /* a solver failure: not converged, the fallback is used */
             break;
         }
-        X_next = w->res[IT_X_NEXT];
-        cost = w->res[IT_COST_NEXT][0];
-        step = w->res[IT_STEP_INF][0];
-        if (!slip_all_finite(X_next, nx * nn) || !slip_all_finite(&step, 1)) {
+        cost = alpha != 0 ? f1 : f0;
+        if (!slip_all_finite(w->X1, nx * nn) || !slip_all_finite(&step, 1)) {
             converged = 0;
             break;
         }
-        alpha = w->res[IT_ALPHA][0];
         if (alpha == 0) {
             slip_real_t a = 1;
             int32_t t;
-            /* double: the n_ls - 1 halvings; float: the full step again first (MHE_LS_RTOL_FLOAT) */
-            for (t = SLIP_REAL_IS_FLOAT ? -1 : 0; t < mhe->n_ls - 1; ++t) {
-                int ok;
-                if (t >= 0) {
-                    a *= d->ls_beta;
+            for (t = 0; t < mhe->n_ls - 1; ++t) {
+                slip_real_t fa;
+                a *= (slip_real_t)d->ls_beta;
+                for (i = 0; i < nx * nn; ++i) {
+                    w->X1[i] = mhe_clip(w->X[i] + a * w->D[i], mhe->lb[i % nx], mhe->ub[i % nx]);
                 }
-                w->alpha = a;
-                if (mhe->backtrack->eval(w->arg_bt, w->res_bt, w->iw, w->w, 0) != 0) {
+                if (!mhe_cost(mhe, w->X1, &fa)) {
                     break;
                 }
-                ok = w->res_bt[BT_OK][0] != 0;
-#if SLIP_REAL_IS_FLOAT
-                ok = ok || mhe_armijo_float(w, w->res_bt[BT_X], w->res_bt[BT_COST][0], a, nx * nn, d->ls_sigma);
-#endif
-                if (ok) {
-                    X_next = w->res_bt[BT_X];
+                if (mhe_armijo(mhe, w->X1, f0, fa, a)) {
                     alpha = a;
-                    cost = w->res_bt[BT_COST][0];
+                    cost = fa;
                     break;
                 }
             }
@@ -569,14 +814,14 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         for (i = 0; i < nx; ++i) { /* per state (row of X), the largest step over the nodes */
             slip_real_t r = 0;
             for (j = 0; j < nn; ++j) {
-                slip_real_t d = slip_abs(X_next[i + j * nx] - w->X[i + j * nx]);
-                r = d > r ? d : r;
+                slip_real_t dd = slip_abs(w->X1[i + j * nx] - w->X[i + j * nx]);
+                r = dd > r ? dd : r;
             }
             w->row[i] = r;
         }
-        memcpy(w->X, X_next, (size_t)(nx * nn) * sizeof *w->X);
-        converged = w->res[IT_CONVERGED][0] != 0
-                    && (!have_prev || step <= d->max_rate * prev_step || prev_step <= mhe->tol);
+        memcpy(w->X, w->X1, (size_t)(nx * nn) * sizeof *w->X);
+        ++taken;
+        converged = conv && (!have_prev || step <= (slip_real_t)d->max_rate * prev_step || prev_step <= mhe->tol);
         full_step = alpha == 1;
         if (!converged && mhe->est_factor >= 0 && full_step && have_prev_row) {
             /* two full steps in a row: every state's step contracted and the error left, estimated per
@@ -586,7 +831,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
             for (i = 0; i < nx; ++i) {
                 slip_real_t r = w->row[i], pr = w->prev_row[i], theta;
                 theta = r == 0 ? 0 : pr == 0 ? (slip_real_t)INFINITY : r / pr;
-                if (!(theta <= d->max_rate)) {
+                if (!(theta <= (slip_real_t)d->max_rate)) {
                     all_contract = 0;
                     break;
                 }
@@ -607,7 +852,10 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
             memcpy(w->prev_row, w->row, (size_t)nx * sizeof *w->row);
         }
     }
-    iters = n > mhe->max_iter ? mhe->max_iter : n;
+    if (mhe->rti) {
+        converged = taken == 1; /* the one iteration's step was taken: its window is the estimate */
+    }
+    iters = n > max_iter ? max_iter : n;
     if (!slip_all_finite(w->X, nx * nn)) {
         converged = 0;
         memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X); /* keep a usable warm start */

@@ -152,10 +152,17 @@ static int bench(const slip_model_t *m, int est, long iters, long warmup, double
     r->mean = sum / (double)n;
     r->it_mean = it_sum / (double)n;
     if (est == 3) {
-        /* peer: one generated mhe_gn_iter call with the arguments of the last iteration */
-        const slip_function_t *fn = st.mhe.iter;
+        /* peer: one generated mhe_stage call with the arguments of the last stage evaluated */
+        const slip_function_t *fn = st.mhe.fn[1];
         slip_mhe_work_t *wm = &st.mhe.work;
         long m2 = n < 20000 ? n : 20000;
+        int32_t nx = st.mhe.model->nx;
+        wm->res[0] = wm->out;
+        wm->res[1] = wm->out + 1;
+        wm->res[2] = wm->res[1] + nx;
+        wm->res[3] = wm->res[2] + nx;
+        wm->res[4] = wm->res[3] + nx * nx;
+        wm->res[5] = wm->res[4] + nx * nx;
         for (k = 0; k < m2; ++k) {
             double t0 = now_ns(), t1, v;
             fn->eval(wm->arg, wm->res, wm->iw, wm->w, 0);

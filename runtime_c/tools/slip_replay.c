@@ -40,7 +40,7 @@ typedef struct {
     int tustin; /* -1: not given */
     int diagnostics;
     long max_iter, n_ls;     /* MHE, 0: default */
-    long horizon;            /* MHE: expected N, 0: not checked */
+    long horizon;            /* MHE: window length N, 0: the default */
     double tol, q_floor;     /* MHE, 0: default */
     double est_factor;       /* MHE, 0: default, < 0: off */
 } options_t;
@@ -68,7 +68,7 @@ static void usage(void)
             "  --q-floor V       MHE floor of the window's process noise\n"
             "  --est-factor V|off  MHE error-estimate stop factor (Python's projected_gn_loop est_factor)\n"
             "  (SMO and MHE options not given: the model descriptor's defaults, the Python runners')\n"
-            "  --horizon N       MHE: fail (exit 2) unless the generated window length is N steps\n"
+            "  --horizon N       MHE: window length N steps (default: the model's; up to the build's SLIPEST_MHE_N_MAX)\n"
             "                    (N is fixed by the generated code; q/r/p0 as for the EKF)\n"
             "  --diagnostics     more columns: EKF/UKF nis, min_pivot, P_<state> (diagonal);\n"
             "                    SMO violation_<k>, bound_<k> per Lyapunov condition;\n"
@@ -414,9 +414,9 @@ int main(int argc, char **argv)
                             "generate it with slipest codegen --estimators all)\n", m->name);
             return 2;
         }
-        if (o.horizon != 0 && o.horizon != (long)hn) {
-            fprintf(stderr, "slip_replay: --horizon: the generated MHE of %s has N = %d, not %ld\n", m->name, (int)hn,
-                    o.horizon);
+        if (o.horizon != 0 && (o.horizon < 1 || o.horizon > (long)slip_mhe_horizon_max())) {
+            fprintf(stderr, "slip_replay: --horizon: this build's MHE holds N from 1 to %d, not %ld "
+                            "(CMake SLIPEST_MHE_N_MAX)\n", (int)slip_mhe_horizon_max(), o.horizon);
             return 2;
         }
     }
@@ -671,6 +671,7 @@ int main(int argc, char **argv)
                 mcfg.q_floor = o.q_floor;
                 mcfg.est_factor = o.est_factor;
                 mcfg.params = kcfg.params;
+                mcfg.N = (int32_t)o.horizon; /* 0: the default window */
                 s = slip_mhe_init(&est.mhe, m, &mcfg);
             } else {
                 kcfg.x0 = x0;

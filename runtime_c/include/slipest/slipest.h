@@ -148,18 +148,28 @@ typedef struct slip_smo_work {
     slip_real_t dt;                                   /**< dt as an input array */
 } slip_smo_work_t;
 
-/** Work arrays of the MHE: the generated mhe_gn_iter / mhe_gn_backtrack calls and the arrival-cost EKF step. */
+/** Work arrays of the MHE: the generated stage functions' calls, the window's Gauss-Newton system (block
+ *  tridiagonal, one nx x nx diagonal and one coupling block per node) and the arrival-cost EKF step. */
 typedef struct slip_mhe_work {
-    const slip_real_t *arg[SLIP_MHE_SZ_ARG_MAX];      /**< input pointers of mhe_gn_iter */
-    slip_real_t *res[SLIP_MHE_SZ_RES_MAX];            /**< output pointers of mhe_gn_iter */
-    const slip_real_t *arg_bt[SLIP_MHE_SZ_ARG_MAX];   /**< input pointers of mhe_gn_backtrack */
-    slip_real_t *res_bt[SLIP_MHE_SZ_RES_MAX];         /**< output pointers of mhe_gn_backtrack */
+    const slip_real_t *arg[SLIP_MHE_SZ_ARG_MAX];      /**< input pointers of a stage function */
+    slip_real_t *res[SLIP_MHE_SZ_RES_MAX];            /**< output pointers of a stage function */
     int32_t iw[SLIP_MHE_SZ_IW_MAX];                   /**< integer work */
     slip_real_t w[SLIP_MHE_SZ_W_MAX];                 /**< real work */
-    slip_real_t out[SLIP_MHE_OUT_TOTAL_MAX];          /**< all outputs of one mhe_gn_iter call */
-    slip_real_t out_bt[SLIP_MHE_OUT_TOTAL_MAX];       /**< all outputs of one mhe_gn_backtrack call */
+    slip_real_t out[1 + 2 * SLIP_NX_MAX + 3 * SLIP_NX_MAX * SLIP_NX_MAX]; /**< the outputs of one mhe_stage call */
     slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
+    slip_real_t X1[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the iteration's trial point (nx, N+1) */
     slip_real_t X0[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the window's warm start (nx, N+1) */
+    slip_real_t G[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< gradient J^T r (nx, N+1) */
+    slip_real_t D[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< Gauss-Newton direction (nx, N+1) */
+    slip_real_t GA[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the gradient on the active set, 0 elsewhere */
+    slip_real_t hd[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< diagonal of J^T J */
+    slip_real_t inv[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< reciprocal diagonals of the block factors */
+    /** per node, the diagonal block of J^T J, then its block Cholesky factor (nx*nx each) */
+    slip_real_t Hd[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    /** per node j >= 1, the block (j-1, j) of J^T J, then the factor's coupling block (nx*nx each) */
+    slip_real_t He[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    uint8_t act[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];    /**< 1 for an active bound (Bertsekas' projected active set) */
+    slip_real_t dec;                                  /**< predicted decrease on the free variables */
     slip_real_t Mwin[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX]; /**< mask of the window (inactive nodes and node 0: 0) */
     slip_real_t node[SLIP_MHE_NODES_MAX];             /**< 1 for a node holding a sample, 0 for an inactive one */
     slip_real_t x_ekf[SLIP_NX_MAX];                   /**< the EKF step's estimate (fallback) */
@@ -168,8 +178,6 @@ typedef struct slip_mhe_work {
     slip_real_t zero[SLIP_NZ_MAX];                    /**< zeros: z and mask of the prediction-only EKF call */
     slip_real_t row[SLIP_NX_MAX];                     /**< per state, the largest step over the nodes */
     slip_real_t prev_row[SLIP_NX_MAX];                /**< the same of the previous (full) step */
-    slip_real_t alpha;                                /**< backtracking step as an input array */
-    slip_real_t tol;                                  /**< tolerance as an input array */
     slip_kalman_work_t ekf;                           /**< the arrival-cost / fallback EKF step */
 } slip_mhe_work_t;
 /**@}*/
@@ -407,8 +415,8 @@ slip_status_t slip_lowpass_design(slip_real_t cutoff_hz, slip_real_t dt, int ord
  * Configuration of an MHE (Python's slipest.models.mhe.MHE). NULL / 0 members take the defaults: the
  * model's default tuning, its slip bounds, and the descriptor's model->mhe_defaults (the Python
  * runner's, slipest.models.mhe.MHEOptions; the loop's ls_beta and max_rate are always those). The
- * window length N is fixed by the generated code (SLIP_<MODEL>_MHE_N, mhe_defaults->N). Arrays are
- * read during init only.
+ * window length N is a run-time setting up to slip_mhe_horizon_max() (the build's SLIP_MHE_NODES_MAX - 1,
+ * CMake SLIPEST_MHE_N_MAX): the generated functions are those of one stage. Arrays are read during init only.
  */
 typedef struct slip_mhe_config {
     const slip_real_t *q;   /**< nx: process noise intensity (window weights and arrival EKF); finite, >= 0 */
@@ -425,6 +433,9 @@ typedef struct slip_mhe_config {
                                  step contracted by <= max_rate and the estimated error left is <= est_factor *
                                  tol (Python's projected_gn_loop est_factor); 0: default, < 0: off */
     const slip_real_t *params; /**< model->n_params: the vehicle's model parameters (NULL: model->param_default) */
+    int32_t N;              /**< window length in steps, 1 .. slip_mhe_horizon_max() (0: mhe_defaults->N) */
+    int32_t rti;            /**< 1: real-time iteration (one Gauss-Newton iteration per step, its step taken),
+                                 -1: iterate to convergence, 0: default (mhe_defaults->rti) */
 } slip_mhe_config_t;
 
 /** Result of one MHE step (written only when the step succeeds). */
@@ -444,12 +455,13 @@ typedef struct slip_mhe_out {
 typedef struct slip_mhe {
     uint32_t magic;                        /**< set by init */
     const slip_model_t *model;             /**< the model */
-    const slip_function_t *iter;           /**< its mhe_gn_iter */
-    const slip_function_t *backtrack;      /**< its mhe_gn_backtrack */
+    /** its mhe_arrival, mhe_stage, mhe_arrival_cost, mhe_stage_cost */
+    const slip_function_t *fn[4];
     const slip_function_t *ekf;            /**< its ekf_step (arrival covariance and fallback) */
     int32_t N;                             /**< window length in steps (N+1 nodes) */
     int32_t count;                         /**< samples in the window, 1..N+1 (1 after a reset) */
     int32_t max_iter, n_ls;                /**< iteration budget, line-search trials */
+    int32_t rti;                           /**< 1: real-time iteration mode */
     slip_real_t tol;                       /**< convergence tolerance */
     slip_real_t est_factor;                /**< error-estimate stop factor (< 0: off) */
     slip_real_t q[SLIP_NX_MAX];            /**< nx: q of the EKF */
@@ -477,9 +489,10 @@ typedef struct slip_mhe {
 
 /**
  * Initialise @p mhe for @p model with @p cfg (NULL: defaults), as Python's MHE(model, tuning) followed
- * by reset(x0). Needs the generated mhe_gn_iter, mhe_gn_backtrack and the model's ekf_step (the arrival
- * covariance recursion); SLIP_ERR_MODEL if one is missing (the MHE is generated on request: slipest
- * codegen --estimators all) or does not fit this build. On error @p mhe is unchanged.
+ * by reset(x0). Needs the generated stage functions (mhe_arrival, mhe_stage and their _cost forms) and
+ * the model's ekf_step (the arrival covariance recursion); SLIP_ERR_MODEL if one is missing (the build
+ * leaves the MHE out: SLIPEST_WITH_MHE=0) or does not fit this build; SLIP_ERR_ARGUMENT for an N
+ * beyond slip_mhe_horizon_max(). On error @p mhe is unchanged.
  */
 slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg);
 /**
@@ -490,6 +503,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
  * the arrival mean, projected onto the bounds) is solved by projected Gauss-Newton (Python's
  * projected_gn_loop). Not
  * converged in max_iter iterations (or stalled, or non-finite): the EKF estimate is reported,
+ * (real-time iteration: one iteration; its step not taken, stalled or non-finite: the same fallback)
  * out->converged = 0 and SLIP_WARN_NOT_CONVERGED. Unobservable slips are held (SLIP_WARN_SLIP_HELD).
  */
 slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
@@ -499,8 +513,10 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
 slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_real_t *P0);
 /** Current estimate (nx values), NULL if @p mhe is not initialised. */
 const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe);
-/** Window length N of the generated MHE of @p model (0 if the model has no usable MHE in this build). */
+/** Default window length N of the MHE of @p model (mhe_defaults->N; 0 if the model has no usable MHE in this build). */
 int32_t slip_mhe_horizon(const slip_model_t *model);
+/** Longest window N this build holds (SLIP_MHE_NODES_MAX - 1). */
+int32_t slip_mhe_horizon_max(void);
 /**@}*/
 
 #ifdef __cplusplus
