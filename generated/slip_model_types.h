@@ -162,6 +162,9 @@ typedef struct slip_model_d {
     const slip_function_d_t *mhe_stage;  /**< mhe: mhe_stage, NULL if not generated */
     const slip_function_d_t *mhe_arrival_cost;  /**< mhe: mhe_arrival_cost, NULL if not generated */
     const slip_function_d_t *mhe_stage_cost;  /**< mhe: mhe_stage_cost, NULL if not generated */
+    const slip_function_d_t *mhe_factor0;  /**< mhe: mhe_factor0, NULL if not generated */
+    const slip_function_d_t *mhe_factor;  /**< mhe: mhe_factor, NULL if not generated */
+    const slip_function_d_t *mhe_back;  /**< mhe: mhe_back, NULL if not generated */
     const slip_smo_defaults_d_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_d_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
 } slip_model_d_t;
@@ -264,6 +267,9 @@ typedef struct slip_model_f {
     const slip_function_f_t *mhe_stage;  /**< mhe: mhe_stage, NULL if not generated */
     const slip_function_f_t *mhe_arrival_cost;  /**< mhe: mhe_arrival_cost, NULL if not generated */
     const slip_function_f_t *mhe_stage_cost;  /**< mhe: mhe_stage_cost, NULL if not generated */
+    const slip_function_f_t *mhe_factor0;  /**< mhe: mhe_factor0, NULL if not generated */
+    const slip_function_f_t *mhe_factor;  /**< mhe: mhe_factor, NULL if not generated */
+    const slip_function_f_t *mhe_back;  /**< mhe: mhe_back, NULL if not generated */
     const slip_smo_defaults_f_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_f_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
 } slip_model_f_t;

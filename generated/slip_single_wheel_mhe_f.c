@@ -4,7 +4,7 @@
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: r [m], min_speed [m/s] (run-time input p)
  * spec hash:  8b45dade2001f072 (structure)
- * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, and their costs alone (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
+ * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
@@ -48,6 +48,10 @@ extern "C" {
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -56,6 +60,15 @@ extern "C" {
 #define casadi_sq CASADI_PREFIX(sq)
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return slip_fminf(x, y);
+#endif
+}
 
 /* Configuration this file was compiled with */
 void slip_single_wheel_mhe_f_casadi_version(int* major, int* minor, int* patch) {
@@ -1277,6 +1290,921 @@ int slip_single_wheel_mhe_stage_cost_f_work(casadi_int *sz_arg, casadi_int* sz_r
 
 int slip_single_wheel_mhe_stage_cost_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_single_wheel_mhe_factor0_f:(Hc[5x5],Hp[5x5],b[5])->(L[5x5],y[5],inv[5],min_pivot) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  a00=arg[0][0];
+  a01=arg[1][0];
+  a00=(a00+a01);
+  a01=sqrtf(a00);
+  res[0][0]=a01;
+  a02=arg[0][1];
+  a03=5.0000000000000000e-01f;
+  a04=2.f;
+  a01=(a04/a01);
+  a01=(a03*a01);
+  a02=(a02*a01);
+  res[0][1]=a02;
+  a05=arg[0][2];
+  a05=(a05*a01);
+  res[0][2]=a05;
+  a06=arg[0][3];
+  a06=(a06*a01);
+  res[0][3]=a06;
+  a07=arg[0][4];
+  a08=arg[1][4];
+  a07=(a07+a08);
+  a07=(a07*a01);
+  res[0][4]=a07;
+  a08=0.f;
+  res[0][5]=a08;
+  a09=arg[0][6];
+  a10=arg[1][6];
+  a09=(a09+a10);
+  a10=casadi_sq(a02);
+  a09=(a09-a10);
+  a10=sqrtf(a09);
+  res[0][6]=a10;
+  a11=arg[0][7];
+  a12=(a05*a02);
+  a11=(a11-a12);
+  a10=(a04/a10);
+  a10=(a03*a10);
+  a11=(a11*a10);
+  res[0][7]=a11;
+  a12=arg[0][8];
+  a13=(a06*a02);
+  a12=(a12-a13);
+  a12=(a12*a10);
+  res[0][8]=a12;
+  a13=arg[0][9];
+  a14=arg[1][9];
+  a13=(a13+a14);
+  a14=(a07*a02);
+  a13=(a13-a14);
+  a13=(a13*a10);
+  res[0][9]=a13;
+  res[0][10]=a08;
+  res[0][11]=a08;
+  a14=arg[0][12];
+  a15=arg[1][12];
+  a14=(a14+a15);
+  a15=casadi_sq(a05);
+  a16=casadi_sq(a11);
+  a15=(a15+a16);
+  a14=(a14-a15);
+  a15=sqrtf(a14);
+  res[0][12]=a15;
+  a16=arg[0][13];
+  a17=arg[1][13];
+  a16=(a16+a17);
+  a17=(a06*a05);
+  a18=(a12*a11);
+  a17=(a17+a18);
+  a16=(a16-a17);
+  a15=(a04/a15);
+  a15=(a03*a15);
+  a16=(a16*a15);
+  res[0][13]=a16;
+  a17=arg[0][14];
+  a18=(a07*a05);
+  a19=(a13*a11);
+  a18=(a18+a19);
+  a17=(a17-a18);
+  a17=(a17*a15);
+  res[0][14]=a17;
+  res[0][15]=a08;
+  res[0][16]=a08;
+  res[0][17]=a08;
+  a18=arg[0][18];
+  a19=arg[1][18];
+  a18=(a18+a19);
+  a19=casadi_sq(a06);
+  a20=casadi_sq(a12);
+  a19=(a19+a20);
+  a20=casadi_sq(a16);
+  a19=(a19+a20);
+  a18=(a18-a19);
+  a19=sqrtf(a18);
+  res[0][18]=a19;
+  a20=arg[0][19];
+  a21=(a07*a06);
+  a22=(a13*a12);
+  a21=(a21+a22);
+  a22=(a17*a16);
+  a21=(a21+a22);
+  a20=(a20-a21);
+  a19=(a04/a19);
+  a19=(a03*a19);
+  a20=(a20*a19);
+  res[0][19]=a20;
+  res[0][20]=a08;
+  res[0][21]=a08;
+  res[0][22]=a08;
+  res[0][23]=a08;
+  a08=arg[0][24];
+  a21=arg[1][24];
+  a08=(a08+a21);
+  a21=casadi_sq(a07);
+  a22=casadi_sq(a13);
+  a21=(a21+a22);
+  a22=casadi_sq(a17);
+  a21=(a21+a22);
+  a22=casadi_sq(a20);
+  a21=(a21+a22);
+  a08=(a08-a21);
+  a21=sqrtf(a08);
+  res[0][24]=a21;
+  a22=arg[2][0];
+  a22=(a22*a01);
+  res[1][0]=a22;
+  a23=arg[2][1];
+  a02=(a02*a22);
+  a23=(a23-a02);
+  a23=(a23*a10);
+  res[1][1]=a23;
+  a02=arg[2][2];
+  a05=(a05*a22);
+  a11=(a11*a23);
+  a05=(a05+a11);
+  a02=(a02-a05);
+  a02=(a02*a15);
+  res[1][2]=a02;
+  a05=arg[2][3];
+  a06=(a06*a22);
+  a12=(a12*a23);
+  a06=(a06+a12);
+  a16=(a16*a02);
+  a06=(a06+a16);
+  a05=(a05-a06);
+  a05=(a05*a19);
+  res[1][3]=a05;
+  a06=arg[2][4];
+  a07=(a07*a22);
+  a13=(a13*a23);
+  a07=(a07+a13);
+  a17=(a17*a02);
+  a07=(a07+a17);
+  a20=(a20*a05);
+  a07=(a07+a20);
+  a06=(a06-a07);
+  a04=(a04/a21);
+  a03=(a03*a04);
+  a06=(a06*a03);
+  res[1][4]=a06;
+  res[2][0]=a01;
+  res[2][1]=a10;
+  res[2][2]=a15;
+  res[2][3]=a19;
+  res[2][4]=a03;
+  a00=casadi_fmin(a00,a09);
+  a00=casadi_fmin(a00,a14);
+  a00=casadi_fmin(a00,a18);
+  a00=casadi_fmin(a00,a08);
+  res[3][0]=a00;
+  return 0;
+}
+
+int slip_single_wheel_mhe_factor0_f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f4(arg, res, iw, w, mem);
+}
+
+int slip_single_wheel_mhe_factor0_f_checkout(void) {
+  return 0;
+}
+
+void slip_single_wheel_mhe_factor0_f_release(int mem) {
+  (void)mem;
+}
+
+void slip_single_wheel_mhe_factor0_f_incref(void) {
+}
+
+void slip_single_wheel_mhe_factor0_f_decref(void) {
+}
+
+casadi_int slip_single_wheel_mhe_factor0_f_n_in(void) { return 3;}
+
+casadi_int slip_single_wheel_mhe_factor0_f_n_out(void) { return 4;}
+
+casadi_real slip_single_wheel_mhe_factor0_f_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_single_wheel_mhe_factor0_f_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "Hc";
+    case 1: return "Hp";
+    case 2: return "b";
+    default: return 0;
+  }
+}
+
+const char* slip_single_wheel_mhe_factor0_f_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "y";
+    case 2: return "inv";
+    case 3: return "min_pivot";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_single_wheel_mhe_factor0_f_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_single_wheel_mhe_factor0_f_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int slip_single_wheel_mhe_factor0_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 4;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_single_wheel_mhe_factor0_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_single_wheel_mhe_factor_f:(Hc[5x5],Hp[5x5],He[5x5],Lp[5x5],b[5],yp[5])->(L[5x5],Ct[5x5],y[5],inv[5],min_pivot) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38;
+  a00=arg[0][0];
+  a01=arg[1][0];
+  a00=(a00+a01);
+  a01=arg[2][0];
+  a02=5.0000000000000000e-01f;
+  a03=2.f;
+  a04=arg[3][0];
+  a04=(a03/a04);
+  a04=(a02*a04);
+  a01=(a01*a04);
+  a04=casadi_sq(a01);
+  a05=arg[3][1];
+  a05=(a05*a01);
+  a06=arg[3][6];
+  a06=(a03/a06);
+  a06=(a02*a06);
+  a05=(a05*a06);
+  a07=casadi_sq(a05);
+  a04=(a04+a07);
+  a07=arg[3][2];
+  a07=(a07*a01);
+  a08=arg[3][7];
+  a09=(a08*a05);
+  a07=(a07-a09);
+  a09=arg[3][12];
+  a09=(a03/a09);
+  a09=(a02*a09);
+  a07=(a07*a09);
+  a10=casadi_sq(a07);
+  a04=(a04+a10);
+  a10=arg[3][3];
+  a10=(a10*a01);
+  a11=arg[3][8];
+  a12=(a11*a05);
+  a10=(a10-a12);
+  a12=arg[3][13];
+  a13=(a12*a07);
+  a10=(a10-a13);
+  a13=arg[3][18];
+  a13=(a03/a13);
+  a13=(a02*a13);
+  a10=(a10*a13);
+  a14=casadi_sq(a10);
+  a04=(a04+a14);
+  a14=arg[2][4];
+  a15=arg[3][4];
+  a15=(a15*a01);
+  a16=arg[3][9];
+  a17=(a16*a05);
+  a15=(a15-a17);
+  a17=arg[3][14];
+  a18=(a17*a07);
+  a15=(a15-a18);
+  a18=arg[3][19];
+  a19=(a18*a10);
+  a15=(a15-a19);
+  a14=(a14-a15);
+  a15=arg[3][24];
+  a15=(a03/a15);
+  a15=(a02*a15);
+  a14=(a14*a15);
+  a19=casadi_sq(a14);
+  a04=(a04+a19);
+  a00=(a00-a04);
+  a04=sqrtf(a00);
+  res[0][0]=a04;
+  a19=arg[2][6];
+  a19=(a19*a06);
+  a08=(a08*a19);
+  a08=(a08*a09);
+  a06=(a08*a07);
+  a20=(a19*a05);
+  a06=(a06-a20);
+  a11=(a11*a19);
+  a20=(a12*a08);
+  a11=(a11-a20);
+  a11=(a11*a13);
+  a20=(a11*a10);
+  a06=(a06+a20);
+  a20=arg[2][9];
+  a16=(a16*a19);
+  a21=(a17*a08);
+  a16=(a16-a21);
+  a21=(a18*a11);
+  a16=(a16-a21);
+  a20=(a20-a16);
+  a20=(a20*a15);
+  a16=(a20*a14);
+  a06=(a06+a16);
+  a04=(a03/a04);
+  a04=(a02*a04);
+  a06=(a06*a04);
+  a16=(-a06);
+  res[0][1]=a16;
+  a16=arg[2][12];
+  a16=(a16*a09);
+  a09=(a16*a07);
+  a21=arg[2][13];
+  a12=(a12*a16);
+  a21=(a21-a12);
+  a21=(a21*a13);
+  a12=(a21*a10);
+  a09=(a09+a12);
+  a17=(a17*a16);
+  a12=(a18*a21);
+  a17=(a17+a12);
+  a17=(a17*a15);
+  a12=(a17*a14);
+  a09=(a09+a12);
+  a09=(a09*a04);
+  res[0][2]=a09;
+  a12=arg[2][18];
+  a12=(a12*a13);
+  a13=(a12*a10);
+  a18=(a18*a12);
+  a18=(a18*a15);
+  a22=(a18*a14);
+  a13=(a13+a22);
+  a13=(a13*a04);
+  res[0][3]=a13;
+  a22=arg[1][4];
+  a23=arg[2][24];
+  a23=(a23*a15);
+  a15=(a23*a14);
+  a22=(a22-a15);
+  a22=(a22*a04);
+  res[0][4]=a22;
+  a15=0.f;
+  res[0][5]=a15;
+  a24=arg[0][6];
+  a25=arg[1][6];
+  a24=(a24+a25);
+  a25=casadi_sq(a19);
+  a26=casadi_sq(a08);
+  a25=(a25+a26);
+  a26=casadi_sq(a11);
+  a25=(a25+a26);
+  a26=casadi_sq(a20);
+  a25=(a25+a26);
+  a24=(a24-a25);
+  a25=casadi_sq(a06);
+  a24=(a24-a25);
+  a25=sqrtf(a24);
+  res[0][6]=a25;
+  a26=(a16*a08);
+  a27=(a21*a11);
+  a26=(a26+a27);
+  a27=(a17*a20);
+  a26=(a26+a27);
+  a27=(a09*a06);
+  a26=(a26+a27);
+  a25=(a03/a25);
+  a25=(a02*a25);
+  a26=(a26*a25);
+  res[0][7]=a26;
+  a27=(a12*a11);
+  a28=(a18*a20);
+  a27=(a27+a28);
+  a28=(a13*a06);
+  a27=(a27+a28);
+  a27=(a27*a25);
+  res[0][8]=a27;
+  a28=arg[1][9];
+  a29=(a23*a20);
+  a28=(a28-a29);
+  a29=(a22*a06);
+  a28=(a28+a29);
+  a28=(a28*a25);
+  res[0][9]=a28;
+  res[0][10]=a15;
+  res[0][11]=a15;
+  a29=arg[0][12];
+  a30=arg[1][12];
+  a29=(a29+a30);
+  a30=casadi_sq(a16);
+  a31=casadi_sq(a21);
+  a30=(a30+a31);
+  a31=casadi_sq(a17);
+  a30=(a30+a31);
+  a29=(a29-a30);
+  a30=casadi_sq(a09);
+  a31=casadi_sq(a26);
+  a30=(a30+a31);
+  a29=(a29-a30);
+  a30=sqrtf(a29);
+  res[0][12]=a30;
+  a31=arg[1][13];
+  a32=(a12*a21);
+  a33=(a18*a17);
+  a32=(a32+a33);
+  a31=(a31-a32);
+  a32=(a13*a09);
+  a33=(a27*a26);
+  a32=(a32+a33);
+  a31=(a31-a32);
+  a30=(a03/a30);
+  a30=(a02*a30);
+  a31=(a31*a30);
+  res[0][13]=a31;
+  a32=(a23*a17);
+  a33=(a22*a09);
+  a34=(a28*a26);
+  a33=(a33+a34);
+  a32=(a32-a33);
+  a32=(a32*a30);
+  res[0][14]=a32;
+  res[0][15]=a15;
+  res[0][16]=a15;
+  res[0][17]=a15;
+  a33=arg[0][18];
+  a34=arg[1][18];
+  a33=(a33+a34);
+  a34=casadi_sq(a12);
+  a35=casadi_sq(a18);
+  a34=(a34+a35);
+  a33=(a33-a34);
+  a34=casadi_sq(a13);
+  a35=casadi_sq(a27);
+  a34=(a34+a35);
+  a35=casadi_sq(a31);
+  a34=(a34+a35);
+  a33=(a33-a34);
+  a34=sqrtf(a33);
+  res[0][18]=a34;
+  a35=(a23*a18);
+  a36=(a22*a13);
+  a37=(a28*a27);
+  a36=(a36+a37);
+  a37=(a32*a31);
+  a36=(a36+a37);
+  a35=(a35-a36);
+  a34=(a03/a34);
+  a34=(a02*a34);
+  a35=(a35*a34);
+  res[0][19]=a35;
+  res[0][20]=a15;
+  res[0][21]=a15;
+  res[0][22]=a15;
+  res[0][23]=a15;
+  a36=arg[0][24];
+  a37=arg[1][24];
+  a36=(a36+a37);
+  a37=casadi_sq(a23);
+  a36=(a36-a37);
+  a37=casadi_sq(a22);
+  a38=casadi_sq(a28);
+  a37=(a37+a38);
+  a38=casadi_sq(a32);
+  a37=(a37+a38);
+  a38=casadi_sq(a35);
+  a37=(a37+a38);
+  a36=(a36-a37);
+  a37=sqrtf(a36);
+  res[0][24]=a37;
+  res[1][0]=a01;
+  a38=(-a05);
+  res[1][1]=a38;
+  a38=(-a07);
+  res[1][2]=a38;
+  a38=(-a10);
+  res[1][3]=a38;
+  res[1][4]=a14;
+  res[1][5]=a15;
+  res[1][6]=a19;
+  a38=(-a08);
+  res[1][7]=a38;
+  a38=(-a11);
+  res[1][8]=a38;
+  res[1][9]=a20;
+  res[1][10]=a15;
+  res[1][11]=a15;
+  res[1][12]=a16;
+  res[1][13]=a21;
+  a38=(-a17);
+  res[1][14]=a38;
+  res[1][15]=a15;
+  res[1][16]=a15;
+  res[1][17]=a15;
+  res[1][18]=a12;
+  a38=(-a18);
+  res[1][19]=a38;
+  res[1][20]=a15;
+  res[1][21]=a15;
+  res[1][22]=a15;
+  res[1][23]=a15;
+  res[1][24]=a23;
+  a15=arg[4][0];
+  a38=arg[5][0];
+  a01=(a01*a38);
+  a38=arg[5][1];
+  a05=(a05*a38);
+  a01=(a01-a05);
+  a05=arg[5][2];
+  a07=(a07*a05);
+  a01=(a01-a07);
+  a07=arg[5][3];
+  a10=(a10*a07);
+  a01=(a01-a10);
+  a10=arg[5][4];
+  a14=(a14*a10);
+  a01=(a01+a14);
+  a15=(a15-a01);
+  a15=(a15*a04);
+  res[2][0]=a15;
+  a01=arg[4][1];
+  a19=(a19*a38);
+  a08=(a08*a05);
+  a19=(a19-a08);
+  a11=(a11*a07);
+  a19=(a19-a11);
+  a20=(a20*a10);
+  a19=(a19+a20);
+  a01=(a01-a19);
+  a06=(a06*a15);
+  a01=(a01+a06);
+  a01=(a01*a25);
+  res[2][1]=a01;
+  a06=arg[4][2];
+  a16=(a16*a05);
+  a21=(a21*a07);
+  a16=(a16+a21);
+  a17=(a17*a10);
+  a16=(a16-a17);
+  a06=(a06-a16);
+  a09=(a09*a15);
+  a26=(a26*a01);
+  a09=(a09+a26);
+  a06=(a06-a09);
+  a06=(a06*a30);
+  res[2][2]=a06;
+  a09=arg[4][3];
+  a12=(a12*a07);
+  a18=(a18*a10);
+  a12=(a12-a18);
+  a09=(a09-a12);
+  a13=(a13*a15);
+  a27=(a27*a01);
+  a13=(a13+a27);
+  a31=(a31*a06);
+  a13=(a13+a31);
+  a09=(a09-a13);
+  a09=(a09*a34);
+  res[2][3]=a09;
+  a13=arg[4][4];
+  a23=(a23*a10);
+  a13=(a13-a23);
+  a22=(a22*a15);
+  a28=(a28*a01);
+  a22=(a22+a28);
+  a32=(a32*a06);
+  a22=(a22+a32);
+  a35=(a35*a09);
+  a22=(a22+a35);
+  a13=(a13-a22);
+  a03=(a03/a37);
+  a02=(a02*a03);
+  a13=(a13*a02);
+  res[2][4]=a13;
+  res[3][0]=a04;
+  res[3][1]=a25;
+  res[3][2]=a30;
+  res[3][3]=a34;
+  res[3][4]=a02;
+  a00=casadi_fmin(a00,a24);
+  a00=casadi_fmin(a00,a29);
+  a00=casadi_fmin(a00,a33);
+  a00=casadi_fmin(a00,a36);
+  res[4][0]=a00;
+  return 0;
+}
+
+int slip_single_wheel_mhe_factor_f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+int slip_single_wheel_mhe_factor_f_checkout(void) {
+  return 0;
+}
+
+void slip_single_wheel_mhe_factor_f_release(int mem) {
+  (void)mem;
+}
+
+void slip_single_wheel_mhe_factor_f_incref(void) {
+}
+
+void slip_single_wheel_mhe_factor_f_decref(void) {
+}
+
+casadi_int slip_single_wheel_mhe_factor_f_n_in(void) { return 6;}
+
+casadi_int slip_single_wheel_mhe_factor_f_n_out(void) { return 5;}
+
+casadi_real slip_single_wheel_mhe_factor_f_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_single_wheel_mhe_factor_f_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "Hc";
+    case 1: return "Hp";
+    case 2: return "He";
+    case 3: return "Lp";
+    case 4: return "b";
+    case 5: return "yp";
+    default: return 0;
+  }
+}
+
+const char* slip_single_wheel_mhe_factor_f_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "Ct";
+    case 2: return "y";
+    case 3: return "inv";
+    case 4: return "min_pivot";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_single_wheel_mhe_factor_f_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_single_wheel_mhe_factor_f_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int slip_single_wheel_mhe_factor_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_single_wheel_mhe_factor_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_single_wheel_mhe_back_f:(L[5x5],inv[5],Ct[5x5],y[5],dn[5])->(d[5]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13;
+  a00=arg[3][0];
+  a01=arg[2][0];
+  a02=arg[4][0];
+  a01=(a01*a02);
+  a00=(a00-a01);
+  a01=arg[0][1];
+  a03=arg[3][1];
+  a04=arg[2][1];
+  a04=(a04*a02);
+  a05=arg[2][6];
+  a06=arg[4][1];
+  a05=(a05*a06);
+  a04=(a04+a05);
+  a03=(a03-a04);
+  a04=arg[0][7];
+  a05=arg[3][2];
+  a07=arg[2][2];
+  a07=(a07*a02);
+  a08=arg[2][7];
+  a08=(a08*a06);
+  a07=(a07+a08);
+  a08=arg[2][12];
+  a09=arg[4][2];
+  a08=(a08*a09);
+  a07=(a07+a08);
+  a05=(a05-a07);
+  a07=arg[0][13];
+  a08=arg[3][3];
+  a10=arg[2][3];
+  a10=(a10*a02);
+  a11=arg[2][8];
+  a11=(a11*a06);
+  a10=(a10+a11);
+  a11=arg[2][13];
+  a11=(a11*a09);
+  a10=(a10+a11);
+  a11=arg[2][18];
+  a12=arg[4][3];
+  a11=(a11*a12);
+  a10=(a10+a11);
+  a08=(a08-a10);
+  a10=arg[0][19];
+  a11=arg[3][4];
+  a13=arg[2][4];
+  a13=(a13*a02);
+  a02=arg[2][9];
+  a02=(a02*a06);
+  a13=(a13+a02);
+  a02=arg[2][14];
+  a02=(a02*a09);
+  a13=(a13+a02);
+  a02=arg[2][19];
+  a02=(a02*a12);
+  a13=(a13+a02);
+  a02=arg[2][24];
+  a12=arg[4][4];
+  a02=(a02*a12);
+  a13=(a13+a02);
+  a11=(a11-a13);
+  a13=arg[1][4];
+  a11=(a11*a13);
+  a10=(a10*a11);
+  a08=(a08-a10);
+  a10=arg[1][3];
+  a08=(a08*a10);
+  a07=(a07*a08);
+  a10=arg[0][14];
+  a10=(a10*a11);
+  a07=(a07+a10);
+  a05=(a05-a07);
+  a07=arg[1][2];
+  a05=(a05*a07);
+  a04=(a04*a05);
+  a07=arg[0][8];
+  a07=(a07*a08);
+  a04=(a04+a07);
+  a07=arg[0][9];
+  a07=(a07*a11);
+  a04=(a04+a07);
+  a03=(a03-a04);
+  a04=arg[1][1];
+  a03=(a03*a04);
+  a01=(a01*a03);
+  a04=arg[0][2];
+  a04=(a04*a05);
+  a01=(a01+a04);
+  a04=arg[0][3];
+  a04=(a04*a08);
+  a01=(a01+a04);
+  a04=arg[0][4];
+  a04=(a04*a11);
+  a01=(a01+a04);
+  a00=(a00-a01);
+  a01=arg[1][0];
+  a00=(a00*a01);
+  res[0][0]=a00;
+  res[0][1]=a03;
+  res[0][2]=a05;
+  res[0][3]=a08;
+  res[0][4]=a11;
+  return 0;
+}
+
+int slip_single_wheel_mhe_back_f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+int slip_single_wheel_mhe_back_f_checkout(void) {
+  return 0;
+}
+
+void slip_single_wheel_mhe_back_f_release(int mem) {
+  (void)mem;
+}
+
+void slip_single_wheel_mhe_back_f_incref(void) {
+}
+
+void slip_single_wheel_mhe_back_f_decref(void) {
+}
+
+casadi_int slip_single_wheel_mhe_back_f_n_in(void) { return 5;}
+
+casadi_int slip_single_wheel_mhe_back_f_n_out(void) { return 1;}
+
+casadi_real slip_single_wheel_mhe_back_f_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_single_wheel_mhe_back_f_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "inv";
+    case 2: return "Ct";
+    case 3: return "y";
+    case 4: return "dn";
+    default: return 0;
+  }
+}
+
+const char* slip_single_wheel_mhe_back_f_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "d";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_single_wheel_mhe_back_f_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_single_wheel_mhe_back_f_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+int slip_single_wheel_mhe_back_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_single_wheel_mhe_back_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

@@ -100,6 +100,24 @@ static const char *const slip_single_wheel_d_mhe_stage_cost_name_out[1] = {"cost
 static const int32_t slip_single_wheel_d_mhe_stage_cost_numel_in[11] = {5, 5, 2, 1, 3, 3, 1, 5, 5, 3, 2};
 static const int32_t slip_single_wheel_d_mhe_stage_cost_numel_out[1] = {1};
 #endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_single_wheel_d_mhe_factor0_name_in[3] = {"Hc", "Hp", "b"};
+static const char *const slip_single_wheel_d_mhe_factor0_name_out[4] = {"L", "y", "inv", "min_pivot"};
+static const int32_t slip_single_wheel_d_mhe_factor0_numel_in[3] = {25, 25, 5};
+static const int32_t slip_single_wheel_d_mhe_factor0_numel_out[4] = {25, 5, 5, 1};
+#endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_single_wheel_d_mhe_factor_name_in[6] = {"Hc", "Hp", "He", "Lp", "b", "yp"};
+static const char *const slip_single_wheel_d_mhe_factor_name_out[5] = {"L", "Ct", "y", "inv", "min_pivot"};
+static const int32_t slip_single_wheel_d_mhe_factor_numel_in[6] = {25, 25, 25, 25, 5, 5};
+static const int32_t slip_single_wheel_d_mhe_factor_numel_out[5] = {25, 25, 5, 5, 1};
+#endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_single_wheel_d_mhe_back_name_in[5] = {"L", "inv", "Ct", "y", "dn"};
+static const char *const slip_single_wheel_d_mhe_back_name_out[1] = {"d"};
+static const int32_t slip_single_wheel_d_mhe_back_numel_in[5] = {25, 5, 25, 5, 5};
+static const int32_t slip_single_wheel_d_mhe_back_numel_out[1] = {5};
+#endif
 
 /* Position of each function in slip_single_wheel_d_functions (with the estimators left in) */
 enum slip_single_wheel_d_function_index {
@@ -126,6 +144,15 @@ enum slip_single_wheel_d_function_index {
 #endif
 #if SLIPEST_WITH_MHE
     slip_single_wheel_d_index_mhe_stage_cost,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_single_wheel_d_index_mhe_factor0,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_single_wheel_d_index_mhe_factor,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_single_wheel_d_index_mhe_back,
 #endif
     slip_single_wheel_d_n_functions
 };
@@ -171,6 +198,21 @@ static const slip_function_d_t slip_single_wheel_d_functions[slip_single_wheel_d
     {"mhe_stage_cost", "mhe", "slip_single_wheel_mhe_stage_cost_d", slip_single_wheel_mhe_stage_cost_d,
      11, 1, slip_single_wheel_d_mhe_stage_cost_name_in, slip_single_wheel_d_mhe_stage_cost_name_out, slip_single_wheel_d_mhe_stage_cost_numel_in, slip_single_wheel_d_mhe_stage_cost_numel_out,
      11, 1, 0, 0},
+#endif
+#if SLIPEST_WITH_MHE
+    {"mhe_factor0", "mhe", "slip_single_wheel_mhe_factor0_d", slip_single_wheel_mhe_factor0_d,
+     3, 4, slip_single_wheel_d_mhe_factor0_name_in, slip_single_wheel_d_mhe_factor0_name_out, slip_single_wheel_d_mhe_factor0_numel_in, slip_single_wheel_d_mhe_factor0_numel_out,
+     3, 4, 0, 0},
+#endif
+#if SLIPEST_WITH_MHE
+    {"mhe_factor", "mhe", "slip_single_wheel_mhe_factor_d", slip_single_wheel_mhe_factor_d,
+     6, 5, slip_single_wheel_d_mhe_factor_name_in, slip_single_wheel_d_mhe_factor_name_out, slip_single_wheel_d_mhe_factor_numel_in, slip_single_wheel_d_mhe_factor_numel_out,
+     6, 5, 0, 0},
+#endif
+#if SLIPEST_WITH_MHE
+    {"mhe_back", "mhe", "slip_single_wheel_mhe_back_d", slip_single_wheel_mhe_back_d,
+     5, 1, slip_single_wheel_d_mhe_back_name_in, slip_single_wheel_d_mhe_back_name_out, slip_single_wheel_d_mhe_back_numel_in, slip_single_wheel_d_mhe_back_numel_out,
+     5, 1, 0, 0},
 #endif
     {0}
 };
@@ -286,6 +328,21 @@ const slip_model_d_t slip_single_wheel_model_d = {
     .mhe_stage_cost = &slip_single_wheel_d_functions[slip_single_wheel_d_index_mhe_stage_cost],
 #else
     .mhe_stage_cost = NULL,
+#endif
+#if SLIPEST_WITH_MHE
+    .mhe_factor0 = &slip_single_wheel_d_functions[slip_single_wheel_d_index_mhe_factor0],
+#else
+    .mhe_factor0 = NULL,
+#endif
+#if SLIPEST_WITH_MHE
+    .mhe_factor = &slip_single_wheel_d_functions[slip_single_wheel_d_index_mhe_factor],
+#else
+    .mhe_factor = NULL,
+#endif
+#if SLIPEST_WITH_MHE
+    .mhe_back = &slip_single_wheel_d_functions[slip_single_wheel_d_index_mhe_back],
+#else
+    .mhe_back = NULL,
 #endif
 #if SLIPEST_WITH_SMO
     .smo_defaults = &slip_single_wheel_d_smo_defaults,

@@ -4,7 +4,7 @@
  * model:      skid_steer_gyro_doppler (slipest.models.skid_steer.SkidSteerGyroDoppler)
  * parameters: r [m], b [m], min_wheel_speed [rad/s], velocity_x [m], velocity_y [m] (run-time input p)
  * spec hash:  0704191f3d5273c5 (structure)
- * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, and their costs alone (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
+ * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer_gyro_doppler   (--out DIR for another folder than generated/)
@@ -48,6 +48,10 @@ extern "C" {
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -57,6 +61,15 @@ extern "C" {
 #define casadi_sq CASADI_PREFIX(sq)
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return slip_fminf(x, y);
+#endif
+}
 
 /* Configuration this file was compiled with */
 void slip_skid_steer_gyro_doppler_mhe_f_casadi_version(int* major, int* minor, int* patch) {
@@ -2354,6 +2367,1630 @@ int slip_skid_steer_gyro_doppler_mhe_stage_cost_f_work(casadi_int *sz_arg, casad
 
 int slip_skid_steer_gyro_doppler_mhe_stage_cost_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_gyro_doppler_mhe_factor0_f:(Hc[7x7],Hp[7x7],b[7])->(L[7x7],y[7],inv[7],min_pivot) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38;
+  a00=arg[0][0];
+  a01=arg[1][0];
+  a00=(a00+a01);
+  a01=sqrtf(a00);
+  res[0][0]=a01;
+  a02=arg[0][1];
+  a03=5.0000000000000000e-01f;
+  a04=2.f;
+  a01=(a04/a01);
+  a01=(a03*a01);
+  a02=(a02*a01);
+  res[0][1]=a02;
+  a05=arg[0][2];
+  a06=arg[1][2];
+  a05=(a05+a06);
+  a05=(a05*a01);
+  res[0][2]=a05;
+  a06=arg[0][3];
+  a07=arg[1][3];
+  a06=(a06+a07);
+  a06=(a06*a01);
+  res[0][3]=a06;
+  a07=arg[0][4];
+  a08=arg[1][4];
+  a07=(a07+a08);
+  a07=(a07*a01);
+  res[0][4]=a07;
+  a08=arg[0][5];
+  a09=arg[1][5];
+  a08=(a08+a09);
+  a08=(a08*a01);
+  res[0][5]=a08;
+  a09=arg[0][6];
+  a09=(a09*a01);
+  res[0][6]=a09;
+  a10=0.f;
+  res[0][7]=a10;
+  a11=arg[0][8];
+  a12=arg[1][8];
+  a11=(a11+a12);
+  a12=casadi_sq(a02);
+  a11=(a11-a12);
+  a12=sqrtf(a11);
+  res[0][8]=a12;
+  a13=arg[0][9];
+  a14=arg[1][9];
+  a13=(a13+a14);
+  a14=(a05*a02);
+  a13=(a13-a14);
+  a12=(a04/a12);
+  a12=(a03*a12);
+  a13=(a13*a12);
+  res[0][9]=a13;
+  a14=arg[0][10];
+  a15=arg[1][10];
+  a14=(a14+a15);
+  a15=(a06*a02);
+  a14=(a14-a15);
+  a14=(a14*a12);
+  res[0][10]=a14;
+  a15=arg[0][11];
+  a16=arg[1][11];
+  a15=(a15+a16);
+  a16=(a07*a02);
+  a15=(a15-a16);
+  a15=(a15*a12);
+  res[0][11]=a15;
+  a16=arg[0][12];
+  a17=arg[1][12];
+  a16=(a16+a17);
+  a17=(a08*a02);
+  a16=(a16-a17);
+  a16=(a16*a12);
+  res[0][12]=a16;
+  a17=arg[0][13];
+  a18=(a09*a02);
+  a17=(a17-a18);
+  a17=(a17*a12);
+  res[0][13]=a17;
+  res[0][14]=a10;
+  res[0][15]=a10;
+  a18=arg[0][16];
+  a19=arg[1][16];
+  a18=(a18+a19);
+  a19=casadi_sq(a05);
+  a20=casadi_sq(a13);
+  a19=(a19+a20);
+  a18=(a18-a19);
+  a19=sqrtf(a18);
+  res[0][16]=a19;
+  a20=arg[0][17];
+  a21=arg[1][17];
+  a20=(a20+a21);
+  a21=(a06*a05);
+  a22=(a14*a13);
+  a21=(a21+a22);
+  a20=(a20-a21);
+  a19=(a04/a19);
+  a19=(a03*a19);
+  a20=(a20*a19);
+  res[0][17]=a20;
+  a21=arg[0][18];
+  a22=arg[1][18];
+  a21=(a21+a22);
+  a22=(a07*a05);
+  a23=(a15*a13);
+  a22=(a22+a23);
+  a21=(a21-a22);
+  a21=(a21*a19);
+  res[0][18]=a21;
+  a22=arg[0][19];
+  a23=arg[1][19];
+  a22=(a22+a23);
+  a23=(a08*a05);
+  a24=(a16*a13);
+  a23=(a23+a24);
+  a22=(a22-a23);
+  a22=(a22*a19);
+  res[0][19]=a22;
+  a23=arg[0][20];
+  a24=(a09*a05);
+  a25=(a17*a13);
+  a24=(a24+a25);
+  a23=(a23-a24);
+  a23=(a23*a19);
+  res[0][20]=a23;
+  res[0][21]=a10;
+  res[0][22]=a10;
+  res[0][23]=a10;
+  a24=arg[0][24];
+  a25=arg[1][24];
+  a24=(a24+a25);
+  a25=casadi_sq(a06);
+  a26=casadi_sq(a14);
+  a25=(a25+a26);
+  a26=casadi_sq(a20);
+  a25=(a25+a26);
+  a24=(a24-a25);
+  a25=sqrtf(a24);
+  res[0][24]=a25;
+  a26=arg[0][25];
+  a27=arg[1][25];
+  a26=(a26+a27);
+  a27=(a07*a06);
+  a28=(a15*a14);
+  a27=(a27+a28);
+  a28=(a21*a20);
+  a27=(a27+a28);
+  a26=(a26-a27);
+  a25=(a04/a25);
+  a25=(a03*a25);
+  a26=(a26*a25);
+  res[0][25]=a26;
+  a27=arg[0][26];
+  a28=arg[1][26];
+  a27=(a27+a28);
+  a28=(a08*a06);
+  a29=(a16*a14);
+  a28=(a28+a29);
+  a29=(a22*a20);
+  a28=(a28+a29);
+  a27=(a27-a28);
+  a27=(a27*a25);
+  res[0][26]=a27;
+  a28=arg[0][27];
+  a29=(a09*a06);
+  a30=(a17*a14);
+  a29=(a29+a30);
+  a30=(a23*a20);
+  a29=(a29+a30);
+  a28=(a28-a29);
+  a28=(a28*a25);
+  res[0][27]=a28;
+  res[0][28]=a10;
+  res[0][29]=a10;
+  res[0][30]=a10;
+  res[0][31]=a10;
+  a29=arg[0][32];
+  a30=arg[1][32];
+  a29=(a29+a30);
+  a30=casadi_sq(a07);
+  a31=casadi_sq(a15);
+  a30=(a30+a31);
+  a31=casadi_sq(a21);
+  a30=(a30+a31);
+  a31=casadi_sq(a26);
+  a30=(a30+a31);
+  a29=(a29-a30);
+  a30=sqrtf(a29);
+  res[0][32]=a30;
+  a31=arg[0][33];
+  a32=arg[1][33];
+  a31=(a31+a32);
+  a32=(a08*a07);
+  a33=(a16*a15);
+  a32=(a32+a33);
+  a33=(a22*a21);
+  a32=(a32+a33);
+  a33=(a27*a26);
+  a32=(a32+a33);
+  a31=(a31-a32);
+  a30=(a04/a30);
+  a30=(a03*a30);
+  a31=(a31*a30);
+  res[0][33]=a31;
+  a32=arg[0][34];
+  a33=(a09*a07);
+  a34=(a17*a15);
+  a33=(a33+a34);
+  a34=(a23*a21);
+  a33=(a33+a34);
+  a34=(a28*a26);
+  a33=(a33+a34);
+  a32=(a32-a33);
+  a32=(a32*a30);
+  res[0][34]=a32;
+  res[0][35]=a10;
+  res[0][36]=a10;
+  res[0][37]=a10;
+  res[0][38]=a10;
+  res[0][39]=a10;
+  a33=arg[0][40];
+  a34=arg[1][40];
+  a33=(a33+a34);
+  a34=casadi_sq(a08);
+  a35=casadi_sq(a16);
+  a34=(a34+a35);
+  a35=casadi_sq(a22);
+  a34=(a34+a35);
+  a35=casadi_sq(a27);
+  a34=(a34+a35);
+  a35=casadi_sq(a31);
+  a34=(a34+a35);
+  a33=(a33-a34);
+  a34=sqrtf(a33);
+  res[0][40]=a34;
+  a35=arg[0][41];
+  a36=(a09*a08);
+  a37=(a17*a16);
+  a36=(a36+a37);
+  a37=(a23*a22);
+  a36=(a36+a37);
+  a37=(a28*a27);
+  a36=(a36+a37);
+  a37=(a32*a31);
+  a36=(a36+a37);
+  a35=(a35-a36);
+  a34=(a04/a34);
+  a34=(a03*a34);
+  a35=(a35*a34);
+  res[0][41]=a35;
+  res[0][42]=a10;
+  res[0][43]=a10;
+  res[0][44]=a10;
+  res[0][45]=a10;
+  res[0][46]=a10;
+  res[0][47]=a10;
+  a10=arg[0][48];
+  a36=arg[1][48];
+  a10=(a10+a36);
+  a36=casadi_sq(a09);
+  a37=casadi_sq(a17);
+  a36=(a36+a37);
+  a37=casadi_sq(a23);
+  a36=(a36+a37);
+  a37=casadi_sq(a28);
+  a36=(a36+a37);
+  a37=casadi_sq(a32);
+  a36=(a36+a37);
+  a37=casadi_sq(a35);
+  a36=(a36+a37);
+  a10=(a10-a36);
+  a36=sqrtf(a10);
+  res[0][48]=a36;
+  a37=arg[2][0];
+  a37=(a37*a01);
+  res[1][0]=a37;
+  a38=arg[2][1];
+  a02=(a02*a37);
+  a38=(a38-a02);
+  a38=(a38*a12);
+  res[1][1]=a38;
+  a02=arg[2][2];
+  a05=(a05*a37);
+  a13=(a13*a38);
+  a05=(a05+a13);
+  a02=(a02-a05);
+  a02=(a02*a19);
+  res[1][2]=a02;
+  a05=arg[2][3];
+  a06=(a06*a37);
+  a14=(a14*a38);
+  a06=(a06+a14);
+  a20=(a20*a02);
+  a06=(a06+a20);
+  a05=(a05-a06);
+  a05=(a05*a25);
+  res[1][3]=a05;
+  a06=arg[2][4];
+  a07=(a07*a37);
+  a15=(a15*a38);
+  a07=(a07+a15);
+  a21=(a21*a02);
+  a07=(a07+a21);
+  a26=(a26*a05);
+  a07=(a07+a26);
+  a06=(a06-a07);
+  a06=(a06*a30);
+  res[1][4]=a06;
+  a07=arg[2][5];
+  a08=(a08*a37);
+  a16=(a16*a38);
+  a08=(a08+a16);
+  a22=(a22*a02);
+  a08=(a08+a22);
+  a27=(a27*a05);
+  a08=(a08+a27);
+  a31=(a31*a06);
+  a08=(a08+a31);
+  a07=(a07-a08);
+  a07=(a07*a34);
+  res[1][5]=a07;
+  a08=arg[2][6];
+  a09=(a09*a37);
+  a17=(a17*a38);
+  a09=(a09+a17);
+  a23=(a23*a02);
+  a09=(a09+a23);
+  a28=(a28*a05);
+  a09=(a09+a28);
+  a32=(a32*a06);
+  a09=(a09+a32);
+  a35=(a35*a07);
+  a09=(a09+a35);
+  a08=(a08-a09);
+  a04=(a04/a36);
+  a03=(a03*a04);
+  a08=(a08*a03);
+  res[1][6]=a08;
+  res[2][0]=a01;
+  res[2][1]=a12;
+  res[2][2]=a19;
+  res[2][3]=a25;
+  res[2][4]=a30;
+  res[2][5]=a34;
+  res[2][6]=a03;
+  a00=casadi_fmin(a00,a11);
+  a00=casadi_fmin(a00,a18);
+  a00=casadi_fmin(a00,a24);
+  a00=casadi_fmin(a00,a29);
+  a00=casadi_fmin(a00,a33);
+  a00=casadi_fmin(a00,a10);
+  res[3][0]=a00;
+  return 0;
+}
+
+int slip_skid_steer_gyro_doppler_mhe_factor0_f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f4(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_gyro_doppler_mhe_factor0_f_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_gyro_doppler_mhe_factor0_f_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_gyro_doppler_mhe_factor0_f_incref(void) {
+}
+
+void slip_skid_steer_gyro_doppler_mhe_factor0_f_decref(void) {
+}
+
+casadi_int slip_skid_steer_gyro_doppler_mhe_factor0_f_n_in(void) { return 3;}
+
+casadi_int slip_skid_steer_gyro_doppler_mhe_factor0_f_n_out(void) { return 4;}
+
+casadi_real slip_skid_steer_gyro_doppler_mhe_factor0_f_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_gyro_doppler_mhe_factor0_f_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "Hc";
+    case 1: return "Hp";
+    case 2: return "b";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_gyro_doppler_mhe_factor0_f_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "y";
+    case 2: return "inv";
+    case 3: return "min_pivot";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_gyro_doppler_mhe_factor0_f_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_gyro_doppler_mhe_factor0_f_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_gyro_doppler_mhe_factor0_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 4;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_gyro_doppler_mhe_factor0_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_gyro_doppler_mhe_factor_f:(Hc[7x7],Hp[7x7],He[7x7],Lp[7x7],b[7],yp[7])->(L[7x7],Ct[7x7],y[7],inv[7],min_pivot) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66;
+  a00=arg[0][0];
+  a01=arg[1][0];
+  a00=(a00+a01);
+  a01=arg[2][0];
+  a02=5.0000000000000000e-01f;
+  a03=2.f;
+  a04=arg[3][0];
+  a04=(a03/a04);
+  a04=(a02*a04);
+  a01=(a01*a04);
+  a04=casadi_sq(a01);
+  a05=arg[3][1];
+  a05=(a05*a01);
+  a06=arg[3][8];
+  a06=(a03/a06);
+  a06=(a02*a06);
+  a05=(a05*a06);
+  a07=casadi_sq(a05);
+  a04=(a04+a07);
+  a07=arg[2][2];
+  a08=arg[3][2];
+  a08=(a08*a01);
+  a09=arg[3][9];
+  a10=(a09*a05);
+  a08=(a08-a10);
+  a07=(a07-a08);
+  a08=arg[3][16];
+  a08=(a03/a08);
+  a08=(a02*a08);
+  a07=(a07*a08);
+  a10=casadi_sq(a07);
+  a04=(a04+a10);
+  a10=arg[2][3];
+  a11=arg[3][3];
+  a11=(a11*a01);
+  a12=arg[3][10];
+  a13=(a12*a05);
+  a11=(a11-a13);
+  a13=arg[3][17];
+  a14=(a13*a07);
+  a11=(a11+a14);
+  a10=(a10-a11);
+  a11=arg[3][24];
+  a11=(a03/a11);
+  a11=(a02*a11);
+  a10=(a10*a11);
+  a14=casadi_sq(a10);
+  a04=(a04+a14);
+  a14=arg[2][4];
+  a15=arg[3][4];
+  a15=(a15*a01);
+  a16=arg[3][11];
+  a17=(a16*a05);
+  a15=(a15-a17);
+  a17=arg[3][18];
+  a18=(a17*a07);
+  a15=(a15+a18);
+  a18=arg[3][25];
+  a19=(a18*a10);
+  a15=(a15+a19);
+  a14=(a14-a15);
+  a15=arg[3][32];
+  a15=(a03/a15);
+  a15=(a02*a15);
+  a14=(a14*a15);
+  a19=casadi_sq(a14);
+  a04=(a04+a19);
+  a19=arg[2][5];
+  a20=arg[3][5];
+  a20=(a20*a01);
+  a21=arg[3][12];
+  a22=(a21*a05);
+  a20=(a20-a22);
+  a22=arg[3][19];
+  a23=(a22*a07);
+  a20=(a20+a23);
+  a23=arg[3][26];
+  a24=(a23*a10);
+  a20=(a20+a24);
+  a24=arg[3][33];
+  a25=(a24*a14);
+  a20=(a20+a25);
+  a19=(a19-a20);
+  a20=arg[3][40];
+  a20=(a03/a20);
+  a20=(a02*a20);
+  a19=(a19*a20);
+  a25=casadi_sq(a19);
+  a04=(a04+a25);
+  a25=arg[3][6];
+  a25=(a25*a01);
+  a26=arg[3][13];
+  a27=(a26*a05);
+  a25=(a25-a27);
+  a27=arg[3][20];
+  a28=(a27*a07);
+  a25=(a25+a28);
+  a28=arg[3][27];
+  a29=(a28*a10);
+  a25=(a25+a29);
+  a29=arg[3][34];
+  a30=(a29*a14);
+  a25=(a25+a30);
+  a30=arg[3][41];
+  a31=(a30*a19);
+  a25=(a25+a31);
+  a31=arg[3][48];
+  a31=(a03/a31);
+  a31=(a02*a31);
+  a25=(a25*a31);
+  a32=casadi_sq(a25);
+  a04=(a04+a32);
+  a00=(a00-a04);
+  a04=sqrtf(a00);
+  res[0][0]=a04;
+  a32=arg[2][9];
+  a33=arg[2][8];
+  a33=(a33*a06);
+  a09=(a09*a33);
+  a32=(a32-a09);
+  a32=(a32*a08);
+  a09=(a32*a07);
+  a06=(a33*a05);
+  a09=(a09-a06);
+  a06=arg[2][10];
+  a12=(a12*a33);
+  a34=(a13*a32);
+  a12=(a12+a34);
+  a06=(a06-a12);
+  a06=(a06*a11);
+  a12=(a06*a10);
+  a09=(a09+a12);
+  a12=arg[2][11];
+  a16=(a16*a33);
+  a34=(a17*a32);
+  a16=(a16+a34);
+  a34=(a18*a06);
+  a16=(a16+a34);
+  a12=(a12-a16);
+  a12=(a12*a15);
+  a16=(a12*a14);
+  a09=(a09+a16);
+  a16=arg[2][12];
+  a21=(a21*a33);
+  a34=(a22*a32);
+  a21=(a21+a34);
+  a34=(a23*a06);
+  a21=(a21+a34);
+  a34=(a24*a12);
+  a21=(a21+a34);
+  a16=(a16-a21);
+  a16=(a16*a20);
+  a21=(a16*a19);
+  a09=(a09+a21);
+  a26=(a26*a33);
+  a21=(a27*a32);
+  a26=(a26+a21);
+  a21=(a28*a06);
+  a26=(a26+a21);
+  a21=(a29*a12);
+  a26=(a26+a21);
+  a21=(a30*a16);
+  a26=(a26+a21);
+  a26=(a26*a31);
+  a21=(a26*a25);
+  a09=(a09+a21);
+  a04=(a03/a04);
+  a04=(a02*a04);
+  a09=(a09*a04);
+  a21=(-a09);
+  res[0][1]=a21;
+  a21=arg[1][2];
+  a34=arg[2][16];
+  a34=(a34*a08);
+  a08=(a34*a07);
+  a35=arg[2][17];
+  a13=(a13*a34);
+  a35=(a35-a13);
+  a35=(a35*a11);
+  a13=(a35*a10);
+  a08=(a08+a13);
+  a13=arg[2][18];
+  a17=(a17*a34);
+  a36=(a18*a35);
+  a17=(a17+a36);
+  a13=(a13-a17);
+  a13=(a13*a15);
+  a17=(a13*a14);
+  a08=(a08+a17);
+  a22=(a22*a34);
+  a17=(a23*a35);
+  a22=(a22+a17);
+  a17=(a24*a13);
+  a22=(a22+a17);
+  a22=(a22*a20);
+  a17=(a22*a19);
+  a08=(a08-a17);
+  a27=(a27*a34);
+  a17=(a28*a35);
+  a27=(a27+a17);
+  a17=(a29*a13);
+  a27=(a27+a17);
+  a17=(a30*a22);
+  a27=(a27-a17);
+  a27=(a27*a31);
+  a17=(a27*a25);
+  a08=(a08+a17);
+  a21=(a21-a08);
+  a21=(a21*a04);
+  res[0][2]=a21;
+  a08=arg[1][3];
+  a17=arg[2][24];
+  a17=(a17*a11);
+  a11=(a17*a10);
+  a18=(a18*a17);
+  a18=(a18*a15);
+  a36=(a18*a14);
+  a11=(a11-a36);
+  a23=(a23*a17);
+  a36=(a24*a18);
+  a23=(a23-a36);
+  a23=(a23*a20);
+  a36=(a23*a19);
+  a11=(a11-a36);
+  a28=(a28*a17);
+  a36=(a29*a18);
+  a28=(a28-a36);
+  a36=(a30*a23);
+  a28=(a28-a36);
+  a28=(a28*a31);
+  a36=(a28*a25);
+  a11=(a11+a36);
+  a08=(a08-a11);
+  a08=(a08*a04);
+  res[0][3]=a08;
+  a11=arg[1][4];
+  a36=arg[2][32];
+  a36=(a36*a15);
+  a15=(a36*a14);
+  a24=(a24*a36);
+  a24=(a24*a20);
+  a37=(a24*a19);
+  a15=(a15-a37);
+  a29=(a29*a36);
+  a37=(a30*a24);
+  a29=(a29-a37);
+  a29=(a29*a31);
+  a37=(a29*a25);
+  a15=(a15+a37);
+  a11=(a11-a15);
+  a11=(a11*a04);
+  res[0][4]=a11;
+  a15=arg[1][5];
+  a37=arg[2][40];
+  a37=(a37*a20);
+  a20=(a37*a19);
+  a30=(a30*a37);
+  a30=(a30*a31);
+  a38=(a30*a25);
+  a20=(a20+a38);
+  a15=(a15-a20);
+  a15=(a15*a04);
+  res[0][5]=a15;
+  a20=arg[2][48];
+  a20=(a20*a31);
+  a31=(a20*a25);
+  a31=(a31*a04);
+  res[0][6]=a31;
+  a38=0.f;
+  res[0][7]=a38;
+  a39=arg[0][8];
+  a40=arg[1][8];
+  a39=(a39+a40);
+  a40=casadi_sq(a33);
+  a41=casadi_sq(a32);
+  a40=(a40+a41);
+  a41=casadi_sq(a06);
+  a40=(a40+a41);
+  a41=casadi_sq(a12);
+  a40=(a40+a41);
+  a41=casadi_sq(a16);
+  a40=(a40+a41);
+  a41=casadi_sq(a26);
+  a40=(a40+a41);
+  a39=(a39-a40);
+  a40=casadi_sq(a09);
+  a39=(a39-a40);
+  a40=sqrtf(a39);
+  res[0][8]=a40;
+  a41=arg[1][9];
+  a42=(a34*a32);
+  a43=(a35*a06);
+  a42=(a42+a43);
+  a43=(a13*a12);
+  a42=(a42+a43);
+  a43=(a22*a16);
+  a42=(a42-a43);
+  a43=(a27*a26);
+  a42=(a42+a43);
+  a41=(a41-a42);
+  a42=(a21*a09);
+  a41=(a41+a42);
+  a40=(a03/a40);
+  a40=(a02*a40);
+  a41=(a41*a40);
+  res[0][9]=a41;
+  a42=arg[1][10];
+  a43=(a17*a06);
+  a44=(a18*a12);
+  a43=(a43-a44);
+  a44=(a23*a16);
+  a43=(a43-a44);
+  a44=(a28*a26);
+  a43=(a43+a44);
+  a42=(a42-a43);
+  a43=(a08*a09);
+  a42=(a42+a43);
+  a42=(a42*a40);
+  res[0][10]=a42;
+  a43=arg[1][11];
+  a44=(a36*a12);
+  a45=(a24*a16);
+  a44=(a44-a45);
+  a45=(a29*a26);
+  a44=(a44+a45);
+  a43=(a43-a44);
+  a44=(a11*a09);
+  a43=(a43+a44);
+  a43=(a43*a40);
+  res[0][11]=a43;
+  a44=arg[1][12];
+  a45=(a37*a16);
+  a46=(a30*a26);
+  a45=(a45+a46);
+  a44=(a44-a45);
+  a45=(a15*a09);
+  a44=(a44+a45);
+  a44=(a44*a40);
+  res[0][12]=a44;
+  a45=(a20*a26);
+  a46=(a31*a09);
+  a45=(a45+a46);
+  a45=(a45*a40);
+  res[0][13]=a45;
+  res[0][14]=a38;
+  res[0][15]=a38;
+  a46=arg[0][16];
+  a47=arg[1][16];
+  a46=(a46+a47);
+  a47=casadi_sq(a34);
+  a48=casadi_sq(a35);
+  a47=(a47+a48);
+  a48=casadi_sq(a13);
+  a47=(a47+a48);
+  a48=casadi_sq(a22);
+  a47=(a47+a48);
+  a48=casadi_sq(a27);
+  a47=(a47+a48);
+  a46=(a46-a47);
+  a47=casadi_sq(a21);
+  a48=casadi_sq(a41);
+  a47=(a47+a48);
+  a46=(a46-a47);
+  a47=sqrtf(a46);
+  res[0][16]=a47;
+  a48=arg[0][17];
+  a49=arg[1][17];
+  a48=(a48+a49);
+  a49=(a17*a35);
+  a50=(a18*a13);
+  a49=(a49-a50);
+  a50=(a23*a22);
+  a49=(a49+a50);
+  a50=(a28*a27);
+  a49=(a49+a50);
+  a48=(a48-a49);
+  a49=(a08*a21);
+  a50=(a42*a41);
+  a49=(a49+a50);
+  a48=(a48-a49);
+  a47=(a03/a47);
+  a47=(a02*a47);
+  a48=(a48*a47);
+  res[0][17]=a48;
+  a49=arg[0][18];
+  a50=arg[1][18];
+  a49=(a49+a50);
+  a50=(a36*a13);
+  a51=(a24*a22);
+  a50=(a50+a51);
+  a51=(a29*a27);
+  a50=(a50+a51);
+  a49=(a49-a50);
+  a50=(a11*a21);
+  a51=(a43*a41);
+  a50=(a50+a51);
+  a49=(a49-a50);
+  a49=(a49*a47);
+  res[0][18]=a49;
+  a50=arg[0][19];
+  a51=arg[1][19];
+  a50=(a50+a51);
+  a51=(a30*a27);
+  a52=(a37*a22);
+  a51=(a51-a52);
+  a50=(a50-a51);
+  a51=(a15*a21);
+  a52=(a44*a41);
+  a51=(a51+a52);
+  a50=(a50-a51);
+  a50=(a50*a47);
+  res[0][19]=a50;
+  a51=(a20*a27);
+  a52=(a31*a21);
+  a53=(a45*a41);
+  a52=(a52+a53);
+  a51=(a51-a52);
+  a51=(a51*a47);
+  res[0][20]=a51;
+  res[0][21]=a38;
+  res[0][22]=a38;
+  res[0][23]=a38;
+  a52=arg[0][24];
+  a53=arg[1][24];
+  a52=(a52+a53);
+  a53=casadi_sq(a17);
+  a54=casadi_sq(a18);
+  a53=(a53+a54);
+  a54=casadi_sq(a23);
+  a53=(a53+a54);
+  a54=casadi_sq(a28);
+  a53=(a53+a54);
+  a52=(a52-a53);
+  a53=casadi_sq(a08);
+  a54=casadi_sq(a42);
+  a53=(a53+a54);
+  a54=casadi_sq(a48);
+  a53=(a53+a54);
+  a52=(a52-a53);
+  a53=sqrtf(a52);
+  res[0][24]=a53;
+  a54=arg[0][25];
+  a55=arg[1][25];
+  a54=(a54+a55);
+  a55=(a24*a23);
+  a56=(a36*a18);
+  a55=(a55-a56);
+  a56=(a29*a28);
+  a55=(a55+a56);
+  a54=(a54-a55);
+  a55=(a11*a08);
+  a56=(a43*a42);
+  a55=(a55+a56);
+  a56=(a49*a48);
+  a55=(a55+a56);
+  a54=(a54-a55);
+  a53=(a03/a53);
+  a53=(a02*a53);
+  a54=(a54*a53);
+  res[0][25]=a54;
+  a55=arg[0][26];
+  a56=arg[1][26];
+  a55=(a55+a56);
+  a56=(a30*a28);
+  a57=(a37*a23);
+  a56=(a56-a57);
+  a55=(a55-a56);
+  a56=(a15*a08);
+  a57=(a44*a42);
+  a56=(a56+a57);
+  a57=(a50*a48);
+  a56=(a56+a57);
+  a55=(a55-a56);
+  a55=(a55*a53);
+  res[0][26]=a55;
+  a56=arg[0][27];
+  a57=(a20*a28);
+  a56=(a56+a57);
+  a57=(a31*a08);
+  a58=(a45*a42);
+  a57=(a57+a58);
+  a58=(a51*a48);
+  a57=(a57+a58);
+  a56=(a56-a57);
+  a56=(a56*a53);
+  res[0][27]=a56;
+  res[0][28]=a38;
+  res[0][29]=a38;
+  res[0][30]=a38;
+  res[0][31]=a38;
+  a57=arg[0][32];
+  a58=arg[1][32];
+  a57=(a57+a58);
+  a58=casadi_sq(a36);
+  a59=casadi_sq(a24);
+  a58=(a58+a59);
+  a59=casadi_sq(a29);
+  a58=(a58+a59);
+  a57=(a57-a58);
+  a58=casadi_sq(a11);
+  a59=casadi_sq(a43);
+  a58=(a58+a59);
+  a59=casadi_sq(a49);
+  a58=(a58+a59);
+  a59=casadi_sq(a54);
+  a58=(a58+a59);
+  a57=(a57-a58);
+  a58=sqrtf(a57);
+  res[0][32]=a58;
+  a59=arg[0][33];
+  a60=arg[1][33];
+  a59=(a59+a60);
+  a60=(a30*a29);
+  a61=(a37*a24);
+  a60=(a60-a61);
+  a59=(a59-a60);
+  a60=(a15*a11);
+  a61=(a44*a43);
+  a60=(a60+a61);
+  a61=(a50*a49);
+  a60=(a60+a61);
+  a61=(a55*a54);
+  a60=(a60+a61);
+  a59=(a59-a60);
+  a58=(a03/a58);
+  a58=(a02*a58);
+  a59=(a59*a58);
+  res[0][33]=a59;
+  a60=arg[0][34];
+  a61=(a20*a29);
+  a60=(a60+a61);
+  a61=(a31*a11);
+  a62=(a45*a43);
+  a61=(a61+a62);
+  a62=(a51*a49);
+  a61=(a61+a62);
+  a62=(a56*a54);
+  a61=(a61+a62);
+  a60=(a60-a61);
+  a60=(a60*a58);
+  res[0][34]=a60;
+  res[0][35]=a38;
+  res[0][36]=a38;
+  res[0][37]=a38;
+  res[0][38]=a38;
+  res[0][39]=a38;
+  a61=arg[0][40];
+  a62=arg[1][40];
+  a61=(a61+a62);
+  a62=casadi_sq(a37);
+  a63=casadi_sq(a30);
+  a62=(a62+a63);
+  a61=(a61-a62);
+  a62=casadi_sq(a15);
+  a63=casadi_sq(a44);
+  a62=(a62+a63);
+  a63=casadi_sq(a50);
+  a62=(a62+a63);
+  a63=casadi_sq(a55);
+  a62=(a62+a63);
+  a63=casadi_sq(a59);
+  a62=(a62+a63);
+  a61=(a61-a62);
+  a62=sqrtf(a61);
+  res[0][40]=a62;
+  a63=(a20*a30);
+  a64=(a31*a15);
+  a65=(a45*a44);
+  a64=(a64+a65);
+  a65=(a51*a50);
+  a64=(a64+a65);
+  a65=(a56*a55);
+  a64=(a64+a65);
+  a65=(a60*a59);
+  a64=(a64+a65);
+  a63=(a63-a64);
+  a62=(a03/a62);
+  a62=(a02*a62);
+  a63=(a63*a62);
+  res[0][41]=a63;
+  res[0][42]=a38;
+  res[0][43]=a38;
+  res[0][44]=a38;
+  res[0][45]=a38;
+  res[0][46]=a38;
+  res[0][47]=a38;
+  a64=arg[0][48];
+  a65=arg[1][48];
+  a64=(a64+a65);
+  a65=casadi_sq(a20);
+  a64=(a64-a65);
+  a65=casadi_sq(a31);
+  a66=casadi_sq(a45);
+  a65=(a65+a66);
+  a66=casadi_sq(a51);
+  a65=(a65+a66);
+  a66=casadi_sq(a56);
+  a65=(a65+a66);
+  a66=casadi_sq(a60);
+  a65=(a65+a66);
+  a66=casadi_sq(a63);
+  a65=(a65+a66);
+  a64=(a64-a65);
+  a65=sqrtf(a64);
+  res[0][48]=a65;
+  res[1][0]=a01;
+  a66=(-a05);
+  res[1][1]=a66;
+  res[1][2]=a07;
+  res[1][3]=a10;
+  res[1][4]=a14;
+  res[1][5]=a19;
+  a66=(-a25);
+  res[1][6]=a66;
+  res[1][7]=a38;
+  res[1][8]=a33;
+  res[1][9]=a32;
+  res[1][10]=a06;
+  res[1][11]=a12;
+  res[1][12]=a16;
+  a66=(-a26);
+  res[1][13]=a66;
+  res[1][14]=a38;
+  res[1][15]=a38;
+  res[1][16]=a34;
+  res[1][17]=a35;
+  res[1][18]=a13;
+  a66=(-a22);
+  res[1][19]=a66;
+  a66=(-a27);
+  res[1][20]=a66;
+  res[1][21]=a38;
+  res[1][22]=a38;
+  res[1][23]=a38;
+  res[1][24]=a17;
+  a66=(-a18);
+  res[1][25]=a66;
+  a66=(-a23);
+  res[1][26]=a66;
+  a66=(-a28);
+  res[1][27]=a66;
+  res[1][28]=a38;
+  res[1][29]=a38;
+  res[1][30]=a38;
+  res[1][31]=a38;
+  res[1][32]=a36;
+  a66=(-a24);
+  res[1][33]=a66;
+  a66=(-a29);
+  res[1][34]=a66;
+  res[1][35]=a38;
+  res[1][36]=a38;
+  res[1][37]=a38;
+  res[1][38]=a38;
+  res[1][39]=a38;
+  res[1][40]=a37;
+  a66=(-a30);
+  res[1][41]=a66;
+  res[1][42]=a38;
+  res[1][43]=a38;
+  res[1][44]=a38;
+  res[1][45]=a38;
+  res[1][46]=a38;
+  res[1][47]=a38;
+  res[1][48]=a20;
+  a38=arg[4][0];
+  a66=arg[5][0];
+  a01=(a01*a66);
+  a66=arg[5][1];
+  a05=(a05*a66);
+  a01=(a01-a05);
+  a05=arg[5][2];
+  a07=(a07*a05);
+  a01=(a01+a07);
+  a07=arg[5][3];
+  a10=(a10*a07);
+  a01=(a01+a10);
+  a10=arg[5][4];
+  a14=(a14*a10);
+  a01=(a01+a14);
+  a14=arg[5][5];
+  a19=(a19*a14);
+  a01=(a01+a19);
+  a19=arg[5][6];
+  a25=(a25*a19);
+  a01=(a01-a25);
+  a38=(a38-a01);
+  a38=(a38*a04);
+  res[2][0]=a38;
+  a01=arg[4][1];
+  a33=(a33*a66);
+  a32=(a32*a05);
+  a33=(a33+a32);
+  a06=(a06*a07);
+  a33=(a33+a06);
+  a12=(a12*a10);
+  a33=(a33+a12);
+  a16=(a16*a14);
+  a33=(a33+a16);
+  a26=(a26*a19);
+  a33=(a33-a26);
+  a01=(a01-a33);
+  a09=(a09*a38);
+  a01=(a01+a09);
+  a01=(a01*a40);
+  res[2][1]=a01;
+  a09=arg[4][2];
+  a34=(a34*a05);
+  a35=(a35*a07);
+  a34=(a34+a35);
+  a13=(a13*a10);
+  a34=(a34+a13);
+  a22=(a22*a14);
+  a34=(a34-a22);
+  a27=(a27*a19);
+  a34=(a34-a27);
+  a09=(a09-a34);
+  a21=(a21*a38);
+  a41=(a41*a01);
+  a21=(a21+a41);
+  a09=(a09-a21);
+  a09=(a09*a47);
+  res[2][2]=a09;
+  a21=arg[4][3];
+  a17=(a17*a07);
+  a18=(a18*a10);
+  a17=(a17-a18);
+  a23=(a23*a14);
+  a17=(a17-a23);
+  a28=(a28*a19);
+  a17=(a17-a28);
+  a21=(a21-a17);
+  a08=(a08*a38);
+  a42=(a42*a01);
+  a08=(a08+a42);
+  a48=(a48*a09);
+  a08=(a08+a48);
+  a21=(a21-a08);
+  a21=(a21*a53);
+  res[2][3]=a21;
+  a08=arg[4][4];
+  a36=(a36*a10);
+  a24=(a24*a14);
+  a36=(a36-a24);
+  a29=(a29*a19);
+  a36=(a36-a29);
+  a08=(a08-a36);
+  a11=(a11*a38);
+  a43=(a43*a01);
+  a11=(a11+a43);
+  a49=(a49*a09);
+  a11=(a11+a49);
+  a54=(a54*a21);
+  a11=(a11+a54);
+  a08=(a08-a11);
+  a08=(a08*a58);
+  res[2][4]=a08;
+  a11=arg[4][5];
+  a37=(a37*a14);
+  a30=(a30*a19);
+  a37=(a37-a30);
+  a11=(a11-a37);
+  a15=(a15*a38);
+  a44=(a44*a01);
+  a15=(a15+a44);
+  a50=(a50*a09);
+  a15=(a15+a50);
+  a55=(a55*a21);
+  a15=(a15+a55);
+  a59=(a59*a08);
+  a15=(a15+a59);
+  a11=(a11-a15);
+  a11=(a11*a62);
+  res[2][5]=a11;
+  a15=arg[4][6];
+  a20=(a20*a19);
+  a15=(a15-a20);
+  a31=(a31*a38);
+  a45=(a45*a01);
+  a31=(a31+a45);
+  a51=(a51*a09);
+  a31=(a31+a51);
+  a56=(a56*a21);
+  a31=(a31+a56);
+  a60=(a60*a08);
+  a31=(a31+a60);
+  a63=(a63*a11);
+  a31=(a31+a63);
+  a15=(a15-a31);
+  a03=(a03/a65);
+  a02=(a02*a03);
+  a15=(a15*a02);
+  res[2][6]=a15;
+  res[3][0]=a04;
+  res[3][1]=a40;
+  res[3][2]=a47;
+  res[3][3]=a53;
+  res[3][4]=a58;
+  res[3][5]=a62;
+  res[3][6]=a02;
+  a00=casadi_fmin(a00,a39);
+  a00=casadi_fmin(a00,a46);
+  a00=casadi_fmin(a00,a52);
+  a00=casadi_fmin(a00,a57);
+  a00=casadi_fmin(a00,a61);
+  a00=casadi_fmin(a00,a64);
+  res[4][0]=a00;
+  return 0;
+}
+
+int slip_skid_steer_gyro_doppler_mhe_factor_f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_gyro_doppler_mhe_factor_f_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_gyro_doppler_mhe_factor_f_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_gyro_doppler_mhe_factor_f_incref(void) {
+}
+
+void slip_skid_steer_gyro_doppler_mhe_factor_f_decref(void) {
+}
+
+casadi_int slip_skid_steer_gyro_doppler_mhe_factor_f_n_in(void) { return 6;}
+
+casadi_int slip_skid_steer_gyro_doppler_mhe_factor_f_n_out(void) { return 5;}
+
+casadi_real slip_skid_steer_gyro_doppler_mhe_factor_f_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_gyro_doppler_mhe_factor_f_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "Hc";
+    case 1: return "Hp";
+    case 2: return "He";
+    case 3: return "Lp";
+    case 4: return "b";
+    case 5: return "yp";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_gyro_doppler_mhe_factor_f_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "Ct";
+    case 2: return "y";
+    case 3: return "inv";
+    case 4: return "min_pivot";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_gyro_doppler_mhe_factor_f_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_gyro_doppler_mhe_factor_f_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_gyro_doppler_mhe_factor_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_gyro_doppler_mhe_factor_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_gyro_doppler_mhe_back_f:(L[7x7],inv[7],Ct[7x7],y[7],dn[7])->(d[7]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19;
+  a00=arg[3][0];
+  a01=arg[2][0];
+  a02=arg[4][0];
+  a01=(a01*a02);
+  a00=(a00-a01);
+  a01=arg[0][1];
+  a03=arg[3][1];
+  a04=arg[2][1];
+  a04=(a04*a02);
+  a05=arg[2][8];
+  a06=arg[4][1];
+  a05=(a05*a06);
+  a04=(a04+a05);
+  a03=(a03-a04);
+  a04=arg[0][9];
+  a05=arg[3][2];
+  a07=arg[2][2];
+  a07=(a07*a02);
+  a08=arg[2][9];
+  a08=(a08*a06);
+  a07=(a07+a08);
+  a08=arg[2][16];
+  a09=arg[4][2];
+  a08=(a08*a09);
+  a07=(a07+a08);
+  a05=(a05-a07);
+  a07=arg[0][17];
+  a08=arg[3][3];
+  a10=arg[2][3];
+  a10=(a10*a02);
+  a11=arg[2][10];
+  a11=(a11*a06);
+  a10=(a10+a11);
+  a11=arg[2][17];
+  a11=(a11*a09);
+  a10=(a10+a11);
+  a11=arg[2][24];
+  a12=arg[4][3];
+  a11=(a11*a12);
+  a10=(a10+a11);
+  a08=(a08-a10);
+  a10=arg[0][25];
+  a11=arg[3][4];
+  a13=arg[2][4];
+  a13=(a13*a02);
+  a14=arg[2][11];
+  a14=(a14*a06);
+  a13=(a13+a14);
+  a14=arg[2][18];
+  a14=(a14*a09);
+  a13=(a13+a14);
+  a14=arg[2][25];
+  a14=(a14*a12);
+  a13=(a13+a14);
+  a14=arg[2][32];
+  a15=arg[4][4];
+  a14=(a14*a15);
+  a13=(a13+a14);
+  a11=(a11-a13);
+  a13=arg[0][33];
+  a14=arg[3][5];
+  a16=arg[2][5];
+  a16=(a16*a02);
+  a17=arg[2][12];
+  a17=(a17*a06);
+  a16=(a16+a17);
+  a17=arg[2][19];
+  a17=(a17*a09);
+  a16=(a16+a17);
+  a17=arg[2][26];
+  a17=(a17*a12);
+  a16=(a16+a17);
+  a17=arg[2][33];
+  a17=(a17*a15);
+  a16=(a16+a17);
+  a17=arg[2][40];
+  a18=arg[4][5];
+  a17=(a17*a18);
+  a16=(a16+a17);
+  a14=(a14-a16);
+  a16=arg[0][41];
+  a17=arg[3][6];
+  a19=arg[2][6];
+  a19=(a19*a02);
+  a02=arg[2][13];
+  a02=(a02*a06);
+  a19=(a19+a02);
+  a02=arg[2][20];
+  a02=(a02*a09);
+  a19=(a19+a02);
+  a02=arg[2][27];
+  a02=(a02*a12);
+  a19=(a19+a02);
+  a02=arg[2][34];
+  a02=(a02*a15);
+  a19=(a19+a02);
+  a02=arg[2][41];
+  a02=(a02*a18);
+  a19=(a19+a02);
+  a02=arg[2][48];
+  a18=arg[4][6];
+  a02=(a02*a18);
+  a19=(a19+a02);
+  a17=(a17-a19);
+  a19=arg[1][6];
+  a17=(a17*a19);
+  a16=(a16*a17);
+  a14=(a14-a16);
+  a16=arg[1][5];
+  a14=(a14*a16);
+  a13=(a13*a14);
+  a16=arg[0][34];
+  a16=(a16*a17);
+  a13=(a13+a16);
+  a11=(a11-a13);
+  a13=arg[1][4];
+  a11=(a11*a13);
+  a10=(a10*a11);
+  a13=arg[0][26];
+  a13=(a13*a14);
+  a10=(a10+a13);
+  a13=arg[0][27];
+  a13=(a13*a17);
+  a10=(a10+a13);
+  a08=(a08-a10);
+  a10=arg[1][3];
+  a08=(a08*a10);
+  a07=(a07*a08);
+  a10=arg[0][18];
+  a10=(a10*a11);
+  a07=(a07+a10);
+  a10=arg[0][19];
+  a10=(a10*a14);
+  a07=(a07+a10);
+  a10=arg[0][20];
+  a10=(a10*a17);
+  a07=(a07+a10);
+  a05=(a05-a07);
+  a07=arg[1][2];
+  a05=(a05*a07);
+  a04=(a04*a05);
+  a07=arg[0][10];
+  a07=(a07*a08);
+  a04=(a04+a07);
+  a07=arg[0][11];
+  a07=(a07*a11);
+  a04=(a04+a07);
+  a07=arg[0][12];
+  a07=(a07*a14);
+  a04=(a04+a07);
+  a07=arg[0][13];
+  a07=(a07*a17);
+  a04=(a04+a07);
+  a03=(a03-a04);
+  a04=arg[1][1];
+  a03=(a03*a04);
+  a01=(a01*a03);
+  a04=arg[0][2];
+  a04=(a04*a05);
+  a01=(a01+a04);
+  a04=arg[0][3];
+  a04=(a04*a08);
+  a01=(a01+a04);
+  a04=arg[0][4];
+  a04=(a04*a11);
+  a01=(a01+a04);
+  a04=arg[0][5];
+  a04=(a04*a14);
+  a01=(a01+a04);
+  a04=arg[0][6];
+  a04=(a04*a17);
+  a01=(a01+a04);
+  a00=(a00-a01);
+  a01=arg[1][0];
+  a00=(a00*a01);
+  res[0][0]=a00;
+  res[0][1]=a03;
+  res[0][2]=a05;
+  res[0][3]=a08;
+  res[0][4]=a11;
+  res[0][5]=a14;
+  res[0][6]=a17;
+  return 0;
+}
+
+int slip_skid_steer_gyro_doppler_mhe_back_f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_gyro_doppler_mhe_back_f_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_gyro_doppler_mhe_back_f_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_gyro_doppler_mhe_back_f_incref(void) {
+}
+
+void slip_skid_steer_gyro_doppler_mhe_back_f_decref(void) {
+}
+
+casadi_int slip_skid_steer_gyro_doppler_mhe_back_f_n_in(void) { return 5;}
+
+casadi_int slip_skid_steer_gyro_doppler_mhe_back_f_n_out(void) { return 1;}
+
+casadi_real slip_skid_steer_gyro_doppler_mhe_back_f_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_gyro_doppler_mhe_back_f_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "inv";
+    case 2: return "Ct";
+    case 3: return "y";
+    case 4: return "dn";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_gyro_doppler_mhe_back_f_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "d";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_gyro_doppler_mhe_back_f_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_gyro_doppler_mhe_back_f_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_gyro_doppler_mhe_back_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_gyro_doppler_mhe_back_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

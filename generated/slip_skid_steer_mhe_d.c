@@ -4,7 +4,7 @@
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: r [m], b [m], min_wheel_speed [rad/s] (run-time input p)
  * spec hash:  6d182ef95b93936e (structure)
- * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, and their costs alone (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
+ * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
@@ -47,6 +47,10 @@ extern "C" {
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -55,6 +59,15 @@ extern "C" {
 #define casadi_sq CASADI_PREFIX(sq)
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return fmin(x, y);
+#endif
+}
 
 /* Configuration this file was compiled with */
 void slip_skid_steer_mhe_d_casadi_version(int* major, int* minor, int* patch) {
@@ -1810,6 +1823,1257 @@ int slip_skid_steer_mhe_stage_cost_d_work(casadi_int *sz_arg, casadi_int* sz_res
 
 int slip_skid_steer_mhe_stage_cost_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_mhe_factor0_d:(Hc[6x6],Hp[6x6],b[6])->(L[6x6],y[6],inv[6],min_pivot) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30;
+  a00=arg[0][0];
+  a01=arg[1][0];
+  a00=(a00+a01);
+  a01=sqrt(a00);
+  res[0][0]=a01;
+  a02=arg[0][1];
+  a03=5.0000000000000000e-01;
+  a04=2.;
+  a01=(a04/a01);
+  a01=(a03*a01);
+  a02=(a02*a01);
+  res[0][1]=a02;
+  a05=arg[0][2];
+  a06=arg[1][2];
+  a05=(a05+a06);
+  a05=(a05*a01);
+  res[0][2]=a05;
+  a06=arg[0][3];
+  a07=arg[1][3];
+  a06=(a06+a07);
+  a06=(a06*a01);
+  res[0][3]=a06;
+  a07=arg[0][4];
+  a08=arg[1][4];
+  a07=(a07+a08);
+  a07=(a07*a01);
+  res[0][4]=a07;
+  a08=arg[0][5];
+  a09=arg[1][5];
+  a08=(a08+a09);
+  a08=(a08*a01);
+  res[0][5]=a08;
+  a09=0.;
+  res[0][6]=a09;
+  a10=arg[0][7];
+  a11=arg[1][7];
+  a10=(a10+a11);
+  a11=casadi_sq(a02);
+  a10=(a10-a11);
+  a11=sqrt(a10);
+  res[0][7]=a11;
+  a12=arg[0][8];
+  a13=arg[1][8];
+  a12=(a12+a13);
+  a13=(a05*a02);
+  a12=(a12-a13);
+  a11=(a04/a11);
+  a11=(a03*a11);
+  a12=(a12*a11);
+  res[0][8]=a12;
+  a13=arg[0][9];
+  a14=arg[1][9];
+  a13=(a13+a14);
+  a14=(a06*a02);
+  a13=(a13-a14);
+  a13=(a13*a11);
+  res[0][9]=a13;
+  a14=arg[0][10];
+  a15=arg[1][10];
+  a14=(a14+a15);
+  a15=(a07*a02);
+  a14=(a14-a15);
+  a14=(a14*a11);
+  res[0][10]=a14;
+  a15=arg[0][11];
+  a16=arg[1][11];
+  a15=(a15+a16);
+  a16=(a08*a02);
+  a15=(a15-a16);
+  a15=(a15*a11);
+  res[0][11]=a15;
+  res[0][12]=a09;
+  res[0][13]=a09;
+  a16=arg[0][14];
+  a17=arg[1][14];
+  a16=(a16+a17);
+  a17=casadi_sq(a05);
+  a18=casadi_sq(a12);
+  a17=(a17+a18);
+  a16=(a16-a17);
+  a17=sqrt(a16);
+  res[0][14]=a17;
+  a18=arg[0][15];
+  a19=arg[1][15];
+  a18=(a18+a19);
+  a19=(a06*a05);
+  a20=(a13*a12);
+  a19=(a19+a20);
+  a18=(a18-a19);
+  a17=(a04/a17);
+  a17=(a03*a17);
+  a18=(a18*a17);
+  res[0][15]=a18;
+  a19=arg[0][16];
+  a20=arg[1][16];
+  a19=(a19+a20);
+  a20=(a07*a05);
+  a21=(a14*a12);
+  a20=(a20+a21);
+  a19=(a19-a20);
+  a19=(a19*a17);
+  res[0][16]=a19;
+  a20=arg[0][17];
+  a21=arg[1][17];
+  a20=(a20+a21);
+  a21=(a08*a05);
+  a22=(a15*a12);
+  a21=(a21+a22);
+  a20=(a20-a21);
+  a20=(a20*a17);
+  res[0][17]=a20;
+  res[0][18]=a09;
+  res[0][19]=a09;
+  res[0][20]=a09;
+  a21=arg[0][21];
+  a22=arg[1][21];
+  a21=(a21+a22);
+  a22=casadi_sq(a06);
+  a23=casadi_sq(a13);
+  a22=(a22+a23);
+  a23=casadi_sq(a18);
+  a22=(a22+a23);
+  a21=(a21-a22);
+  a22=sqrt(a21);
+  res[0][21]=a22;
+  a23=arg[0][22];
+  a24=arg[1][22];
+  a23=(a23+a24);
+  a24=(a07*a06);
+  a25=(a14*a13);
+  a24=(a24+a25);
+  a25=(a19*a18);
+  a24=(a24+a25);
+  a23=(a23-a24);
+  a22=(a04/a22);
+  a22=(a03*a22);
+  a23=(a23*a22);
+  res[0][22]=a23;
+  a24=arg[0][23];
+  a25=arg[1][23];
+  a24=(a24+a25);
+  a25=(a08*a06);
+  a26=(a15*a13);
+  a25=(a25+a26);
+  a26=(a20*a18);
+  a25=(a25+a26);
+  a24=(a24-a25);
+  a24=(a24*a22);
+  res[0][23]=a24;
+  res[0][24]=a09;
+  res[0][25]=a09;
+  res[0][26]=a09;
+  res[0][27]=a09;
+  a25=arg[0][28];
+  a26=arg[1][28];
+  a25=(a25+a26);
+  a26=casadi_sq(a07);
+  a27=casadi_sq(a14);
+  a26=(a26+a27);
+  a27=casadi_sq(a19);
+  a26=(a26+a27);
+  a27=casadi_sq(a23);
+  a26=(a26+a27);
+  a25=(a25-a26);
+  a26=sqrt(a25);
+  res[0][28]=a26;
+  a27=arg[0][29];
+  a28=arg[1][29];
+  a27=(a27+a28);
+  a28=(a08*a07);
+  a29=(a15*a14);
+  a28=(a28+a29);
+  a29=(a20*a19);
+  a28=(a28+a29);
+  a29=(a24*a23);
+  a28=(a28+a29);
+  a27=(a27-a28);
+  a26=(a04/a26);
+  a26=(a03*a26);
+  a27=(a27*a26);
+  res[0][29]=a27;
+  res[0][30]=a09;
+  res[0][31]=a09;
+  res[0][32]=a09;
+  res[0][33]=a09;
+  res[0][34]=a09;
+  a09=arg[0][35];
+  a28=arg[1][35];
+  a09=(a09+a28);
+  a28=casadi_sq(a08);
+  a29=casadi_sq(a15);
+  a28=(a28+a29);
+  a29=casadi_sq(a20);
+  a28=(a28+a29);
+  a29=casadi_sq(a24);
+  a28=(a28+a29);
+  a29=casadi_sq(a27);
+  a28=(a28+a29);
+  a09=(a09-a28);
+  a28=sqrt(a09);
+  res[0][35]=a28;
+  a29=arg[2][0];
+  a29=(a29*a01);
+  res[1][0]=a29;
+  a30=arg[2][1];
+  a02=(a02*a29);
+  a30=(a30-a02);
+  a30=(a30*a11);
+  res[1][1]=a30;
+  a02=arg[2][2];
+  a05=(a05*a29);
+  a12=(a12*a30);
+  a05=(a05+a12);
+  a02=(a02-a05);
+  a02=(a02*a17);
+  res[1][2]=a02;
+  a05=arg[2][3];
+  a06=(a06*a29);
+  a13=(a13*a30);
+  a06=(a06+a13);
+  a18=(a18*a02);
+  a06=(a06+a18);
+  a05=(a05-a06);
+  a05=(a05*a22);
+  res[1][3]=a05;
+  a06=arg[2][4];
+  a07=(a07*a29);
+  a14=(a14*a30);
+  a07=(a07+a14);
+  a19=(a19*a02);
+  a07=(a07+a19);
+  a23=(a23*a05);
+  a07=(a07+a23);
+  a06=(a06-a07);
+  a06=(a06*a26);
+  res[1][4]=a06;
+  a07=arg[2][5];
+  a08=(a08*a29);
+  a15=(a15*a30);
+  a08=(a08+a15);
+  a20=(a20*a02);
+  a08=(a08+a20);
+  a24=(a24*a05);
+  a08=(a08+a24);
+  a27=(a27*a06);
+  a08=(a08+a27);
+  a07=(a07-a08);
+  a04=(a04/a28);
+  a03=(a03*a04);
+  a07=(a07*a03);
+  res[1][5]=a07;
+  res[2][0]=a01;
+  res[2][1]=a11;
+  res[2][2]=a17;
+  res[2][3]=a22;
+  res[2][4]=a26;
+  res[2][5]=a03;
+  a00=casadi_fmin(a00,a10);
+  a00=casadi_fmin(a00,a16);
+  a00=casadi_fmin(a00,a21);
+  a00=casadi_fmin(a00,a25);
+  a00=casadi_fmin(a00,a09);
+  res[3][0]=a00;
+  return 0;
+}
+
+int slip_skid_steer_mhe_factor0_d(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f4(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_mhe_factor0_d_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_mhe_factor0_d_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_mhe_factor0_d_incref(void) {
+}
+
+void slip_skid_steer_mhe_factor0_d_decref(void) {
+}
+
+casadi_int slip_skid_steer_mhe_factor0_d_n_in(void) { return 3;}
+
+casadi_int slip_skid_steer_mhe_factor0_d_n_out(void) { return 4;}
+
+casadi_real slip_skid_steer_mhe_factor0_d_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_mhe_factor0_d_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "Hc";
+    case 1: return "Hp";
+    case 2: return "b";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_mhe_factor0_d_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "y";
+    case 2: return "inv";
+    case 3: return "min_pivot";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_mhe_factor0_d_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_mhe_factor0_d_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_mhe_factor0_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 4;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_mhe_factor0_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_mhe_factor_d:(Hc[6x6],Hp[6x6],He[6x6],Lp[6x6],b[6],yp[6])->(L[6x6],Ct[6x6],y[6],inv[6],min_pivot) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51;
+  a00=arg[0][0];
+  a01=arg[1][0];
+  a00=(a00+a01);
+  a01=arg[2][0];
+  a02=5.0000000000000000e-01;
+  a03=2.;
+  a04=arg[3][0];
+  a04=(a03/a04);
+  a04=(a02*a04);
+  a01=(a01*a04);
+  a04=casadi_sq(a01);
+  a05=arg[3][1];
+  a05=(a05*a01);
+  a06=arg[3][7];
+  a06=(a03/a06);
+  a06=(a02*a06);
+  a05=(a05*a06);
+  a07=casadi_sq(a05);
+  a04=(a04+a07);
+  a07=arg[2][2];
+  a08=arg[3][2];
+  a08=(a08*a01);
+  a09=arg[3][8];
+  a10=(a09*a05);
+  a08=(a08-a10);
+  a07=(a07-a08);
+  a08=arg[3][14];
+  a08=(a03/a08);
+  a08=(a02*a08);
+  a07=(a07*a08);
+  a10=casadi_sq(a07);
+  a04=(a04+a10);
+  a10=arg[2][3];
+  a11=arg[3][3];
+  a11=(a11*a01);
+  a12=arg[3][9];
+  a13=(a12*a05);
+  a11=(a11-a13);
+  a13=arg[3][15];
+  a14=(a13*a07);
+  a11=(a11+a14);
+  a10=(a10-a11);
+  a11=arg[3][21];
+  a11=(a03/a11);
+  a11=(a02*a11);
+  a10=(a10*a11);
+  a14=casadi_sq(a10);
+  a04=(a04+a14);
+  a14=arg[2][4];
+  a15=arg[3][4];
+  a15=(a15*a01);
+  a16=arg[3][10];
+  a17=(a16*a05);
+  a15=(a15-a17);
+  a17=arg[3][16];
+  a18=(a17*a07);
+  a15=(a15+a18);
+  a18=arg[3][22];
+  a19=(a18*a10);
+  a15=(a15+a19);
+  a14=(a14-a15);
+  a15=arg[3][28];
+  a15=(a03/a15);
+  a15=(a02*a15);
+  a14=(a14*a15);
+  a19=casadi_sq(a14);
+  a04=(a04+a19);
+  a19=arg[2][5];
+  a20=arg[3][5];
+  a20=(a20*a01);
+  a21=arg[3][11];
+  a22=(a21*a05);
+  a20=(a20-a22);
+  a22=arg[3][17];
+  a23=(a22*a07);
+  a20=(a20+a23);
+  a23=arg[3][23];
+  a24=(a23*a10);
+  a20=(a20+a24);
+  a24=arg[3][29];
+  a25=(a24*a14);
+  a20=(a20+a25);
+  a19=(a19-a20);
+  a20=arg[3][35];
+  a20=(a03/a20);
+  a20=(a02*a20);
+  a19=(a19*a20);
+  a25=casadi_sq(a19);
+  a04=(a04+a25);
+  a00=(a00-a04);
+  a04=sqrt(a00);
+  res[0][0]=a04;
+  a25=arg[2][8];
+  a26=arg[2][7];
+  a26=(a26*a06);
+  a09=(a09*a26);
+  a25=(a25-a09);
+  a25=(a25*a08);
+  a09=(a25*a07);
+  a06=(a26*a05);
+  a09=(a09-a06);
+  a06=arg[2][9];
+  a12=(a12*a26);
+  a27=(a13*a25);
+  a12=(a12+a27);
+  a06=(a06-a12);
+  a06=(a06*a11);
+  a12=(a06*a10);
+  a09=(a09+a12);
+  a12=arg[2][10];
+  a16=(a16*a26);
+  a27=(a17*a25);
+  a16=(a16+a27);
+  a27=(a18*a06);
+  a16=(a16+a27);
+  a12=(a12-a16);
+  a12=(a12*a15);
+  a16=(a12*a14);
+  a09=(a09+a16);
+  a16=arg[2][11];
+  a21=(a21*a26);
+  a27=(a22*a25);
+  a21=(a21+a27);
+  a27=(a23*a06);
+  a21=(a21+a27);
+  a27=(a24*a12);
+  a21=(a21+a27);
+  a16=(a16-a21);
+  a16=(a16*a20);
+  a21=(a16*a19);
+  a09=(a09+a21);
+  a04=(a03/a04);
+  a04=(a02*a04);
+  a09=(a09*a04);
+  a21=(-a09);
+  res[0][1]=a21;
+  a21=arg[1][2];
+  a27=arg[2][14];
+  a27=(a27*a08);
+  a08=(a27*a07);
+  a28=arg[2][15];
+  a13=(a13*a27);
+  a28=(a28-a13);
+  a28=(a28*a11);
+  a13=(a28*a10);
+  a08=(a08+a13);
+  a13=arg[2][16];
+  a17=(a17*a27);
+  a29=(a18*a28);
+  a17=(a17+a29);
+  a13=(a13-a17);
+  a13=(a13*a15);
+  a17=(a13*a14);
+  a08=(a08+a17);
+  a22=(a22*a27);
+  a17=(a23*a28);
+  a22=(a22+a17);
+  a17=(a24*a13);
+  a22=(a22+a17);
+  a22=(a22*a20);
+  a17=(a22*a19);
+  a08=(a08-a17);
+  a21=(a21-a08);
+  a21=(a21*a04);
+  res[0][2]=a21;
+  a08=arg[1][3];
+  a17=arg[2][21];
+  a17=(a17*a11);
+  a11=(a17*a10);
+  a18=(a18*a17);
+  a18=(a18*a15);
+  a29=(a18*a14);
+  a11=(a11-a29);
+  a23=(a23*a17);
+  a29=(a24*a18);
+  a23=(a23-a29);
+  a23=(a23*a20);
+  a29=(a23*a19);
+  a11=(a11-a29);
+  a08=(a08-a11);
+  a08=(a08*a04);
+  res[0][3]=a08;
+  a11=arg[1][4];
+  a29=arg[2][28];
+  a29=(a29*a15);
+  a15=(a29*a14);
+  a24=(a24*a29);
+  a24=(a24*a20);
+  a30=(a24*a19);
+  a15=(a15-a30);
+  a11=(a11-a15);
+  a11=(a11*a04);
+  res[0][4]=a11;
+  a15=arg[1][5];
+  a30=arg[2][35];
+  a30=(a30*a20);
+  a20=(a30*a19);
+  a15=(a15-a20);
+  a15=(a15*a04);
+  res[0][5]=a15;
+  a20=0.;
+  res[0][6]=a20;
+  a31=arg[0][7];
+  a32=arg[1][7];
+  a31=(a31+a32);
+  a32=casadi_sq(a26);
+  a33=casadi_sq(a25);
+  a32=(a32+a33);
+  a33=casadi_sq(a06);
+  a32=(a32+a33);
+  a33=casadi_sq(a12);
+  a32=(a32+a33);
+  a33=casadi_sq(a16);
+  a32=(a32+a33);
+  a31=(a31-a32);
+  a32=casadi_sq(a09);
+  a31=(a31-a32);
+  a32=sqrt(a31);
+  res[0][7]=a32;
+  a33=arg[1][8];
+  a34=(a27*a25);
+  a35=(a28*a06);
+  a34=(a34+a35);
+  a35=(a13*a12);
+  a34=(a34+a35);
+  a35=(a22*a16);
+  a34=(a34-a35);
+  a33=(a33-a34);
+  a34=(a21*a09);
+  a33=(a33+a34);
+  a32=(a03/a32);
+  a32=(a02*a32);
+  a33=(a33*a32);
+  res[0][8]=a33;
+  a34=arg[1][9];
+  a35=(a17*a06);
+  a36=(a18*a12);
+  a35=(a35-a36);
+  a36=(a23*a16);
+  a35=(a35-a36);
+  a34=(a34-a35);
+  a35=(a08*a09);
+  a34=(a34+a35);
+  a34=(a34*a32);
+  res[0][9]=a34;
+  a35=arg[1][10];
+  a36=(a29*a12);
+  a37=(a24*a16);
+  a36=(a36-a37);
+  a35=(a35-a36);
+  a36=(a11*a09);
+  a35=(a35+a36);
+  a35=(a35*a32);
+  res[0][10]=a35;
+  a36=arg[1][11];
+  a37=(a30*a16);
+  a36=(a36-a37);
+  a37=(a15*a09);
+  a36=(a36+a37);
+  a36=(a36*a32);
+  res[0][11]=a36;
+  res[0][12]=a20;
+  res[0][13]=a20;
+  a37=arg[0][14];
+  a38=arg[1][14];
+  a37=(a37+a38);
+  a38=casadi_sq(a27);
+  a39=casadi_sq(a28);
+  a38=(a38+a39);
+  a39=casadi_sq(a13);
+  a38=(a38+a39);
+  a39=casadi_sq(a22);
+  a38=(a38+a39);
+  a37=(a37-a38);
+  a38=casadi_sq(a21);
+  a39=casadi_sq(a33);
+  a38=(a38+a39);
+  a37=(a37-a38);
+  a38=sqrt(a37);
+  res[0][14]=a38;
+  a39=arg[1][15];
+  a40=(a17*a28);
+  a41=(a18*a13);
+  a40=(a40-a41);
+  a41=(a23*a22);
+  a40=(a40+a41);
+  a39=(a39-a40);
+  a40=(a08*a21);
+  a41=(a34*a33);
+  a40=(a40+a41);
+  a39=(a39-a40);
+  a38=(a03/a38);
+  a38=(a02*a38);
+  a39=(a39*a38);
+  res[0][15]=a39;
+  a40=arg[1][16];
+  a41=(a29*a13);
+  a42=(a24*a22);
+  a41=(a41+a42);
+  a40=(a40-a41);
+  a41=(a11*a21);
+  a42=(a35*a33);
+  a41=(a41+a42);
+  a40=(a40-a41);
+  a40=(a40*a38);
+  res[0][16]=a40;
+  a41=arg[1][17];
+  a42=(a30*a22);
+  a41=(a41+a42);
+  a42=(a15*a21);
+  a43=(a36*a33);
+  a42=(a42+a43);
+  a41=(a41-a42);
+  a41=(a41*a38);
+  res[0][17]=a41;
+  res[0][18]=a20;
+  res[0][19]=a20;
+  res[0][20]=a20;
+  a42=arg[0][21];
+  a43=arg[1][21];
+  a42=(a42+a43);
+  a43=casadi_sq(a17);
+  a44=casadi_sq(a18);
+  a43=(a43+a44);
+  a44=casadi_sq(a23);
+  a43=(a43+a44);
+  a42=(a42-a43);
+  a43=casadi_sq(a08);
+  a44=casadi_sq(a34);
+  a43=(a43+a44);
+  a44=casadi_sq(a39);
+  a43=(a43+a44);
+  a42=(a42-a43);
+  a43=sqrt(a42);
+  res[0][21]=a43;
+  a44=arg[1][22];
+  a45=(a24*a23);
+  a46=(a29*a18);
+  a45=(a45-a46);
+  a44=(a44-a45);
+  a45=(a11*a08);
+  a46=(a35*a34);
+  a45=(a45+a46);
+  a46=(a40*a39);
+  a45=(a45+a46);
+  a44=(a44-a45);
+  a43=(a03/a43);
+  a43=(a02*a43);
+  a44=(a44*a43);
+  res[0][22]=a44;
+  a45=arg[1][23];
+  a46=(a30*a23);
+  a45=(a45+a46);
+  a46=(a15*a08);
+  a47=(a36*a34);
+  a46=(a46+a47);
+  a47=(a41*a39);
+  a46=(a46+a47);
+  a45=(a45-a46);
+  a45=(a45*a43);
+  res[0][23]=a45;
+  res[0][24]=a20;
+  res[0][25]=a20;
+  res[0][26]=a20;
+  res[0][27]=a20;
+  a46=arg[0][28];
+  a47=arg[1][28];
+  a46=(a46+a47);
+  a47=casadi_sq(a29);
+  a48=casadi_sq(a24);
+  a47=(a47+a48);
+  a46=(a46-a47);
+  a47=casadi_sq(a11);
+  a48=casadi_sq(a35);
+  a47=(a47+a48);
+  a48=casadi_sq(a40);
+  a47=(a47+a48);
+  a48=casadi_sq(a44);
+  a47=(a47+a48);
+  a46=(a46-a47);
+  a47=sqrt(a46);
+  res[0][28]=a47;
+  a48=arg[1][29];
+  a49=(a30*a24);
+  a48=(a48+a49);
+  a49=(a15*a11);
+  a50=(a36*a35);
+  a49=(a49+a50);
+  a50=(a41*a40);
+  a49=(a49+a50);
+  a50=(a45*a44);
+  a49=(a49+a50);
+  a48=(a48-a49);
+  a47=(a03/a47);
+  a47=(a02*a47);
+  a48=(a48*a47);
+  res[0][29]=a48;
+  res[0][30]=a20;
+  res[0][31]=a20;
+  res[0][32]=a20;
+  res[0][33]=a20;
+  res[0][34]=a20;
+  a49=arg[0][35];
+  a50=arg[1][35];
+  a49=(a49+a50);
+  a50=casadi_sq(a30);
+  a49=(a49-a50);
+  a50=casadi_sq(a15);
+  a51=casadi_sq(a36);
+  a50=(a50+a51);
+  a51=casadi_sq(a41);
+  a50=(a50+a51);
+  a51=casadi_sq(a45);
+  a50=(a50+a51);
+  a51=casadi_sq(a48);
+  a50=(a50+a51);
+  a49=(a49-a50);
+  a50=sqrt(a49);
+  res[0][35]=a50;
+  res[1][0]=a01;
+  a51=(-a05);
+  res[1][1]=a51;
+  res[1][2]=a07;
+  res[1][3]=a10;
+  res[1][4]=a14;
+  res[1][5]=a19;
+  res[1][6]=a20;
+  res[1][7]=a26;
+  res[1][8]=a25;
+  res[1][9]=a06;
+  res[1][10]=a12;
+  res[1][11]=a16;
+  res[1][12]=a20;
+  res[1][13]=a20;
+  res[1][14]=a27;
+  res[1][15]=a28;
+  res[1][16]=a13;
+  a51=(-a22);
+  res[1][17]=a51;
+  res[1][18]=a20;
+  res[1][19]=a20;
+  res[1][20]=a20;
+  res[1][21]=a17;
+  a51=(-a18);
+  res[1][22]=a51;
+  a51=(-a23);
+  res[1][23]=a51;
+  res[1][24]=a20;
+  res[1][25]=a20;
+  res[1][26]=a20;
+  res[1][27]=a20;
+  res[1][28]=a29;
+  a51=(-a24);
+  res[1][29]=a51;
+  res[1][30]=a20;
+  res[1][31]=a20;
+  res[1][32]=a20;
+  res[1][33]=a20;
+  res[1][34]=a20;
+  res[1][35]=a30;
+  a20=arg[4][0];
+  a51=arg[5][0];
+  a01=(a01*a51);
+  a51=arg[5][1];
+  a05=(a05*a51);
+  a01=(a01-a05);
+  a05=arg[5][2];
+  a07=(a07*a05);
+  a01=(a01+a07);
+  a07=arg[5][3];
+  a10=(a10*a07);
+  a01=(a01+a10);
+  a10=arg[5][4];
+  a14=(a14*a10);
+  a01=(a01+a14);
+  a14=arg[5][5];
+  a19=(a19*a14);
+  a01=(a01+a19);
+  a20=(a20-a01);
+  a20=(a20*a04);
+  res[2][0]=a20;
+  a01=arg[4][1];
+  a26=(a26*a51);
+  a25=(a25*a05);
+  a26=(a26+a25);
+  a06=(a06*a07);
+  a26=(a26+a06);
+  a12=(a12*a10);
+  a26=(a26+a12);
+  a16=(a16*a14);
+  a26=(a26+a16);
+  a01=(a01-a26);
+  a09=(a09*a20);
+  a01=(a01+a09);
+  a01=(a01*a32);
+  res[2][1]=a01;
+  a09=arg[4][2];
+  a27=(a27*a05);
+  a28=(a28*a07);
+  a27=(a27+a28);
+  a13=(a13*a10);
+  a27=(a27+a13);
+  a22=(a22*a14);
+  a27=(a27-a22);
+  a09=(a09-a27);
+  a21=(a21*a20);
+  a33=(a33*a01);
+  a21=(a21+a33);
+  a09=(a09-a21);
+  a09=(a09*a38);
+  res[2][2]=a09;
+  a21=arg[4][3];
+  a17=(a17*a07);
+  a18=(a18*a10);
+  a17=(a17-a18);
+  a23=(a23*a14);
+  a17=(a17-a23);
+  a21=(a21-a17);
+  a08=(a08*a20);
+  a34=(a34*a01);
+  a08=(a08+a34);
+  a39=(a39*a09);
+  a08=(a08+a39);
+  a21=(a21-a08);
+  a21=(a21*a43);
+  res[2][3]=a21;
+  a08=arg[4][4];
+  a29=(a29*a10);
+  a24=(a24*a14);
+  a29=(a29-a24);
+  a08=(a08-a29);
+  a11=(a11*a20);
+  a35=(a35*a01);
+  a11=(a11+a35);
+  a40=(a40*a09);
+  a11=(a11+a40);
+  a44=(a44*a21);
+  a11=(a11+a44);
+  a08=(a08-a11);
+  a08=(a08*a47);
+  res[2][4]=a08;
+  a11=arg[4][5];
+  a30=(a30*a14);
+  a11=(a11-a30);
+  a15=(a15*a20);
+  a36=(a36*a01);
+  a15=(a15+a36);
+  a41=(a41*a09);
+  a15=(a15+a41);
+  a45=(a45*a21);
+  a15=(a15+a45);
+  a48=(a48*a08);
+  a15=(a15+a48);
+  a11=(a11-a15);
+  a03=(a03/a50);
+  a02=(a02*a03);
+  a11=(a11*a02);
+  res[2][5]=a11;
+  res[3][0]=a04;
+  res[3][1]=a32;
+  res[3][2]=a38;
+  res[3][3]=a43;
+  res[3][4]=a47;
+  res[3][5]=a02;
+  a00=casadi_fmin(a00,a31);
+  a00=casadi_fmin(a00,a37);
+  a00=casadi_fmin(a00,a42);
+  a00=casadi_fmin(a00,a46);
+  a00=casadi_fmin(a00,a49);
+  res[4][0]=a00;
+  return 0;
+}
+
+int slip_skid_steer_mhe_factor_d(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_mhe_factor_d_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_mhe_factor_d_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_mhe_factor_d_incref(void) {
+}
+
+void slip_skid_steer_mhe_factor_d_decref(void) {
+}
+
+casadi_int slip_skid_steer_mhe_factor_d_n_in(void) { return 6;}
+
+casadi_int slip_skid_steer_mhe_factor_d_n_out(void) { return 5;}
+
+casadi_real slip_skid_steer_mhe_factor_d_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_mhe_factor_d_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "Hc";
+    case 1: return "Hp";
+    case 2: return "He";
+    case 3: return "Lp";
+    case 4: return "b";
+    case 5: return "yp";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_mhe_factor_d_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "Ct";
+    case 2: return "y";
+    case 3: return "inv";
+    case 4: return "min_pivot";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_mhe_factor_d_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_mhe_factor_d_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_mhe_factor_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_mhe_factor_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 6*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_mhe_back_d:(L[6x6],inv[6],Ct[6x6],y[6],dn[6])->(d[6]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16;
+  a00=arg[3][0];
+  a01=arg[2][0];
+  a02=arg[4][0];
+  a01=(a01*a02);
+  a00=(a00-a01);
+  a01=arg[0][1];
+  a03=arg[3][1];
+  a04=arg[2][1];
+  a04=(a04*a02);
+  a05=arg[2][7];
+  a06=arg[4][1];
+  a05=(a05*a06);
+  a04=(a04+a05);
+  a03=(a03-a04);
+  a04=arg[0][8];
+  a05=arg[3][2];
+  a07=arg[2][2];
+  a07=(a07*a02);
+  a08=arg[2][8];
+  a08=(a08*a06);
+  a07=(a07+a08);
+  a08=arg[2][14];
+  a09=arg[4][2];
+  a08=(a08*a09);
+  a07=(a07+a08);
+  a05=(a05-a07);
+  a07=arg[0][15];
+  a08=arg[3][3];
+  a10=arg[2][3];
+  a10=(a10*a02);
+  a11=arg[2][9];
+  a11=(a11*a06);
+  a10=(a10+a11);
+  a11=arg[2][15];
+  a11=(a11*a09);
+  a10=(a10+a11);
+  a11=arg[2][21];
+  a12=arg[4][3];
+  a11=(a11*a12);
+  a10=(a10+a11);
+  a08=(a08-a10);
+  a10=arg[0][22];
+  a11=arg[3][4];
+  a13=arg[2][4];
+  a13=(a13*a02);
+  a14=arg[2][10];
+  a14=(a14*a06);
+  a13=(a13+a14);
+  a14=arg[2][16];
+  a14=(a14*a09);
+  a13=(a13+a14);
+  a14=arg[2][22];
+  a14=(a14*a12);
+  a13=(a13+a14);
+  a14=arg[2][28];
+  a15=arg[4][4];
+  a14=(a14*a15);
+  a13=(a13+a14);
+  a11=(a11-a13);
+  a13=arg[0][29];
+  a14=arg[3][5];
+  a16=arg[2][5];
+  a16=(a16*a02);
+  a02=arg[2][11];
+  a02=(a02*a06);
+  a16=(a16+a02);
+  a02=arg[2][17];
+  a02=(a02*a09);
+  a16=(a16+a02);
+  a02=arg[2][23];
+  a02=(a02*a12);
+  a16=(a16+a02);
+  a02=arg[2][29];
+  a02=(a02*a15);
+  a16=(a16+a02);
+  a02=arg[2][35];
+  a15=arg[4][5];
+  a02=(a02*a15);
+  a16=(a16+a02);
+  a14=(a14-a16);
+  a16=arg[1][5];
+  a14=(a14*a16);
+  a13=(a13*a14);
+  a11=(a11-a13);
+  a13=arg[1][4];
+  a11=(a11*a13);
+  a10=(a10*a11);
+  a13=arg[0][23];
+  a13=(a13*a14);
+  a10=(a10+a13);
+  a08=(a08-a10);
+  a10=arg[1][3];
+  a08=(a08*a10);
+  a07=(a07*a08);
+  a10=arg[0][16];
+  a10=(a10*a11);
+  a07=(a07+a10);
+  a10=arg[0][17];
+  a10=(a10*a14);
+  a07=(a07+a10);
+  a05=(a05-a07);
+  a07=arg[1][2];
+  a05=(a05*a07);
+  a04=(a04*a05);
+  a07=arg[0][9];
+  a07=(a07*a08);
+  a04=(a04+a07);
+  a07=arg[0][10];
+  a07=(a07*a11);
+  a04=(a04+a07);
+  a07=arg[0][11];
+  a07=(a07*a14);
+  a04=(a04+a07);
+  a03=(a03-a04);
+  a04=arg[1][1];
+  a03=(a03*a04);
+  a01=(a01*a03);
+  a04=arg[0][2];
+  a04=(a04*a05);
+  a01=(a01+a04);
+  a04=arg[0][3];
+  a04=(a04*a08);
+  a01=(a01+a04);
+  a04=arg[0][4];
+  a04=(a04*a11);
+  a01=(a01+a04);
+  a04=arg[0][5];
+  a04=(a04*a14);
+  a01=(a01+a04);
+  a00=(a00-a01);
+  a01=arg[1][0];
+  a00=(a00*a01);
+  res[0][0]=a00;
+  res[0][1]=a03;
+  res[0][2]=a05;
+  res[0][3]=a08;
+  res[0][4]=a11;
+  res[0][5]=a14;
+  return 0;
+}
+
+int slip_skid_steer_mhe_back_d(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_mhe_back_d_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_mhe_back_d_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_mhe_back_d_incref(void) {
+}
+
+void slip_skid_steer_mhe_back_d_decref(void) {
+}
+
+casadi_int slip_skid_steer_mhe_back_d_n_in(void) { return 5;}
+
+casadi_int slip_skid_steer_mhe_back_d_n_out(void) { return 1;}
+
+casadi_real slip_skid_steer_mhe_back_d_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_mhe_back_d_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "L";
+    case 1: return "inv";
+    case 2: return "Ct";
+    case 3: return "y";
+    case 4: return "dn";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_mhe_back_d_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "d";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_mhe_back_d_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_mhe_back_d_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_mhe_back_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_mhe_back_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

@@ -88,7 +88,7 @@ from .ekf import ekf_step_function, wrap_masked
 from .estimator import (Estimator, InputError, Status, StepResult, Tuning, as_number, checked_covariance,
                         default_tuning, options_with)
 from .model import Model, wrap_angle
-from .sxlinalg import lower, solve_lower
+from .sxlinalg import lower, reciprocal, smallest, solve_lower, sym_lower
 
 
 #: Largest window N: the window's CasADi functions grow linearly with N (built in about 1 s and 60 MB
@@ -293,7 +293,8 @@ def cost_function(model: Model, N: int) -> ca.Function:
 
 
 #: The per-stage functions the C runtime's structured MHE calls (runtime_c/src/mhe.c), by name.
-STAGE_FUNCTIONS = ("mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost")
+STAGE_FUNCTIONS = ("mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost", "mhe_factor0", "mhe_factor",
+                   "mhe_back")
 _STAGE_IN = ["x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"]
 
 
@@ -303,6 +304,62 @@ def _stage_residual(model: Model, x_prev, x, u, dt, z, m, node, xbar, q, r, p):
     x_pred = model.f_disc(x_prev, u, dt, p)
     return ca.vertcat(node / ca.sqrt(q * dt) * wrap_masked(x - x_pred, ang_x), (1 - node) * (x - xbar),
                       m / ca.sqrt(r) * wrap_masked(z - model.h(x, u, p), ang_z))
+
+
+def _pattern_matrix(M: ca.SX, pattern: ca.Sparsity) -> ca.SX:
+    """M with the entries outside ``pattern`` replaced by structural zeros (a generated function then never
+    reads them: they are zero for every input, as the stage Jacobians' structure says)."""
+    n, m = M.shape
+    out = ca.SX.zeros(n, m)
+    for i, j in zip(*pattern.get_triplet()):
+        out[i, j] = M[i, j]
+    return out
+
+
+def _block_cholesky_functions(n: int, hc_pattern: ca.Sparsity, hp_pattern: ca.Sparsity, he_pattern: ca.Sparsity):
+    """``mhe_factor0``, ``mhe_factor`` and ``mhe_back`` of :func:`stage_functions` for blocks of size n,
+    ``hc_pattern``, ``hp_pattern``, ``he_pattern`` the structure of a stage's H_cc, H_pp and H_pc (the
+    diagonal is added to hc_pattern: the reduction puts the identity's there)."""
+
+    def chol_forward(S, rhs):
+        L = ca.SX.zeros(n, n)
+        inv = ca.SX.zeros(n, 1)
+        pivots = []
+        for j in range(n):
+            piv = S[j, j] - sum((L[j, k] * L[j, k] for k in range(j)), ca.SX(0))
+            pivots.append(piv)
+            L[j, j] = ca.sqrt(piv)
+            inv[j] = reciprocal(L[j, j])
+            for i in range(j + 1, n):
+                L[i, j] = (S[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) * inv[j]
+        y = ca.SX.zeros(n, 1)
+        for i in range(n):
+            y[i] = (rhs[i] - sum((L[i, k] * y[k] for k in range(i)), ca.SX(0))) * inv[i]
+        return L, inv, y, smallest(pivots)
+
+    Hc, Hp, He, Lp_in = (ca.SX.sym("Hc", n, n), ca.SX.sym("Hp", n, n), ca.SX.sym("He", n, n),
+                         ca.SX.sym("Lp", n, n))
+    b, yp = ca.SX.sym("b", n), ca.SX.sym("yp", n)
+    Hp_s = sym_lower(_pattern_matrix(Hp, hp_pattern))
+    # node 0: the arrival cost (Hc, dense) makes its block dense; no predecessor
+    L, inv, y, piv = chol_forward(sym_lower(Hc) + Hp_s, b)
+    factor0 = ca.Function("mhe_factor0", [Hc, Hp, b], ca.cse([ca.densify(L), ca.densify(y), inv, piv]),
+                          ["Hc", "Hp", "b"], ["L", "y", "inv", "min_pivot"])
+    Ct = solve_lower(lower(Lp_in), _pattern_matrix(He, he_pattern))
+    S = sym_lower(_pattern_matrix(Hc, hc_pattern)) + Hp_s - Ct.T @ Ct
+    L, inv, y, piv = chol_forward(S, b - Ct.T @ yp)
+    factor = ca.Function("mhe_factor", [Hc, Hp, He, Lp_in, b, yp],
+                         ca.cse([ca.densify(L), ca.densify(Ct), ca.densify(y), inv, piv]),
+                         ["Hc", "Hp", "He", "Lp", "b", "yp"], ["L", "Ct", "y", "inv", "min_pivot"])
+    Lb, invb, Ctn, yb, dn = (ca.SX.sym("L", n, n), ca.SX.sym("inv", n), ca.SX.sym("Ct", n, n), ca.SX.sym("y", n),
+                             ca.SX.sym("dn", n))
+    rhs = yb - _pattern_matrix(Ctn, ca.Sparsity.lower(n) if he_pattern.is_tril() else ca.Sparsity.dense(n, n)) @ dn
+    d = ca.SX.zeros(n, 1)
+    for i in reversed(range(n)):  # L^T d = rhs, L's strict lower triangle read
+        d[i] = (rhs[i] - sum((Lb[k, i] * d[k] for k in range(i + 1, n)), ca.SX(0))) * invb[i]
+    back = ca.Function("mhe_back", [Lb, invb, Ctn, yb, dn], [ca.cse(ca.densify(d))], ["L", "inv", "Ct", "y", "dn"],
+                       ["d"])
+    return factor0, factor, back
 
 
 def stage_functions(model: Model) -> dict[str, ca.Function]:
@@ -321,7 +378,19 @@ def stage_functions(model: Model) -> dict[str, ca.Function]:
     - ``mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p) -> (cost, g_prev, g, H_pp, H_pc, H_cc)``:
       ``1/2 ||r_j||^2``, ``A^T r``, ``B^T r``, ``A^T A``, ``A^T B``, ``B^T B`` (q already floored, m the
       window's mask of node j, node its flag);
-    - ``mhe_arrival_cost``, ``mhe_stage_cost``: the costs alone, for the line search's trials.
+    - ``mhe_arrival_cost``, ``mhe_stage_cost``: the costs alone, for the line search's trials;
+    - ``mhe_factor(Hc, Hp, He, Lp, b, yp) -> (L, Ct, y, inv, min_pivot)`` and ``mhe_back(L, inv, Ct, y,
+      dn) -> d``: one node of the block Cholesky factorisation of a block-tridiagonal system, the
+      reduced Gauss-Newton system of :func:`_projected_gn` (the runtime replaces the rows and columns
+      of the active variables by the identity and the right-hand side there by 0, b = -g elsewhere):
+      node j's diagonal block ``Hd = Hc + Hp`` (stage j's H_cc and stage j+1's H_pp, lower triangles
+      read), ``Ct = Lp^-1 He`` (He stage j's H_pc, Lp node j-1's factor), ``L L^T = Hd - Ct^T Ct``,
+      forward ``y = L^-1 (b - Ct^T yp)``, ``inv`` = 1 / diag(L); back ``d = L^-T (y - Ct_{j+1} d_{j+1})``;
+      node 0 by ``mhe_factor0(Hc, Hp, b) -> (L, y, inv, min_pivot)`` with Hc the arrival cost's H (no
+      predecessor; dense), node N's back step with ``Ct = 0``. ``min_pivot``: the smallest pivot (<= 0 or
+      NaN: not positive definite). Generated on the structural nonzeros of the stage's blocks (e.g. the
+      coupling block ``A^T B = -F^T W^-1`` is lower triangular for the skid-steer, so ``Ct`` is too);
+      as loops over dense blocks in the runtime the factorisation took 5x the instructions.
 
     The matrices are dense (column-major); the wrap's derivative is 1 (its ceil is piecewise constant).
     """
@@ -347,7 +416,10 @@ def stage_functions(model: Model) -> dict[str, ca.Function]:
                        ca.densify(B.T @ B)])
         stage = ca.Function("mhe_stage", ins, outs, _STAGE_IN, ["cost", "g_prev", "g", "H_pp", "H_pc", "H_cc"])
         stage_cost = ca.Function("mhe_stage_cost", ins, [ca.cse(cs)], _STAGE_IN, ["cost"])
-        return dict(zip(STAGE_FUNCTIONS, (arr, stage, arr_cost, stage_cost)))
+        Hpp, Hpc, Hcc = A.T @ A, A.T @ B, B.T @ B
+        factor0, factor, back = _block_cholesky_functions(nx, Hcc.sparsity() + ca.Sparsity.diag(nx), Hpp.sparsity(),
+                                                          Hpc.sparsity())
+        return dict(zip(STAGE_FUNCTIONS, (arr, stage, arr_cost, stage_cost, factor0, factor, back)))
 
     return _cached(("stages", _model_key(model)), build)
 

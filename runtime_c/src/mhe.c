@@ -6,6 +6,7 @@
  *     -> (cost, g_prev, g, H_pp, H_pc, H_cc)                            stage j-1 -> j and node j
  *   mhe_arrival_cost, mhe_stage_cost                                    the costs alone (line search)
  * and the model's ekf_step (arrival covariance recursion, as its Cholesky factor Lbar, and fallback estimate).
+ *   mhe_factor, mhe_back                                                one node of the block Cholesky
  * One Gauss-Newton iteration (slipest.models.mhe._projected_gn, the same formulas) assembles the
  * gradient and the block-tridiagonal Gauss-Newton matrix from the stages, takes Bertsekas' projected
  * active set, and solves the reduced system by a block Cholesky factorisation (the Riccati recursion of
@@ -35,6 +36,12 @@ static const char *const arr_out[] = {"cost", "g", "H", NULL};
 static const char *const cost_out[] = {"cost", NULL};
 static const char *const stage_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", NULL};
 static const char *const stage_out[] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc", NULL};
+static const char *const factor0_in[] = {"Hc", "Hp", "b", NULL};
+static const char *const factor0_out[] = {"L", "y", "inv", "min_pivot", NULL};
+static const char *const factor_in[] = {"Hc", "Hp", "He", "Lp", "b", "yp", NULL};
+static const char *const factor_out[] = {"L", "Ct", "y", "inv", "min_pivot", NULL};
+static const char *const back_in[] = {"L", "inv", "Ct", "y", "dn", NULL};
+static const char *const back_out[] = {"d", NULL};
 
 enum { EKF_X, EKF_L, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 
@@ -51,10 +58,11 @@ enum { EKF_X, EKF_L, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 #define MHE_LS_RTOL ((slip_real_t)d->ls_rtol)
 #endif
 
-/* The four stage functions and the EKF step of the model, checked against this build's capacities. 0 if unusable. */
+/* The six stage functions and the EKF step of the model, checked against this build's capacities. 0 if unusable. */
 static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const slip_function_t **ekf)
 {
-    static const char *const names[4] = {"mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost"};
+    static const char *const names[7] = {"mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost",
+                                         "mhe_factor0", "mhe_factor", "mhe_back"};
     int32_t nx, nu, nz, np, i;
     if (m == NULL || m->nx < 1 || m->nx > SLIP_NX_MAX || m->nz < 0 || m->nz > SLIP_NZ_MAX || m->nu > SLIP_NU_MAX
         || m->mhe_defaults == NULL) {
@@ -64,7 +72,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
     nu = m->nu;
     nz = m->nz;
     np = m->n_params;
-    for (i = 0; i < 4; ++i) {
+    for (i = 0; i < 7; ++i) {
         f[i] = slip_model_function(m, names[i]);
     }
     *ekf = slip_model_function(m, "ekf_step");
@@ -77,6 +85,8 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
                                SLIP_KALMAN_SZ_W_MAX, SLIP_KALMAN_OUT_TOTAL_MAX, SLIP_NX_MAX * SLIP_NX_MAX};
         if (!slip_function_matches(f[0], arr_in, arr_out, &v) || !slip_function_matches(f[1], stage_in, stage_out, &v)
             || !slip_function_matches(f[2], arr_in, cost_out, &v) || !slip_function_matches(f[3], stage_in, cost_out, &v)
+            || !slip_function_matches(f[4], factor0_in, factor0_out, &v)
+            || !slip_function_matches(f[5], factor_in, factor_out, &v) || !slip_function_matches(f[6], back_in, back_out, &v)
             || !slip_function_matches(*ekf, slip_kalman_in, slip_kalman_out, &vk)) {
             return 0;
         }
@@ -104,6 +114,26 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
         if (f[2]->numel_out[0] != 1 || f[3]->numel_out[0] != 1) {
             return 0;
         }
+        for (i = 0; i < 4; ++i) { /* mhe_factor0 (Hc, Hp, b) -> (L, y, inv, min_pivot) */
+            if ((i < 3 && f[4]->numel_in[i] != (i < 2 ? nx * nx : nx))
+                || f[4]->numel_out[i] != (i == 0 ? nx * nx : i < 3 ? nx : 1)) {
+                return 0;
+            }
+        }
+        for (i = 0; i < 6; ++i) { /* mhe_factor (Hc, Hp, He, Lp, b, yp) -> (L, Ct, y, inv, min_pivot) */
+            if (f[5]->numel_in[i] != (i < 4 ? nx * nx : nx)
+                || (i < 5 && f[5]->numel_out[i] != (i < 2 ? nx * nx : i < 4 ? nx : 1))) {
+                return 0;
+            }
+        }
+        for (i = 0; i < 5; ++i) { /* mhe_back (L, inv, Ct, y, dn) -> d */
+            if (f[6]->numel_in[i] != (i == 0 || i == 2 ? nx * nx : nx)) {
+                return 0;
+            }
+        }
+        if (f[6]->numel_out[0] != nx) {
+            return 0;
+        }
         if ((*ekf)->numel_in[0] != nx || (*ekf)->numel_in[1] != nx * nx || (*ekf)->numel_in[2] != nu
             || (*ekf)->numel_in[3] != nz || (*ekf)->numel_in[8] != np || (*ekf)->numel_out[EKF_X] != nx
             || (*ekf)->numel_out[EKF_L] != nx * nx || (*ekf)->numel_out[EKF_OBS] != nx
@@ -116,7 +146,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
 
 int32_t slip_mhe_horizon(const slip_model_t *model)
 {
-    const slip_function_t *f[4], *ekf;
+    const slip_function_t *f[7], *ekf;
     int32_t N;
     if (!mhe_functions(model, f, &ekf)) {
         return 0;
@@ -216,7 +246,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
 {
     static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0, 0.0, NULL, 0, 0};
     slip_real_t params[SLIP_NP_MAX];
-    const slip_function_t *f[4], *ekf;
+    const slip_function_t *f[7], *ekf;
     const slip_mhe_defaults_t *d;
     const slip_real_t *q, *r, *p0;
     slip_real_t zeros[SLIP_NX_MAX];
@@ -282,8 +312,11 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     /* accepted */
     mhe->model = model;
     memcpy(mhe->params, params, sizeof params);
-    for (i = 0; i < 4; ++i) {
+    for (i = 0; i < 7; ++i) {
         mhe->fn[i] = f[i];
+    }
+    for (i = 0; i < nx * nx; ++i) { /* node N's successor coupling in mhe_back */
+        mhe->work.blk0[i] = 0;
     }
     mhe->ekf = ekf;
     mhe->rti = rti;
@@ -407,173 +440,120 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     return 1;
 }
 
-/* The Gauss-Newton system at X: w->G = J^T r (nx, N+1), the diagonal blocks w->Hd[j] and the
- * off-diagonal blocks w->He[j] = H_{j-1, j} (j >= 1) of J^T J, and the cost. 0 if an evaluation failed. */
+/* The Gauss-Newton system at X: w->G = J^T r (nx, N+1), the blocks of J^T J: node j's diagonal block
+ * w->Hc[j] + w->Hp[j] (stage j's H_cc, the arrival's on node 0, and stage j+1's H_pp) and the
+ * off-diagonal blocks w->He[j] = H_{j-1, j} (j >= 1), and the cost. 0 if an evaluation failed. */
 static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j;
-    slip_real_t f;
-    const slip_real_t *o = w->out, *gp = o + 1, *gc = gp + nx, *Hpp = gc + nx, *Hpc = Hpp + n2, *Hcc = Hpc + n2;
+    slip_real_t f, c;
+    const slip_real_t *gp = w->out, *gc = gp + nx;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
     w->arg[2] = e->Lbuf;
-    w->res[0] = w->out;
+    w->res[0] = &c;
     w->res[1] = w->G;
-    w->res[2] = w->Hd;
+    w->res[2] = w->Hc; /* node 0's "H_cc": the arrival cost's */
     if (!mhe_eval(e->fn[0], w)) {
         return 0;
     }
-    f = w->out[0];
-    for (i = nx; i < nx * nn; ++i) {
-        w->G[i] = 0;
-    }
-    w->res[1] = w->out + 1;
-    for (i = 2; i <= 5; ++i) {
-        w->res[i] = w->res[i - 1] + (i <= 2 ? nx : i == 3 ? nx : n2);
-    }
+    f = c;
     for (j = 1; j < nn; ++j) {
-        slip_real_t *Hd0 = w->Hd + (j - 1) * n2, *Hd1 = w->Hd + j * n2, *g0 = w->G + (j - 1) * nx, *g1 = w->G + j * nx;
+        slip_real_t *g0 = w->G + (j - 1) * nx, *g1 = w->G + j * nx;
         mhe_stage_args(e, X, j, w->arg);
+        w->res[0] = &c;
+        w->res[1] = w->out;
+        w->res[2] = w->out + nx;
+        w->res[3] = w->Hp + (j - 1) * n2;
+        w->res[4] = w->He + j * n2;
+        w->res[5] = w->Hc + j * n2;
         if (!mhe_eval(e->fn[1], w)) {
             return 0;
         }
-        f += o[0];
+        f += c;
         for (i = 0; i < nx; ++i) {
             g0[i] += gp[i];
-            g1[i] += gc[i];
+            g1[i] = gc[i];
         }
-        for (i = 0; i < n2; ++i) {
-            Hd0[i] += Hpp[i];
-            Hd1[i] = Hcc[i];
-        }
-        memcpy(w->He + j * n2, Hpc, (size_t)n2 * sizeof *Hpc);
+    }
+    for (i = 0; i < n2; ++i) { /* node N has no successor stage */
+        w->Hp[(nn - 1) * n2 + i] = 0;
     }
     *cost = f;
     return 1;
 }
 
-/* In place: the lower Cholesky factor of the symmetric a (n x n, column-major, lower triangle read),
- * the reciprocals of its diagonal in inv. 0 if a pivot is not > 0 (or NaN). */
-static int mhe_chol(slip_real_t *a, slip_real_t *inv, int32_t n)
-{
-    int32_t i, j, k;
-    for (j = 0; j < n; ++j) {
-        slip_real_t s = a[j + j * n];
-        for (k = 0; k < j; ++k) {
-            s -= a[j + k * n] * a[j + k * n];
-        }
-        if (!(s > 0)) {
-            return 0;
-        }
-        s = slip_sqrt(s);
-        a[j + j * n] = s;
-        inv[j] = 1 / s;
-        for (i = j + 1; i < n; ++i) {
-            slip_real_t t = a[i + j * n];
-            for (k = 0; k < j; ++k) {
-                t -= a[i + k * n] * a[j + k * n];
-            }
-            a[i + j * n] = t * inv[j];
-        }
-    }
-    return 1;
-}
-
-/* In place: b = L^-1 b (forward substitution), L lower with the reciprocal diagonal inv. */
-static void mhe_solve_l(const slip_real_t *l, const slip_real_t *inv, slip_real_t *b, int32_t n)
-{
-    int32_t i, k;
-    for (i = 0; i < n; ++i) {
-        slip_real_t t = b[i];
-        for (k = 0; k < i; ++k) {
-            t -= l[i + k * n] * b[k];
-        }
-        b[i] = t * inv[i];
-    }
-}
-
-/* In place: b = L^-T b (back substitution). */
-static void mhe_solve_lt(const slip_real_t *l, const slip_real_t *inv, slip_real_t *b, int32_t n)
-{
-    int32_t i, k;
-    for (i = n - 1; i >= 0; --i) {
-        slip_real_t t = b[i];
-        for (k = i + 1; k < n; ++k) {
-            t -= l[k + i * n] * b[k];
-        }
-        b[i] = t * inv[i];
-    }
-}
-
 /* The reduced Gauss-Newton system (Python's _projected_gn: the rows and columns of the active variables
  * replaced by the identity, right-hand side -g on the free ones, 0 on the active) solved in w->D by the
- * block Cholesky factorisation of its block-tridiagonal matrix: with L_j L_j^T = Hr_jj - C_j C_j^T and
- * C_j^T = L_{j-1}^-1 Hr_{j-1,j} (stored over He[j]), forward y_j = L_j^-1 (b_j - C_j y_{j-1}), back
- * D_j = L_j^-T (y_j - C_{j+1}^T D_{j+1}). Hd is overwritten by the factors. 0 if a pivot is not > 0. */
+ * block Cholesky factorisation of its block-tridiagonal matrix, node by node with the generated
+ * mhe_factor0 / mhe_factor (L_j L_j^T = Hr_jj - C_j C_j^T, C_j^T = L_{j-1}^-1 Hr_{j-1,j},
+ * y_j = L_j^-1 (b_j - C_j y_{j-1})) and mhe_back (D_j = L_j^-T (y_j - C_{j+1}^T D_{j+1})). The reduction
+ * is made here, on the nodes with an active bound only (Hc, Hp, He overwritten). 0 if a pivot is not > 0
+ * or an evaluation failed. */
 static int mhe_reduced_solve(slip_mhe_t *e)
 {
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, a, b, k, j;
+    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, j, a, b;
+    slip_real_t pivot;
     for (j = 0; j < nn; ++j) {
-        slip_real_t *L = w->Hd + j * n2, *inv = w->inv + j * nx, *y = w->D + j * nx;
         const uint8_t *act = w->act + j * nx;
-        for (a = 0; a < nx; ++a) { /* reduction of the diagonal block and of the right-hand side */
-            y[a] = act[a] ? (slip_real_t)0 : -w->G[a + j * nx];
-            for (b = a; b < nx; ++b) {
-                if (act[a] || act[b]) {
-                    L[b + a * nx] = a == b ? (slip_real_t)1 : (slip_real_t)0;
+        for (a = 0; a < nx; ++a) {
+            slip_real_t *Hc = w->Hc + j * n2, *Hp = w->Hp + j * n2, *He = w->He + j * n2, *Hn = w->He + (j + 1) * n2;
+            w->B[a + j * nx] = act[a] ? (slip_real_t)0 : -w->G[a + j * nx];
+            if (!act[a]) {
+                continue;
+            }
+            for (b = 0; b < nx; ++b) { /* row and column a: the identity's */
+                Hc[a + b * nx] = a == b ? (slip_real_t)1 : (slip_real_t)0;
+                Hc[b + a * nx] = a == b ? (slip_real_t)1 : (slip_real_t)0;
+                Hp[a + b * nx] = 0;
+                Hp[b + a * nx] = 0;
+                if (j > 0) {
+                    He[b + a * nx] = 0; /* column a of H_{j-1, j} */
+                }
+                if (j < nn - 1) {
+                    Hn[a + b * nx] = 0; /* row a of H_{j, j+1} */
                 }
             }
         }
-        if (j > 0) {
-            slip_real_t *Ct = w->He + j * n2;
-            const slip_real_t *Lp = w->Hd + (j - 1) * n2, *invp = w->inv + (j - 1) * nx, *yp = w->D + (j - 1) * nx;
-            const uint8_t *actp = w->act + (j - 1) * nx;
-            for (b = 0; b < nx; ++b) { /* column b of Hr_{j-1,j}, then C_j^T column b */
-                slip_real_t *col = Ct + b * nx;
-                for (a = 0; a < nx; ++a) {
-                    if (actp[a] || act[b]) {
-                        col[a] = 0;
-                    }
-                }
-                mhe_solve_l(Lp, invp, col, nx);
-            }
-            for (b = 0; b < nx; ++b) { /* Hr_jj - C_j C_j^T (lower triangle), b_j - C_j y_{j-1} */
-                const slip_real_t *cb = Ct + b * nx;
-                slip_real_t t = 0;
-                for (a = b; a < nx; ++a) {
-                    const slip_real_t *ca = Ct + a * nx;
-                    slip_real_t s = 0;
-                    for (k = 0; k < nx; ++k) {
-                        s += ca[k] * cb[k];
-                    }
-                    L[a + b * nx] -= s;
-                }
-                for (k = 0; k < nx; ++k) {
-                    t += cb[k] * yp[k];
-                }
-                y[b] -= t;
-            }
-        }
-        if (!mhe_chol(L, inv, nx)) {
+    }
+    w->arg[0] = w->Hc;
+    w->arg[1] = w->Hp;
+    w->arg[2] = w->B;
+    w->res[0] = w->Lf;
+    w->res[1] = w->Y;
+    w->res[2] = w->inv;
+    w->res[3] = &pivot;
+    if (!mhe_eval(e->fn[4], w) || !(pivot > 0)) {
+        return 0;
+    }
+    for (j = 1; j < nn; ++j) {
+        w->arg[0] = w->Hc + j * n2;
+        w->arg[1] = w->Hp + j * n2;
+        w->arg[2] = w->He + j * n2;
+        w->arg[3] = w->Lf + (j - 1) * n2;
+        w->arg[4] = w->B + j * nx;
+        w->arg[5] = w->Y + (j - 1) * nx;
+        w->res[0] = w->Lf + j * n2;
+        w->res[1] = w->Ct + j * n2;
+        w->res[2] = w->Y + j * nx;
+        w->res[3] = w->inv + j * nx;
+        w->res[4] = &pivot;
+        if (!mhe_eval(e->fn[5], w) || !(pivot > 0)) {
             return 0;
         }
-        mhe_solve_l(L, inv, y, nx);
     }
     for (j = nn - 1; j >= 0; --j) {
-        slip_real_t *x = w->D + j * nx;
-        if (j < nn - 1) {
-            const slip_real_t *Ct = w->He + (j + 1) * n2, *xn = w->D + (j + 1) * nx;
-            for (a = 0; a < nx; ++a) {
-                slip_real_t t = 0;
-                for (k = 0; k < nx; ++k) {
-                    t += Ct[a + k * nx] * xn[k];
-                }
-                x[a] -= t;
-            }
+        w->arg[0] = w->Lf + j * n2;
+        w->arg[1] = w->inv + j * nx;
+        w->arg[2] = j < nn - 1 ? w->Ct + (j + 1) * n2 : w->blk0;
+        w->arg[3] = w->Y + j * nx;
+        w->arg[4] = j < nn - 1 ? w->D + (j + 1) * nx : w->blk0;
+        w->res[0] = w->D + j * nx;
+        if (!mhe_eval(e->fn[6], w)) {
+            return 0;
         }
-        mhe_solve_lt(w->Hd + j * n2, w->inv + j * nx, x, nx);
     }
     return 1;
 }
@@ -607,39 +587,43 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, n = nx * (e->N + 1), n2 = nx * nx, i;
+    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j, a;
     slip_real_t pg = 0, eps, st = 0, dec = 0;
     if (!mhe_system(e, w->X, f0)) {
         return 0;
     }
-    for (i = 0; i < n; ++i) { /* scaled projected gradient, in state units */
-        int32_t a = i % nx;
-        slip_real_t hd = w->Hd[(i / nx) * n2 + a * (nx + 1)];
-        slip_real_t v = slip_abs(w->X[i] - mhe_clip(w->X[i] - w->G[i] / hd, e->lb[a], e->ub[a]));
-        w->hd[i] = hd;
-        pg = v > pg ? v : pg;
+    for (j = 0, i = 0; j < nn; ++j) { /* scaled projected gradient, in state units */
+        for (a = 0; a < nx; ++a, ++i) {
+            slip_real_t hd = w->Hc[j * n2 + a * (nx + 1)] + w->Hp[j * n2 + a * (nx + 1)];
+            slip_real_t v = slip_abs(w->X[i] - mhe_clip(w->X[i] - w->G[i] / hd, e->lb[a], e->ub[a]));
+            w->hd[i] = hd;
+            pg = v > pg ? v : pg;
+        }
     }
     eps = (slip_real_t)d->eps_active < pg ? (slip_real_t)d->eps_active : pg;
-    for (i = 0; i < n; ++i) {
-        int32_t a = i % nx;
-        w->act[i] = (uint8_t)((w->X[i] <= e->lb[a] + eps && w->G[i] > 0) || (w->X[i] >= e->ub[a] - eps && w->G[i] < 0));
+    for (j = 0, i = 0; j < nn; ++j) {
+        for (a = 0; a < nx; ++a, ++i) {
+            w->act[i] = (uint8_t)((w->X[i] <= e->lb[a] + eps && w->G[i] > 0)
+                                  || (w->X[i] >= e->ub[a] - eps && w->G[i] < 0));
+        }
     }
     if (!mhe_reduced_solve(e)) {
         return 0;
     }
-    for (i = 0; i < n; ++i) {
-        int32_t a = i % nx;
-        slip_real_t v;
-        if (w->act[i]) { /* active: the scaled gradient step onto the bound */
-            w->D[i] = -w->G[i] / w->hd[i];
-            w->GA[i] = w->G[i];
-        } else {
-            dec -= w->G[i] * w->D[i];
-            w->GA[i] = 0;
+    for (j = 0, i = 0; j < nn; ++j) {
+        for (a = 0; a < nx; ++a, ++i) {
+            slip_real_t v;
+            if (w->act[i]) { /* active: the scaled gradient step onto the bound */
+                w->D[i] = -w->G[i] / w->hd[i];
+                w->GA[i] = w->G[i];
+            } else {
+                dec -= w->G[i] * w->D[i];
+                w->GA[i] = 0;
+            }
+            w->X1[i] = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
+            v = slip_abs(w->X1[i] - w->X[i]);
+            st = v > st ? v : st;
         }
-        w->X1[i] = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
-        v = slip_abs(w->X1[i] - w->X[i]);
-        st = v > st ? v : st;
     }
     w->dec = dec;
     if (!mhe_cost(e, w->X1, f1)) {
@@ -795,8 +779,11 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
             for (t = 0; t < mhe->n_ls - 1; ++t) {
                 slip_real_t fa;
                 a *= (slip_real_t)d->ls_beta;
-                for (i = 0; i < nx * nn; ++i) {
-                    w->X1[i] = mhe_clip(w->X[i] + a * w->D[i], mhe->lb[i % nx], mhe->ub[i % nx]);
+                for (j = 0, i = 0; j < nn; ++j) {
+                    int32_t k;
+                    for (k = 0; k < nx; ++k, ++i) {
+                        w->X1[i] = mhe_clip(w->X[i] + a * w->D[i], mhe->lb[k], mhe->ub[k]);
+                    }
                 }
                 if (!mhe_cost(mhe, w->X1, &fa)) {
                     break;

@@ -155,7 +155,7 @@ typedef struct slip_mhe_work {
     slip_real_t *res[SLIP_MHE_SZ_RES_MAX];            /**< output pointers of a stage function */
     int32_t iw[SLIP_MHE_SZ_IW_MAX];                   /**< integer work */
     slip_real_t w[SLIP_MHE_SZ_W_MAX];                 /**< real work */
-    slip_real_t out[1 + 2 * SLIP_NX_MAX + 3 * SLIP_NX_MAX * SLIP_NX_MAX]; /**< the outputs of one mhe_stage call */
+    slip_real_t out[2 * SLIP_NX_MAX];                 /**< the gradient outputs of one mhe_stage call */
     slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
     slip_real_t X1[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the iteration's trial point (nx, N+1) */
     slip_real_t X0[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the window's warm start (nx, N+1) */
@@ -164,10 +164,18 @@ typedef struct slip_mhe_work {
     slip_real_t GA[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the gradient on the active set, 0 elsewhere */
     slip_real_t hd[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< diagonal of J^T J */
     slip_real_t inv[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< reciprocal diagonals of the block factors */
-    /** per node, the diagonal block of J^T J, then its block Cholesky factor (nx*nx each) */
-    slip_real_t Hd[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
-    /** per node j >= 1, the block (j-1, j) of J^T J, then the factor's coupling block (nx*nx each) */
+    slip_real_t Y[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< forward substitution of the block factorisation */
+    slip_real_t B[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< right-hand side of the reduced system */
+    /** per node j, the diagonal block of J^T J in two terms: stage j's H_cc (node 0: the arrival cost's)
+     *  and stage j+1's H_pp; then those of the reduced system (nx*nx each) */
+    slip_real_t Hc[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    slip_real_t Hp[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    /** per node j >= 1, the block (j-1, j) of J^T J (nx*nx each) */
     slip_real_t He[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    /** per node, the block Cholesky factor of the reduced system and its coupling block C_j^T (nx*nx each) */
+    slip_real_t Lf[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    slip_real_t Ct[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    slip_real_t blk0[SLIP_NX_MAX * SLIP_NX_MAX];      /**< zeros (node N's successor in the back substitution) */
     uint8_t act[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];    /**< 1 for an active bound (Bertsekas' projected active set) */
     slip_real_t dec;                                  /**< predicted decrease on the free variables */
     slip_real_t Mwin[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX]; /**< mask of the window (inactive nodes and node 0: 0) */
@@ -455,8 +463,8 @@ typedef struct slip_mhe_out {
 typedef struct slip_mhe {
     uint32_t magic;                        /**< set by init */
     const slip_model_t *model;             /**< the model */
-    /** its mhe_arrival, mhe_stage, mhe_arrival_cost, mhe_stage_cost */
-    const slip_function_t *fn[4];
+    /** its mhe_arrival, mhe_stage, mhe_arrival_cost, mhe_stage_cost, mhe_factor0, mhe_factor, mhe_back */
+    const slip_function_t *fn[7];
     const slip_function_t *ekf;            /**< its ekf_step (arrival covariance and fallback) */
     int32_t N;                             /**< window length in steps (N+1 nodes) */
     int32_t count;                         /**< samples in the window, 1..N+1 (1 after a reset) */
@@ -489,7 +497,8 @@ typedef struct slip_mhe {
 
 /**
  * Initialise @p mhe for @p model with @p cfg (NULL: defaults), as Python's MHE(model, tuning) followed
- * by reset(x0). Needs the generated stage functions (mhe_arrival, mhe_stage and their _cost forms) and
+ * by reset(x0). Needs the generated stage functions (mhe_arrival, mhe_stage, their _cost forms, mhe_factor0,
+ * mhe_factor, mhe_back) and
  * the model's ekf_step (the arrival covariance recursion); SLIP_ERR_MODEL if one is missing (the build
  * leaves the MHE out: SLIPEST_WITH_MHE=0) or does not fit this build; SLIP_ERR_ARGUMENT for an N
  * beyond slip_mhe_horizon_max(). On error @p mhe is unchanged.
