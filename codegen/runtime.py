@@ -167,18 +167,20 @@ def slip_replay_args(est) -> list[str]:
         return ",".join(repr(float(x)) for x in v)
 
     m = est.model
-    args = ["--model", m.name, "--estimator", est.name, "--spec-hash", m.spec_hash]
+    args = ["--model", m.name, "--estimator", "mhe" if est.name == "mhe_rti" else est.name, "--spec-hash", m.spec_hash]
     if m.n_p:
         args += ["--params", join(m.p)]
-    if est.name in ("ekf", "ukf", "mhe"):
+    if est.name in ("ekf", "ukf", "mhe", "mhe_rti"):
         args += ["--q", join(est.tuning.q), "--r", join(est.tuning.r), "--p0-diag", join(est.tuning.p0.diagonal())]
     if est.name == "smo":
         args += ["--gains", join(est.gains_vector), "--cutoff", repr(float(est.cutoff_hz)), "--filter",
                  est.filter_method]
-    elif est.name == "mhe":
+    elif est.name in ("mhe", "mhe_rti"):
         args += ["--horizon", str(est.N), "--max-iter", str(est.max_iter), "--tol", repr(est.tol), "--n-ls",
                  str(est.n_ls), "--q-floor", repr(est.q_floor),
                  "--est-factor", "off" if est.est_factor is None else repr(est.est_factor)]
+        if est.options.rti:
+            args += ["--rti"]
     elif est.name not in ("ekf", "ukf"):
         raise ValueError(f"slip_replay runs ekf, ukf, smo and mhe, not {est.name!r}")
     return args

@@ -22,6 +22,7 @@ _RUNNERS = {
     "ukf": ".ukf:UKF",
     "smo": ".smo:SMO",
     "mhe": ".mhe:MHE",
+    "mhe_rti": ".mhe:MHERTI",
 }
 
 #: The estimators' names.

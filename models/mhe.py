@@ -940,6 +940,20 @@ class MHE(Estimator):
         return commit, StepResult(x_new.copy(), status, info)
 
 
+class MHERTI(MHE):
+    """The MHE in its real-time iteration mode (name ``"mhe_rti"``): :class:`MHE` with
+    :attr:`MHEOptions.rti` on (one Gauss-Newton iteration per step from the shifted window)."""
+
+    name = "mhe_rti"
+
+    def __init__(self, model: Model, tuning: Tuning | None = None, bounds=None, options: MHEOptions | None = None,
+                 **overrides):
+        if overrides.get("rti", True) is not True or (options is not None and not options.rti and "rti" in overrides):
+            raise InputError("mhe_rti: the real-time iteration MHE has rti=True (use mhe for the converged one)")
+        overrides["rti"] = True
+        super().__init__(model, tuning, bounds, options, **overrides)
+
+
 def factor_diag(L: np.ndarray) -> np.ndarray:
     """diag(L L^T) for lower-triangular L, summed as the C runtime sums it (k = 0..i in order)."""
     out = np.zeros(L.shape[0])

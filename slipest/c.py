@@ -212,7 +212,7 @@ class CRunner(Estimator):
             what = rt.status_name(status)
             if status == lib.SLIP_ERR_MODEL:
                 raise BindingError(f"{self.name}: no usable generated {self.name} for {model.name} in the C runtime "
-                                   f"built from {rt.generated} ({what}; the MHE: slipest codegen --estimators all)")
+                                   f"built from {rt.generated} ({what}; a build whose SLIPEST_ESTIMATORS leaves it out?)")
             raise InputError(f"{self.name} (C): the settings were refused: {what}")
 
     # -- helpers --------------------------------------------------------------------------------
@@ -579,7 +579,17 @@ class MHE(_Tuned):
                 "P_bar_diag": rec["p_bar_diag"][:, :nx].astype(float), "n_active": rec["n_active"].astype(np.int64)}
 
 
-RUNNERS = {"ekf": EKF, "ukf": UKF, "smo": SMO, "mhe": MHE}
+class MHERTI(MHE):
+    """The C runtime's MHE in its real-time iteration mode (Python's MHERTI, ``mhe_rti``)."""
+
+    name = "mhe_rti"
+
+    def __init__(self, model: Model, tuning: Tuning | None = None, **settings):
+        settings["rti"] = True
+        super().__init__(model, tuning, **settings)
+
+
+RUNNERS = {"ekf": EKF, "ukf": UKF, "smo": SMO, "mhe": MHE, "mhe_rti": MHERTI}
 
 
 def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
@@ -599,11 +609,11 @@ def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
     if py.name == "smo":
         return SMO, {"gains": py.gains_vector, "cutoff_hz": py.cutoff_hz, "filter_method": py.filter_method,
                      "structure": py.options.structure()}
-    if py.name == "mhe":
+    if py.name in ("mhe", "mhe_rti"):
         if py.solver != "gn":
             raise BindingError(f"mhe: the C runtime runs the Gauss-Newton solver, not {py.solver!r}")
         o = py.options
-        return MHE, {"tuning": py.tuning, "N": py.N, "bounds": (py.lb, py.ub), "max_iter": py.max_iter,
+        return RUNNERS[py.name], {"tuning": py.tuning, "N": py.N, "bounds": (py.lb, py.ub), "max_iter": py.max_iter,
                      "tol": py.tol, "n_ls": py.n_ls, "q_floor": py.q_floor,
                      "est_factor": "off" if py.est_factor is None else py.est_factor, "rti": o.rti,
                      "loop": {"ls_beta": o.ls_beta, "max_rate": o.max_rate}}

@@ -258,7 +258,7 @@ def replay_section(results: list[ScenarioResult]) -> str:
     if not lines:
         return ""
     return ("\n## Replaying in C\n\nThe generated C of each run, from its CSV and with its settings (the "
-            "MHE needs its C generated: `slipest codegen --estimators all`):\n\n```sh\n" + "\n".join(lines)
+            "build of runtime_c/ with the generated/ folder):\n\n```sh\n" + "\n".join(lines)
             + "\n```\n")
 
 

@@ -108,7 +108,7 @@ def build_estimator(name: str, vehicle: logs.Vehicle, model):
     if name == "smo":
         gains = {k: v for k, v in vehicle.smo.items() if k != "cutoff_hz"}
         options = {"gains": gains or None, "cutoff_hz": vehicle.smo.get("cutoff_hz")}
-    elif name == "mhe":
+    elif name in ("mhe", "mhe_rti"):
         # vehicle-file key -> MHE option
         options = {logs.vehicle.MHE_OPTION[key]: v for key, v in vehicle.mhe.items()}
     return registry.make(name, model, vehicle.tuning, **options)

@@ -13,7 +13,7 @@ import numpy as np
 from slipest.files import fsync_tree, new_temp_dir, recover_killed_runs, replace_dir
 
 #: Line style of each estimator in the figures.
-LINE_STYLES = {"ekf": "-.", "ukf": ":", "smo": "--", "mhe": "-"}
+LINE_STYLES = {"ekf": "-.", "ukf": ":", "smo": "--", "mhe": "-", "mhe_rti": "-"}
 
 
 class Progress:

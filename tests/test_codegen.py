@@ -286,9 +286,10 @@ DEFAULTS_DRIVER = r"""#include <stdio.h>
         printf("mhe NULL\n"); \
     } else { \
         const slip_mhe_defaults_##S##_t *d = m->mhe_defaults; \
-        printf("mhe %%d %%d %%d %%.17g %%.17g %%.17g %%.17g %%.17g %%.17g\n", (int)d->N, (int)d->max_iter, \
-               (int)d->n_ls, (double)d->tol, (double)d->q_floor, (double)d->est_factor, (double)d->ls_beta, \
-               (double)d->max_rate, (double)d->ls_sigma); \
+        printf("mhe %%d %%d %%d %%.17g %%.17g %%.17g %%.17g %%.17g %%.17g %%.17g %%.17g %%.17g %%d\n", (int)d->N, \
+               (int)d->max_iter, (int)d->n_ls, (double)d->tol, (double)d->q_floor, (double)d->est_factor, \
+               (double)d->ls_beta, (double)d->max_rate, (double)d->ls_sigma, (double)d->ls_rtol, \
+               (double)d->small_step, (double)d->eps_active, (int)d->rti); \
     } }
 SHOW(d)
 SHOW(f)
@@ -315,7 +316,7 @@ def _expected_defaults(model, with_mhe: bool) -> tuple[list, list]:
         smo_line = ["smo", "NULL"]
     o = mhe.MHEOptions()
     mhe_line = (["mhe", o.N, o.max_iter, o.n_ls, o.tol, o.q_floor, o.est_factor, o.ls_beta, o.max_rate,
-                 mhe.LS_SIGMA] if with_mhe else ["mhe", "NULL"])
+                 mhe.LS_SIGMA, mhe.LS_RTOL, mhe.SMALL_STEP, mhe.EPS_ACTIVE, int(o.rti)] if with_mhe else ["mhe", "NULL"])
     return smo_line, mhe_line
 
 
@@ -348,12 +349,13 @@ def _run_defaults_driver(out: Path, prefix: str, objs, tmp_path) -> list[str]:
 @needs_cc
 def test_descriptor_defaults_are_the_options_dataclasses(fresh, objects, tmp_path):
     """model->smo_defaults holds SMOOptions' defaults and the model's DEFAULT_GAINS (double exactly,
-    float to rounding); mhe_defaults is NULL where the MHE is not generated."""
+    float to rounding); mhe_defaults MHEOptions' and the line-search constants of slipest.models.mhe
+    (the MHE is generated for every model)."""
     out, files, targets = fresh
     for t in targets:
         objs = [o for stem, o in objects(COMPILERS[0]).items() if stem.startswith(t.prefix + "_") or stem == "slip_math_f"]
         lines = _run_defaults_driver(out, t.prefix, objs, tmp_path)
-        smo_line, mhe_line = _expected_defaults(t.model, with_mhe=False)
+        smo_line, mhe_line = _expected_defaults(t.model, with_mhe=True)
         assert len(lines) == 4, lines
         for (got_smo, got_mhe), rel in ((lines[0:2], 1e-16), (lines[2:4], 1e-7)):
             _check_defaults_line(got_smo, smo_line, rel)
@@ -519,41 +521,66 @@ def mhe_window(model, rng):
     return X0, params
 
 
-def mhe_cost_inputs(model, functions, rng, n_cases=2):
-    return [[X0, *p] for X0, p in (mhe_window(model, rng) for _ in range(n_cases))]
+def _mhe_node_inputs(model, rng):
+    """(arrival inputs, stage-1 inputs) of a plausible window (stage_functions' argument order)."""
+    X0, (U, DT, Z, M, node, xbar, P0, q, r, lo, hi, p) = mhe_window(model, rng)
+    L0 = np.linalg.cholesky(P0)
+    return [X0[:, 0], xbar, L0], [X0[:, 0], X0[:, 1], U[:, 1], DT[:, 1], Z[:, 1], M[:, 1], node[:, 1], xbar, q, r, p]
 
 
-def mhe_gn_iter_inputs(model, functions, rng, n_cases=2):
-    return [[X0, *p, np.array([1e-8])] for X0, p in (mhe_window(model, rng) for _ in range(n_cases))]
+def _eval(f, args):
+    return [np.asarray(o.full()) for o in f.call([ca.DM(np.asarray(a, dtype=float)) for a in args])]
 
 
-def mhe_gn_backtrack_inputs(model, functions, rng, n_cases=2):
-    """A half step along the iteration's direction (D, GA, dec, cost from mhe_gn_iter in Python)."""
+def _mhe_factor_cases(model, rng, n_cases=2):
+    """(factor0 inputs, factor inputs, back inputs) from the Python stage functions at plausible windows."""
+    from slipest.models.mhe import stage_functions
+
+    fs = stage_functions(model)
     cases = []
     for _ in range(n_cases):
-        X0, p = mhe_window(model, rng)
-        out = functions["mhe_gn_iter"].call([ca.DM(a) for a in [X0, *p, np.array([1e-8])]])
-        D, GA, dec, cost = (np.asarray(o.full()) for o in out[1:5])
-        cases.append([X0, D, GA, dec, cost, np.array([0.5]), *p])
+        arr, st = _mhe_node_inputs(model, rng)
+        _, g, H = _eval(fs["mhe_arrival"], arr)
+        _, gp, gc, Hpp, Hpc, Hcc = _eval(fs["mhe_stage"], st)
+        f0 = [H, Hpp, -(g + gp)]
+        L0, y0, _, _ = _eval(fs["mhe_factor0"], f0)
+        f1 = [Hcc, Hpp, Hpc, L0, -gc, y0]
+        L1, Ct, y1, inv, _ = _eval(fs["mhe_factor"], f1)
+        cases.append((f0, f1, [L0, 1 / np.diag(L0), Ct, y0, rng.normal(0, 0.1, model.nx)]))
     return cases
+
+
+def mhe_arrival_inputs(model, functions, rng, n_cases=2):
+    return [_mhe_node_inputs(model, rng)[0] for _ in range(n_cases)]
+
+
+def mhe_stage_inputs(model, functions, rng, n_cases=2):
+    return [_mhe_node_inputs(model, rng)[1] for _ in range(n_cases)]
+
+
+def mhe_factor0_inputs(model, functions, rng, n_cases=2):
+    return [c[0] for c in _mhe_factor_cases(model, rng, n_cases)]
+
+
+def mhe_factor_inputs(model, functions, rng, n_cases=2):
+    return [c[1] for c in _mhe_factor_cases(model, rng, n_cases)]
+
+
+def mhe_back_inputs(model, functions, rng, n_cases=2):
+    return [c[2] for c in _mhe_factor_cases(model, rng, n_cases)]
 
 
 #: Inputs for the numeric check of every generated function: a new estimator needs an entry here
 #: (test_every_generated_function_has_a_numeric_check).
 NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "smo_init": smo_init_inputs,
-                  "smo_step": smo_step_inputs, "mhe_gn_iter": mhe_gn_iter_inputs,
-                  "mhe_gn_backtrack": mhe_gn_backtrack_inputs, "mhe_cost": mhe_cost_inputs}
+                  "smo_step": smo_step_inputs, "mhe_arrival": mhe_arrival_inputs, "mhe_stage": mhe_stage_inputs,
+                  "mhe_arrival_cost": mhe_arrival_inputs, "mhe_stage_cost": mhe_stage_inputs,
+                  "mhe_factor0": mhe_factor0_inputs, "mhe_factor": mhe_factor_inputs, "mhe_back": mhe_back_inputs}
 FLOAT_RTOL = 1e-4
 #: Float outputs with a known larger rounding error, relative to the output's largest value:
 #: - the SMO's measured-rate proxies difference two positions of a few metres over dt (float keeps
 #:   ~1e-6 m of each);
-#: - the MHE's Gauss-Newton direction solves a system weighted by 1/sqrt(q dt) ~ 1e4 and 1/sqrt(r) ~ 50
-#:   (condition ~1e7 and more): in float the step D is good to ~1 % and X_next to ~3e-4 of the state,
-#:   so a float MHE cannot meet the runner's tol = 1e-8 (state units); its cost_next follows.
-FLOAT_RTOL_OUTPUT = {("smo_step", "bound"): 2e-3,
-                     ("mhe_gn_iter", "X_next"): 2e-3, ("mhe_gn_iter", "D"): 5e-2,
-                     ("mhe_gn_iter", "step_inf"): 5e-2, ("mhe_gn_iter", "cost_next"): 1e-3,
-                     ("mhe_gn_iter", "dec"): 1e-3}
+FLOAT_RTOL_OUTPUT = {("smo_step", "bound"): 2e-3}
 NUMERIC_CASES = [(e, fn, m) for e in ESTIMATORS for fn in e.functions
                  for m in (("skid_steer", "single_wheel") if e.default else ("single_wheel",))]
 

@@ -489,15 +489,122 @@ def test_iteration_function_interface_and_codegen(tmp_path):
     assert f.size_in("X") == (m.nx, mh.N + 1) and f.size_out("X_next") == (m.nx, mh.N + 1)
     assert not f.has_free()
     assert mh.cost_function.name_in() == f.name_in()[:-1]
-    cg = ca.CodeGenerator("mhe_gn_iter.c")
-    cg.add(f)
-    cg.add(b)
-    cg.add(mh.cost_function)
-    cg.generate(str(tmp_path) + "/")
-    text = (tmp_path / "mhe_gn_iter.c").read_text()
-    assert "mhe_gn_iter" in text and "mhe_gn_backtrack" in text and "mhe_cost" in text
-    print(f"\nGN iteration Function: {f.n_instructions()} SX instructions, backtrack {b.n_instructions()}, "
-          f"{len(text) / 1e3:.0f} kB of C with the cost")
+
+
+def _window_system(model, w):
+    """g = J^T r and H = J^T J of the whole window from casadi.jacobian of its residual (the reference)."""
+    from slipest.models.mhe import residual_function
+
+    f = residual_function(model, w.N)
+    X = ca.SX.sym("X", model.nx, w.N + 1)
+    ps = [ca.SX.sym(f"p{i}", *f.size_in(i + 1)) for i in range(f.n_in() - 1)]
+    res = f(X, *ps)
+    J = ca.jacobian(res, ca.vec(X))
+    Jf = ca.Function("J", [X, *ps], [res, J])
+    r, Jv = (np.asarray(o.full()) for o in Jf(w.X, *w.params()))
+    return Jv.T @ r.reshape(-1), Jv.T @ Jv
+
+
+def _stage_system(model, w, fs):
+    """The same assembled from the stage Functions (as runtime_c/src/mhe.c does): g, H dense."""
+    nx, nn = model.nx, w.N + 1
+    g, H = np.zeros(nx * nn), np.zeros((nx * nn, nx * nn))
+    ev = lambda f, *a: [np.asarray(o.full()) for o in f(*a)]  # noqa: E731
+    _, ga, Ha = ev(fs["mhe_arrival"], w.X[:, 0], w.xbar, w.Lbar)
+    g[:nx] += ga.reshape(-1)
+    H[:nx, :nx] += Ha
+    blocks = {"Hc": [Ha], "Hp": [], "He": [None]}
+    for j in range(1, nn):
+        _, gp, gc, Hpp, Hpc, Hcc = ev(fs["mhe_stage"], w.X[:, j - 1], w.X[:, j], w.U[:, j], w.DT[j], w.Z[:, j],
+                                      w.M[:, j], w.node[j], w.xbar, w.q, w.r, w.p)
+        a, b = slice((j - 1) * nx, j * nx), slice(j * nx, (j + 1) * nx)
+        g[a] += gp.reshape(-1)
+        g[b] += gc.reshape(-1)
+        H[a, a] += Hpp
+        H[a, b] += Hpc
+        H[b, a] += Hpc.T
+        H[b, b] += Hcc
+        blocks["Hc"].append(Hcc)
+        blocks["Hp"].append(Hpp)
+        blocks["He"].append(Hpc)
+    blocks["Hp"].append(np.zeros((nx, nx)))
+    return g, H, blocks
+
+
+def _block_solve(model, nn, blocks, rhs, fs):
+    """H d = rhs by the generated node kernels mhe_factor0 / mhe_factor / mhe_back, H given by the stage
+    blocks (node j's diagonal block Hc[j] + Hp[j], coupling He[j])."""
+    nx = model.nx
+    Hc, Hp, He = blocks["Hc"], blocks["Hp"], blocks["He"]
+    ev = lambda f, *a: [np.asarray(o.full()) for o in f.call([ca.DM(np.asarray(x, float)) for x in a])]  # noqa: E731
+    L, y, inv, Ct = [None] * nn, [None] * nn, [None] * nn, [None] * nn
+    L[0], y[0], inv[0], piv = ev(fs["mhe_factor0"], Hc[0], Hp[0], rhs[:nx])
+    assert piv > 0
+    for j in range(1, nn):
+        L[j], Ct[j], y[j], inv[j], piv = ev(fs["mhe_factor"], Hc[j], Hp[j], He[j], L[j - 1], rhs[j * nx:(j + 1) * nx],
+                                            y[j - 1])
+        assert piv > 0
+    d = [None] * nn
+    for j in reversed(range(nn)):
+        d[j] = ev(fs["mhe_back"], L[j], inv[j], Ct[j + 1] if j < nn - 1 else np.zeros((nx, nx)), y[j],
+                  d[j + 1] if j < nn - 1 else np.zeros(nx))[0].reshape(-1)
+    return np.concatenate(d)
+
+
+@pytest.mark.parametrize("name", ["single_wheel", "skid_steer"])
+def test_stage_functions_assemble_the_window_system_and_solve_it(name):
+    """The stage Functions the C runtime solves the window with (stage_functions): their gradient and
+    Gauss-Newton blocks assembled equal J^T r and J^T J of the whole window's residual (casadi.jacobian
+    of residual_function), their costs the window cost, and the generated block Cholesky kernels
+    solve that block-tridiagonal system as numpy.linalg.solve does. On the windows of a real run
+    (a full one, and one not yet full: inactive pinned nodes)."""
+    from slipest.models.mhe import cost_function, stage_functions
+
+    m = get_model(name)
+    fs = stage_functions(m)
+    t = np.arange(0, 0.3 + 1e-9, 0.01)
+    U = np.column_stack([0.3 + 0 * t, 0.5 + 0 * t]) if name == "skid_steer" else np.column_stack([0.05 + 0 * t,
+                                                                                                  0.2 + 0 * t])
+    x0 = np.zeros(m.nx)
+    X, Z = simulate(m, t, U, x0, meas_std=tuple(1e-3 for _ in range(m.nz)))
+    mh = MHE(m, N=8)
+    mh.reset(X[0])
+    windows = []
+    for k in range(1, t.size):
+        mh.step(U[k], Z[k], t[k] - t[k - 1])
+        windows.append(mh.last_window())
+    for w in (windows[4], windows[-1]):
+        w.X = w.X0 + 1e-3  # off the solution: a gradient to compare
+        g_ref, H_ref = _window_system(m, w)
+        g, H, blocks = _stage_system(m, w, fs)
+        assert np.max(np.abs(g - g_ref)) <= 1e-9 * np.max(np.abs(g_ref))
+        assert np.max(np.abs(H - H_ref)) <= 1e-12 * np.max(np.abs(H_ref))
+        cost = float(fs["mhe_arrival_cost"](w.X[:, 0], w.xbar, w.Lbar)) + sum(
+            float(fs["mhe_stage_cost"](w.X[:, j - 1], w.X[:, j], w.U[:, j], w.DT[j], w.Z[:, j], w.M[:, j],
+                                       w.node[j], w.xbar, w.q, w.r, w.p)) for j in range(1, w.N + 1))
+        assert cost == pytest.approx(float(cost_function(m, w.N)(w.X, *w.params())), rel=1e-12)
+        rhs = -g_ref
+        d = _block_solve(m, w.N + 1, blocks, rhs, fs)
+        d_ref = np.linalg.solve(H_ref, rhs)
+        assert np.max(np.abs(d - d_ref)) <= 1e-8 * np.max(np.abs(d_ref))
+
+
+def test_rti_one_iteration_per_step_close_to_the_converged_mhe():
+    """MHEOptions.rti: one Gauss-Newton iteration per step (iterations 1, its step taken: converged),
+    the window warm-started by the shift; on a cornering run its slips stay within 0.01 of the
+    converged MHE's after the first second (the window's warm start carries the earlier iterations)."""
+    sc = make_scenario("p001_gradual_cornering", duration=3.0)
+    tun = scenario_tuning(sc)
+    conv = MHE(sc.model, tun).run(sc.t, sc.U, sc.Z, mask=sc.mask, x0=sc.x_true[0])
+    rti = MHE(sc.model, tun, rti=True).run(sc.t, sc.U, sc.Z, mask=sc.mask, x0=sc.x_true[0])
+    assert np.all(rti.info["iterations"] == 1) and np.all(rti.info["converged"])
+    late = sc.t >= 1.0
+    d = np.abs(rti.x[late][:, sc.model.slip_index] - conv.x[late][:, sc.model.slip_index])
+    assert d.max() <= 1e-2, f"RTI slips {d.max():.3g} from the converged MHE's"
+    with pytest.raises(InputError, match="rti"):
+        MHEOptions(rti="yes")
+    with pytest.raises(InputError, match="rti"):
+        MHEOptions(rti=True, solver="ipopt")
 
 
 def test_last_window_roundtrip():

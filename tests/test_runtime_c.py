@@ -790,44 +790,21 @@ MHE_DURATION = 4.0
 TOL_MHE_IPOPT = 1e-6
 
 
-def _mhe_generated(folder: Path) -> bool:
-    return bool(list(folder.glob("slip_*_mhe_d.c")))
+@pytest.fixture(scope="module")
+def mhe_generated() -> Path:
+    """generated/, which holds the MHE's stage functions for every model."""
+    assert list(GENERATED.glob("slip_*_mhe_d.c")), "generated/ has no MHE (slipest codegen --model all)"
+    return GENERATED
 
 
 @pytest.fixture(scope="module")
-def mhe_generated(tmp_path_factory) -> Path:
-    """A generated folder with the MHE: generated/ if it has it, else the MHE's C generated into a
-    temporary folder (slipest codegen --estimators all, both precisions: ~5 s)."""
-    if _mhe_generated(GENERATED):
-        return GENERATED
-    import sys
-
-    gen = tmp_path_factory.mktemp("generated_mhe")
-    p = run([sys.executable, "-m", "slipest", "codegen", "--model", "all", "--estimators", "all", "--precision",
-             "both", "--out", gen])
-    assert p.returncode == 0, p.stdout + p.stderr
-    assert _mhe_generated(gen)
-    return gen
+def mhe_build(builds):
+    return builds["double"]
 
 
 @pytest.fixture(scope="module")
-def mhe_build(builds, mhe_generated, tmp_path_factory):
-    """A double build with the generated MHE: the main build if generated/ has it, else one of the
-    temporary folder (the generated MHE units compile in ~15 s per model at -O2 here)."""
-    if mhe_generated == GENERATED:
-        return builds["double"]
-    return cmake_build(RUNTIME, tmp_path_factory.mktemp("runtime_c_mhe"), "-DSLIPEST_PRECISION=double",
-                       f"-DSLIPEST_GENERATED_DIR={mhe_generated}", "-DSLIPEST_BUILD_SHARED=ON", cc=COMPILERS["double"])
-
-
-@pytest.fixture(scope="module")
-def mhe_build_float(builds, mhe_generated, tmp_path_factory):
-    """The float build with the generated MHE: the main one if generated/ has it, else one of the
-    temporary folder."""
-    if mhe_generated == GENERATED:
-        return builds["float"]
-    return cmake_build(RUNTIME, tmp_path_factory.mktemp("runtime_c_mhe_float"), "-DSLIPEST_PRECISION=float",
-                       f"-DSLIPEST_GENERATED_DIR={mhe_generated}", "-DSLIPEST_BUILD_SHARED=ON", cc=COMPILERS["float"])
+def mhe_build_float(builds):
+    return builds["float"]
 
 
 _MHE_CACHE: dict = {}
@@ -926,14 +903,23 @@ def test_mhe_c_parity_with_other_vehicle_parameters(mhe_build, mhe_generated):
     _check_mhe_parity(sc, res, mhe_c_run(sc, est, mhe_build, mhe_generated))
 
 
-def test_mhe_c_refuses_other_windows_and_solvers(mhe_build, mhe_generated):
-    """The window N and the solver are the generated C's: another N or IPOPT is a BindingError."""
+def test_mhe_c_parity_other_window_and_rti(mhe_build, mhe_generated):
+    """N is a run-time setting of the C MHE (its code does not depend on it): N = 10 and the real-time
+    iteration mode (MHEOptions.rti, one iteration per step) equal Python's to 1e-9 with the same
+    iteration counts and flags; a window beyond the build's buffers or IPOPT is a BindingError."""
     from slipest.models.mhe import MHE
 
-    m = scenarios.make_scenario("p001_stop_and_go", duration=0.1).model
+    sc, est, _, _ = mhe_python_run("p001_gradual_cornering")
+    for opts in ({"N": 10}, {"rti": True}):
+        py = MHE(sc.model, est.tuning, **opts)
+        res = py.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+        iters, conv = _check_mhe_parity(sc, res, mhe_c_run(sc, py, mhe_build, mhe_generated))
+        assert np.array_equal(iters, res.info["iterations"]) and conv.all()
+    m = sc.model
     b = {"generated": mhe_generated, "build_dir": mhe_build}
-    with pytest.raises(c.BindingError, match="has N = 20, not 10"):
-        c.from_python(MHE(m, N=10), **b)
+    n_max = c.from_python(MHE(m), **b).runtime.lib.slip_mhe_horizon_max()
+    with pytest.raises(c.BindingError, match=f"holds windows N = 1 to {n_max}, not {n_max + 1}"):
+        c.from_python(MHE(m, N=n_max + 1), **b)
     with pytest.raises(c.BindingError, match="Gauss-Newton solver, not 'ipopt'"):
         c.from_python(MHE(m, solver="ipopt"), **b)
 
@@ -997,26 +983,12 @@ def test_mhe_bench_and_horizon(mhe_build, tmp_path):
     assert rows and all(1 <= r["iterations_mean"] <= r["iterations_max"] <= 10 for r in rows)
     log = tmp_path / "good.csv"
     log.write_text("\n".join([GOOD_HEADER] + GOOD_ROWS) + "\n")
-    bad = run([replay_exe(mhe_build), "--model", "skid_steer", "--estimator", "mhe", "--horizon", "7", "--out",
+    bad = run([replay_exe(mhe_build), "--model", "skid_steer", "--estimator", "mhe", "--horizon", "700", "--out",
                tmp_path / "o.csv", log])
-    assert bad.returncode == 2 and "N = 20" in bad.stderr
-
-
-def test_mhe_not_generated_is_an_error(builds, tmp_path):
-    """Without the MHE's generated C the binding and the replay refuse the MHE (the runtime's SLIP_ERR_MODEL)."""
-    from slipest.models.mhe import MHE
-
-    if _mhe_generated(GENERATED):
-        pytest.skip("generated/ has the MHE")
-    sc = scenarios.make_scenario("p001_stop_and_go", duration=0.1)
-    with pytest.raises(c.BindingError, match="no usable generated mhe for skid_steer .*SLIP_ERR_MODEL.*--estimators all"):
-        c_runner(MHE(sc.model), builds["double"])
-    log = tmp_path / "good.csv"
-    log.write_text("\n".join([GOOD_HEADER] + GOOD_ROWS) + "\n")
-    p = run([replay_exe(builds["double"]), "--model", "skid_steer", "--estimator", "mhe", "--out", tmp_path / "o.csv",
-             log])
-    assert p.returncode == 2 and "SLIP_ERR_MODEL" in p.stderr
-    assert not (tmp_path / "o.csv").exists()
+    assert bad.returncode == 2 and "holds N from 1 to 20, not 700" in bad.stderr
+    ok = run([replay_exe(mhe_build), "--model", "skid_steer", "--estimator", "mhe", "--horizon", "7", "--out",
+              tmp_path / "o.csv", log])
+    assert ok.returncode == 0, ok.stderr
 
 
 def test_mhe_sanitizers(mhe_generated, tmp_path_factory):

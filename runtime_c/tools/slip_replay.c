@@ -43,6 +43,7 @@ typedef struct {
     long horizon;            /* MHE: window length N, 0: the default */
     double tol, q_floor;     /* MHE, 0: default */
     double est_factor;       /* MHE, 0: default, < 0: off */
+    int rti;                 /* MHE: 1 real-time iteration, 0: the model's default */
 } options_t;
 
 static char line[LINE_MAX_CHARS];
@@ -67,6 +68,7 @@ static void usage(void)
             "  --n-ls N          MHE line-search trials per iteration\n"
             "  --q-floor V       MHE floor of the window's process noise\n"
             "  --est-factor V|off  MHE error-estimate stop factor (Python's projected_gn_loop est_factor)\n"
+            "  --rti             MHE: real-time iteration (one Gauss-Newton iteration per step)\n"
             "  (SMO and MHE options not given: the model descriptor's defaults, the Python runners')\n"
             "  --horizon N       MHE: window length N steps (default: the model's; up to the build's SLIPEST_MHE_N_MAX)\n"
             "                    (N is fixed by the generated code; q/r/p0 as for the EKF)\n"
@@ -117,6 +119,10 @@ static int parse_args(int argc, char **argv, options_t *o)
         }
         if (strcmp(a, "--diagnostics") == 0) {
             o->diagnostics = 1;
+            continue;
+        }
+        if (strcmp(a, "--rti") == 0) {
+            o->rti = 1;
             continue;
         }
         if (a[0] == '-' && a[1] == '-') {
@@ -672,6 +678,7 @@ int main(int argc, char **argv)
                 mcfg.est_factor = o.est_factor;
                 mcfg.params = kcfg.params;
                 mcfg.N = (int32_t)o.horizon; /* 0: the default window */
+                mcfg.rti = o.rti ? 1 : 0;
                 s = slip_mhe_init(&est.mhe, m, &mcfg);
             } else {
                 kcfg.x0 = x0;
