@@ -80,9 +80,9 @@ def ensure_toolchain():
     sh(["sh", INSTALL])
 
 
-def build(target: str, folder: Path, build_type: str = "Release", mhe_window: int | None = None):
+def build(target: str, folder: Path, build_type: str = "Release", mhe_window: int | None = None, rti: bool = False):
     cpu = TARGETS[target][0]
-    window = [] if mhe_window is None else [f"-DFW_MHE_WINDOW={mhe_window}"]
+    window = ([] if mhe_window is None else [f"-DFW_MHE_WINDOW={mhe_window}"]) + [f"-DFW_MHE_RTI={'ON' if rti else 'OFF'}"]
     sh(["cmake", "-S", FIRMWARE, "-B", folder, f"-DCMAKE_BUILD_TYPE={build_type}", f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN}",
         f"-DSLIPEST_ARM_CPU={cpu}", f"-DSLIPEST_PYTHON={sys.executable}", *window])
     sh(["cmake", "--build", folder, "-j", str(os.cpu_count() or 2)])
@@ -380,14 +380,19 @@ def main(argv=None) -> int:
     ap.add_argument("--build-type", default="Release", choices=("Release", "MinSizeRel", "RelWithDebInfo"),
                     help="CMAKE_BUILD_TYPE of the firmware (arm-none-eabi-gcc: Release -O3, MinSizeRel -Os, "
                          "RelWithDebInfo -O2 -g)")
+    ap.add_argument("--mhe-window", type=int, default=10, help="the firmware's MHE window N (FW_MHE_WINDOW)")
+    ap.add_argument("--rti", action="store_true", help="the MHE in its real-time iteration mode (FW_MHE_RTI)")
+    ap.add_argument("--targets", default="m4f,m7", help="comma list of " + ", ".join(TARGETS))
     a = ap.parse_args(argv)
 
     ensure_toolchain()
     results = {}
     for target, (_, prec, _, _) in TARGETS.items():
+        if target not in a.targets.split(","):
+            continue
         folder = a.build / target
         if not a.no_build:
-            build(target, folder, a.build_type)
+            build(target, folder, a.build_type, a.mhe_window, a.rti)
         elf = folder / "fw.elf"
         q = run_qemu(target, elf)
         with tempfile.TemporaryDirectory() as tmp:
@@ -459,7 +464,7 @@ def main(argv=None) -> int:
               f"{it['sum'] / len(qc):.2f} ({it['sum']} over {len(qc)} steps), max {it['max']}; not converged "
               f"(the EKF estimate reported) on {it['fallbacks']} steps; instructions per iteration (all MHE step "
               f"instructions / iterations, the arrival EKF step included) {sum(qc) / max(it['sum'], 1):,.0f}; "
-              f"steps over 200,000 instructions: {sum(v > 200000 for v in qc)} of {len(qc)}")
+              f"steps over 60,000 instructions: {sum(v > 60000 for v in qc)} of {len(qc)}")
     print()
 
     for target, r in results.items():
@@ -480,11 +485,12 @@ def main(argv=None) -> int:
     print("(__aeabi_d*, __*df3: software double; __fpclassifyf: newlib's isfinite; fmaxf/fminf: library calls)")
     print()
 
-    fd = float_vs_double(results["m4f"]["q"]["estimates"], results["m7"]["q"]["estimates"])
-    print("Float against double (the M4F float firmware against the M7 double one, every sample): "
-          + "; ".join(f"{est} slips {v[0]:.2g}, position {v[1]:.2g} m, status differs on {v[3]} of {v[2]}"
-                      for est, v in fd.items()))
-    print()
+    if "m7" in results:
+        fd = float_vs_double(results["m4f"]["q"]["estimates"], results["m7"]["q"]["estimates"])
+        print("Float against double (the M4F float firmware against the M7 double one, every sample): "
+              + "; ".join(f"{est} slips {v[0]:.2g}, position {v[1]:.2g} m, status differs on {v[3]} of {v[2]}"
+                          for est, v in fd.items()))
+        print()
 
     # the budget's "EKF + SMO code": what a firmware with only those two links in
     only = a.build / "m4f-ekf-smo"
@@ -504,13 +510,16 @@ def main(argv=None) -> int:
     ekf_ram = sz["slip_ekf_t"] + sz["slip_ekf_out_t"] + r["q"]["stack"]["ekf"]
     mhe_ram = sz["slip_mhe_t"] + sz["slip_mhe_out_t"] + r["q"]["stack"]["mhe"]
     n = r["q"]["mhe_n"]
+    mhe_flash = flash(objs, r["own"]["mhe"])
+    mode = "RTI" if a.rti else "converged"
     rows = [
         ("EKF instructions per step (max over the steps)", max(c["ekf"]), 3000),
         ("SMO instructions per step (max over steps 2..100)", max(c["smo"][1:]), 300),
         ("SMO first step (the low-pass filter is designed in init for cfg.dt: the example sets it)", c["smo"][0], 300),
-        (f"MHE N={n} instructions per step (max over the steps)", max(c["mhe"]), 200000),
-        (f"MHE N={n} instructions per step (median of steps 2..100, for reference)", int(statistics.median(c["mhe"][1:])),
-         200000),
+        (f"MHE N={n} {mode} instructions per step (max over the steps)", max(c["mhe"]), 60000),
+        (f"MHE N={n} {mode} instructions per step (median of steps 2..100, for reference)",
+         int(statistics.median(c["mhe"][1:])), 60000),
+        ("MHE flash: its generated unit + mhe.c (B)", mhe_flash, 24 * 1024),
         ("EKF + SMO code: own objects + shared runtime (its descriptor has the MHE's slots here) + newlib members (B)",
          ekf_smo_flash, 16 * 1024),
         ("EKF + SMO code as a controller links it (control_loop.elf: slipest + newlib bytes) (B)",
@@ -519,7 +528,7 @@ def main(argv=None) -> int:
         (f"MHE N={n} RAM: slip_mhe_t (window + scratch) + slip_mhe_out_t + stack of one step (B)", mhe_ram, 32 * 1024),
     ]
     if n != 10:
-        print(f"(the budgets are for N = 10; this firmware's MHE has N = {n})\n")
+        print(f"(the instruction budget is for N = 10; this firmware's MHE has N = {n})\n")
     print("### Budgets: Cortex-M4F, float build, skid_steer\n")
     print("| quantity | measured | budget | verdict |")
     print("|---|---|---|---|")

@@ -11,16 +11,11 @@
 #
 # The scenario (scenario_data.c) is written into the build folder by make_scenario_data.py with
 # SLIPEST_PYTHON (a Python with slipest installed). The example lives in examples/, not in runtime_c/,
-# because its build runs Python (the scenario and the MHE's codegen), which runtime_c/ never does.
+# because its build runs Python (the scenario), which runtime_c/ never does.
 #
-# The MHE: the committed generated/ has none (it is generated on request), so at configure time this
-# file runs, with SLIPEST_PYTHON,
-#     slipest codegen --model <SLIPEST_MODELS> --estimators ekf,smo,mhe --mhe-window <FW_MHE_WINDOW>
-#                     --precision <SLIPEST_PRECISION> --out <build>/generated-mhe<FW_MHE_WINDOW>
-# (about 1.5 s; files are rewritten only when their text changes, so a re-configure recompiles nothing
-# that did not change; re-run cmake after editing the Python model) and builds the whole model, EKF and
-# SMO too, from that folder instead of SLIPEST_GENERATED_DIR (the same generator: the same EKF/SMO code).
-# -DFW_MHE_WINDOW=0: no MHE, EKF and SMO from SLIPEST_GENERATED_DIR.
+# The MHE: its generated stage functions are in generated/ like the other estimators' (their size does
+# not depend on the window); FW_MHE_WINDOW sizes its buffers (SLIPEST_MHE_N_MAX) and is the window
+# main.c configures. -DFW_MHE_WINDOW=0: no MHE compiled in (EKF and SMO only).
 cmake_minimum_required(VERSION 3.20)
 project(slipest_firmware LANGUAGES C)
 
@@ -34,30 +29,17 @@ set(FW_SEED "0" CACHE STRING "Noise seed of the scenario")
 set(SLIPEST_BUILD_TOOLS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_MODELS "skid_steer" CACHE STRING "Models to compile in")
-set(FW_MHE_WINDOW "10" CACHE STRING "Window N of the firmware's MHE (generated into the build folder); 0: no MHE")
-# the runtime's cache entry first, so that the normal variable set below (the MHE's folder) wins over it
+set(FW_MHE_WINDOW "10" CACHE STRING "Window N of the firmware's MHE; 0: no MHE")
+option(FW_MHE_RTI "The firmware's MHE in its real-time iteration mode (one Gauss-Newton iteration per step)" OFF)
 set(SLIPEST_GENERATED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../generated" CACHE PATH
-    "Folder of generated C (slipest codegen --out DIR); with FW_MHE_WINDOW > 0 the build folder's is used")
+    "Folder of generated C (slipest codegen --out DIR)")
 if(NOT FW_MHE_WINDOW MATCHES "^[0-9]+$")
-  message(FATAL_ERROR "FW_MHE_WINDOW must be 0 (no MHE) or a window length >= 2, got '${FW_MHE_WINDOW}'")
+  message(FATAL_ERROR "FW_MHE_WINDOW must be 0 (no MHE) or a window length >= 1, got '${FW_MHE_WINDOW}'")
 endif()
 if(FW_MHE_WINDOW GREATER 0)
-  if(NOT DEFINED SLIPEST_PRECISION)
-    set(SLIPEST_PRECISION "double")  # the runtime's default (the toolchain file sets it for the cores)
-  endif()
-  set(_fw_generated "${CMAKE_CURRENT_BINARY_DIR}/generated-mhe${FW_MHE_WINDOW}")
-  string(REPLACE ";" "," _fw_models "${SLIPEST_MODELS}")
-  execute_process(
-    COMMAND "${SLIPEST_PYTHON}" -m slipest codegen --model "${_fw_models}" --estimators ekf,smo,mhe
-            --mhe-window "${FW_MHE_WINDOW}" --precision "${SLIPEST_PRECISION}" --out "${_fw_generated}"
-    RESULT_VARIABLE _rc OUTPUT_VARIABLE _out ERROR_VARIABLE _err)
-  if(NOT _rc EQUAL 0)
-    message(FATAL_ERROR "generating the MHE (N = ${FW_MHE_WINDOW}) failed (${_rc}):\n${_out}${_err}")
-  endif()
-  message(STATUS "${_out}")
-  set(SLIPEST_GENERATED_DIR "${_fw_generated}")
   # only the estimators the firmware runs: the descriptor then references no other generated code
   set(SLIPEST_ESTIMATORS "ekf;smo;mhe" CACHE STRING "Generated estimators to compile in" FORCE)
+  set(SLIPEST_MHE_N_MAX "${FW_MHE_WINDOW}" CACHE STRING "MHE window buffers" FORCE)
 else()
   set(SLIPEST_ESTIMATORS "ekf;smo" CACHE STRING "Generated estimators to compile in" FORCE)
 endif()
@@ -111,4 +93,5 @@ foreach(_prog IN LISTS _fw_programs)
   endif()
   target_include_directories(${_prog} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   target_compile_options(${_prog} PRIVATE ${_fw_flags})
+  target_compile_definitions(${_prog} PRIVATE FW_MHE_RTI=$<BOOL:${FW_MHE_RTI}>)
 endforeach()

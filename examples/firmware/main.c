@@ -85,6 +85,9 @@ static const slip_real_t *est_state(int est)
 #ifndef FW_MHE_MAX_ITER
 #define FW_MHE_MAX_ITER 3
 #endif
+#ifndef FW_MHE_RTI
+#define FW_MHE_RTI 0
+#endif
 #ifndef FW_MHE_TOL
 #define FW_MHE_TOL (SLIP_REAL_IS_FLOAT ? 1e-5 : 0.0) /* 0: the descriptor's default (mhe_defaults->tol) */
 #endif
@@ -114,6 +117,8 @@ static int run(const slip_model_t *m, int est)
         cfg.max_iter = FW_MHE_MAX_ITER;
         cfg.tol = FW_MHE_TOL;
         cfg.params = fw_scenario_params;
+        cfg.N = slip_mhe_horizon_max(); /* the window the build's buffers hold (CMakeLists.txt: FW_MHE_WINDOW) */
+        cfg.rti = FW_MHE_RTI ? 1 : -1;
         s = slip_mhe_init(&mhe, m, &cfg);
     } else if (s == SLIP_OK) {
         slip_smo_config_t cfg;
@@ -179,14 +184,14 @@ int main(void)
         }
         return 1;
     }
-    /* the MHE is generated on request (CMakeLists.txt: FW_MHE_WINDOW); without it, EKF and SMO only */
+    /* the MHE when compiled in (CMakeLists.txt: FW_MHE_WINDOW > 0); without it, EKF and SMO only */
     n_est = slip_mhe_horizon(m) > 0 ? EST_COUNT : EST_MHE;
     if (!fw_options.quiet) {
         printf("sizeof slip_ekf_t %u slip_ekf_out_t %u slip_smo_t %u slip_smo_out_t %u slip_mhe_t %u "
                "slip_mhe_out_t %u\n",
                (unsigned)sizeof(slip_ekf_t), (unsigned)sizeof(slip_ekf_out_t), (unsigned)sizeof(slip_smo_t),
                (unsigned)sizeof(slip_smo_out_t), (unsigned)sizeof(slip_mhe_t), (unsigned)sizeof(slip_mhe_out_t));
-        printf("mhe window N %d\n", (int)slip_mhe_horizon(m));
+        printf("mhe window N %d%s\n", (int)slip_mhe_horizon_max(), FW_MHE_RTI ? " rti" : "");
     }
     for (est = 0; est < n_est; ++est) {
         failures += run(m, est);

@@ -152,7 +152,7 @@ int32_t slip_mhe_horizon(const slip_model_t *model)
         return 0;
     }
     N = model->mhe_defaults->N;
-    return N >= 1 && N < SLIP_MHE_NODES_MAX ? N : 0;
+    return N < SLIP_MHE_NODES_MAX ? N : SLIP_MHE_NODES_MAX - 1; /* the default, or the longest this build holds */
 }
 
 int32_t slip_mhe_horizon_max(void)
@@ -263,7 +263,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
         return SLIP_ERR_MODEL;
     }
     d = model->mhe_defaults; /* non-NULL: mhe_functions checked it */
-    N = cfg->N != 0 ? cfg->N : d->N;
+    N = cfg->N != 0 ? cfg->N : slip_mhe_horizon(model);
     rti = cfg->rti != 0 ? cfg->rti > 0 : d->rti != 0;
     if (N < 1 || N >= SLIP_MHE_NODES_MAX) {
         return SLIP_ERR_ARGUMENT; /* the window does not fit this build's SLIP_MHE_NODES_MAX */

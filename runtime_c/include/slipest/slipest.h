@@ -441,7 +441,7 @@ typedef struct slip_mhe_config {
                                  step contracted by <= max_rate and the estimated error left is <= est_factor *
                                  tol (Python's projected_gn_loop est_factor); 0: default, < 0: off */
     const slip_real_t *params; /**< model->n_params: the vehicle's model parameters (NULL: model->param_default) */
-    int32_t N;              /**< window length in steps, 1 .. slip_mhe_horizon_max() (0: mhe_defaults->N) */
+    int32_t N;              /**< window length in steps, 1 .. slip_mhe_horizon_max() (0: slip_mhe_horizon(model)) */
     int32_t rti;            /**< 1: real-time iteration (one Gauss-Newton iteration per step, its step taken),
                                  -1: iterate to convergence, 0: default (mhe_defaults->rti) */
 } slip_mhe_config_t;
@@ -522,7 +522,8 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
 slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_real_t *P0);
 /** Current estimate (nx values), NULL if @p mhe is not initialised. */
 const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe);
-/** Default window length N of the MHE of @p model (mhe_defaults->N; 0 if the model has no usable MHE in this build). */
+/** Default window length N of the MHE of @p model: mhe_defaults->N, or slip_mhe_horizon_max() if that is
+ *  shorter (0 if the model has no usable MHE in this build). */
 int32_t slip_mhe_horizon(const slip_model_t *model);
 /** Longest window N this build holds (SLIP_MHE_NODES_MAX - 1). */
 int32_t slip_mhe_horizon_max(void);
