@@ -763,6 +763,157 @@ def solve_window_gn(model: Model, window: Window, options: MHEOptions = _DEFAULT
 
 
 # ------------------------------------------------------------------------------------------------
+# Structured solver: the window stage by stage (what runtime_c/src/mhe.c runs, operation for operation)
+# ------------------------------------------------------------------------------------------------
+class StructuredGN:
+    """The projected Gauss-Newton iteration of :func:`_projected_gn` on one window, assembled from the
+    stage Functions (:func:`stage_functions`) and solved by their block Cholesky kernels, in the order
+    of operations of the C runtime (runtime_c/src/mhe.c), so that the two agree to rounding: the sums
+    that the C makes sequentially (cost, ``dec``, the Armijo prediction) are made sequentially here too.
+
+    ``iterate(X, rti)`` returns the outputs of :func:`gn_iteration_function` (as casadi.DM, for
+    :func:`projected_gn_loop`); ``backtrack`` the trial of :func:`gn_backtrack_function`. The full
+    step's cost comes from ``mhe_stage`` (the C evaluates the whole stage at the trial, the next
+    iteration's system), a backtracking trial's from ``mhe_stage_cost``. With ``rti`` the full projected
+    step is taken without a line search (``alpha`` 1, ``cost_next`` the cost at X).
+    """
+
+    def __init__(self, model: Model, window: Window, options: MHEOptions = _DEFAULT):
+        self.m, self.w, self.o = model, window, options
+        self.fs = stage_functions(model)
+        N = window.N
+        self.stage_map = self.fs["mhe_stage"].map(N)
+        self.cost_map = self.fs["mhe_stage_cost"].map(N)
+        w = window
+        rep = lambda v: np.tile(np.asarray(v, float).reshape(-1, 1), (1, N))  # noqa: E731
+        self.stage_data = [w.U[:, 1:], w.DT[1:].reshape(1, -1), w.Z[:, 1:], w.M[:, 1:], w.node[1:].reshape(1, -1),
+                           rep(w.xbar), rep(w.q), rep(w.r), rep(w.p)]
+
+    def _stages(self, f, X):
+        return [np.asarray(o.full()) for o in f.call([ca.DM(X[:, :-1]), ca.DM(X[:, 1:])]
+                                                      + [ca.DM(a) for a in self.stage_data])]
+
+    def cost(self, X) -> float:
+        """The window cost: arrival, then the stages in order (sequential sum)."""
+        w = self.w
+        f = float(self.fs["mhe_arrival_cost"](X[:, 0], w.xbar, w.Lbar))
+        for c in self._stages(self.cost_map, X)[0].reshape(-1):
+            f += float(c)
+        return f
+
+    def system(self, X):
+        """(cost, G, Hc, Hp, He) at X: gradient (nx, N+1) and the blocks of J^T J (lists of nx x nx)."""
+        w, nx, N = self.w, self.m.nx, self.w.N
+        ca_, ga, Ha = (np.asarray(o.full()) for o in self.fs["mhe_arrival"].call([X[:, 0], w.xbar, w.Lbar]))
+        costs, gp, gc, Hpp, Hpc, Hcc = self._stages(self.stage_map, X)
+        f = ca_.item()
+        G = np.zeros((nx, N + 1))
+        G[:, 0] = ga.reshape(-1)
+        for j in range(1, N + 1):
+            f += float(costs[0, j - 1])
+            G[:, j - 1] += gp[:, j - 1]
+            G[:, j] = gc[:, j - 1]
+        blk = lambda M, j: np.array(M[:, (j - 1) * nx:j * nx])  # noqa: E731
+        Hc = [Ha] + [blk(Hcc, j) for j in range(1, N + 1)]
+        Hp = [blk(Hpp, j) for j in range(1, N + 1)] + [np.zeros((nx, nx))]
+        He = [None] + [blk(Hpc, j) for j in range(1, N + 1)]
+        return f, G, Hc, Hp, He
+
+    def armijo(self, X, Xa, GA, dec, f0, fa, a) -> bool:
+        pred = a * dec
+        for gi, xi, xa in zip(GA.T.reshape(-1), X.T.reshape(-1), Xa.T.reshape(-1)):
+            pred += gi * (xi - xa)
+        return f0 - fa >= LS_SIGMA * pred - LS_RTOL * (1 + abs(f0))
+
+    def iterate(self, X, tol, rti=False):
+        nx, nn = self.m.nx, self.w.N + 1
+        lb, ub = self.w.lb[:, None], self.w.ub[:, None]
+        f0, G, Hc, Hp, He = self.system(X)
+        hd = np.column_stack([np.diag(Hc[j]) + np.diag(Hp[j]) for j in range(nn)])
+        pg = float(np.max(np.abs(X - _np_clip(X - G / hd, lb, ub))))
+        eps = EPS_ACTIVE if EPS_ACTIVE < pg else pg
+        act = ((X <= lb + eps) & (G > 0)) | ((X >= ub - eps) & (G < 0))
+        B = np.where(act, 0.0, -G)
+        for a, j in zip(*np.nonzero(act)):  # the reduced system: rows and columns a of node j the identity's
+            Hc[j][a, :] = Hc[j][:, a] = 0.0
+            Hc[j][a, a] = 1.0
+            Hp[j][a, :] = Hp[j][:, a] = 0.0
+            if j > 0:
+                He[j][:, a] = 0.0
+            if j < nn - 1:
+                He[j + 1][a, :] = 0.0
+        ev = lambda f, *args: [np.asarray(v.full()) for v in f.call([ca.DM(np.asarray(x, float)) for x in args])]  # noqa: E731
+        L, Y, inv, Ct = [None] * nn, [None] * nn, [None] * nn, [None] * (nn + 1)
+        L[0], Y[0], inv[0], piv = ev(self.fs["mhe_factor0"], Hc[0], Hp[0], B[:, 0])
+        ok = piv.item() > 0
+        for j in range(1, nn):
+            if not ok:
+                break
+            L[j], Ct[j], Y[j], inv[j], piv = ev(self.fs["mhe_factor"], Hc[j], Hp[j], He[j], L[j - 1], B[:, j], Y[j - 1])
+            ok = piv.item() > 0
+        nan = ca.DM(np.nan)
+        if not ok:  # not positive definite: a failed iteration (the driver stops, not converged)
+            return [ca.DM(X), ca.DM(np.zeros_like(X)), ca.DM(np.zeros_like(X)), nan, ca.DM(f0), nan, nan, ca.DM(pg),
+                    ca.DM(1.0), ca.DM(float(act.sum())), ca.DM(0.0)]
+        D = np.zeros((nx, nn))
+        zero_b, zero_v = np.zeros((nx, nx)), np.zeros(nx)
+        for j in reversed(range(nn)):
+            D[:, j] = ev(self.fs["mhe_back"], L[j], inv[j], Ct[j + 1] if j < nn - 1 else zero_b, Y[j],
+                         D[:, j + 1] if j < nn - 1 else zero_v)[0].reshape(-1)
+        GA = np.zeros((nx, nn))
+        dec = 0.0
+        for j in range(nn):
+            for a in range(nx):
+                if act[a, j]:
+                    D[a, j] = -G[a, j] / hd[a, j]
+                    GA[a, j] = G[a, j]
+                else:
+                    dec -= G[a, j] * D[a, j]
+        X1 = _np_clip(X + D, lb, ub)
+        step = float(np.max(np.abs(X1 - X)))
+        if rti:
+            f1, alpha = f0, 1.0
+        else:
+            f1 = self.system(X1)[0]
+            alpha = 1.0 if (self.armijo(X, X1, GA, dec, f0, f1, 1.0) or step <= SMALL_STEP) else 0.0
+        conv = step <= tol and pg <= tol
+        X_next = X1 if alpha == 1.0 else X
+        return [ca.DM(X_next), ca.DM(D), ca.DM(GA), ca.DM(dec), ca.DM(f0), ca.DM(f1 if alpha else f0), ca.DM(step),
+                ca.DM(pg), ca.DM(alpha), ca.DM(float(act.sum())), ca.DM(float(conv))]
+
+    def backtrack(self, X, D, GA, dec, f0, a):
+        D, GA = np.asarray(D.full()), np.asarray(GA.full())
+        dec, f0 = float(dec), float(f0)
+        Xa = _np_clip(X + a * D, self.w.lb[:, None], self.w.ub[:, None])
+        fa = self.cost(Xa)
+        return ca.DM(Xa), ca.DM(fa), ca.DM(float(self.armijo(X, Xa, GA, dec, f0, fa, a)))
+
+
+def _np_clip(v, lo, hi):
+    """casadi's fmin(fmax(v, lo), hi), the C runtime's mhe_clip."""
+    return np.minimum(np.maximum(v, lo), hi)
+
+
+def solve_window_structured(model: Model, window: Window, options: MHEOptions = _DEFAULT):
+    """Solve one window with :class:`StructuredGN` and :func:`projected_gn_loop` (the loop settings of
+    ``options``; its ``rti``: one iteration, its full projected step taken). Returns ``(X, converged,
+    iterations, info)`` as :func:`solve_window_gn`; with rti, converged = the step was taken."""
+    s = StructuredGN(model, window, options)
+    o = options
+    X0 = _np_clip(np.asarray(window.X0, float), window.lb[:, None], window.ub[:, None])
+    if o.rti:
+        out = s.iterate(X0, o.tol, rti=True)
+        X = np.asarray(out[0].full())
+        info = dict(zip(_GN_OUT, (float(v) for v in out[1:])))
+        ok = bool(np.all(np.isfinite(X))) and np.isfinite(info["step_inf"])
+        info["taken"] = int(ok)
+        return (X if ok else X0), ok, 1, info
+    return projected_gn_loop(lambda X: s.iterate(X, o.tol), s.backtrack, X0, window.lb[:, None] + 0 * X0,
+                             window.ub[:, None] + 0 * X0, o.tol, o.max_iter, o.n_ls, o.ls_beta, o.max_rate,
+                             o.est_factor)
+
+
+# ------------------------------------------------------------------------------------------------
 # Runner
 # ------------------------------------------------------------------------------------------------
 class MHE(Estimator):
@@ -790,8 +941,9 @@ class MHE(Estimator):
     all projected onto the bounds), then GN iterations (or IPOPT). Not converged: the estimate is the
     EKF's (``Status.NOT_CONVERGED``); the window iterate is still kept as the next warm start.
 
-    Attributes for code generation: :attr:`iteration_function` (:func:`gn_iteration_function`),
-    :attr:`backtrack_function` (:func:`gn_backtrack_function`), :attr:`cost_function`
+    Solver "gn": :func:`solve_window_structured` (the window stage by stage, as the C runtime; the
+    whole-window SX iteration :func:`gn_iteration_function` / :func:`solve_window_gn` is its
+    independent reference in the tests). Attributes: :attr:`cost_function`
     (:func:`cost_function`), :attr:`residual_function`, :attr:`ekf_function`
     (:func:`slipest.models.ekf.ekf_step_function`, the arrival-cost / fallback step).
     :meth:`last_window` returns the last window's NLP data (for :func:`solve_window_ipopt`).
@@ -820,8 +972,6 @@ class MHE(Estimator):
             raise InputError(f"bounds: expected two arrays of {nx} values (lo, hi) with lo <= hi")
         self.lb, self.ub = lo, hi
         self.q_window = np.maximum(self.tuning.q, self.q_floor)
-        self.iteration_function = gn_iteration_function(model, self.N)
-        self.backtrack_function = gn_backtrack_function(model, self.N)
         self.cost_function = cost_function(model, self.N)
         self.residual_function = residual_function(model, self.N)
         self.ekf_function = ekf_step_function(model)
@@ -898,10 +1048,7 @@ class MHE(Estimator):
         win = Window(X0=X0, U=U, DT=DT, Z=Z, M=M_win, node=node, xbar=xbar, Lbar=Lbar, q=self.q_window.copy(),
                      r=np.array(r, dtype=float), lb=self.lb.copy(), ub=self.ub.copy(), p=m.p.copy())
         if self.solver == "gn":
-            o = dataclasses.replace(self.options, max_iter=1) if self.options.rti else self.options
-            X, converged, iters, gn_info = solve_window_gn(m, win, o, self.iteration_function, self.backtrack_function)
-            if o.rti:
-                converged = gn_info["taken"] == 1  # the one iteration's step was taken: its window is the estimate
+            X, converged, iters, gn_info = solve_window_structured(m, win, self.options)
             cost = gn_info.get("cost_next", np.nan)
         else:
             X, converged, st = solve_window_ipopt(m, win, max_iter=max(self.max_iter, 100))

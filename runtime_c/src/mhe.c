@@ -578,10 +578,11 @@ static int mhe_armijo(const slip_mhe_t *e, const slip_real_t *Xa, slip_real_t f0
     return f0 - fa >= (slip_real_t)d->ls_sigma * pred - MHE_LS_RTOL * (1 + slip_abs(f0));
 }
 
-/* One projected Gauss-Newton iteration at w->X (Python's _projected_gn): the full step's trial in w->X1
- * with its cost, the direction w->D, w->GA, w->dec; *alpha 1 if the full step passed (Armijo or a
- * step <= small_step), else 0; *step (step_inf), *conv (step_inf and pg_inf <= tol), *f0 the cost at X.
- * 0 if an evaluation failed or the reduced system is not positive definite. */
+/* One projected Gauss-Newton iteration at w->X (Python's StructuredGN.iterate, _projected_gn's formulas):
+ * the full step's trial in w->X1 with its cost, the direction w->D, w->GA, w->dec; *alpha 1 if the full
+ * step passed (Armijo or a step <= small_step; real-time iteration: always), else 0; *step (step_inf),
+ * *conv (step_inf and pg_inf <= tol), *f0 the cost at X. The system at X is the previous trial's when
+ * w->sys_valid. 0 if an evaluation failed or the reduced system is not positive definite. */
 static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_real_t *step, slip_real_t *alpha,
                          int *conv)
 {
@@ -589,9 +590,11 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j, a;
     slip_real_t pg = 0, eps, st = 0, dec = 0;
-    if (!mhe_system(e, w->X, f0)) {
+    if (!w->sys_valid && !mhe_system(e, w->X, &w->f_sys)) {
         return 0;
     }
+    *f0 = w->f_sys;
+    w->sys_valid = 0;
     for (j = 0, i = 0; j < nn; ++j) { /* scaled projected gradient, in state units */
         for (a = 0; a < nx; ++a, ++i) {
             slip_real_t hd = w->Hc[j * n2 + a * (nx + 1)] + w->Hp[j * n2 + a * (nx + 1)];
@@ -626,12 +629,21 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         }
     }
     w->dec = dec;
-    if (!mhe_cost(e, w->X1, f1)) {
+    *step = st;
+    *conv = st <= e->tol && pg <= e->tol;
+    if (e->rti) { /* real-time iteration: the projected full step, no line search */
+        *f1 = *f0;
+        *alpha = 1;
+        return 1;
+    }
+    /* the whole system at the trial: its cost for the Armijo test, and the next iteration's system when
+     * the full step is taken (the stages' trigonometry once, not twice) */
+    if (!mhe_system(e, w->X1, &w->f_sys)) {
         return 0;
     }
-    *step = st;
+    *f1 = w->f_sys;
+    w->sys_valid = 1;
     *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1 : (slip_real_t)0;
-    *conv = st <= e->tol && pg <= e->tol;
     return 1;
 }
 
@@ -755,6 +767,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X);
 
     /* projected Gauss-Newton: Python's projected_gn_loop (real-time iteration: one iteration, taken) */
+    w->sys_valid = 0;
     converged = 0;
     have_prev = 0;
     have_prev_row = 0;
@@ -776,6 +789,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         if (alpha == 0) {
             slip_real_t a = 1;
             int32_t t;
+            w->sys_valid = 0; /* the system is the rejected trial's */
             for (t = 0; t < mhe->n_ls - 1; ++t) {
                 slip_real_t fa;
                 a *= (slip_real_t)d->ls_beta;

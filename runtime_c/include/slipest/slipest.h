@@ -178,6 +178,8 @@ typedef struct slip_mhe_work {
     slip_real_t blk0[SLIP_NX_MAX * SLIP_NX_MAX];      /**< zeros (node N's successor in the back substitution) */
     uint8_t act[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];    /**< 1 for an active bound (Bertsekas' projected active set) */
     slip_real_t dec;                                  /**< predicted decrease on the free variables */
+    slip_real_t f_sys;                                /**< the cost at the point of the system in G, Hc, ... */
+    int32_t sys_valid;                                /**< 1: G, Hc, Hp, He hold the system at the iterate X */
     slip_real_t Mwin[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX]; /**< mask of the window (inactive nodes and node 0: 0) */
     slip_real_t node[SLIP_MHE_NODES_MAX];             /**< 1 for a node holding a sample, 0 for an inactive one */
     slip_real_t x_ekf[SLIP_NX_MAX];                   /**< the EKF step's estimate (fallback) */
