@@ -904,7 +904,7 @@ def solve_window_structured(model: Model, window: Window, options: MHEOptions = 
     if o.rti:
         out = s.iterate(X0, o.tol, rti=True)
         X = np.asarray(out[0].full())
-        info = dict(zip(_GN_OUT, (float(v) for v in out[1:])))
+        info = {k: float(v) for k, v in zip(_GN_OUT[3:], out[4:])}
         ok = bool(np.all(np.isfinite(X))) and np.isfinite(info["step_inf"])
         info["taken"] = int(ok)
         return (X if ok else X0), ok, 1, info

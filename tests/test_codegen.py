@@ -580,7 +580,11 @@ FLOAT_RTOL = 1e-4
 #: Float outputs with a known larger rounding error, relative to the output's largest value:
 #: - the SMO's measured-rate proxies difference two positions of a few metres over dt (float keeps
 #:   ~1e-6 m of each);
-FLOAT_RTOL_OUTPUT = {("smo_step", "bound"): 2e-3}
+#: - the MHE's block Cholesky kernels factor blocks weighted by 1/(q dt) ~ 1e8 next to 1/r ~ 1e4 (condition
+#:   ~1e7 and more): the forward and back substitutions y, d lose ~1e-4-1e-3 of their largest value
+#:   in float (the old whole-window iteration's direction D lost 5e-2), the factor itself keeps 1e-4.
+FLOAT_RTOL_OUTPUT = {("smo_step", "bound"): 2e-3, ("mhe_factor", "y"): 2e-3, ("mhe_factor0", "y"): 2e-3,
+                     ("mhe_back", "d"): 2e-3}
 NUMERIC_CASES = [(e, fn, m) for e in ESTIMATORS for fn in e.functions
                  for m in (("skid_steer", "single_wheel") if e.default else ("single_wheel",))]
 
