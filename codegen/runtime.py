@@ -41,11 +41,11 @@ class RuntimeBuildError(RuntimeError):
 
 
 def generated_estimators(generated: Path | str | None = None) -> tuple[str, ...]:
-    """Estimators with generated C (double) for some model in ``generated`` (default generated/): EKF,
-    UKF, SMO by default, and the MHE when it was generated on request (``slipest codegen --estimators
-    all``, ~1 MB of C per model and precision)."""
+    """Estimators with generated C (double) for some model in ``generated`` (default generated/): every
+    one by default (``mhe_rti`` is the MHE's C in another mode)."""
     folder = Path(generated or GENERATED_DIR)
-    return tuple(e for e in estimators.NAMES if any(folder.glob(f"slip_*_{e}_d.c")))  # the runtime runs all
+    unit = {"mhe_rti": "mhe"}
+    return tuple(e for e in estimators.NAMES if any(folder.glob(f"slip_*_{unit.get(e, e)}_d.c")))
 
 
 #: Estimators the C runtime runs with the default generated folder (generated/).

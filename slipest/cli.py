@@ -100,10 +100,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="build(s) to generate (default both)")
     g.add_argument("--out", default="generated", help="output folder (default generated)")
     g.add_argument("--estimators", default="default",
-                   help="estimators to generate: default (ekf, ukf, smo), all (+ mhe), or a comma list")
+                   help="estimators to generate: default (all: ekf, ukf, smo, mhe), all, or a comma list")
     g.add_argument("--mhe-window", default=None, metavar="N",
-                   help="window length N of the generated MHE, an integer >= 2 (default: the Python MHE "
-                        "runner's, 20); needs the MHE among --estimators")
+                   help="default window length N of the MHE in the descriptor (mhe_defaults->N, SLIP_<MODEL>_MHE_N), an "
+                        "integer >= 2 (default: the Python MHE runner's, 20); needs the MHE among --estimators")
     g.add_argument("--check", action="store_true",
                    help="compare a fresh generation with --out; exit 1 with a diff if they differ")
     g.set_defaults(func=cmd_codegen)
