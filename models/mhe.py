@@ -424,6 +424,34 @@ def stage_functions(model: Model) -> dict[str, ca.Function]:
     return _cached(("stages", _model_key(model)), build)
 
 
+def block_solve_function(model: Model, N: int) -> ca.Function:
+    """``mhe_block_solve(Hc, Hp, He, B) -> (D, pivots)``: the block-tridiagonal system of
+    :func:`stage_functions` (node j's blocks ``Hc[:, j nx:(j+1) nx]`` ...) solved by calling its
+    kernels ``mhe_factor0``, ``mhe_factor`` (nodes 1..N) and ``mhe_back`` in the C runtime's order (an
+    MX Function of those calls: the same arithmetic as the C, in one Python call). ``pivots``: each
+    node's smallest pivot (every one > 0: positive definite)."""
+
+    def build():
+        fs = stage_functions(model)
+        nx, nn = model.nx, N + 1
+        Hc, Hp, He = (ca.MX.sym(n, nx, nx * nn) for n in ("Hc", "Hp", "He"))
+        B = ca.MX.sym("B", nx, nn)
+        blk = lambda M, j: M[:, j * nx:(j + 1) * nx]  # noqa: E731
+        L, Y, inv, Ct, piv = [None] * nn, [None] * nn, [None] * nn, [None] * (nn + 1), [None] * nn
+        L[0], Y[0], inv[0], piv[0] = fs["mhe_factor0"](blk(Hc, 0), blk(Hp, 0), B[:, 0])
+        for j in range(1, nn):
+            L[j], Ct[j], Y[j], inv[j], piv[j] = fs["mhe_factor"](blk(Hc, j), blk(Hp, j), blk(He, j), L[j - 1], B[:, j],
+                                                                  Y[j - 1])
+        D = [None] * nn
+        zb, zv = ca.MX.zeros(nx, nx), ca.MX.zeros(nx, 1)
+        for j in reversed(range(nn)):
+            D[j] = fs["mhe_back"](L[j], inv[j], Ct[j + 1] if j < nn - 1 else zb, Y[j], D[j + 1] if j < nn - 1 else zv)
+        return ca.Function("mhe_block_solve", [Hc, Hp, He, B], [ca.horzcat(*D), ca.vertcat(*piv)],
+                           ["Hc", "Hp", "He", "B"], ["D", "pivots"])
+
+    return _cached(("block_solve", _model_key(model), N), build)
+
+
 #: Outputs of the iteration Functions after the new iterate (``X_next`` / ``w_next``).
 _GN_OUT = ["D", "GA", "dec", "cost", "cost_next", "step_inf", "pg_inf", "alpha", "n_active", "converged"]
 _BT_IN = ["D", "GA", "dec", "cost", "alpha"]
@@ -707,7 +735,7 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
     taken = 0  # iterations whose step was taken
     for n in range(1, max_iter + 1):
         out = iterate(X)
-        X_next = np.asarray(out[0].full())
+        X_next = _as_array(out[0])
         info = dict(zip(_GN_OUT, out[1:]))
         for key in _GN_OUT[3:]:
             info[key] = float(info[key])
@@ -720,7 +748,7 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
                 alpha *= ls_beta
                 Xa, fa, ok = backtrack(X, info["D"], info["GA"], info["dec"], info["cost"], alpha)
                 if float(ok):
-                    X_next, info["alpha"], info["cost_next"] = np.asarray(Xa.full()), alpha, float(fa)
+                    X_next, info["alpha"], info["cost_next"] = _as_array(Xa), alpha, float(fa)
                     break
             if info["alpha"] == 0.0:
                 break  # stalled
@@ -771,8 +799,8 @@ class StructuredGN:
     of operations of the C runtime (runtime_c/src/mhe.c), so that the two agree to rounding: the sums
     that the C makes sequentially (cost, ``dec``, the Armijo prediction) are made sequentially here too.
 
-    ``iterate(X, rti)`` returns the outputs of :func:`gn_iteration_function` (as casadi.DM, for
-    :func:`projected_gn_loop`); ``backtrack`` the trial of :func:`gn_backtrack_function`. The full
+    ``iterate(X, rti)`` returns the outputs of :func:`gn_iteration_function` (as numpy arrays and floats,
+    for :func:`projected_gn_loop`); ``backtrack`` the trial of :func:`gn_backtrack_function`. The full
     step's cost comes from ``mhe_stage`` (the C evaluates the whole stage at the trial, the next
     iteration's system), a backtracking trial's from ``mhe_stage_cost``. With ``rti`` the full projected
     step is taken without a line search (``alpha`` 1, ``cost_next`` the cost at X).
@@ -782,29 +810,27 @@ class StructuredGN:
         self.m, self.w, self.o = model, window, options
         self.fs = stage_functions(model)
         N = window.N
-        self.stage_map = self.fs["mhe_stage"].map(N)
-        self.cost_map = self.fs["mhe_stage_cost"].map(N)
+        self.stage_map, self.cost_map, self.solve = _window_functions(model, N)
         w = window
         rep = lambda v: np.tile(np.asarray(v, float).reshape(-1, 1), (1, N))  # noqa: E731
-        self.stage_data = [w.U[:, 1:], w.DT[1:].reshape(1, -1), w.Z[:, 1:], w.M[:, 1:], w.node[1:].reshape(1, -1),
-                           rep(w.xbar), rep(w.q), rep(w.r), rep(w.p)]
+        self.stage_data = [ca.DM(a) for a in (w.U[:, 1:], w.DT[1:].reshape(1, -1), w.Z[:, 1:], w.M[:, 1:],
+                                              w.node[1:].reshape(1, -1), rep(w.xbar), rep(w.q), rep(w.r), rep(w.p))]
+        self.arrival_data = [ca.DM(w.xbar), ca.DM(w.Lbar)]
 
     def _stages(self, f, X):
-        return [np.asarray(o.full()) for o in f.call([ca.DM(X[:, :-1]), ca.DM(X[:, 1:])]
-                                                      + [ca.DM(a) for a in self.stage_data])]
+        return [np.asarray(o.full()) for o in f.call([ca.DM(X[:, :-1]), ca.DM(X[:, 1:]), *self.stage_data])]
 
     def cost(self, X) -> float:
         """The window cost: arrival, then the stages in order (sequential sum)."""
-        w = self.w
-        f = float(self.fs["mhe_arrival_cost"](X[:, 0], w.xbar, w.Lbar))
+        f = float(self.fs["mhe_arrival_cost"].call([ca.DM(X[:, 0]), *self.arrival_data])[0])
         for c in self._stages(self.cost_map, X)[0].reshape(-1):
             f += float(c)
         return f
 
     def system(self, X):
         """(cost, G, Hc, Hp, He) at X: gradient (nx, N+1) and the blocks of J^T J (lists of nx x nx)."""
-        w, nx, N = self.w, self.m.nx, self.w.N
-        ca_, ga, Ha = (np.asarray(o.full()) for o in self.fs["mhe_arrival"].call([X[:, 0], w.xbar, w.Lbar]))
+        nx, N = self.m.nx, self.w.N
+        ca_, ga, Ha = (np.asarray(o.full()) for o in self.fs["mhe_arrival"].call([ca.DM(X[:, 0]), *self.arrival_data]))
         costs, gp, gc, Hpp, Hpc, Hcc = self._stages(self.stage_map, X)
         f = ca_.item()
         G = np.zeros((nx, N + 1))
@@ -842,24 +868,12 @@ class StructuredGN:
                 He[j][:, a] = 0.0
             if j < nn - 1:
                 He[j + 1][a, :] = 0.0
-        ev = lambda f, *args: [np.asarray(v.full()) for v in f.call([ca.DM(np.asarray(x, float)) for x in args])]  # noqa: E731
-        L, Y, inv, Ct = [None] * nn, [None] * nn, [None] * nn, [None] * (nn + 1)
-        L[0], Y[0], inv[0], piv = ev(self.fs["mhe_factor0"], Hc[0], Hp[0], B[:, 0])
-        ok = piv.item() > 0
-        for j in range(1, nn):
-            if not ok:
-                break
-            L[j], Ct[j], Y[j], inv[j], piv = ev(self.fs["mhe_factor"], Hc[j], Hp[j], He[j], L[j - 1], B[:, j], Y[j - 1])
-            ok = piv.item() > 0
-        nan = ca.DM(np.nan)
-        if not ok:  # not positive definite: a failed iteration (the driver stops, not converged)
-            return [ca.DM(X), ca.DM(np.zeros_like(X)), ca.DM(np.zeros_like(X)), nan, ca.DM(f0), nan, nan, ca.DM(pg),
-                    ca.DM(1.0), ca.DM(float(act.sum())), ca.DM(0.0)]
-        D = np.zeros((nx, nn))
-        zero_b, zero_v = np.zeros((nx, nx)), np.zeros(nx)
-        for j in reversed(range(nn)):
-            D[:, j] = ev(self.fs["mhe_back"], L[j], inv[j], Ct[j + 1] if j < nn - 1 else zero_b, Y[j],
-                         D[:, j + 1] if j < nn - 1 else zero_v)[0].reshape(-1)
+        He[0] = np.zeros((nx, nx))
+        D, piv = (np.asarray(v.full()) for v in self.solve.call([ca.DM(np.hstack(Hc)), ca.DM(np.hstack(Hp)),
+                                                                    ca.DM(np.hstack(He)), ca.DM(B)]))
+        nan = np.nan
+        if not np.all(piv > 0):  # not positive definite: a failed iteration (the driver stops, not converged)
+            return [X, np.zeros_like(X), np.zeros_like(X), nan, f0, nan, nan, pg, 1.0, float(act.sum()), 0.0]
         GA = np.zeros((nx, nn))
         dec = 0.0
         for j in range(nn):
@@ -878,15 +892,27 @@ class StructuredGN:
             alpha = 1.0 if (self.armijo(X, X1, GA, dec, f0, f1, 1.0) or step <= SMALL_STEP) else 0.0
         conv = step <= tol and pg <= tol
         X_next = X1 if alpha == 1.0 else X
-        return [ca.DM(X_next), ca.DM(D), ca.DM(GA), ca.DM(dec), ca.DM(f0), ca.DM(f1 if alpha else f0), ca.DM(step),
-                ca.DM(pg), ca.DM(alpha), ca.DM(float(act.sum())), ca.DM(float(conv))]
+        return [X_next, D, GA, dec, f0, f1 if alpha else f0, step, pg, alpha, float(act.sum()), float(conv)]
 
     def backtrack(self, X, D, GA, dec, f0, a):
-        D, GA = np.asarray(D.full()), np.asarray(GA.full())
+        D, GA = _as_array(D), _as_array(GA)
         dec, f0 = float(dec), float(f0)
         Xa = _np_clip(X + a * D, self.w.lb[:, None], self.w.ub[:, None])
         fa = self.cost(Xa)
-        return ca.DM(Xa), ca.DM(fa), ca.DM(float(self.armijo(X, Xa, GA, dec, f0, fa, a)))
+        return Xa, fa, float(self.armijo(X, Xa, GA, dec, f0, fa, a))
+
+
+def _window_functions(model: Model, N: int):
+    def build():
+        fs = stage_functions(model)
+        return fs["mhe_stage"].map(N), fs["mhe_stage_cost"].map(N), block_solve_function(model, N)
+
+    return _cached(("window_functions", _model_key(model), N), build)
+
+
+def _as_array(v) -> np.ndarray:
+    """numpy array of a casadi.DM (the SX Functions' outputs) or an array (StructuredGN's)."""
+    return np.asarray(v.full()) if hasattr(v, "full") else np.asarray(v, dtype=float)
 
 
 def _np_clip(v, lo, hi):
@@ -903,7 +929,7 @@ def solve_window_structured(model: Model, window: Window, options: MHEOptions = 
     X0 = _np_clip(np.asarray(window.X0, float), window.lb[:, None], window.ub[:, None])
     if o.rti:
         out = s.iterate(X0, o.tol, rti=True)
-        X = np.asarray(out[0].full())
+        X = out[0]
         info = {k: float(v) for k, v in zip(_GN_OUT[3:], out[4:])}
         ok = bool(np.all(np.isfinite(X))) and np.isfinite(info["step_inf"])
         info["taken"] = int(ok)
