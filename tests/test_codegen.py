@@ -750,15 +750,19 @@ def _banner_command(path: Path) -> list[str]:
 
 
 def test_mhe_window_generates_and_its_banner_regenerates(tmp_path):
-    """--mhe-window 10: the MHE functions and SLIP_<MODEL>_MHE_N are generated at N = 10, every banner says
-    how, and that command (+ --out) regenerates the folder byte for byte."""
+    """--mhe-window 10: SLIP_<MODEL>_MHE_N and mhe_defaults->N are 10 (the stage functions do not depend on
+    N: the same text as generated/'s but for the banner), every banner says how, and that command (+ --out)
+    regenerates the folder byte for byte."""
     first = tmp_path / "n10"
     r = run_cli("--model", "skid_steer", "--estimators", "ekf,smo,mhe", "--mhe-window", "10", "--precision",
                 "float", "--out", str(first))
     assert r.returncode == 0, r.stdout + r.stderr
     header = (first / "slip_skid_steer_model.h").read_text()
     assert "#define SLIP_SKID_STEER_MHE_N 10\n" in header
-    assert "#define SLIP_SKID_STEER_MHE_GN_ITER_IN_DT_NUMEL 11\n" in header  # N + 1 nodes: what mhe.c sizes by
+    assert "#define SLIP_SKID_STEER_MHE_STAGE_IN_X_NUMEL 6\n" in header  # one stage: no N in the functions
+    strip = lambda t: "\n".join(line for line in t.splitlines() if not line.startswith((" * ", "/*", " */")))  # noqa: E731
+    assert strip((first / "slip_skid_steer_mhe_f.c").read_text()) == strip(
+        (GENERATED / "slip_skid_steer_mhe_f.c").read_text())
     cmd = _banner_command(first / "slip_skid_steer_mhe_f.c")
     assert cmd == ["--model", "skid_steer", "--estimators", "ekf,smo,mhe", "--mhe-window", "10", "--precision",
                    "float"], cmd
