@@ -33,7 +33,7 @@
  *   The generated code keeps no state and allocates nothing; mem is always 0.
  *
  * Leaving an estimator out (flash, build time): compile with -DSLIPEST_WITH_<EST>=0 (e.g.
- * SLIPEST_WITH_MHE=0, whose units are ~1 MB of C per model and precision); its slots are then NULL,
+ * SLIPEST_WITH_MHE=0); its slots are then NULL,
  * it is not in functions[], and its slip_M_<est>_<d|f>.c need not be compiled or linked.
  *
  * Estimator defaults: model->smo_defaults / mhe_defaults point to the estimator's run-time defaults
