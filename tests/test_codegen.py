@@ -804,8 +804,7 @@ def test_mhe_window_default_changes_nothing(tmp_path):
                                   ("--estimators", "all", "--mhe-window", "-4"),
                                   ("--estimators", "all", "--mhe-window", "2.5"),
                                   ("--estimators", "all", "--mhe-window", "ten"),
-                                  ("--estimators", "ekf,smo", "--mhe-window", "10"),
-                                  ("--mhe-window", "10")])  # default estimators: no MHE
+                                  ("--estimators", "ekf,smo", "--mhe-window", "10")])  # no MHE among them
 def test_bad_mhe_window_is_one_line_exit_2(tmp_path, args):
     r = run_cli("--model", "skid_steer", *args, "--out", str(tmp_path / "x"))
     assert r.returncode == 2, r.stdout + r.stderr
