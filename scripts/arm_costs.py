@@ -100,7 +100,7 @@ def run_qemu(target: str, elf: Path) -> dict:
     m = re.search(r"^stack (.*)$", r.stdout, flags=re.M)
     stack = {k: int(v) for k, v in re.findall(r"(\w+) (\d+)", m.group(1))}
     it = re.search(r"^mhe iterations sum (\d+) max (\d+) fallbacks (\d+)$", r.stdout, flags=re.M)
-    window = re.search(r"^mhe window N (\d+)$", r.stdout, flags=re.M)
+    window = re.search(r"^mhe window N (\d+)( rti)?$", r.stdout, flags=re.M)
     if set(stack) != set(ESTIMATORS) or it is None or window is None or int(window.group(1)) == 0:
         sys.exit(f"arm_costs: {target}: the firmware did not run {', '.join(ESTIMATORS)} (an MHE build: "
                  f"FW_MHE_WINDOW > 0):\n{r.stdout[-1000:]}")
