@@ -547,10 +547,6 @@ class MHE(_Tuned):
         self.rti = bool(rti)
         self.N = N
         super().__init__(model, tuning, **build)
-        n_max = int(self.runtime.lib.slip_mhe_horizon_max())
-        if N is not None and not 1 <= N <= n_max:
-            raise BindingError(f"mhe: this C build holds windows N = 1 to {n_max}, not {N} "
-                               f"(CMake -DSLIPEST_MHE_N_MAX={N})")
         if N is None:
             self.N = int(self.runtime.lib.slip_mhe_horizon(self._desc))
         if loop is not None:  # the loop's constants of a Python runner (ls_beta, max_rate): the runtime's
@@ -558,6 +554,10 @@ class MHE(_Tuned):
 
     def _config(self, cfg, keep):
         super()._config(cfg, keep)
+        n_max = int(self.runtime.lib.slip_mhe_horizon_max())
+        if self.N is not None and not 1 <= self.N <= n_max:
+            raise BindingError(f"mhe: this C build holds windows N = 1 to {n_max}, not {self.N} "
+                               f"(CMake -DSLIPEST_MHE_N_MAX={self.N})")
         nx = self.model.nx
         if self._bounds is not None:
             lo, hi = self._bounds

@@ -476,13 +476,15 @@ def test_not_converged_uses_the_ekf_estimate():
 # ------------------------------------------------------------------------------------------------
 def test_iteration_function_interface_and_codegen(tmp_path):
     m = get_model("skid_steer")
+    from slipest.models.mhe import gn_backtrack_function, gn_iteration_function
+
     mh = MHE(m)
-    f = mh.iteration_function
+    f = gn_iteration_function(m, mh.N)
     assert isinstance(f, ca.Function) and f.is_a("SXFunction")
     assert f.name_in() == ["X", "U", "DT", "Z", "M", "node", "xbar", "Lbar", "q", "r", "lb", "ub", "p", "tol"]
     assert f.name_out() == ["X_next", "D", "GA", "dec", "cost", "cost_next", "step_inf", "pg_inf", "alpha",
                             "n_active", "converged"]
-    b = mh.backtrack_function
+    b = gn_backtrack_function(m, mh.N)
     assert b.is_a("SXFunction") and not b.has_free()
     assert b.name_in() == ["X", "D", "GA", "dec", "cost", "alpha", *f.name_in()[1:-1]]
     assert b.name_out() == ["X_trial", "cost_trial", "ok"]
