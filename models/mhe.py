@@ -28,7 +28,7 @@ from .ekf import ekf_step_function, factor_diag, held_status, wrap_masked
 from .estimator import (Estimator, InputError, Status, StepResult, Tuning, as_number, checked_covariance,
                         default_tuning, options_with)
 from .model import Model, wrap_angle
-from .sxlinalg import lower, solve_lower
+from .sxlinalg import lower, reciprocal, smallest, solve_lower, sym_lower
 
 
 #: Largest window N: the window's CasADi functions grow linearly with N (built in about 1 s and 60 MB
@@ -70,6 +70,11 @@ class MHEOptions:
     ls_beta: float = 0.5
     #: Contraction a converged iteration needs: step_inf <= max_rate * the previous step_inf.
     max_rate: float = 0.5
+    #: Real-time iteration (estimator ``mhe_rti``): one Gauss-Newton iteration per step from the shifted
+    #: window (the projected step, so the iterate stays inside the bounds), its result the estimate;
+    #: the EKF fallback only when that step is not taken (line search stalled) or not finite.
+    #: ``max_iter`` and the convergence tests are then not used.
+    rti: bool = False
 
     def __post_init__(self):
         for name, most in (("N", N_MAX), ("max_iter", MAX_ITER_MAX), ("n_ls", N_LS_MAX)):
@@ -80,6 +85,11 @@ class MHEOptions:
             object.__setattr__(self, name, int(v))
         if self.solver not in ("gn", "ipopt"):
             raise InputError(f"solver: expected 'gn' or 'ipopt', got {self.solver!r}")
+        if not isinstance(self.rti, (bool, np.bool_)):
+            raise InputError(f"rti: expected True or False, got {self.rti!r}")
+        object.__setattr__(self, "rti", bool(self.rti))
+        if self.rti and self.solver != "gn":
+            raise InputError("rti: the real-time iteration is a Gauss-Newton mode (solver 'gn')")
         for name in ("tol", "q_floor"):
             v = as_number(name, getattr(self, name))
             if not (np.isfinite(v) and v > 0):
@@ -221,6 +231,166 @@ def cost_function(model: Model, N: int) -> ca.Function:
         return ca.Function("mhe_cost", [X, *p], [0.5 * ca.dot(res, res)], ["X", *_PARAM_NAMES], ["cost"])
 
     return _cached(("cost", _model_key(model), N), build)
+
+
+#: The per-stage functions the C runtime's structured MHE calls (runtime_c/src/mhe.c), by name.
+STAGE_FUNCTIONS = ("mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost", "mhe_factor0", "mhe_factor",
+                   "mhe_back")
+_STAGE_IN = ["x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"]
+
+
+def _stage_residual(model: Model, x_prev, x, u, dt, z, m, node, xbar, q, r, p):
+    """The residual blocks of stage j-1 -> j and node j, as in :func:`_residual` (process, pin, measurement)."""
+    ang_x, ang_z = model.angle_state_mask, model.angle_measurement_mask
+    x_pred = model.f_disc(x_prev, u, dt, p)
+    return ca.vertcat(node / ca.sqrt(q * dt) * wrap_masked(x - x_pred, ang_x), (1 - node) * (x - xbar),
+                      m / ca.sqrt(r) * wrap_masked(z - model.h(x, u, p), ang_z))
+
+
+def _pattern_matrix(M: ca.SX, pattern: ca.Sparsity) -> ca.SX:
+    """M with the entries outside ``pattern`` replaced by structural zeros (a generated function then never
+    reads them: they are zero for every input, as the stage Jacobians' structure says)."""
+    n, m = M.shape
+    out = ca.SX.zeros(n, m)
+    for i, j in zip(*pattern.get_triplet()):
+        out[i, j] = M[i, j]
+    return out
+
+
+def _block_cholesky_functions(n: int, hc_pattern: ca.Sparsity, hp_pattern: ca.Sparsity, he_pattern: ca.Sparsity):
+    """``mhe_factor0``, ``mhe_factor`` and ``mhe_back`` of :func:`stage_functions` for blocks of size n,
+    ``hc_pattern``, ``hp_pattern``, ``he_pattern`` the structure of a stage's H_cc, H_pp and H_pc (the
+    diagonal is added to hc_pattern: the reduction puts the identity's there)."""
+
+    def chol_forward(S, rhs):
+        L = ca.SX.zeros(n, n)
+        inv = ca.SX.zeros(n, 1)
+        pivots = []
+        for j in range(n):
+            piv = S[j, j] - sum((L[j, k] * L[j, k] for k in range(j)), ca.SX(0))
+            pivots.append(piv)
+            L[j, j] = ca.sqrt(piv)
+            inv[j] = reciprocal(L[j, j])
+            for i in range(j + 1, n):
+                L[i, j] = (S[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) * inv[j]
+        y = ca.SX.zeros(n, 1)
+        for i in range(n):
+            y[i] = (rhs[i] - sum((L[i, k] * y[k] for k in range(i)), ca.SX(0))) * inv[i]
+        return L, inv, y, smallest(pivots)
+
+    Hc, Hp, He, Lp_in = (ca.SX.sym("Hc", n, n), ca.SX.sym("Hp", n, n), ca.SX.sym("He", n, n),
+                         ca.SX.sym("Lp", n, n))
+    b, yp = ca.SX.sym("b", n), ca.SX.sym("yp", n)
+    Hp_s = sym_lower(_pattern_matrix(Hp, hp_pattern))
+    # node 0: the arrival cost (Hc, dense) makes its block dense; no predecessor
+    L, inv, y, piv = chol_forward(sym_lower(Hc) + Hp_s, b)
+    factor0 = ca.Function("mhe_factor0", [Hc, Hp, b], ca.cse([ca.densify(L), ca.densify(y), inv, piv]),
+                          ["Hc", "Hp", "b"], ["L", "y", "inv", "min_pivot"])
+    Ct = solve_lower(lower(Lp_in), _pattern_matrix(He, he_pattern))
+    S = sym_lower(_pattern_matrix(Hc, hc_pattern)) + Hp_s - Ct.T @ Ct
+    L, inv, y, piv = chol_forward(S, b - Ct.T @ yp)
+    factor = ca.Function("mhe_factor", [Hc, Hp, He, Lp_in, b, yp],
+                         ca.cse([ca.densify(L), ca.densify(Ct), ca.densify(y), inv, piv]),
+                         ["Hc", "Hp", "He", "Lp", "b", "yp"], ["L", "Ct", "y", "inv", "min_pivot"])
+    Lb, invb, Ctn, yb, dn = (ca.SX.sym("L", n, n), ca.SX.sym("inv", n), ca.SX.sym("Ct", n, n), ca.SX.sym("y", n),
+                             ca.SX.sym("dn", n))
+    rhs = yb - _pattern_matrix(Ctn, ca.Sparsity.lower(n) if he_pattern.is_tril() else ca.Sparsity.dense(n, n)) @ dn
+    d = ca.SX.zeros(n, 1)
+    for i in reversed(range(n)):  # L^T d = rhs, L's strict lower triangle read
+        d[i] = (rhs[i] - sum((Lb[k, i] * d[k] for k in range(i + 1, n)), ca.SX(0))) * invb[i]
+    back = ca.Function("mhe_back", [Lb, invb, Ctn, yb, dn], [ca.cse(ca.densify(d))], ["L", "inv", "Ct", "y", "dn"],
+                       ["d"])
+    return factor0, factor, back
+
+
+def stage_functions(model: Model) -> dict[str, ca.Function]:
+    """The window NLP stage by stage, for a structured solver (the C runtime's; :data:`STAGE_FUNCTIONS`).
+
+    The window cost of :func:`cost_function` is ``f = f_arr(x_0) + sum_{j=1..N} f_j(x_{j-1}, x_j)`` with
+    ``f_arr`` the arrival cost and ``f_j`` stage j's process, pin and measurement residuals (node 0's
+    measurement is always masked, so it has none). With the residual ``r_j`` and its Jacobians
+    ``A = d r_j / d x_{j-1}``, ``B = d r_j / d x_j``, the Gauss-Newton matrix ``J^T J`` is block
+    tridiagonal: diagonal block j = ``B_j^T B_j + A_{j+1}^T A_{j+1}`` (plus the arrival's on node 0),
+    off-diagonal block (j-1, j) = ``A_j^T B_j``; the gradient ``J^T r`` adds ``A_j^T r_j`` to node j-1
+    and ``B_j^T r_j`` to node j. Every function's size is that of one stage, whatever N:
+
+    - ``mhe_arrival(x0, xbar, Lbar) -> (cost, g, H)``: ``r = Lbar^-1 wrap(x0 - xbar)``, ``g = J^T r``,
+      ``H = J^T J`` (nx x nx);
+    - ``mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p) -> (cost, g_prev, g, H_pp, H_pc, H_cc)``:
+      ``1/2 ||r_j||^2``, ``A^T r``, ``B^T r``, ``A^T A``, ``A^T B``, ``B^T B`` (q already floored, m the
+      window's mask of node j, node its flag);
+    - ``mhe_arrival_cost``, ``mhe_stage_cost``: the costs alone, for the line search's trials;
+    - ``mhe_factor(Hc, Hp, He, Lp, b, yp) -> (L, Ct, y, inv, min_pivot)`` and ``mhe_back(L, inv, Ct, y,
+      dn) -> d``: one node of the block Cholesky factorisation of a block-tridiagonal system, the
+      reduced Gauss-Newton system of :func:`_projected_gn` (the runtime replaces the rows and columns
+      of the active variables by the identity and the right-hand side there by 0, b = -g elsewhere):
+      node j's diagonal block ``Hd = Hc + Hp`` (stage j's H_cc and stage j+1's H_pp, lower triangles
+      read), ``Ct = Lp^-1 He`` (He stage j's H_pc, Lp node j-1's factor), ``L L^T = Hd - Ct^T Ct``,
+      forward ``y = L^-1 (b - Ct^T yp)``, ``inv`` = 1 / diag(L); back ``d = L^-T (y - Ct_{j+1} d_{j+1})``;
+      node 0 by ``mhe_factor0(Hc, Hp, b) -> (L, y, inv, min_pivot)`` with Hc the arrival cost's H (no
+      predecessor; dense), node N's back step with ``Ct = 0``. ``min_pivot``: the smallest pivot (<= 0 or
+      NaN: not positive definite). Generated on the structural nonzeros of the stage's blocks (e.g. the
+      coupling block ``A^T B = -F^T W^-1`` is lower triangular for the skid-steer, so ``Ct`` is too);
+      as loops over dense blocks in the runtime the factorisation took 5x the instructions.
+
+    The matrices are dense (column-major); the wrap's derivative is 1 (its ceil is piecewise constant).
+    """
+
+    def build():
+        nx, nu, nz = model.nx, model.nu, model.nz
+        x0, xbar, Lbar = ca.SX.sym("x0", nx), ca.SX.sym("xbar", nx), ca.SX.sym("Lbar", nx, nx)
+        ra = solve_lower(lower(Lbar), wrap_masked(x0 - xbar, model.angle_state_mask))
+        Ja = ca.jacobian(ra, x0)
+        ca_arr = 0.5 * ca.dot(ra, ra)
+        arr = ca.Function("mhe_arrival", [x0, xbar, Lbar],
+                          ca.cse([ca_arr, ca.densify(Ja.T @ ra), ca.densify(Ja.T @ Ja)]),
+                          ["x0", "xbar", "Lbar"], ["cost", "g", "H"])
+        arr_cost = ca.Function("mhe_arrival_cost", [x0, xbar, Lbar], [ca.cse(ca_arr)], ["x0", "xbar", "Lbar"],
+                               ["cost"])
+        ins = [ca.SX.sym("x_prev", nx), ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("dt"),
+               ca.SX.sym("z", nz), ca.SX.sym("m", nz), ca.SX.sym("node"), ca.SX.sym("xbar", nx),
+               ca.SX.sym("q", nx), ca.SX.sym("r", nz), ca.SX.sym("p", model.n_p)]
+        rs = _stage_residual(model, *ins)
+        A, B = ca.jacobian(rs, ins[0]), ca.jacobian(rs, ins[1])
+        cs = 0.5 * ca.dot(rs, rs)
+        outs = ca.cse([cs, ca.densify(A.T @ rs), ca.densify(B.T @ rs), ca.densify(A.T @ A), ca.densify(A.T @ B),
+                       ca.densify(B.T @ B)])
+        stage = ca.Function("mhe_stage", ins, outs, _STAGE_IN, ["cost", "g_prev", "g", "H_pp", "H_pc", "H_cc"])
+        stage_cost = ca.Function("mhe_stage_cost", ins, [ca.cse(cs)], _STAGE_IN, ["cost"])
+        Hpp, Hpc, Hcc = A.T @ A, A.T @ B, B.T @ B
+        factor0, factor, back = _block_cholesky_functions(nx, Hcc.sparsity() + ca.Sparsity.diag(nx), Hpp.sparsity(),
+                                                          Hpc.sparsity())
+        return dict(zip(STAGE_FUNCTIONS, (arr, stage, arr_cost, stage_cost, factor0, factor, back)))
+
+    return _cached(("stages", _model_key(model)), build)
+
+
+def block_solve_function(model: Model, N: int) -> ca.Function:
+    """``mhe_block_solve(Hc, Hp, He, B) -> (D, pivots)``: the block-tridiagonal system of
+    :func:`stage_functions` (node j's blocks ``Hc[:, j nx:(j+1) nx]`` ...) solved by calling its
+    kernels ``mhe_factor0``, ``mhe_factor`` (nodes 1..N) and ``mhe_back`` in the C runtime's order (an
+    MX Function of those calls: the same arithmetic as the C, in one Python call). ``pivots``: each
+    node's smallest pivot (every one > 0: positive definite)."""
+
+    def build():
+        fs = stage_functions(model)
+        nx, nn = model.nx, N + 1
+        Hc, Hp, He = (ca.MX.sym(n, nx, nx * nn) for n in ("Hc", "Hp", "He"))
+        B = ca.MX.sym("B", nx, nn)
+        blk = lambda M, j: M[:, j * nx:(j + 1) * nx]  # noqa: E731
+        L, Y, inv, Ct, piv = [None] * nn, [None] * nn, [None] * nn, [None] * (nn + 1), [None] * nn
+        L[0], Y[0], inv[0], piv[0] = fs["mhe_factor0"](blk(Hc, 0), blk(Hp, 0), B[:, 0])
+        for j in range(1, nn):
+            L[j], Ct[j], Y[j], inv[j], piv[j] = fs["mhe_factor"](blk(Hc, j), blk(Hp, j), blk(He, j), L[j - 1], B[:, j],
+                                                                  Y[j - 1])
+        D = [None] * nn
+        zb, zv = ca.MX.zeros(nx, nx), ca.MX.zeros(nx, 1)
+        for j in reversed(range(nn)):
+            D[j] = fs["mhe_back"](L[j], inv[j], Ct[j + 1] if j < nn - 1 else zb, Y[j], D[j + 1] if j < nn - 1 else zv)
+        return ca.Function("mhe_block_solve", [Hc, Hp, He, B], [ca.horzcat(*D), ca.vertcat(*piv)],
+                           ["Hc", "Hp", "He", "B"], ["D", "pivots"])
+
+    return _cached(("block_solve", _model_key(model), N), build)
 
 
 #: Outputs of the iteration Functions after the new iterate (``X_next`` / ``w_next``).
@@ -503,9 +673,10 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
     prev_step = None
     prev_row = None  # per-row max |step| of the previous iteration when it was a full step, else None
     n = 0
+    taken = 0  # iterations whose step was taken
     for n in range(1, max_iter + 1):
         out = iterate(X)
-        X_next = np.asarray(out[0].full())
+        X_next = _as_array(out[0])
         info = dict(zip(_GN_OUT, out[1:]))
         for key in _GN_OUT[3:]:
             info[key] = float(info[key])
@@ -518,12 +689,13 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
                 alpha *= ls_beta
                 Xa, fa, ok = backtrack(X, info["D"], info["GA"], info["dec"], info["cost"], alpha)
                 if float(ok):
-                    X_next, info["alpha"], info["cost_next"] = np.asarray(Xa.full()), alpha, float(fa)
+                    X_next, info["alpha"], info["cost_next"] = _as_array(Xa), alpha, float(fa)
                     break
             if info["alpha"] == 0.0:
                 break  # stalled
         row = np.max(np.abs(X_next - X), axis=1) if X.ndim == 2 else np.abs(X_next - X)
         X = X_next
+        taken += 1
         converged = bool(info["converged"]) and (prev_step is None or info["step_inf"] <= max_rate * prev_step
                                                  or prev_step <= tol)
         full = info["alpha"] == 1.0
@@ -538,6 +710,7 @@ def projected_gn_loop(iterate, backtrack, X0, lb, ub, tol: float, max_iter: int 
         prev_row = row if full else None
     for key in ("D", "GA", "dec"):
         info.pop(key, None)
+    info["taken"] = taken
     return X, converged, n, info
 
 
@@ -556,6 +729,155 @@ def solve_window_gn(model: Model, window: Window, options: MHEOptions = _DEFAULT
     return projected_gn_loop(lambda X: it(X, *params, o.tol),
                              lambda X, D, GA, dec, f0, a: bt(X, D, GA, dec, f0, a, *params),
                              window.X0, lb, ub, o.tol, o.max_iter, o.n_ls, o.ls_beta, o.max_rate, o.est_factor)
+
+
+# ------------------------------------------------------------------------------------------------
+# Structured solver: the window stage by stage (what runtime_c/src/mhe.c runs, operation for operation)
+# ------------------------------------------------------------------------------------------------
+class StructuredGN:
+    """The projected Gauss-Newton iteration of :func:`_projected_gn` on one window, assembled from the
+    stage Functions (:func:`stage_functions`) and solved by their block Cholesky kernels, in the order
+    of operations of the C runtime (runtime_c/src/mhe.c), so that the two agree to rounding: the sums
+    that the C makes sequentially (cost, ``dec``, the Armijo prediction) are made sequentially here too.
+
+    ``iterate(X, rti)`` returns the outputs of :func:`gn_iteration_function` (as numpy arrays and floats,
+    for :func:`projected_gn_loop`); ``backtrack`` the trial of :func:`gn_backtrack_function`. The full
+    step's cost comes from ``mhe_stage`` (the C evaluates the whole stage at the trial, the next
+    iteration's system), a backtracking trial's from ``mhe_stage_cost``. With ``rti`` the full projected
+    step is taken without a line search (``alpha`` 1, ``cost_next`` the cost at X).
+    """
+
+    def __init__(self, model: Model, window: Window, options: MHEOptions = _DEFAULT):
+        self.m, self.w, self.o = model, window, options
+        self.fs = stage_functions(model)
+        N = window.N
+        self.stage_map, self.cost_map, self.solve = _window_functions(model, N)
+        w = window
+        rep = lambda v: np.tile(np.asarray(v, float).reshape(-1, 1), (1, N))  # noqa: E731
+        self.stage_data = [ca.DM(a) for a in (w.U[:, 1:], w.DT[1:].reshape(1, -1), w.Z[:, 1:], w.M[:, 1:],
+                                              w.node[1:].reshape(1, -1), rep(w.xbar), rep(w.q), rep(w.r), rep(w.p))]
+        self.arrival_data = [ca.DM(w.xbar), ca.DM(w.Lbar)]
+
+    def _stages(self, f, X):
+        return [np.asarray(o.full()) for o in f.call([ca.DM(X[:, :-1]), ca.DM(X[:, 1:]), *self.stage_data])]
+
+    def cost(self, X) -> float:
+        """The window cost: arrival, then the stages in order (sequential sum)."""
+        f = float(self.fs["mhe_arrival_cost"].call([ca.DM(X[:, 0]), *self.arrival_data])[0])
+        for c in self._stages(self.cost_map, X)[0].reshape(-1):
+            f += float(c)
+        return f
+
+    def system(self, X):
+        """(cost, G, Hc, Hp, He) at X: gradient (nx, N+1) and the blocks of J^T J (lists of nx x nx)."""
+        nx, N = self.m.nx, self.w.N
+        ca_, ga, Ha = (np.asarray(o.full()) for o in self.fs["mhe_arrival"].call([ca.DM(X[:, 0]), *self.arrival_data]))
+        costs, gp, gc, Hpp, Hpc, Hcc = self._stages(self.stage_map, X)
+        f = ca_.item()
+        G = np.zeros((nx, N + 1))
+        G[:, 0] = ga.reshape(-1)
+        for j in range(1, N + 1):
+            f += float(costs[0, j - 1])
+            G[:, j - 1] += gp[:, j - 1]
+            G[:, j] = gc[:, j - 1]
+        blk = lambda M, j: np.array(M[:, (j - 1) * nx:j * nx])  # noqa: E731
+        Hc = [Ha] + [blk(Hcc, j) for j in range(1, N + 1)]
+        Hp = [blk(Hpp, j) for j in range(1, N + 1)] + [np.zeros((nx, nx))]
+        He = [None] + [blk(Hpc, j) for j in range(1, N + 1)]
+        return f, G, Hc, Hp, He
+
+    def armijo(self, X, Xa, GA, dec, f0, fa, a) -> bool:
+        pred = a * dec
+        for gi, xi, xa in zip(GA.T.reshape(-1), X.T.reshape(-1), Xa.T.reshape(-1)):
+            pred += gi * (xi - xa)
+        return f0 - fa >= LS_SIGMA * pred - LS_RTOL * (1 + abs(f0))
+
+    def iterate(self, X, tol, rti=False):
+        nx, nn = self.m.nx, self.w.N + 1
+        lb, ub = self.w.lb[:, None], self.w.ub[:, None]
+        f0, G, Hc, Hp, He = self.system(X)
+        hd = np.column_stack([np.diag(Hc[j]) + np.diag(Hp[j]) for j in range(nn)])
+        pg = float(np.max(np.abs(X - _np_clip(X - G / hd, lb, ub))))
+        eps = EPS_ACTIVE if EPS_ACTIVE < pg else pg
+        act = ((X <= lb + eps) & (G > 0)) | ((X >= ub - eps) & (G < 0))
+        B = np.where(act, 0.0, -G)
+        for a, j in zip(*np.nonzero(act)):  # the reduced system: rows and columns a of node j the identity's
+            Hc[j][a, :] = Hc[j][:, a] = 0.0
+            Hc[j][a, a] = 1.0
+            Hp[j][a, :] = Hp[j][:, a] = 0.0
+            if j > 0:
+                He[j][:, a] = 0.0
+            if j < nn - 1:
+                He[j + 1][a, :] = 0.0
+        He[0] = np.zeros((nx, nx))
+        D, piv = (np.asarray(v.full()) for v in self.solve.call([ca.DM(np.hstack(Hc)), ca.DM(np.hstack(Hp)),
+                                                                    ca.DM(np.hstack(He)), ca.DM(B)]))
+        nan = np.nan
+        if not np.all(piv > 0):  # not positive definite: a failed iteration (the driver stops, not converged)
+            return [X, np.zeros_like(X), np.zeros_like(X), nan, f0, nan, nan, pg, 1.0, float(act.sum()), 0.0]
+        GA = np.zeros((nx, nn))
+        dec = 0.0
+        for j in range(nn):
+            for a in range(nx):
+                if act[a, j]:
+                    D[a, j] = -G[a, j] / hd[a, j]
+                    GA[a, j] = G[a, j]
+                else:
+                    dec -= G[a, j] * D[a, j]
+        X1 = _np_clip(X + D, lb, ub)
+        step = float(np.max(np.abs(X1 - X)))
+        if rti:
+            f1, alpha = f0, 1.0
+        else:
+            f1 = self.system(X1)[0]
+            alpha = 1.0 if (self.armijo(X, X1, GA, dec, f0, f1, 1.0) or step <= SMALL_STEP) else 0.0
+        conv = step <= tol and pg <= tol
+        X_next = X1 if alpha == 1.0 else X
+        return [X_next, D, GA, dec, f0, f1 if alpha else f0, step, pg, alpha, float(act.sum()), float(conv)]
+
+    def backtrack(self, X, D, GA, dec, f0, a):
+        D, GA = _as_array(D), _as_array(GA)
+        dec, f0 = float(dec), float(f0)
+        Xa = _np_clip(X + a * D, self.w.lb[:, None], self.w.ub[:, None])
+        fa = self.cost(Xa)
+        return Xa, fa, float(self.armijo(X, Xa, GA, dec, f0, fa, a))
+
+
+def _window_functions(model: Model, N: int):
+    def build():
+        fs = stage_functions(model)
+        return fs["mhe_stage"].map(N), fs["mhe_stage_cost"].map(N), block_solve_function(model, N)
+
+    return _cached(("window_functions", _model_key(model), N), build)
+
+
+def _as_array(v) -> np.ndarray:
+    """numpy array of a casadi.DM (the SX Functions' outputs) or an array (StructuredGN's)."""
+    return np.asarray(v.full()) if hasattr(v, "full") else np.asarray(v, dtype=float)
+
+
+def _np_clip(v, lo, hi):
+    """casadi's fmin(fmax(v, lo), hi), the C runtime's mhe_clip."""
+    return np.minimum(np.maximum(v, lo), hi)
+
+
+def solve_window_structured(model: Model, window: Window, options: MHEOptions = _DEFAULT):
+    """Solve one window with :class:`StructuredGN` and :func:`projected_gn_loop` (the loop settings of
+    ``options``; its ``rti``: one iteration, its full projected step taken). Returns ``(X, converged,
+    iterations, info)`` as :func:`solve_window_gn`; with rti, converged = the step was taken."""
+    s = StructuredGN(model, window, options)
+    o = options
+    X0 = _np_clip(np.asarray(window.X0, float), window.lb[:, None], window.ub[:, None])
+    if o.rti:
+        out = s.iterate(X0, o.tol, rti=True)
+        X = out[0]
+        info = {k: float(v) for k, v in zip(_GN_OUT[3:], out[4:])}
+        ok = bool(np.all(np.isfinite(X))) and np.isfinite(info["step_inf"])
+        info["taken"] = int(ok)
+        return (X if ok else X0), ok, 1, info
+    return projected_gn_loop(lambda X: s.iterate(X, o.tol), s.backtrack, X0, window.lb[:, None] + 0 * X0,
+                             window.ub[:, None] + 0 * X0, o.tol, o.max_iter, o.n_ls, o.ls_beta, o.max_rate,
+                             o.est_factor)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -587,13 +909,15 @@ class MHE(Estimator):
     all projected onto the bounds), then GN iterations (or IPOPT). Not converged: the estimate is the
     EKF's (``Status.NOT_CONVERGED``); the window iterate is still kept as the next warm start.
 
-    Attributes for code generation: :attr:`iteration_function` (:func:`gn_iteration_function`),
-    :attr:`backtrack_function` (:func:`gn_backtrack_function`), :attr:`cost_function`
+    Solver "gn": :func:`solve_window_structured` (the window stage by stage, as the C runtime; the
+    whole-window SX iteration :func:`gn_iteration_function` / :func:`solve_window_gn` is its
+    independent reference in the tests). Attributes: :attr:`cost_function`
     (:func:`cost_function`), :attr:`residual_function`, :attr:`ekf_function`
     (:func:`slipest.models.ekf.ekf_step_function`, the arrival-cost / fallback step).
     :meth:`last_window` returns the last window's NLP data (for :func:`solve_window_ipopt`).
     Step ``info``: ``iterations``, ``converged``, ``cost``, ``x_ekf`` (the fallback estimate),
     ``P_bar_diag`` (diagonal of the arrival covariance used), ``n_active`` (active bounds at the end).
+    With ``rti=True`` (:attr:`MHEOptions.rti`) one iteration per step; ``converged`` then says its step was taken.
     """
 
     name = "mhe"
@@ -616,8 +940,6 @@ class MHE(Estimator):
             raise InputError(f"bounds: expected two arrays of {nx} values (lo, hi) with lo <= hi")
         self.lb, self.ub = lo, hi
         self.q_window = np.maximum(self.tuning.q, self.q_floor)
-        self.iteration_function = gn_iteration_function(model, self.N)
-        self.backtrack_function = gn_backtrack_function(model, self.N)
         self.cost_function = cost_function(model, self.N)
         self.residual_function = residual_function(model, self.N)
         self.ekf_function = ekf_step_function(model)
@@ -700,8 +1022,7 @@ class MHE(Estimator):
         win = Window(X0=X0, U=U, DT=DT, Z=Z, M=M_win, node=node, xbar=xbar, Lbar=Lbar, q=self.q_window.copy(),
                      r=np.array(self.tuning.r, dtype=float), lb=self.lb.copy(), ub=self.ub.copy(), p=m.p.copy())
         if self.solver == "gn":
-            X, converged, iters, gn_info = solve_window_gn(m, win, self.options, self.iteration_function,
-                                                           self.backtrack_function)
+            X, converged, iters, gn_info = solve_window_structured(m, win, self.options)
             cost = gn_info.get("cost_next", np.nan)
         else:
             X, converged, st = solve_window_ipopt(m, win, max_iter=max(self.max_iter, 100))
@@ -739,6 +1060,20 @@ class MHE(Estimator):
         info = {"iterations": iters, "converged": converged, "cost": cost, "x_ekf": x_ekf,
                 "P_bar_diag": factor_diag(Lbar), "n_active": act}
         return commit, StepResult(x_new.copy(), status, info)
+
+
+class MHERTI(MHE):
+    """The MHE in its real-time iteration mode (name ``"mhe_rti"``): :class:`MHE` with
+    :attr:`MHEOptions.rti` on (one Gauss-Newton iteration per step from the shifted window)."""
+
+    name = "mhe_rti"
+
+    def __init__(self, model: Model, tuning: Tuning | None = None, bounds=None, options: MHEOptions | None = None,
+                 **overrides):
+        if overrides.get("rti", True) is not True or (options is not None and not options.rti and "rti" in overrides):
+            raise InputError("mhe_rti: the real-time iteration MHE has rti=True (use mhe for the converged one)")
+        overrides["rti"] = True
+        super().__init__(model, tuning, bounds, options, **overrides)
 
 
 def wrap_masked_np(v: np.ndarray, angle_mask) -> np.ndarray:

@@ -80,10 +80,11 @@ def ensure_toolchain():
     sh(["sh", INSTALL])
 
 
-def build(target: str, folder: Path, build_type: str = "Release", mhe_window: int | None = None,
+def build(target: str, folder: Path, build_type: str = "Release", mhe_window: int | None = None, rti: bool = False,
           smo_profile: str = "full"):
     cpu = TARGETS[target][0]
-    window = ([] if mhe_window is None else [f"-DFW_MHE_WINDOW={mhe_window}"]) + [f"-DFW_SMO_PROFILE={smo_profile}"]
+    window = ([] if mhe_window is None else [f"-DFW_MHE_WINDOW={mhe_window}"]) + [f"-DFW_MHE_RTI={'ON' if rti else 'OFF'}",
+                                                                                 f"-DFW_SMO_PROFILE={smo_profile}"]
     sh(["cmake", "-S", FIRMWARE, "-B", folder, f"-DCMAKE_BUILD_TYPE={build_type}", f"-DCMAKE_TOOLCHAIN_FILE={TOOLCHAIN}",
         f"-DSLIPEST_ARM_CPU={cpu}", f"-DSLIPEST_PYTHON={sys.executable}", *window])
     sh(["cmake", "--build", folder, "-j", str(os.cpu_count() or 2)])
@@ -101,7 +102,7 @@ def run_qemu(target: str, elf: Path) -> dict:
     m = re.search(r"^stack (.*)$", r.stdout, flags=re.M)
     stack = {k: int(v) for k, v in re.findall(r"(\w+) (\d+)", m.group(1))}
     it = re.search(r"^mhe iterations sum (\d+) max (\d+) fallbacks (\d+)$", r.stdout, flags=re.M)
-    window = re.search(r"^mhe window N (\d+)$", r.stdout, flags=re.M)
+    window = re.search(r"^mhe window N (\d+)( rti)?$", r.stdout, flags=re.M)
     if set(stack) != set(ESTIMATORS) or it is None or window is None or int(window.group(1)) == 0:
         sys.exit(f"arm_costs: {target}: the firmware did not run {', '.join(ESTIMATORS)} (an MHE build: "
                  f"FW_MHE_WINDOW > 0):\n{r.stdout[-1000:]}")
@@ -383,14 +384,19 @@ def main(argv=None) -> int:
                          "RelWithDebInfo -O2 -g)")
     ap.add_argument("--smo-profile", default="full", choices=("full", "lean"),
                     help="the SMO's profile in the firmware (FW_SMO_PROFILE; slipest codegen --smo-profile)")
+    ap.add_argument("--mhe-window", type=int, default=10, help="the firmware's MHE window N (FW_MHE_WINDOW)")
+    ap.add_argument("--rti", action="store_true", help="the MHE in its real-time iteration mode (FW_MHE_RTI)")
+    ap.add_argument("--targets", default="m4f,m7", help="comma list of " + ", ".join(TARGETS))
     a = ap.parse_args(argv)
 
     ensure_toolchain()
     results = {}
     for target, (_, prec, _, _) in TARGETS.items():
+        if target not in a.targets.split(","):
+            continue
         folder = a.build / target
         if not a.no_build:
-            build(target, folder, a.build_type, smo_profile=a.smo_profile)
+            build(target, folder, a.build_type, a.mhe_window, a.rti, smo_profile=a.smo_profile)
         elf = folder / "fw.elf"
         q = run_qemu(target, elf)
         with tempfile.TemporaryDirectory() as tmp:
@@ -462,7 +468,7 @@ def main(argv=None) -> int:
               f"{it['sum'] / len(qc):.2f} ({it['sum']} over {len(qc)} steps), max {it['max']}; not converged "
               f"(the EKF estimate reported) on {it['fallbacks']} steps; instructions per iteration (all MHE step "
               f"instructions / iterations, the arrival EKF step included) {sum(qc) / max(it['sum'], 1):,.0f}; "
-              f"steps over 200,000 instructions: {sum(v > 200000 for v in qc)} of {len(qc)}")
+              f"steps over 60,000 instructions: {sum(v > 60000 for v in qc)} of {len(qc)}")
     print()
 
     for target, r in results.items():
@@ -483,11 +489,12 @@ def main(argv=None) -> int:
     print("(__aeabi_d*, __*df3: software double; __fpclassifyf: newlib's isfinite; fmaxf/fminf: library calls)")
     print()
 
-    fd = float_vs_double(results["m4f"]["q"]["estimates"], results["m7"]["q"]["estimates"])
-    print("Float against double (the M4F float firmware against the M7 double one, every sample): "
-          + "; ".join(f"{est} slips {v[0]:.2g}, position {v[1]:.2g} m, status differs on {v[3]} of {v[2]}"
-                      for est, v in fd.items()))
-    print()
+    if "m7" in results:
+        fd = float_vs_double(results["m4f"]["q"]["estimates"], results["m7"]["q"]["estimates"])
+        print("Float against double (the M4F float firmware against the M7 double one, every sample): "
+              + "; ".join(f"{est} slips {v[0]:.2g}, position {v[1]:.2g} m, status differs on {v[3]} of {v[2]}"
+                          for est, v in fd.items()))
+        print()
 
     # the budget's "EKF + SMO code": what a firmware with only those two links in
     only = a.build / "m4f-ekf-smo"
@@ -507,13 +514,16 @@ def main(argv=None) -> int:
     ekf_ram = sz["slip_ekf_t"] + sz["slip_ekf_out_t"] + r["q"]["stack"]["ekf"]
     mhe_ram = sz["slip_mhe_t"] + sz["slip_mhe_out_t"] + r["q"]["stack"]["mhe"]
     n = r["q"]["mhe_n"]
+    mhe_flash = flash(objs, r["own"]["mhe"])
+    mode = "RTI" if a.rti else "converged"
     rows = [
         ("EKF instructions per step (max over the steps)", max(c["ekf"]), 3000),
         ("SMO instructions per step (max over steps 2..100)", max(c["smo"][1:]), 300),
         ("SMO first step (the low-pass filter is designed in init for cfg.dt: the example sets it)", c["smo"][0], 300),
-        (f"MHE N={n} instructions per step (max over the steps)", max(c["mhe"]), 200000),
-        (f"MHE N={n} instructions per step (median of steps 2..100, for reference)", int(statistics.median(c["mhe"][1:])),
-         200000),
+        (f"MHE N={n} {mode} instructions per step (max over the steps)", max(c["mhe"]), 60000),
+        (f"MHE N={n} {mode} instructions per step (median of steps 2..100, for reference)",
+         int(statistics.median(c["mhe"][1:])), 60000),
+        ("MHE flash: its generated unit + mhe.c (B)", mhe_flash, 24 * 1024),
         ("EKF + SMO code: own objects + shared runtime (its descriptor has the MHE's slots here) + newlib members (B)",
          ekf_smo_flash, 16 * 1024),
         ("EKF + SMO code as a controller links it (control_loop.elf: slipest + newlib bytes) (B)",
@@ -522,7 +532,7 @@ def main(argv=None) -> int:
         (f"MHE N={n} RAM: slip_mhe_t (window + scratch) + slip_mhe_out_t + stack of one step (B)", mhe_ram, 32 * 1024),
     ]
     if n != 10:
-        print(f"(the budgets are for N = 10; this firmware's MHE has N = {n})\n")
+        print(f"(the instruction budget is for N = 10; this firmware's MHE has N = {n})\n")
     print("### Budgets: Cortex-M4F, float build, skid_steer\n")
     print("| quantity | measured | budget | verdict |")
     print("|---|---|---|---|")

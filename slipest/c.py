@@ -214,7 +214,7 @@ class CRunner(Estimator):
             what = rt.status_name(status)
             if status == lib.SLIP_ERR_MODEL:
                 raise BindingError(f"{self.name}: no usable generated {self.name} for {model.name} in the C runtime "
-                                   f"built from {rt.generated} ({what}; the MHE: slipest codegen --estimators all)")
+                                   f"built from {rt.generated} ({what}; a build whose SLIPEST_ESTIMATORS leaves it out?)")
             raise InputError(f"{self.name} (C): the settings were refused: {what}")
 
     # -- helpers --------------------------------------------------------------------------------
@@ -553,8 +553,8 @@ class SMO(CRunner):
 class MHE(_Tuned):
     """The C runtime's MHE (slip_mhe_*, projected Gauss-Newton over the generated window). None settings
     take the runtime's defaults (the generated model's tuning and slip bounds, its SLIP_<MODEL>_MHE_*
-    constants); ``N`` (if given) must be the generated window; ``est_factor`` "off" turns the error-estimate
-    stop off."""
+    constants); ``N`` (None: the descriptor's default) up to the build's ``slip_mhe_horizon_max()``;
+    ``est_factor`` "off" turns the error-estimate stop off; ``rti`` True: the real-time iteration mode."""
 
     name = "mhe"
     _c = "mhe"
@@ -562,21 +562,26 @@ class MHE(_Tuned):
 
     def __init__(self, model: Model, tuning: Tuning | None = None, N: int | None = None, bounds=None,
                  max_iter: int | None = None, tol: float | None = None, n_ls: int | None = None,
-                 q_floor: float | None = None, est_factor: float | str | None = None, loop: dict | None = None,
-                 **build):
+                 q_floor: float | None = None, est_factor: float | str | None = None, rti: bool | None = None,
+                 loop: dict | None = None, **build):
         self._bounds = bounds
-        self._opts = {"max_iter": max_iter, "tol": tol, "n_ls": n_ls, "q_floor": q_floor}
+        self._opts = {"max_iter": max_iter, "tol": tol, "n_ls": n_ls, "q_floor": q_floor, "N": N}
         self._est_factor = -1.0 if est_factor == "off" else est_factor
+        self._rti = rti
+        self.rti = bool(rti)
+        self.N = N
         super().__init__(model, tuning, **build)
-        self.N = int(self.runtime.lib.slip_mhe_horizon(self._desc))
-        if N is not None and N != self.N:
-            raise BindingError(f"mhe: the generated C of {model.name} has N = {self.N}, not {N} "
-                               f"(slipest codegen --estimators all --mhe-window {N})")
+        if N is None:
+            self.N = int(self.runtime.lib.slip_mhe_horizon(self._desc))
         if loop is not None:  # the loop's constants of a Python runner (ls_beta, max_rate): the runtime's
             self._check_generated(loop, self._desc.mhe_defaults)
 
     def _config(self, cfg, keep):
         super()._config(cfg, keep)
+        n_max = int(self.runtime.lib.slip_mhe_horizon_max())
+        if self.N is not None and not 1 <= self.N <= n_max:
+            raise BindingError(f"mhe: this C build holds windows N = 1 to {n_max}, not {self.N} "
+                               f"(CMake -DSLIPEST_MHE_N_MAX={self.N})")
         nx = self.model.nx
         if self._bounds is not None:
             lo, hi = self._bounds
@@ -588,6 +593,8 @@ class MHE(_Tuned):
                 setattr(cfg, k, v)
         if self._est_factor is not None:
             cfg.est_factor = float(self._est_factor)
+        if self._rti is not None:
+            cfg.rti = 1 if self._rti else -1
 
     def _info(self, rec):
         nx = self.model.nx
@@ -596,7 +603,17 @@ class MHE(_Tuned):
                 "P_bar_diag": rec["p_bar_diag"][:, :nx].astype(float), "n_active": rec["n_active"].astype(np.int64)}
 
 
-RUNNERS = {"ekf": EKF, "ukf": UKF, "smo": SMO, "mhe": MHE}
+class MHERTI(MHE):
+    """The C runtime's MHE in its real-time iteration mode (Python's MHERTI, ``mhe_rti``)."""
+
+    name = "mhe_rti"
+
+    def __init__(self, model: Model, tuning: Tuning | None = None, **settings):
+        settings["rti"] = True
+        super().__init__(model, tuning, **settings)
+
+
+RUNNERS = {"ekf": EKF, "ukf": UKF, "smo": SMO, "mhe": MHE, "mhe_rti": MHERTI}
 
 
 def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
@@ -616,13 +633,13 @@ def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
     if py.name == "smo":
         return SMO, {"gains": py.gains_vector, "cutoff_hz": py.cutoff_hz, "filter_method": py.filter_method,
                      "structure": py.options.structure()}
-    if py.name == "mhe":
+    if py.name in ("mhe", "mhe_rti"):
         if py.solver != "gn":
             raise BindingError(f"mhe: the C runtime runs the Gauss-Newton solver, not {py.solver!r}")
         o = py.options
-        return MHE, {"tuning": py.tuning, "N": py.N, "bounds": (py.lb, py.ub), "max_iter": py.max_iter,
+        return RUNNERS[py.name], {"tuning": py.tuning, "N": py.N, "bounds": (py.lb, py.ub), "max_iter": py.max_iter,
                      "tol": py.tol, "n_ls": py.n_ls, "q_floor": py.q_floor,
-                     "est_factor": "off" if py.est_factor is None else py.est_factor,
+                     "est_factor": "off" if py.est_factor is None else py.est_factor, "rti": o.rti,
                      "loop": {"ls_beta": o.ls_beta, "max_rate": o.max_rate}}
     raise BindingError(f"{py.name}: not in the C runtime (it runs {', '.join(RUNNERS)})")
 

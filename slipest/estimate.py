@@ -111,7 +111,7 @@ def build_estimator(name: str, vehicle: logs.Vehicle, model):
     if name == "smo":
         gains = {k: v for k, v in vehicle.smo.items() if k not in logs.vehicle.SMO_OPTION_KEYS}
         options = {"gains": gains or None, "cutoff_hz": vehicle.smo.get("cutoff_hz"), "profile": vehicle.smo.get("profile")}
-    elif name == "mhe":
+    elif name in ("mhe", "mhe_rti"):
         # vehicle-file key -> MHE option
         options = {logs.vehicle.MHE_OPTION[key]: v for key, v in vehicle.mhe.items()}
     return registry.make(name, model, vehicle.tuning, **options)

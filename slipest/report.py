@@ -21,12 +21,13 @@ STYLES = {
     "smo": {"color": "tab:green", "ls": "-.", "lw": 1.4, "alpha": 1.0, "zorder": 4},
     "ukf": {"color": "tab:orange", "ls": "--", "lw": 1.7, "alpha": 1.0, "zorder": 5},
     "ekf": {"color": "tab:blue", "ls": ":", "lw": 1.8, "alpha": 1.0, "zorder": 6},
+    "mhe_rti": {"color": "tab:purple", "ls": "-", "lw": 1.2, "alpha": 0.9, "zorder": 4.5},
 }
 #: Line style of each estimator in the figures.
 LINE_STYLES = {e: s["ls"] for e, s in STYLES.items()}
 #: The covariance a run's ``info`` carries per step (its diagonal), for the +-2 sigma bands: the filters'
 #: own, the MHE's arrival covariance (the filtered covariance N steps back: wider than its window's).
-SIGMA_KEYS = {"ekf": "P_diag", "ukf": "P_diag", "mhe": "P_bar_diag"}
+SIGMA_KEYS = {"ekf": "P_diag", "ukf": "P_diag", "mhe": "P_bar_diag", "mhe_rti": "P_bar_diag"}
 
 
 class Progress:
