@@ -264,6 +264,7 @@ def generate_files(targets: list[Target], precisions: tuple[str, ...],
     files = {TYPES_HEADER: descriptor.types_header(), status.STATUS_HEADER: status.status_header()}
     if "float" in precisions:
         files.update(math_f_files(precisions))
+    files.update(motor_lag_files(precisions))
     for t in targets:
         files.update(model_files(t, precisions, estimators, required, notes))
     return files
@@ -279,6 +280,34 @@ def math_f_files(precisions: tuple[str, ...]) -> dict[str, str]:
     return {name: head + (src / name).read_text() for name in (ctext.MATH_F_HEADER, "slip_math_f.c")}
 
 
+
+
+#: File stem of the commanded wheel speeds' lag (slipest.models.command.MOTOR_LAG), model-agnostic.
+MOTOR_LAG_UNIT = "slip_motor_lag"
+
+
+def motor_lag_files(precisions: tuple[str, ...]) -> dict[str, str]:
+    """slip_motor_lag_{d,f}.c/.h: the first-order motor lag of commanded wheel speeds
+    (:data:`slipest.models.command.MOTOR_LAG`, the one rule), for the runtime's slip_command_lag_step."""
+    from slipest.models import ranges
+    from slipest.models.command import LAG_MAX, MOTOR_LAG
+
+    files = {}
+    for precision in precisions:
+        p = PRECISIONS[precision][0]
+        unit = f"{MOTOR_LAG_UNIT}_{p}"
+        f = _renamed(MOTOR_LAG, unit)
+        c, h = _codegen(unit, {unit: f}, precision, {})
+        head = banner(None, "commanded wheel speed -> actual speed, first-order motor lag "
+                      "(slipest.models.command.MOTOR_LAG)", precision, precisions,
+                      agnostic="model-agnostic motor lag", extra=(CALLING_NOTE,))
+        files[unit + ".c"] = _finish_c(unit, c, precision, head)
+        guard = unit.upper() + "_H"
+        limits = (f"/* the ranges of the lag's inputs (slipest.models.command.LAG_MAX, slipest.models.ranges.DT_MAX) */\n"
+                  f"#define SLIP_MOTOR_LAG_TAU_MAX {LAG_MAX!r}\n#define SLIP_MOTOR_LAG_DT_MAX {ranges.DT_MAX!r}\n\n")
+        files[unit + ".h"] = _finish_h(unit, h, precision, head).replace(
+            f"#define {guard}\n\n", f"#define {guard}\n\n" + limits, 1)
+    return files
 
 
 # -- output folder ---------------------------------------------------------------------------------

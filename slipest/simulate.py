@@ -179,9 +179,11 @@ def _signal(name: str, comment: str = "", **keys) -> str:
     return "\n".join(lines)
 
 
-def vehicle_text(run, fmt: str, argv: list[str]) -> str:
+def vehicle_text(run, fmt: str, argv: list[str], wheels: str = "encoder") -> str:
     sp, s = run.spec, run.spec.sensors
     csv = fmt == "csv"
+    command = wheels == "command"
+    lag = float(sp.vehicle.motor_lag)
     v = sp.vehicle
     head = [f"# Written by `slipest {' '.join(argv)}`: the simulator's {sp.name} run",
             f"# ({sp.description}), seed {run.seed}, noise {run.noise}, {run.duration:g} s.", ""]
@@ -206,9 +208,17 @@ def vehicle_text(run, fmt: str, argv: list[str]) -> str:
             "[log]", f'format = "{"csv" if csv else "bag"}"']
         if csv:
             body += ['time_unit = "s"              # every time column: the logger clock', ""]
-            body += [_signal("wheel_left", f"encoder speed: count difference over each sample, {s.encoder_rate:g} Hz",
-                             column="wheel_l", unit="rad/s", time="t_wheel"), "",
-                     _signal("wheel_right", column="wheel_r", unit="rad/s", time="t_wheel"), "",
+            if command:
+                body += [_signal("wheel_left", f"the commanded speed as sent, {s.command_rate:g} Hz, held between; "
+                                 "the drive follows it with its lag", column="cmd_l", unit="rad/s", time="t_cmd",
+                                 kind="command", lag_s=lag), "",
+                         _signal("wheel_right", column="cmd_r", unit="rad/s", time="t_cmd", kind="command",
+                                 lag_s=lag), ""]
+            else:
+                body += [_signal("wheel_left", f"encoder speed: count difference over each sample, "
+                                 f"{s.encoder_rate:g} Hz", column="wheel_l", unit="rad/s", time="t_wheel"), "",
+                         _signal("wheel_right", column="wheel_r", unit="rad/s", time="t_wheel"), ""]
+            body += [
                      _signal("antenna_1", f"{s.gnss_rate:g} Hz", lat="ant1_lat", lon="ant1_lon", alt="ant1_alt",
                              unit="deg", time_offset=-s.gnss_latency, time="t_gnss"), "",
                      _signal("antenna_2", lat="ant2_lat", lon="ant2_lon", alt="ant2_alt", unit="deg",
@@ -220,15 +230,27 @@ def vehicle_text(run, fmt: str, argv: list[str]) -> str:
                                      time_offset=-s.gnss_latency)]
             body += ["", _signal("yaw_rate", f"the gyro, {s.gyro_rate:g} Hz, with bias (a state) and noise",
                                  column="gyro_z", unit="rad/s", time="t_gyro")]
-            later = [f"cmd_l, cmd_r (time t_cmd): the commanded wheel speeds, rad/s, {s.command_rate:g} Hz",
+            later = [f"wheel_l, wheel_r (time t_wheel): the encoder speeds, rad/s, {s.encoder_rate:g} Hz" if command
+                     else f"cmd_l, cmd_r (time t_cmd): the commanded wheel speeds, rad/s, {s.command_rate:g} Hz",
                      f"count_l, count_r (time t_wheel): the encoder counts ({s.encoder_cpr} per wheel revolution)",
                      "gnss_fix_time (time t_gnss): each fix's time of validity on the logger clock (its stamp minus "
                      "the latency)"]
         else:
-            body += ["",
-                     _signal("wheel_left", f"encoder speed: count difference over each sample, {s.encoder_rate:g} Hz",
-                             topic="/joint_states", field="velocity", joint=JOINTS[0], unit="rad/s"), "",
-                     _signal("wheel_right", topic="/joint_states", field="velocity", joint=JOINTS[1], unit="rad/s"), "",
+            if command:
+                body += ["",
+                         _signal("wheel_left", f"the commanded speed as sent, {s.command_rate:g} Hz; the drive follows "
+                                 "it with its lag", topic="/wheel_commands", field="velocity", joint=JOINTS[0],
+                                 unit="rad/s", kind="command", lag_s=lag), "",
+                         _signal("wheel_right", topic="/wheel_commands", field="velocity", joint=JOINTS[1],
+                                 unit="rad/s", kind="command", lag_s=lag), ""]
+            else:
+                body += ["",
+                         _signal("wheel_left", f"encoder speed: count difference over each sample, "
+                                 f"{s.encoder_rate:g} Hz", topic="/joint_states", field="velocity", joint=JOINTS[0],
+                                 unit="rad/s"), "",
+                         _signal("wheel_right", topic="/joint_states", field="velocity", joint=JOINTS[1],
+                                 unit="rad/s"), ""]
+            body += [
                      _signal("antenna_1", f"{s.gnss_rate:g} Hz", topic="/gnss/rear/fix", lat="latitude",
                              lon="longitude", alt="altitude", unit="deg", time_offset=-s.gnss_latency), "",
                      _signal("antenna_2", topic="/gnss/front/fix", lat="latitude", lon="longitude",
@@ -240,7 +262,8 @@ def vehicle_text(run, fmt: str, argv: list[str]) -> str:
                                      time_offset=-s.gnss_latency)]
             body += ["", _signal("yaw_rate", f"the gyro, {s.gyro_rate:g} Hz, with bias (a state) and noise",
                                  topic="/imu/angular_velocity", field="vector.z", unit="rad/s")]
-            later = [f"/wheel_commands (sensor_msgs/JointState) velocity: the commanded wheel speeds, rad/s, "
+            later = [f"/joint_states velocity: the encoder speeds, rad/s, {s.encoder_rate:g} Hz" if command else
+                     f"/wheel_commands (sensor_msgs/JointState) velocity: the commanded wheel speeds, rad/s, "
                      f"{s.command_rate:g} Hz",
                      f"/joint_states position: the wheel angles from the encoder counts ({s.encoder_cpr} per revolution)"]
         body += ["", "# In the log but not mapped (the vehicle file cannot declare them yet, the estimators do not",
@@ -332,16 +355,23 @@ def report_text(run, fmt: str, argv: list[str]) -> str:
 # -- the command ------------------------------------------------------------------------------------
 
 def simulate(scenario: str, out, fmt: str = "csv", seed: int = 0, duration: float | None = None,
-             argv: list[str] | None = None) -> Path:
-    """The whole command: simulate ``scenario`` and write the run to the folder ``out``; returns the log's path."""
+             argv: list[str] | None = None, wheels: str = "encoder") -> Path:
+    """The whole command: simulate ``scenario`` and write the run to the folder ``out``; returns the log's path.
+    ``wheels = "command"``: the vehicle file maps the commanded wheel speeds as the wheel signals."""
     if fmt not in FORMATS:
         raise ValueError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
+    if wheels not in simulator.WHEEL_SIGNALS:
+        raise ValueError(f"--wheels: expected one of {', '.join(simulator.WHEEL_SIGNALS)}, got {wheels!r}")
+    if wheels == "command" and simulator.spec(scenario).kind != "skid_steer":
+        raise ValueError(f"--wheels command: {scenario} is the single-wheel rig, whose input is the carriage "
+                         "speed (its wheel signals are the skid-steer's)")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"--seed: expected an integer >= 0, got {seed!r}")
     simulator.spec(scenario)
     out = Path(out)
     check_out_dir(out.resolve())
-    argv = argv or ["simulate", scenario, "--out", str(out), "--format", fmt, "--seed", str(seed)]
+    argv = argv or (["simulate", scenario, "--out", str(out), "--format", fmt, "--seed", str(seed)]
+                    + (["--wheels", wheels] if wheels != "encoder" else []))
     run = simulator.simulate(scenario, seed=seed, duration=duration)
     skid = run.spec.kind == "skid_steer"
     if fmt == "csv":
@@ -351,7 +381,7 @@ def simulate(scenario: str, out, fmt: str = "csv", seed: int = 0, duration: floa
         write_log = lambda p, r: bag(p, r, ros1=fmt == "ros1")  # noqa: E731
     write_outputs(out, {
         LOG_NAMES[fmt]: lambda p: write_log(p, run),
-        "vehicle.toml": lambda p: p.write_text(vehicle_text(run, fmt, argv)),
+        "vehicle.toml": lambda p: p.write_text(vehicle_text(run, fmt, argv, wheels)),
         "truth.csv": lambda p: write_truth(p, run),
         "report.md": lambda p: p.write_text(report_text(run, fmt, argv)),
     })

@@ -281,8 +281,17 @@ def wheel_angle_std(sensors: RigSensors) -> float:
     return 2 * math.pi / sensors.wheel_cpr / math.sqrt(12)
 
 
-def make_scenario(name: str, noise: str = "gaussian", seed: int = 0, duration: float | None = None):
+#: The skid-steer's wheel signals: the encoders' speeds, or the commanded speeds as the controller sent them.
+WHEEL_SIGNALS = ("encoder", "command")
+
+
+def make_scenario(name: str, noise: str = "gaussian", seed: int = 0, duration: float | None = None,
+                  wheels: str = "encoder"):
     """The run as a :class:`~slipest.models.scenarios.Scenario` (module docstring: what the estimators get).
+
+    ``wheels = "command"`` (skid-steer): the steps and the input are the commanded wheel speeds at the
+    command rate, as a log whose wheel signals are commands gives them (raw: the lag is the estimator
+    side's, :mod:`slipest.models.command`); ``extras["command_lag"]``: the drives' lag per input (s).
 
     ``extras``: ``run`` (the :class:`SimRun`), ``step_ms`` (each step's ms index), ``starts`` ((start, end)
     s of each start from rest, on the scenario's time axis), ``terrain`` (per step), ``slips`` (the true
@@ -290,12 +299,23 @@ def make_scenario(name: str, noise: str = "gaussian", seed: int = 0, duration: f
     """
     from ..scenarios import Scenario
 
+    if wheels not in WHEEL_SIGNALS:
+        raise ValueError(f"wheels: expected one of {', '.join(WHEEL_SIGNALS)}, got {wheels!r}")
     run = simulate(name, seed=seed, duration=duration, noise=noise)
     model = run.model()
+    command_lag = None
+    if wheels == "command" and run.spec.kind != "skid_steer":
+        raise ValueError(f"{name}: commanded wheel speeds as the input are for the skid-steer scenarios")
     if run.spec.kind == "skid_steer":
-        wheels = run.streams["wheels"]
-        steps = wheels.stamps
-        U = np.column_stack([wheels.columns["w_l"], wheels.columns["w_r"]])
+        if wheels == "command":
+            cmd = run.streams["commands"]
+            steps = cmd.stamps
+            U = np.column_stack([cmd.columns["cmd_l"], cmd.columns["cmd_r"]])
+            command_lag = (run.spec.vehicle.motor_lag,) * 2
+        else:
+            enc = run.streams["wheels"]
+            steps = enc.stamps
+            U = np.column_stack([enc.columns["w_l"], enc.columns["w_r"]])
         Z = np.full((steps.size, model.nz), np.nan)
         gnss = run.streams["gnss"]
         period = float(np.median(np.diff(steps)))
@@ -336,7 +356,7 @@ def make_scenario(name: str, noise: str = "gaussian", seed: int = 0, duration: f
                               for n in model.states])
     t_first = float(ms_to_s(steps[0]))
     starts = [(a - t_first, b - t_first) for a, b in run.moving_segments() if a >= t_first]
-    extras = {"run": run, "step_ms": steps, "starts": starts, "terrain": truth["terrain"],
+    extras = {"run": run, "step_ms": steps, "starts": starts, "terrain": truth["terrain"], "command_lag": command_lag,
               "slips": {n: truth[n] for n in model.spec.slip_states},
               "Z_true": model.h.map(steps.size)(x_true.T, U_true.T, model.p).full().T}
     return Scenario(name=name, paper="sim", description=run.spec.description, model=model, t=t, U=U, Z=Z, mask=mask,
@@ -384,4 +404,4 @@ def settling_time(t: np.ndarray, err: np.ndarray, start: float, end: float,
 __all__ = ["SIM_SCENARIOS", "SPECS", "SimSpec", "SimRun", "Stream", "Terrain", "TerrainPlan", "TERRAINS", "terrain",
            "SkidSteerVehicle", "SingleWheelRig", "SkidSteerSensors", "RigSensors", "NOISE_MODELS", "LOG_EPOCH",
            "BASE_DT", "simulate", "make_scenario", "attach_nearest", "gnss_pose", "meas_std", "wheel_angle_std",
-           "settling_time", "start_settling", "LONGITUDINAL", "SETTLE_THRESHOLD", "SETTLE_HOLD", "spec"]
+           "settling_time", "start_settling", "LONGITUDINAL", "WHEEL_SIGNALS", "SETTLE_THRESHOLD", "SETTLE_HOLD", "spec"]

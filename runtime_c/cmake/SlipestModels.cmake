@@ -173,6 +173,13 @@ macro(slipest_collect_models)
     list(APPEND SLIPEST_GENERATED_SOURCES "${SLIPEST_GENERATED_DIR}/slip_math_f.c")
     list(APPEND SLIPEST_GENERATED_HEADERS "${SLIPEST_GENERATED_DIR}/slip_math_f.h")
   endif()
+  # the commanded wheel speeds' motor lag (slipest.models.command.MOTOR_LAG), model-agnostic: slip_command_lag_step
+  if(NOT EXISTS "${SLIPEST_GENERATED_DIR}/slip_motor_lag_${_s}.c")
+    message(FATAL_ERROR "SLIPEST_GENERATED_DIR=${SLIPEST_GENERATED_DIR}: no slip_motor_lag_${_s}.c "
+                        "(regenerate: slipest codegen --out DIR)")
+  endif()
+  list(APPEND SLIPEST_GENERATED_SOURCES "${SLIPEST_GENERATED_DIR}/slip_motor_lag_${_s}.c")
+  list(APPEND SLIPEST_GENERATED_HEADERS "${SLIPEST_GENERATED_DIR}/slip_motor_lag_${_s}.h")
   list(REMOVE_DUPLICATES SLIPEST_ESTIMATORS_FOUND)
   if(SLIPEST_GENERATED_DEFINITIONS)
     list(REMOVE_DUPLICATES SLIPEST_GENERATED_DEFINITIONS)

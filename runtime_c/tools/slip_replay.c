@@ -34,8 +34,8 @@
 typedef struct {
     const char *model, *estimator, *out, *in;
     const char *spec_hash;   /* --spec-hash: the structure the caller expects, NULL: not checked */
-    double q[LIST_MAX], r[LIST_MAX], p0d[LIST_MAX], gains[LIST_MAX], params[LIST_MAX];
-    int nq, nr, np0, ng, nparams;
+    double q[LIST_MAX], r[LIST_MAX], p0d[LIST_MAX], gains[LIST_MAX], params[LIST_MAX], lag[LIST_MAX];
+    int nq, nr, np0, ng, nparams, nlag;
     double cutoff;
     int tustin; /* -1: not given */
     int diagnostics;
@@ -59,6 +59,8 @@ static void usage(void)
             "  --q V,V,...       process noise intensity per state (Q = diag(q) dt); default: the model's\n"
             "  --r V,V,...       measurement noise variance per measurement; default: the model's\n"
             "  --p0-diag V,...   initial covariance diagonal; default: the model's P0\n"
+            "  --command-lag V,...  per input: the motor lag (s) of a commanded wheel speed, 0 for an encoder;\n"
+            "                    commands pass the lag (slip_command_lag_step) before the estimator; default all 0\n"
             "  --gains V,...     SMO gains in the order of the model's smo_defaults->gain_names\n"
             "  --cutoff HZ       SMO low-pass cut-off\n"
             "  --filter zoh|tustin  SMO low-pass discretisation\n"
@@ -139,6 +141,8 @@ static int parse_args(int argc, char **argv, options_t *o)
                 if (!parse_list(a, v, o->params, &o->nparams)) return 0;
             } else if (strcmp(a, "--spec-hash") == 0) {
                 o->spec_hash = v;
+            } else if (strcmp(a, "--command-lag") == 0) {
+                if (!parse_list(a, v, o->lag, &o->nlag)) return 0;
             } else if (strcmp(a, "--p0-diag") == 0) {
                 if (!parse_list(a, v, o->p0d, &o->np0)) return 0;
             } else if (strcmp(a, "--gains") == 0) {
@@ -361,6 +365,8 @@ int main(int argc, char **argv)
     slip_real_t params[SLIP_NP_MAX];
     slip_real_t x0[SLIP_NX_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX];
     uint8_t mask[SLIP_NZ_MAX];
+    slip_command_lag_t lag;
+    slip_real_t lag_tau[SLIP_NU_MAX], u_cmd[SLIP_NU_MAX];
     double t_prev = 0.0;     /* the previous row's time (rows must increase) */
     double t_state = 0.0;    /* the time of the estimator's state: the last accepted row */
     long row = 0;
@@ -419,6 +425,17 @@ int main(int argc, char **argv)
                     o.horizon);
             return 2;
         }
+    }
+    if (o.nlag && o.nlag != m->nu) {
+        fprintf(stderr, "slip_replay: --command-lag: expected %d values for %s (one per input), got %d\n",
+                (int)m->nu, m->name, o.nlag);
+        return 2;
+    }
+    for (i = 0; i < m->nu; ++i) lag_tau[i] = (slip_real_t)(o.nlag ? o.lag[i] : 0.0);
+    if (slip_command_lag_init(&lag, m->nu, lag_tau) != SLIP_OK) {
+        fprintf(stderr, "slip_replay: --command-lag: each lag must be 0 (an encoder) or a time constant > 0 s "
+                        "within the runtime's range (slipest.models.command.LAG_MAX)\n");
+        return 2;
     }
     if (o.nq && o.nq != m->nx) {
         fprintf(stderr, "slip_replay: --q: expected %d values for %s, got %d\n", (int)m->nx, m->name, o.nq);
@@ -614,7 +631,13 @@ int main(int argc, char **argv)
                 fclose(in);
                 return fail(lineno, fcol[c], "u_%s: non-finite input '%s'", m->input_names[j], f);
             }
-            u[j] = (slip_real_t)v;
+            u_cmd[j] = (slip_real_t)v;
+        }
+        /* commanded inputs through the motor lag (encoders as they are), over the time since the previous row */
+        if (slip_command_lag_step(&lag, u_cmd, (slip_real_t)(t - t_prev), u) != SLIP_OK) {
+            fclose(in);
+            return fail(lineno, fcol[t_col], "t: the interval since the previous row is out of the motor lag's "
+                        "range%s%s", "", "");
         }
         for (j = 0; j < m->nz; ++j) {
             int c = z_col[j];

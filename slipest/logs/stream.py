@@ -22,6 +22,7 @@ from decimal import Decimal
 import numpy as np
 
 from slipest.models import pose_from_antennas
+from slipest.models.command import actual_speeds
 
 from .geodesy import geodetic_to_enu
 from .readers import Locs, Series, _short, ns_text  # noqa: F401 (ns_text: see SampleStream)
@@ -244,6 +245,15 @@ def build_stream(series: dict[str, Series], vehicle: Vehicle, model, notes=()) -
             v = _heading_si(s)
         else:
             v = si(s)
+        if s.spec.source == "command":
+            # the wheel's actual speed: the commands (held from each sample on) through the drive's lag, the
+            # interval means as an encoder's (slipest.models.command); a NaN sample: the command before holds
+            ok = np.isfinite(v)
+            if np.count_nonzero(ok):
+                v = v.copy()
+                v[ok] = actual_speeds(s.t[ok], v[ok], s.spec.lag_s)
+            notes.append(f"signals.{nm}: commanded wheel speeds, turned into the wheel's actual speed by a "
+                         f"first-order motor lag of {s.spec.lag_s:g} s (lag_s); the slips are against it")
         u_cols.append((nm, s, v))
     # valid samples of the step stream: its own value and the other input (when on the same stream)
     valid = np.isfinite(u_cols[0][2])

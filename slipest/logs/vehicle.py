@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from slipest.models import MODELS, get_model
+from slipest.models.command import check_lag
 from slipest.report import one_line
 from slipest.models.estimator import DEFAULT_TUNING, InputError, Tuning, check_std
 
@@ -78,9 +79,13 @@ DEFAULT_USE = {"ground_speed": "reference", "yaw_rate": "estimators"}
 SYNC_KEYS = {"alignment", "max_attach", "max_interp_span", "max_wheel_gap"}
 LOG_KEYS = {"format", "time_unit", "delimiter"}
 SIGNAL_KEYS_CSV = {"column", "x", "y", "lat", "lon", "alt", "time", "time_unit", "time_offset", "unit", "scale",
-                   "frame", "use"}
+                   "frame", "use", "kind", "lag_s"}
 SIGNAL_KEYS_BAG = {"topic", "field", "joint", "x", "y", "lat", "lon", "alt", "stamp", "time_offset", "unit",
-                   "scale", "frame", "use"}
+                   "scale", "frame", "use", "kind", "lag_s"}
+#: ``kind`` of a skid-steer wheel signal: "encoder" (measured speeds, the default) or "command" (the
+#: speeds sent to the drives; with ``lag_s``, the drives' first-order lag: slipest.models.command).
+WHEEL_KINDS = ("encoder", "command")
+WHEEL_SIGNALS = ("wheel_left", "wheel_right")
 SMO_KEYS = {"skid_steer": {"Lv", "La", "Lw", "L2", "cutoff_hz"}, "single_wheel": {"L1", "L2", "L3", "cutoff_hz"}}
 MHE_KEYS = {"horizon", "max_iter"}
 #: [mhe] key -> its MHEOptions field (the estimate command passes them as such).
@@ -127,6 +132,8 @@ class SignalSpec:
     scale: float = 1.0
     frame: str = "enu"                  # heading: "enu" (CCW from east) or "compass" (CW from north)
     use: str = "estimators"             # ground_speed, yaw_rate: SIGNAL_USES
+    source: str = "encoder"             # wheel_left, wheel_right: the vehicle file's kind (WHEEL_KINDS)
+    lag_s: float = 0.0                  # s, the motor lag of a commanded wheel speed (0: an encoder)
 
     @property
     def geodetic(self) -> bool:
@@ -475,11 +482,30 @@ def _signal(path, name, kind, spec, fmt, default_tu, model_name) -> SignalSpec:
         scale = _number(path, table, "scale", spec["scale"], limits="scale")
         if scale == 0:
             _fail(path, table, "scale", "must not be 0")
+    source, lag_s = "encoder", 0.0
+    if "kind" in spec:
+        if not (model_name == "skid_steer" and name in WHEEL_SIGNALS):
+            _fail(path, table, "kind", "kind is for the skid-steer's wheel signals (wheel_left, wheel_right)")
+        if spec["kind"] not in WHEEL_KINDS:
+            _fail(path, table, "kind", f"expected \"encoder\" (measured wheel speeds) or \"command\" (the speeds "
+                                       f"sent to the drives, with lag_s), got {spec['kind']!r}")
+        source = spec["kind"]
+    if "lag_s" in spec:
+        if source != "command":
+            _fail(path, table, "lag_s", "lag_s (the drives' motor lag) is for a commanded wheel speed: "
+                                        "kind = \"command\"")
+        try:
+            lag_s = check_lag("lag_s", spec["lag_s"])
+        except ValueError as e:
+            _fail(path, table, "lag_s", str(e))
+    elif source == "command":
+        _fail(path, table, "kind", "a commanded wheel speed needs lag_s (s, the first-order time constant "
+                                   "of the drive from command to wheel speed)")
     offset = Decimal(0)
     if "time_offset" in spec:
         offset = Decimal(repr(_number(path, table, "time_offset", spec["time_offset"], limits="time_offset")))
     s = SignalSpec(name=name, kind=kind, unit=unit, components=comps, time_offset=offset, scale=scale,
-                   frame=spec.get("frame", "enu"), use=use)
+                   frame=spec.get("frame", "enu"), use=use, source=source, lag_s=lag_s)
     if fmt == "csv":
         if unit == "quaternion":
             _fail(path, table, "unit", "a quaternion heading needs a bag message field; a CSV heading is rad or deg")

@@ -503,6 +503,36 @@ const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe);
 int32_t slip_mhe_horizon(const slip_model_t *model);
 /**@}*/
 
+/* ------------------------------------------------------------------------------------------------ */
+/** @name Commanded wheel speeds                                                                     */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+/**
+ * Commanded inputs turned into the wheels' actual speeds by a first-order motor lag, before an
+ * estimator step (Python: slipest.models.command; the rule is generated: slip_motor_lag_<d|f>.c). A
+ * command sample is in force from its time until the next; over each interval the lag is solved
+ * exactly and the estimator's input is the interval's mean actual speed. Inputs with lag 0 (encoders)
+ * pass through. Caller-owned, no malloc.
+ */
+typedef struct slip_command_lag {
+    int32_t n;                        /**< number of inputs (the model's nu) */
+    int32_t started;                  /**< 0 until the first sample */
+    slip_real_t tau[SLIP_NU_MAX];     /**< per input: lag time constant (s) of a command, 0 for an encoder */
+    slip_real_t w[SLIP_NU_MAX];       /**< actual speed at the last sample */
+    slip_real_t cmd[SLIP_NU_MAX];     /**< the command in force since the last sample */
+} slip_command_lag_t;
+
+/** Set up @p lag for @p n inputs (1..SLIP_NU_MAX) with lags @p tau (n values: 0, or in (0, 60] s).
+ *  SLIP_ERR_ARGUMENT (NULL, n out of range) or SLIP_ERR_RANGE (a lag outside its range). */
+slip_status_t slip_command_lag_init(slip_command_lag_t *lag, int32_t n, const slip_real_t *tau);
+/** One sample: @p u (n commands and encoder speeds) to @p u_actual (n values: the estimator's input).
+ *  The first sample starts in steady state (u_actual = u, @p dt ignored); later ones need dt > 0
+ *  (finite, at most the estimators' dt_max). A non-finite @p u (SLIP_ERR_NONFINITE) or a bad dt
+ *  (SLIP_ERR_RANGE) leaves @p lag as it was. */
+slip_status_t slip_command_lag_step(slip_command_lag_t *lag, const slip_real_t *u, slip_real_t dt,
+                                    slip_real_t *u_actual);
+/**@}*/
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif
