@@ -217,10 +217,12 @@ def signals_table(vehicle: logs.Vehicle, model, stream: logs.SampleStream, ests:
     rows = []
     for name in vehicle.signals:
         ch = stream.channels.get(name, ())
-        row = [name, vehicle.signals[name].kind, ", ".join(ch) or "-"]
+        sig = vehicle.signals[name]
+        row = [name, sig.kind + (f" (command, lag {sig.lag_s:g} s)" if sig.source == "command" else ""),
+               ", ".join(ch) or "-"]
         for e, est in ests.items():
             if any(c in model.inputs for c in ch):
-                row.append("used (input)")
+                row.append("used (input)" if sig.source != "command" else "used (input: the actual speed)")
             elif not ch:
                 row.append("unused" + (" (reference slip only)" if name in ("ground_speed", "yaw_rate", "wheel_speed")
                                        and stream.reference else ""))

@@ -157,7 +157,8 @@ def test_every_file_has_the_banner(fresh):
         assert "regenerate: slipest codegen --model" in head, name
         m = re.search(r"^ \* model: +(\S+)", head, re.M)
         assert m, name
-        if name in ("slip_model_types.h", "slip_status.h", "slip_math_f.h", "slip_math_f.c"):  # model-agnostic
+        if name in ("slip_model_types.h", "slip_status.h", "slip_math_f.h", "slip_math_f.c", "slip_motor_lag_d.c",
+                    "slip_motor_lag_d.h", "slip_motor_lag_f.c", "slip_motor_lag_f.h"):  # model-agnostic
             assert m.group(1) == "none", name
         else:
             t = by_name[m.group(1)]

@@ -123,6 +123,10 @@ def test_simulate_writes_commands_and_estimate_lags_them(tmp_path):
     k0 = cmd.stamps.size - stream.K                       # the steps before the first complete measurement
     assert np.allclose(stream.U[1:, 0], want[k0 + 1:], rtol=0, atol=1e-9)
     assert any("motor lag of 0.15 s" in n for n in stream.notes)
+    from slipest.estimate import estimate
+    estimate(log, tmp_path / "sim" / "vehicle.toml", estimators="ekf", out=tmp_path / "est")
+    report = (tmp_path / "est" / "report.md").read_text()
+    assert "| wheel_left | wheel_speed (command, lag 0.15 s) | w_l | used (input: the actual speed) |" in report
 
 
 def vehicle_with(tmp_path, extra_left: str, extra_right: str = "") -> Path:
