@@ -117,6 +117,10 @@ typedef struct slip_model_{s} {{
     const {real} *state_range_upper;    /**< nx: highest value of each state in x0 */
     const {real} *param_lower;          /**< n_params: lowest value of each model parameter */
     const {real} *param_upper;          /**< n_params: highest value of each model parameter */
+    {CASADI_INT} course_state;           /**< heading state initialised from a ground velocity's course where no
+                                           measurement gives it (Model.course_heading), -1 if none */
+    {CASADI_INT} course_east, course_north; /**< the measurements of that ground velocity (east, north) */
+    {real} course_min_speed;            /**< slowest ground velocity whose course is used (ranges.COURSE_MIN_SPEED) */
     {real} dt_max;                      /**< largest step (s): dt in (0, dt_max] */
     {real} variance_min;                /**< smallest r and P0 diagonal entry */
     {real} variance_max;                /**< largest q, r and P0 diagonal entry */
@@ -334,6 +338,10 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
                   f"    .state_range_upper = {v}_state_range_upper,",
                   f"    .param_lower = {v}_param_lower,",
                   f"    .param_upper = {v}_param_upper,",
+                  f"    .course_state = {m.course_index[0]},",
+                  f"    .course_east = {m.course_index[1]},",
+                  f"    .course_north = {m.course_index[2]},",
+                  f"    .course_min_speed = {lit(ranges.COURSE_MIN_SPEED)},",
                   f"    .dt_max = {lit(ranges.DT_MAX)},",
                   f"    .variance_min = {lit(ranges.VARIANCE_MIN)},",
                   f"    .variance_max = {lit(ranges.VARIANCE_MAX)},"]

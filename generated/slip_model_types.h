@@ -141,6 +141,10 @@ typedef struct slip_model_d {
     const double *state_range_upper;    /**< nx: highest value of each state in x0 */
     const double *param_lower;          /**< n_params: lowest value of each model parameter */
     const double *param_upper;          /**< n_params: highest value of each model parameter */
+    int32_t course_state;           /**< heading state initialised from a ground velocity's course where no
+                                           measurement gives it (Model.course_heading), -1 if none */
+    int32_t course_east, course_north; /**< the measurements of that ground velocity (east, north) */
+    double course_min_speed;            /**< slowest ground velocity whose course is used (ranges.COURSE_MIN_SPEED) */
     double dt_max;                      /**< largest step (s): dt in (0, dt_max] */
     double variance_min;                /**< smallest r and P0 diagonal entry */
     double variance_max;                /**< largest q, r and P0 diagonal entry */
@@ -238,6 +242,10 @@ typedef struct slip_model_f {
     const float *state_range_upper;    /**< nx: highest value of each state in x0 */
     const float *param_lower;          /**< n_params: lowest value of each model parameter */
     const float *param_upper;          /**< n_params: highest value of each model parameter */
+    int32_t course_state;           /**< heading state initialised from a ground velocity's course where no
+                                           measurement gives it (Model.course_heading), -1 if none */
+    int32_t course_east, course_north; /**< the measurements of that ground velocity (east, north) */
+    float course_min_speed;            /**< slowest ground velocity whose course is used (ranges.COURSE_MIN_SPEED) */
     float dt_max;                      /**< largest step (s): dt in (0, dt_max] */
     float variance_min;                /**< smallest r and P0 diagonal entry */
     float variance_max;                /**< largest q, r and P0 diagonal entry */

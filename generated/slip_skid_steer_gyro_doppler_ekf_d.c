@@ -3,7 +3,7 @@
  *
  * model:      skid_steer_gyro_doppler (slipest.models.skid_steer.SkidSteerGyroDoppler)
  * parameters: r [m], b [m], min_wheel_speed [rad/s], velocity_x [m], velocity_y [m] (run-time input p)
- * spec hash:  0704191f3d5273c5 (structure)
+ * spec hash:  f82b63a8279e82f2 (structure)
  * estimator:  ekf (EKF step, slipest.models.ekf.ekf_step_function: (x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot), L the covariance's Cholesky factor (square-root form))
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2

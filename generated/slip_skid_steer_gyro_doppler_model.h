@@ -3,7 +3,7 @@
  *
  * model:      skid_steer_gyro_doppler (slipest.models.skid_steer.SkidSteerGyroDoppler)
  * parameters: r [m], b [m], min_wheel_speed [rad/s], velocity_x [m], velocity_y [m] (run-time input p)
- * spec hash:  0704191f3d5273c5 (structure)
+ * spec hash:  f82b63a8279e82f2 (structure)
  * estimator:  descriptor of ekf, ukf, smo
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer_gyro_doppler   (--out DIR for another folder than generated/)
@@ -25,7 +25,7 @@ extern "C" {
 #define SLIP_SKID_STEER_GYRO_DOPPLER_NZ 6
 #define SLIP_SKID_STEER_GYRO_DOPPLER_N_SLIP 3
 #define SLIP_SKID_STEER_GYRO_DOPPLER_NP 5
-#define SLIP_SKID_STEER_GYRO_DOPPLER_SPEC_HASH "0704191f3d5273c5"
+#define SLIP_SKID_STEER_GYRO_DOPPLER_SPEC_HASH "f82b63a8279e82f2"
 #define SLIP_SKID_STEER_GYRO_DOPPLER_HAS_DEFAULT_TUNING 1
 
 /* Index of each state, input and measurement */

@@ -3,7 +3,7 @@
  *
  * model:      skid_steer_gyro_doppler (slipest.models.skid_steer.SkidSteerGyroDoppler)
  * parameters: r [m], b [m], min_wheel_speed [rad/s], velocity_x [m], velocity_y [m] (run-time input p)
- * spec hash:  0704191f3d5273c5 (structure)
+ * spec hash:  f82b63a8279e82f2 (structure)
  * estimator:  descriptor of ekf, ukf, smo
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
@@ -162,6 +162,10 @@ const slip_model_f_t slip_skid_steer_gyro_doppler_model_f = {
     .state_range_upper = slip_skid_steer_gyro_doppler_f_state_range_upper,
     .param_lower = slip_skid_steer_gyro_doppler_f_param_lower,
     .param_upper = slip_skid_steer_gyro_doppler_f_param_upper,
+    .course_state = 2,
+    .course_east = 4,
+    .course_north = 5,
+    .course_min_speed = 0.5f,
     .dt_max = 3600.0f,
     .variance_min = 1e-18f,
     .variance_max = 100000000.0f,

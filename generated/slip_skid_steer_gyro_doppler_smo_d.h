@@ -3,7 +3,7 @@
  *
  * model:      skid_steer_gyro_doppler (slipest.models.skid_steer.SkidSteerGyroDoppler)
  * parameters: r [m], b [m], min_wheel_speed [rad/s], velocity_x [m], velocity_y [m] (run-time input p)
- * spec hash:  0704191f3d5273c5 (structure)
+ * spec hash:  f82b63a8279e82f2 (structure)
  * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq))
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2

@@ -73,6 +73,10 @@ class ModelSpec:
     #: The model kind whose hand-derived equations (the SMO's observer, its gains) serve this model too:
     #: a model that extends another (more states or measurements) names it; None: the model's own name.
     family: ClassVar[str | None] = None
+    #: (heading state, east velocity measurement, north velocity measurement): where no measurement gives
+    #: the heading at the first sample, the course of a ground velocity measured then (at least
+    #: ranges.COURSE_MIN_SPEED) initialises it (Model.initial_state); None: the model has no such channels.
+    course_heading: ClassVar[tuple[str, str, str] | None] = None
 
     @property
     def kind(self) -> str:
@@ -275,13 +279,30 @@ class Model:
         pairs = [declared.get(n, ranges.GENERIC) for n in names]
         return (np.array([float(a) for a, _ in pairs]).reshape(-1), np.array([float(b) for _, b in pairs]).reshape(-1))
 
+    @cached_property
+    def course_index(self) -> tuple[int, int, int]:
+        """(heading state, east velocity, north velocity measurement) indices of ``course_heading``, -1s if none."""
+        c = self.spec.course_heading
+        if c is None:
+            return (-1, -1, -1)
+        return (self.states.index(c[0]), self.measurements.index(c[1]), self.measurements.index(c[2]))
+
     def initial_state(self, z0) -> np.ndarray:
-        """A first guess from one measurement: states measured directly are copied, the rest 0."""
+        """A first guess from one measurement (NaN: not measured): states measured directly are copied,
+        the rest 0; a heading no measurement gives is the course of the measured ground velocity
+        (``course_heading``) if it is at least ranges.COURSE_MIN_SPEED (forward motion without sideslip
+        assumed), else 0. The C runtime's slip_initial_state is the same rule (descriptor: course_*)."""
         x0 = np.zeros(self.nx)
         z0 = np.asarray(z0, dtype=float).reshape(-1)
+        measured = np.zeros(self.nx, dtype=bool)
         for j, m in enumerate(self.measurements):
             if m in self.states and np.isfinite(z0[j]):
                 x0[self.states.index(m)] = z0[j]
+                measured[self.states.index(m)] = True
+        k, je, jn = self.course_index
+        if k >= 0 and not measured[k] and np.isfinite(z0[je]) and np.isfinite(z0[jn]) \
+                and np.sqrt(z0[je] * z0[je] + z0[jn] * z0[jn]) >= ranges.COURSE_MIN_SPEED:   # as the C
+            x0[k] = np.arctan2(z0[jn], z0[je])
         return x0
 
     @cached_property
@@ -303,6 +324,8 @@ class Model:
         # the physical ranges (the generated descriptor carries them)
         h.update(repr([np.asarray(v).tolist() for v in (*self.input_range, *self.state_range,
                                                           *self.measurement_range)] + [self.param_range]).encode())
+        if spec.course_heading is not None:   # the initial heading's rule (the C's slip_initial_state)
+            h.update(repr(("course_heading", tuple(spec.course_heading), ranges.COURSE_MIN_SPEED)).encode())
         for f in (self.f_cont, self.h, self.observable):
             h.update(f.serialize().encode())
         return h.hexdigest()[:16]

@@ -60,3 +60,8 @@ def check_range(what: str, value: float, lo: float, hi: float) -> str | None:
     if lo <= value <= hi:
         return None
     return f"{what} = {value:.6g} is outside its range [{lo:.6g}, {hi:.6g}]"
+
+#: m/s, the slowest GNSS (Doppler) ground velocity whose course initialises a heading that no measurement
+#: gives at the first sample (Model.initial_state): at 0.03-0.05 m/s of Doppler noise per axis the
+#: course is then within about 0.1 rad.
+COURSE_MIN_SPEED = 0.5

@@ -153,6 +153,7 @@ class SkidSteerGyroDoppler(SkidSteer):
     family = "skid_steer"
     states = SkidSteer.states + ("b_g",)
     measurements = SkidSteer.measurements + ("yaw_rate", "v_e", "v_n")
+    course_heading = ("phi", "v_e", "v_n")
 
     def dynamics(self, x, u):
         return ca.vertcat(super().dynamics(x, u), 0)

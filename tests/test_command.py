@@ -1,10 +1,12 @@
-"""Commanded wheel speeds (slipest.models.command, vehicle-file kind = "command", slip_command_lag_step).
+"""Commanded wheel speeds (slipest.models.command, vehicle-file kind = "command", slip_command_lag_step)
+and the heading at the start (Model.initial_state, slip_initial_state).
 
 - the lag against an independent reference: the first-order ODE integrated finely with the command held;
 - against the simulator (its drives' own speed loop, not our lag): declaring the commands with the
   drives' lag gives a clearly better slip RMSE than taking the commands as encoders;
 - the vehicle file's declarations and their one-line errors;
-- the C runtime (slip_replay --command-lag, double and float) against Python on the same commands.
+- the C runtime (slip_replay --command-lag, double and float) against Python on the same commands;
+- the heading at the start: a measured heading, else the course of a ground velocity fast enough (Python, C).
 """
 
 from __future__ import annotations
@@ -231,3 +233,51 @@ def test_c_replay_takes_commands_as_python(replay, command_scenario, tmp_path):
                             str(tmp_path / "bad.csv"), str(log)], capture_output=True, text=True)
         assert r.returncode == 2 and "--command-lag" in r.stderr and r.stderr.count("\n") == 1, r.stderr
         assert not (tmp_path / "bad.csv").exists()
+
+
+# -- the heading at the start -------------------------------------------------------------------
+
+def first_measurements():
+    """z0 of the gyro/Doppler model: (name, z0, the heading Model.initial_state must give)."""
+    nan = math.nan
+    return [("two-antenna heading", [1.0, 2.0, 0.7, nan, 0.3, -0.4], 0.7),        # measured: the course is not used
+            ("course", [1.0, 2.0, nan, nan, -0.6, 0.8], math.atan2(0.8, -0.6)),   # 1 m/s: its course
+            ("too slow", [1.0, 2.0, nan, nan, 0.3, 0.3], 0.0),                     # 0.42 m/s < COURSE_MIN_SPEED
+            ("no velocity", [1.0, 2.0, nan, 0.1, nan, nan], 0.0)]
+
+
+def test_initial_heading_from_the_measurements():
+    from slipest.models import get_model
+    from slipest.models.ekf import EKF
+
+    m = get_model("skid_steer_gyro_doppler")
+    for name, z0, phi in first_measurements():
+        x0 = m.initial_state(z0)
+        assert x0[2] == phi and x0[0] == 1.0 and x0[1] == 2.0, name
+        ekf = EKF(m)
+        ekf.reset(z0=z0)
+        assert ekf.state_estimate()[2] == phi, name
+    # a model without GNSS velocity channels: the rule does not apply
+    assert get_model("skid_steer").course_index == (-1, -1, -1)
+
+
+def test_c_initial_heading_is_python_s(replay, tmp_path):
+    """slip_replay's row 0 is slip_initial_state's x0: the same heading as Python's on each first measurement."""
+    from slipest.models import get_model
+    from slipest.models.ekf import EKF
+
+    m = get_model("skid_steer_gyro_doppler")
+    head = ",".join(["t"] + [f"u_{n}" for n in m.inputs] + [f"z_{n}" for n in m.measurements])
+    for name, z0, phi in first_measurements():
+        log = tmp_path / "start.csv"
+        row0 = ",".join(["0", "0", "0"] + ["" if math.isnan(v) else repr(v) for v in z0])
+        log.write_text(f"{head}\n{row0}\n0.02,0,0,{','.join([''] * m.nz)}\n")
+        for precision, exe in replay.items():
+            out = tmp_path / f"start_{precision}.csv"
+            r = subprocess.run([str(exe), *slip_replay_args(EKF(m)), "--out", str(out), str(log)],
+                               capture_output=True, text=True)
+            assert r.returncode == 0, r.stderr
+            got = np.genfromtxt(out, delimiter=",", names=True)
+            tol = 0 if precision == "double" else 1e-6
+            assert abs(got["phi"][0] - m.initial_state(z0)[2]) <= tol and abs(got["phi"][0] - phi) <= tol, \
+                (name, precision, got["phi"][0])

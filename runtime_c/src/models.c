@@ -107,6 +107,7 @@ slip_status_t slip_initial_state(const slip_model_t *model, const slip_real_t *z
                                  slip_real_t *x0)
 {
     int32_t i, j;
+    int heading_measured = 0;
     if (model == NULL || x0 == NULL || (z0 == NULL && model->nz > 0)) {
         return SLIP_ERR_ARGUMENT;
     }
@@ -117,6 +118,15 @@ slip_status_t slip_initial_state(const slip_model_t *model, const slip_real_t *z
         int k = slip_state_index(model, model->measurement_names[j]);
         if (k >= 0 && (mask0 == NULL || mask0[j]) && isfinite(z0[j])) {
             x0[k] = z0[j];
+            heading_measured |= k == model->course_state;
+        }
+    }
+    /* a heading no measurement gives: the course of the ground velocity, if fast enough (Model.initial_state) */
+    if (model->course_state >= 0 && !heading_measured) {
+        int32_t e = model->course_east, n = model->course_north;
+        if ((mask0 == NULL || (mask0[e] && mask0[n])) && isfinite(z0[e]) && isfinite(z0[n])
+            && sqrt((double)z0[e] * z0[e] + (double)z0[n] * z0[n]) >= (double)model->course_min_speed) {
+            x0[model->course_state] = (slip_real_t)atan2((double)z0[n], (double)z0[e]);
         }
     }
     return SLIP_OK;
