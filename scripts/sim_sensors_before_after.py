@@ -15,7 +15,10 @@ wheels="command")``), per estimator:
 - zero slip, the floor an estimator must beat.
 
 Tuning chosen once (README "Tuning"): the model's DEFAULT_TUNING, R the scenario's honest sensor noise
-(slipest.compare.build_estimator); the heading at the start comes from the two antennas in both.
+(slipest.compare.build_estimator). The heading at the start comes from the two antennas in both (these
+scenarios measure it at their first step, so the GNSS-velocity course of Model.initial_state does not
+act here). The SMO's observer reads X, Y, phi only: its encoder rows are the same before and after.
+Item 3 of the issue (health: gating, divergence bit) is another branch's and not in this run.
 Scoring as `slipest compare`: RMSE over the samples where the true slip is defined; settling as
 slipest.models.simulator.start_settling (per start from rest, the time until the RMS slip error over
 the next second stays under 0.05; median and max over the starts; "-": not settled).

@@ -114,7 +114,9 @@ int slip_measurement_index(const slip_model_t *model, const char *name);
 /**
  * First guess of the state from one measurement, as Python's Model.initial_state: states that are
  * measured directly (same name) are copied from @p z0 where @p mask0 is 1 (NULL: all 1) and the
- * value is finite; everything else (slips) is 0. @p x0 receives model->nx values.
+ * value is finite; a heading no measurement gives is the course of the measured ground velocity when
+ * the model has one (model->course_state) and it is at least model->course_min_speed; everything
+ * else (slips) is 0. @p x0 receives model->nx values.
  */
 slip_status_t slip_initial_state(const slip_model_t *model, const slip_real_t *z0, const uint8_t *mask0,
                                  slip_real_t *x0);
