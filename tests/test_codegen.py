@@ -180,7 +180,8 @@ def test_float_files_call_no_double_math(fresh):
     for name in float_sources:
         assert ctext.double_math_calls(files[name]) == [], name
         assert ctext.double_literals(files[name]) == [], name
-        assert "sinf(" in files[name] or "cosf(" in files[name] or "model" in name, name
+        assert "sinf(" in files[name] or "cosf(" in files[name] or "model" in name \
+            or (name == "slip_motor_lag_f.c" and "expm1f(" in files[name]), name
 
 
 @needs_cc
