@@ -1187,10 +1187,42 @@ static void test_mhe(const slip_model_t *m)
     CHECK(n_fallback > 0);
 }
 
+/* slip_command_lag: argument and range errors, a rejected sample keeps the state, the steady start,
+ * an encoder input passed through, and a step command's approach (the lag's numbers: tests/test_command.py) */
+static void test_command_lag(void)
+{
+    slip_command_lag_t lag, before;
+    const slip_real_t tau[2] = {(slip_real_t)0.1, 0}, bad_tau[2] = {(slip_real_t)-0.1, 0};
+    slip_real_t u[2] = {2, 3}, out[2] = {0, 0}, w = 0;
+    int k;
+    CHECK_STATUS(slip_command_lag_init(NULL, 2, tau), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_command_lag_init(&lag, 0, tau), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_command_lag_init(&lag, SLIP_NU_MAX + 1, tau), SLIP_ERR_ARGUMENT);
+    CHECK_STATUS(slip_command_lag_init(&lag, 2, bad_tau), SLIP_ERR_RANGE);
+    CHECK_STATUS(slip_command_lag_init(&lag, 2, tau), SLIP_OK);
+    CHECK_STATUS(slip_command_lag_step(&lag, u, 0, out), SLIP_OK);      /* first sample: steady, dt ignored */
+    CHECK(out[0] == 2 && out[1] == 3);
+    u[0] = 10;
+    before = lag;
+    CHECK_STATUS(slip_command_lag_step(&lag, u, 0, out), SLIP_ERR_RANGE);
+    u[1] = (slip_real_t)NAN;
+    CHECK_STATUS(slip_command_lag_step(&lag, u, (slip_real_t)0.01, out), SLIP_ERR_NONFINITE);
+    CHECK(memcmp(&lag, &before, sizeof lag) == 0);
+    u[1] = 3;
+    for (k = 0; k < 100; ++k) {   /* 1 s of 10 ms samples: the command 10 in force from the second one on */
+        CHECK_STATUS(slip_command_lag_step(&lag, u, (slip_real_t)0.01, out), SLIP_OK);
+        CHECK(out[1] == 3);                                              /* lag 0: an encoder */
+        CHECK(out[0] >= w && out[0] <= 10);                              /* rising monotonically to the command */
+        w = out[0];
+    }
+    CHECK(fabs((double)w - 10) < 8 * exp(-9.0));   /* 8 * exp(-t/tau) at the end of the last interval or earlier */
+}
+
 int main(void)
 {
     int i;
     test_status();
+    test_command_lag();
     test_models();
     test_lowpass();
     for (i = 0; i < slip_model_count(); ++i) {
