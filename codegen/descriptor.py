@@ -194,6 +194,8 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
          f"#define {P}_NX {m.nx}", f"#define {P}_NU {m.nu}", f"#define {P}_NZ {m.nz}",
          f"#define {P}_N_SLIP {len(slip_index)}",
          f"#define {P}_NP {m.n_p}",
+         "/* 1 if slip_initial_state's heading-from-course rule applies (Model.course_heading) */",
+         f"#define {P}_HAS_COURSE_HEADING {int(m.course_index[0] >= 0)}",
          f"#define {P}_SPEC_HASH \"{m.spec_hash}\"",
          f"#define {P}_HAS_DEFAULT_TUNING {0 if tuning is None else 1}",
          "", "/* Index of each state, input and measurement */"]

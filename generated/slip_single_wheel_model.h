@@ -25,6 +25,8 @@ extern "C" {
 #define SLIP_SINGLE_WHEEL_NZ 3
 #define SLIP_SINGLE_WHEEL_N_SLIP 2
 #define SLIP_SINGLE_WHEEL_NP 2
+/* 1 if slip_initial_state's heading-from-course rule applies (Model.course_heading) */
+#define SLIP_SINGLE_WHEEL_HAS_COURSE_HEADING 0
 #define SLIP_SINGLE_WHEEL_SPEC_HASH "8b45dade2001f072"
 #define SLIP_SINGLE_WHEEL_HAS_DEFAULT_TUNING 1
 

@@ -25,6 +25,8 @@ extern "C" {
 #define SLIP_SKID_STEER_GYRO_DOPPLER_NZ 6
 #define SLIP_SKID_STEER_GYRO_DOPPLER_N_SLIP 3
 #define SLIP_SKID_STEER_GYRO_DOPPLER_NP 5
+/* 1 if slip_initial_state's heading-from-course rule applies (Model.course_heading) */
+#define SLIP_SKID_STEER_GYRO_DOPPLER_HAS_COURSE_HEADING 1
 #define SLIP_SKID_STEER_GYRO_DOPPLER_SPEC_HASH "f82b63a8279e82f2"
 #define SLIP_SKID_STEER_GYRO_DOPPLER_HAS_DEFAULT_TUNING 1
 

@@ -25,6 +25,8 @@ extern "C" {
 #define SLIP_SKID_STEER_NZ 3
 #define SLIP_SKID_STEER_N_SLIP 3
 #define SLIP_SKID_STEER_NP 3
+/* 1 if slip_initial_state's heading-from-course rule applies (Model.course_heading) */
+#define SLIP_SKID_STEER_HAS_COURSE_HEADING 0
 #define SLIP_SKID_STEER_SPEC_HASH "6d182ef95b93936e"
 #define SLIP_SKID_STEER_HAS_DEFAULT_TUNING 1
 

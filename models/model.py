@@ -301,7 +301,7 @@ class Model:
                 measured[self.states.index(m)] = True
         k, je, jn = self.course_index
         if k >= 0 and not measured[k] and np.isfinite(z0[je]) and np.isfinite(z0[jn]) \
-                and np.sqrt(z0[je] * z0[je] + z0[jn] * z0[jn]) >= ranges.COURSE_MIN_SPEED:   # as the C
+                and z0[je] * z0[je] + z0[jn] * z0[jn] >= ranges.COURSE_MIN_SPEED ** 2:   # as the C
             x0[k] = np.arctan2(z0[jn], z0[je])
         return x0
 

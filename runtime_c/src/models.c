@@ -1,6 +1,13 @@
 /* Lookup of the compiled-in models and their functions; first guess of the state. */
 #include "internal.h"
 
+#if SLIP_COURSE_HEADING && SLIP_REAL_IS_FLOAT
+#include "slip_math_f.h"
+#define SLIP_ATAN2 slip_atan2f
+#else
+#define SLIP_ATAN2 atan2
+#endif
+
 int slip_model_count(void)
 {
     return SLIP_MODEL_COUNT;
@@ -121,14 +128,18 @@ slip_status_t slip_initial_state(const slip_model_t *model, const slip_real_t *z
             heading_measured |= k == model->course_state;
         }
     }
+#if SLIP_COURSE_HEADING
     /* a heading no measurement gives: the course of the ground velocity, if fast enough (Model.initial_state) */
     if (model->course_state >= 0 && !heading_measured) {
         int32_t e = model->course_east, n = model->course_north;
-        if ((mask0 == NULL || (mask0[e] && mask0[n])) && isfinite(z0[e]) && isfinite(z0[n])
-            && sqrt((double)z0[e] * z0[e] + (double)z0[n] * z0[n]) >= (double)model->course_min_speed) {
-            x0[model->course_state] = (slip_real_t)atan2((double)z0[n], (double)z0[e]);
+        slip_real_t ve = z0[e], vn = z0[n], vmin = model->course_min_speed;
+        if ((mask0 == NULL || (mask0[e] && mask0[n])) && isfinite(ve) && isfinite(vn) && ve * ve + vn * vn >= vmin * vmin) {
+            x0[model->course_state] = SLIP_ATAN2(vn, ve);
         }
     }
+#else
+    (void)heading_measured;   /* no compiled-in model has the rule: not linked (slip_atan2f in float) */
+#endif
     return SLIP_OK;
 }
 
