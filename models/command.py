@@ -102,7 +102,7 @@ class CommandLag:
         if self.w is None:
             self.w, self.cmd = u.copy(), u.copy()
             return u.copy()
-        if dt is None or not (math.isfinite(dt) and dt > 0):
+        if np.any(self.lags > 0) and (dt is None or not (math.isfinite(dt) and dt > 0)):
             raise ValueError(f"CommandLag.step: dt must be finite and > 0, got {dt!r}")
         out = u.copy()
         for j, tau in enumerate(self.lags):

@@ -55,8 +55,10 @@ slip_status_t slip_command_lag_step(slip_command_lag_t *lag, const slip_real_t *
         lag->started = 1;
         return SLIP_OK;
     }
-    if (!(dt > 0 && dt <= (slip_real_t)SLIP_MOTOR_LAG_DT_MAX)) {
-        return SLIP_ERR_RANGE;
+    for (i = 0; i < lag->n; ++i) {   /* dt matters to a commanded input only (encoders: the estimator checks it) */
+        if (lag->tau[i] > 0 && !(dt > 0 && dt <= (slip_real_t)SLIP_MOTOR_LAG_DT_MAX)) {
+            return SLIP_ERR_RANGE;
+        }
     }
     for (i = 0; i < lag->n; ++i) {
         w_next[i] = mean[i] = u[i];

@@ -1216,6 +1216,13 @@ static void test_command_lag(void)
         w = out[0];
     }
     CHECK(fabs((double)w - 10) < 8 * exp(-9.0));   /* 8 * exp(-t/tau) at the end of the last interval or earlier */
+    {   /* encoders only: dt is not the lag's to check (the estimator's range applies) */
+        const slip_real_t none[2] = {0, 0};
+        CHECK_STATUS(slip_command_lag_init(&lag, 2, none), SLIP_OK);
+        CHECK_STATUS(slip_command_lag_step(&lag, u, 0, out), SLIP_OK);
+        CHECK_STATUS(slip_command_lag_step(&lag, u, (slip_real_t)1e30, out), SLIP_OK);
+        CHECK(out[0] == u[0] && out[1] == u[1]);
+    }
 }
 
 int main(void)

@@ -528,9 +528,9 @@ typedef struct slip_command_lag {
  *  SLIP_ERR_ARGUMENT (NULL, n out of range) or SLIP_ERR_RANGE (a lag outside its range). */
 slip_status_t slip_command_lag_init(slip_command_lag_t *lag, int32_t n, const slip_real_t *tau);
 /** One sample: @p u (n commands and encoder speeds) to @p u_actual (n values: the estimator's input).
- *  The first sample starts in steady state (u_actual = u, @p dt ignored); later ones need dt > 0
- *  (finite, at most the estimators' dt_max). A non-finite @p u (SLIP_ERR_NONFINITE) or a bad dt
- *  (SLIP_ERR_RANGE) leaves @p lag as it was. */
+ *  The first sample starts in steady state (u_actual = u, @p dt ignored); later ones need dt in
+ *  (0, SLIP_MOTOR_LAG_DT_MAX] when an input has a lag (encoders only: dt is the estimator's to check).
+ *  A non-finite @p u (SLIP_ERR_NONFINITE) or a bad dt (SLIP_ERR_RANGE) leaves @p lag as it was. */
 slip_status_t slip_command_lag_step(slip_command_lag_t *lag, const slip_real_t *u, slip_real_t dt,
                                     slip_real_t *u_actual);
 /**@}*/
