@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from slipest.models import ranges
+from slipest.models import health, ranges
 from slipest.models.estimator import DEFAULT_TUNING
 
 from . import ctext
@@ -67,8 +67,10 @@ def _struct(s: str, real: str) -> str:
     for est in ESTIMATORS:
         for fn in est.functions:
             slots.append(f"    const slip_function_{s}_t *{fn};  /**< {est.name}: {fn}, NULL if not generated */")
-    slot_text = "\n".join(slots + _defaults_members(s))
-    return _defaults_types(s, real) + f"""\
+    slot_text = "\n".join(slots + _defaults_members(s)
+                          + [f"    const slip_health_defaults_{s}_t *health_defaults;  /**< gate and divergence test "
+                             f"defaults (slipest.models.health) */"])
+    return _defaults_types(s, real) + _health_type(s) + f"""\
 /** Calling convention of a generated function, {real} build. */
 typedef int (*slip_eval_{s}_fn)(const {real} **arg, {real} **res, {CASADI_INT} *iw, {real} *w, int mem);
 
@@ -131,6 +133,24 @@ typedef struct slip_model_{s} {{
 """
 
 
+def _health_type(s: str) -> str:
+    """The gate and divergence defaults of a model (slipest.models.health.HealthOptions and the model's
+    measurement groups), shared by the EKF, UKF and MHE. Probabilities in double in both builds: the
+    runtime computes its chi-square quantiles in double at init, as Python does."""
+    return f"""\
+/** Gate and divergence-test defaults (slipest.models.health.HealthOptions; the model's measurement groups). */
+typedef struct slip_health_defaults_{s} {{
+    double gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
+    {CASADI_INT} reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
+    {CASADI_INT} divergence_window;  /**< measured steps in the divergence test's window */
+    double divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    {CASADI_INT} n_groups;  /**< measurement groups (Model.measurement_groups) */
+    const {CASADI_INT} *group;  /**< nz: the group of each measurement */
+}} slip_health_defaults_{s}_t;
+
+"""
+
+
 def types_header() -> str:
     head = banner(None, "all (descriptor types: " + ", ".join(e.name for e in ESTIMATORS) + ")", None, ())
     body = "\n".join(_struct(PRECISIONS[p][0], PRECISIONS[p][1]) for p in PRECISIONS)
@@ -138,6 +158,8 @@ def types_header() -> str:
             + "#ifndef SLIP_MODEL_TYPES_H\n#define SLIP_MODEL_TYPES_H\n\n#include <stdint.h>\n\n"
             + "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
             + f"/** Layout version of the structs below. */\n#define SLIP_MODEL_TYPES_VERSION {TYPES_VERSION}\n\n"
+            + "/** Largest divergence window of the gate's health test (slipest.models.health.WINDOW_MAX). */\n"
+            + f"#define SLIP_HEALTH_WINDOW_MAX {health.WINDOW_MAX}\n\n"
             + body
             + "\n#ifdef __cplusplus\n} /* extern \"C\" */\n#endif\n\n#endif /* SLIP_MODEL_TYPES_H */\n")
 
@@ -351,6 +373,12 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
                 else:
                     fields.append(f"    .{fn} = NULL,  /* not generated */")
         fields += _defaults_fields(estimators, v)
+        ho = health.HealthOptions()
+        c += [ints(CASADI_INT, "group", [int(g) for g in m.measurement_group]),
+              f"static const slip_health_defaults_{s}_t {v}_health_defaults = {{"
+              f"{ctext.c_double(ho.gate_probability)}, {ho.reopen_after}, {ho.divergence_window}, "
+              f"{ctext.c_double(ho.divergence_probability)}, {len(m.measurement_groups)}, {v}_group}};", ""]
+        fields.append(f"    .health_defaults = &{v}_health_defaults,")
         c.append(f"const slip_model_{s}_t {target.prefix}_model_{s} = {{\n" + "\n".join(fields) + "\n};")
         files[f"{target.prefix}_model_{s}.c"] = "\n".join(c) + "\n"
     return files

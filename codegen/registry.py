@@ -161,18 +161,19 @@ MHE_DEFAULTS = EstimatorDefaults(
 ESTIMATORS: tuple[EstimatorCodegen, ...] = (
     EstimatorCodegen(
         name="ekf",
-        builder="slipest.models.ekf:ekf_step_function",
-        functions=("ekf_step",),
+        builder="slipest.models.ekf:ekf_functions",
+        functions=("ekf_step", "ekf_gate"),
         summary="EKF step, slipest.models.ekf.ekf_step_function: "
                 "(x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot), "
-                "L the covariance's Cholesky factor (square-root form)",
+                "L the covariance's Cholesky factor (square-root form); its gate, ekf_gate_function: the step's "
+                "inputs -> group_nis",
     ),
     EstimatorCodegen(
         name="ukf",
-        builder="slipest.models.ukf:ukf_step_function",
-        functions=("ukf_step",),
+        builder="slipest.models.ukf:ukf_functions",
+        functions=("ukf_step", "ukf_gate"),
         summary="UKF step (scaled UT, default alpha/beta/kappa), slipest.models.ukf.ukf_step_function: "
-                "the EKF step's signature",
+                "the EKF step's signature; its gate, ukf_gate_function: the EKF gate's",
         constants="slipest.codegen.registry:ukf_constants",
     ),
     EstimatorCodegen(

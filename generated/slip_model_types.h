@@ -62,7 +62,10 @@ extern "C" {
 #endif
 
 /** Layout version of the structs below. */
-#define SLIP_MODEL_TYPES_VERSION 5
+#define SLIP_MODEL_TYPES_VERSION 6
+
+/** Largest divergence window of the gate's health test (slipest.models.health.WINDOW_MAX). */
+#define SLIP_HEALTH_WINDOW_MAX 100
 
 /** The SMO runner's defaults (slipest.models.smo.SMOOptions, gains DEFAULT_GAINS[model]), double build. */
 typedef struct slip_smo_defaults_d {
@@ -92,6 +95,16 @@ typedef struct slip_mhe_defaults_d {
     double max_rate;  /**< contraction a converged iteration needs (step <= max_rate * previous) */
     double ls_sigma;  /**< Armijo constant of the generated line-search test (slipest.models.mhe.LS_SIGMA) */
 } slip_mhe_defaults_d_t;
+
+/** Gate and divergence-test defaults (slipest.models.health.HealthOptions; the model's measurement groups). */
+typedef struct slip_health_defaults_d {
+    double gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
+    int32_t reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
+    int32_t divergence_window;  /**< measured steps in the divergence test's window */
+    double divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
+    const int32_t *group;  /**< nz: the group of each measurement */
+} slip_health_defaults_d_t;
 
 /** Calling convention of a generated function, double build. */
 typedef int (*slip_eval_d_fn)(const double **arg, double **res, int32_t *iw, double *w, int mem);
@@ -151,7 +164,9 @@ typedef struct slip_model_d {
     int32_t n_functions;             /**< number of generated functions */
     const slip_function_d_t *functions; /**< all of them, in estimator registry order */
     const slip_function_d_t *ekf_step;  /**< ekf: ekf_step, NULL if not generated */
+    const slip_function_d_t *ekf_gate;  /**< ekf: ekf_gate, NULL if not generated */
     const slip_function_d_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
+    const slip_function_d_t *ukf_gate;  /**< ukf: ukf_gate, NULL if not generated */
     const slip_function_d_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_d_t *smo_step;  /**< smo: smo_step, NULL if not generated */
     const slip_function_d_t *mhe_gn_iter;  /**< mhe: mhe_gn_iter, NULL if not generated */
@@ -159,6 +174,7 @@ typedef struct slip_model_d {
     const slip_function_d_t *mhe_cost;  /**< mhe: mhe_cost, NULL if not generated */
     const slip_smo_defaults_d_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_d_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
+    const slip_health_defaults_d_t *health_defaults;  /**< gate and divergence test defaults (slipest.models.health) */
 } slip_model_d_t;
 
 /** The SMO runner's defaults (slipest.models.smo.SMOOptions, gains DEFAULT_GAINS[model]), float build. */
@@ -189,6 +205,16 @@ typedef struct slip_mhe_defaults_f {
     float max_rate;  /**< contraction a converged iteration needs (step <= max_rate * previous) */
     float ls_sigma;  /**< Armijo constant of the generated line-search test (slipest.models.mhe.LS_SIGMA) */
 } slip_mhe_defaults_f_t;
+
+/** Gate and divergence-test defaults (slipest.models.health.HealthOptions; the model's measurement groups). */
+typedef struct slip_health_defaults_f {
+    double gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
+    int32_t reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
+    int32_t divergence_window;  /**< measured steps in the divergence test's window */
+    double divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
+    const int32_t *group;  /**< nz: the group of each measurement */
+} slip_health_defaults_f_t;
 
 /** Calling convention of a generated function, float build. */
 typedef int (*slip_eval_f_fn)(const float **arg, float **res, int32_t *iw, float *w, int mem);
@@ -248,7 +274,9 @@ typedef struct slip_model_f {
     int32_t n_functions;             /**< number of generated functions */
     const slip_function_f_t *functions; /**< all of them, in estimator registry order */
     const slip_function_f_t *ekf_step;  /**< ekf: ekf_step, NULL if not generated */
+    const slip_function_f_t *ekf_gate;  /**< ekf: ekf_gate, NULL if not generated */
     const slip_function_f_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
+    const slip_function_f_t *ukf_gate;  /**< ukf: ukf_gate, NULL if not generated */
     const slip_function_f_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_f_t *smo_step;  /**< smo: smo_step, NULL if not generated */
     const slip_function_f_t *mhe_gn_iter;  /**< mhe: mhe_gn_iter, NULL if not generated */
@@ -256,6 +284,7 @@ typedef struct slip_model_f {
     const slip_function_f_t *mhe_cost;  /**< mhe: mhe_cost, NULL if not generated */
     const slip_smo_defaults_f_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_f_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
+    const slip_health_defaults_f_t *health_defaults;  /**< gate and divergence test defaults (slipest.models.health) */
 } slip_model_f_t;
 
 #ifdef __cplusplus

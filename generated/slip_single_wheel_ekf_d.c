@@ -4,7 +4,7 @@
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: r [m], min_speed [m/s] (run-time input p)
  * spec hash:  8b45dade2001f072 (structure)
- * estimator:  ekf (EKF step, slipest.models.ekf.ekf_step_function: (x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot), L the covariance's Cholesky factor (square-root form))
+ * estimator:  ekf (EKF step, slipest.models.ekf.ekf_step_function: (x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot), L the covariance's Cholesky factor (square-root form); its gate, ekf_gate_function: the step's inputs -> group_nis)
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
@@ -44,6 +44,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
@@ -1452,6 +1453,358 @@ int slip_single_wheel_ekf_step_d_work(casadi_int *sz_arg, casadi_int* sz_res, ca
 int slip_single_wheel_ekf_step_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_single_wheel_ekf_gate_d:(x[5],L[5x5],u[2],z[3],mask[3],dt,q[5],r[3],p[2])->(group_nis[2]) */
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29;
+  a00=arg[4][0];
+  a01=5.0000000000000000e-01;
+  a02=(a01<a00);
+  a03=arg[3][0];
+  a02=(a02?a03:0);
+  a03=arg[0][0];
+  a04=arg[5][0];
+  a05=6.;
+  a05=(a04/a05);
+  a06=3.;
+  a07=arg[2][0];
+  a08=arg[2][1];
+  a09=cos(a08);
+  a10=arg[0][4];
+  a11=sin(a10);
+  a12=2.;
+  a10=cos(a10);
+  a13=(a12/a10);
+  a14=(a01*a13);
+  a15=(a11*a14);
+  a08=sin(a08);
+  a16=(a15*a08);
+  a16=(a09-a16);
+  a16=(a07*a16);
+  a17=(a06*a16);
+  a18=(2.*a16);
+  a17=(a17+a18);
+  a17=(a17+a16);
+  a17=(a05*a17);
+  a03=(a03+a17);
+  a02=(a02-a03);
+  a02=(a00*a02);
+  a03=arg[7][0];
+  a03=(a00*a03);
+  a17=1.;
+  a16=(a17-a00);
+  a03=(a03+a16);
+  a16=arg[1][0];
+  a14=(a14*a10);
+  a13=(a13/a10);
+  a13=(a13*a11);
+  a13=(a01*a13);
+  a11=(a11*a13);
+  a14=(a14+a11);
+  a11=(a08*a14);
+  a11=(a07*a11);
+  a13=(-a11);
+  a13=(2.*a13);
+  a10=(a13-a11);
+  a10=(a10+a13);
+  a10=(a10-a11);
+  a10=(a05*a10);
+  a11=arg[1][4];
+  a13=(a10*a11);
+  a16=(a16+a13);
+  a16=(a00*a16);
+  a13=casadi_sq(a16);
+  a13=(a03+a13);
+  a18=arg[1][9];
+  a19=(a10*a18);
+  a19=(a00*a19);
+  a20=casadi_sq(a19);
+  a13=(a13+a20);
+  a20=arg[1][14];
+  a21=(a10*a20);
+  a21=(a00*a21);
+  a22=casadi_sq(a21);
+  a13=(a13+a22);
+  a22=arg[1][19];
+  a23=(a10*a22);
+  a23=(a00*a23);
+  a24=casadi_sq(a23);
+  a13=(a13+a24);
+  a24=arg[1][24];
+  a10=(a10*a24);
+  a10=(a00*a10);
+  a25=casadi_sq(a10);
+  a13=(a13+a25);
+  a25=arg[6][0];
+  a25=(a25*a04);
+  a25=sqrt(a25);
+  a00=(a00*a25);
+  a25=casadi_sq(a00);
+  a13=(a13+a25);
+  a13=sqrt(a13);
+  a13=(a12/a13);
+  a13=(a01*a13);
+  a02=(a02*a13);
+  a25=casadi_sq(a02);
+  a26=arg[4][1];
+  a27=(a01<a26);
+  a28=arg[3][1];
+  a27=(a27?a28:0);
+  a28=arg[0][1];
+  a15=(a15*a09);
+  a08=(a08+a15);
+  a08=(a07*a08);
+  a15=(a06*a08);
+  a29=(2.*a08);
+  a15=(a15+a29);
+  a15=(a15+a08);
+  a15=(a05*a15);
+  a28=(a28+a15);
+  a27=(a27-a28);
+  a27=(a26*a27);
+  a28=arg[1][1];
+  a09=(a09*a14);
+  a09=(a07*a09);
+  a14=(a06*a09);
+  a15=(2.*a09);
+  a14=(a14+a15);
+  a14=(a14+a09);
+  a14=(a05*a14);
+  a11=(a14*a11);
+  a28=(a28+a11);
+  a28=(a26*a28);
+  a16=(a16*a13);
+  a11=(a28*a16);
+  a09=arg[1][6];
+  a18=(a14*a18);
+  a09=(a09+a18);
+  a09=(a26*a09);
+  a19=(a19*a13);
+  a18=(a09*a19);
+  a11=(a11+a18);
+  a20=(a14*a20);
+  a20=(a26*a20);
+  a21=(a21*a13);
+  a18=(a20*a21);
+  a11=(a11+a18);
+  a22=(a14*a22);
+  a22=(a26*a22);
+  a23=(a23*a13);
+  a18=(a22*a23);
+  a11=(a11+a18);
+  a14=(a14*a24);
+  a14=(a26*a14);
+  a10=(a10*a13);
+  a24=(a14*a10);
+  a11=(a11+a24);
+  a02=(a11*a02);
+  a27=(a27-a02);
+  a03=sqrt(a03);
+  a03=(a03*a13);
+  a03=(a11*a03);
+  a03=casadi_sq(a03);
+  a02=arg[7][1];
+  a02=(a26*a02);
+  a24=(a17-a26);
+  a02=(a02+a24);
+  a03=(a03+a02);
+  a16=(a11*a16);
+  a28=(a28-a16);
+  a28=casadi_sq(a28);
+  a03=(a03+a28);
+  a19=(a11*a19);
+  a09=(a09-a19);
+  a09=casadi_sq(a09);
+  a03=(a03+a09);
+  a21=(a11*a21);
+  a20=(a20-a21);
+  a20=casadi_sq(a20);
+  a03=(a03+a20);
+  a23=(a11*a23);
+  a22=(a22-a23);
+  a22=casadi_sq(a22);
+  a03=(a03+a22);
+  a10=(a11*a10);
+  a14=(a14-a10);
+  a14=casadi_sq(a14);
+  a03=(a03+a14);
+  a00=(a00*a13);
+  a11=(a11*a00);
+  a11=casadi_sq(a11);
+  a03=(a03+a11);
+  a11=arg[6][1];
+  a11=(a11*a04);
+  a11=sqrt(a11);
+  a26=(a26*a11);
+  a26=casadi_sq(a26);
+  a03=(a03+a26);
+  a03=sqrt(a03);
+  a03=(a12/a03);
+  a03=(a01*a03);
+  a27=(a27*a03);
+  a27=casadi_sq(a27);
+  a25=(a25+a27);
+  res[0][0]=a25;
+  a25=arg[4][2];
+  a27=(a01<a25);
+  a03=arg[3][2];
+  a27=(a27?a03:0);
+  a03=arg[0][2];
+  a26=arg[8][0];
+  a11=arg[0][3];
+  a11=(a17-a11);
+  a11=(a26*a11);
+  a07=(a07/a11);
+  a00=(a06*a07);
+  a13=(2.*a07);
+  a00=(a00+a13);
+  a00=(a00+a07);
+  a00=(a05*a00);
+  a03=(a03+a00);
+  a27=(a27-a03);
+  a27=(a25*a27);
+  a03=arg[7][2];
+  a03=(a25*a03);
+  a17=(a17-a25);
+  a03=(a03+a17);
+  a17=arg[1][2];
+  a07=(a07/a11);
+  a07=(a07*a26);
+  a06=(a06*a07);
+  a26=(2.*a07);
+  a06=(a06+a26);
+  a06=(a06+a07);
+  a05=(a05*a06);
+  a06=arg[1][3];
+  a06=(a05*a06);
+  a17=(a17+a06);
+  a17=(a25*a17);
+  a17=casadi_sq(a17);
+  a03=(a03+a17);
+  a17=arg[1][7];
+  a06=arg[1][8];
+  a06=(a05*a06);
+  a17=(a17+a06);
+  a17=(a25*a17);
+  a17=casadi_sq(a17);
+  a03=(a03+a17);
+  a17=arg[1][12];
+  a06=arg[1][13];
+  a06=(a05*a06);
+  a17=(a17+a06);
+  a17=(a25*a17);
+  a17=casadi_sq(a17);
+  a03=(a03+a17);
+  a17=arg[1][18];
+  a05=(a05*a17);
+  a05=(a25*a05);
+  a05=casadi_sq(a05);
+  a03=(a03+a05);
+  a05=arg[6][2];
+  a05=(a05*a04);
+  a05=sqrt(a05);
+  a25=(a25*a05);
+  a25=casadi_sq(a25);
+  a03=(a03+a25);
+  a03=sqrt(a03);
+  a12=(a12/a03);
+  a01=(a01*a12);
+  a27=(a27*a01);
+  a27=casadi_sq(a27);
+  res[0][1]=a27;
+  return 0;
+}
+
+int slip_single_wheel_ekf_gate_d(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f1(arg, res, iw, w, mem);
+}
+
+int slip_single_wheel_ekf_gate_d_checkout(void) {
+  return 0;
+}
+
+void slip_single_wheel_ekf_gate_d_release(int mem) {
+  (void)mem;
+}
+
+void slip_single_wheel_ekf_gate_d_incref(void) {
+}
+
+void slip_single_wheel_ekf_gate_d_decref(void) {
+}
+
+casadi_int slip_single_wheel_ekf_gate_d_n_in(void) { return 9;}
+
+casadi_int slip_single_wheel_ekf_gate_d_n_out(void) { return 1;}
+
+casadi_real slip_single_wheel_ekf_gate_d_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_single_wheel_ekf_gate_d_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "L";
+    case 2: return "u";
+    case 3: return "z";
+    case 4: return "mask";
+    case 5: return "dt";
+    case 6: return "q";
+    case 7: return "r";
+    case 8: return "p";
+    default: return 0;
+  }
+}
+
+const char* slip_single_wheel_ekf_gate_d_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "group_nis";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_single_wheel_ekf_gate_d_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s3;
+    case 5: return casadi_s4;
+    case 6: return casadi_s0;
+    case 7: return casadi_s3;
+    case 8: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_single_wheel_ekf_gate_d_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int slip_single_wheel_ekf_gate_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_single_wheel_ekf_gate_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -55,11 +55,23 @@ static const char *const slip_single_wheel_d_ekf_step_name_out[7] = {"x_next", "
 static const int32_t slip_single_wheel_d_ekf_step_numel_in[9] = {5, 25, 2, 3, 3, 1, 5, 3, 2};
 static const int32_t slip_single_wheel_d_ekf_step_numel_out[7] = {5, 25, 25, 3, 1, 5, 1};
 #endif
+#if SLIPEST_WITH_EKF
+static const char *const slip_single_wheel_d_ekf_gate_name_in[9] = {"x", "L", "u", "z", "mask", "dt", "q", "r", "p"};
+static const char *const slip_single_wheel_d_ekf_gate_name_out[1] = {"group_nis"};
+static const int32_t slip_single_wheel_d_ekf_gate_numel_in[9] = {5, 25, 2, 3, 3, 1, 5, 3, 2};
+static const int32_t slip_single_wheel_d_ekf_gate_numel_out[1] = {2};
+#endif
 #if SLIPEST_WITH_UKF
 static const char *const slip_single_wheel_d_ukf_step_name_in[9] = {"x", "L", "u", "z", "mask", "dt", "q", "r", "p"};
 static const char *const slip_single_wheel_d_ukf_step_name_out[7] = {"x_next", "L_next", "P_next", "innovation", "nis", "observable", "min_pivot"};
 static const int32_t slip_single_wheel_d_ukf_step_numel_in[9] = {5, 25, 2, 3, 3, 1, 5, 3, 2};
 static const int32_t slip_single_wheel_d_ukf_step_numel_out[7] = {5, 25, 25, 3, 1, 5, 1};
+#endif
+#if SLIPEST_WITH_UKF
+static const char *const slip_single_wheel_d_ukf_gate_name_in[9] = {"x", "L", "u", "z", "mask", "dt", "q", "r", "p"};
+static const char *const slip_single_wheel_d_ukf_gate_name_out[1] = {"group_nis"};
+static const int32_t slip_single_wheel_d_ukf_gate_numel_in[9] = {5, 25, 2, 3, 3, 1, 5, 3, 2};
+static const int32_t slip_single_wheel_d_ukf_gate_numel_out[1] = {2};
 #endif
 #if SLIPEST_WITH_SMO
 static const char *const slip_single_wheel_d_smo_init_name_in[4] = {"x0", "z0", "m0", "p"};
@@ -79,8 +91,14 @@ enum slip_single_wheel_d_function_index {
 #if SLIPEST_WITH_EKF
     slip_single_wheel_d_index_ekf_step,
 #endif
+#if SLIPEST_WITH_EKF
+    slip_single_wheel_d_index_ekf_gate,
+#endif
 #if SLIPEST_WITH_UKF
     slip_single_wheel_d_index_ukf_step,
+#endif
+#if SLIPEST_WITH_UKF
+    slip_single_wheel_d_index_ukf_gate,
 #endif
 #if SLIPEST_WITH_SMO
     slip_single_wheel_d_index_smo_init,
@@ -98,10 +116,20 @@ static const slip_function_d_t slip_single_wheel_d_functions[slip_single_wheel_d
      9, 7, slip_single_wheel_d_ekf_step_name_in, slip_single_wheel_d_ekf_step_name_out, slip_single_wheel_d_ekf_step_numel_in, slip_single_wheel_d_ekf_step_numel_out,
      9, 7, 0, 0},
 #endif
+#if SLIPEST_WITH_EKF
+    {"ekf_gate", "ekf", "slip_single_wheel_ekf_gate_d", slip_single_wheel_ekf_gate_d,
+     9, 1, slip_single_wheel_d_ekf_gate_name_in, slip_single_wheel_d_ekf_gate_name_out, slip_single_wheel_d_ekf_gate_numel_in, slip_single_wheel_d_ekf_gate_numel_out,
+     9, 1, 0, 0},
+#endif
 #if SLIPEST_WITH_UKF
     {"ukf_step", "ukf", "slip_single_wheel_ukf_step_d", slip_single_wheel_ukf_step_d,
      9, 7, slip_single_wheel_d_ukf_step_name_in, slip_single_wheel_d_ukf_step_name_out, slip_single_wheel_d_ukf_step_numel_in, slip_single_wheel_d_ukf_step_numel_out,
      9, 7, 0, 0},
+#endif
+#if SLIPEST_WITH_UKF
+    {"ukf_gate", "ukf", "slip_single_wheel_ukf_gate_d", slip_single_wheel_ukf_gate_d,
+     9, 1, slip_single_wheel_d_ukf_gate_name_in, slip_single_wheel_d_ukf_gate_name_out, slip_single_wheel_d_ukf_gate_numel_in, slip_single_wheel_d_ukf_gate_numel_out,
+     9, 1, 0, 0},
 #endif
 #if SLIPEST_WITH_SMO
     {"smo_init", "smo", "slip_single_wheel_smo_init_d", slip_single_wheel_smo_init_d,
@@ -134,6 +162,9 @@ static const slip_smo_defaults_d_t slip_single_wheel_d_smo_defaults = {
     .min_charge = 0.0,
 };
 #endif
+
+static const int32_t slip_single_wheel_d_group[3] = {0, 0, 1};
+static const slip_health_defaults_d_t slip_single_wheel_d_health_defaults = {0.999, 10, 20, 0.999, 2, slip_single_wheel_d_group};
 
 const slip_model_d_t slip_single_wheel_model_d = {
     .name = "single_wheel",
@@ -176,10 +207,20 @@ const slip_model_d_t slip_single_wheel_model_d = {
 #else
     .ekf_step = NULL,
 #endif
+#if SLIPEST_WITH_EKF
+    .ekf_gate = &slip_single_wheel_d_functions[slip_single_wheel_d_index_ekf_gate],
+#else
+    .ekf_gate = NULL,
+#endif
 #if SLIPEST_WITH_UKF
     .ukf_step = &slip_single_wheel_d_functions[slip_single_wheel_d_index_ukf_step],
 #else
     .ukf_step = NULL,
+#endif
+#if SLIPEST_WITH_UKF
+    .ukf_gate = &slip_single_wheel_d_functions[slip_single_wheel_d_index_ukf_gate],
+#else
+    .ukf_gate = NULL,
 #endif
 #if SLIPEST_WITH_SMO
     .smo_init = &slip_single_wheel_d_functions[slip_single_wheel_d_index_smo_init],
@@ -200,4 +241,5 @@ const slip_model_d_t slip_single_wheel_model_d = {
     .smo_defaults = NULL,
 #endif
     .mhe_defaults = NULL,  /* not generated */
+    .health_defaults = &slip_single_wheel_d_health_defaults,
 };

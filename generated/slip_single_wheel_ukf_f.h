@@ -4,7 +4,7 @@
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: r [m], min_speed [m/s] (run-time input p)
  * spec hash:  8b45dade2001f072 (structure)
- * estimator:  ukf (UKF step (scaled UT, default alpha/beta/kappa), slipest.models.ukf.ukf_step_function: the EKF step's signature)
+ * estimator:  ukf (UKF step (scaled UT, default alpha/beta/kappa), slipest.models.ukf.ukf_step_function: the EKF step's signature; its gate, ukf_gate_function: the EKF gate's)
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
@@ -44,6 +44,24 @@ int slip_single_wheel_ukf_step_f_work_bytes(int32_t *sz_arg, int32_t* sz_res, in
 #define slip_single_wheel_ukf_step_f_SZ_RES 7
 #define slip_single_wheel_ukf_step_f_SZ_IW 0
 #define slip_single_wheel_ukf_step_f_SZ_W 0
+int slip_single_wheel_ukf_gate_f(const float** arg, float** res, int32_t* iw, float* w, int mem);
+int slip_single_wheel_ukf_gate_f_checkout(void);
+void slip_single_wheel_ukf_gate_f_release(int mem);
+void slip_single_wheel_ukf_gate_f_incref(void);
+void slip_single_wheel_ukf_gate_f_decref(void);
+int32_t slip_single_wheel_ukf_gate_f_n_in(void);
+int32_t slip_single_wheel_ukf_gate_f_n_out(void);
+float slip_single_wheel_ukf_gate_f_default_in(int32_t i);
+const char* slip_single_wheel_ukf_gate_f_name_in(int32_t i);
+const char* slip_single_wheel_ukf_gate_f_name_out(int32_t i);
+const int32_t* slip_single_wheel_ukf_gate_f_sparsity_in(int32_t i);
+const int32_t* slip_single_wheel_ukf_gate_f_sparsity_out(int32_t i);
+int slip_single_wheel_ukf_gate_f_work(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+int slip_single_wheel_ukf_gate_f_work_bytes(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+#define slip_single_wheel_ukf_gate_f_SZ_ARG 9
+#define slip_single_wheel_ukf_gate_f_SZ_RES 1
+#define slip_single_wheel_ukf_gate_f_SZ_IW 0
+#define slip_single_wheel_ukf_gate_f_SZ_W 0
 void slip_single_wheel_ukf_f_casadi_version(int* major, int* minor, int* patch);
 int slip_single_wheel_ukf_f_casadi_int_size(void);
 int slip_single_wheel_ukf_f_casadi_real_size(void);

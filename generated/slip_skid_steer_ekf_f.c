@@ -4,7 +4,7 @@
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: r [m], b [m], min_wheel_speed [rad/s] (run-time input p)
  * spec hash:  6d182ef95b93936e (structure)
- * estimator:  ekf (EKF step, slipest.models.ekf.ekf_step_function: (x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot), L the covariance's Cholesky factor (square-root form))
+ * estimator:  ekf (EKF step, slipest.models.ekf.ekf_step_function: (x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot), L the covariance's Cholesky factor (square-root form); its gate, ekf_gate_function: the step's inputs -> group_nis)
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
@@ -45,6 +45,7 @@ extern "C" {
 
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
+#define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
@@ -2169,6 +2170,576 @@ int slip_skid_steer_ekf_step_f_work(casadi_int *sz_arg, casadi_int* sz_res, casa
 int slip_skid_steer_ekf_step_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 7*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_ekf_gate_f:(x[6],L[6x6],u[2],z[3],mask[3],dt,q[6],r[3],p[3])->(group_nis[2]) */
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63;
+  a00=arg[4][0];
+  a01=5.0000000000000000e-01f;
+  a02=(a01<a00);
+  a03=arg[3][0];
+  a02=(a02?a03:0);
+  a03=arg[0][0];
+  a04=arg[5][0];
+  a05=6.f;
+  a05=(a04/a05);
+  a06=arg[8][0];
+  a07=arg[2][0];
+  a07=(a06*a07);
+  a08=1.f;
+  a09=arg[0][3];
+  a09=(a08-a09);
+  a09=(a07*a09);
+  a10=arg[2][1];
+  a06=(a06*a10);
+  a10=arg[0][4];
+  a10=(a08-a10);
+  a10=(a06*a10);
+  a11=(a09+a10);
+  a12=2.f;
+  a11=(a11/a12);
+  a13=arg[0][2];
+  a14=slip_cosf(a13);
+  a15=arg[0][5];
+  a16=slip_sinf(a15);
+  a15=slip_cosf(a15);
+  a17=(a12/a15);
+  a18=(a01*a17);
+  a19=(a16*a18);
+  a20=slip_sinf(a13);
+  a21=(a19*a20);
+  a21=(a14-a21);
+  a22=(a11*a21);
+  a23=(a04/a12);
+  a10=(a10-a09);
+  a09=arg[8][1];
+  a10=(a10/a09);
+  a24=(a23*a10);
+  a24=(a13+a24);
+  a25=slip_cosf(a24);
+  a24=slip_sinf(a24);
+  a26=(a19*a24);
+  a26=(a25-a26);
+  a27=(a11*a26);
+  a27=(2.f*a27);
+  a22=(a22+a27);
+  a22=(a22+a27);
+  a27=(a04*a10);
+  a27=(a13+a27);
+  a28=slip_cosf(a27);
+  a27=slip_sinf(a27);
+  a29=(a19*a27);
+  a29=(a28-a29);
+  a30=(a11*a29);
+  a22=(a22+a30);
+  a22=(a05*a22);
+  a03=(a03+a22);
+  a02=(a02-a03);
+  a02=(a00*a02);
+  a03=arg[7][0];
+  a03=(a00*a03);
+  a30=(a08-a00);
+  a03=(a03+a30);
+  a30=arg[1][0];
+  a31=(a19*a25);
+  a31=(a24+a31);
+  a32=(a11*a31);
+  a33=(-a32);
+  a33=(2.f*a33);
+  a34=(a19*a14);
+  a34=(a20+a34);
+  a35=(a11*a34);
+  a36=(a33-a35);
+  a36=(a36+a33);
+  a33=(a19*a28);
+  a33=(a27+a33);
+  a37=(a11*a33);
+  a36=(a36-a37);
+  a36=(a05*a36);
+  a38=arg[1][2];
+  a39=(a36*a38);
+  a30=(a30+a39);
+  a39=(a01*a07);
+  a40=(a26*a39);
+  a07=(a07/a09);
+  a41=(a23*a07);
+  a42=(a24*a41);
+  a41=(a25*a41);
+  a43=(a19*a41);
+  a43=(a42+a43);
+  a43=(a11*a43);
+  a40=(a40+a43);
+  a40=(-a40);
+  a40=(2.f*a40);
+  a43=(a21*a39);
+  a43=(a40-a43);
+  a43=(a43+a40);
+  a40=(a29*a39);
+  a44=(a04*a07);
+  a45=(a27*a44);
+  a44=(a28*a44);
+  a46=(a19*a44);
+  a46=(a45+a46);
+  a46=(a11*a46);
+  a40=(a40+a46);
+  a43=(a43-a40);
+  a43=(a05*a43);
+  a40=arg[1][3];
+  a46=(a43*a40);
+  a30=(a30+a46);
+  a09=(a06/a09);
+  a23=(a23*a09);
+  a46=(a24*a23);
+  a23=(a25*a23);
+  a47=(a19*a23);
+  a47=(a46+a47);
+  a47=(a11*a47);
+  a06=(a01*a06);
+  a26=(a26*a06);
+  a47=(a47-a26);
+  a47=(2.f*a47);
+  a21=(a21*a06);
+  a21=(a47-a21);
+  a21=(a21+a47);
+  a47=(a04*a09);
+  a26=(a27*a47);
+  a47=(a28*a47);
+  a48=(a19*a47);
+  a48=(a26+a48);
+  a48=(a11*a48);
+  a29=(a29*a06);
+  a48=(a48-a29);
+  a21=(a21+a48);
+  a21=(a05*a21);
+  a48=arg[1][4];
+  a29=(a21*a48);
+  a30=(a30+a29);
+  a18=(a18*a15);
+  a17=(a17/a15);
+  a17=(a17*a16);
+  a17=(a01*a17);
+  a16=(a16*a17);
+  a18=(a18+a16);
+  a24=(a24*a18);
+  a24=(a11*a24);
+  a24=(-a24);
+  a24=(2.f*a24);
+  a20=(a20*a18);
+  a20=(a11*a20);
+  a20=(a24-a20);
+  a20=(a20+a24);
+  a27=(a27*a18);
+  a27=(a11*a27);
+  a20=(a20-a27);
+  a20=(a05*a20);
+  a27=arg[1][5];
+  a24=(a20*a27);
+  a30=(a30+a24);
+  a30=(a00*a30);
+  a24=casadi_sq(a30);
+  a24=(a03+a24);
+  a16=arg[1][8];
+  a17=(a36*a16);
+  a15=arg[1][9];
+  a29=(a43*a15);
+  a17=(a17+a29);
+  a29=arg[1][10];
+  a49=(a21*a29);
+  a17=(a17+a49);
+  a49=arg[1][11];
+  a50=(a20*a49);
+  a17=(a17+a50);
+  a17=(a00*a17);
+  a50=casadi_sq(a17);
+  a24=(a24+a50);
+  a50=arg[1][14];
+  a36=(a36*a50);
+  a51=arg[1][15];
+  a52=(a43*a51);
+  a36=(a36+a52);
+  a52=arg[1][16];
+  a53=(a21*a52);
+  a36=(a36+a53);
+  a53=arg[1][17];
+  a54=(a20*a53);
+  a36=(a36+a54);
+  a36=(a00*a36);
+  a54=casadi_sq(a36);
+  a24=(a24+a54);
+  a54=arg[1][21];
+  a43=(a43*a54);
+  a55=arg[1][22];
+  a56=(a21*a55);
+  a43=(a43+a56);
+  a56=arg[1][23];
+  a57=(a20*a56);
+  a43=(a43+a57);
+  a43=(a00*a43);
+  a57=casadi_sq(a43);
+  a24=(a24+a57);
+  a57=arg[1][28];
+  a21=(a21*a57);
+  a58=arg[1][29];
+  a59=(a20*a58);
+  a21=(a21+a59);
+  a21=(a00*a21);
+  a59=casadi_sq(a21);
+  a24=(a24+a59);
+  a59=arg[1][35];
+  a20=(a20*a59);
+  a20=(a00*a20);
+  a60=casadi_sq(a20);
+  a24=(a24+a60);
+  a60=arg[6][0];
+  a60=(a60*a04);
+  a60=sqrtf(a60);
+  a00=(a00*a60);
+  a60=casadi_sq(a00);
+  a24=(a24+a60);
+  a24=sqrtf(a24);
+  a24=(a12/a24);
+  a24=(a01*a24);
+  a02=(a02*a24);
+  a60=casadi_sq(a02);
+  a61=arg[4][1];
+  a62=(a01<a61);
+  a63=arg[3][1];
+  a62=(a62?a63:0);
+  a63=arg[0][1];
+  a32=(2.f*a32);
+  a35=(a35+a32);
+  a35=(a35+a32);
+  a35=(a35+a37);
+  a35=(a05*a35);
+  a63=(a63+a35);
+  a62=(a62-a63);
+  a62=(a61*a62);
+  a63=arg[1][1];
+  a35=(a22*a38);
+  a63=(a63+a35);
+  a42=(a19*a42);
+  a41=(a41-a42);
+  a41=(a11*a41);
+  a42=(a31*a39);
+  a41=(a41-a42);
+  a41=(2.f*a41);
+  a42=(a34*a39);
+  a42=(a41-a42);
+  a42=(a42+a41);
+  a45=(a19*a45);
+  a44=(a44-a45);
+  a44=(a11*a44);
+  a39=(a33*a39);
+  a44=(a44-a39);
+  a42=(a42+a44);
+  a42=(a05*a42);
+  a44=(a42*a40);
+  a63=(a63+a44);
+  a46=(a19*a46);
+  a46=(a46-a23);
+  a46=(a11*a46);
+  a31=(a31*a06);
+  a46=(a46-a31);
+  a46=(2.f*a46);
+  a34=(a34*a06);
+  a34=(a46-a34);
+  a34=(a34+a46);
+  a19=(a19*a26);
+  a19=(a19-a47);
+  a19=(a11*a19);
+  a33=(a33*a06);
+  a19=(a19-a33);
+  a34=(a34+a19);
+  a34=(a05*a34);
+  a19=(a34*a48);
+  a63=(a63+a19);
+  a14=(a14*a18);
+  a14=(a11*a14);
+  a25=(a25*a18);
+  a25=(a11*a25);
+  a25=(2.f*a25);
+  a14=(a14+a25);
+  a14=(a14+a25);
+  a28=(a28*a18);
+  a11=(a11*a28);
+  a14=(a14+a11);
+  a14=(a05*a14);
+  a27=(a14*a27);
+  a63=(a63+a27);
+  a63=(a61*a63);
+  a30=(a30*a24);
+  a27=(a63*a30);
+  a11=arg[1][7];
+  a28=(a22*a16);
+  a11=(a11+a28);
+  a28=(a42*a15);
+  a11=(a11+a28);
+  a28=(a34*a29);
+  a11=(a11+a28);
+  a49=(a14*a49);
+  a11=(a11+a49);
+  a11=(a61*a11);
+  a17=(a17*a24);
+  a49=(a11*a17);
+  a27=(a27+a49);
+  a22=(a22*a50);
+  a49=(a42*a51);
+  a22=(a22+a49);
+  a49=(a34*a52);
+  a22=(a22+a49);
+  a53=(a14*a53);
+  a22=(a22+a53);
+  a22=(a61*a22);
+  a36=(a36*a24);
+  a53=(a22*a36);
+  a27=(a27+a53);
+  a42=(a42*a54);
+  a53=(a34*a55);
+  a42=(a42+a53);
+  a56=(a14*a56);
+  a42=(a42+a56);
+  a42=(a61*a42);
+  a43=(a43*a24);
+  a56=(a42*a43);
+  a27=(a27+a56);
+  a34=(a34*a57);
+  a58=(a14*a58);
+  a34=(a34+a58);
+  a34=(a61*a34);
+  a21=(a21*a24);
+  a58=(a34*a21);
+  a27=(a27+a58);
+  a14=(a14*a59);
+  a14=(a61*a14);
+  a20=(a20*a24);
+  a59=(a14*a20);
+  a27=(a27+a59);
+  a02=(a27*a02);
+  a62=(a62-a02);
+  a03=sqrtf(a03);
+  a03=(a03*a24);
+  a03=(a27*a03);
+  a03=casadi_sq(a03);
+  a02=arg[7][1];
+  a02=(a61*a02);
+  a59=(a08-a61);
+  a02=(a02+a59);
+  a03=(a03+a02);
+  a30=(a27*a30);
+  a63=(a63-a30);
+  a63=casadi_sq(a63);
+  a03=(a03+a63);
+  a17=(a27*a17);
+  a11=(a11-a17);
+  a11=casadi_sq(a11);
+  a03=(a03+a11);
+  a36=(a27*a36);
+  a22=(a22-a36);
+  a22=casadi_sq(a22);
+  a03=(a03+a22);
+  a43=(a27*a43);
+  a42=(a42-a43);
+  a42=casadi_sq(a42);
+  a03=(a03+a42);
+  a21=(a27*a21);
+  a34=(a34-a21);
+  a34=casadi_sq(a34);
+  a03=(a03+a34);
+  a20=(a27*a20);
+  a14=(a14-a20);
+  a14=casadi_sq(a14);
+  a03=(a03+a14);
+  a00=(a00*a24);
+  a27=(a27*a00);
+  a27=casadi_sq(a27);
+  a03=(a03+a27);
+  a27=arg[6][1];
+  a27=(a27*a04);
+  a27=sqrtf(a27);
+  a61=(a61*a27);
+  a61=casadi_sq(a61);
+  a03=(a03+a61);
+  a03=sqrtf(a03);
+  a03=(a12/a03);
+  a03=(a01*a03);
+  a62=(a62*a03);
+  a62=casadi_sq(a62);
+  a60=(a60+a62);
+  res[0][0]=a60;
+  a60=arg[4][2];
+  a62=(a01<a60);
+  a03=arg[3][2];
+  a62=(a62?a03:0);
+  a03=3.f;
+  a61=(a03*a10);
+  a27=(2.f*a10);
+  a61=(a61+a27);
+  a61=(a61+a10);
+  a61=(a05*a61);
+  a13=(a13+a61);
+  a62=(a62-a13);
+  a13=6.2831853071795862e+00f;
+  a61=3.1415926535897931e+00f;
+  a61=(a62-a61);
+  a61=(a61/a13);
+  a61=slip_ceilf(a61);
+  a13=(a13*a61);
+  a62=(a62-a13);
+  a62=(a60*a62);
+  a13=arg[7][2];
+  a13=(a60*a13);
+  a08=(a08-a60);
+  a13=(a13+a08);
+  a03=(a03*a07);
+  a08=(2.f*a07);
+  a03=(a03+a08);
+  a03=(a03+a07);
+  a03=(a05*a03);
+  a40=(a03*a40);
+  a38=(a38+a40);
+  a40=(-a09);
+  a40=(2.f*a40);
+  a07=(a40-a09);
+  a07=(a07+a40);
+  a07=(a07-a09);
+  a05=(a05*a07);
+  a48=(a05*a48);
+  a38=(a38+a48);
+  a38=(a60*a38);
+  a38=casadi_sq(a38);
+  a13=(a13+a38);
+  a15=(a03*a15);
+  a16=(a16+a15);
+  a29=(a05*a29);
+  a16=(a16+a29);
+  a16=(a60*a16);
+  a16=casadi_sq(a16);
+  a13=(a13+a16);
+  a51=(a03*a51);
+  a50=(a50+a51);
+  a52=(a05*a52);
+  a50=(a50+a52);
+  a50=(a60*a50);
+  a50=casadi_sq(a50);
+  a13=(a13+a50);
+  a03=(a03*a54);
+  a55=(a05*a55);
+  a03=(a03+a55);
+  a03=(a60*a03);
+  a03=casadi_sq(a03);
+  a13=(a13+a03);
+  a05=(a05*a57);
+  a05=(a60*a05);
+  a05=casadi_sq(a05);
+  a13=(a13+a05);
+  a05=arg[6][2];
+  a05=(a05*a04);
+  a05=sqrtf(a05);
+  a60=(a60*a05);
+  a60=casadi_sq(a60);
+  a13=(a13+a60);
+  a13=sqrtf(a13);
+  a12=(a12/a13);
+  a01=(a01*a12);
+  a62=(a62*a01);
+  a62=casadi_sq(a62);
+  res[0][1]=a62;
+  return 0;
+}
+
+int slip_skid_steer_ekf_gate_f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f1(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_ekf_gate_f_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_ekf_gate_f_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_ekf_gate_f_incref(void) {
+}
+
+void slip_skid_steer_ekf_gate_f_decref(void) {
+}
+
+casadi_int slip_skid_steer_ekf_gate_f_n_in(void) { return 9;}
+
+casadi_int slip_skid_steer_ekf_gate_f_n_out(void) { return 1;}
+
+casadi_real slip_skid_steer_ekf_gate_f_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_ekf_gate_f_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "L";
+    case 2: return "u";
+    case 3: return "z";
+    case 4: return "mask";
+    case 5: return "dt";
+    case 6: return "q";
+    case 7: return "r";
+    case 8: return "p";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_ekf_gate_f_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "group_nis";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_ekf_gate_f_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s3;
+    case 5: return casadi_s4;
+    case 6: return casadi_s0;
+    case 7: return casadi_s3;
+    case 8: return casadi_s3;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_ekf_gate_f_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_ekf_gate_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_ekf_gate_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -17,6 +17,8 @@ typedef enum slip_status {
     SLIP_WARN_GAIN_VIOLATION = 2,        /**< SMO: a Lyapunov gain condition of paper 000 did not hold at this step */
     SLIP_WARN_NOT_CONVERGED = 4,         /**< MHE: the window did not converge in its iteration budget; the EKF fallback estimate was used */
     SLIP_WARN_NO_MEASUREMENT = 8,        /**< every measurement was masked: prediction only */
+    SLIP_WARN_GATED = 16,                /**< EKF/UKF/MHE: a measurement group failed its chi-square gate on the NIS and was left out of this step's update (slipest.models.health) */
+    SLIP_WARN_DIVERGED = 32,             /**< EKF/UKF/MHE: the NIS summed over the last divergence_window measured steps exceeds its chi-square quantile (slipest.models.health): the estimate is not consistent with the measurements */
     /* errors: the estimator state is unchanged */
     SLIP_ERR_ARGUMENT = -1,              /**< NULL pointer, bad size, dt <= 0, mask not 0/1, bad config, not initialised */
     SLIP_ERR_NONFINITE = -2,             /**< a non-finite input (u, dt, unmasked z, x0, tuning) */
@@ -29,16 +31,16 @@ typedef enum slip_status {
 } slip_status_t;
 
 /** Every warning bit (of slip_*_out_t::warnings). */
-#define SLIP_WARNING_MASK 15u
+#define SLIP_WARNING_MASK 63u
 
 /** Number of warnings. */
-#define SLIP_N_WARNINGS 4
+#define SLIP_N_WARNINGS 6
 
 /** The warnings, most severe first: a step returns the first one it raised (initialiser of a
  *  slip_status_t array of SLIP_N_WARNINGS). */
-#define SLIP_WARNINGS_BY_SEVERITY {SLIP_WARN_NOT_CONVERGED, SLIP_WARN_GAIN_VIOLATION, SLIP_WARN_SLIP_HELD, SLIP_WARN_NO_MEASUREMENT}
+#define SLIP_WARNINGS_BY_SEVERITY {SLIP_WARN_DIVERGED, SLIP_WARN_NOT_CONVERGED, SLIP_WARN_GAIN_VIOLATION, SLIP_WARN_GATED, SLIP_WARN_SLIP_HELD, SLIP_WARN_NO_MEASUREMENT}
 
 /** X macro over every status code, X(code), e.g. for a table of names. */
-#define SLIP_STATUS_LIST(X) X(SLIP_OK) X(SLIP_WARN_SLIP_HELD) X(SLIP_WARN_GAIN_VIOLATION) X(SLIP_WARN_NOT_CONVERGED) X(SLIP_WARN_NO_MEASUREMENT) X(SLIP_ERR_ARGUMENT) X(SLIP_ERR_NONFINITE) X(SLIP_ERR_NOT_POSITIVE_DEFINITE) X(SLIP_ERR_NONFINITE_RESULT) X(SLIP_ERR_MODEL) X(SLIP_ERR_EVAL) X(SLIP_ERR_MHE_NOT_CONVERGED) X(SLIP_ERR_RANGE)
+#define SLIP_STATUS_LIST(X) X(SLIP_OK) X(SLIP_WARN_SLIP_HELD) X(SLIP_WARN_GAIN_VIOLATION) X(SLIP_WARN_NOT_CONVERGED) X(SLIP_WARN_NO_MEASUREMENT) X(SLIP_WARN_GATED) X(SLIP_WARN_DIVERGED) X(SLIP_ERR_ARGUMENT) X(SLIP_ERR_NONFINITE) X(SLIP_ERR_NOT_POSITIVE_DEFINITE) X(SLIP_ERR_NONFINITE_RESULT) X(SLIP_ERR_MODEL) X(SLIP_ERR_EVAL) X(SLIP_ERR_MHE_NOT_CONVERGED) X(SLIP_ERR_RANGE)
 
 #endif /* SLIP_STATUS_H */

@@ -50,6 +50,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .health import Health, HealthOptions
 from .estimator import (BufferedFunction, Estimator, InputError, StepResult, Status, Tuning, checked_covariance,
                         default_tuning)
 from .model import Model, wrap_angle
@@ -112,6 +113,46 @@ def ekf_step_function(model: Model) -> ca.Function:
                                                                    [piv_p, piv_S, piv_new]))
 
 
+def group_nis(model: Model, y: ca.SX, B: ca.SX, mask: ca.SX, r: ca.SX) -> ca.SX:
+    """Per measurement group (``model.measurement_groups``), the NIS of its present channels,
+    ``y_g^T S_gg^-1 y_g`` with ``S_gg = B_g B_g^T + R~_g`` (y and B masked; R~ = diag(mask r + 1 - mask):
+    a masked channel is a decoupled unit row with zero innovation, so it adds nothing): S_gg is
+    factored from its square roots, ``C = tria([R~_g^1/2, B_g])``, and nis_g = ||C^-1 y_g||^2."""
+    out = []
+    for g in model.measurement_groups:
+        rows = list(g)
+        r_sqrt = ca.diag(ca.sqrt(mask[rows] * r[rows] + (1 - mask[rows])))
+        C, _ = tria(ca.horzcat(r_sqrt, B[rows, :]))
+        w = solve_lower(C, y[rows])
+        out.append(ca.dot(w, w))
+    return ca.vertcat(*out)
+
+
+#: Output of the gate Functions (ekf_gate, ukf_gate); their inputs are the step's (KALMAN_INPUTS).
+GATE_OUTPUTS = ("group_nis",)
+
+
+def ekf_gate_function(model: Model) -> ca.Function:
+    """``ekf_gate(x, L, u, z, mask, dt, q, r, p) -> group_nis``: per measurement group the NIS of its
+    present channels against the EKF step's own prediction (:mod:`slipest.models.health`): the same
+    x_p, y and S as :func:`ekf_step_function`, with P_p = A A^T, A = [F L, diag(sqrt(q obs dt))], so
+    S = (H_m A)(H_m A)^T + R~ without the prediction's factorisation."""
+    inputs = x, L_in, u, z, mask, dt, q, r, p = kalman_step_symbols(model)
+    obs = model.observable(x, u, p)
+    x_p = model.f_disc(x, u, dt, p)
+    A = ca.horzcat(model.F(x, u, dt, p) @ lower(L_in), ca.diag(ca.sqrt(q * obs * dt)))
+    z_safe = ca.if_else(mask > 0.5, z, 0)
+    y = mask * wrap_masked(z_safe - model.h(x_p, u, p), model.angle_measurement_mask)
+    B = ca.diag(mask) @ model.H(x_p, u, p) @ A
+    return ca.Function("ekf_gate", list(inputs), [group_nis(model, y, B, mask, r)], list(KALMAN_INPUTS),
+                       list(GATE_OUTPUTS))
+
+
+def ekf_functions(model: Model) -> dict[str, ca.Function]:
+    """The generated EKF Functions: the step and its gate."""
+    return {"ekf_step": ekf_step_function(model), "ekf_gate": ekf_gate_function(model)}
+
+
 class KalmanRunner(Estimator):
     """Runner shared by the Kalman filters (EKF, UKF): holds (x, L) and calls a step Function.
 
@@ -127,8 +168,9 @@ class KalmanRunner(Estimator):
 
     name = "kalman"
 
-    def __init__(self, model: Model, tuning: Tuning | None = None):
+    def __init__(self, model: Model, tuning: Tuning | None = None, health: HealthOptions | None = None):
         super().__init__(model)
+        self.health = Health(model, health)
         self.tuning = (tuning or default_tuning(model)).check(model)
         if np.any(np.asarray(self.tuning.init_std, dtype=float) <= 0):
             raise InputError(f"{self.name}: tuning.init_std must be > 0 for every state (the covariance is "
@@ -136,7 +178,9 @@ class KalmanRunner(Estimator):
                              f"{list(self.tuning.init_std)}")
         self._L0 = checked_covariance(self.tuning.p0, model.nx, "tuning P0")[1]
         self.step_function = self._build_step_function()
+        self.gate_function = self._build_gate_function()
         self._call = BufferedFunction(self.step_function)
+        self._gate = BufferedFunction(self.gate_function)
         self.x = None
         self.L = None
         self.P = None
@@ -144,7 +188,11 @@ class KalmanRunner(Estimator):
     def _build_step_function(self) -> ca.Function:
         raise NotImplementedError
 
+    def _build_gate_function(self) -> ca.Function:
+        raise NotImplementedError
+
     def _reset(self, x0):
+        self.health.reset()
         self.x = x0.copy()
         self.P, self.L = self.tuning.p0.copy(), self._L0.copy()
 
@@ -166,16 +214,21 @@ class KalmanRunner(Estimator):
 
     def _step(self, u, z, dt, mask):
         n = self.model.nx
-        x_new, L_new, P_new, innov, nis, obs, min_pivot = self._call(self.x, self.L, u, z, mask, dt, self.tuning.q,
-                                                                     self.tuning.r, self.model.p)
-        if not min_pivot.item() > 0:
-            raise FloatingPointError(f"{self.name}: a covariance of the step is not positive definite "
-                                     f"(min_pivot {min_pivot.item():.3g}); state kept")
-        if not (np.all(np.isfinite(L_new)) and np.all(np.isfinite(P_new)) and np.isfinite(nis.item())):
-            raise FloatingPointError(f"{self.name}: the step's covariance or NIS is not finite; state kept")
+        args = (self.x, self.L, u, z)
+        rest = (dt, self.tuning.q, self.tuning.r, self.model.p)
+        out = self._checked(self._call(*args, mask, *rest))
+        plan = self.health.plan(mask)
+        mask_used = mask
+        if plan.needs_gate(out[4].item()):  # the joint NIS bounds every group's (slipest.models.health)
+            mask_used = plan.gate(self._gate(*args, mask, *rest)[0])
+            if np.any(mask_used != mask):
+                out = self._checked(self._call(*args, mask_used, *rest))
+        else:
+            plan.passed()
+        x_new, L_new, P_new, innov, nis, obs, _ = out
         L_new = L_new.reshape(n, n, order="F")
         P_new = P_new.reshape(n, n, order="F")
-        status = Status.OK
+        status = plan.update(nis.item(), mask_used)
         if np.any(obs.reshape(-1)[self.model.slip_index] == 0):
             status |= Status.SLIP_HELD
         if not np.any(mask):
@@ -183,9 +236,21 @@ class KalmanRunner(Estimator):
 
         def commit():
             self.x, self.L, self.P = x_new, L_new, P_new
+            plan.commit()
 
-        info = {"innovation": innov, "nis": nis.item(), "P_diag": np.diag(P_new).copy()}
+        info = {"innovation": innov, "nis": nis.item(), "P_diag": np.diag(P_new).copy(), "mask_used": mask_used}
         return commit, StepResult(x_new, status, info)
+
+    def _checked(self, out):
+        """The step Function's outputs, or FloatingPointError (state kept) for a factor that is not
+        positive definite or a non-finite covariance or NIS."""
+        _, L_new, P_new, _, nis, _, min_pivot = out
+        if not min_pivot.item() > 0:
+            raise FloatingPointError(f"{self.name}: a covariance of the step is not positive definite "
+                                     f"(min_pivot {min_pivot.item():.3g}); state kept")
+        if not (np.all(np.isfinite(L_new)) and np.all(np.isfinite(P_new)) and np.isfinite(nis.item())):
+            raise FloatingPointError(f"{self.name}: the step's covariance or NIS is not finite; state kept")
+        return out
 
 
 class EKF(KalmanRunner):
@@ -195,3 +260,6 @@ class EKF(KalmanRunner):
 
     def _build_step_function(self) -> ca.Function:
         return ekf_step_function(self.model)
+
+    def _build_gate_function(self) -> ca.Function:
+        return ekf_gate_function(self.model)

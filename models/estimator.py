@@ -137,6 +137,10 @@ class RunResult:
     status: np.ndarray
     info: dict
     seconds_per_step: float
+    #: The run's health counters (:meth:`slipest.models.health.Health.summary`: steps, gated_steps,
+    #: gated_channels per measurement, reopened, diverged_steps, rejected_steps); None for an
+    #: estimator without a NIS (the SMO).
+    health: dict | None = None
 
     def slips(self, model: Model) -> np.ndarray:
         return self.x[:, model.slip_index]
@@ -317,6 +321,9 @@ class Estimator:
     """
 
     name = "estimator"
+    #: The run's :class:`slipest.models.health.Health` (gate, divergence test, counters); None for an
+    #: estimator without a NIS.
+    health = None
 
     def __init__(self, model: Model):
         if not isinstance(model, Model):
@@ -343,9 +350,14 @@ class Estimator:
         if not self.initialised:
             raise InputError(f"{self.name}: call reset(x0) before step()")
         u, z, dt, mask = check_step_inputs(self.model, u, z, dt, mask)
-        commit, result = self._step(u, z, dt, mask)
-        if not np.all(np.isfinite(result.x)):
-            raise FloatingPointError(f"{self.name}: step produced a non-finite estimate; state kept")
+        try:
+            commit, result = self._step(u, z, dt, mask)
+            if not np.all(np.isfinite(result.x)):
+                raise FloatingPointError(f"{self.name}: step produced a non-finite estimate; state kept")
+        except FloatingPointError:
+            if self.health is not None:
+                self.health.reject()
+            raise
         commit()
         return result
 
@@ -378,7 +390,8 @@ class Estimator:
                 progress(k, K - 1)
         elapsed = time.perf_counter() - t_start
         info = {key: np.asarray(v) for key, v in infos.items()}
-        return RunResult(self.name, t, xs, status, info, elapsed / max(K - 1, 1))
+        return RunResult(self.name, t, xs, status, info, elapsed / max(K - 1, 1),
+                         None if self.health is None else self.health.summary())
 
     def state_estimate(self) -> np.ndarray:
         """Current estimate of the model state."""

@@ -84,7 +84,8 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from .ekf import ekf_step_function, wrap_masked
+from .ekf import ekf_gate_function, ekf_step_function, wrap_masked
+from .health import Health, HealthOptions
 from .estimator import (Estimator, InputError, Status, StepResult, Tuning, as_number, checked_covariance,
                         default_tuning, options_with)
 from .model import Model, wrap_angle
@@ -640,7 +641,12 @@ class MHE(Estimator):
     cost is the reset's ``(x0, P0)`` at sample 0.
 
     Per step: one EKF step (the arrival-cost covariance recursion and the fallback estimate, see the
-    module docstring), the window built and warm-started (the previous solution shifted by one node,
+    module docstring), with the newest measurement gated first (``health``, :mod:`slipest.models.health`):
+    each measurement group is tested against this EKF's prediction from the previous estimate, the
+    only prediction of the new sample before the window is solved, and a rejected group is masked in
+    the EKF step and in the window's newest node, so it never enters the least squares (gating inside
+    the window would need its residuals at a solution it is part of); the divergence test takes this
+    EKF step's NIS. Then the window built and warm-started (the previous solution shifted by one node,
     the new node predicted with ``f_disc`` from the previous newest node, inactive nodes at x_bar,
     all projected onto the bounds), then GN iterations (or IPOPT). Not converged: the estimate is the
     EKF's (``Status.NOT_CONVERGED``); the window iterate is still kept as the next warm start.
@@ -659,8 +665,9 @@ class MHE(Estimator):
     options_class = MHEOptions
 
     def __init__(self, model: Model, tuning: Tuning | None = None, bounds=None, options: MHEOptions | None = None,
-                 **overrides):
+                 health: HealthOptions | None = None, **overrides):
         super().__init__(model)
+        self.health = Health(model, health)
         self.tuning = (tuning or default_tuning(model)).check(model)
         self._L0 = checked_covariance(self.tuning.p0, model.nx, "tuning P0 (it weights the arrival cost)")[1]
         self.options = o = options_with(MHEOptions, options, overrides, "MHE")
@@ -679,11 +686,13 @@ class MHE(Estimator):
         self.cost_function = cost_function(model, self.N)
         self.residual_function = residual_function(model, self.N)
         self.ekf_function = ekf_step_function(model)
+        self.gate_function = ekf_gate_function(model)
         self._window = None
 
     # -- state ---------------------------------------------------------------------------------
     def _reset(self, x0):
         N, m = self.N, self.model
+        self.health.reset()
         self.count = 1  # samples in the window (sample 0 = the reset)
         self.U = np.zeros((m.nu, N + 1))
         self.DT = np.ones(N + 1)
@@ -715,16 +724,22 @@ class MHE(Estimator):
     def _step(self, u, z, dt, mask):
         m, N = self.model, self.N
         q, r = self.tuning.q, self.tuning.r
-        # EKF step from the previous estimate: arrival covariance recursion and fallback estimate
-        out = self.ekf_function(self.x, self.Lbuf[:, :, self.count - 1], u, z, mask, dt, q, r, m.p)
-        x_ekf, L_new, _, _, _, obs, min_pivot = (np.array(o.full()) for o in out)
-        x_ekf = x_ekf.reshape(-1)
-        obs = obs.reshape(-1)
-        if not min_pivot.item() > 0:
-            raise FloatingPointError(f"{self.name}: a covariance of the arrival EKF step is not positive definite "
-                                     f"(min_pivot {min_pivot.item():.3g}); state kept")
-        if not np.all(np.isfinite(L_new)) or not np.all(np.isfinite(x_ekf)):
-            raise FloatingPointError(f"{self.name}: the arrival EKF step is not finite; state kept")
+        # EKF step from the previous estimate: arrival covariance recursion and fallback estimate; the
+        # newest measurement is gated against this prediction before it enters the window
+        L_prev = self.Lbuf[:, :, self.count - 1]
+        x_ekf, L_new, nis, obs = self._arrival_step(L_prev, u, z, mask, dt)
+        plan = self.health.plan(mask)
+        mask_used = mask
+        if plan.needs_gate(nis):
+            group_nis = np.array(self.gate_function(self.x, L_prev, u, z, mask, dt, q, r, m.p).full()).reshape(-1)
+            mask_used = plan.gate(group_nis)
+            if np.any(mask_used != mask):
+                z = np.where(mask_used == 1, z, 0.0)
+                x_ekf, L_new, nis, obs = self._arrival_step(L_prev, u, z, mask_used, dt)
+        else:
+            plan.passed()
+        any_measurement = bool(np.any(mask))
+        mask = mask_used
 
         full = self.count == N + 1
         c = N if full else self.count  # node of the new sample
@@ -763,7 +778,7 @@ class MHE(Estimator):
         if not np.all(np.isfinite(X)):
             X = X0  # keep a usable warm start
         win.X, win.converged, win.iterations = X.copy(), converged, iters
-        status = Status.OK
+        status = plan.update(nis, mask)
         held = m.slip_index[obs[m.slip_index] == 0]
         if converged:
             x_new = wrap_masked_np(X[:, c], m.angle_state_mask)
@@ -773,7 +788,7 @@ class MHE(Estimator):
             status |= Status.NOT_CONVERGED
         if held.size:
             status |= Status.SLIP_HELD
-        if not np.any(mask):
+        if not any_measurement:
             status |= Status.NO_MEASUREMENT
         Xhat[:, c] = x_new
         X_keep = X.copy()
@@ -786,10 +801,23 @@ class MHE(Estimator):
             self.x = x_new
             self.count = min(self.count + 1, N + 1)
             self._window = win
+            plan.commit()
 
         info = {"iterations": iters, "converged": converged, "cost": cost, "x_ekf": x_ekf,
-                "P_bar_diag": factor_diag(Lbar), "n_active": act}
+                "P_bar_diag": factor_diag(Lbar), "n_active": act, "nis": nis, "mask_used": mask}
         return commit, StepResult(x_new.copy(), status, info)
+
+    def _arrival_step(self, L_prev, u, z, mask, dt):
+        """The arrival EKF step from the current estimate: (x_ekf, L_new, nis, obs), or
+        FloatingPointError (state kept)."""
+        out = self.ekf_function(self.x, L_prev, u, z, mask, dt, self.tuning.q, self.tuning.r, self.model.p)
+        x_ekf, L_new, _, _, nis, obs, min_pivot = (np.array(o.full()) for o in out)
+        if not min_pivot.item() > 0:
+            raise FloatingPointError(f"{self.name}: a covariance of the arrival EKF step is not positive definite "
+                                     f"(min_pivot {min_pivot.item():.3g}); state kept")
+        if not np.all(np.isfinite(L_new)) or not np.all(np.isfinite(x_ekf)) or not np.isfinite(nis.item()):
+            raise FloatingPointError(f"{self.name}: the arrival EKF step is not finite; state kept")
+        return x_ekf.reshape(-1), L_new, nis.item(), obs.reshape(-1)
 
 
 def factor_diag(L: np.ndarray) -> np.ndarray:

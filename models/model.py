@@ -70,6 +70,9 @@ class ModelSpec:
     input_ranges: ClassVar[dict[str, tuple[float, float]]] = {}
     state_ranges: ClassVar[dict[str, tuple[float, float]]] = {}
     measurement_ranges: ClassVar[dict[str, tuple[float, float]]] = {}
+    #: Measurements delivered together with correlated errors (a GNSS fix's X, Y): gated together by
+    #: the EKF/UKF/MHE (slipest.models.health); every other measurement is a group of its own.
+    measurement_groups: ClassVar[tuple[tuple[str, ...], ...]] = ()
     #: The model kind whose hand-derived equations (the SMO's observer, its gains) serve this model too:
     #: a model that extends another (more states or measurements) names it; None: the model's own name.
     family: ClassVar[str | None] = None
@@ -216,6 +219,25 @@ class Model:
             if len(readers) == 1 and not self.angle_measurement_mask[readers[0]] \
                     and self.measured_state[readers[0]] == i:
                 out[i] = readers[0]
+        return out
+
+    @cached_property
+    def measurement_groups(self) -> tuple[tuple[int, ...], ...]:
+        """The gate's measurement groups as measurement indices: the spec's ``measurement_groups``,
+        then each remaining measurement alone, ordered by their first measurement."""
+        groups = [tuple(self.measurements.index(n) for n in g) for g in self.spec.measurement_groups]
+        taken = [j for g in groups for j in g]
+        if len(set(taken)) != len(taken):
+            raise ValueError(f"{self.spec.name}: measurement_groups name a measurement twice")
+        groups += [(j,) for j in range(self.nz) if j not in taken]
+        return tuple(sorted(groups, key=lambda g: g[0]))
+
+    @cached_property
+    def measurement_group(self) -> np.ndarray:
+        """Per measurement, the index of its group in :attr:`measurement_groups`."""
+        out = np.zeros(self.nz, dtype=int)
+        for g, idx in enumerate(self.measurement_groups):
+            out[list(idx)] = g
         return out
 
     @cached_property

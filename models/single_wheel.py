@@ -41,6 +41,7 @@ class SingleWheel(ModelSpec):
     states = ("X", "Y", "theta", "i", "delta")
     inputs = ("x_dot", "phi")
     measurements = ("X", "Y", "theta")
+    measurement_groups = (("X", "Y"),)
     slip_states = ("i", "delta")
     slip_bounds = {"i": (-1.0, 0.95), "delta": (-1.5, 1.5)}
     #: Speed of the wheel centre (m/s) and heading of the wheel plane (rad).

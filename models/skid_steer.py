@@ -54,6 +54,7 @@ class SkidSteer(ModelSpec):
     slip_states = ("i_l", "i_r", "alpha")
     angle_states = ("phi",)
     angle_measurements = ("phi",)
+    measurement_groups = (("X", "Y"),)
     slip_bounds = {"i_l": (-1.0, 0.95), "i_r": (-1.0, 0.95), "alpha": (-1.0, 1.0)}
     #: Wheel speeds (rad/s): 500 rad/s is 75 m/s on the 0.15 m wheel, 270 km/h on a car's.
     input_ranges = {"w_l": (-500.0, 500.0), "w_r": (-500.0, 500.0)}
@@ -153,6 +154,7 @@ class SkidSteerGyroDoppler(SkidSteer):
     family = "skid_steer"
     states = SkidSteer.states + ("b_g",)
     measurements = SkidSteer.measurements + ("yaw_rate", "v_e", "v_n")
+    measurement_groups = (("X", "Y"), ("v_e", "v_n"))
 
     def dynamics(self, x, u):
         return ca.vertcat(super().dynamics(x, u), 0)

@@ -129,8 +129,10 @@ import math
 import casadi as ca
 import numpy as np
 
-from .ekf import KalmanRunner, kalman_outputs, kalman_step_function, kalman_step_symbols, wrap_masked
+from .ekf import (GATE_OUTPUTS, KALMAN_INPUTS, KalmanRunner, group_nis, kalman_outputs, kalman_step_function,
+                  kalman_step_symbols, wrap_masked)
 from .estimator import InputError, Tuning
+from .health import HealthOptions
 from .model import Model, wrap_angle
 from .sxlinalg import chol_solve, lower, tria
 
@@ -195,9 +197,10 @@ def _sigma_offsets(L: ca.SX, c: float) -> ca.SX:
     return ca.horzcat(ca.SX.zeros(L.shape[0], 1), A, -A)
 
 
-def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = DEFAULT_BETA,
-                      kappa: float = DEFAULT_KAPPA) -> ca.Function:
-    """The UKF step as one SX Function (equations in the module docstring)."""
+def _ukf_transform(model: Model, alpha: float, beta: float, kappa: float):
+    """The UKF step up to its innovation (module docstring): the step's inputs and
+    (obs, x_p, L_p, piv_p, Sx, E, y, Wc, Wc_sqrt), shared by :func:`ukf_step_function` and
+    :func:`ukf_gate_function`."""
     nx = model.nx
     wm, wc, c = ut_weights(nx, float(alpha), float(beta), float(kappa))
     N = 2 * nx + 1
@@ -228,16 +231,39 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
     dz = _centred_mean(dZ, wm, amz)
     z_hat = Z[:, 0] + dz
     E = ca.diag(mask) @ _centred_residuals(dZ, dz, amz)
+    z_safe = ca.if_else(mask > 0.5, z, 0)
+    y = mask * wrap_masked(z_safe - z_hat, amz)
+    return inputs, (obs, x_p, L_p, piv_p, Sx, E, y, Wc, Wc_sqrt)
+
+
+def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = DEFAULT_BETA,
+                      kappa: float = DEFAULT_KAPPA) -> ca.Function:
+    """The UKF step as one SX Function (equations in the module docstring)."""
+    inputs, (obs, x_p, L_p, piv_p, Sx, E, y, Wc, Wc_sqrt) = _ukf_transform(model, alpha, beta, kappa)
+    mask, r = inputs[4], inputs[7]
     R_sqrt = ca.diag(ca.sqrt(mask * r + (1 - mask)))
     C, piv_S = tria(ca.horzcat(E @ Wc_sqrt, R_sqrt))  # S = C C^T
     Pxz = Sx @ Wc @ E.T
     K = ca.diag(obs) @ chol_solve(C, Pxz.T).T
-    z_safe = ca.if_else(mask > 0.5, z, 0)
-    y = mask * wrap_masked(z_safe - z_hat, amz)
-    x_new = wrap_masked(x_p + K @ y, amx)
+    x_new = wrap_masked(x_p + K @ y, model.angle_state_mask)
     L_new, piv_new = tria(ca.horzcat((Sx - K @ E) @ Wc_sqrt, K @ R_sqrt))
     return kalman_step_function("ukf_step", inputs, kalman_outputs(model, x_new, L_new, y, C, obs,
                                                                    [piv_p, piv_S, piv_new]))
+
+
+def ukf_gate_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = DEFAULT_BETA,
+                      kappa: float = DEFAULT_KAPPA) -> ca.Function:
+    """``ukf_gate(x, L, u, z, mask, dt, q, r, p) -> group_nis``: per measurement group the NIS of its
+    present channels with the UKF step's own innovation y and S = sum_i Wc_i e_i e_i^T + R~
+    (:func:`slipest.models.ekf.group_nis` with B = E diag(sqrt(Wc)); :mod:`slipest.models.health`)."""
+    inputs, (_, _, _, _, _, E, y, _, Wc_sqrt) = _ukf_transform(model, alpha, beta, kappa)
+    return ca.Function("ukf_gate", list(inputs), [group_nis(model, y, E @ Wc_sqrt, inputs[4], inputs[7])],
+                       list(KALMAN_INPUTS), list(GATE_OUTPUTS))
+
+
+def ukf_functions(model: Model) -> dict[str, ca.Function]:
+    """The generated UKF Functions (default alpha, beta, kappa): the step and its gate."""
+    return {"ukf_step": ukf_step_function(model), "ukf_gate": ukf_gate_function(model)}
 
 
 class UKF(KalmanRunner):
@@ -250,9 +276,12 @@ class UKF(KalmanRunner):
     name = "ukf"
 
     def __init__(self, model: Model, tuning: Tuning | None = None, alpha: float = DEFAULT_ALPHA,
-                 beta: float = DEFAULT_BETA, kappa: float = DEFAULT_KAPPA):
+                 beta: float = DEFAULT_BETA, kappa: float = DEFAULT_KAPPA, health: HealthOptions | None = None):
         self.alpha, self.beta, self.kappa = alpha, beta, kappa
-        super().__init__(model, tuning)
+        super().__init__(model, tuning, health)
 
     def _build_step_function(self) -> ca.Function:
         return ukf_step_function(self.model, self.alpha, self.beta, self.kappa)
+
+    def _build_gate_function(self) -> ca.Function:
+        return ukf_gate_function(self.model, self.alpha, self.beta, self.kappa)

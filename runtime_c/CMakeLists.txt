@@ -40,7 +40,7 @@ target_compile_options(slipest_generated PRIVATE -w)
 target_compile_definitions(slipest_generated PRIVATE ${SLIPEST_GENERATED_DEFINITIONS})
 
 set(SLIPEST_RUNTIME_SOURCES
-  src/status.c src/models.c src/kalman.c src/smo.c src/lowpass.c src/mhe.c
+  src/status.c src/models.c src/health.c src/kalman.c src/smo.c src/lowpass.c src/mhe.c
   "${CMAKE_CURRENT_BINARY_DIR}/slip_models.c")
 add_library(slipest_runtime ${SLIPEST_RUNTIME_SOURCES} $<TARGET_OBJECTS:slipest_generated>)
 add_library(slipest::runtime ALIAS slipest_runtime)

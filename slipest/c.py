@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from slipest.codegen import runtime
+from slipest.models.health import HealthOptions
 from slipest.models.estimator import (Estimator, InputError, RunResult, Status, StepResult, Tuning, as_vector,
                                       check_recording, check_step_inputs)
 from slipest.models.model import Model
@@ -160,7 +161,7 @@ def available_estimators(generated: Path | str | None = None) -> tuple[str, ...]
 
 # -- runners ------------------------------------------------------------------------------------
 
-_NUMPY = {"double": "f8", "float": "f4", "int32_t": "i4", "uint32_t": "u4", "int": "i4"}
+_NUMPY = {"double": "f8", "float": "f4", "int32_t": "i4", "uint32_t": "u4", "int": "i4", "uint8_t": "u1"}
 
 
 def _struct_dtype(ffi, ctype) -> np.dtype:
@@ -404,14 +405,35 @@ class _Tuned(CRunner):
     #: The Python runner's message for a P0 of the wrong shape ({n}: nx; {shape}: the shape given).
     _p0_shape_message = "P0: expected a finite ({n}, {n}) matrix, got shape {shape}"
 
-    def __init__(self, model: Model, tuning: Tuning | None = None, **build):
+    def __init__(self, model: Model, tuning: Tuning | None = None, health: HealthOptions | None = None, **build):
         self.tuning = None if tuning is None else tuning.check(model)
+        self.health_options = health
         super().__init__(model, **build)
 
     def _config(self, cfg, keep):
         t = self.tuning
         if t is not None:
             cfg.q, cfg.r, cfg.p0 = self._array(t.q, keep), self._array(t.r, keep), self._array(t.p0, keep)
+        h = self.health_options
+        if h is not None:  # else the descriptor's health_defaults (HealthOptions())
+            cfg.health.gate_probability, cfg.health.reopen_after = h.gate_probability, h.reopen_after
+            cfg.health.divergence_window = h.divergence_window
+            cfg.health.divergence_probability = h.divergence_probability
+
+    def health_summary(self) -> dict:
+        """The C's health counters since the last reset, as :meth:`slipest.models.health.Health.summary`."""
+        c = getattr(self.runtime.lib, f"slip_{self._c}_health")(self._est)
+        if c == self.runtime.ffi.NULL:
+            raise InputError(f"{self.name}: call reset(x0) first")
+        return {"steps": int(c.steps), "gated_steps": int(c.gated_steps),
+                "gated_channels": {n: int(c.gated_channels[j]) for j, n in enumerate(self.model.measurements)},
+                "reopened": int(c.reopened), "diverged_steps": int(c.diverged_steps),
+                "rejected_steps": int(c.rejected_steps)}
+
+    def run(self, *args, **kwargs) -> RunResult:
+        res = super().run(*args, **kwargs)
+        res.health = self.health_summary()
+        return res
 
     def reset(self, x0=None, z0=None, P0=None):
         """As the Python runner's reset, optionally with an initial covariance P0 (default the configured p0)."""
@@ -439,7 +461,7 @@ class _Kalman(_Tuned):
     def _info(self, rec):
         m = self.model
         return {"innovation": rec["innovation"][:, : m.nz].astype(float), "nis": rec["nis"].astype(float),
-                "P_diag": rec["p_diag"][:, : m.nx].astype(float)}
+                "P_diag": rec["p_diag"][:, : m.nx].astype(float), "mask_used": rec["mask_used"][:, : m.nz].astype(float)}
 
 
 class EKF(_Kalman):
@@ -569,7 +591,8 @@ class MHE(_Tuned):
         nx = self.model.nx
         return {"iterations": rec["iterations"].astype(np.int64), "converged": rec["converged"] != 0,
                 "cost": rec["cost"].astype(float), "x_ekf": rec["x_ekf"][:, :nx].astype(float),
-                "P_bar_diag": rec["p_bar_diag"][:, :nx].astype(float), "n_active": rec["n_active"].astype(np.int64)}
+                "P_bar_diag": rec["p_bar_diag"][:, :nx].astype(float), "n_active": rec["n_active"].astype(np.int64),
+                "nis": rec["nis"].astype(float), "mask_used": rec["mask_used"][:, : self.model.nz].astype(float)}
 
 
 RUNNERS = {"ekf": EKF, "ukf": UKF, "smo": SMO, "mhe": MHE}
@@ -588,7 +611,7 @@ def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
             if (py.alpha, py.beta, py.kappa) != (gen["ALPHA"], gen["BETA"], gen["KAPPA"]):
                 raise BindingError(f"ukf: the generated C has alpha, beta, kappa = {gen['ALPHA']}, {gen['BETA']}, "
                                    f"{gen['KAPPA']}; this runner {py.alpha}, {py.beta}, {py.kappa}")
-        return RUNNERS[py.name], {"tuning": py.tuning}
+        return RUNNERS[py.name], {"tuning": py.tuning, "health": py.health.options}
     if py.name == "smo":
         return SMO, {"gains": py.gains_vector, "cutoff_hz": py.cutoff_hz, "filter_method": py.filter_method,
                      "structure": py.options.structure()}
@@ -596,7 +619,7 @@ def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
         if py.solver != "gn":
             raise BindingError(f"mhe: the C runtime runs the Gauss-Newton solver, not {py.solver!r}")
         o = py.options
-        return MHE, {"tuning": py.tuning, "N": py.N, "bounds": (py.lb, py.ub), "max_iter": py.max_iter,
+        return MHE, {"tuning": py.tuning, "health": py.health.options, "N": py.N, "bounds": (py.lb, py.ub), "max_iter": py.max_iter,
                      "tol": py.tol, "n_ls": py.n_ls, "q_floor": py.q_floor,
                      "est_factor": "off" if py.est_factor is None else py.est_factor,
                      "loop": {"ls_beta": o.ls_beta, "max_rate": o.max_rate}}

@@ -20,6 +20,7 @@ import pytest
 from slipest.models import Model, ModelSpec, get_model, wrap_angle
 from slipest.models.ekf import EKF, ekf_step_function
 from slipest.models.estimator import InputError, Status, Tuning
+from slipest.models.health import HealthOptions
 from slipest.models.ukf import DEFAULT_ALPHA, UKF, ukf_step_function, ut_weights
 
 FILTERS = [EKF, UKF]
@@ -118,6 +119,10 @@ def rk4_linear(dt):
     return np.eye(4) + M @ Ad, M @ B_LIN * dt
 
 
+#: No gate: the references below have none (the gate's own reference is in tests/test_health.py).
+NO_GATE = HealthOptions(gate_probability=1.0)
+
+
 def textbook_kf(x, P, u, z, mask, dt, q, r):
     """Standard-form linear Kalman filter; missing measurements are simply left out."""
     Phi, Gam = rk4_linear(dt)
@@ -161,7 +166,7 @@ def test_linear_model_rk4_is_the_numpy_transition(lin):
 
 def test_ekf_equals_textbook_kalman_filter_on_linear_model(lin):
     rng = np.random.default_rng(3)
-    ekf = EKF(lin, LIN_TUNING)
+    ekf = EKF(lin, LIN_TUNING, health=NO_GATE)  # the textbook filter has no gate (tests/test_health.py)
     x0 = np.array([0.0, 0.0, 0.0, 0.0])
     ekf.reset(x0)
     x, P = x0.copy(), LIN_TUNING.p0.copy()
@@ -179,7 +184,7 @@ def test_ekf_equals_textbook_kalman_filter_on_linear_model(lin):
 def test_ukf_equals_ekf_on_linear_model(lin):
     """The unscented transform of a linear map is exact, so the UKF is the Kalman filter too."""
     rng = np.random.default_rng(4)
-    ekf, ukf = EKF(lin, LIN_TUNING), UKF(lin, LIN_TUNING)
+    ekf, ukf = EKF(lin, LIN_TUNING, health=NO_GATE), UKF(lin, LIN_TUNING, health=NO_GATE)
     x0 = np.array([1.0, -0.5, 0.2, 0.0])
     ekf.reset(x0)
     ukf.reset(x0)
@@ -195,7 +200,7 @@ def test_ukf_equals_ekf_on_linear_model(lin):
 @pytest.mark.parametrize("alpha", [0.52, DEFAULT_ALPHA, 1.0, 1.5, 1.93])
 def test_ukf_exact_on_linear_model_for_any_alpha(lin, alpha):
     rng = np.random.default_rng(5)
-    ekf, ukf = EKF(lin, LIN_TUNING), UKF(lin, LIN_TUNING, alpha=alpha)
+    ekf, ukf = EKF(lin, LIN_TUNING, health=NO_GATE), UKF(lin, LIN_TUNING, alpha=alpha, health=NO_GATE)
     ekf.reset(np.zeros(4))
     ukf.reset(np.zeros(4))
     for u, z, dt, mask in linear_run(rng, K=60):

@@ -175,4 +175,44 @@ int slip_function_matches(const slip_function_t *fn, const char *const *in_names
 /** Points v->res at consecutive slices of v->out; returns 0 if they do not fit. */
 int slip_bind_outputs(const slip_function_t *fn, const slip_work_view_t *v);
 
+/** One step's gate and divergence decisions (Python's HealthPlan), applied by slip_health_commit. */
+typedef struct slip_health_plan {
+    int32_t present[SLIP_NZ_MAX];      /**< per group: channels present in the step's mask */
+    int32_t consecutive[SLIP_NZ_MAX];  /**< per group: consecutive rejections after this step */
+    uint8_t gated[SLIP_NZ_MAX];        /**< per measurement: 1 if gated out */
+    int32_t reopened;                  /**< groups accepted by reopen_after */
+    uint32_t warnings;                 /**< SLIP_WARN_GATED, SLIP_WARN_DIVERGED */
+    int32_t push, dof;                 /**< 1: the step enters the window with nis over dof channels */
+    slip_real_t nis;
+} slip_health_plan_t;
+
+/** Settings (cfg NULL or 0 members: m->health_defaults) and thresholds: SLIP_ERR_ARGUMENT out of range,
+ *  SLIP_ERR_NONFINITE for a NaN probability, SLIP_ERR_MODEL without health_defaults. Then reset it. */
+slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const slip_health_config_t *cfg);
+/** Gate and window state empty, counters 0. */
+void slip_health_reset(slip_health_t *h);
+/** The step's plan for its mask (nz reals 0/1). */
+void slip_health_plan(const slip_health_t *h, int32_t nz, const slip_real_t *mask, slip_health_plan_t *p);
+/** 1 if the full step's NIS exceeds the smallest threshold of a present group (else every group passes). */
+int slip_health_needs_gate(const slip_health_t *h, const slip_health_plan_t *p, slip_real_t nis_full);
+/** No gate needed: the present groups' counts restart. */
+void slip_health_passed(const slip_health_t *h, slip_health_plan_t *p);
+/** Masks out (in @p mask) the groups failing their gate (re-opening applied); 1 if the mask changed. */
+int slip_health_gate(const slip_health_t *h, slip_health_plan_t *p, int32_t nz, const slip_real_t *group_nis,
+                     slip_real_t *mask);
+/** The divergence test with the update's NIS over @p mask_used; the step's health warnings. */
+uint32_t slip_health_update(const slip_health_t *h, slip_health_plan_t *p, int32_t nz, slip_real_t nis,
+                            const slip_real_t *mask_used);
+/** Applies an accepted step's plan (gate counts, window, counters). */
+void slip_health_commit(slip_health_t *h, const slip_health_plan_t *p, int32_t nz);
+
+/** The result errors of a step, counted in slip_health_counters_t::rejected_steps. */
+static inline int slip_is_result_error(slip_status_t s)
+{
+    return s == SLIP_ERR_NOT_POSITIVE_DEFINITE || s == SLIP_ERR_NONFINITE_RESULT || s == SLIP_ERR_EVAL;
+}
+
+/** Output names of the gate functions (ekf_gate, ukf_gate). */
+extern const char *const slip_gate_out[];
+
 #endif /* SLIPEST_INTERNAL_H */

@@ -8,6 +8,8 @@ const char *const slip_kalman_in[] = {"x", "L", "u", "z", "mask", "dt", "q", "r"
 const char *const slip_kalman_out[] = {"x_next", "L_next", "P_next", "innovation", "nis", "observable", "min_pivot",
                                        NULL};
 
+const char *const slip_gate_out[] = {"group_nis", NULL};
+
 enum { OUT_X, OUT_L, OUT_P, OUT_INNOV, OUT_NIS, OUT_OBS, OUT_PIVOT };
 
 /* With SLIP_LOCAL_ORIGIN: moves the origin of each translation state by whole units so that
@@ -28,12 +30,13 @@ static void kalman_set_origin(slip_kalman_t *k, slip_real_t *x)
     }
 }
 
-static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *fn_name, const slip_model_t *m,
-                                 const slip_kalman_config_t *cfg)
+static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *fn_name, const char *gate_name,
+                                 const slip_model_t *m, const slip_kalman_config_t *cfg)
 {
-    static const slip_kalman_config_t none = {NULL, NULL, NULL, NULL, NULL};
+    static const slip_kalman_config_t none = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}};
     slip_real_t params[SLIP_NP_MAX];
-    const slip_function_t *fn;
+    slip_health_t health;
+    const slip_function_t *fn, *gate = NULL;
     const slip_real_t *q, *r, *p0;
     int32_t i, nx, nz;
     slip_status_t s;
@@ -62,6 +65,18 @@ static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *f
         || fn->numel_out[OUT_L] != nx * nx || fn->numel_out[OUT_P] != nx * nx || fn->numel_out[OUT_INNOV] != nz) {
         return SLIP_ERR_MODEL;
     }
+    s = slip_health_init(&health, m, &cfg->health);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    if (health.threshold[1] < HUGE_VAL) { /* the gate is on: its function is needed */
+        slip_work_view_t v = SLIP_WORK_VIEW(&k->work, SLIP_NX_MAX * SLIP_NX_MAX);
+        gate = slip_model_function(m, gate_name);
+        if (!slip_function_matches(gate, slip_kalman_in, slip_gate_out, &v) || gate->numel_out[0] != health.n_groups
+            || gate->numel_in[3] != nz || gate->numel_in[0] != nx) {
+            return SLIP_ERR_MODEL;
+        }
+    }
     q = cfg->q != NULL ? cfg->q : m->q;
     r = cfg->r != NULL ? cfg->r : m->r;
     p0 = cfg->p0 != NULL ? cfg->p0 : m->p0;
@@ -84,6 +99,8 @@ static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *f
     k->model = m;
     memcpy(k->params, params, sizeof params);
     k->step = fn;
+    k->gate = gate;
+    k->health = health;
     memcpy(k->q, q, (size_t)nx * sizeof *q);
     if (nz > 0) {
         memcpy(k->r, r, (size_t)nz * sizeof *r);
@@ -125,7 +142,81 @@ static slip_status_t kalman_reset(slip_kalman_t *k, uint32_t magic, const slip_r
     kalman_set_origin(k, k->x[k->cur]);
     memcpy(k->P[k->cur], P0 != NULL ? k->work.out : k->p0, (size_t)(nx * nx) * sizeof *k->p0);
     memcpy(k->L[k->cur], P0 != NULL ? k->work.out + nx * nx : k->l0, (size_t)(nx * nx) * sizeof *k->l0);
+    slip_health_reset(&k->health);
     return SLIP_OK;
+}
+
+/* One call of the step function with @p mask (w->z, w->dt set) into the spare buffers: SLIP_OK or the
+ * result's error (nothing committed). */
+static slip_status_t kalman_eval(slip_kalman_t *k, const slip_real_t *u, const slip_real_t *mask)
+{
+    const slip_model_t *m = k->model;
+    slip_kalman_work_t *w = &k->work;
+    uint32_t next = k->cur ^ 1u;
+    int32_t nx = m->nx, nz = m->nz;
+    slip_real_t *obs = w->out + nz + 1, pivot;
+    w->arg[0] = k->x[k->cur];
+    w->arg[1] = k->L[k->cur];
+    w->arg[2] = u;
+    w->arg[3] = w->z;
+    w->arg[4] = mask;
+    w->arg[5] = &w->dt;
+    w->arg[6] = k->q;
+    w->arg[7] = k->r;
+    w->arg[8] = k->params;
+    w->res[OUT_X] = k->x[next];
+    w->res[OUT_L] = k->L[next];
+    w->res[OUT_P] = k->P[next];
+    w->res[OUT_INNOV] = w->out;
+    w->res[OUT_NIS] = w->out + nz;
+    w->res[OUT_OBS] = obs;
+    w->res[OUT_PIVOT] = obs + nx;
+    if (k->step->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+        return SLIP_ERR_EVAL;
+    }
+    pivot = obs[nx];
+    if (isnan(pivot)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    if (!(pivot > 0)) {
+        return SLIP_ERR_NOT_POSITIVE_DEFINITE;
+    }
+    if (!slip_all_finite(k->x[next], nx) || !slip_all_finite(k->L[next], nx * nx)
+        || !slip_all_finite(k->P[next], nx * nx) || !slip_all_finite(w->out + nz, 1)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    return SLIP_OK;
+}
+
+/* The step with the gate (slipest.models.health): the full mask first; if its NIS exceeds the smallest
+ * threshold, the gate function's group NIS decide, and the step runs again without the failing groups.
+ * w->mask_used receives the update's mask. */
+static slip_status_t kalman_gated_eval(slip_kalman_t *k, const slip_real_t *u, slip_health_plan_t *plan)
+{
+    const slip_model_t *m = k->model;
+    slip_kalman_work_t *w = &k->work;
+    int32_t nz = m->nz;
+    slip_status_t s = kalman_eval(k, u, w->mask);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    memcpy(w->mask_used, w->mask, (size_t)nz * sizeof *w->mask);
+    slip_health_plan(&k->health, nz, w->mask, plan);
+    if (k->gate != NULL && slip_health_needs_gate(&k->health, plan, w->out[nz])) {
+        slip_real_t *res0 = w->res[0];
+        w->res[0] = w->group_nis; /* the gate's inputs are the step's, still in w->arg */
+        w->arg[4] = w->mask;
+        if (k->gate->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+            return SLIP_ERR_EVAL;
+        }
+        w->res[0] = res0;
+        if (slip_health_gate(&k->health, plan, nz, w->group_nis, w->mask_used)) {
+            s = kalman_eval(k, u, w->mask_used);
+        }
+    } else {
+        slip_health_passed(&k->health, plan);
+    }
+    return s;
 }
 
 static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_real_t *u, const slip_real_t *z,
@@ -134,6 +225,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     const slip_model_t *m;
     slip_kalman_work_t *w;
     slip_real_t *x_next, *P_next, *innov, *obs, *nis, pivot;
+    slip_health_plan_t plan;
     uint32_t next;
     int32_t i, nx, nz;
     int any = 0;
@@ -167,36 +259,13 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     nis = w->out + nz;
     obs = w->out + nz + 1;
     w->dt = dt;
-    w->arg[0] = k->x[k->cur];
-    w->arg[1] = k->L[k->cur];
-    w->arg[2] = u;
-    w->arg[3] = w->z;
-    w->arg[4] = w->mask;
-    w->arg[5] = &w->dt;
-    w->arg[6] = k->q;
-    w->arg[7] = k->r;
-    w->arg[8] = k->params;
-    w->res[OUT_X] = x_next;
-    w->res[OUT_L] = k->L[next];
-    w->res[OUT_P] = P_next;
-    w->res[OUT_INNOV] = innov;
-    w->res[OUT_NIS] = nis;
-    w->res[OUT_OBS] = obs;
-    w->res[OUT_PIVOT] = obs + nx;
-    if (k->step->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
-        return SLIP_ERR_EVAL;
+    s = kalman_gated_eval(k, u, &plan);
+    if (s != SLIP_OK) {
+        k->health.counters.rejected_steps += slip_is_result_error(s);
+        return s;
     }
     pivot = obs[nx];
-    if (isnan(pivot)) {
-        return SLIP_ERR_NONFINITE_RESULT;
-    }
-    if (!(pivot > 0)) {
-        return SLIP_ERR_NOT_POSITIVE_DEFINITE;
-    }
-    if (!slip_all_finite(x_next, nx) || !slip_all_finite(k->L[next], nx * nx) || !slip_all_finite(P_next, nx * nx)
-        || !slip_all_finite(nis, 1)) {
-        return SLIP_ERR_NONFINITE_RESULT;
-    }
+    warnings = slip_health_update(&k->health, &plan, nz, *nis, w->mask_used);
     for (i = 0; i < m->n_slip; ++i) {
         if (obs[m->slip_index[i]] == 0) {
             warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
@@ -208,6 +277,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     /* accepted: commit */
     k->cur = next;
     kalman_set_origin(k, x_next);
+    slip_health_commit(&k->health, &plan, nz);
     if (out != NULL) { /* loops, not memcpy calls: a few values each (the calls were ~5% of a host step) */
         for (i = 0; i < nx; ++i) {
             out->x[i] = k->x_abs[i];
@@ -216,6 +286,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
         }
         for (i = 0; i < nz; ++i) {
             out->innovation[i] = innov[i];
+            out->mask_used[i] = w->mask_used[i] != 0;
         }
         out->nis = *nis;
         out->min_pivot = pivot;
@@ -226,7 +297,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
 
 slip_status_t slip_ekf_init(slip_ekf_t *ekf, const slip_model_t *model, const slip_ekf_config_t *cfg)
 {
-    return ekf == NULL ? SLIP_ERR_ARGUMENT : kalman_init(&ekf->k, SLIP_MAGIC_EKF, "ekf_step", model, cfg);
+    return ekf == NULL ? SLIP_ERR_ARGUMENT : kalman_init(&ekf->k, SLIP_MAGIC_EKF, "ekf_step", "ekf_gate", model, cfg);
 }
 
 slip_status_t slip_ekf_step(slip_ekf_t *ekf, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
@@ -252,7 +323,7 @@ const slip_real_t *slip_ekf_covariance(const slip_ekf_t *ekf)
 
 slip_status_t slip_ukf_init(slip_ukf_t *ukf, const slip_model_t *model, const slip_ukf_config_t *cfg)
 {
-    return ukf == NULL ? SLIP_ERR_ARGUMENT : kalman_init(&ukf->k, SLIP_MAGIC_UKF, "ukf_step", model, cfg);
+    return ukf == NULL ? SLIP_ERR_ARGUMENT : kalman_init(&ukf->k, SLIP_MAGIC_UKF, "ukf_step", "ukf_gate", model, cfg);
 }
 
 slip_status_t slip_ukf_step(slip_ukf_t *ukf, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
@@ -274,4 +345,14 @@ const slip_real_t *slip_ukf_state(const slip_ukf_t *ukf)
 const slip_real_t *slip_ukf_covariance(const slip_ukf_t *ukf)
 {
     return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : ukf->k.P[ukf->k.cur];
+}
+
+const slip_health_counters_t *slip_ekf_health(const slip_ekf_t *ekf)
+{
+    return ekf == NULL || ekf->k.magic != SLIP_MAGIC_EKF ? NULL : &ekf->k.health.counters;
+}
+
+const slip_health_counters_t *slip_ukf_health(const slip_ukf_t *ukf)
+{
+    return ukf == NULL || ukf->k.magic != SLIP_MAGIC_UKF ? NULL : &ukf->k.health.counters;
 }

@@ -209,6 +209,7 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const sli
     const slip_model_t *m = e->model;
     int32_t nx = m->nx, nn = e->N + 1, i, j;
     slip_real_t x0[SLIP_NX_MAX];
+    slip_health_reset(&e->health);
     for (i = 0; i < nx; ++i) {
         e->origin[i] = mhe_local(e, i) ? slip_origin_shift(x0_abs[i]) : (slip_real_t)0;
         x0[i] = mhe_local(e, i) ? x0_abs[i] - e->origin[i] : x0_abs[i]; /* bit for bit off (-0 kept) */
@@ -229,7 +230,10 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const sli
 
 slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg)
 {
-    static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0, 0.0, NULL};
+    static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0, 0.0, NULL,
+                                           {0, 0, 0, 0}};
+    slip_health_t health;
+    const slip_function_t *gate = NULL;
     slip_real_t params[SLIP_NP_MAX];
     const slip_function_t *it, *bt, *ekf;
     const slip_mhe_defaults_t *d;
@@ -250,6 +254,17 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     d = model->mhe_defaults; /* non-NULL: mhe_functions checked it */
     nx = model->nx;
     nz = model->nz;
+    s = slip_health_init(&health, model, &cfg->health);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    if (health.threshold[1] < HUGE_VAL) { /* the gate is on: the EKF's gate function is needed */
+        slip_work_view_t vk = SLIP_WORK_VIEW(&mhe->work.ekf, SLIP_NX_MAX * SLIP_NX_MAX);
+        gate = slip_model_function(model, "ekf_gate");
+        if (!slip_function_matches(gate, slip_kalman_in, slip_gate_out, &vk) || gate->numel_out[0] != health.n_groups) {
+            return SLIP_ERR_MODEL;
+        }
+    }
     q = cfg->q != NULL ? cfg->q : model->q;
     r = cfg->r != NULL ? cfg->r : model->r;
     p0 = cfg->p0 != NULL ? cfg->p0 : model->p0;
@@ -295,6 +310,8 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     mhe->iter = it;
     mhe->backtrack = bt;
     mhe->ekf = ekf;
+    mhe->gate = gate;
+    mhe->health = health;
     mhe->N = N;
     mhe->max_iter = max_iter;
     mhe->n_ls = n_ls;
@@ -383,6 +400,40 @@ static void mhe_bind_params(slip_mhe_t *e, const slip_real_t **a)
     a[11] = e->params;
 }
 
+/* The arrival EKF step from the current estimate with @p mask (wk->z, wk->dt set): SLIP_OK or the
+ * result's error; wk->res holds its outputs. */
+static slip_status_t mhe_arrival_eval(slip_mhe_t *mhe, const slip_real_t *u, const slip_real_t *L_last,
+                                      const slip_real_t *mask)
+{
+    slip_kalman_work_t *wk = &mhe->work.ekf;
+    int32_t nx = mhe->model->nx;
+    slip_real_t pivot;
+    wk->arg[0] = mhe->x;
+    wk->arg[1] = L_last;
+    wk->arg[2] = u;
+    wk->arg[3] = wk->z;
+    wk->arg[4] = mask;
+    wk->arg[5] = &wk->dt;
+    wk->arg[6] = mhe->q;
+    wk->arg[7] = mhe->r;
+    wk->arg[8] = mhe->params;
+    if (mhe->ekf->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) {
+        return SLIP_ERR_EVAL;
+    }
+    pivot = wk->res[EKF_PIVOT][0];
+    if (isnan(pivot)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    if (!(pivot > 0)) {
+        return SLIP_ERR_NOT_POSITIVE_DEFINITE;
+    }
+    if (!slip_all_finite(wk->res[EKF_X], nx) || !slip_all_finite(wk->res[EKF_L], nx * nx)
+        || !slip_all_finite(wk->res[EKF_NIS], 1)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    return SLIP_OK;
+}
+
 slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
                             slip_real_t dt, slip_mhe_out_t *out)
 {
@@ -393,7 +444,8 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     int32_t nx, nu, nz, N, nn, c, i, j, n, iters, n_active;
     int any = 0, full, converged, have_prev, have_prev_row, full_step;
     uint32_t warnings = 0;
-    slip_real_t pivot, cost;
+    slip_real_t cost, nis;
+    slip_health_plan_t plan;
     const slip_real_t *x_ekf, *obs, *x_pred, *L_last;
     slip_real_t prev_step = 0;
     slip_status_t s;
@@ -431,31 +483,40 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
             return SLIP_ERR_MODEL;
         }
     }
-    /* EKF step from the previous estimate and the newest covariance: arrival covariance and fallback */
+    /* EKF step from the previous estimate and the newest covariance: arrival covariance and fallback; the
+     * newest measurement gated against its prediction first (Python's MHE._step) */
     L_last = mhe->Lbuf + (mhe->count - 1) * nx * nx;
     wk->dt = dt;
-    wk->arg[0] = mhe->x;
-    wk->arg[1] = L_last;
-    wk->arg[2] = u;
-    wk->arg[3] = wk->z;
-    wk->arg[4] = wk->mask;
-    wk->arg[5] = &wk->dt;
-    wk->arg[6] = mhe->q;
-    wk->arg[7] = mhe->r;
-    wk->arg[8] = mhe->params;
-    if (mhe->ekf->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) {
-        return SLIP_ERR_EVAL;
+    s = mhe_arrival_eval(mhe, u, L_last, wk->mask);
+    if (s == SLIP_OK) {
+        memcpy(wk->mask_used, wk->mask, (size_t)nz * sizeof *wk->mask);
+        slip_health_plan(&mhe->health, nz, wk->mask, &plan);
+        if (mhe->gate != NULL && slip_health_needs_gate(&mhe->health, &plan, wk->res[EKF_NIS][0])) {
+            slip_real_t *res0 = wk->res[0];
+            wk->res[0] = wk->group_nis;
+            if (mhe->gate->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) {
+                s = SLIP_ERR_EVAL;
+            }
+            wk->res[0] = res0;
+            if (s == SLIP_OK && slip_health_gate(&mhe->health, &plan, nz, wk->group_nis, wk->mask_used)) {
+                for (i = 0; i < nz; ++i) { /* the window stores the gated measurement as a missing one */
+                    if (wk->mask_used[i] == 0) {
+                        wk->z[i] = 0;
+                    }
+                }
+                s = mhe_arrival_eval(mhe, u, L_last, wk->mask_used);
+            }
+        } else {
+            slip_health_passed(&mhe->health, &plan);
+        }
     }
-    pivot = wk->res[EKF_PIVOT][0];
-    if (isnan(pivot)) {
-        return SLIP_ERR_NONFINITE_RESULT;
+    if (s != SLIP_OK) {
+        mhe->health.counters.rejected_steps += slip_is_result_error(s);
+        return s;
     }
-    if (!(pivot > 0)) {
-        return SLIP_ERR_NOT_POSITIVE_DEFINITE;
-    }
-    if (!slip_all_finite(wk->res[EKF_X], nx) || !slip_all_finite(wk->res[EKF_L], nx * nx)) {
-        return SLIP_ERR_NONFINITE_RESULT;
-    }
+    memcpy(wk->mask, wk->mask_used, (size_t)nz * sizeof *wk->mask);
+    nis = wk->res[EKF_NIS][0];
+    warnings = slip_health_update(&mhe->health, &plan, nz, nis, wk->mask);
     memcpy(w->x_ekf, wk->res[EKF_X], (size_t)nx * sizeof *w->x_ekf);
     memcpy(w->obs, wk->res[EKF_OBS], (size_t)nx * sizeof *w->obs);
     memcpy(w->L_new, wk->res[EKF_L], (size_t)(nx * nx) * sizeof *w->L_new);
@@ -652,6 +713,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     if (mhe->count < nn) {
         ++mhe->count;
     }
+    slip_health_commit(&mhe->health, &plan, nz);
     mhe_move_origin(mhe, w->x_ekf); /* and x_abs */
     if (out != NULL) {
         memcpy(out->x, mhe->x_abs, (size_t)nx * sizeof *mhe->x_abs);
@@ -670,7 +732,16 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         out->iterations = iters;
         out->converged = converged;
         out->n_active = n_active;
+        out->nis = nis;
+        for (i = 0; i < nz; ++i) {
+            out->mask_used[i] = wk->mask[i] != 0;
+        }
         out->warnings = warnings;
     }
     return slip_status_from_warnings(warnings);
+}
+
+const slip_health_counters_t *slip_mhe_health(const slip_mhe_t *mhe)
+{
+    return mhe == NULL || mhe->magic != SLIP_MAGIC_MHE ? NULL : &mhe->health.counters;
 }

@@ -59,12 +59,14 @@ typedef slip_model_f_t slip_model_t;        /**< model descriptor of this precis
 typedef slip_function_f_t slip_function_t;  /**< generated function descriptor of this precision */
 typedef slip_smo_defaults_f_t slip_smo_defaults_t; /**< SMO defaults of a model descriptor, this precision */
 typedef slip_mhe_defaults_f_t slip_mhe_defaults_t; /**< MHE defaults of a model descriptor, this precision */
+typedef slip_health_defaults_f_t slip_health_defaults_t; /**< gate/divergence defaults of a model descriptor */
 #else
 typedef double slip_real_t;                 /**< real type of this build (SLIPEST_PRECISION=double) */
 typedef slip_model_d_t slip_model_t;        /**< model descriptor of this precision */
 typedef slip_function_d_t slip_function_t;  /**< generated function descriptor of this precision */
 typedef slip_smo_defaults_d_t slip_smo_defaults_t; /**< SMO defaults of a model descriptor, this precision */
 typedef slip_mhe_defaults_d_t slip_mhe_defaults_t; /**< MHE defaults of a model descriptor, this precision */
+typedef slip_health_defaults_d_t slip_health_defaults_t; /**< gate/divergence defaults of a model descriptor */
 #endif
 /**@}*/
 
@@ -133,6 +135,8 @@ typedef struct slip_kalman_work {
     slip_real_t out[SLIP_KALMAN_OUT_TOTAL_MAX];       /**< all outputs of one call, before they are accepted */
     slip_real_t z[SLIP_NZ_MAX];                       /**< measurement with masked entries zeroed */
     slip_real_t mask[SLIP_NZ_MAX];                    /**< mask as reals */
+    slip_real_t mask_used[SLIP_NZ_MAX];               /**< the mask after the gate */
+    slip_real_t group_nis[SLIP_NZ_MAX];               /**< the gate function's output */
     slip_real_t dt;                                   /**< dt as an input array */
 } slip_kalman_work_t;
 
@@ -175,6 +179,47 @@ typedef struct slip_mhe_work {
 /**@}*/
 
 /* ------------------------------------------------------------------------------------------------ */
+/** @name Health: innovation gate, divergence test, counters (EKF, UKF, MHE)                         */
+/* ------------------------------------------------------------------------------------------------ */
+/**@{*/
+/**
+ * Gate and divergence settings (Python's slipest.models.health.HealthOptions; its module docstring
+ * gives the rules). 0 members take the model's health_defaults (the Python defaults).
+ */
+typedef struct slip_health_config {
+    double gate_probability;        /**< probability inside a group's chi-square gate, in [0.5, 1] (1: no gate) */
+    int32_t reopen_after;           /**< consecutive rejections of a group after which it is accepted until it
+                                         passes again, >= 1 */
+    int32_t divergence_window;      /**< measured steps in the divergence window, 1..SLIP_HEALTH_WINDOW_MAX */
+    double divergence_probability;  /**< probability of the window's chi-square test, in [0.5, 1] (1: no test) */
+} slip_health_config_t;
+
+/** Counters since the last init or reset (Python's RunResult.health). */
+typedef struct slip_health_counters {
+    uint32_t steps;                        /**< accepted steps */
+    uint32_t gated_steps;                  /**< steps with SLIP_WARN_GATED */
+    uint32_t reopened;                     /**< group acceptances forced by reopen_after */
+    uint32_t diverged_steps;               /**< steps with SLIP_WARN_DIVERGED */
+    uint32_t rejected_steps;               /**< steps rejected by their result (not positive definite, non-finite, eval) */
+    uint32_t gated_channels[SLIP_NZ_MAX];  /**< nz: per measurement, the steps it was gated out */
+} slip_health_counters_t;
+
+/** Gate and divergence state of an estimator (inside slip_kalman_t, slip_mhe_t); private. */
+typedef struct slip_health {
+    slip_real_t threshold[SLIP_NZ_MAX + 1];       /**< gate by the number of present channels of a group */
+    slip_real_t divergence_probability;           /**< of the window's test */
+    slip_real_t div_z, div_z1;                    /**< normal quantiles of p and (1 + p) / 2 */
+    int32_t reopen_after, window, n_groups;       /**< settings, groups */
+    const int32_t *group;                         /**< nz: group of each measurement (the descriptor's) */
+    int32_t consecutive[SLIP_NZ_MAX];             /**< per group: consecutive rejections */
+    slip_real_t ring_nis[SLIP_HEALTH_WINDOW_MAX]; /**< the window's NIS */
+    int32_t ring_dof[SLIP_HEALTH_WINDOW_MAX];     /**< and measured channels */
+    int32_t ring_count, ring_pos;                 /**< entries, next slot */
+    slip_health_counters_t counters;              /**< counters */
+} slip_health_t;
+/**@}*/
+
+/* ------------------------------------------------------------------------------------------------ */
 /** @name Kalman filters (EKF, UKF)                                                                  */
 /* ------------------------------------------------------------------------------------------------ */
 /**@{*/
@@ -190,6 +235,7 @@ typedef struct slip_kalman_config {
     const slip_real_t *x0;  /**< nx: initial state (NULL: zeros; see slip_initial_state) */
     const slip_real_t *params; /**< model->n_params: the vehicle's model parameters in param_names order
                                     (NULL: model->param_default); finite */
+    slip_health_config_t health; /**< gate and divergence test (0 members: the model's health_defaults) */
 } slip_kalman_config_t;
 
 /** Result of one Kalman step (written only when the step succeeds). */
@@ -201,6 +247,7 @@ typedef struct slip_kalman_out {
     slip_real_t nis;                       /**< normalised innovation squared */
     slip_real_t min_pivot;                 /**< smallest pivot (squared diagonal) of the step's covariance factors
                                                 (predicted, innovation, updated); > 0 on every accepted step */
+    uint8_t mask_used[SLIP_NZ_MAX];        /**< nz: the mask of the update, after the gate */
     uint32_t warnings;                     /**< bitmask of SLIP_WARN_* of this step */
 } slip_kalman_out_t;
 
@@ -225,6 +272,8 @@ typedef struct slip_kalman {
     uint32_t magic;                        /**< set by init */
     const slip_model_t *model;             /**< the model */
     const slip_function_t *step;           /**< its ekf_step / ukf_step */
+    const slip_function_t *gate;           /**< its ekf_gate / ukf_gate (NULL with the gate off) */
+    slip_health_t health;                  /**< gate, divergence test, counters */
     slip_real_t q[SLIP_NX_MAX];            /**< nx */
     slip_real_t r[SLIP_NZ_MAX];            /**< nz */
     slip_real_t p0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx, used by reset: the configured P0 (lower triangle mirrored) */
@@ -278,6 +327,8 @@ slip_status_t slip_ekf_reset(slip_ekf_t *ekf, const slip_real_t *x0, const slip_
 const slip_real_t *slip_ekf_state(const slip_ekf_t *ekf);
 /** Current covariance (nx*nx, column-major), NULL if not initialised; valid as slip_ekf_state. */
 const slip_real_t *slip_ekf_covariance(const slip_ekf_t *ekf);
+/** Health counters since init or the last reset, NULL if not initialised. */
+const slip_health_counters_t *slip_ekf_health(const slip_ekf_t *ekf);
 
 /** UKF: as slip_ekf_init (uses the model's ukf_step). */
 slip_status_t slip_ukf_init(slip_ukf_t *ukf, const slip_model_t *model, const slip_ukf_config_t *cfg);
@@ -290,6 +341,8 @@ slip_status_t slip_ukf_reset(slip_ukf_t *ukf, const slip_real_t *x0, const slip_
 const slip_real_t *slip_ukf_state(const slip_ukf_t *ukf);
 /** UKF: as slip_ekf_covariance. */
 const slip_real_t *slip_ukf_covariance(const slip_ukf_t *ukf);
+/** UKF: as slip_ekf_health. */
+const slip_health_counters_t *slip_ukf_health(const slip_ukf_t *ukf);
 /**@}*/
 
 /* ------------------------------------------------------------------------------------------------ */
@@ -425,6 +478,7 @@ typedef struct slip_mhe_config {
                                  step contracted by <= max_rate and the estimated error left is <= est_factor *
                                  tol (Python's projected_gn_loop est_factor); 0: default, < 0: off */
     const slip_real_t *params; /**< model->n_params: the vehicle's model parameters (NULL: model->param_default) */
+    slip_health_config_t health; /**< gate of the newest measurement, divergence test (0 members: the defaults) */
 } slip_mhe_config_t;
 
 /** Result of one MHE step (written only when the step succeeds). */
@@ -437,6 +491,8 @@ typedef struct slip_mhe_out {
     int32_t iterations;                    /**< Gauss-Newton iterations of this step */
     int32_t converged;                     /**< 1 if the window converged (else SLIP_WARN_NOT_CONVERGED) */
     int32_t n_active;                      /**< bounds active in the window solution (nodes holding samples) */
+    slip_real_t nis;                       /**< the arrival EKF step's NIS (after the gate) */
+    uint8_t mask_used[SLIP_NZ_MAX];        /**< nz: the newest measurement's mask after the gate */
     uint32_t warnings;                     /**< bitmask of SLIP_WARN_* of this step */
 } slip_mhe_out_t;
 
@@ -447,6 +503,8 @@ typedef struct slip_mhe {
     const slip_function_t *iter;           /**< its mhe_gn_iter */
     const slip_function_t *backtrack;      /**< its mhe_gn_backtrack */
     const slip_function_t *ekf;            /**< its ekf_step (arrival covariance and fallback) */
+    const slip_function_t *gate;           /**< its ekf_gate (the newest measurement's gate; NULL with it off) */
+    slip_health_t health;                  /**< gate, divergence test, counters */
     int32_t N;                             /**< window length in steps (N+1 nodes) */
     int32_t count;                         /**< samples in the window, 1..N+1 (1 after a reset) */
     int32_t max_iter, n_ls;                /**< iteration budget, line-search trials */
@@ -499,6 +557,8 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
 slip_status_t slip_mhe_reset(slip_mhe_t *mhe, const slip_real_t *x0, const slip_real_t *P0);
 /** Current estimate (nx values), NULL if @p mhe is not initialised. */
 const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe);
+/** Health counters since init or the last reset, NULL if not initialised. */
+const slip_health_counters_t *slip_mhe_health(const slip_mhe_t *mhe);
 /** Window length N of the generated MHE of @p model (0 if the model has no usable MHE in this build). */
 int32_t slip_mhe_horizon(const slip_model_t *model);
 /**@}*/

@@ -1,0 +1,225 @@
+"""Health of a Bayesian estimator run (EKF, UKF, MHE): innovation gating and a divergence test on the
+normalised innovation squared (NIS), and the counters a run reports. One set of rules for Python and
+the C runtime (runtime_c/src/health.c mirrors :class:`Health` line by line; the defaults of
+:class:`HealthOptions` reach the C through the generated descriptor's ``health_defaults``).
+
+Measurement groups. The channels a sensor delivers together and whose innovations are correlated
+(the GNSS position X, Y: one fix, one horizontal error ellipse; the Doppler velocity v_e, v_n) form a
+group (``ModelSpec.measurement_groups``); every other channel is a group of its own. A group with k
+of its channels present in a step has, for a consistent filter, a NIS
+``nis_g = y_g^T S_gg^-1 y_g`` distributed chi-square with k degrees of freedom (Bar-Shalom, Li and
+Kirubarajan, "Estimation with Applications to Tracking and Navigation", 2001, sec. 5.4.2), y_g the
+group's prior innovation and S_gg its block of the innovation covariance S (the generated
+``ekf_gate`` / ``ukf_gate`` Functions compute every group's NIS from the step's own prediction).
+
+Gate (validation gate, Bar-Shalom et al. sec. 2.5.2, per group): a group whose nis_g exceeds the
+chi-square quantile ``chi2_quantile(gate_probability, k)`` is masked out of that step's update and
+counted (``Status.GATED``). The joint NIS of a step bounds every group's (a marginal quadratic form is
+at most the joint one: ``y^T S^-1 y = y_g^T S_gg^-1 y_g + (the conditional rest) >= nis_g``), so the
+filters first run the step with every present channel, and only when its NIS exceeds the smallest
+threshold of the present groups evaluate the gate Function and, if a group fails, run the step again
+with the reduced mask: a consistent filter pays one step (P(chi2_3 > 10.8) = 1.3 %).
+
+Re-opening. A gate alone locks a filter out after a real jump (a re-acquired GNSS fix, a filter that
+has drifted): every later measurement of that group fails as well. So after ``reopen_after``
+consecutive rejections of a group (steps in which it was present), it is accepted again, and stays
+accepted while it fails, until its NIS is back inside the gate (then the count restarts): a spike
+shorter than ``reopen_after`` samples is rejected, a lasting change is followed. Each such forced
+acceptance is counted (``reopened``).
+
+Divergence (a consistency test over a moving window, Bar-Shalom et al. sec. 5.4.2, the time-average
+NIS): over the last ``divergence_window`` steps whose update used a measurement, the sum of the
+updates' NIS (after gating) against ``chi2_quantile(divergence_probability, D)``, D the sum of their
+measured channels (degrees of freedom); above it, the step is flagged ``Status.DIVERGED``. The test
+runs once the window holds ``divergence_window`` steps.
+
+Chi-square quantiles (:func:`chi2_quantile`): exact for 1 and 2 degrees of freedom (z_{(1+p)/2}^2 and
+-2 ln(1 - p)), the Wilson-Hilferty cube (Wilson and Hilferty 1931) above, which is within 0.5 % of the
+exact quantile at p = 0.999 from 3 degrees of freedom on (tested against scipy). The C computes the
+same formulas in double.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import statistics
+
+import numpy as np
+
+from .estimator import InputError, as_number
+from .status import Status
+
+#: Largest divergence window (the C runtime's ring buffer, SLIP_HEALTH_WINDOW_MAX).
+WINDOW_MAX = 100
+#: Largest reopen_after (a count of steps).
+REOPEN_MAX = 1_000_000
+
+
+@dataclasses.dataclass(frozen=True)
+class HealthOptions:
+    """Gate and divergence settings of the EKF, UKF and MHE runners: the one place of their defaults
+    (``slipest codegen`` writes them into the descriptor's ``health_defaults``, which the C runtime
+    takes for every setting its config leaves 0)."""
+
+    #: Probability mass inside the gate of a group (chi-square quantile of its present channels);
+    #: 1.0: no gate. 0.999: a consistent filter loses one measurement in a thousand.
+    gate_probability: float = 0.999
+    #: A group rejected this many times in a row is accepted again until it passes (module docstring).
+    reopen_after: int = 10
+    #: Steps with a measurement in the divergence window.
+    divergence_window: int = 20
+    #: The window's NIS sum above the chi-square quantile of this probability: DIVERGED; 1.0: no test.
+    divergence_probability: float = 0.999
+
+    def __post_init__(self):
+        for name in ("gate_probability", "divergence_probability"):
+            v = as_number(name, getattr(self, name))
+            if not 0.5 <= v <= 1.0:
+                raise InputError(f"{name}: must be in [0.5, 1] (1: off), got {getattr(self, name)!r}")
+            object.__setattr__(self, name, v)
+        for name, most in (("reopen_after", REOPEN_MAX), ("divergence_window", WINDOW_MAX)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= most:
+                raise InputError(f"{name}: expected an integer from 1 to {most}, got {v!r}")
+            object.__setattr__(self, name, int(v))
+
+
+def normal_quantile(p: float) -> float:
+    """The standard normal quantile (inverse CDF) of p in (0, 1)."""
+    return statistics.NormalDist().inv_cdf(p)
+
+
+def chi2_quantile(p: float, k: float) -> float:
+    """The chi-square quantile of probability p with k >= 1 degrees of freedom (inf for p = 1): exact
+    for k = 1, 2; Wilson-Hilferty for k >= 3 (module docstring)."""
+    if p >= 1.0:
+        return math.inf
+    if k == 1:
+        return normal_quantile(0.5 + 0.5 * p) ** 2
+    if k == 2:
+        return -2.0 * math.log1p(-p)
+    c = 2.0 / (9.0 * k)
+    return k * (1.0 - c + normal_quantile(p) * math.sqrt(c)) ** 3
+
+
+#: The counters of a run, in the order of the C runtime's slip_health_counters_t.
+COUNTERS = ("steps", "gated_steps", "gated_channels", "reopened", "diverged_steps", "rejected_steps")
+
+
+class Health:
+    """Gate, re-opening and divergence state of one estimator, and its counters (module docstring).
+
+    Used by a runner per step as: ``plan = health.plan(mask)``; ``plan.needs_gate(nis_full)``; if so
+    ``plan.gate(group_nis)`` -> the reduced mask; ``plan.update(nis, mask_used)`` -> the status bits;
+    ``plan.commit()`` with the step's commit (a rejected step changes no gate or window state; it
+    counts in ``rejected_steps``, :meth:`reject`).
+    """
+
+    def __init__(self, model, options: HealthOptions | None = None):
+        self.options = o = options or HealthOptions()
+        if not isinstance(o, HealthOptions):
+            raise InputError(f"health: expected HealthOptions, got {type(o).__name__}")
+        self.model = model
+        self.groups = [np.asarray(g, dtype=int) for g in model.measurement_groups]
+        largest = max((len(g) for g in self.groups), default=1)
+        #: gate threshold by the number of present channels of a group (index 0 unused)
+        self.threshold = [math.inf] + [chi2_quantile(o.gate_probability, k) for k in range(1, largest + 1)]
+        self.reset()
+
+    def reset(self):
+        """Gate and window state empty, counters 0 (a run starts with a reset)."""
+        nz = self.model.nz
+        self.consecutive = np.zeros(len(self.groups), dtype=int)
+        self.ring_nis = [0.0] * self.options.divergence_window
+        self.ring_dof = [0] * self.options.divergence_window
+        self.ring_count = 0
+        self.ring_pos = 0
+        self.counters = {"steps": 0, "gated_steps": 0, "gated_channels": np.zeros(nz, dtype=int), "reopened": 0,
+                         "diverged_steps": 0, "rejected_steps": 0}
+
+    def reject(self):
+        """A step that raised (covariance not positive definite, non-finite result): counted only."""
+        self.counters["rejected_steps"] += 1
+
+    def summary(self) -> dict:
+        """The counters as plain numbers (gated_channels per measurement name), for a RunResult."""
+        c = dict(self.counters)
+        c["gated_channels"] = {n: int(v) for n, v in zip(self.model.measurements, c["gated_channels"])}
+        return c
+
+    def plan(self, mask) -> "HealthPlan":
+        return HealthPlan(self, np.asarray(mask, dtype=float))
+
+
+class HealthPlan:
+    """One step's gate and divergence decisions, applied to its :class:`Health` by :meth:`commit`."""
+
+    def __init__(self, health: Health, mask: np.ndarray):
+        self.h = health
+        self.mask = mask
+        self.present = [int(np.sum(mask[g])) for g in health.groups]
+        self.consecutive = health.consecutive.copy()
+        self.gated = np.zeros(mask.size, dtype=int)
+        self.reopened = 0
+        self.status = Status.OK
+        self.window = None
+
+    def needs_gate(self, nis_full: float) -> bool:
+        """The full step's NIS above the smallest threshold of a present group (else every group passes)."""
+        thr = [self.h.threshold[k] for k in self.present if k > 0]
+        return bool(thr) and nis_full > min(thr)
+
+    def gate(self, group_nis) -> np.ndarray:
+        """The mask without the groups that fail their gate (re-opening applied)."""
+        mask = self.mask.copy()
+        K = self.h.options.reopen_after
+        for g, (idx, k) in enumerate(zip(self.h.groups, self.present)):
+            if k == 0:
+                continue
+            if not group_nis[g] > self.h.threshold[k]:
+                self.consecutive[g] = 0
+            elif self.consecutive[g] < K:
+                self.consecutive[g] += 1
+                self.gated[idx] = self.mask[idx].astype(int)
+                mask[idx] = 0.0
+            else:
+                self.reopened += 1
+        if np.any(self.gated):
+            self.status |= Status.GATED
+        return mask
+
+    def passed(self):
+        """No gate needed: every present group passed (its consecutive count restarts)."""
+        for g, k in enumerate(self.present):
+            if k > 0:
+                self.consecutive[g] = 0
+
+    def update(self, nis: float, mask_used) -> Status:
+        """The divergence test with this step's update NIS over its measured channels; the step's bits."""
+        h, o = self.h, self.h.options
+        dof = int(np.sum(mask_used))
+        if dof > 0:
+            ring_nis, ring_dof = list(h.ring_nis), list(h.ring_dof)
+            ring_nis[h.ring_pos], ring_dof[h.ring_pos] = float(nis), dof
+            count = min(h.ring_count + 1, o.divergence_window)
+            self.window = (ring_nis, ring_dof, count, (h.ring_pos + 1) % o.divergence_window)
+            if count == o.divergence_window:
+                total = 0.0
+                for v in ring_nis:
+                    total += v
+                if total > chi2_quantile(o.divergence_probability, sum(ring_dof)):
+                    self.status |= Status.DIVERGED
+        return self.status
+
+    def commit(self):
+        h = self.h
+        h.consecutive = self.consecutive
+        if self.window is not None:
+            h.ring_nis, h.ring_dof, h.ring_count, h.ring_pos = self.window
+        c = h.counters
+        c["steps"] += 1
+        c["gated_channels"] = c["gated_channels"] + self.gated
+        c["gated_steps"] += int(bool(self.status & Status.GATED))
+        c["reopened"] += self.reopened
+        c["diverged_steps"] += int(bool(self.status & Status.DIVERGED))

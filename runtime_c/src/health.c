@@ -1,0 +1,247 @@
+/* Health of the EKF, UKF and MHE: the innovation gate per measurement group, its re-opening, the
+ * divergence test over a window of NIS, and the counters. Python's slipest.models.health (Health,
+ * HealthPlan) is this code line by line; its module docstring gives the rules. */
+#include "internal.h"
+
+#if SLIP_REAL_IS_FLOAT
+#define H_LOG logf
+#define H_LOG1P log1pf
+#define H_EXP expf
+#define H_ERFC erfcf
+#define H_HUGE HUGE_VALF
+#else
+#define H_LOG log
+#define H_LOG1P log1p
+#define H_EXP exp
+#define H_ERFC erfc
+#define H_HUGE HUGE_VAL
+#endif
+
+/* The standard normal quantile of p in (0, 1): Acklam's rational approximation (relative error 1.2e-9)
+ * and one Halley step on 0.5 erfc(-x / sqrt 2) = p, to the precision of the build (Python: statistics
+ * NormalDist.inv_cdf). Only at init. */
+static slip_real_t normal_quantile(slip_real_t p)
+{
+    static const slip_real_t a[6] = {(slip_real_t)-3.969683028665376e+01, (slip_real_t)2.209460984245205e+02,
+                                     (slip_real_t)-2.759285104469687e+02, (slip_real_t)1.383577518672690e+02,
+                                     (slip_real_t)-3.066479806614716e+01, (slip_real_t)2.506628277459239e+00};
+    static const slip_real_t b[5] = {(slip_real_t)-5.447609879822406e+01, (slip_real_t)1.615858368580409e+02,
+                                     (slip_real_t)-1.556989798598866e+02, (slip_real_t)6.680131188771972e+01,
+                                     (slip_real_t)-1.328068155288572e+01};
+    static const slip_real_t c[6] = {(slip_real_t)-7.784894002430293e-03, (slip_real_t)-3.223964580411365e-01,
+                                     (slip_real_t)-2.400758277161838e+00, (slip_real_t)-2.549732539343734e+00,
+                                     (slip_real_t)4.374664141464968e+00, (slip_real_t)2.938163982698783e+00};
+    static const slip_real_t d[4] = {(slip_real_t)7.784695709041462e-03, (slip_real_t)3.224671290700398e-01,
+                                     (slip_real_t)2.445134137142996e+00, (slip_real_t)3.754408661907416e+00};
+    const slip_real_t sqrt2pi = (slip_real_t)2.5066282746310002, inv_sqrt2 = (slip_real_t)0.7071067811865476;
+    slip_real_t q, r, x, e, u;
+    if (p > (slip_real_t)0.5) { /* upper half by symmetry: 1 - p is where the digits are */
+        return -normal_quantile(1 - p);
+    }
+    if (p < (slip_real_t)0.02425) {
+        q = slip_sqrt(-2 * H_LOG(p));
+        x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
+            / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+    } else {
+        q = p - (slip_real_t)0.5;
+        r = q * q;
+        x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
+            / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+    }
+    e = (slip_real_t)0.5 * H_ERFC(-x * inv_sqrt2) - p;
+    u = e * sqrt2pi * H_EXP(x * x / 2);
+    return x - u / (1 + x * u / 2);
+}
+
+/* Python's chi2_quantile(p, k), with z = normal_quantile(p) and z1 = normal_quantile((1 + p) / 2) given. */
+static slip_real_t chi2_quantile(slip_real_t p, int32_t k, slip_real_t z, slip_real_t z1)
+{
+    slip_real_t c, v;
+    if (p >= 1) {
+        return H_HUGE;
+    }
+    if (k == 1) {
+        return z1 * z1;
+    }
+    if (k == 2) {
+        return -2 * H_LOG1P(-p);
+    }
+    c = (slip_real_t)2 / ((slip_real_t)9 * (slip_real_t)k);
+    v = 1 - c + z * slip_sqrt(c);
+    return (slip_real_t)k * v * v * v;
+}
+
+slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const slip_health_config_t *cfg)
+{
+    static const slip_health_config_t none = {0, 0, 0, 0};
+    const slip_health_defaults_t *d = m->health_defaults;
+    double pg, pd;
+    int32_t reopen, window, i, k, largest = 0;
+    slip_real_t z = 0, z1 = 0;
+    if (d == NULL || d->group == NULL || d->n_groups < 0 || d->n_groups > SLIP_NZ_MAX) {
+        return SLIP_ERR_MODEL;
+    }
+    if (cfg == NULL) {
+        cfg = &none;
+    }
+    pg = cfg->gate_probability != 0 ? cfg->gate_probability : d->gate_probability;
+    pd = cfg->divergence_probability != 0 ? cfg->divergence_probability : d->divergence_probability;
+    reopen = cfg->reopen_after != 0 ? cfg->reopen_after : d->reopen_after;
+    window = cfg->divergence_window != 0 ? cfg->divergence_window : d->divergence_window;
+    if (isnan(pg) || isnan(pd)) {
+        return SLIP_ERR_NONFINITE;
+    }
+    if (!(pg >= 0.5 && pg <= 1) || !(pd >= 0.5 && pd <= 1) || reopen < 1 || window < 1
+        || window > SLIP_HEALTH_WINDOW_MAX) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    for (i = 0; i < m->nz; ++i) {
+        if (d->group[i] < 0 || d->group[i] >= d->n_groups) {
+            return SLIP_ERR_MODEL;
+        }
+    }
+    memset(h, 0, sizeof *h);
+    h->group = d->group;
+    h->n_groups = d->n_groups;
+    h->reopen_after = reopen;
+    h->window = window;
+    h->divergence_probability = (slip_real_t)pd;
+    for (k = 0; k < d->n_groups; ++k) { /* largest group */
+        int32_t n = 0;
+        for (i = 0; i < m->nz; ++i) {
+            n += d->group[i] == k;
+        }
+        largest = n > largest ? n : largest;
+    }
+    if (pg < 1) {
+        z = normal_quantile((slip_real_t)pg);
+        z1 = normal_quantile((slip_real_t)(0.5 + 0.5 * pg));
+    }
+    h->threshold[0] = H_HUGE;
+    for (k = 1; k <= SLIP_NZ_MAX; ++k) {
+        h->threshold[k] = k <= largest ? chi2_quantile((slip_real_t)pg, k, z, z1) : H_HUGE;
+    }
+    if (pd < 1) {
+        h->div_z = normal_quantile((slip_real_t)pd);
+        h->div_z1 = normal_quantile((slip_real_t)(0.5 + 0.5 * pd));
+    }
+    return SLIP_OK;
+}
+
+void slip_health_reset(slip_health_t *h)
+{
+    memset(h->consecutive, 0, sizeof h->consecutive);
+    memset(h->ring_nis, 0, sizeof h->ring_nis);
+    memset(h->ring_dof, 0, sizeof h->ring_dof);
+    h->ring_count = 0;
+    h->ring_pos = 0;
+    memset(&h->counters, 0, sizeof h->counters);
+}
+
+void slip_health_plan(const slip_health_t *h, int32_t nz, const slip_real_t *mask, slip_health_plan_t *p)
+{
+    int32_t j;
+    memset(p, 0, sizeof *p);
+    for (j = 0; j < nz && j < SLIP_NZ_MAX; ++j) {
+        p->present[h->group[j]] += mask[j] != 0;
+    }
+    memcpy(p->consecutive, h->consecutive, sizeof p->consecutive);
+}
+
+int slip_health_needs_gate(const slip_health_t *h, const slip_health_plan_t *p, slip_real_t nis_full)
+{
+    int32_t g;
+    slip_real_t thr = H_HUGE;
+    for (g = 0; g < h->n_groups; ++g) {
+        if (p->present[g] > 0 && h->threshold[p->present[g]] < thr) {
+            thr = h->threshold[p->present[g]];
+        }
+    }
+    return nis_full > thr;
+}
+
+void slip_health_passed(const slip_health_t *h, slip_health_plan_t *p)
+{
+    int32_t g;
+    for (g = 0; g < h->n_groups; ++g) {
+        if (p->present[g] > 0) {
+            p->consecutive[g] = 0;
+        }
+    }
+}
+
+int slip_health_gate(const slip_health_t *h, slip_health_plan_t *p, int32_t nz, const slip_real_t *group_nis,
+                     slip_real_t *mask)
+{
+    int32_t g, j, changed = 0;
+    for (g = 0; g < h->n_groups; ++g) {
+        int32_t k = p->present[g];
+        if (k == 0) {
+            continue;
+        }
+        if (!(group_nis[g] > h->threshold[k])) {
+            p->consecutive[g] = 0;
+        } else if (p->consecutive[g] < h->reopen_after) {
+            p->consecutive[g] += 1;
+            for (j = 0; j < nz && j < SLIP_NZ_MAX; ++j) {
+                if (h->group[j] == g && mask[j] != 0) {
+                    p->gated[j] = 1;
+                    mask[j] = 0;
+                    changed = 1;
+                }
+            }
+        } else {
+            p->reopened += 1;
+        }
+    }
+    if (changed) {
+        p->warnings |= (uint32_t)SLIP_WARN_GATED;
+    }
+    return changed;
+}
+
+uint32_t slip_health_update(const slip_health_t *h, slip_health_plan_t *p, int32_t nz, slip_real_t nis,
+                            const slip_real_t *mask_used)
+{
+    int32_t j, dof = 0;
+    for (j = 0; j < nz && j < SLIP_NZ_MAX; ++j) {
+        dof += mask_used[j] != 0;
+    }
+    if (dof > 0) {
+        p->push = 1;
+        p->nis = nis;
+        p->dof = dof;
+        if ((h->ring_count + 1 < h->window ? h->ring_count + 1 : h->window) == h->window) {
+            slip_real_t total = 0;
+            int32_t i, D = 0;
+            for (i = 0; i < h->window; ++i) { /* the ring with this step's entry, summed in ring order */
+                total += i == h->ring_pos ? nis : h->ring_nis[i];
+                D += i == h->ring_pos ? dof : h->ring_dof[i];
+            }
+            if (total > chi2_quantile(h->divergence_probability, D, h->div_z, h->div_z1)) {
+                p->warnings |= (uint32_t)SLIP_WARN_DIVERGED;
+            }
+        }
+    }
+    return p->warnings;
+}
+
+void slip_health_commit(slip_health_t *h, const slip_health_plan_t *p, int32_t nz)
+{
+    int32_t j;
+    slip_health_counters_t *c = &h->counters;
+    memcpy(h->consecutive, p->consecutive, sizeof h->consecutive);
+    if (p->push) {
+        h->ring_nis[h->ring_pos] = p->nis;
+        h->ring_dof[h->ring_pos] = p->dof;
+        h->ring_count = h->ring_count + 1 < h->window ? h->ring_count + 1 : h->window;
+        h->ring_pos = (h->ring_pos + 1) % h->window;
+    }
+    c->steps += 1;
+    for (j = 0; j < nz && j < SLIP_NZ_MAX; ++j) {
+        c->gated_channels[j] += p->gated[j];
+    }
+    c->gated_steps += (p->warnings & (uint32_t)SLIP_WARN_GATED) != 0;
+    c->reopened += (uint32_t)p->reopened;
+    c->diverged_steps += (p->warnings & (uint32_t)SLIP_WARN_DIVERGED) != 0;
+}
