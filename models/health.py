@@ -34,9 +34,9 @@ measured channels (degrees of freedom); above it, the step is flagged ``Status.D
 runs once the window holds ``divergence_window`` steps.
 
 Chi-square quantiles (:func:`chi2_quantile`): exact for 1 and 2 degrees of freedom (z_{(1+p)/2}^2 and
--2 ln(1 - p)), the Wilson-Hilferty cube (Wilson and Hilferty 1931) above, which is within 0.5 % of the
-exact quantile at p = 0.999 from 3 degrees of freedom on (tested against scipy). The C computes the
-same formulas in double.
+-2 ln(1 - p)), the Wilson-Hilferty cube (Wilson and Hilferty 1931) above: at p = 0.999 within 1.8 % of
+the exact quantile from 3 degrees of freedom on, 0.3 % from 20 on (the divergence window's sums), tested
+against scipy. The C computes the same formulas in its precision (slip_real_t).
 """
 
 from __future__ import annotations

@@ -1,0 +1,200 @@
+"""The health rules (slipest.models.health): chi-square quantiles against scipy, the gated EKF against
+a textbook gated Kalman filter in numpy, re-opening and divergence on a GNSS jump, the MHE's gate, and
+the C runtime's gate, divergence bits and counters against the Python reference (double and float)."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from slipest.models import Model, get_model, scenarios
+from slipest.models.ekf import EKF
+from slipest.models.estimator import Status
+from slipest.models.health import HealthOptions, chi2_quantile
+from slipest.models.mhe import MHE
+from slipest.models.ukf import UKF
+
+from test_filters import C_LIN, D_LIN, LIN_TUNING, Linear4, linear_run, rk4_linear
+
+
+def test_chi2_quantile_against_scipy():
+    for p in (0.9, 0.99, 0.999, 0.9999):
+        for k in (1, 2):
+            assert chi2_quantile(p, k) == pytest.approx(stats.chi2.ppf(p, k), rel=1e-12)
+    for k in range(3, 600):  # Wilson-Hilferty: as the module docstring says
+        assert chi2_quantile(0.999, k) == pytest.approx(stats.chi2.ppf(0.999, k), rel=0.018 if k < 20 else 0.003)
+    assert chi2_quantile(1.0, 3) == np.inf
+
+
+def test_options_are_checked():
+    for bad in ({"gate_probability": 0.2}, {"gate_probability": 1.5}, {"reopen_after": 0},
+                {"divergence_window": 101}, {"divergence_probability": "x"}):
+        with pytest.raises(ValueError):
+            HealthOptions(**bad)
+
+
+@dataclasses.dataclass(frozen=True)
+class Linear4Grouped(Linear4):
+    """Linear4 with p and p + b one group (correlated through p), a alone."""
+
+    name = "linear4_grouped"
+    measurement_groups = (("p", "pb"),)
+
+
+def textbook_gated_kf(x, P, u, z, mask, dt, q, r, groups, gate_p, reopen, consecutive):
+    """A textbook linear Kalman filter with a per-group chi-square gate (scipy's quantiles) and the
+    re-opening rule, written from the rule's statement in numpy: (x, P, mask used)."""
+    Phi, Gam = rk4_linear(dt)
+    x = Phi @ x + Gam @ u
+    P = Phi @ P @ Phi.T + np.diag(q) * dt
+    y = z - C_LIN @ x - D_LIN @ u
+    S = C_LIN @ P @ C_LIN.T + np.diag(r)
+    used = mask.copy()
+    idx = np.flatnonzero(mask == 1)
+    if idx.size:
+        nis_full = y[idx] @ np.linalg.solve(S[np.ix_(idx, idx)], y[idx])
+        present = [[j for j in g if mask[j] == 1] for g in groups]
+        if nis_full > min(stats.chi2.ppf(gate_p, len(pg)) for pg in present if pg):
+            for gi, pg in enumerate(present):
+                if not pg:
+                    continue
+                nis_g = y[pg] @ np.linalg.solve(S[np.ix_(pg, pg)], y[pg])
+                if nis_g <= stats.chi2.ppf(gate_p, len(pg)):
+                    consecutive[gi] = 0
+                elif consecutive[gi] < reopen:
+                    consecutive[gi] += 1
+                    used[pg] = 0
+        else:
+            for gi, pg in enumerate(present):
+                if pg:
+                    consecutive[gi] = 0
+    idx = np.flatnonzero(used == 1)
+    if idx.size:
+        H = C_LIN[idx]
+        K = np.linalg.solve(H @ P @ H.T + np.diag(r[idx]), H @ P).T
+        x = x + K @ y[idx]
+        P = (np.eye(4) - K @ H) @ P
+    return x, P, used
+
+
+def test_gated_ekf_equals_textbook_gated_kalman_filter():
+    m = Model(Linear4Grouped())
+    groups = [list(g) for g in m.measurement_groups]
+    assert groups == [[0, 1], [2]]
+    rng = np.random.default_rng(5)
+    samples = linear_run(rng)
+    for k in range(40, len(samples), 37):  # outliers: a spike in p, or in a
+        samples[k][1][0 if k % 2 else 2] += 4.0
+    for k in range(300, 330):  # a lasting jump of p + b: rejected reopen_after times, then followed
+        samples[k][1][1] += 3.0
+    opts = HealthOptions(reopen_after=5)
+    ekf = EKF(m, LIN_TUNING, health=opts)
+    x0 = np.array([0.5, -0.2, 0.1, 0.3])
+    ekf.reset(x0)
+    x, P, consecutive = x0.copy(), LIN_TUNING.p0.copy(), [0, 0]
+    gated = 0
+    for u, z, dt, mask in samples:
+        res = ekf.step(u, z, dt, mask)
+        x, P, used = textbook_gated_kf(x, P, u, np.nan_to_num(z), mask, dt, LIN_TUNING.q, LIN_TUNING.r, groups,
+                                       opts.gate_probability, opts.reopen_after, consecutive)
+        np.testing.assert_array_equal(res.info["mask_used"], used)
+        assert bool(res.status & Status.GATED) == bool(np.any(used != mask))
+        np.testing.assert_allclose(res.x, x, atol=1e-9)
+        gated += int(np.any(used != mask))
+    c = ekf.health.summary()
+    assert c["gated_steps"] == gated and gated >= 15
+    assert c["reopened"] > 0  # the lasting jump was let in after 5 rejections
+
+
+def gnss_jump(seed=1, jump=5.0, n=30):
+    """The stop-and-go scenario with the GNSS X jumping by ``jump`` metres for ``n`` samples mid-run."""
+    sc = scenarios.make_scenario("p001_stop_and_go", seed=seed)
+    Z = sc.Z.copy()
+    k0 = len(sc.t) // 2
+    Z[k0:k0 + n, 0] += jump
+    return sc, Z, k0
+
+
+@pytest.mark.parametrize("cls", [EKF, UKF])
+def test_a_spike_is_gated_out_and_a_lasting_jump_reopens(cls):
+    m = get_model("skid_steer")
+    sc, Z, k0 = gnss_jump(n=3)
+    gated = cls(m).run(sc.t, sc.U, Z, sc.mask)
+    plain = cls(m, health=HealthOptions(gate_probability=1.0)).run(sc.t, sc.U, Z, sc.mask)
+    h = gated.health
+    assert h["gated_channels"]["X"] == h["gated_channels"]["Y"] == 3 and h["reopened"] == 0
+    assert np.all(gated.status[k0:k0 + 3] & Status.GATED)
+    # the 5 m spike moves the ungated filter's position by metres, the gated one's not at all
+    err = lambda r: np.max(np.abs(r.x[k0:k0 + 10, 0] - sc.x_true[k0:k0 + 10, 0]))  # noqa: E731
+    assert err(gated) < 0.1 < 1.0 < err(plain)
+    sc, Z, k0 = gnss_jump(n=200)  # a lasting jump: followed after reopen_after rejections
+    r = cls(m).run(sc.t, sc.U, Z, sc.mask)
+    assert r.health["reopened"] > 0 and r.health["diverged_steps"] > 0
+    assert abs(r.x[k0 + 199, 0] - Z[k0 + 199, 0]) < 0.5
+
+
+def test_divergence_flag_on_an_overconfident_filter():
+    """Every std 100 times too small: the NIS is ~1e4 times its chi-square mean, DIVERGED nearly
+    everywhere; with the right tuning and no jump it is rare (p = 0.999 per window)."""
+    m = get_model("skid_steer")
+    sc = scenarios.make_scenario("p001_gradual_cornering", seed=2)
+    ok = EKF(m).run(sc.t, sc.U, sc.Z, sc.mask)
+    tu = EKF(m).tuning
+    bad_tuning = dataclasses.replace(tu, meas_std=tuple(s / 100 for s in tu.meas_std),
+                                     process_std=tuple(s / 100 for s in tu.process_std))
+    bad = EKF(m, bad_tuning, health=HealthOptions(gate_probability=1.0)).run(sc.t, sc.U, sc.Z, sc.mask)
+    n = len(sc.t) - 1
+    assert ok.health["diverged_steps"] < 0.05 * n
+    assert bad.health["diverged_steps"] > 0.8 * n
+    assert bad.health["gated_steps"] == 0
+
+
+def test_mhe_gates_the_newest_measurement():
+    m = get_model("skid_steer")
+    sc, Z, k0 = gnss_jump(n=3)
+    sl = slice(0, k0 + 40)
+    r = MHE(m, N=5, max_iter=4).run(sc.t[sl], sc.U[sl], Z[sl], sc.mask[sl])
+    assert r.health["gated_channels"]["X"] == 3 and np.all(r.status[k0:k0 + 3] & Status.GATED)
+    np.testing.assert_array_equal(r.info["mask_used"][k0 - 1:k0 + 2, :2], 0)  # info rows are steps 1..
+    assert np.max(np.abs(r.x[k0:k0 + 10, 0] - sc.x_true[k0:k0 + 10, 0])) < 0.1
+
+
+# -- the C runtime: the same gate, bits and counters ----------------------------------------------
+needs_c = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("cc") is None,
+                             reason="cmake and a C compiler are needed for the C runtime")
+
+
+@needs_c
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("name", ["ekf", "ukf", "mhe"])
+def test_c_health_matches_python(name, precision):
+    from slipest import c
+    from test_runtime_c import has_generated
+
+    m = get_model("skid_steer")
+    if name == "mhe" and not has_generated("skid_steer", "mhe"):
+        pytest.skip("no generated MHE (slipest codegen --estimators all)")
+    sc, Z, k0 = gnss_jump(n=40)
+    sl = slice(0, k0 + 120) if name == "mhe" else slice(None)
+    t, U, Z, M = sc.t[sl], sc.U[sl], Z[sl], sc.mask[sl]
+    if precision == "float":  # the Python reference on what a float API receives
+        t, U, Z = (np.asarray(a, np.float32).astype(float) for a in (t, U, Z))
+    py = {"ekf": EKF, "ukf": UKF, "mhe": MHE}[name](m, health=HealthOptions(reopen_after=7))
+    ref = py.run(t, U, Z, M)
+    out = c.from_python(py, precision=precision).run(t, U, Z, M)
+    if precision == "double":
+        assert out.health == ref.health
+        np.testing.assert_array_equal(out.status, ref.status)
+        np.testing.assert_allclose(out.x, ref.x, atol=1e-9)
+    else:
+        for k in ("gated_channels", "gated_steps", "reopened", "steps"):
+            assert out.health[k] == ref.health[k], k
+        assert abs(out.health["diverged_steps"] - ref.health["diverged_steps"]) <= 2
+        slips = m.slip_index
+        scale = np.max(np.abs(ref.x[:, slips]))
+        assert np.max(np.abs(out.x[:, slips] - ref.x[:, slips])) <= 1e-3 * scale
+    assert ref.health["gated_steps"] > 0 and ref.health["reopened"] > 0
