@@ -642,7 +642,7 @@ def test_ekf_matches_filterpy(skid):
     dt = 0.05
     U, Z, X = simulate_skid(skid, 400, dt, [0, 0, 0.3, 0.15, 0.1, 0.05],
                             lambda t: (4.235 + 1.5 * np.sin(t), 4.0 + 1.5 * np.sin(t + 2.0)), rng)
-    ekf = EKF(skid)
+    ekf = EKF(skid, health=NO_GATE)  # FilterPy has no gate
     x0 = np.r_[Z[0], 0, 0, 0]
     ekf.reset(x0)
     fp = Reference(6, 3)
