@@ -15,7 +15,7 @@ import numpy as np
 
 from slipest.models import estimators, metrics, scenarios, simulator
 from slipest.models.estimator import RunResult, Status, Tuning, default_tuning
-from slipest.report import LINE_STYLES, Progress, fmt_abs, fmt_pct, markdown_table
+from slipest.report import HEALTH_COLUMNS, LINE_STYLES, Progress, fmt_abs, fmt_pct, health_cells, markdown_table
 
 
 def build_estimator(name: str, scenario):
@@ -160,8 +160,10 @@ def status_table(results: list[ScenarioResult]) -> str:
     for res in results:
         for e in ests:
             r = res.runs[e]
-            rows.append([res.scenario.name, e, str(len(r.t) - 1)] + [str(r.count(f)) for f in flags])
-    return markdown_table(["scenario", "estimator", "steps"] + [f.name.lower() for f in flags], rows)
+            rows.append([res.scenario.name, e, str(len(r.t) - 1)] + [str(r.count(f)) for f in flags]
+                        + health_cells(r.health))
+    return markdown_table(["scenario", "estimator", "steps"] + [f.name.lower() for f in flags] + HEALTH_COLUMNS,
+                          rows)
 
 
 # -- files ----------------------------------------------------------------------------------------

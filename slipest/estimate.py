@@ -25,7 +25,7 @@ import numpy as np
 from slipest import logs
 from slipest.models import estimators as registry  # `estimators` is estimate()'s argument
 from slipest.models.estimator import Status
-from slipest.report import LINE_STYLES, check_out_dir, fmt_abs, markdown_table, write_outputs
+from slipest.report import HEALTH_COLUMNS, LINE_STYLES, check_out_dir, fmt_abs, health_cells, markdown_table, write_outputs
 
 #: Status bit of ``estimates.csv`` beyond :class:`Status` (clear of its bits): the step's estimate was rejected (non-finite
 #: or a covariance not positive definite); the estimator kept its state and the next step predicts over
@@ -95,7 +95,7 @@ def run_c_backend(ests: dict, stream: logs.SampleStream, py_runs: dict, skipped:
         rejected = res.status < 0
         recovered = int(np.count_nonzero(~rejected[1:] & rejected[:-1]))
         status = np.where(rejected, REJECTED, res.status)
-        c_runs[name] = Run(name, res.x, status, int(rejected.sum()), recovered, res.seconds_per_step)
+        c_runs[name] = Run(name, res.x, status, int(rejected.sum()), recovered, res.seconds_per_step, res.health)
         slips = est.model.slip_index
         rows.append([name, f"{float(np.max(np.abs(res.x - py_runs[name].x))):.3g}",
                      f"{float(np.max(np.abs(res.x[:, slips] - py_runs[name].x[:, slips]))):.3g}"])
@@ -117,8 +117,9 @@ def build_estimator(name: str, vehicle: logs.Vehicle, model):
 class Run:
     """One estimator's estimates over the stream."""
 
-    def __init__(self, name, x, status, rejected, recovered, seconds_per_step):
+    def __init__(self, name, x, status, rejected, recovered, seconds_per_step, health=None):
         self.name = name
+        self.health = health  # RunResult.health (slipest.models.health), None without a NIS
         self.x = x
         self.status = status
         self.rejected = rejected
@@ -164,7 +165,8 @@ def run_estimator(est, stream: logs.SampleStream, progress=None) -> Run:
         if progress is not None:
             progress(k, K - 1)
     elapsed = time.perf_counter() - t_start
-    return Run(est.name, xs, status, rejected, recovered, elapsed / max(K - 1, 1))
+    return Run(est.name, xs, status, rejected, recovered, elapsed / max(K - 1, 1),
+               None if est.health is None else est.health.summary())
 
 
 # -- report -------------------------------------------------------------------------------------
@@ -191,9 +193,10 @@ def status_table(runs: dict[str, Run], K: int) -> str:
     rows = []
     for e, r in runs.items():
         rows.append([e, str(K - 1)] + [str(r.count(f)) for f in flags]
-                    + [str(r.rejected), str(r.recovered), f"{r.seconds_per_step * 1e6:.0f}"])
+                    + [str(r.rejected), str(r.recovered)] + health_cells(r.health)
+                    + [f"{r.seconds_per_step * 1e6:.0f}"])
     return markdown_table(["estimator", "steps", "held", "violation", "not converged", "no measurement",
-                           "rejected", "recovered", "us/step"], rows)
+                           "rejected", "recovered"] + HEALTH_COLUMNS + ["us/step"], rows)
 
 
 def reference_table(model, runs: dict[str, Run], stream: logs.SampleStream) -> str:
@@ -264,7 +267,10 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
     parts.append("## Status counts\n\nSteps flagged: held (slip unobservable, estimate held), violation (SMO "
                  "Lyapunov condition), not converged (MHE used its EKF fallback), no measurement (no fix "
                  "attached: prediction only); rejected steps (estimate not finite: state kept) and the "
-                 "recoveries after them.\n\n" + status_table(runs, stream.K))
+                 "recoveries after them; health (EKF, UKF, MHE; slipest.models.health): steps with a "
+                 "measurement group gated out by its chi-square test on the NIS, the gated steps per "
+                 "channel, groups let in again after repeated rejections (reopened), and steps whose NIS "
+                 "over the last measured steps failed the divergence test.\n\n" + status_table(runs, stream.K))
     if stream.reference:
         if vehicle.model_name == "skid_steer":
             how = ("v is the side's ground speed: the centre's longitudinal speed ("

@@ -66,6 +66,18 @@ class OutputError(ValueError):
     """The output could not be written (a full disk, no permission): one line, exit 2."""
 
 
+#: Columns of :func:`health_cells` (slipest.models.health: the gate and the divergence test).
+HEALTH_COLUMNS = ["gated steps", "gated channels", "reopened", "diverged"]
+
+
+def health_cells(health: dict | None) -> list[str]:
+    """A run's health counters (RunResult.health) as table cells; "-" for an estimator without a NIS."""
+    if health is None:
+        return ["-"] * len(HEALTH_COLUMNS)
+    channels = ", ".join(f"{n} {v}" for n, v in health["gated_channels"].items() if v) or "none"
+    return [str(health["gated_steps"]), channels, str(health["reopened"]), str(health["diverged_steps"])]
+
+
 def check_out_dir(out: Path):
     """Refuse to replace a folder that is not an earlier report (checked before any long work).
 

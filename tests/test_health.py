@@ -198,3 +198,28 @@ def test_c_health_matches_python(name, precision):
         scale = np.max(np.abs(ref.x[:, slips]))
         assert np.max(np.abs(out.x[:, slips] - ref.x[:, slips])) <= 1e-3 * scale
     assert ref.health["gated_steps"] > 0 and ref.health["reopened"] > 0
+
+
+@needs_c
+@pytest.mark.parametrize("name", ["ekf", "ukf"])
+def test_slip_replay_prints_the_python_counters(name, tmp_path):
+    import subprocess
+
+    from slipest.codegen import runtime
+    from test_runtime_c import replay_args, write_log
+
+    m = get_model("skid_steer")
+    sc, Z, _ = gnss_jump(n=40)
+    sc = dataclasses.replace(sc, Z=Z)
+    py = {"ekf": EKF, "ukf": UKF}[name](m)
+    ref = py.run(sc.t, sc.U, sc.Z, sc.mask).health
+    exe = runtime.build("double", targets=("slip_replay",)) / "slip_replay"
+    write_log(tmp_path / "in.csv", sc)
+    p = subprocess.run([str(exe), "--model", "skid_steer", "--estimator", name, *replay_args(name, py),
+                        "--out", str(tmp_path / "out.csv"), str(tmp_path / "in.csv")], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    line = [ln for ln in p.stdout.splitlines() if ln.startswith("health:")][0]
+    want = (f"health: steps {ref['steps']}, gated_steps {ref['gated_steps']}, reopened {ref['reopened']}, "
+            f"diverged_steps {ref['diverged_steps']}, rejected_steps {ref['rejected_steps']}, gated_channels "
+            + " ".join(f"{n}:{v}" for n, v in ref["gated_channels"].items()))
+    assert line == want and ref["gated_steps"] > 0

@@ -761,6 +761,20 @@ int main(int argc, char **argv)
         return 2;
     }
     out_file = NULL;
+    if (est.kind != 2) { /* the health counters (Python's RunResult.health), one line on stdout */
+        const slip_health_counters_t *h = est.kind == 0   ? slip_ekf_health(&est.ekf)
+                                          : est.kind == 1 ? slip_ukf_health(&est.ukf)
+                                                          : slip_mhe_health(&est.mhe);
+        if (h != NULL) {
+            printf("health: steps %u, gated_steps %u, reopened %u, diverged_steps %u, rejected_steps %u, "
+                   "gated_channels", (unsigned)h->steps, (unsigned)h->gated_steps, (unsigned)h->reopened,
+                   (unsigned)h->diverged_steps, (unsigned)h->rejected_steps);
+            for (i = 0; i < m->nz; ++i) {
+                printf(" %s:%u", m->measurement_names[i], (unsigned)h->gated_channels[i]);
+            }
+            printf("\n");
+        }
+    }
     if (rejected) {
         fprintf(stderr, "slip_replay: %d step(s) rejected by the runtime (negative status), state kept there\n",
                 rejected);
