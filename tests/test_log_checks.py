@@ -1,4 +1,5 @@
-"""Log checks of slipest.logs (antenna distance, held GNSS values) and the vehicle file's gyro and GNSS
+"""Log checks of slipest.logs (antenna distance, also on separate timestamps; held GNSS values; the GNSS
+fix time against the wheel clock) and the vehicle file's gyro and GNSS
 velocity channels, end to end through `slipest estimate` on the example simulated CSV log."""
 
 from __future__ import annotations
@@ -9,7 +10,8 @@ import numpy as np
 import pytest
 
 from slipest import estimate, logs
-from slipest.logs.stream import ANTENNA_DISTANCE_ERROR, ANTENNA_DISTANCE_WARN, check_antenna_distance, held_samples
+from slipest.logs.stream import (ANTENNA_DISTANCE_ERROR, ANTENNA_DISTANCE_WARN, check_antenna_distance, gnss_clock_lag,
+                                 held_samples)
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "logs" / "start_stop_csv"
@@ -87,3 +89,60 @@ def test_gyro_and_doppler_channels_from_the_vehicle_file(tmp_path):
     report = (tmp_path / "out" / "report.md").read_text()
     assert "| yaw_rate | yaw_rate | yaw_rate | used | unused (not in its equations) |" in report
     assert "| ground_speed | ground_speed | v_e, v_n | used | unused (not in its equations) |" in report
+
+
+@pytest.mark.parametrize("offset, lag_ms", [(-0.06, 0.0), (0.0, 60.0), (-0.16, -100.0)])
+def test_gnss_fix_time_against_the_wheel_clock(tmp_path, offset, lag_ms):
+    """The simulator logs the GNSS 60 ms after the fix (the example's time_offset -0.06 s): the lag the
+    speeds' correlation measures is the latency the vehicle file does not declare, to a few ms, from the
+    positions and from the Doppler velocity alike; beyond 20 ms it is a warning naming the fix."""
+    veh = _vehicle(tmp_path, "time_offset = -0.06", f"time_offset = {offset}")
+    _, _, _, stream = logs.load(EXAMPLE / "run.csv", veh)
+    counts = dict(stream.counts)
+    for sig in ("antenna_1", "ground_speed"):
+        assert counts[f"signals.{sig}: lag behind the wheel clock, median ms"] == pytest.approx(lag_ms, abs=5)
+    notes = [n for n in stream.notes if "lag the wheel clock" in n]
+    if lag_ms == 0:
+        assert notes == []
+    else:
+        assert len(notes) == 2 and all(n.startswith("warning: signals.") and "to time_offset in" in n for n in notes)
+
+
+def test_gnss_clock_lag_of_a_shifted_copy():
+    t = np.arange(0, 40, 0.02)
+    v = np.clip(np.sin(0.7 * t) * 2, 0, None) + 0.3 * np.sin(2.1 * t)
+    tg = np.arange(0.013, 40, 0.1)
+    for lag in (-0.2, 0.0, 0.037, 0.3):
+        centres, lags = gnss_clock_lag(t, v, tg, np.interp(tg - lag, t, v))
+        assert lags.size == 3 and np.all(np.abs(lags - lag) < 2e-3)
+    assert gnss_clock_lag(t, np.ones_like(t), tg, np.ones_like(tg))[1].size == 0  # constant speed: no timing
+
+
+def _own_antenna_2_clock(tmp_path, antenna_2="antenna_2 = [0.3, 0.0]"):
+    """The example log with antenna 2 on its own time column, 10 ms after antenna 1's."""
+    import csv
+    rows = list(csv.reader((EXAMPLE / "run.csv").open()))
+    head = rows[0]
+    it, ia = head.index("t_gnss"), head.index("ant2_lat")
+    head.append("t_ant2")
+    for r in rows[1:]:
+        r.append(repr(float(r[it]) + 0.01) if r[it] and r[ia] else "")
+    log = tmp_path / "run.csv"
+    with log.open("w", newline="") as f:
+        csv.writer(f).writerows(rows)
+    text = (EXAMPLE / "vehicle.toml").read_text().replace("antenna_2 = [0.3, 0.0]", antenna_2)
+    i = text.index("[signals.antenna_2]")
+    j = text.index('time = "t_gnss"', i)
+    veh = tmp_path / "vehicle.toml"
+    veh.write_text(text[:j] + 'time = "t_ant2"' + text[j + len('time = "t_gnss"'):])
+    return log, veh
+
+
+def test_antenna_distance_on_separate_timestamps(tmp_path):
+    log, veh = _own_antenna_2_clock(tmp_path)
+    _, _, _, stream = logs.load(log, veh)
+    assert any("other timestamps than antenna_1" in n for n in stream.notes)
+    assert not any("two antennas are" in n for n in stream.notes)
+    log, veh = _own_antenna_2_clock(tmp_path, "antenna_2 = [0.55, 0.0]")
+    with pytest.raises(logs.LogError, match=r"the vehicle file says 0.850 m"):
+        logs.load(log, veh)

@@ -35,6 +35,82 @@ from .vehicle import UNITS, LogError, Vehicle
 ANTENNA_DISTANCE_WARN = 0.05
 ANTENNA_DISTANCE_ERROR = 0.25
 
+#: The GNSS fix time against the wheel clock (:func:`gnss_clock_lag`): a warning when the measured lag
+#: of the GNSS speed behind the wheel speed, after the signals' time_offset, has a median beyond this
+#: (s; 20 ms is 3 cm at 1.5 m/s, the size of a fix's noise), or drifts by more than it over the log.
+GNSS_LAG_WARN = 0.02
+#: Lags searched (s) either way, their grid (s), and the length of the windows each gives one lag (s).
+GNSS_LAG_MAX = 0.5
+GNSS_LAG_STEP = 0.002
+GNSS_LAG_WINDOW = 10.0
+#: Fixes spanned by a speed from positions: the noise of |p_(i+b) - p_i| / dt biases a speed near 0
+#: upwards (a floor of sqrt(2) antenna_std / dt), which distorts the starts and shifts the lag; over 3
+#: fixes the floor is a third (the example log start_stop_csv: 27 ms of lag from it over 1 fix, 0.6 ms over 3;
+#: its Doppler speed 0.3 ms).
+GNSS_LAG_BASELINE = 3
+#: A window needs this spread of the wheel speed (m/s, std) to time anything (a constant speed has no lag).
+GNSS_LAG_MIN_SPREAD = 0.05
+
+
+def gnss_clock_lag(t_wheel, v_wheel, t_gnss, v_gnss, window: float = GNSS_LAG_WINDOW):
+    """Per window of ``window`` seconds (the whole log if shorter than two), the lag (s) of the GNSS
+    speed ``v_gnss`` (at ``t_gnss``) behind the wheel speed ``v_wheel`` (at ``t_wheel``, one clock):
+    the shift tau that maximises the correlation of v_gnss(t) with v_wheel(t - tau) over the grid of
+    :data:`GNSS_LAG_STEP` in [-GNSS_LAG_MAX, GNSS_LAG_MAX], refined by a parabola through the best
+    three. Slip scales the GNSS speed; the correlation does not see a scale. Returns (window centre
+    times, lags); windows whose wheel speed is nearly constant are left out."""
+    ok = np.isfinite(v_gnss)
+    t_gnss, v_gnss = t_gnss[ok], v_gnss[ok]
+    okw = np.isfinite(v_wheel)
+    t_wheel, v_wheel = t_wheel[okw], v_wheel[okw]
+    if t_gnss.size < 10 or t_wheel.size < 10:
+        return np.zeros(0), np.zeros(0)
+    t_lo, t_hi = max(t_gnss[0], t_wheel[0]) + GNSS_LAG_MAX, min(t_gnss[-1], t_wheel[-1]) - GNSS_LAG_MAX
+    if t_hi - t_lo <= 0:
+        return np.zeros(0), np.zeros(0)
+    n_win = max(1, int((t_hi - t_lo) // window))
+    edges = np.linspace(t_lo, t_hi, n_win + 1)
+    taus = np.arange(-GNSS_LAG_MAX, GNSS_LAG_MAX + GNSS_LAG_STEP / 2, GNSS_LAG_STEP)
+    centres, lags = [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = (t_gnss >= a) & (t_gnss <= b)
+        if np.count_nonzero(sel) < 10:
+            continue
+        tg, vg = t_gnss[sel], v_gnss[sel]
+        shifted = np.interp(tg[None, :] - taus[:, None], t_wheel, v_wheel)
+        if np.std(shifted[taus.size // 2]) < GNSS_LAG_MIN_SPREAD or np.std(vg) == 0:
+            continue
+        sc = shifted - shifted.mean(axis=1, keepdims=True)
+        corr = sc @ (vg - vg.mean()) / np.maximum(np.linalg.norm(sc, axis=1), 1e-300)
+        i = int(np.argmax(corr))
+        lag = taus[i]
+        if 0 < i < taus.size - 1:
+            den = corr[i - 1] - 2 * corr[i] + corr[i + 1]
+            if den < 0:
+                lag += 0.5 * (corr[i - 1] - corr[i + 1]) / den * GNSS_LAG_STEP
+        centres.append(0.5 * (a + b))
+        lags.append(lag)
+    return np.asarray(centres), np.asarray(lags)
+
+
+def check_gnss_clock(label: str, centres, lags, where: str) -> str | None:
+    """The note on the measured lags of a GNSS signal behind the wheel clock (None: within
+    :data:`GNSS_LAG_WARN` and no drift beyond it)."""
+    if lags.size == 0:
+        return None
+    med = float(np.median(lags))
+    p5, p95 = (float(v) for v in np.percentile(lags, [5, 95]))
+    drift = float(np.polyfit(centres, lags, 1)[0] * (centres[-1] - centres[0])) if lags.size >= 3 else 0.0
+    what = (f"{label} fixes lag the wheel clock by {med * 1e3:.0f} ms after its time_offset (median of {lags.size} "
+            f"window(s) of the speeds' correlation; 5-95 % {p5 * 1e3:.0f} to {p95 * 1e3:.0f} ms; drift "
+            f"{drift * 1e3:.0f} ms over the log)")
+    if abs(med) > GNSS_LAG_WARN:
+        return (f"warning: {what}: beyond {GNSS_LAG_WARN * 1e3:.0f} ms: a latency not declared (add "
+                f"{-med:+.3f} s to time_offset in {where}) or the clocks differ")
+    if abs(drift) > GNSS_LAG_WARN:
+        return f"warning: {what}: the GNSS and wheel clocks drift apart ({where})"
+    return None
+
 
 def held_samples(values: np.ndarray) -> np.ndarray:
     """(n,) True where a sample repeats the previous one exactly (every component): a receiver's
@@ -377,6 +453,19 @@ def build_stream(series: dict[str, Series], vehicle: Vehicle, model, notes=()) -
                                                   vehicle.where("vehicle", "antenna_2"))
                     if note:
                         notes.append(note)
+            else:   # its own timestamps: antenna 1 (the faster) interpolated to antenna 2's fixes
+                ok1 = np.all(np.isfinite(p1), axis=1)
+                p1_at2 = np.column_stack([_interp_at(a1.t[ok1], p1[ok1, c], a2.t, sync["max_interp_span"])
+                                          for c in (0, 1)])
+                both = fresh & np.all(np.isfinite(p1_at2), axis=1)
+                if np.any(both):
+                    note = check_antenna_distance(np.linalg.norm(p2[both] - p1_at2[both], axis=1),
+                                                  math.dist(b1, vehicle.antennas["antenna_2"]),
+                                                  2 * vehicle.tuning.meas_std[0],
+                                                  a2.locs[int(np.flatnonzero(both)[0])],
+                                                  vehicle.where("vehicle", "antenna_2"))
+                    if note:
+                        notes.append(note)
             if np.any(held) or not np.array_equal(a2.t, a1.t):
                 ok2 = np.all(np.isfinite(p2), axis=1)
                 span = sync["max_interp_span"]
@@ -464,6 +553,32 @@ def build_stream(series: dict[str, Series], vehicle: Vehicle, model, notes=()) -
         if c["superseded"]:
             counts.append((f"{label} samples rejected: another sample nearer the same step", c["superseded"]))
             notes.append(f"{c['superseded']} {label} sample(s) rejected: another one is nearer the same step")
+
+    # -- the GNSS fix time against the wheel clock (after the declared time_offset) ---------------
+    v_wheel = model.spec.r * 0.5 * (U[:, 0] + U[:, 1]) if skid else U[:, 0]
+    gnss_speeds = []
+    pos = series["antenna_1" if skid else "position"]
+    pxy = xy(pos)
+    if pxy.shape[1] == 2:
+        okp = np.all(np.isfinite(pxy), axis=1) & ~held_samples(pxy)
+        tp, pp = pos.t[okp], pxy[okp]
+        b = GNSS_LAG_BASELINE
+        if tp.size > b + 1:  # the speed over b fixes, at their midpoint, signed as the wheels'
+            vp = np.linalg.norm(pp[b:] - pp[:-b], axis=1) / (tp[b:] - tp[:-b])
+            tm = 0.5 * (tp[b:] + tp[:-b])
+            gnss_speeds.append((f"signals.{pos.spec.name}", tm, vp * np.sign(np.interp(tm, t, v_wheel))))
+    gs = series.get("ground_speed")
+    if gs is not None and gs.values.shape[1] >= 2:
+        f = UNITS["ground_speed"][gs.spec.unit] * gs.spec.scale
+        gnss_speeds.append(("signals.ground_speed", gs.t, np.linalg.norm(gs.values[:, :2], axis=1) * f
+                            * np.sign(np.interp(gs.t, t, v_wheel))))
+    for label, tg, vg in gnss_speeds:
+        centres, lags = gnss_clock_lag(t, v_wheel, tg, vg)
+        if lags.size:
+            counts.append((f"{label}: lag behind the wheel clock, median ms", round(float(np.median(lags)) * 1e3, 1)))
+        note = check_gnss_clock(label, centres, lags, vehicle.where(label, "time_offset"))
+        if note:
+            notes.append(note)
 
     # -- reference slip from a ground speed -------------------------------------------------------
     reference = {}
