@@ -70,7 +70,7 @@ def _struct(s: str, real: str) -> str:
     slot_text = "\n".join(slots + _defaults_members(s)
                           + [f"    const slip_health_defaults_{s}_t *health_defaults;  /**< gate and divergence test "
                              f"defaults (slipest.models.health) */"])
-    return _defaults_types(s, real) + _health_type(s) + f"""\
+    return _defaults_types(s, real) + _health_type(s, real) + f"""\
 /** Calling convention of a generated function, {real} build. */
 typedef int (*slip_eval_{s}_fn)(const {real} **arg, {real} **res, {CASADI_INT} *iw, {real} *w, int mem);
 
@@ -133,17 +133,16 @@ typedef struct slip_model_{s} {{
 """
 
 
-def _health_type(s: str) -> str:
+def _health_type(s: str, real: str) -> str:
     """The gate and divergence defaults of a model (slipest.models.health.HealthOptions and the model's
-    measurement groups), shared by the EKF, UKF and MHE. Probabilities in double in both builds: the
-    runtime computes its chi-square quantiles in double at init, as Python does."""
+    measurement groups), shared by the EKF, UKF and MHE."""
     return f"""\
 /** Gate and divergence-test defaults (slipest.models.health.HealthOptions; the model's measurement groups). */
 typedef struct slip_health_defaults_{s} {{
-    double gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
+    {real} gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
     {CASADI_INT} reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
     {CASADI_INT} divergence_window;  /**< measured steps in the divergence test's window */
-    double divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    {real} divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
     {CASADI_INT} n_groups;  /**< measurement groups (Model.measurement_groups) */
     const {CASADI_INT} *group;  /**< nz: the group of each measurement */
 }} slip_health_defaults_{s}_t;
@@ -376,8 +375,8 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
         ho = health.HealthOptions()
         c += [ints(CASADI_INT, "group", [int(g) for g in m.measurement_group]),
               f"static const slip_health_defaults_{s}_t {v}_health_defaults = {{"
-              f"{ctext.c_double(ho.gate_probability)}, {ho.reopen_after}, {ho.divergence_window}, "
-              f"{ctext.c_double(ho.divergence_probability)}, {len(m.measurement_groups)}, {v}_group}};", ""]
+              f"{lit(ho.gate_probability)}, {ho.reopen_after}, {ho.divergence_window}, "
+              f"{lit(ho.divergence_probability)}, {len(m.measurement_groups)}, {v}_group}};", ""]
         fields.append(f"    .health_defaults = &{v}_health_defaults,")
         c.append(f"const slip_model_{s}_t {target.prefix}_model_{s} = {{\n" + "\n".join(fields) + "\n};")
         files[f"{target.prefix}_model_{s}.c"] = "\n".join(c) + "\n"

@@ -65,7 +65,7 @@ extern "C" {
 #define SLIP_MODEL_TYPES_VERSION 6
 
 /** Largest divergence window of the gate's health test (slipest.models.health.WINDOW_MAX). */
-#define SLIP_HEALTH_WINDOW_MAX 100
+#define SLIP_HEALTH_WINDOW_MAX 64
 
 /** The SMO runner's defaults (slipest.models.smo.SMOOptions, gains DEFAULT_GAINS[model]), double build. */
 typedef struct slip_smo_defaults_d {
@@ -208,10 +208,10 @@ typedef struct slip_mhe_defaults_f {
 
 /** Gate and divergence-test defaults (slipest.models.health.HealthOptions; the model's measurement groups). */
 typedef struct slip_health_defaults_f {
-    double gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
+    float gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
     int32_t reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
     int32_t divergence_window;  /**< measured steps in the divergence test's window */
-    double divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    float divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
     int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
     const int32_t *group;  /**< nz: the group of each measurement */
 } slip_health_defaults_f_t;

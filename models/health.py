@@ -51,7 +51,7 @@ from .estimator import InputError, as_number
 from .status import Status
 
 #: Largest divergence window (the C runtime's ring buffer, SLIP_HEALTH_WINDOW_MAX).
-WINDOW_MAX = 100
+WINDOW_MAX = 64
 #: Largest reopen_after (a count of steps).
 REOPEN_MAX = 1_000_000
 

@@ -540,7 +540,8 @@ def mhe_gn_backtrack_inputs(model, functions, rng, n_cases=2):
 
 #: Inputs for the numeric check of every generated function: a new estimator needs an entry here
 #: (test_every_generated_function_has_a_numeric_check).
-NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "smo_init": smo_init_inputs,
+NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "ekf_gate": kalman_inputs,
+                  "ukf_gate": kalman_inputs, "smo_init": smo_init_inputs,
                   "smo_step": smo_step_inputs, "mhe_gn_iter": mhe_gn_iter_inputs,
                   "mhe_gn_backtrack": mhe_gn_backtrack_inputs, "mhe_cost": mhe_cost_inputs}
 FLOAT_RTOL = 1e-4

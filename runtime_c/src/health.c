@@ -233,7 +233,7 @@ void slip_health_commit(slip_health_t *h, const slip_health_plan_t *p, int32_t n
     memcpy(h->consecutive, p->consecutive, sizeof h->consecutive);
     if (p->push) {
         h->ring_nis[h->ring_pos] = p->nis;
-        h->ring_dof[h->ring_pos] = p->dof;
+        h->ring_dof[h->ring_pos] = (uint8_t)p->dof;
         h->ring_count = h->ring_count + 1 < h->window ? h->ring_count + 1 : h->window;
         h->ring_pos = (h->ring_pos + 1) % h->window;
     }

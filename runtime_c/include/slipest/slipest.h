@@ -213,7 +213,7 @@ typedef struct slip_health {
     const int32_t *group;                         /**< nz: group of each measurement (the descriptor's) */
     int32_t consecutive[SLIP_NZ_MAX];             /**< per group: consecutive rejections */
     slip_real_t ring_nis[SLIP_HEALTH_WINDOW_MAX]; /**< the window's NIS */
-    int32_t ring_dof[SLIP_HEALTH_WINDOW_MAX];     /**< and measured channels */
+    uint8_t ring_dof[SLIP_HEALTH_WINDOW_MAX];     /**< and their measured channels (nz < 256) */
     int32_t ring_count, ring_pos;                 /**< entries, next slot */
     slip_health_counters_t counters;              /**< counters */
 } slip_health_t;
