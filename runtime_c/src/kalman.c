@@ -261,7 +261,7 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     w->dt = dt;
     s = kalman_gated_eval(k, u, &plan);
     if (s != SLIP_OK) {
-        k->health.counters.rejected_steps += slip_is_result_error(s);
+        k->health.counters.rejected_steps += (uint32_t)slip_is_result_error(s);
         return s;
     }
     pivot = obs[nx];

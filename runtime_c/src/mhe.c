@@ -511,7 +511,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         }
     }
     if (s != SLIP_OK) {
-        mhe->health.counters.rejected_steps += slip_is_result_error(s);
+        mhe->health.counters.rejected_steps += (uint32_t)slip_is_result_error(s);
         return s;
     }
     memcpy(wk->mask, wk->mask_used, (size_t)nz * sizeof *wk->mask);
