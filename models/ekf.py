@@ -160,7 +160,13 @@ class KalmanRunner(Estimator):
 
         (x, L, u, z, mask, dt, q, r, p) -> (x_next, L_next, P_next, innovation, nis, observable, min_pivot)
 
-    and subclasses only say how to build it (``_build_step_function``). ``L`` is the lower Cholesky
+    and subclasses only say how to build it (``_build_step_function``, and its gate
+    ``_build_gate_function``: :func:`ekf_gate_function`'s signature). Each step is gated
+    (``health``, :class:`slipest.models.health.HealthOptions`): the step runs with every present
+    channel; when its NIS exceeds the smallest gate threshold of the present groups, the gate Function
+    gives each group's NIS and the step runs again without the groups that fail (``Status.GATED``,
+    ``info["mask_used"]``); the update's NIS then enters the divergence test (``Status.DIVERGED``).
+    ``L`` is the lower Cholesky
     factor of the covariance ``P`` (both attributes; the factor is the state). A step whose
     ``min_pivot <= 0`` (a factor it computes is not that of a positive definite matrix) or whose
     outputs (NIS included) are not finite raises FloatingPointError and keeps the state.
