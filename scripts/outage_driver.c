@@ -100,10 +100,10 @@ int main(int argc, char **argv)
         if (k == 0) {
             slip_initial_state(m, z, mask, x0);
             if (est == 0) {
-                slip_ekf_config_t c = {NULL, NULL, NULL, x0, NULL};
+                slip_ekf_config_t c = {NULL, NULL, NULL, x0, NULL, {0, 0, 0, 0}};
                 s = slip_ekf_init(&ekf, m, &c);
             } else if (est == 1) {
-                slip_ukf_config_t c = {NULL, NULL, NULL, x0, NULL};
+                slip_ukf_config_t c = {NULL, NULL, NULL, x0, NULL, {0, 0, 0, 0}};
                 s = slip_ukf_init(&ukf, m, &c);
             } else {
                 slip_mhe_config_t c;
