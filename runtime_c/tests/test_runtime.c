@@ -574,7 +574,8 @@ static void test_kalman(const slip_model_t *m, int ukf)
     for (k = 0; k < 10; ++k) {
         make_sample(m, kf_x(f), 0.0, u, z);
         s = kf_step(f, u, z, NULL, dt, &out);
-        CHECK(s == SLIP_WARN_SLIP_HELD);
+        /* the most severe bit: the synthetic fixes may also be gated (SLIP_WARN_GATED) */
+        CHECK(s == slip_status_from_warnings(out.warnings));
         CHECK((out.warnings & SLIP_WARN_SLIP_HELD) != 0);
     }
     for (j = 0; j < m->n_slip; ++j) {
