@@ -62,7 +62,10 @@ extern "C" {
 #endif
 
 /** Layout version of the structs below. */
-#define SLIP_MODEL_TYPES_VERSION 5
+#define SLIP_MODEL_TYPES_VERSION 6
+
+/** Largest divergence window of the gate's health test (slipest.models.health.WINDOW_MAX). */
+#define SLIP_HEALTH_WINDOW_MAX 64
 
 /** The SMO runner's defaults (slipest.models.smo.SMOOptions, gains DEFAULT_GAINS[model]), double build. */
 typedef struct slip_smo_defaults_d {
@@ -98,6 +101,16 @@ typedef struct slip_mhe_defaults_d {
     double eps_active;  /**< largest distance to a bound of an active variable (slipest.models.mhe.EPS_ACTIVE) */
     int32_t rti;  /**< 1: real-time iteration (one Gauss-Newton iteration per step), 0: converged */
 } slip_mhe_defaults_d_t;
+
+/** Gate and divergence-test defaults (slipest.models.health.HealthOptions; the model's measurement groups). */
+typedef struct slip_health_defaults_d {
+    double gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
+    int32_t reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
+    int32_t divergence_window;  /**< measured steps in the divergence test's window */
+    double divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
+    const int32_t *group;  /**< nz: the group of each measurement */
+} slip_health_defaults_d_t;
 
 /** Calling convention of a generated function, double build. */
 typedef int (*slip_eval_d_fn)(const double **arg, double **res, int32_t *iw, double *w, int mem);
@@ -161,7 +174,9 @@ typedef struct slip_model_d {
     int32_t n_functions;             /**< number of generated functions */
     const slip_function_d_t *functions; /**< all of them, in estimator registry order */
     const slip_function_d_t *ekf_step;  /**< ekf: ekf_step, NULL if not generated */
+    const slip_function_d_t *ekf_gate;  /**< ekf: ekf_gate, NULL if not generated */
     const slip_function_d_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
+    const slip_function_d_t *ukf_gate;  /**< ukf: ukf_gate, NULL if not generated */
     const slip_function_d_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_d_t *smo_step;  /**< smo: smo_step, NULL if not generated */
     const slip_function_d_t *smo_check;  /**< smo: smo_check, NULL if not generated */
@@ -174,6 +189,7 @@ typedef struct slip_model_d {
     const slip_function_d_t *mhe_back;  /**< mhe: mhe_back, NULL if not generated */
     const slip_smo_defaults_d_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_d_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
+    const slip_health_defaults_d_t *health_defaults;  /**< gate and divergence test defaults (slipest.models.health) */
 } slip_model_d_t;
 
 /** The SMO runner's defaults (slipest.models.smo.SMOOptions, gains DEFAULT_GAINS[model]), float build. */
@@ -210,6 +226,16 @@ typedef struct slip_mhe_defaults_f {
     float eps_active;  /**< largest distance to a bound of an active variable (slipest.models.mhe.EPS_ACTIVE) */
     int32_t rti;  /**< 1: real-time iteration (one Gauss-Newton iteration per step), 0: converged */
 } slip_mhe_defaults_f_t;
+
+/** Gate and divergence-test defaults (slipest.models.health.HealthOptions; the model's measurement groups). */
+typedef struct slip_health_defaults_f {
+    float gate_probability;  /**< probability inside a group's chi-square gate (1: no gate) */
+    int32_t reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
+    int32_t divergence_window;  /**< measured steps in the divergence test's window */
+    float divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
+    const int32_t *group;  /**< nz: the group of each measurement */
+} slip_health_defaults_f_t;
 
 /** Calling convention of a generated function, float build. */
 typedef int (*slip_eval_f_fn)(const float **arg, float **res, int32_t *iw, float *w, int mem);
@@ -273,7 +299,9 @@ typedef struct slip_model_f {
     int32_t n_functions;             /**< number of generated functions */
     const slip_function_f_t *functions; /**< all of them, in estimator registry order */
     const slip_function_f_t *ekf_step;  /**< ekf: ekf_step, NULL if not generated */
+    const slip_function_f_t *ekf_gate;  /**< ekf: ekf_gate, NULL if not generated */
     const slip_function_f_t *ukf_step;  /**< ukf: ukf_step, NULL if not generated */
+    const slip_function_f_t *ukf_gate;  /**< ukf: ukf_gate, NULL if not generated */
     const slip_function_f_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_f_t *smo_step;  /**< smo: smo_step, NULL if not generated */
     const slip_function_f_t *smo_check;  /**< smo: smo_check, NULL if not generated */
@@ -286,6 +314,7 @@ typedef struct slip_model_f {
     const slip_function_f_t *mhe_back;  /**< mhe: mhe_back, NULL if not generated */
     const slip_smo_defaults_f_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_f_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
+    const slip_health_defaults_f_t *health_defaults;  /**< gate and divergence test defaults (slipest.models.health) */
 } slip_model_f_t;
 
 #ifdef __cplusplus

@@ -16,6 +16,8 @@ A rejected input raises :class:`InputError` and leaves the estimator's state as 
 
 from __future__ import annotations
 
+import copy as copy_module
+
 import dataclasses
 import time
 from typing import Callable
@@ -138,6 +140,10 @@ class RunResult:
     status: np.ndarray
     info: dict
     seconds_per_step: float
+    #: The run's health counters (:meth:`slipest.models.health.Health.summary`: steps, gated_steps,
+    #: gated_channels per measurement, reopened, diverged_steps, rejected_steps); None for an
+    #: estimator without a NIS (the SMO).
+    health: dict | None = None
 
     def slips(self, model: Model) -> np.ndarray:
         return self.x[:, model.slip_index]
@@ -324,6 +330,9 @@ class Estimator:
     #: and what to say when it is not.
     takes_R = True
     no_R_reason = "its settings are given at construction"
+    #: The run's :class:`slipest.models.health.Health` (gate, divergence test, counters); None for an
+    #: estimator without a NIS.
+    health = None
 
     def __init__(self, model: Model):
         if not isinstance(model, Model):
@@ -445,9 +454,14 @@ class Estimator:
 
     def _commit_step(self, u, z, dt, mask, r) -> StepResult:
         """One checked step: the subclass's ``_step``, its estimate checked, then committed."""
-        commit, result = self._step(u, z, dt, mask) if r is None else self._step(u, z, dt, mask, r=r)
-        if not np.all(np.isfinite(result.x)):
-            raise FloatingPointError(f"{self.name}: step produced a non-finite estimate; state kept")
+        try:
+            commit, result = self._step(u, z, dt, mask) if r is None else self._step(u, z, dt, mask, r=r)
+            if not np.all(np.isfinite(result.x)):
+                raise FloatingPointError(f"{self.name}: step produced a non-finite estimate; state kept")
+        except FloatingPointError:
+            if self.health is not None:
+                self.health.reject()
+            raise
         commit()
         if self.t_last is not None:
             self.t_last += dt
@@ -457,6 +471,8 @@ class Estimator:
         """The runner's attributes (arrays, dicts and lists copied): what :meth:`update` goes back to.
         Every attribute, not a list of the state's, so that one added to a runner is not forgotten."""
         def copy(k, v):
+            if k == "health" and v is not None:  # the gate's run of rejections and the counters
+                return copy_module.deepcopy(v)
             keep = k in self._snapshot_by_reference or not isinstance(v, (np.ndarray, dict, list))
             return v if keep else v.copy()
         return {k: copy(k, v) for k, v in vars(self).items() if k != "_pending"}
@@ -529,7 +545,8 @@ class Estimator:
         elapsed = time.perf_counter() - t_start
         self.t_last = float(t[-1])
         info = {key: np.asarray(v) for key, v in infos.items()}
-        return RunResult(self.name, t, xs, status, info, elapsed / max(K - first, 1))
+        return RunResult(self.name, t, xs, status, info, elapsed / max(K - first, 1),
+                         None if self.health is None else self.health.summary())
 
     def state_estimate(self) -> np.ndarray:
         """Current estimate of the model state."""

@@ -15,7 +15,8 @@ import numpy as np
 from slipest.models import estimators, metrics, scenarios, simulator
 from slipest.models.estimator import RunResult, Status, Tuning, default_tuning
 from slipest.models.status import UNINFORMED_REL
-from slipest.report import Progress, fmt_abs, fmt_pct, markdown_table, write_slip_figure
+from slipest.report import (HEALTH_COLUMNS, Progress, fmt_abs, fmt_pct, health_cells, markdown_table,
+                            write_slip_figure)
 
 
 def build_estimator(name: str, scenario):
@@ -170,9 +171,10 @@ def status_table(results: list[ScenarioResult]) -> str:
             r = res.runs[e]
             rows.append([res.scenario.name, e, str(len(r.t) - 1), held_pct(r, Status.SLIP_HELD),
                          held_pct(r, Status.SLIP_UNOBSERVED)]
-                        + [str(r.count(f)) for f in (Status.GAIN_VIOLATION, Status.NOT_CONVERGED)])
+                        + [str(r.count(f)) for f in (Status.GAIN_VIOLATION, Status.NOT_CONVERGED)]
+                        + health_cells(r.health))
     return markdown_table(["scenario", "estimator", "steps", "held: stopped %", "held: unobservable by design %",
-                           "gain_violation", "not_converged"], rows)
+                           "gain_violation", "not_converged"] + HEALTH_COLUMNS, rows)
 
 
 #: What the status table's columns mean (report.md).

@@ -574,7 +574,8 @@ def mhe_back_inputs(model, functions, rng, n_cases=2):
 
 #: Inputs for the numeric check of every generated function: a new estimator needs an entry here
 #: (test_every_generated_function_has_a_numeric_check).
-NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "smo_init": smo_init_inputs,
+NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "ekf_gate": kalman_inputs,
+                  "ukf_gate": kalman_inputs, "smo_init": smo_init_inputs,
                   "smo_step": smo_step_inputs, "mhe_arrival": mhe_arrival_inputs, "mhe_stage": mhe_stage_inputs,
                   "mhe_arrival_cost": mhe_arrival_inputs, "mhe_stage_cost": mhe_stage_inputs,
                   "mhe_factor0": mhe_factor0_inputs, "mhe_factor": mhe_factor_inputs, "mhe_back": mhe_back_inputs}

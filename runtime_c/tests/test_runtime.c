@@ -332,7 +332,7 @@ static void test_kalman(const slip_model_t *m, int ukf)
 {
     kf_t *f = &kf_store;
     const char *name = ukf ? "ukf" : "ekf";
-    slip_kalman_config_t cfg = {NULL, NULL, NULL, NULL, NULL};
+    slip_kalman_config_t cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}};
     slip_kalman_out_t out;
     slip_real_t params[SLIP_NP_MAX];
     slip_real_t u[SLIP_NU_MAX], z[SLIP_NZ_MAX], zbad[SLIP_NZ_MAX], ubad[SLIP_NU_MAX];
@@ -576,7 +576,8 @@ static void test_kalman(const slip_model_t *m, int ukf)
     for (k = 0; k < 10; ++k) {
         make_sample(m, kf_x(f), 0.0, u, z);
         s = kf_step(f, u, z, NULL, dt, &out);
-        CHECK(s == SLIP_WARN_SLIP_HELD);
+        /* the most severe bit: the synthetic fixes may also be gated (SLIP_WARN_GATED) */
+        CHECK(s == slip_status_from_warnings(out.warnings));
         CHECK((out.warnings & SLIP_WARN_SLIP_HELD) != 0);
     }
     for (j = 0; j < m->n_slip; ++j) {

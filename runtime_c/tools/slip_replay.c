@@ -367,7 +367,7 @@ int main(int argc, char **argv)
     int ncols, i, j, lineno = 1, r, rejected = 0;
     int t_col = -1, u_col[SLIP_NU_MAX], z_col[SLIP_NZ_MAX];
     slip_real_t q[SLIP_NX_MAX], rr[SLIP_NZ_MAX], p0[SLIP_NX_MAX * SLIP_NX_MAX], gains[LIST_MAX];
-    slip_kalman_config_t kcfg = {NULL, NULL, NULL, NULL, NULL};
+    slip_kalman_config_t kcfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}};
     slip_real_t params[SLIP_NP_MAX];
     slip_real_t x0[SLIP_NX_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX];
     uint8_t mask[SLIP_NZ_MAX];
@@ -792,6 +792,20 @@ int main(int argc, char **argv)
         return 2;
     }
     out_file = NULL;
+    if (est.kind != 2) { /* the health counters (Python's RunResult.health), one line on stdout */
+        const slip_health_counters_t *h = est.kind == 0   ? slip_ekf_health(&est.ekf)
+                                          : est.kind == 1 ? slip_ukf_health(&est.ukf)
+                                                          : slip_mhe_health(&est.mhe);
+        if (h != NULL) {
+            printf("health: steps %u, gated_steps %u, reopened %u, diverged_steps %u, rejected_steps %u, "
+                   "gated_channels", (unsigned)h->steps, (unsigned)h->gated_steps, (unsigned)h->reopened,
+                   (unsigned)h->diverged_steps, (unsigned)h->rejected_steps);
+            for (i = 0; i < m->nz; ++i) {
+                printf(" %s:%u", m->measurement_names[i], (unsigned)h->gated_channels[i]);
+            }
+            printf("\n");
+        }
+    }
     if (rejected) {
         fprintf(stderr, "slip_replay: %d step(s) rejected by the runtime (negative status), state kept there\n",
                 rejected);
