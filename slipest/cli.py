@@ -45,7 +45,8 @@ def cmd_simulate(args, argv) -> int:
 
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be > 0, got {args.duration}")
-    log = simulate.simulate(args.scenario, args.out, fmt=args.format, seed=args.seed, duration=args.duration, argv=argv)
+    log = simulate.simulate(args.scenario, args.out, fmt=args.format, seed=args.seed, duration=args.duration, argv=argv,
+                            noise=args.noise)
     print(f"slipest simulate: {args.scenario} (seed {args.seed}) written to {args.out}: {log.name}, vehicle.toml, "
           f"truth.csv, report.md")
     print(f"estimate from it: slipest estimate {log} --vehicle {Path(args.out) / 'vehicle.toml'}")
@@ -91,6 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--format", default="csv", help="csv (default), ros1 (a .bag) or ros2 (a bag folder)")
     m.add_argument("--seed", type=int, default=0, help="random seed of the sensors' errors (default 0)")
     m.add_argument("--duration", type=float, default=None, help="seconds (default: the scenario's)")
+    m.add_argument("--noise", default="gaussian", help="gaussian (default: white sensor errors), gnss_markov (the GNSS "
+                                                       "errors also correlated in time), none")
     m.set_defaults(func=cmd_simulate)
     g = sub.add_parser("codegen", help="generate the estimators' C for a model into generated/ (or --check it)")
     g.add_argument("--model", required=True,

@@ -192,7 +192,9 @@ def vehicle_text(run, fmt: str, argv: list[str]) -> str:
             "rear antenna",
             f"antenna_2 = [{float(s.antenna_2[0])!r}, {float(s.antenna_2[1])!r}]    # m: front antenna; it fixes at "
             f"{s.antenna_2_rate:g} Hz, its value repeated in the {s.gnss_rate:g} Hz records in between", "",
-            "[noise]", f"antenna_std = {s.antenna_std:g}          # m per antenna and axis",
+            "[noise]", f"antenna_std = {s.antenna_std:g}          # m per antenna and axis"
+            + (f" (white); the log's GNSS errors also have a Gauss-Markov part of {s.gnss_markov_std:g} m, "
+               f"{s.gnss_markov_tau:g} s" if run.noise == "gnss_markov" else ""),
             f"yaw_rate_std = {float(simulator.meas_std(run)[3])!r}    # rad/s: the gyro's noise and the encoders' "
             "quantisation seen as a yaw rate",
             *([f"velocity_std = {float(simulator.meas_std(run)[4])!r}    # m/s per axis: Doppler noise and the "
@@ -332,7 +334,7 @@ def report_text(run, fmt: str, argv: list[str]) -> str:
 # -- the command ------------------------------------------------------------------------------------
 
 def simulate(scenario: str, out, fmt: str = "csv", seed: int = 0, duration: float | None = None,
-             argv: list[str] | None = None) -> Path:
+             argv: list[str] | None = None, noise: str = "gaussian") -> Path:
     """The whole command: simulate ``scenario`` and write the run to the folder ``out``; returns the log's path."""
     if fmt not in FORMATS:
         raise ValueError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
@@ -342,7 +344,7 @@ def simulate(scenario: str, out, fmt: str = "csv", seed: int = 0, duration: floa
     out = Path(out)
     check_out_dir(out.resolve())
     argv = argv or ["simulate", scenario, "--out", str(out), "--format", fmt, "--seed", str(seed)]
-    run = simulator.simulate(scenario, seed=seed, duration=duration)
+    run = simulator.simulate(scenario, seed=seed, duration=duration, noise=noise)
     skid = run.spec.kind == "skid_steer"
     if fmt == "csv":
         write_log = write_skid_steer_csv if skid else write_rig_csv

@@ -195,10 +195,12 @@ def _truth(name: str, duration: float):
 
 def simulate(name: str, seed: int = 0, duration: float | None = None, noise: str = "gaussian") -> SimRun:
     """Run simulator scenario ``name`` (:data:`SIM_SCENARIOS`) for ``duration`` s (default: the scenario's),
-    the sensors' errors drawn from ``seed`` (``noise = "none"``: without random errors)."""
+    the sensors' errors drawn from ``seed`` (``noise = "none"``: without random errors; ``"gnss_markov"``:
+    the GNSS errors also correlated in time, :mod:`.sensors`)."""
     sp = spec(name)
-    if noise not in NOISE_MODELS:
-        raise ValueError(f"noise model {noise!r} is not valid for {name}; valid: {', '.join(NOISE_MODELS)}")
+    if noise not in NOISE_MODELS or (noise == "gnss_markov" and sp.kind != "skid_steer"):
+        valid = NOISE_MODELS if sp.kind == "skid_steer" else tuple(n for n in NOISE_MODELS if n != "gnss_markov")
+        raise ValueError(f"noise model {noise!r} is not valid for {name}; valid: {', '.join(valid)}")
     d = _duration(sp, duration)
     names, states, commands = _truth(name, d)
     if sp.kind == "skid_steer":

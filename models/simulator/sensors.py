@@ -20,6 +20,12 @@ Skid-steer (:class:`SkidSteerSensors`):
   at or before the record's) until the next: the held values of a moving-base receiver. Optional
   Doppler velocity of antenna 1 (east, north, ``doppler_std`` per axis), in the same record. The
   record also carries the fix's time of validity (``fix_ms``), as a receiver reports it.
+  With ``noise = "gnss_markov"`` each antenna's position error also has a part correlated in time, as
+  receivers' errors are (multipath, atmosphere, the receiver's own filtering): per antenna and axis a
+  first-order Gauss-Markov process of std ``gnss_markov_std`` and time constant ``gnss_markov_tau``
+  (defaults 0.03 m, 5 s), stationary from the first fix, sampled at that antenna's fixes:
+  ``e_k = a e_{k-1} + sqrt(1 - a^2) std n_k``, ``a = exp(-dt / tau)``. The white part stays. The
+  default noise model (``gaussian``) has white GNSS errors only.
 - gyro: the true yaw rate plus a bias (turn-on ``gyro_bias_std`` plus a random walk of
   ``gyro_bias_walk`` rad/s/sqrt(s)) plus white noise of density ``gyro_noise_density`` rad/s/sqrt(Hz)
   (std ``density sqrt(rate)`` per sample), at ``gyro_rate``.
@@ -41,7 +47,7 @@ from .vehicles import BASE_DT, unit
 
 #: s, the logger clock's value at the start of every run (a recent Unix time, as bags carry).
 LOG_EPOCH = 1_700_000_000
-NOISE_MODELS = ("gaussian", "none")
+NOISE_MODELS = ("gaussian", "gnss_markov", "none")
 
 
 def period_ms(rate: float, what: str) -> int:
@@ -82,8 +88,12 @@ class SkidSteerSensors:
     gyro_bias_std: float = unit(0.005, "rad/s")
     gyro_bias_walk: float = unit(2e-4, "rad/s/sqrt(s)")
     gyro_noise_density: float = unit(3e-4, "rad/s/sqrt(Hz)")
+    gnss_markov_std: float = unit(0.03, "m")       # noise "gnss_markov": the correlated part, per antenna and axis
+    gnss_markov_tau: float = unit(5.0, "s")        # its time constant
 
     def __post_init__(self):
+        if not (self.gnss_markov_std >= 0 and self.gnss_markov_tau > 0):
+            raise ValueError("gnss_markov_std must be >= 0 and gnss_markov_tau > 0")
         for name in ("encoder_rate", "command_rate", "gnss_rate", "antenna_2_rate", "gyro_rate"):
             period_ms(getattr(self, name), name)
         if not 0 <= self.gnss_jitter <= self.gnss_latency < 1 / self.gnss_rate - self.gnss_jitter:
@@ -109,6 +119,19 @@ class RigSensors:
 
 def _rngs(seed: int, n: int):
     return [np.random.default_rng(s) for s in np.random.SeedSequence(int(seed)).spawn(n)]
+
+
+def gauss_markov(rng, t: np.ndarray, std: float, tau: float, n_axes: int = 2) -> np.ndarray:
+    """(len(t), n_axes) samples at the times ``t`` (s, increasing) of a stationary first-order Gauss-Markov
+    process of std ``std`` and time constant ``tau`` (exact discretisation between the samples)."""
+    e = np.empty((t.size, n_axes))
+    n = rng.standard_normal((t.size, n_axes))
+    if t.size:
+        e[0] = std * n[0]
+    a = np.exp(-np.diff(t) / tau)
+    for k in range(1, t.size):
+        e[k] = a[k - 1] * e[k - 1] + math.sqrt(1 - a[k - 1] ** 2) * std * n[k]
+    return e
 
 
 def _counts(theta, cpr, phase):
@@ -167,6 +190,10 @@ def skid_steer_streams(run, sensors: SkidSteerSensors, seed: int, noise: str) ->
     p2 = period_ms(sensors.antenna_2_rate, "antenna_2_rate")
     valid2 = np.arange(0, K, p2)
     fixes2 = antenna(sensors.antenna_2, valid2) + sig * r_a2.standard_normal((valid2.size, 2))
+    if noise == "gnss_markov":          # their own streams: the white errors stay those of "gaussian"
+        r_m1, r_m2 = _rngs(seed, 9)[7:]
+        a1 = a1 + gauss_markov(r_m1, valid * BASE_DT, sensors.gnss_markov_std, sensors.gnss_markov_tau)
+        fixes2 = fixes2 + gauss_markov(r_m2, valid2 * BASE_DT, sensors.gnss_markov_std, sensors.gnss_markov_tau)
     latest = np.searchsorted(valid2, valid, side="right") - 1       # the latest antenna-2 fix at or before
     a2 = fixes2[latest]
     cols = {"fix_ms": valid.astype(np.int64), "ant1_e": a1[:, 0], "ant1_n": a1[:, 1],
