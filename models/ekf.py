@@ -63,6 +63,9 @@ def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
 
 KALMAN_INPUTS = ("x", "L", "u", "z", "mask", "dt", "q", "r", "p")
 KALMAN_OUTPUTS = ("x_next", "L_next", "P_next", "innovation", "nis", "observable", "min_pivot")
+#: What a step Function built with ``fit=True`` adds (for the innovation likelihood of
+#: :mod:`slipest.models.likelihood`; the shipped steps and the generated C do not have them).
+FIT_OUTPUTS = ("log_det_S", "S_diag")
 
 
 def kalman_step_symbols(model: Model) -> tuple[ca.SX, ...]:
@@ -74,8 +77,17 @@ def kalman_step_symbols(model: Model) -> tuple[ca.SX, ...]:
 
 
 def kalman_step_function(name: str, inputs, outputs) -> ca.Function:
-    """A Kalman step Function with the shared signature (the C runtime calls EKF and UKF alike)."""
-    return ca.Function(name, list(inputs), list(outputs), list(KALMAN_INPUTS), list(KALMAN_OUTPUTS))
+    """A Kalman step Function with the shared signature (the C runtime calls EKF and UKF alike), and
+    the :data:`FIT_OUTPUTS` after it when ``outputs`` has them."""
+    names = list(KALMAN_OUTPUTS) + list(FIT_OUTPUTS)[:len(outputs) - len(KALMAN_OUTPUTS)]
+    return ca.Function(name, list(inputs), list(outputs), list(KALMAN_INPUTS), names)
+
+
+def process_sqrt(q, obs, dt, fit: bool = False) -> ca.SX:
+    """sqrt(q obs dt): the process noise's square root, 0 for a held state. With ``fit`` (the likelihood's
+    step, differentiated in q) as sqrt(q dt) obs, the same value for obs in {0, 1}, whose derivative in q is
+    0 and not 0 * inf = NaN where obs = 0."""
+    return ca.sqrt(q * dt) * obs if fit else ca.sqrt(q * obs * dt)
 
 
 def project_slips(model: Model, x: ca.SX) -> ca.SX:
@@ -85,20 +97,24 @@ def project_slips(model: Model, x: ca.SX) -> ca.SX:
                         for i in range(model.nx)])
 
 
-def kalman_outputs(model: Model, x_new, L_new, y, S_chol, obs, pivots) -> list:
+def kalman_outputs(model: Model, x_new, L_new, y, S_chol, obs, pivots, fit: bool = False) -> list:
     """The outputs every Kalman step ends with, from its estimate before the slips' projection, its
-    new factor and its innovation and innovation factor (:data:`KALMAN_OUTPUTS` order)."""
+    new factor and its innovation and innovation factor (:data:`KALMAN_OUTPUTS` order); with ``fit``
+    also log det S = 2 sum log diag(C) (a masked row's pivot is 1) and diag(S) (:data:`FIT_OUTPUTS`)."""
     w = solve_lower(S_chol, y)
-    return [project_slips(model, x_new), L_new, sym_lower(L_new @ L_new.T), y, ca.dot(w, w), obs, smallest(pivots)]
+    out = [project_slips(model, x_new), L_new, sym_lower(L_new @ L_new.T), y, ca.dot(w, w), obs, smallest(pivots)]
+    if fit:
+        out += [2 * ca.sum1(ca.log(ca.diag(S_chol))), ca.sum2(S_chol * S_chol)]
+    return out
 
 
-def ekf_step_function(model: Model) -> ca.Function:
+def ekf_step_function(model: Model, fit: bool = False) -> ca.Function:
     inputs = x, L_in, u, z, mask, dt, q, r, p = kalman_step_symbols(model)
 
     obs = model.observable(x, u, p)
     x_p = model.f_disc(x, u, dt, p)
     F = model.F(x, u, dt, p)
-    L_p, piv_p = tria(ca.horzcat(F @ lower(L_in), ca.diag(ca.sqrt(q * obs * dt))))
+    L_p, piv_p = tria(ca.horzcat(F @ lower(L_in), ca.diag(process_sqrt(q, obs, dt, fit))))
 
     z_safe = ca.if_else(mask > 0.5, z, 0)  # a masked entry is never read: NaN there is harmless
     y = mask * wrap_masked(z_safe - model.h(x_p, u, p), model.angle_measurement_mask)
@@ -109,7 +125,7 @@ def ekf_step_function(model: Model) -> ca.Function:
     x_new = wrap_masked(x_p + K @ y, model.angle_state_mask)
     L_new, piv_new = tria(ca.horzcat(L_p - K @ W, K @ R_sqrt))  # Joseph form, square root
     return kalman_step_function("ekf_step", inputs, kalman_outputs(model, x_new, L_new, y, C, obs,
-                                                                   [piv_p, piv_S, piv_new]))
+                                                                   [piv_p, piv_S, piv_new], fit))
 
 
 class KalmanRunner(Estimator):

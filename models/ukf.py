@@ -129,7 +129,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from .ekf import KalmanRunner, kalman_outputs, kalman_step_function, kalman_step_symbols, wrap_masked
+from .ekf import KalmanRunner, kalman_outputs, process_sqrt, kalman_step_function, kalman_step_symbols, wrap_masked
 from .estimator import InputError, Tuning
 from .model import Model, wrap_angle
 from .sxlinalg import chol_solve, lower, tria
@@ -196,8 +196,9 @@ def _sigma_offsets(L: ca.SX, c: float) -> ca.SX:
 
 
 def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = DEFAULT_BETA,
-                      kappa: float = DEFAULT_KAPPA) -> ca.Function:
-    """The UKF step as one SX Function (equations in the module docstring)."""
+                      kappa: float = DEFAULT_KAPPA, fit: bool = False) -> ca.Function:
+    """The UKF step as one SX Function (equations in the module docstring); ``fit``: with the
+    likelihood's outputs (:data:`~slipest.models.ekf.FIT_OUTPUTS`)."""
     nx = model.nx
     wm, wc, c = ut_weights(nx, float(alpha), float(beta), float(kappa))
     N = 2 * nx + 1
@@ -217,7 +218,7 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
     dx = _centred_mean(d, wm, amx)
     x_p = wrap_masked(x + inc[:, 0] + dx, amx)  # Y_0 + dx; the angle rows wrapped like atan2's
     D = _centred_residuals(d, dx, amx)
-    L_p, piv_p = tria(ca.horzcat(D @ Wc_sqrt, ca.diag(ca.sqrt(q * obs * dt))))
+    L_p, piv_p = tria(ca.horzcat(D @ Wc_sqrt, ca.diag(process_sqrt(q, obs, dt, fit))))
 
     # update, sigma points redrawn from (x_p, P_p); Z_i - Z_0 is s_i itself for a measurement that reads a
     # state as it is, else the difference of the two evaluated measurements
@@ -237,7 +238,7 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
     x_new = wrap_masked(x_p + K @ y, amx)
     L_new, piv_new = tria(ca.horzcat((Sx - K @ E) @ Wc_sqrt, K @ R_sqrt))
     return kalman_step_function("ukf_step", inputs, kalman_outputs(model, x_new, L_new, y, C, obs,
-                                                                   [piv_p, piv_S, piv_new]))
+                                                                   [piv_p, piv_S, piv_new], fit))
 
 
 class UKF(KalmanRunner):

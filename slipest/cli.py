@@ -53,6 +53,15 @@ def cmd_simulate(args, argv) -> int:
     return 0
 
 
+def cmd_tune(args, argv) -> int:
+    from slipest import tune
+
+    tune.tune(args.log, args.vehicle, estimator=args.estimator, out=args.out, fit_gnss=args.fit_gnss,
+              gnss_markov=args.gnss_markov, validate=args.validate or (), leave_one_out=args.leave_one_out,
+              scheduler=args.scheduler, force=args.force, max_iter=args.max_iter, argv=argv)
+    return 0
+
+
 def cmd_codegen(args, argv) -> int:
     from slipest.codegen import command
 
@@ -95,6 +104,24 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--noise", default="gaussian", help="gaussian (default: white sensor errors), gnss_markov (the GNSS "
                                                        "errors also correlated in time), none")
     m.set_defaults(func=cmd_simulate)
+    t = sub.add_parser("tune", help="fit the noise settings to your logs (innovation likelihood, no truth) and "
+                                    "write a tuned vehicle file")
+    t.add_argument("log", nargs="+", help="logs fitted together (CSV or bags, as estimate reads them)")
+    t.add_argument("--vehicle", required=True, help="vehicle file (TOML); its [noise] is the start and the held values")
+    t.add_argument("--estimator", default="ekf", help="ekf (default) or ukf: the filter whose likelihood is maximised")
+    t.add_argument("--out", default="out/tune", help="output folder (default out/tune): report.md, vehicle.toml, "
+                                                     "innovations.png")
+    t.add_argument("--fit-gnss", action="store_true", help="fit the GNSS white noise too (default: held at the "
+                                                           "vehicle file's physical value)")
+    t.add_argument("--gnss-markov", action="store_true", help="add a Gauss-Markov GNSS error state to the model "
+                                                              "and fit its std and time constant")
+    t.add_argument("--validate", nargs="+", metavar="LOG", help="held-out logs scored with the tuned settings")
+    t.add_argument("--leave-one-out", action="store_true", help="also fit to all logs but one, scoring the one left out")
+    t.add_argument("--scheduler", default="local", help="local (default: Dask's in-process scheduler), serial, or "
+                                                        "the address of a Dask scheduler (tcp://host:port)")
+    t.add_argument("--force", action="store_true", help="write the tuned vehicle file even when the fit is degenerate")
+    t.add_argument("--max-iter", type=int, default=60, help="IPOPT iterations at most (default 60)")
+    t.set_defaults(func=cmd_tune)
     g = sub.add_parser("codegen", help="generate the estimators' C for a model into generated/ (or --check it)")
     g.add_argument("--model", required=True,
                    help="built-in model name, all, a comma list, or module.path:attr naming your own ModelSpec "
