@@ -66,6 +66,9 @@ MARKOV_BOUNDS = {"gnss_markov_std": (1e-4, 10.0), "gnss_markov_tau": (0.1, 600.0
 AT_BOUND_LOG = 1e-2
 #: Degenerate when, after the fit, a channel's normalised innovations have a lag-1 autocorrelation above this.
 AUTOCORR_MAX = 0.5
+#: Degenerate when a fitted white GNSS std ends more than this many standard errors below the vehicle file's
+#: (physical) value: a receiver's error is at least its white noise, so the fit has put the rest elsewhere.
+GNSS_SE_BELOW = 2.0
 #: Two-sided probability outside the NIS band.
 NIS_ALPHA = 0.05
 
@@ -743,7 +746,8 @@ class Check:
 
 
 def check_fit(res: FitResult, logs: list[LogData], runs0=None, runs1=None) -> Check:
-    """A fit is degenerate (not to be written) when a parameter ends at a bound, when a channel's
+    """A fit is degenerate (not to be written) when a parameter ends at a bound, when a fitted white GNSS
+    std ends below its physical value (GNSS_SE_BELOW standard errors), when a channel's
     normalised innovations stay correlated (lag-1 autocorrelation above AUTOCORR_MAX after the fit), or when
     the likelihood rose but a channel's NIS mean is outside its chi-square band; also when a factor of the
     filter was not positive definite on some step."""
@@ -754,6 +758,14 @@ def check_fit(res: FitResult, logs: list[LogData], runs0=None, runs1=None) -> Ch
     before, after = channel_stats(model, runs0), channel_stats(model, runs1)
     reasons = [f"{p} ended at a bound ({res.values[p]:.4g}, bounds [{q.lower:g}, {q.upper:g}])"
                for p in res.at_bound for q in fs.params if q.name == p]
+    gnss = GNSS_CHANNELS[fs.kind]
+    for key, (v0, idx) in fs.groups().items():     # a white GNSS fit below the receiver's own white noise
+        v, se = res.values.get(key), res.std_errors.get(key, math.nan)
+        if v is not None and any(fs.base_model().measurements[j] in gnss for j in idx) and \
+                v < v0 - GNSS_SE_BELOW * (se if np.isfinite(se) else 0.0):
+            reasons.append(f"{key} fitted below its physical value ({v:.4g} < {v0:.4g}, {GNSS_SE_BELOW:g} standard "
+                           f"errors {se:.2g}): correlated GNSS error put into the process noise (--gnss-markov "
+                           f"models it; by default the GNSS noise is held)")
     for c in after:
         if c.autocorr > AUTOCORR_MAX:
             reasons.append(f"{c.name}: the normalised innovations stay correlated (lag-1 autocorrelation "

@@ -36,3 +36,81 @@ def test_gnss_markov_noise_model():
     assert np.corrcoef(d[1:], d[:-1])[0, 1] > 0.8          # 0.1 s apart, tau 5 s: exp(-0.02) = 0.98
     with pytest.raises(ValueError, match="not valid for sim_rig"):
         sim.simulate("sim_rig", duration=2.0, noise="gnss_markov")
+
+
+# -- the likelihood and its gradient --------------------------------------------------------------------
+
+from slipest.models import likelihood as lk                      # noqa: E402
+from slipest.models.ekf import EKF                                # noqa: E402
+from slipest.models.estimator import DEFAULT_TUNING, Tuning       # noqa: E402
+
+ANTENNA = (("antenna_std", 0.02),)
+
+
+def _logs(noise, specs, duration):
+    out = []
+    for name, seed in specs:
+        sc = sim.make_scenario(name, noise=noise, seed=seed, duration=duration)
+        out.append(lk.LogData(f"{name}-{seed}", sc.t, sc.U, sc.Z, sc.mask))
+    return sc, out
+
+
+def _fit_spec(sc, logs, **kw):
+    base = DEFAULT_TUNING["skid_steer_gyro_doppler"]
+    tuning = Tuning(base.process_std, tuple(float(v) for v in sc.meas_std), base.init_std)
+    present = np.any(np.vstack([lg.mask[1:] for lg in logs]) == 1, axis=0)
+    params = lk.default_params(sc.model.spec, tuning, present, ANTENNA, **kw)
+    return lk.FitSpec(sc.model.spec, "ekf", tuning, params, ANTENNA, gnss_markov=kw.get("gnss_markov", False))
+
+
+@pytest.fixture(scope="module")
+def white():
+    return _logs("gaussian", [("sim_turns", 0), ("sim_spiral", 1)], 15.0)
+
+
+def test_fold_is_the_filter_and_its_gradient_exact(white):
+    """The compiled chunked fold and its adjoint against (a) the EKF runner's innovations, (b) the whole
+    log as one CasADi expression differentiated by CasADi, (c) central finite differences."""
+    sc, logs = white
+    fs = _fit_spec(sc, logs)
+    lg = logs[0]
+    theta = lk.theta_of(fs) + np.random.default_rng(0).normal(0, 0.3, len(fs.params))
+    tuning = lk.FitResult(fs, theta, theta, 0, 0, {}, [], 0, "", 0, 0).tuning()
+    ref = EKF(sc.model, tuning).run(lg.t, lg.U, lg.Z, lg.mask)
+    inn = lk.innovations(fs, lg, theta)
+    assert np.max(np.abs(inn.y - ref.info["innovation"])) < 1e-9
+    f, g = lk.log_value_and_gradient(fs, lg, theta)
+    f_ref, g_ref = lk.value_function(fs, lg)(theta)
+    assert f == pytest.approx(float(f_ref), rel=1e-12)
+    assert np.allclose(g, np.asarray(g_ref).ravel(), rtol=1e-8, atol=1e-8)
+    assert f == pytest.approx(float(inn.ll.sum()), rel=1e-12)
+    h = 1e-5
+    for i in (0, 3, len(theta) - 1):
+        e = np.zeros_like(theta)
+        e[i] = h
+        fd = (lk.log_value_and_gradient(fs, lg, theta + e)[0] - lk.log_value_and_gradient(fs, lg, theta - e)[0]) / (2 * h)
+        assert g[i] == pytest.approx(fd, rel=1e-4, abs=1e-4)
+
+
+def test_fit_recovers_the_channel_noise(white):
+    """GNSS held at its physical value: the gyro's and the Doppler's stds come out near the simulator's."""
+    sc, logs = white
+    fs = _fit_spec(sc, logs)
+    res = lk.fit(fs, logs, lk.Executor("serial"), progress=None)
+    assert res.loglik > res.loglik0
+    assert res.values["yaw_rate_std"] == pytest.approx(sc.meas_std[3], rel=0.1)
+    assert res.values["velocity_std"] == pytest.approx(sc.meas_std[4], rel=0.15)
+    check = lk.check_fit(res, logs)
+    assert not any("antenna_std" in r for r in check.reasons)
+
+
+def test_white_fit_on_correlated_gnss_is_caught():
+    """The failure seen on real logs: a white-noise GNSS fit on errors correlated in time ends below the
+    receiver's own white noise and puts the rest into the process noise; the check calls it degenerate."""
+    sc, logs = _logs("gnss_markov", [("sim_turns", 0), ("sim_spiral", 1)], 15.0)
+    fs = _fit_spec(sc, logs, fit_gnss=True)
+    res = lk.fit(fs, logs, lk.Executor("serial"), progress=None)
+    check = lk.check_fit(res, logs)
+    assert check.degenerate
+    assert any(r.startswith("antenna_std fitted below its physical value") for r in check.reasons), check.reasons
+    assert res.values["process_std.phi"] > 5 * fs.tuning.process_std[2]
