@@ -45,6 +45,8 @@ from slipest.models.ekf import EKF                                # noqa: E402
 from slipest.models.estimator import DEFAULT_TUNING, Tuning       # noqa: E402
 
 ANTENNA = (("antenna_std", 0.02),)
+#: s per simulated log: short, for a fast test (the truth of the two runs is simulated once)
+DURATION = 12.0
 
 
 def _logs(noise, specs, duration):
@@ -65,7 +67,7 @@ def _fit_spec(sc, logs, **kw):
 
 @pytest.fixture(scope="module")
 def white():
-    return _logs("gaussian", [("sim_turns", 0), ("sim_spiral", 1)], 15.0)
+    return _logs("gaussian", [("sim_turns", 0), ("sim_spiral", 1)], DURATION)
 
 
 def test_fold_is_the_filter_and_its_gradient_exact(white):
@@ -96,7 +98,7 @@ def test_fit_recovers_the_channel_noise(white):
     """GNSS held at its physical value: the gyro's and the Doppler's stds come out near the simulator's."""
     sc, logs = white
     fs = _fit_spec(sc, logs)
-    res = lk.fit(fs, logs, lk.Executor("serial"), progress=None)
+    res = lk.fit(fs, logs, lk.Executor("serial"), progress=None, max_iter=40)
     assert res.loglik > res.loglik0
     assert res.values["yaw_rate_std"] == pytest.approx(sc.meas_std[3], rel=0.1)
     assert res.values["velocity_std"] == pytest.approx(sc.meas_std[4], rel=0.15)
@@ -107,10 +109,55 @@ def test_fit_recovers_the_channel_noise(white):
 def test_white_fit_on_correlated_gnss_is_caught():
     """The failure seen on real logs: a white-noise GNSS fit on errors correlated in time ends below the
     receiver's own white noise and puts the rest into the process noise; the check calls it degenerate."""
-    sc, logs = _logs("gnss_markov", [("sim_turns", 0), ("sim_spiral", 1)], 15.0)
+    sc, logs = _logs("gnss_markov", [("sim_turns", 0), ("sim_spiral", 1)], DURATION)
     fs = _fit_spec(sc, logs, fit_gnss=True)
-    res = lk.fit(fs, logs, lk.Executor("serial"), progress=None)
+    res = lk.fit(fs, logs, lk.Executor("serial"), progress=None, max_iter=40)
     check = lk.check_fit(res, logs)
     assert check.degenerate
     assert any(r.startswith("antenna_std fitted below its physical value") for r in check.reasons), check.reasons
     assert res.values["process_std.phi"] > 5 * fs.tuning.process_std[2]
+
+
+def test_dask_local_cluster_equals_serial(white):
+    """The per-log tasks on a 2-worker distributed.LocalCluster (separate processes) give the serial numbers."""
+    distributed = pytest.importorskip("distributed")
+    sc, logs = white
+    fs = _fit_spec(sc, logs)
+    theta = lk.theta_of(fs) + 0.1
+    serial = lk.total(fs, logs, theta, lk.Executor("serial"))
+    local = lk.total(fs, logs, theta, lk.Executor("local"))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        ex = lk.Executor(client)
+        cluster = lk.total(fs, logs, theta, ex)
+        again = lk.total(fs, logs, theta, ex)     # the logs scattered once, the tasks run again
+    for got in (local, cluster, again):
+        assert got[0] == serial[0]
+        assert np.array_equal(got[1], serial[1])
+
+
+def test_tune_command(tmp_path):
+    """`slipest tune` on simulated logs: report, figure and the tuned vehicle file (comments kept); the
+    degenerate white GNSS fit writes no vehicle file unless --force."""
+    from slipest import simulate, tune
+
+    logs = []
+    for seed in (0, 1):
+        logs.append(simulate.simulate("sim_turns", tmp_path / f"s{seed}", seed=seed, duration=6.0))
+    held = simulate.simulate("sim_turns", tmp_path / "v", seed=7, duration=6.0)
+    veh = tmp_path / "s0" / "vehicle.toml"
+    out = tune.tune(logs, veh, out=tmp_path / "tuned", validate=[held], max_iter=25, progress=None)
+    files = sorted(p.name for p in (tmp_path / "tuned").iterdir())
+    report = (tmp_path / "tuned" / "report.md").read_text()
+    assert "## Held-out logs (--validate)" in report and "## Innovations per channel" in report
+    if out["check"].degenerate:
+        assert "vehicle.toml" not in files
+    else:
+        text = (tmp_path / "tuned" / "vehicle.toml").read_text()
+        assert "# m per antenna and axis" in text          # the input's comments kept
+        assert "process_std = [" in text
+        from slipest.logs import load_vehicle
+        v = load_vehicle(tmp_path / "tuned" / "vehicle.toml")
+        assert v.tuning.meas_std[3] == pytest.approx(out["result"].values["yaw_rate_std"], rel=1e-5)
+    with pytest.raises(tune.TuneError, match="--estimator"):
+        tune.tune(logs, veh, estimator="smo", out=tmp_path / "x", progress=None)
