@@ -16,7 +16,7 @@ def cmd_estimate(args, argv) -> int:
     from slipest import estimate, report
 
     estimate.estimate(args.log, args.vehicle, estimators=args.estimators, backend=args.backend, out=args.out,
-                      argv=argv, progress=report.Progress())
+                      argv=argv, progress=report.Progress(), smooth=args.smooth, smooth_lag=args.smooth_lag)
     return 0
 
 
@@ -81,6 +81,10 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--estimators", default=None, help=f"comma list of {names} (default: every available)")
     e.add_argument("--backend", default="python", help="python (default) or c (the generated C in-process, built with cmake on first use)")
     e.add_argument("--out", default="out/estimate", help="output folder (default out/estimate)")
+    e.add_argument("--smooth", action="store_true", help="beside each causal EKF, UKF and MHE estimate an offline one "
+                                                         "(RTS smoother; the MHE at a fixed lag)")
+    e.add_argument("--smooth-lag", type=int, default=None, metavar="N",
+                   help="the MHE's fixed lag in samples (default half its window)")
     e.set_defaults(func=cmd_estimate)
     c = sub.add_parser("compare", help="run EKF/UKF/SMO/MHE on the papers' scenarios and write a report")
     c.add_argument("--scenario", default="all", help="scenario name (the papers' and the simulator's sim_*), comma "

@@ -32,6 +32,10 @@ from slipest.report import LINE_STYLES, check_out_dir, fmt_abs, markdown_table, 
 #: the whole interval since the last accepted step.
 REJECTED = 1 << 8
 BACKENDS = ("python", "c")
+#: Suffix of a smoothed run's name (``--smooth``): ``ekf_smoothed`` beside ``ekf``.
+SMOOTHED = "_smoothed"
+#: The estimators that have an offline (smoothed) estimate.
+SMOOTHABLE = ("ekf", "ukf", "mhe")
 
 
 class EstimateError(ValueError):
@@ -117,8 +121,9 @@ def build_estimator(name: str, vehicle: logs.Vehicle, model):
 class Run:
     """One estimator's estimates over the stream."""
 
-    def __init__(self, name, x, status, rejected, recovered, seconds_per_step):
+    def __init__(self, name, x, status, rejected, recovered, seconds_per_step, std=None):
         self.name = name
+        self.std = std            # (K, nx) standard deviations, where the estimate has a covariance
         self.x = x
         self.status = status
         self.rejected = rejected
@@ -129,10 +134,11 @@ class Run:
         return int(np.count_nonzero(self.status[1:] & int(flag)))
 
 
-def run_estimator(est, stream: logs.SampleStream, progress=None) -> Run:
+def run_estimator(est, stream: logs.SampleStream, progress=None, record=None) -> Run:
     """As ``Estimator.run`` (same reset, same steps), but a rejected step keeps the state and goes on.
 
-    Without rejections the estimates are those of ``est.run(t, U, Z, mask)``.
+    Without rejections the estimates are those of ``est.run(t, U, Z, mask)``. ``record(k, est, accepted)``,
+    if given, is called after the reset (k = 0) and after every step (the smoothers keep what they need).
     """
     t, U, Z, M = stream.t, stream.U, stream.Z, stream.mask
     K = t.size
@@ -140,6 +146,8 @@ def run_estimator(est, stream: logs.SampleStream, progress=None) -> Run:
     xs = np.empty((K, est.model.nx))
     status = np.zeros(K, dtype=np.int64)
     xs[0] = est.state_estimate()
+    if record is not None:
+        record(0, est, True)
     last = t[0]
     rejected = recovered = 0
     pending = False
@@ -152,6 +160,8 @@ def run_estimator(est, stream: logs.SampleStream, progress=None) -> Run:
             status[k] = REJECTED
             rejected += 1
             pending = True
+            if record is not None:
+                record(k, est, False)
             continue
         except ValueError as e:
             raise EstimateError(f"{est.name}: step {k} at {stream.locs[k]}: {e}") from None
@@ -161,6 +171,8 @@ def run_estimator(est, stream: logs.SampleStream, progress=None) -> Run:
             pending = False
         xs[k] = res.x
         status[k] = int(res.status)
+        if record is not None:
+            record(k, est, True)
         if progress is not None:
             progress(k, K - 1)
     elapsed = time.perf_counter() - t_start
@@ -191,7 +203,8 @@ def status_table(runs: dict[str, Run], K: int) -> str:
     rows = []
     for e, r in runs.items():
         rows.append([e, str(K - 1)] + [str(r.count(f)) for f in flags]
-                    + [str(r.rejected), str(r.recovered), f"{r.seconds_per_step * 1e6:.0f}"])
+                    + [str(r.rejected), str(r.recovered),
+                       f"{r.seconds_per_step * 1e6:.0f}" if math.isfinite(r.seconds_per_step) else "-"])
     return markdown_table(["estimator", "steps", "held", "violation", "not converged", "no measurement",
                            "rejected", "recovered", "us/step"], rows)
 
@@ -259,6 +272,14 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
         parts.append("## Backend\n\nEstimates from the generated C (in-process, slipest.c, double). Largest absolute "
                      "difference from the Python backend over every step:\n\n"
                      + markdown_table(["estimator", "max |C - Python|, all states", "slips"], c_rows))
+    smoothed = [e for e in runs if e.endswith(SMOOTHED)]
+    if smoothed:
+        parts.append("## Causal and smoothed estimates\n\nEach `<estimator>` row is the causal estimate (from the "
+                     "data up to each step, as on the vehicle); each `<estimator>" + SMOOTHED + "` row beside it is "
+                     "the offline one (`--smooth`), from the data before and after each step: the EKF and UKF by a "
+                     "Rauch-Tung-Striebel pass (with its standard deviations in `estimates.csv`, "
+                     "`<est>" + SMOOTHED + "_std_<slip>`), the MHE at a fixed lag inside its window. Smoothed "
+                     "estimates are not available in real time.")
     parts.append("## Slip estimates\n\nOver every step after the first (held values included).\n\n"
                  + slip_table(model, runs))
     parts.append("## Status counts\n\nSteps flagged: held (slip unobservable, estimate held), violation (SMO "
@@ -286,8 +307,10 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
 def write_csv(path: Path, model, stream: logs.SampleStream, runs: dict[str, Run]):
     cols = ["t", "t_log"]
     order = list(model.spec.slip_states) + [s for s in model.states if s not in model.spec.slip_states]
-    for e in runs:
+    for e, r in runs.items():
         cols += [f"{e}_{s}" for s in order] + [f"{e}_status"]
+        if r.std is not None:
+            cols += [f"{e}_std_{s}" for s in model.spec.slip_states]
     cols += [f"ref_{s}" for s in stream.reference]
     with open(path, "w", newline="") as f:
         f.write(",".join(cols) + "\n")
@@ -295,6 +318,8 @@ def write_csv(path: Path, model, stream: logs.SampleStream, runs: dict[str, Run]
             row = [f"{stream.t[k]:.9f}", logs.ns_text(stream.times[k])]
             for e, r in runs.items():
                 row += [f"{r.x[k, model.state_index(s)]:.10g}" for s in order] + [str(int(r.status[k]))]
+                if r.std is not None:
+                    row += [f"{r.std[k, model.state_index(s)]:.6g}" for s in model.spec.slip_states]
             row += [f"{v[k]:.10g}" for v in stream.reference.values()]
             f.write(",".join(row) + "\n")
 
@@ -311,7 +336,10 @@ def write_figure(path: Path, model, stream: logs.SampleStream, runs: dict[str, R
         if s in stream.reference:
             ax.plot(stream.t, stream.reference[s], ".", color="0.6", ms=2, label="reference")
         for e, r in runs.items():
-            ax.plot(stream.t, r.x[:, j], LINE_STYLES.get(e, "-"), lw=1.2, label=e.upper())
+            base = e.removesuffix(SMOOTHED)
+            label = base.upper() + (" smoothed (offline)" if e != base else " causal" if base + SMOOTHED in runs else "")
+            ax.plot(stream.t, r.x[:, j], LINE_STYLES.get(base, "-"), lw=0.8 if e != base else 1.2, label=label,
+                    alpha=1.0 if e != base else 0.8)
         ax.set_ylabel(f"{s} rad" if s in ("alpha", "delta") else s)
         ax.grid(alpha=0.3)
         vals = np.concatenate([r.x[1:, j] for r in runs.values()])
@@ -328,11 +356,49 @@ def write_figure(path: Path, model, stream: logs.SampleStream, runs: dict[str, R
     plt.close(fig)
 
 
+def smoothed_run(est, stream: logs.SampleStream, causal: Run, kept: dict, lag: int | None) -> Run:
+    """The offline estimate beside a causal run (:mod:`slipest.models.smoother`): RTS for the EKF and UKF
+    (with its standard deviations), fixed-lag for the MHE (``lag`` samples, default half its window)."""
+    from slipest.models import smoother
+
+    accepted = causal.status & REJECTED == 0
+    if est.name == "mhe":
+        lag = est.N // 2 if lag is None else lag
+        if not 0 < lag <= est.N:
+            raise EstimateError(f"--smooth-lag: the MHE's lag must be in 1..{est.N} (its window), got {lag}")
+        x = smoother.fixed_lag(kept["windows"], causal.x, lag)
+        return Run(est.name + SMOOTHED, x, causal.status, causal.rejected, causal.recovered, math.nan)
+    sp = None
+    if est.name == "ukf":
+        from slipest.models.ukf import ut_weights
+        sp = ut_weights(est.model.nx, est.alpha, est.beta, est.kappa)
+    x, P = smoother.rts(est.model, causal.x, np.array(kept["P"]), stream.t, stream.U, est.tuning.q, accepted, sp)
+    std = np.sqrt(np.maximum(np.diagonal(P, axis1=1, axis2=2), 0.0))
+    return Run(est.name + SMOOTHED, x, causal.status, causal.rejected, causal.recovered, math.nan, std)
+
+
+def _recorder(kept: dict):
+    """What the smoothers need of a run, per step: the filter's covariance, the MHE's window solution."""
+    def record(k, est, accepted):
+        if hasattr(est, "Xwin"):
+            ok = accepted and not (est._window is not None and not est._window.converged)
+            kept.setdefault("windows", []).append((est.Xwin.copy(), est.count - 1, ok) if accepted else None)
+        else:
+            kept.setdefault("P", []).append(est.P.copy())
+    return record
+
+
 def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str = "python",
-             out="out/estimate", argv: list[str] | None = None, progress=None, stream_out=sys.stdout) -> dict:
-    """The whole command; returns the runs (for tests). Raises ValueError subclasses on user errors."""
+             out="out/estimate", argv: list[str] | None = None, progress=None, stream_out=sys.stdout,
+             smooth: bool = False, smooth_lag: int | None = None) -> dict:
+    """The whole command; returns the runs (for tests). Raises ValueError subclasses on user errors.
+    ``smooth``: beside each causal EKF, UKF and MHE estimate an offline one (``<est>_smoothed``)."""
     names, explicit = parse_estimators(estimators)
     check_backend(backend, names, explicit)
+    if smooth and backend != "python":
+        raise EstimateError("--smooth: the smoothers run on the Python backend's estimates (--backend python)")
+    if smooth_lag is not None and not smooth:
+        raise EstimateError("--smooth-lag is given without --smooth")
     out = Path(out)
     check_out_dir(out.resolve())
     vehicle, model, _, stream = logs.load(log_path, vehicle_path)
@@ -346,7 +412,13 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
     for n, est in ests.items():
         if progress is not None:
             progress.start(f"{Path(log_path).name} / {n}")
-        runs[n] = run_estimator(est, stream, progress=progress)
+        kept: dict = {}
+        runs[n] = run_estimator(est, stream, progress=progress,
+                                record=_recorder(kept) if smooth and n in SMOOTHABLE else None)
+        if smooth and n in SMOOTHABLE:
+            runs[n + SMOOTHED] = smoothed_run(est, stream, runs[n], kept, smooth_lag)
+    if smooth and not any(n in SMOOTHABLE for n in ests):
+        skipped.append("--smooth: none of the estimators has a smoother (ekf, ukf, mhe)")
     c_rows = None
     if backend == "c":
         runs, c_rows = run_c_backend(ests, stream, runs, skipped)
@@ -354,7 +426,7 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
             raise EstimateError("--backend c: none of the estimators asked for is in the C runtime")
     report, tables = build_report(log_path, vehicle, model, stream, runs, skipped,
                                   argv or ["estimate", str(log_path), "--vehicle", str(vehicle_path)], c_rows,
-                                  {n: ests[n] for n in runs})
+                                  {n: ests[n] for n in runs if n in ests})
     title = f"{Path(log_path).name} ({vehicle.model_name}, {Path(vehicle.path).name})"
     write_outputs(out, {
         "estimates.csv": lambda p: write_csv(p, model, stream, runs),

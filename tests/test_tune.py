@@ -161,3 +161,106 @@ def test_tune_command(tmp_path):
         assert v.tuning.meas_std[3] == pytest.approx(out["result"].values["yaw_rate_std"], rel=1e-5)
     with pytest.raises(tune.TuneError, match="--estimator"):
         tune.tune(logs, veh, estimator="smo", out=tmp_path / "x", progress=None)
+
+
+# -- smoothers ---------------------------------------------------------------------------------------
+
+import dataclasses  # noqa: E402
+import types  # noqa: E402
+
+import casadi as ca  # noqa: E402
+
+from slipest.models.model import Model, ModelSpec  # noqa: E402
+from slipest.models import smoother  # noqa: E402
+
+
+@dataclasses.dataclass(frozen=True)
+class _ConstantVelocity(ModelSpec):
+    """A linear model (position, velocity, a constant drift): RK4 is a linear map, so the extended and the
+    unscented RTS smoothers are both the linear RTS smoother."""
+
+    name = "cv_test"
+    states = ("X", "v", "c")
+    inputs = ("a",)
+    measurements = ("X",)
+    slip_states = ()
+
+    def dynamics(self, x, u):
+        return ca.vertcat(x[1], u[0] + x[2], 0)
+
+    def measurement(self, x, u):
+        return x[:1]
+
+
+@pytest.mark.parametrize("kind", ["ekf", "ukf"])
+def test_rts_equals_the_linear_rts_smoother(kind):
+    """On a linear model both smoothers reproduce FilterPy's rts_smoother fed with the same filter."""
+    from filterpy.kalman import KalmanFilter
+    from slipest.models import estimators
+    from slipest.models.ukf import ut_weights
+
+    model = Model(_ConstantVelocity())
+    tuning = Tuning((0.01, 0.3, 0.05), (0.2,), (0.5, 0.5, 0.5))
+    rng = np.random.default_rng(2)
+    t = np.cumsum(rng.uniform(0.05, 0.15, 80))
+    U = np.zeros((80, 1))       # FilterPy's smoother predicts with F x (no input)
+    Z = np.cumsum(rng.normal(0, 0.3, (80, 1)), axis=0)
+    mask = (rng.uniform(size=(80, 1)) > 0.2).astype(float)
+    mask[0] = 1
+    est = estimators.make(kind, model, tuning)
+    est.reset(z0=Z[0])
+    xs, Ps = [est.state_estimate()], [est.P.copy()]
+    for k in range(1, 80):
+        est.step(U[k], Z[k], t[k] - t[k - 1], mask[k])
+        xs.append(est.state_estimate())
+        Ps.append(est.P.copy())
+    xs, Ps = np.array(xs), np.array(Ps)
+    sp = ut_weights(3, est.alpha, est.beta, est.kappa) if kind == "ukf" else None
+    x_s, P_s = smoother.rts(model, xs, Ps, t, U, tuning.q, sigma_points=sp)
+    Fs = [np.eye(3)] + [np.asarray(model.F(xs[k - 1], U[k], t[k] - t[k - 1], model.p)) for k in range(1, 80)]
+    Qs = [np.zeros((3, 3))] + [np.diag(tuning.q * (t[k] - t[k - 1])) for k in range(1, 80)]
+    ref_x, ref_P, _, _ = KalmanFilter(dim_x=3, dim_z=1).rts_smoother(xs[:, :, None], Ps, Fs, Qs)
+    assert np.allclose(x_s, ref_x[:, :, 0], atol=1e-9)
+    assert np.allclose(P_s, ref_P, atol=1e-9)
+    assert np.max(np.abs(x_s - xs)) > 1e-3       # it did smooth
+
+
+def test_smoothed_slips_beat_causal_on_the_simulator():
+    """Offline estimates (RTS for the EKF and UKF, fixed lag for the MHE) against the simulator's true slips."""
+    from slipest import estimate
+    from slipest.models import estimators
+
+    sc = sim.make_scenario("sim_turns", seed=3, duration=DURATION)
+    stream = types.SimpleNamespace(t=sc.t, U=sc.U, Z=sc.Z, mask=sc.mask, locs=None)
+    tuning = Tuning(DEFAULT_TUNING["skid_steer_gyro_doppler"].process_std, tuple(sc.meas_std),
+                    DEFAULT_TUNING["skid_steer_gyro_doppler"].init_std)
+    truth = np.column_stack([sc.extras["slips"][s] for s in ("i_l", "i_r")])
+    j = [sc.model.state_index(s) for s in ("i_l", "i_r")]
+    ok = np.all(np.isfinite(truth), axis=1)
+    for name in ("ekf", "ukf", "mhe"):
+        est = estimators.make(name, sc.model, tuning)
+        kept = {}
+        causal = estimate.run_estimator(est, stream, record=estimate._recorder(kept))
+        sm = estimate.smoothed_run(est, stream, causal, kept, None)
+        rmse = [math.sqrt(np.mean((r.x[ok][:, j] - truth[ok]) ** 2)) for r in (causal, sm)]
+        assert rmse[1] < (0.9 if name == "mhe" else 0.8) * rmse[0], (name, rmse)   # the MHE's lag: 0.2 s
+        if name != "mhe":
+            assert np.all(sm.std[1:, j] < np.sqrt(np.array(kept["P"])[1:, j, j]) + 1e-12)   # smoothing never adds variance
+
+
+def test_estimate_smooth_command(tmp_path):
+    """`slipest estimate --smooth`: causal and smoothed side by side in the report, the CSV and the figure."""
+    from pathlib import Path
+
+    from slipest import estimate
+
+    ex = Path(__file__).resolve().parents[1] / "examples" / "logs" / "start_stop_csv"
+    out = estimate.estimate(ex / "run.csv", ex / "vehicle.toml", estimators="ekf,smo,mhe", out=tmp_path / "e",
+                            smooth=True, stream_out=None)
+    assert set(out["runs"]) == {"ekf", "ekf_smoothed", "smo", "mhe", "mhe_smoothed"}
+    report = (tmp_path / "e" / "report.md").read_text()
+    assert "## Causal and smoothed estimates" in report and "| ekf_smoothed |" in report
+    head = (tmp_path / "e" / "estimates.csv").read_text().splitlines()[0].split(",")
+    assert "ekf_smoothed_i_l" in head and "ekf_smoothed_std_i_l" in head and "mhe_smoothed_i_l" in head
+    with pytest.raises(estimate.EstimateError, match="--smooth"):
+        estimate.estimate(ex / "run.csv", ex / "vehicle.toml", backend="c", out=tmp_path / "c", smooth=True)
