@@ -29,6 +29,23 @@ def cmd_compare(args, argv) -> int:
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be > 0, got {args.duration}")
     report.check_out_dir(Path(args.out))
+    if args.seeds is not None:
+        from slipest import montecarlo
+
+        seeds = montecarlo.parse_seeds(args.seeds)
+        for n in names:      # a bad name/noise combination fails before any task starts
+            scenarios.make_scenario(n, noise=args.noise, seed=seeds[0], duration=min(args.duration or 1.0, 1.0))
+        print(f"slipest compare: {len(names)} scenario(s) x {len(ests)} estimator(s), noise {args.noise}, "
+              f"{len(seeds)} seeds on {args.scheduler}", file=sys.stderr)
+        per_seed = montecarlo.run_seeds(names, ests, args.noise, seeds, args.duration, args.scheduler)
+        text = montecarlo.report_text(argv, per_seed, args.noise, args.duration)
+        report.write_outputs(Path(args.out), {"report.md": lambda p: p.write_text(text),
+                                              "seeds.csv": lambda p: p.write_text(montecarlo.seeds_csv(per_seed))})
+        print(text)
+        print(f"\nreport: {Path(args.out) / 'report.md'}")
+        return 0
+    if args.scheduler != "local":
+        raise CliError("--scheduler: only with --seeds (a Monte Carlo sweep)")
     progress = report.Progress()
     print(f"slipest compare: {len(names)} scenario(s) x {len(ests)} estimator(s), noise {args.noise}, "
           f"seed {args.seed}", file=sys.stderr)
@@ -95,6 +112,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0, help="random seed of the scenarios' noise (default 0)")
     c.add_argument("--duration", type=float, default=None, help="cut each scenario to this many seconds")
     c.add_argument("--out", default="out/compare", help="report folder (default out/compare)")
+    c.add_argument("--seeds", default=None, metavar="A:B", help="Monte Carlo: every seed in A..B-1, mean and spread "
+                                                                "of every table entry (replaces --seed)")
+    c.add_argument("--scheduler", default="local", help="with --seeds: local (Dask's in-process scheduler, default), "
+                                                        "serial, or a Dask scheduler's address tcp://host:port")
     c.set_defaults(func=cmd_compare)
     from slipest.models.simulator import SIM_SCENARIOS
 

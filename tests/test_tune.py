@@ -118,22 +118,50 @@ def test_white_fit_on_correlated_gnss_is_caught():
     assert res.values["process_std.phi"] > 5 * fs.tuning.process_std[2]
 
 
-def test_dask_local_cluster_equals_serial(white):
-    """The per-log tasks on a 2-worker distributed.LocalCluster (separate processes) give the serial numbers."""
+@pytest.fixture(scope="module")
+def client():
     distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            distributed.Client(cl) as c:
+        yield c
+
+
+def test_dask_local_cluster_equals_serial(white, client):
+    """The per-log tasks on a 2-worker distributed.LocalCluster (separate processes) give the serial numbers."""
     sc, logs = white
     fs = _fit_spec(sc, logs)
     theta = lk.theta_of(fs) + 0.1
     serial = lk.total(fs, logs, theta, lk.Executor("serial"))
     local = lk.total(fs, logs, theta, lk.Executor("local"))
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
-            distributed.Client(cl) as client:
-        ex = lk.Executor(client)
-        cluster = lk.total(fs, logs, theta, ex)
-        again = lk.total(fs, logs, theta, ex)     # the logs scattered once, the tasks run again
+    ex = lk.Executor(client)
+    cluster = lk.total(fs, logs, theta, ex)
+    again = lk.total(fs, logs, theta, ex)     # the logs scattered once, the tasks run again
     for got in (local, cluster, again):
         assert got[0] == serial[0]
         assert np.array_equal(got[1], serial[1])
+
+
+def test_monte_carlo_seeds_on_the_cluster_equal_serial(client, tmp_path):
+    """`slipest compare --seeds`: one task per seed; the cluster's entries are the serial ones, and the
+    report's mean and spread are those of the seeds' values."""
+    import io
+
+    from slipest import montecarlo
+
+    args = (["p001_gradual_cornering"], ["ekf", "smo"], "gaussian", [0, 1, 2], 2.0)
+    serial = montecarlo.run_seeds(*args, scheduler="serial", log=io.StringIO())
+    log = io.StringIO()
+    cluster = montecarlo.run_seeds(*args, scheduler=client, log=log)
+    local = montecarlo.run_seeds(*args, scheduler="local", log=io.StringIO())
+    assert cluster == serial == local
+    assert log.getvalue().count("seed ") == 3
+    sc, slip, e, v = montecarlo.summary(serial)[0]
+    assert np.array_equal(v, [serial[s][0][3] for s in (0, 1, 2)])
+    text = montecarlo.report_text(["compare"], serial, "gaussian", 2.0)
+    assert f"| {sc} | {slip} | {e} | 3 | {v.mean():.4f} | {v.std(ddof=1):.4f} |" in text
+    assert montecarlo.parse_seeds("0:100") == list(range(100))
+    with pytest.raises(ValueError, match="--seeds"):
+        montecarlo.parse_seeds("5:2")
 
 
 def test_tune_command(tmp_path):
