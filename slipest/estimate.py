@@ -412,11 +412,12 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
     for n, est in ests.items():
         if progress is not None:
             progress.start(f"{Path(log_path).name} / {n}")
-        kept: dict = {}
-        runs[n] = run_estimator(est, stream, progress=progress,
-                                record=_recorder(kept) if smooth and n in SMOOTHABLE else None)
         if smooth and n in SMOOTHABLE:
+            kept: dict = {}
+            runs[n] = run_estimator(est, stream, progress=progress, record=_recorder(kept))
             runs[n + SMOOTHED] = smoothed_run(est, stream, runs[n], kept, smooth_lag)
+        else:
+            runs[n] = run_estimator(est, stream, progress=progress)
     if smooth and not any(n in SMOOTHABLE for n in ests):
         skipped.append("--smooth: none of the estimators has a smoother (ekf, ukf, mhe)")
     c_rows = None
