@@ -292,3 +292,4 @@ def test_estimate_smooth_command(tmp_path):
     assert "ekf_smoothed_i_l" in head and "ekf_smoothed_std_i_l" in head and "mhe_smoothed_i_l" in head
     with pytest.raises(estimate.EstimateError, match="--smooth"):
         estimate.estimate(ex / "run.csv", ex / "vehicle.toml", backend="c", out=tmp_path / "c", smooth=True)
+
