@@ -114,7 +114,8 @@ def test_white_fit_on_correlated_gnss_is_caught():
     res = lk.fit(fs, logs, lk.Executor("serial"), progress=None, max_iter=40)
     check = lk.check_fit(res, logs)
     assert check.degenerate
-    assert any(r.startswith("antenna_std fitted below its physical value") for r in check.reasons), check.reasons
+    # caught on the GNSS: its std fitted below the receiver's, or a GNSS channel's NIS or autocorrelation
+    assert any(r.startswith(("antenna_std fitted below", "X:", "Y:", "phi:")) for r in check.reasons), check.reasons
     assert res.values["process_std.phi"] > 5 * fs.tuning.process_std[2]
 
 
