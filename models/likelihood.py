@@ -34,13 +34,10 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
-import os
-import shutil
-import subprocess
 import sys
 import time
 from functools import lru_cache
-from pathlib import Path
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -139,6 +136,10 @@ class FitSpec:
     params: tuple[Param, ...]
     key_values: tuple[tuple[str, float], ...] = ()
     gnss_markov: bool = False
+    #: ca.Function -> ca.Function applied to the chunk Functions (slipest tune passes
+    #: slipest.codegen.jit.compiled: C, about 10x faster); None: CasADi's virtual machine. A module-level
+    #: function, so the spec stays picklable for Dask workers.
+    jit: Callable[[ca.Function], ca.Function] | None = None
 
     @property
     def kind(self) -> str:
@@ -311,9 +312,10 @@ def _step_fold(spec, estimator, gnss_markov) -> ca.Function:
 
 
 @lru_cache(maxsize=32)
-def _chunk_functions(spec, estimator, gnss_markov) -> tuple[ca.Function, ca.Function]:
-    """Compiled ``forward(s0, D, par) -> (s_end, l)`` and ``adjoint(s0, D, par, seed) -> (l, ds0, dpar)``
-    of one chunk (the gradient of ``l + seed^T s_end``: reverse-mode AD through the CHUNK steps)."""
+def _chunk_functions(spec, estimator, gnss_markov, jit=None) -> tuple[ca.Function, ca.Function]:
+    """``forward(s0, D, par) -> (s_end, l)`` and ``adjoint(s0, D, par, seed) -> (l, ds0, dpar)`` of one
+    chunk (the gradient of ``l + seed^T s_end``: reverse-mode AD through the CHUNK steps), each passed
+    through ``jit`` (e.g. compiled to C) when given."""
     st = _step_fold(spec, estimator, gnss_markov)
     fold = st.mapaccum("fold", CHUNK)
     s0 = ca.MX.sym("s0", st.size1_in(0))
@@ -326,38 +328,7 @@ def _chunk_functions(spec, estimator, gnss_markov) -> tuple[ca.Function, ca.Func
     name = f"lik_{spec.name}_{estimator}{'_gm' if gnss_markov else ''}"
     fwd = ca.Function(f"{name}_fwd", [s0, D, par], [s_end, l])
     adj = ca.Function(f"{name}_adj", [s0, D, par, seed], [l, ca.gradient(obj, s0), ca.gradient(obj, par)])
-    return compiled(fwd), compiled(adj)
-
-
-#: Where the compiled chunk Functions are kept (by a hash of the Function): build/likelihood of the
-#: repository, or $SLIPEST_CACHE/likelihood.
-CACHE_DIR = Path(os.environ.get("SLIPEST_CACHE", Path(__file__).resolve().parents[1] / "build")) / "likelihood"
-
-
-def compiled(f: ca.Function, folder: Path | None = None, log=sys.stderr) -> ca.Function:
-    """``f`` as C compiled once (casadi's code generator, gcc -O1) and loaded (``casadi.external``); the
-    library is kept under ``folder`` by a hash of ``f``, so later processes (and Dask workers) load it.
-    Compiled, the fold and its adjoint run about 10x faster than in CasADi's virtual machine. Without a
-    C compiler: ``f`` itself (said on ``log``)."""
-    folder = Path(folder or CACHE_DIR)
-    key = hashlib.sha256(f.serialize().encode()).hexdigest()[:16]
-    so = folder / f"{f.name()}_{key}.so"
-    if not so.exists():
-        cc = shutil.which("gcc") or shutil.which("cc")
-        if cc is None:
-            print(f"slipest: no C compiler: {f.name()} runs in CasADi's virtual machine (slower)", file=log)
-            return f
-        folder.mkdir(parents=True, exist_ok=True)
-        tmp = f"tmp_{f.name()}_{os.getpid()}_{key}"
-        print(f"slipest: compiling {f.name()} (once, into {folder})", file=log, flush=True)
-        gen = ca.CodeGenerator(f"{tmp}.c", {"with_header": False})
-        gen.add(f)
-        gen.generate(str(folder) + os.sep)
-        subprocess.run([cc, "-O1", "-shared", "-fPIC", "-o", str(folder / f"{tmp}.so"), str(folder / f"{tmp}.c"),
-                        "-lm"], check=True, capture_output=True)
-        os.replace(folder / f"{tmp}.so", so)
-        (folder / f"{tmp}.c").unlink()
-    return ca.external(f.name(), str(so))
+    return (jit(fwd), jit(adj)) if jit else (fwd, adj)
 
 
 @lru_cache(maxsize=32)
@@ -391,7 +362,7 @@ def _fold_inputs(fs: FitSpec, log: LogData, theta):
 def log_value_and_gradient(fs: FitSpec, log: LogData, theta) -> tuple[float, np.ndarray]:
     """The per-log task: (l, dl/dtheta) at theta, exact: the compiled chunks forward, then their adjoints
     backward (reverse-mode AD through the whole log), then the chain rule through the settings."""
-    fwd, adj = _chunk_functions(fs.spec, fs.estimator, fs.gnss_markov)
+    fwd, adj = _chunk_functions(fs.spec, fs.estimator, fs.gnss_markov, fs.jit)
     par, L0, dpar, dL0 = _settings_function(fs)(np.asarray(theta, dtype=float))
     x0, data = _data(fs, log)
     n = data.shape[1]

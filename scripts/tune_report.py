@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from slipest import estimate, tune
+from slipest.codegen.jit import compiled
 from slipest.models import estimators, likelihood as lk, simulator as sim
 from slipest.models.estimator import DEFAULT_TUNING, Tuning
 from slipest.report import markdown_table
@@ -52,7 +53,7 @@ def truth_tuning(sc) -> Tuning:
 def fit_spec(sc, logs, tuning, **kw):
     present = np.any(np.vstack([lg.mask[1:] for lg in logs]) == 1, axis=0)
     return lk.FitSpec(sc.model.spec, "ekf", tuning, lk.default_params(sc.model.spec, tuning, present, ANTENNA, **kw),
-                      ANTENNA, gnss_markov=kw.get("gnss_markov", False))
+                      ANTENNA, gnss_markov=kw.get("gnss_markov", False), jit=compiled)
 
 
 def slip_rmse(sc, tuning) -> dict[str, float]:

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from slipest import logs as logs_mod
+from slipest.codegen.jit import compiled
 from slipest.models import likelihood as lk
 from slipest.report import check_out_dir, markdown_table, write_outputs
 
@@ -56,7 +57,8 @@ def fit_spec(vehicle, model, fit_logs, estimator="ekf", fit_gnss=False, gnss_mar
     present = np.any(np.vstack([lg.mask[1:] for lg in fit_logs]) == 1, axis=0)
     params = lk.default_params(model.spec, vehicle.tuning, present, key_values, fit_gnss=fit_gnss,
                                gnss_markov=gnss_markov)
-    return lk.FitSpec(model.spec, estimator, vehicle.tuning, params, key_values, gnss_markov=gnss_markov)
+    return lk.FitSpec(model.spec, estimator, vehicle.tuning, params, key_values, gnss_markov=gnss_markov,
+                      jit=compiled)
 
 
 # -- the tuned vehicle file ---------------------------------------------------------------------------
