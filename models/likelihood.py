@@ -664,14 +664,18 @@ def standard_errors(gradient, theta, free: list[int], h: float = 1e-4) -> dict[i
 @dataclasses.dataclass
 class ChannelStats:
     """One measurement channel over the logs: samples, NIS mean (y^2 / S_jj, chi-square(1) per sample
-    for a filter whose noise is right: mean 1), its two-sided band for that many independent samples,
-    and the lag-1 autocorrelation of the normalised innovations (0 for white innovations)."""
+    for a filter whose noise is right: mean 1), the lag-1 autocorrelation rho of the normalised innovations
+    (0 for white innovations), the effective sample size n_eff = n (1 - rho) / (1 + rho) (an AR(1)
+    sequence's; rho below 0 taken as 0) and the two-sided band of the NIS mean for n_eff independent
+    samples: chi2(n_eff) / n_eff. Even a right filter's innovations are correlated a little over a short
+    log (its linearisation, its start), and the band for n independent samples then flags good fits."""
 
     name: str
     n: int
     nis_mean: float
     band: tuple[float, float]
     autocorr: float
+    n_eff: float = math.nan
 
     @property
     def in_band(self) -> bool:
@@ -697,8 +701,11 @@ def channel_stats(model: Model, runs: list[Innovations], alpha: float = NIS_ALPH
         if v.size == 0:
             continue
         n = int(v.size)
-        band = (float(chi2.ppf(alpha / 2, n) / n), float(chi2.ppf(1 - alpha / 2, n) / n))
-        out.append(ChannelStats(c, n, float(np.mean(v ** 2)), band, rho_sum / rho_n if rho_n else math.nan))
+        rho = rho_sum / rho_n if rho_n else math.nan
+        r = min(max(rho, 0.0), 1.0 - 1e-9) if np.isfinite(rho) else 0.0
+        n_eff = max(n * (1 - r) / (1 + r), 1.0)
+        band = (float(chi2.ppf(alpha / 2, n_eff) / n_eff), float(chi2.ppf(1 - alpha / 2, n_eff) / n_eff))
+        out.append(ChannelStats(c, n, float(np.mean(v ** 2)), band, rho, n_eff))
     return out
 
 

@@ -139,9 +139,10 @@ def held_table(res: lk.FitResult) -> str:
 def channel_table(before: list[lk.ChannelStats], after: list[lk.ChannelStats]) -> str:
     rows = []
     for a, b in zip(before, after):
-        rows.append([a.name, str(a.n), f"{a.nis_mean:.3f}", f"{b.nis_mean:.3f}", f"[{b.band[0]:.3f}, {b.band[1]:.3f}]",
+        rows.append([a.name, str(a.n), f"{b.n_eff:.0f}", f"{a.nis_mean:.3f}", f"{b.nis_mean:.3f}",
+                     f"[{b.band[0]:.3f}, {b.band[1]:.3f}]",
                      "yes" if b.in_band else "no", f"{a.autocorr:.3f}", f"{b.autocorr:.3f}"])
-    return markdown_table(["channel", "samples", "NIS mean before", "NIS mean after",
+    return markdown_table(["channel", "samples", "effective samples after", "NIS mean before", "NIS mean after",
                            f"{100 * (1 - lk.NIS_ALPHA):g} % band", "in band", "lag-1 autocorr. before",
                            "lag-1 autocorr. after"], rows)
 
@@ -253,7 +254,8 @@ def report_text(argv, vehicle, fs, res, check, fit_logs, runs0, runs1, held, loo
                  "(central differences of its exact gradient), none at a bound.\n\n" + param_table(res) + "\n")
     lines.append("Held:\n\n" + held_table(res) + "\n")
     lines.append("## Innovations per channel\n\nNIS mean: y^2 / S per sample (1 for a filter whose noise is right), "
-                 "with the band that many independent chi-square(1) samples fall in; lag-1 autocorrelation of the "
+                 "with the band of the mean of n_eff = n (1 - rho) / (1 + rho) independent chi-square(1) samples "
+                 "(the effective samples; rho the lag-1 autocorrelation, 0 when negative); lag-1 autocorrelation of the "
                  "normalised innovations (0 when white; above "
                  f"{lk.AUTOCORR_MAX:g} after the fit is degenerate).\n\n" + channel_table(check.before, check.after)
                  + "\n\n![innovations](innovations.png)\n")

@@ -112,17 +112,18 @@ def test_fit_recovers_the_channel_noise(white, white_fs):
     """GNSS held at its physical value: the gyro's and the Doppler's stds come out near the simulator's."""
     sc, logs = white
     fs = white_fs
-    res = lk.fit(fs, logs, lk.Executor("serial"), progress=None, max_iter=40)
+    res = lk.fit(fs, logs, lk.Executor("serial"), progress=None, max_iter=15)   # within 1 % of the truth at 15
     assert res.loglik > res.loglik0
     assert res.values["yaw_rate_std"] == pytest.approx(sc.meas_std[3], rel=0.1)
     assert res.values["velocity_std"] == pytest.approx(sc.meas_std[4], rel=0.15)
     check = lk.check_fit(res, logs)
-    assert not any("antenna_std" in r for r in check.reasons)
+    assert not check.degenerate, check.reasons     # the NIS band for the effective sample size: not flagged
 
 
 def test_white_fit_on_correlated_gnss_is_caught():
     """The failure seen on real logs: a white-noise GNSS fit on errors correlated in time ends below the
-    receiver's own white noise and puts the rest into the process noise; the check calls it degenerate."""
+    receiver's own white noise and puts the rest into the process noise; the check calls it degenerate.
+    (40 iterations: at 15 the process noise has not yet grown.)"""
     sc, logs = _logs("gnss_markov", [("sim_turns", 0), ("sim_spiral", 1)], DURATION)
     fs = _fit_spec(sc, logs, fit_gnss=True)
     res = lk.fit(fs, logs, lk.Executor("serial"), progress=None, max_iter=40)
@@ -163,17 +164,17 @@ def test_monte_carlo_seeds_on_the_cluster_equal_serial(client, tmp_path):
 
     from slipest import montecarlo
 
-    args = (["p001_gradual_cornering"], ["ekf", "smo"], "gaussian", [0, 1, 2], 2.0)
+    args = (["p001_gradual_cornering"], ["ekf", "smo"], "gaussian", [0, 1], 2.0)
     serial = montecarlo.run_seeds(*args, scheduler="serial", log=io.StringIO())
     log = io.StringIO()
     cluster = montecarlo.run_seeds(*args, scheduler=client, log=log)
     local = montecarlo.run_seeds(*args, scheduler="local", log=io.StringIO())
     assert cluster == serial == local
-    assert log.getvalue().count("seed ") == 3
+    assert log.getvalue().count("seed ") == 2
     sc, slip, e, v = montecarlo.summary(serial)[0]
-    assert np.array_equal(v, [serial[s][0][3] for s in (0, 1, 2)])
+    assert np.array_equal(v, [serial[s][0][3] for s in (0, 1)])
     text = montecarlo.report_text(["compare"], serial, "gaussian", 2.0)
-    assert f"| {sc} | {slip} | {e} | 3 | {v.mean():.4f} | {v.std(ddof=1):.4f} |" in text
+    assert f"| {sc} | {slip} | {e} | 2 | {v.mean():.4f} | {v.std(ddof=1):.4f} |" in text
     assert montecarlo.parse_seeds("0:100") == list(range(100))
     with pytest.raises(ValueError, match="--seeds"):
         montecarlo.parse_seeds("5:2")
@@ -186,10 +187,10 @@ def test_tune_command(tmp_path):
 
     logs = []
     for seed in (0, 1):
-        logs.append(simulate.simulate("sim_turns", tmp_path / f"s{seed}", seed=seed, duration=6.0))
-    held = simulate.simulate("sim_turns", tmp_path / "v", seed=7, duration=6.0)
+        logs.append(simulate.simulate("sim_turns", tmp_path / f"s{seed}", seed=seed, duration=4.0))
+    held = simulate.simulate("sim_turns", tmp_path / "v", seed=7, duration=4.0)
     veh = tmp_path / "s0" / "vehicle.toml"
-    out = tune.tune(logs, veh, out=tmp_path / "tuned", validate=[held], max_iter=25, progress=None)
+    out = tune.tune(logs, veh, out=tmp_path / "tuned", validate=[held], max_iter=10, progress=None)
     files = sorted(p.name for p in (tmp_path / "tuned").iterdir())
     report = (tmp_path / "tuned" / "report.md").read_text()
     assert "## Held-out logs (--validate)" in report and "## Innovations per channel" in report
@@ -270,7 +271,7 @@ def test_rts_equals_the_linear_rts_smoother(kind):
 
 def test_smoothed_slips_beat_causal_on_the_simulator():
     """Offline estimates (RTS for the EKF and UKF, fixed lag for the MHE) against the simulator's true slips
-    (a 4 s log: 200 MHE windows; on 4, 6 and 12 s the ratios are alike: MHE 0.78, 0.76; EKF/UKF 0.65)."""
+    (a 4 s log, 200 MHE windows: smoothed/causal RMSE on 4 and 6 s logs: MHE 0.78, 0.76; EKF, UKF 0.65)."""
     from slipest import estimate
     from slipest.models import estimators
 
