@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from .ekf import (GATE_OUTPUTS, KALMAN_INPUTS, KalmanRunner, group_nis, kalman_outputs, kalman_step_function,
-                  kalman_step_symbols, wrap_masked)
+                  kalman_step_symbols, process_sqrt, wrap_masked)
 from .estimator import InputError, Tuning
 from .health import HealthOptions
 from .model import Model, wrap_angle
@@ -93,7 +93,7 @@ def _sigma_offsets(L: ca.SX, c: float) -> ca.SX:
     return ca.horzcat(ca.SX.zeros(L.shape[0], 1), A, -A)
 
 
-def _ukf_transform(model: Model, alpha: float, beta: float, kappa: float):
+def _ukf_transform(model: Model, alpha: float, beta: float, kappa: float, fit: bool = False):
     """The UKF step up to its innovation (module docstring): the step's inputs and
     (obs, x_p, L_p, piv_p, Sx, E, y, Wc, Wc_sqrt), shared by :func:`ukf_step_function` and
     :func:`ukf_gate_function`."""
@@ -116,7 +116,7 @@ def _ukf_transform(model: Model, alpha: float, beta: float, kappa: float):
     dx = _centred_mean(d, wm, amx)
     x_p = wrap_masked(x + inc[:, 0] + dx, amx)  # Y_0 + dx; the angle rows wrapped like atan2's
     D = _centred_residuals(d, dx, amx)
-    L_p, piv_p = tria(ca.horzcat(D @ Wc_sqrt, ca.diag(ca.sqrt(q * obs * dt))))
+    L_p, piv_p = tria(ca.horzcat(D @ Wc_sqrt, ca.diag(process_sqrt(q, obs, dt, fit))))
 
     # update, sigma points redrawn from (x_p, P_p); Z_i - Z_0 is s_i itself for a measurement that reads a
     # state as it is, else the difference of the two evaluated measurements
@@ -133,9 +133,10 @@ def _ukf_transform(model: Model, alpha: float, beta: float, kappa: float):
 
 
 def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = DEFAULT_BETA,
-                      kappa: float = DEFAULT_KAPPA) -> ca.Function:
-    """The UKF step as one SX Function (equations in the module docstring)."""
-    inputs, (obs, x_p, L_p, piv_p, Sx, E, y, Wc, Wc_sqrt) = _ukf_transform(model, alpha, beta, kappa)
+                      kappa: float = DEFAULT_KAPPA, fit: bool = False) -> ca.Function:
+    """The UKF step as one SX Function (equations in the module docstring); ``fit``: with the
+    likelihood's outputs (:data:`~slipest.models.ekf.FIT_OUTPUTS`)."""
+    inputs, (obs, x_p, L_p, piv_p, Sx, E, y, Wc, Wc_sqrt) = _ukf_transform(model, alpha, beta, kappa, fit)
     mask, r = inputs[4], inputs[7]
     R_sqrt = ca.diag(ca.sqrt(mask * r + (1 - mask)))
     C, piv_S = tria(ca.horzcat(E @ Wc_sqrt, R_sqrt))  # S = C C^T
@@ -144,7 +145,7 @@ def ukf_step_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = 
     x_new = wrap_masked(x_p + K @ y, model.angle_state_mask)
     L_new, piv_new = tria(ca.horzcat((Sx - K @ E) @ Wc_sqrt, K @ R_sqrt))
     return kalman_step_function("ukf_step", inputs, kalman_outputs(model, x_new, L_new, y, C, obs,
-                                                                   [piv_p, piv_S, piv_new]))
+                                                                   [piv_p, piv_S, piv_new], fit))
 
 
 def ukf_gate_function(model: Model, alpha: float = DEFAULT_ALPHA, beta: float = DEFAULT_BETA,

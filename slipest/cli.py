@@ -64,7 +64,7 @@ def cmd_estimate(args, argv) -> int:
     from slipest import estimate, report
 
     estimate.estimate(args.log, args.vehicle, estimators=args.estimators, backend=args.backend, out=args.out,
-                      argv=argv, progress=report.Progress())
+                      argv=argv, progress=report.Progress(), smooth=args.smooth, smooth_lag=args.smooth_lag)
     return 0
 
 
@@ -80,6 +80,23 @@ def cmd_compare(args, argv) -> int:
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be > 0, got {args.duration}")
     report.check_out_dir(Path(args.out))
+    if args.seeds is not None:
+        from slipest import montecarlo
+
+        seeds = montecarlo.parse_seeds(args.seeds)
+        for n in names:      # a bad name/noise combination fails before any task starts
+            scenarios.make_scenario(n, noise=args.noise, seed=seeds[0], duration=min(args.duration or 1.0, 1.0))
+        print(f"slipest compare: {len(names)} scenario(s) x {len(ests)} estimator(s), noise {args.noise}, "
+              f"{len(seeds)} seeds on {args.scheduler}", file=sys.stderr)
+        per_seed = montecarlo.run_seeds(names, ests, args.noise, seeds, args.duration, args.scheduler)
+        text = montecarlo.report_text(argv, per_seed, args.noise, args.duration)
+        report.write_outputs(Path(args.out), {"report.md": lambda p: p.write_text(text),
+                                              "seeds.csv": lambda p: p.write_text(montecarlo.seeds_csv(per_seed))})
+        print(text)
+        print(f"\nreport: {Path(args.out) / 'report.md'}")
+        return 0
+    if args.scheduler != "local":
+        raise CliError("--scheduler: only with --seeds (a Monte Carlo sweep)")
     progress = report.Progress(total=len(names) * len(ests))
     print(f"slipest compare: {len(names)} scenario(s) x {len(ests)} estimator(s), noise {args.noise}, "
           f"seed {args.seed}", file=sys.stderr)
@@ -97,7 +114,7 @@ def cmd_simulate(args, argv) -> int:
     if args.duration is not None and not args.duration > 0:
         raise CliError(f"--duration must be > 0, got {args.duration}")
     log = simulate.simulate(args.scenario, args.out, fmt=args.format, seed=args.seed, duration=args.duration, argv=argv,
-                            wheels=args.wheels)
+                            wheels=args.wheels, noise=args.noise)
     print(f"slipest simulate: {args.scenario} (seed {args.seed}) written to {args.out}: {log.name}, vehicle.toml, "
           f"truth.csv, report.md")
     print(f"estimate from it: slipest estimate {log} --vehicle {Path(args.out) / 'vehicle.toml'}")
@@ -111,6 +128,15 @@ def cmd_runtime_path(args, argv) -> int:
     if not (folder / ("slip_model_types.h" if args.generated else "CMakeLists.txt")).is_file():
         raise CliError(f"{folder}: not found (this slipest was installed without its C runtime)")
     print(folder)
+    return 0
+
+
+def cmd_tune(args, argv) -> int:
+    from slipest import tune
+
+    tune.tune(args.log, args.vehicle, estimator=args.estimator, out=args.out, fit_gnss=args.fit_gnss,
+              gnss_markov=args.gnss_markov, validate=args.validate or (), leave_one_out=args.leave_one_out,
+              scheduler=args.scheduler, force=args.force, max_iter=args.max_iter, argv=argv)
     return 0
 
 
@@ -141,6 +167,10 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--estimators", default=None, help=f"comma list of {names} (default: every available)")
     e.add_argument("--backend", default="python", help="python (default) or c (the generated C in-process, built with cmake on first use)")
     e.add_argument("--out", default="out/estimate", help="output folder (default out/estimate)")
+    e.add_argument("--smooth", action="store_true", help="beside each causal EKF, UKF and MHE estimate an offline one "
+                                                         "(RTS smoother; the MHE at a fixed lag)")
+    e.add_argument("--smooth-lag", type=int, default=None, metavar="N",
+                   help="the MHE's fixed lag in samples (default half its window)")
     e.set_defaults(func=cmd_estimate)
     c = sub.add_parser("compare", help="run EKF/UKF/SMO/MHE on the papers' scenarios and write a report")
     c.add_argument("--scenario", default="all", help="scenario name, comma list, or all (default): "
@@ -153,6 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0, help="random seed of the scenarios' noise (default 0)")
     c.add_argument("--duration", type=float, default=None, help="cut each scenario to this many seconds")
     c.add_argument("--out", default="out/compare", help="report folder (default out/compare)")
+    c.add_argument("--seeds", default=None, metavar="A:B", help="Monte Carlo: every seed in A..B-1, mean and spread "
+                                                                "of every table entry (replaces --seed)")
+    c.add_argument("--scheduler", default="local", help="with --seeds: local (Dask's in-process scheduler, default), "
+                                                        "serial, or a Dask scheduler's address tcp://host:port")
     c.set_defaults(func=cmd_compare)
     from slipest.models.simulator import SIM_SCENARIOS
 
@@ -166,7 +200,27 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--wheels", default="encoder", help="the vehicle file's wheel signals (skid-steer): encoder "
                                                        "(default, the encoders' speeds) or command (the commanded "
                                                        "speeds, kind = \"command\" with the drives' lag_s)")
+    m.add_argument("--noise", default="gaussian", help="gaussian (default: white sensor errors), gnss_markov (the GNSS "
+                                                       "errors also correlated in time), none")
     m.set_defaults(func=cmd_simulate)
+    t = sub.add_parser("tune", help="fit the noise settings to your logs (innovation likelihood, no truth) and "
+                                    "write a tuned vehicle file")
+    t.add_argument("log", nargs="+", help="logs fitted together (CSV or bags, as estimate reads them)")
+    t.add_argument("--vehicle", required=True, help="vehicle file (TOML); its [noise] is the start and the held values")
+    t.add_argument("--estimator", default="ekf", help="ekf (default) or ukf: the filter whose likelihood is maximised")
+    t.add_argument("--out", default="out/tune", help="output folder (default out/tune): report.md, vehicle.toml, "
+                                                     "innovations.png")
+    t.add_argument("--fit-gnss", action="store_true", help="fit the GNSS white noise too (default: held at the "
+                                                           "vehicle file's physical value)")
+    t.add_argument("--gnss-markov", action="store_true", help="add a Gauss-Markov GNSS error state to the model "
+                                                              "and fit its std and time constant")
+    t.add_argument("--validate", nargs="+", metavar="LOG", help="held-out logs scored with the tuned settings")
+    t.add_argument("--leave-one-out", action="store_true", help="also fit to all logs but one, scoring the one left out")
+    t.add_argument("--scheduler", default="local", help="local (default: Dask's in-process scheduler), serial, or "
+                                                        "the address of a Dask scheduler (tcp://host:port)")
+    t.add_argument("--force", action="store_true", help="write the tuned vehicle file even when the fit is degenerate")
+    t.add_argument("--max-iter", type=int, default=60, help="IPOPT iterations at most (default 60)")
+    t.set_defaults(func=cmd_tune)
     g = sub.add_parser("codegen", help="generate the estimators' C for a model into generated/ (or --check it)")
     g.add_argument("--model", required=True,
                    help="built-in model name, all, a comma list, or module.path:attr naming your own ModelSpec "
