@@ -23,6 +23,14 @@ nav:
   - Generating C code: codegen.md
   - The C runtime: c-runtime.md
   - Deploying to a controller: deploying.md
+  - Commanded wheel speeds: commanded_wheels.md
+  - Results:
+      - Sensors before/after: results/sim_before_after.md
+      - Health before/after: results/health.md
+      - Noise tuning: results/tune.md
+      - MHE benchmark: results/mhe_bench.md
+      - MHE real-time iteration: results/mhe_rti.md
+      - Lean SMO: results/smo_lean.md
   - Benchmarks:
       - Overview: benchmarks.md
       - Python runners: bench/python.md

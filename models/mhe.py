@@ -1097,11 +1097,11 @@ class MHERTI(MHE):
     name = "mhe_rti"
 
     def __init__(self, model: Model, tuning: Tuning | None = None, bounds=None, options: MHEOptions | None = None,
-                 **overrides):
+                 health: HealthOptions | None = None, *, x0=None, P0=None, z0=None, **overrides):
         if overrides.get("rti", True) is not True or (options is not None and not options.rti and "rti" in overrides):
             raise InputError("mhe_rti: the real-time iteration MHE has rti=True (use mhe for the converged one)")
         overrides["rti"] = True
-        super().__init__(model, tuning, bounds, options, **overrides)
+        super().__init__(model, tuning, bounds, options, health, x0=x0, P0=P0, z0=z0, **overrides)
 
 
 def wrap_masked_np(v: np.ndarray, angle_mask) -> np.ndarray:

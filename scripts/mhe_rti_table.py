@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Accuracy of the MHE's real-time iteration mode (``mhe_rti``: one Gauss-Newton iteration per step)
-against the converged MHE and the EKF, on every scenario; writes docs/mhe_rti.md (generated).
+against the converged MHE and the EKF, on every scenario; writes docs/results/mhe_rti.md (generated).
 
-    .venv/bin/python scripts/mhe_rti_table.py [--duration S] [--out docs/mhe_rti.md]
+    .venv/bin/python scripts/mhe_rti_table.py [--duration S] [--out docs/results/mhe_rti.md]
 
 Each scenario (slipest.models.scenarios, its default noise and seed) runs through the C runtime
 (slipest.c, generated/; the C equals the Python runners to 1e-9, tests/test_runtime_c.py) with the

@@ -1,8 +1,8 @@
 """Slip RMSE and start-up settling on the simulator's skid-steer scenarios, before and after the real-vehicle
-work (issue 11, items 1-2), in one run on the same scenarios and seeds; writes docs/sim_before_after.md.
+work (issue 11, items 1-2), in one run on the same scenarios and seeds; writes docs/results/sim_before_after.md.
 
     python scripts/sim_sensors_before_after.py [--scenario sim_start_stop,sim_turns,sim_spiral]
-        [--estimators ekf,ukf,smo,mhe] [--seed 0] [--wheels encoder,command] [--out docs/sim_before_after.md]
+        [--estimators ekf,ukf,smo,mhe] [--seed 0] [--wheels encoder,command] [--out docs/results/sim_before_after.md]
 
 Per scenario, per wheel signal the log has (the encoders; or the commanded speeds, ``make_scenario(...,
 wheels="command")``), per estimator:

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Accuracy of the lean SMO profile against the full one, on every scenario: writes docs/smo_lean.md.
+"""Accuracy of the lean SMO profile against the full one, on every scenario: writes docs/results/smo_lean.md.
 
-    .venv/bin/python scripts/smo_lean_accuracy.py [--seeds 3] [--out docs/smo_lean.md]
+    .venv/bin/python scripts/smo_lean_accuracy.py [--seeds 3] [--out docs/results/smo_lean.md]
 
 Per scenario (``slipest.models.scenarios.SCENARIOS``, each with its paper's noise model, ``gaussian``,
 seeds 0..seeds-1) the SMO built as ``slipest compare`` builds it (the scenario's gains) with

@@ -1,5 +1,5 @@
 """`slipest tune` on the simulator's logs (truth known, never given to the fit): prints the figures and
-writes them into docs/tune.md (generated).
+writes them into docs/results/tune.md (generated).
 
 1. fitted noise against the simulator's true noise (white GNSS: the gyro's and the Doppler's std, GNSS held;
    correlated GNSS: the Gauss-Markov std and time constant with --gnss-markov);
@@ -10,7 +10,7 @@ writes them into docs/tune.md (generated).
    number of IPOPT iterations, so the two do the same work; median of --repeats runs; the ratio);
 5. the validate report of the tuned settings on the held-out logs.
 
-    .venv/bin/python scripts/tune_report.py [--duration 20] [--repeats 3] [--out docs/tune.md]
+    .venv/bin/python scripts/tune_report.py [--duration 20] [--repeats 3] [--out docs/results/tune.md]
 """
 
 from __future__ import annotations

@@ -96,8 +96,9 @@ def command_scenario():
 def test_declared_commands_beat_commands_as_encoders(command_scenario):
     """The simulator's drives (a speed loop behind a reference filter, torque-limited, wheels on a traction
     curve) against our lag: with the drives' lag declared the slip RMSE is far below that of the same
-    commands taken as encoder speeds (which puts the lag into the slips: 0.05 against 0.22 when written),
-    and near that of the encoders themselves."""
+    commands taken as encoder speeds (which puts the lag into the slips: 0.05 against 0.13; 0.22 before the
+    NIS gate of slipest.models.health, which now drops the fixes the undeclared lag puts far off), and near
+    that of the encoders themselves."""
     sc = command_scenario
     ekf = build_estimator("ekf", sc)
     as_encoders = slip_rmse(sc, ekf.run(sc.t, sc.U, sc.Z, mask=sc.mask).x)
@@ -105,7 +106,7 @@ def test_declared_commands_beat_commands_as_encoders(command_scenario):
                                      mask=sc.mask).x)
     enc = simulator.make_scenario("sim_start_stop", seed=0)
     encoders = slip_rmse(enc, build_estimator("ekf", enc).run(enc.t, enc.U, enc.Z, mask=enc.mask).x)
-    assert declared < 0.4 * as_encoders, (declared, as_encoders)
+    assert declared < 0.5 * as_encoders, (declared, as_encoders)
     assert declared < 1.5 * encoders, (declared, encoders)
 
 

@@ -14,7 +14,7 @@ from slipest import compare, estimate, logs, report
 from slipest.models import MODELS, estimators, get_model
 from slipest.models.ekf import EKF
 from slipest.models.estimator import Tuning, default_tuning
-from slipest.models.mhe import MHE
+from slipest.models.mhe import MHE, MHERTI
 from slipest.models.scenarios import make_scenario
 from slipest.models.smo import SMO
 from slipest.models.ukf import UKF
@@ -23,8 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_names_and_runner_classes():
-    assert estimators.NAMES == ("ekf", "ukf", "smo", "mhe")
-    assert [estimators.runner(n) for n in estimators.NAMES] == [EKF, UKF, SMO, MHE]
+    assert estimators.NAMES == ("ekf", "ukf", "smo", "mhe", "mhe_rti")
+    assert [estimators.runner(n) for n in estimators.NAMES] == [EKF, UKF, SMO, MHE, MHERTI]
     for n in estimators.NAMES:
         assert estimators.runner(n).name == n  # a runner's own name is its registry key
 
@@ -41,7 +41,7 @@ def test_make_passes_the_tuning_to_the_runners_that_take_one():
     model = get_model("skid_steer")
     base = default_tuning(model)
     tuning = Tuning(base.process_std, (0.5, 0.5, 0.05), base.init_std)
-    assert [estimators.takes_tuning(n) for n in estimators.NAMES] == [True, True, False, True]
+    assert [estimators.takes_tuning(n) for n in estimators.NAMES] == [True, True, False, True, True]
     for n in ("ekf", "ukf", "mhe"):
         assert estimators.make(n, model, tuning).tuning == tuning
         assert estimators.make(n, model).tuning == base
@@ -60,7 +60,7 @@ def test_unknown_name_or_option_is_one_line():
     model = get_model("skid_steer")
     with pytest.raises(ValueError) as e:
         estimators.make("pf", model)
-    assert str(e.value) == "unknown estimator 'pf'; known: ekf, ukf, smo, mhe"
+    assert str(e.value) == "unknown estimator 'pf'; known: ekf, ukf, smo, mhe, mhe_rti"
     with pytest.raises(ValueError) as e:
         estimators.make("mhe", model, horizon=5)
     msg = str(e.value)

@@ -191,7 +191,8 @@ int main(void)
                "slip_mhe_out_t %u\n",
                (unsigned)sizeof(slip_ekf_t), (unsigned)sizeof(slip_ekf_out_t), (unsigned)sizeof(slip_smo_t),
                (unsigned)sizeof(slip_smo_out_t), (unsigned)sizeof(slip_mhe_t), (unsigned)sizeof(slip_mhe_out_t));
-        printf("mhe window N %d%s\n", (int)slip_mhe_horizon_max(), FW_MHE_RTI ? " rti" : "");
+        printf("mhe window N %d%s\n", n_est == EST_COUNT ? (int)slip_mhe_horizon_max() : 0,
+               n_est == EST_COUNT && FW_MHE_RTI ? " rti" : "");
     }
     for (est = 0; est < n_est; ++est) {
         failures += run(m, est);
