@@ -986,7 +986,7 @@ static void test_mhe(const slip_model_t *m)
     memset(&cfg, 0, sizeof cfg);
     sprintf(context, "%s mhe init", m->name);
     N = slip_mhe_horizon(m);
-    if (slip_model_function(m, "mhe_gn_iter") == NULL) {
+    if (slip_model_function(m, "mhe_stage") == NULL) {
         CHECK(N == 0);
         CHECK_STATUS(slip_mhe_init(&mhe, m, NULL), SLIP_ERR_MODEL);
         CHECK(slip_mhe_state(&mhe) == NULL);
