@@ -18,7 +18,7 @@ from slipest.models import Model, ModelSpec, get_model
 from slipest.models.ekf import EKF, ekf_step_function
 from slipest.models.estimator import InputError, Status, Tuning, default_tuning
 from slipest.models.mhe import (MHE, MHEOptions, Window, projected_gn_functions, projected_gn_loop, solve_window_gn,
-                                solve_window_ipopt)
+                                solve_window_ipopt, solve_window_structured)
 
 try:
     from slipest.models.scenarios import SCENARIOS, make_scenario
@@ -610,7 +610,8 @@ def test_rti_one_iteration_per_step_close_to_the_converged_mhe():
 
 
 def test_last_window_roundtrip():
-    """last_window() holds the exact data: re-solving it with the GN driver gives the same answer."""
+    """last_window() holds the exact data: re-solving it with the runner's (stage-structured) driver gives
+    the same answer bit for bit, and the whole-window SX iteration (the independent reference) to 1e-9."""
     m = get_model("single_wheel")
     t = np.arange(0, 0.4 + 1e-9, 0.01)
     U = np.column_stack([0.05 + 0 * t, 0.2 + 0 * t])
@@ -619,6 +620,8 @@ def test_last_window_roundtrip():
     r = mh.run(t, U, Z, x0=X[0])
     w = mh.last_window()
     assert isinstance(w, Window) and w.N == 8 and w.converged
-    X2, conv, _, _ = solve_window_gn(m, w, mh.options)
+    X2, conv, _, _ = solve_window_structured(m, w, mh.options)
     assert conv and np.array_equal(X2, w.X)
+    X3, conv3, _, _ = solve_window_gn(m, w, mh.options)
+    assert conv3 and np.allclose(X3, w.X, rtol=0, atol=1e-9)
     assert np.allclose(r.x[-1], w.X[:, -1])
