@@ -875,9 +875,14 @@ static void test_smo(const slip_model_t *m)
 static slip_mhe_t mhe, mhe_copy;
 
 /* Everything but the scratch equals the saved copy's (window, arrival history, estimate, count). */
+/* The MHE's state: every member before its work area, except the health counters (a rejected step
+ * counts itself in rejected_steps, as the Kalman filters' do; the estimator state stays). */
 static int mhe_same_state(const slip_mhe_t *a, const slip_mhe_t *b)
 {
-    return memcmp(a, b, offsetof(slip_mhe_t, work)) == 0;
+    static slip_mhe_t t;
+    memcpy(&t, b, sizeof t);
+    t.health.counters = a->health.counters;
+    return memcmp(a, &t, offsetof(slip_mhe_t, work)) == 0;
 }
 
 /* SLIP_LOCAL_ORIGIN in the MHE: a run shifted by 4096 m (float resolution 4.9e-4 m there) gives the
