@@ -17,7 +17,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from slipest.files import new_temp_dir, recover_killed_runs
+from .files import new_temp_dir, recover_killed_runs
 from slipest.models import MODELS, Model, ModelSpec
 
 from . import ctext, descriptor

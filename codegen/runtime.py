@@ -72,7 +72,7 @@ def build_folder(precision: str, generated: Path | str | None = None) -> Path:
 
 
 def build(precision: str = "double", generated: Path | str | None = None, targets=("slipest_runtime_shared",),
-          build_dir: Path | str | None = None, log=sys.stderr) -> Path:
+          build_dir: Path | str | None = None, log=None) -> Path:
     """Configure (first use) and build ``targets`` of runtime_c for ``precision`` and the generated folder
     (default generated/); returns the build folder (default :func:`build_folder`). An existing
     ``build_dir`` configured for another precision or folder is refused; one configured without the
@@ -98,7 +98,8 @@ def build(precision: str = "double", generated: Path | str | None = None, target
                 if cache.get(var) != want:
                     raise RuntimeBuildError(f"{folder}: configured with {var}={cache.get(var)}, not {want}")
         if not cache or not all((folder / ARTIFACTS.get(t, t)).exists() for t in targets):
-            print(f"building the C runtime ({precision}) in {folder} ...", file=log, flush=True)
+            # sys.stderr looked up now, not at import: a test runner swaps it (and closes the old one)
+            print(f"building the C runtime ({precision}) in {folder} ...", file=log or sys.stderr, flush=True)
         if cache.get("SLIPEST_BUILD_SHARED") == "ON" and _up_to_date(folder, targets, gen):
             return folder
         if cache.get("SLIPEST_BUILD_SHARED") != "ON":
@@ -113,14 +114,14 @@ def build(precision: str = "double", generated: Path | str | None = None, target
 
 
 def shared_library(precision: str = "double", generated: Path | str | None = None,
-                   build_dir: Path | str | None = None, log=sys.stderr) -> tuple[Path, Path]:
+                   build_dir: Path | str | None = None, log=None) -> tuple[Path, Path]:
     """(libslipest_runtime.so, slipest_cdef.h: its declarations for cffi), built as :func:`build` does."""
     folder = build(precision, generated, ("slipest_runtime_shared",), build_dir, log)
     return folder / "libslipest_runtime.so", folder / "slipest_cdef.h"
 
 
 def tool(name: str, precision: str = "double", generated: Path | str | None = None,
-         build_dir: Path | str | None = None, log=sys.stderr) -> Path:
+         build_dir: Path | str | None = None, log=None) -> Path:
     """Path of a runtime tool (``slip_replay``, ``slip_bench``), built as :func:`build` does."""
     if name not in ("slip_replay", "slip_bench"):
         raise ValueError(f"unknown runtime tool {name!r} (slip_replay, slip_bench)")

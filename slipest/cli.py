@@ -97,7 +97,7 @@ def cmd_compare(args, argv) -> int:
         return 0
     if args.scheduler != "local":
         raise CliError("--scheduler: only with --seeds (a Monte Carlo sweep)")
-    progress = report.Progress(total=len(names) * len(ests))
+    progress = report.Progress(plan=[e for _ in names for e in ests])  # compare's job order
     print(f"slipest compare: {len(names)} scenario(s) x {len(ests)} estimator(s), noise {args.noise}, "
           f"seed {args.seed}", file=sys.stderr)
     results = compare.run_compare(names, ests, args.noise, args.seed, progress=progress, duration=args.duration)

@@ -414,7 +414,7 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
             raise EstimateError(f"{n}: {e}") from None
     runs = {}
     if progress is not None:
-        progress.total = len(ests)
+        progress.plan, progress.total = list(ests), len(ests)
     for n, est in ests.items():
         if progress is not None:
             progress.start(f"{Path(log_path).name} / {n}")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slipest.files import fsync_tree, new_temp_dir, recover_killed_runs, replace_dir
+from slipest.codegen.files import fsync_tree, new_temp_dir, recover_killed_runs, replace_dir
 
 #: How each estimator is drawn in the figures: colour, line style and width, and draw order
 #: (``zorder``): the widest, palest line (the MHE's) at the bottom and the thin dotted EKF on top, so
@@ -32,25 +32,39 @@ SIGMA_KEYS = {"ekf": "P_diag", "ukf": "P_diag", "mhe": "P_bar_diag", "mhe_rti": 
 
 class Progress:
     """One line per (scenario or log, estimator) on stderr, updated in place on a terminal, with the
-    overall count of those jobs, the time so far and an estimate of the time left (from the work done:
-    the fraction of all jobs' steps, so a slow estimator late in the list makes it optimistic)."""
+    overall count of those jobs, the time so far and an estimate of the time left.
 
-    def __init__(self, stream=sys.stderr, total: int = 0, clock=time.monotonic):
+    The estimate is per estimator: a job of an estimator already timed (on an earlier scenario, or
+    its share done so far) is expected to take that long again, so an MHE late in the list is counted
+    at the MHE's pace, not at the average job's. ``plan`` names the estimator of every job in order
+    (``start`` then takes its jobs in that order); without it every job counts the same."""
+
+    def __init__(self, stream=sys.stderr, total: int = 0, clock=time.monotonic, plan: list[str] | None = None):
         self.stream = stream
         self.tty = stream.isatty()
         self.label = ""
         self.last = -1
-        self.total = total
+        self.plan = list(plan) if plan is not None else None
+        self.total = len(self.plan) if self.plan is not None else total
         self.job = 0
         self.clock = clock
         self.t0 = None
+        self.job_t0 = None
+        self.took: dict[str, list[float]] = {}  # estimator -> seconds of its finished jobs
 
     def start(self, label: str):
+        now = self.clock()
         if self.t0 is None:
-            self.t0 = self.clock()
+            self.t0 = now
+        elif self.job_t0 is not None:
+            self.took.setdefault(self._kind(self.job), []).append(now - self.job_t0)
         self.job += 1
+        self.job_t0 = now
         self.label, self.last = label, -1
         self(0, 1)
+
+    def _kind(self, job: int) -> str:
+        return self.plan[job - 1] if self.plan is not None and 0 < job <= len(self.plan) else ""
 
     def __call__(self, k: int, n: int):
         pct = int(100 * k / max(n, 1))
@@ -72,10 +86,22 @@ class Progress:
         """", 0:12 elapsed, about 0:40 left" over all the jobs (nothing before 1 s or without a total)."""
         if self.total <= 1 or self.t0 is None:
             return ""
-        elapsed = self.clock() - self.t0
-        done = (self.job - 1 + min(max(frac_of_job, 0.0), 1.0)) / self.total
-        left = "" if done <= 0 or elapsed < 1.0 or done >= 1 else f", about {_mmss(elapsed / done - elapsed)} left"
-        return f"  {_mmss(elapsed)} elapsed{left}"
+        now = self.clock()
+        elapsed, in_job = now - self.t0, now - self.job_t0
+        frac = min(max(frac_of_job, 0.0), 1.0)
+        if elapsed < 1.0 or (self.job - 1 + frac) <= 0 or (self.job >= self.total and frac >= 1):
+            return f"  {_mmss(elapsed)} elapsed"
+        # What each estimator's job takes: its finished jobs' mean, else its current pace, else the
+        # mean of all jobs so far.
+        took = {kind: sum(v) / len(v) for kind, v in self.took.items()}
+        kind = self._kind(self.job)
+        current = in_job / frac if frac > 0 else took.get(kind)
+        average = elapsed / (self.job - 1 + frac)
+        if current is not None and kind not in took:
+            took[kind] = current
+        left = (current if current is not None else average) * (1 - frac)
+        left += sum(took.get(self._kind(j), average) for j in range(self.job + 1, self.total + 1))
+        return f"  {_mmss(elapsed)} elapsed, about {_mmss(left)} left"
 
 
 def _mmss(seconds: float) -> str:

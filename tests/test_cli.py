@@ -160,6 +160,34 @@ def test_progress_counts_the_jobs_and_estimates_the_time_left():
     assert lines[3].startswith("  [2/4] a / ukf") and lines[3].endswith(" 50%  0:15 elapsed, about 0:25 left")
 
 
+def test_progress_counts_each_estimator_at_its_own_pace():
+    import io
+
+    from slipest.report import Progress
+
+    class Clock:
+        t = 0.0
+
+        def __call__(self):
+            return self.t
+
+    out, clock = io.StringIO(), Clock()
+    p = Progress(out, clock=clock, plan=["ekf", "mhe", "ekf", "mhe"])
+    p.start("a / ekf")
+    clock.t += 2.0
+    p.start("a / mhe")
+    clock.t += 10.0
+    p(1, 2)            # the MHE half done in 10 s: 10 s more, then an EKF (2 s) and an MHE (20 s)
+    clock.t += 10.0
+    p(2, 2)
+    p.start("b / ekf")
+    clock.t += 1.0
+    p(1, 4)            # this EKF at a quarter after 1 s: 3 s more at its pace, then the MHE's 20 s
+    lines = out.getvalue().splitlines()
+    assert lines[2].startswith("  [2/4] a / mhe") and lines[2].endswith(" 50%  0:12 elapsed, about 0:32 left")
+    assert lines[5].startswith("  [3/4] b / ekf") and lines[5].endswith(" 25%  0:23 elapsed, about 0:23 left")
+
+
 def test_runtime_path_names_the_runtime_sources():
     from slipest.codegen import runtime
 

@@ -1,5 +1,5 @@
 """Outputs written whole or not at all: the report folders of `slipest estimate` and `compare`
-(slipest.files, slipest.report), the generated files of `slipest codegen`, and `slip_replay --out`.
+(slipest.codegen.files, slipest.report), the generated files of `slipest codegen`, and `slip_replay --out`.
 
 Kills are real: a child process runs the real writer with ``os.rename``/``os.replace`` wrapped to
 SIGKILL the process at the n-th call, so the folder is left exactly as a kill there leaves it. A full
@@ -20,7 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from slipest import cli, files, report
+from slipest import cli, report
+from slipest.codegen import files
 from slipest.codegen import generator
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,7 +37,8 @@ def killed_at(call: str, n: int, code: str, exchange: bool = True, before: str =
     prog = textwrap.dedent("""
         import os, signal
         from pathlib import Path
-        from slipest import files, report
+        from slipest import report
+        from slipest.codegen import files
     """) + textwrap.dedent(before) + textwrap.dedent(f"""
         if not {exchange}:
             files._exchange = lambda a, b: False

@@ -1,7 +1,8 @@
 """Output written whole or not at all: temporary folders beside the output that the next run can
 tell from a live run's, an atomic replace of a folder, and the clean-up after killed runs.
 
-Used by the report commands (:mod:`slipest.report`) and ``slipest codegen``.
+Used by ``slipest codegen`` and the report commands (:mod:`slipest.report`); it sits in codegen/ so that the
+generator imports nothing of the command line (slipest/), which imports the generator.
 """
 
 from __future__ import annotations
