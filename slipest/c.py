@@ -183,7 +183,7 @@ class CRunner(Estimator):
 
     _c = ""
     takes_R = False
-    no_R_reason = "the C runtime takes R at init (its tuning); a per-call R is the Python runners'"
+    no_R_reason = "this C runner takes R at init (its tuning); a per-call R: the C EKF/UKF or the Python runners"
 
     def __init__(self, model: Model, precision: str = "double", generated: Path | str | None = None,
                  build_dir: Path | str | None = None, log=sys.stderr):
@@ -473,7 +473,27 @@ class _Tuned(CRunner):
 
 
 class _Kalman(_Tuned):
-    """EKF / UKF."""
+    """EKF / UKF. A per-call R goes to the C for that step (``slip_*_set_noise``), then the configured
+    one is set back."""
+
+    takes_R = True
+
+    def _step(self, u, z, dt, mask, r=None):
+        if r is None:
+            return super()._step(u, z, dt, mask)
+        set_noise = getattr(self.runtime.lib, f"slip_{self._c}_set_noise")
+        keep: list = []
+        self._check(set_noise(self._est, self._array(r, keep, self.model.nz)), "R")
+        try:
+            return super()._step(u, z, dt, mask)
+        finally:
+            self._check(set_noise(self._est, self._array(self._configured_r(), keep)), "R")
+
+    def _configured_r(self) -> np.ndarray:
+        if self.tuning is not None:
+            return self.tuning.r
+        nz, rt = self.model.nz, self.runtime
+        return np.frombuffer(rt.ffi.buffer(self._desc.r, nz * rt.real.itemsize), dtype=rt.real).astype(float)
 
     def covariance(self) -> np.ndarray:
         """The current covariance (nx, nx)."""

@@ -191,3 +191,37 @@ def test_R_checks(model, sc):
     with pytest.raises(InputError, match="smo: a per-call R is not used"):
         smo.predict(sc.U[1], 0.02)
         smo.update(sc.Z[1], R=[1.0, 1.0, 1.0])
+
+
+@pytest.mark.parametrize("name", ["ekf", "ukf"])
+def test_per_call_R_in_C_is_the_python_runners(name, model, sc):
+    """The C runners take a per-call R (slip_*_set_noise for that step, then the configured R again):
+    the Python runner with the same R (1e-9, double), and the step after it as an untouched runner's."""
+    from slipest import c
+
+    R = np.array([0.05, 0.03, 0.02]) ** 2
+    py = make(name, model, z0=sc.Z[0])
+    cr, plain = c.from_python(make(name, model)), c.from_python(make(name, model))
+    cr.reset(z0=sc.Z[0])
+    for k in range(1, 30):
+        dt = sc.t[k] - sc.t[k - 1]
+        r = R if k % 2 else None  # every other step its own R
+        want = py.step(sc.U[k], sc.Z[k], dt, R=r).x
+        if k % 3:
+            got = cr.step(sc.U[k], sc.Z[k], dt, R=r).x
+        else:
+            cr.predict(sc.U[k], dt)
+            got = cr.update(sc.Z[k], R=r).x
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    # the configured R is back: from the same state, the next step is the one of a runner never given an R
+    plain.reset(x0=cr.state_estimate(), P0=cr.covariance())
+    dt = sc.t[30] - sc.t[29]
+    np.testing.assert_array_equal(cr.step(sc.U[30], sc.Z[30], dt).x, plain.step(sc.U[30], sc.Z[30], dt).x)
+    x = cr.state_estimate()
+    with pytest.raises(InputError, match="R: Y"):
+        cr.step(sc.U[31], sc.Z[31], dt, R=[1.0, -1.0, 1.0])
+    np.testing.assert_array_equal(cr.state_estimate(), x)
+    mhe = c.from_python(make("mhe", model))
+    mhe.reset(z0=sc.Z[0])
+    with pytest.raises(InputError, match="mhe: a per-call R is not used"):
+        mhe.step(sc.U[1], sc.Z[1], 0.02, R=R)

@@ -323,6 +323,20 @@ uint32_t slip_kalman_held(const slip_model_t *m, const slip_real_t *L_prev, cons
     return warnings;
 }
 
+/* The measurement noise from the next step on; checked as at init (the configured q with it). */
+static slip_status_t kalman_set_noise(slip_kalman_t *k, uint32_t magic, const slip_real_t *r)
+{
+    slip_status_t s;
+    if (k == NULL || k->magic != magic || r == NULL) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    s = slip_check_tuning(k->model, k->q, r);
+    if (s == SLIP_OK && k->model->nz > 0) {
+        memcpy(k->r, r, (size_t)k->model->nz * sizeof *r);
+    }
+    return s;
+}
+
 slip_status_t slip_ekf_init(slip_ekf_t *ekf, const slip_model_t *model, const slip_ekf_config_t *cfg)
 {
     return ekf == NULL ? SLIP_ERR_ARGUMENT : kalman_init(&ekf->k, SLIP_MAGIC_EKF, "ekf_step", "ekf_gate", model, cfg);
@@ -337,6 +351,11 @@ slip_status_t slip_ekf_step(slip_ekf_t *ekf, const slip_real_t *u, const slip_re
 slip_status_t slip_ekf_reset(slip_ekf_t *ekf, const slip_real_t *x0, const slip_real_t *P0)
 {
     return ekf == NULL ? SLIP_ERR_ARGUMENT : kalman_reset(&ekf->k, SLIP_MAGIC_EKF, x0, P0);
+}
+
+slip_status_t slip_ekf_set_noise(slip_ekf_t *ekf, const slip_real_t *r)
+{
+    return ekf == NULL ? SLIP_ERR_ARGUMENT : kalman_set_noise(&ekf->k, SLIP_MAGIC_EKF, r);
 }
 
 const slip_real_t *slip_ekf_state(const slip_ekf_t *ekf)
@@ -363,6 +382,11 @@ slip_status_t slip_ukf_step(slip_ukf_t *ukf, const slip_real_t *u, const slip_re
 slip_status_t slip_ukf_reset(slip_ukf_t *ukf, const slip_real_t *x0, const slip_real_t *P0)
 {
     return ukf == NULL ? SLIP_ERR_ARGUMENT : kalman_reset(&ukf->k, SLIP_MAGIC_UKF, x0, P0);
+}
+
+slip_status_t slip_ukf_set_noise(slip_ukf_t *ukf, const slip_real_t *r)
+{
+    return ukf == NULL ? SLIP_ERR_ARGUMENT : kalman_set_noise(&ukf->k, SLIP_MAGIC_UKF, r);
 }
 
 const slip_real_t *slip_ukf_state(const slip_ukf_t *ukf)

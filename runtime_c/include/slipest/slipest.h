@@ -344,6 +344,12 @@ slip_status_t slip_ekf_step(slip_ekf_t *ekf, const slip_real_t *u, const slip_re
                             slip_real_t dt, slip_ekf_out_t *out);
 /** Restart from state @p x0 (nx, finite) and covariance @p P0 (NULL: the configured p0). */
 slip_status_t slip_ekf_reset(slip_ekf_t *ekf, const slip_real_t *x0, const slip_real_t *P0);
+/**
+ * Measurement noise variances @p r (nz, R = diag(r); checked as slip_kalman_config_t::r) used from the
+ * next step on, e.g. a GNSS receiver's accuracy of each fix; kept until set again (a reset keeps it).
+ * On error the filter is unchanged.
+ */
+slip_status_t slip_ekf_set_noise(slip_ekf_t *ekf, const slip_real_t *r);
 /** Current estimate (nx values), NULL if @p ekf is not initialised. The pointer is valid until the next
  *  accepted step or reset (the filter keeps two buffers and alternates between them). */
 const slip_real_t *slip_ekf_state(const slip_ekf_t *ekf);
@@ -359,6 +365,8 @@ slip_status_t slip_ukf_step(slip_ukf_t *ukf, const slip_real_t *u, const slip_re
                             slip_real_t dt, slip_ukf_out_t *out);
 /** UKF: as slip_ekf_reset. */
 slip_status_t slip_ukf_reset(slip_ukf_t *ukf, const slip_real_t *x0, const slip_real_t *P0);
+/** UKF: as slip_ekf_set_noise. */
+slip_status_t slip_ukf_set_noise(slip_ukf_t *ukf, const slip_real_t *r);
 /** UKF: as slip_ekf_state. */
 const slip_real_t *slip_ukf_state(const slip_ukf_t *ukf);
 /** UKF: as slip_ekf_covariance. */
