@@ -55,8 +55,11 @@ def fit_spec(vehicle, model, fit_logs, estimator="ekf", fit_gnss=False, gnss_mar
     noise = noise_table(vehicle.path)
     key_values = tuple((k, float(noise[k])) for k in GROUP_KEYS if k in noise and "meas_std" not in noise)
     present = np.any(np.vstack([lg.mask[1:] for lg in fit_logs]) == 1, axis=0)
-    params = lk.default_params(model.spec, vehicle.tuning, present, key_values, fit_gnss=fit_gnss,
-                               gnss_markov=gnss_markov)
+    try:
+        params = lk.default_params(model.spec, vehicle.tuning, present, key_values, fit_gnss=fit_gnss,
+                                   gnss_markov=gnss_markov, bounds=vehicle.tune_bounds)
+    except ValueError as e:   # a [tune.bounds] entry for a setting not fitted, or not around its start
+        raise TuneError(f"{vehicle.where('tune.bounds')}: [tune.bounds]: {str(e).removeprefix('tune: ')}") from None
     return lk.FitSpec(model.spec, estimator, vehicle.tuning, params, key_values, gnss_markov=gnss_markov,
                       jit=compiled)
 

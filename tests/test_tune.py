@@ -207,6 +207,39 @@ def test_tune_command(tmp_path):
         tune.tune(logs, veh, estimator="smo", out=tmp_path / "x", progress=None)
 
 
+def test_bounds_from_the_vehicle_file(tmp_path):
+    """[tune.bounds] sets a fitted setting's bounds; a name not fitted, or bounds not around the start,
+    is a one-line error at its line of the vehicle file; a malformed entry is refused on loading."""
+    from slipest import simulate, tune
+    from slipest.logs import LogError, load_vehicle
+
+    log = simulate.simulate("sim_turns", tmp_path / "s", seed=0, duration=2.0)
+    base = (tmp_path / "s" / "vehicle.toml").read_text()
+
+    def spec(extra):
+        veh = tmp_path / "vehicle.toml"
+        veh.write_text(base + "\n[tune.bounds]\n" + extra)
+        vehicle, model, logs = tune.load_logs([log], veh)
+        return veh, tune.fit_spec(vehicle, model, logs)
+
+    veh, fs = spec('"process_std.phi" = [1e-5, 0.5]\n')
+    lines = veh.read_text().splitlines()
+    at = next(i for i, ln in enumerate(lines, 1) if ln.startswith('"process_std.phi"'))
+    (phi,) = [p for p in fs.params if p.name == "process_std.phi"]
+    assert (phi.lower, phi.upper) == (1e-5, 0.5)
+    others = [p for p in fs.params if p.name != "process_std.phi"]
+    assert others and all((p.lower, p.upper) == pytest.approx((p.start / lk.BOUND_FACTOR, p.start * lk.BOUND_FACTOR))
+                          for p in others)  # the default bounds
+    with pytest.raises(tune.TuneError, match=rf"vehicle.toml:{at - 1}: \[tune.bounds\]: bounds given for "
+                                              r"antenna_std, which are not fitted"):
+        spec('antenna_std = [0.001, 0.1]\n')
+    with pytest.raises(tune.TuneError, match=r"\[tune.bounds\]: process_std.phi: start .* not within its bounds"):
+        spec('"process_std.phi" = [1.0, 2.0]\n')
+    veh.write_text(base + '\n[tune.bounds]\n"process_std.phi" = [0.5, 1e-5]\n')
+    with pytest.raises(LogError, match=rf"vehicle.toml:{at}: \[tune.bounds\] process_std.phi: expected 0 < lower < upper"):
+        load_vehicle(veh)
+
+
 # -- smoothers ---------------------------------------------------------------------------------------
 
 import dataclasses  # noqa: E402

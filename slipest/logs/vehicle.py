@@ -62,7 +62,7 @@ UNITS: dict[str, dict[str, float | None]] = {
 }
 TIME_UNITS = {"s": Decimal(1), "ms": Decimal("1e-3"), "us": Decimal("1e-6"), "ns": Decimal("1e-9")}
 
-TOP_KEYS = {"vehicle", "noise", "sync", "log", "signals", "smo", "mhe"}
+TOP_KEYS = {"vehicle", "noise", "sync", "log", "signals", "smo", "mhe", "tune"}
 VEHICLE_KEYS = {
     "skid_steer": {"model", "wheel_radius", "track_width", "min_wheel_speed", "antenna_1", "antenna_2",
                    "velocity_antenna"},
@@ -158,6 +158,8 @@ class Vehicle:
     delimiter: str = ","
     smo: dict = dataclasses.field(default_factory=dict)
     mhe: dict = dataclasses.field(default_factory=dict)
+    #: ``slipest tune``'s bounds of fitted settings ([tune.bounds]: name -> (lower, upper)).
+    tune_bounds: dict = dataclasses.field(default_factory=dict)
     #: The estimators' model (slipest.models.MODELS): the vehicle's model_name, or for a skid-steer with a
     #: gyro or GNSS velocity mapped for the estimators, skid_steer_gyro_doppler (its superset of channels).
     spec_name: str = ""
@@ -402,12 +404,21 @@ def load_vehicle(path) -> Vehicle:
         if isinstance(v, bool) or not isinstance(v, int):
             _fail(path, "mhe", k, f"expected an integer, got {v!r}")
         _checked(path, "mhe", k, lambda: MHEOptions(**{MHE_OPTION[k]: v}))
+    tune = doc.get("tune", {})
+    _check_keys(path, "tune", tune, {"bounds"})
+    bounds = tune.get("bounds", {})
+    if not isinstance(bounds, dict):
+        _fail(path, "tune", "bounds", "expected a table of setting = [lower, upper]")
+    for k, v in bounds.items():   # which names are fitted is checked by slipest tune (it depends on the logs)
+        lo, hi = _vector(path, "tune.bounds", k, v, 2)
+        if not 0 < lo < hi:
+            _fail(path, "tune.bounds", k, f"expected 0 < lower < upper, got [{lo:g}, {hi:g}]")
     try:
         MODELS[spec_name](**params)   # the spec checks the parameters; the command builds the Model once
     except ValueError as e:
         _fail(path, "vehicle", None, str(e))
     return Vehicle(path, model_name, params, fmt, signals, antennas, tuning, sync, delimiter, dict(smo), dict(mhe),
-                   spec_name)
+                   {k: tuple(float(x) for x in v) for k, v in bounds.items()}, spec_name)
 
 
 def _signal(path, name, kind, spec, fmt, default_tu, model_name) -> SignalSpec:
