@@ -24,6 +24,7 @@ nav:
   - The C runtime: c-runtime.md
   - Deploying to a controller: deploying.md
   - Commanded wheel speeds: commanded_wheels.md
+  - Reading the figures: figures.md
   - Results:
       - Sensors before/after: results/sim_before_after.md
       - Health before/after: results/health.md
@@ -41,6 +42,8 @@ nav:
       - MHE in C: bench/mhe-c.md
       - "--backend c": bench/backend-c.md
       - Cortex-M, Release: bench/cortex-m-release.md
+      - Reading a large CSV log: bench/big-csv.md
+      - Outage runs (10^6 C steps): bench/outage-runs.md
 markdown_extensions:
   - admonition
   - tables
