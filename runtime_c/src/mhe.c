@@ -595,13 +595,52 @@ static int mhe_armijo(const slip_mhe_t *e, const slip_real_t *Xa, slip_real_t f0
     return f0 - fa >= (slip_real_t)d->ls_sigma * pred - MHE_LS_RTOL * (1 + slip_abs(f0));
 }
 
+/* The loop's convergence test (Python's projected_gn_loop) for the step from w->X to w->X1: the
+ * projected full step and gradient <= tol (@p conv) and the step contracted or the previous one was
+ * already <= tol; else, after two full steps in a row (@p rows_test), every state's step contracted
+ * and the error left, estimated per state as theta / (1 - theta) * step, is <= est_factor * tol.
+ * Writes w->row (per state, the largest step over the nodes). */
+static int mhe_converged(slip_mhe_t *e, slip_real_t step, int conv, int have_prev, slip_real_t prev_step,
+                         int rows_test)
+{
+    const slip_mhe_defaults_t *d = e->model->mhe_defaults;
+    slip_mhe_work_t *w = &e->work;
+    int32_t nx = e->model->nx, nn = e->N + 1, i, j;
+    slip_real_t est = 0;
+    for (i = 0; i < nx; ++i) {
+        slip_real_t r = 0;
+        for (j = 0; j < nn; ++j) {
+            slip_real_t dd = slip_abs(w->X1[i + j * nx] - w->X[i + j * nx]);
+            r = dd > r ? dd : r;
+        }
+        w->row[i] = r;
+    }
+    if (conv && (!have_prev || step <= (slip_real_t)d->max_rate * prev_step || prev_step <= e->tol)) {
+        return 1;
+    }
+    if (e->est_factor < 0 || !rows_test) {
+        return 0;
+    }
+    for (i = 0; i < nx; ++i) {
+        slip_real_t r = w->row[i], pr = w->prev_row[i], theta;
+        theta = r == 0 ? 0 : pr == 0 ? (slip_real_t)INFINITY : r / pr;
+        if (!(theta <= (slip_real_t)d->max_rate)) {
+            return 0;
+        }
+        theta = theta / (1 - theta) * r;
+        est = theta > est ? theta : est;
+    }
+    return est <= e->est_factor * e->tol;
+}
+
 /* One projected Gauss-Newton iteration at w->X (Python's StructuredGN.iterate, _projected_gn's formulas):
  * the full step's trial in w->X1 with its cost, the direction w->D, w->GA, w->dec; *alpha 1 if the full
  * step passed (Armijo or a step <= small_step; real-time iteration: always), else 0; *step (step_inf),
  * *conv (step_inf and pg_inf <= tol), *f0 the cost at X. The system at X is the previous trial's when
- * w->sys_valid. 0 if an evaluation failed or the reduced system is not positive definite. */
+ * w->sys_valid. @p have_prev, @p prev_step, @p have_prev_row: the loop's state, for its convergence test
+ * ahead of the trial. 0 if an evaluation failed or the reduced system is not positive definite. */
 static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_real_t *step, slip_real_t *alpha,
-                         int *conv)
+                         int *conv, int have_prev, slip_real_t prev_step, int have_prev_row)
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
@@ -653,13 +692,21 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         *alpha = 1;
         return 1;
     }
-    /* the whole system at the trial: its cost for the Armijo test, and the next iteration's system when
-     * the full step is taken (the stages' trigonometry once, not twice) */
-    if (!mhe_system(e, w->X1, &w->f_sys)) {
-        return 0;
+    if (mhe_converged(e, st, *conv, have_prev, prev_step, have_prev_row)) {
+        /* the loop ends here if the full step is taken: the trial's cost alone for the Armijo test (the
+         * same sums of the same expressions as the system's cost: the same number) */
+        if (!mhe_cost(e, w->X1, f1)) {
+            return 0;
+        }
+    } else {
+        /* the whole system at the trial: its cost for the Armijo test, and the next iteration's system
+         * when the full step is taken (the stages' trigonometry once, not twice) */
+        if (!mhe_system(e, w->X1, &w->f_sys)) {
+            return 0;
+        }
+        *f1 = w->f_sys;
+        w->sys_valid = 1;
     }
-    *f1 = w->f_sys;
-    w->sys_valid = 1;
     *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1 : (slip_real_t)0;
     return 1;
 }
@@ -839,7 +886,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     for (n = 1; n <= max_iter; ++n) {
         slip_real_t step, alpha, f0, f1; /* the loop in slip_real_t: no software double on a Cortex-M4F */
         int conv;
-        if (!mhe_iteration(mhe, &f0, &f1, &step, &alpha, &conv)) {
+        if (!mhe_iteration(mhe, &f0, &f1, &step, &alpha, &conv, have_prev, prev_step, have_prev_row)) {
             converged = 0; /* a solver failure: not converged, the fallback is used */
             break;
         }
@@ -874,37 +921,10 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                 break; /* stalled: not converged */
             }
         }
-        for (i = 0; i < nx; ++i) { /* per state (row of X), the largest step over the nodes */
-            slip_real_t r = 0;
-            for (j = 0; j < nn; ++j) {
-                slip_real_t dd = slip_abs(w->X1[i + j * nx] - w->X[i + j * nx]);
-                r = dd > r ? dd : r;
-            }
-            w->row[i] = r;
-        }
+        full_step = alpha == 1;
+        converged = mhe_converged(mhe, step, conv, have_prev, prev_step, full_step && have_prev_row);
         memcpy(w->X, w->X1, (size_t)(nx * nn) * sizeof *w->X);
         ++taken;
-        converged = conv && (!have_prev || step <= (slip_real_t)d->max_rate * prev_step || prev_step <= mhe->tol);
-        full_step = alpha == 1;
-        if (!converged && mhe->est_factor >= 0 && full_step && have_prev_row) {
-            /* two full steps in a row: every state's step contracted and the error left, estimated per
-             * state as theta / (1 - theta) * step, is <= est_factor * tol */
-            int all_contract = 1;
-            slip_real_t est = 0;
-            for (i = 0; i < nx; ++i) {
-                slip_real_t r = w->row[i], pr = w->prev_row[i], theta;
-                theta = r == 0 ? 0 : pr == 0 ? (slip_real_t)INFINITY : r / pr;
-                if (!(theta <= (slip_real_t)d->max_rate)) {
-                    all_contract = 0;
-                    break;
-                }
-                theta = theta / (1 - theta) * r;
-                est = theta > est ? theta : est;
-            }
-            if (all_contract) {
-                converged = est <= mhe->est_factor * mhe->tol;
-            }
-        }
         if (converged) {
             break;
         }
