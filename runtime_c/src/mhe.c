@@ -595,26 +595,18 @@ static int mhe_armijo(const slip_mhe_t *e, const slip_real_t *Xa, slip_real_t f0
     return f0 - fa >= (slip_real_t)d->ls_sigma * pred - MHE_LS_RTOL * (1 + slip_abs(f0));
 }
 
-/* The loop's convergence test (Python's projected_gn_loop) for the step from w->X to w->X1: the
- * projected full step and gradient <= tol (@p conv) and the step contracted or the previous one was
- * already <= tol; else, after two full steps in a row (@p rows_test), every state's step contracted
- * and the error left, estimated per state as theta / (1 - theta) * step, is <= est_factor * tol.
- * Writes w->row (per state, the largest step over the nodes). */
-static int mhe_converged(slip_mhe_t *e, slip_real_t step, int conv, int have_prev, slip_real_t prev_step,
+/* The loop's convergence test (Python's projected_gn_loop) for a step taken: the projected full step
+ * and gradient <= tol (@p conv) and the step contracted or the previous one was already <= tol; else,
+ * after two full steps in a row (@p rows_test; w->row: the full step's largest change per state over
+ * the nodes, from mhe_iteration), every state's step contracted and the error left, estimated per
+ * state as theta / (1 - theta) * step, is <= est_factor * tol. */
+static int mhe_converged(const slip_mhe_t *e, slip_real_t step, int conv, int have_prev, slip_real_t prev_step,
                          int rows_test)
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
-    slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, i, j;
+    const slip_mhe_work_t *w = &e->work;
+    int32_t nx = e->model->nx, i;
     slip_real_t est = 0;
-    for (i = 0; i < nx; ++i) {
-        slip_real_t r = 0;
-        for (j = 0; j < nn; ++j) {
-            slip_real_t dd = slip_abs(w->X1[i + j * nx] - w->X[i + j * nx]);
-            r = dd > r ? dd : r;
-        }
-        w->row[i] = r;
-    }
     if (conv && (!have_prev || step <= (slip_real_t)d->max_rate * prev_step || prev_step <= e->tol)) {
         return 1;
     }
@@ -683,6 +675,14 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
             v = slip_abs(w->X1[i] - w->X[i]);
             st = v > st ? v : st;
         }
+    }
+    for (a = 0; a < nx; ++a) { /* per state (row of X), the full step's largest change over the nodes */
+        slip_real_t r = 0;
+        for (j = 0; j < nn; ++j) {
+            slip_real_t v = slip_abs(w->X1[a + j * nx] - w->X[a + j * nx]);
+            r = v > r ? v : r;
+        }
+        w->row[a] = r;
     }
     w->dec = dec;
     *step = st;
@@ -921,7 +921,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                 break; /* stalled: not converged */
             }
         }
-        full_step = alpha == 1;
+        full_step = alpha == 1; /* then w->row is this step's */
         converged = mhe_converged(mhe, step, conv, have_prev, prev_step, full_step && have_prev_row);
         memcpy(w->X, w->X1, (size_t)(nx * nn) * sizeof *w->X);
         ++taken;
