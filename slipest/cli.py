@@ -136,7 +136,8 @@ def cmd_tune(args, argv) -> int:
 
     tune.tune(args.log, args.vehicle, estimator=args.estimator, out=args.out, fit_gnss=args.fit_gnss,
               gnss_markov=args.gnss_markov, validate=args.validate or (), leave_one_out=args.leave_one_out,
-              scheduler=args.scheduler, force=args.force, max_iter=args.max_iter, argv=argv)
+              scheduler=args.scheduler, force=args.force, max_iter=args.max_iter, argv=argv,
+              horizon=args.horizon)
     return 0
 
 
@@ -207,7 +208,11 @@ def build_parser() -> argparse.ArgumentParser:
                                     "write a tuned vehicle file")
     t.add_argument("log", nargs="+", help="logs fitted together (CSV or bags, as estimate reads them)")
     t.add_argument("--vehicle", required=True, help="vehicle file (TOML); its [noise] is the start and the held values")
-    t.add_argument("--estimator", default="ekf", help="ekf (default) or ukf: the filter whose likelihood is maximised")
+    t.add_argument("--estimator", default="ekf", help="ekf (default) or ukf: the filter whose likelihood is maximised; "
+                                                      "smo: the SMO's gains and cut-off by the pose prediction error")
+    t.add_argument("--horizon", type=float, default=None, metavar="S",
+                   help="smo: the prediction horizon of its criterion in s (default: the vehicle file's [smo] "
+                        "tune_horizon, else 1 s)")
     t.add_argument("--out", default="out/tune", help="output folder (default out/tune): report.md, vehicle.toml, "
                                                      "innovations.png")
     t.add_argument("--fit-gnss", action="store_true", help="fit the GNSS white noise too (default: held at the "
@@ -219,7 +224,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--scheduler", default="local", help="local (default: Dask's in-process scheduler), serial, or "
                                                         "the address of a Dask scheduler (tcp://host:port)")
     t.add_argument("--force", action="store_true", help="write the tuned vehicle file even when the fit is degenerate")
-    t.add_argument("--max-iter", type=int, default=60, help="IPOPT iterations at most (default 60)")
+    t.add_argument("--max-iter", type=int, default=None, help="iterations at most (default: 60 of IPOPT; smo: "
+                                                               "slipest.tune.SMO_MAX_ITER of Nelder-Mead)")
     t.set_defaults(func=cmd_tune)
     g = sub.add_parser("codegen", help="generate the estimators' C for a model into generated/ (or --check it)")
     g.add_argument("--model", required=True,

@@ -12,6 +12,14 @@ checks). Outputs in ``--out`` (default ``out/tune``), written whole or not at al
   lag-1 autocorrelation before and after, the verdict with its reasons, and with ``--validate`` the same
   scores on held-out logs (``--leave-one-out``: each fitting log scored by a fit to the others);
 - ``innovations.png``: the normalised innovations of every channel before and after, first log.
+
+``--estimator smo``: the SMO has no noise model and no likelihood; its gains and equivalent-control
+cut-off are tuned by the error of its slip estimates' pose prediction over a horizon H (``--horizon``,
+else the vehicle file's ``[smo] tune_horizon``, else 1 s), Nelder-Mead on the logs together
+(:mod:`slipest.models.smo_tune`: the criterion, why H is about a second and not one step, why no
+gradient method). Outputs: ``vehicle.toml`` with its ``[smo]`` gains and ``cutoff_hz`` replaced (comments
+kept), ``report.md`` (the criterion before/after per log, the tuned settings and their bounds, the
+held-out logs with ``--validate``, leave-one-out) and ``prediction.png`` (the H-ahead errors before/after).
 """
 
 from __future__ import annotations
@@ -28,7 +36,7 @@ from slipest.codegen.jit import compiled
 from slipest.models import likelihood as lk
 from slipest.report import check_out_dir, markdown_table, write_outputs
 
-ESTIMATORS = ("ekf", "ukf")
+ESTIMATORS = ("ekf", "ukf", "smo")
 #: The [noise] keys of the measurement groups (their raw values are the groups' values).
 GROUP_KEYS = ("antenna_std", "position_std", "yaw_rate_std", "velocity_std", "wheel_angle_std")
 
@@ -182,12 +190,19 @@ def write_figure(path, model, run0: lk.Innovations, run1: lk.Innovations, title:
 
 
 def tune(log_paths, vehicle_path, estimator="ekf", out="out/tune", fit_gnss=False, gnss_markov=False,
-         validate=(), leave_one_out=False, scheduler="local", force=False, max_iter=60, argv=None,
-         progress=sys.stderr) -> dict:
-    """The whole command; returns what it computed (for tests and scripts)."""
+         validate=(), leave_one_out=False, scheduler="local", force=False, max_iter=None, argv=None,
+         progress=sys.stderr, horizon=None) -> dict:
+    """The whole command; returns what it computed (for tests and scripts). ``max_iter`` None: 60 IPOPT
+    iterations (EKF, UKF), :data:`SMO_MAX_ITER` Nelder-Mead ones (SMO)."""
     if estimator not in ESTIMATORS:
-        raise TuneError(f"--estimator: tune fits the Kalman filters' noise ({', '.join(ESTIMATORS)}); got "
-                        f"{estimator!r} (the SMO has no noise model; the MHE uses the EKF's weights: tune the EKF)")
+        raise TuneError(f"--estimator: tune fits the Kalman filters' noise and the SMO's gains ({', '.join(ESTIMATORS)}); "
+                        f"got {estimator!r} (the MHE uses the EKF's weights: tune the EKF)")
+    if estimator == "smo":
+        return tune_smo(log_paths, vehicle_path, out, validate, leave_one_out, max_iter or SMO_MAX_ITER, argv,
+                        progress, horizon, fit_gnss=fit_gnss, gnss_markov=gnss_markov, scheduler=scheduler, force=force)
+    if horizon is not None:
+        raise TuneError("--horizon: the SMO's criterion (--estimator smo); the Kalman filters' is the likelihood")
+    max_iter = max_iter or 60
     if fit_gnss and gnss_markov:
         raise TuneError("--fit-gnss and --gnss-markov: choose one (the Gauss-Markov fit holds the white part)")
     if not log_paths:
@@ -286,4 +301,170 @@ def timed_fit(fs, logs, scheduler, max_iter=60) -> tuple[lk.FitResult, float]:
         ex.close()
 
 
-__all__ = ["tune", "TuneError", "fit_spec", "load_logs", "tuned_vehicle_text"]
+# -- the SMO: gains and cut-off by the H-ahead pose prediction error ----------------------------------
+
+#: Nelder-Mead iterations at most of `tune --estimator smo` (default).
+SMO_MAX_ITER = 150
+
+
+def smo_setup(vehicle, model, paths, horizon):
+    """(SMOOptions of the vehicle file, its gains, the horizon, [smo_tune.LogData]) for `tune --estimator smo`."""
+    from slipest.models import smo_tune
+    from slipest.models.smo import SMOOptions
+
+    smo = vehicle.smo
+    opts = SMOOptions(**{k: smo[k] for k in ("cutoff_hz", "profile") if k in smo})
+    gains = {k: v for k, v in smo.items() if k not in logs_mod.vehicle.SMO_OPTION_KEYS}
+    h = float(horizon if horizon is not None else smo.get("tune_horizon", smo_tune.HORIZON_S))
+    if not (np.isfinite(h) and h > 0):
+        raise TuneError(f"--horizon: must be > 0 s, got {h}")
+    return opts, gains, h, [smo_tune.LogData(lg.name, lg.t, lg.U, lg.Z, lg.mask) for lg in paths]
+
+
+def tuned_smo_text(vehicle_path, res, horizon: float, argv: list[str]) -> str:
+    """The vehicle file with its [smo] gains and cut-off replaced (tomlkit: comments and layout kept)."""
+    import tomlkit
+
+    doc = tomlkit.parse(Path(vehicle_path).read_text(encoding="utf-8-sig"))
+    if "smo" not in doc:
+        doc["smo"] = tomlkit.table()
+    smo = doc["smo"]
+    for k, v in res.values.items():
+        smo[k] = float(f"{v:.6g}")
+    first = next(iter(res.values))
+    smo[first].comment(f"tuned by slipest tune --estimator smo (pose prediction error over {horizon:g} s); "
+                       "see its report.md")
+    head = f"# Tuned by `slipest {' '.join(argv)}` (report.md beside this file).\n"
+    return head + tomlkit.dumps(doc)
+
+
+def smo_prediction_figure(path, crit, i, X0, X1, title):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from slipest.models.smo import SMO_CHANNELS
+
+    names = crit.model.measurements[:SMO_CHANNELS]
+    fig, axes = plt.subplots(len(names), 1, figsize=(9, 2.0 * len(names)), sharex=True, squeeze=False)
+    for X, label in ((X0, "before (vehicle file)"), (X1, "after (tuned)")):
+        t, e = crit.errors(i, X)
+        for c, ax in enumerate(axes[:, 0]):
+            ax.plot(t, e[:, c], ".", ms=2, alpha=0.6, label=label)
+    for c, ax in enumerate(axes[:, 0]):
+        ax.set_ylabel(f"{names[c]}\nerror / std", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_title(title, fontsize=8)
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("time since the first step (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _per_log_table(logs, crit, c0, c1) -> str:
+    rows = []
+    for lg, j, a, b in zip(logs, crit._starts, c0, c1):
+        n = max(j[0].size, 1)
+        rows.append([str(lg.name), str(j[0].size), f"{a / n:.4g}", f"{b / n:.4g}", f"{(b - a) / a:+.1%}"])
+    return markdown_table(["log", "pose fixes scored", "criterion per fix, vehicle file", "tuned", "change"], rows)
+
+
+def tune_smo(log_paths, vehicle_path, out, validate, leave_one_out, max_iter, argv, progress, horizon,
+             fit_gnss, gnss_markov, scheduler, force) -> dict:
+    from slipest.models import smo_tune
+
+    for flag, given in (("--fit-gnss", fit_gnss), ("--gnss-markov", gnss_markov), ("--force", force),
+                        ("--scheduler", scheduler not in ("local", "serial"))):
+        if given:
+            raise TuneError(f"{flag}: for the Kalman filters' fit; the SMO's tuning runs here, serially, and "
+                            "always writes its tuned vehicle file")
+    if not log_paths:
+        raise TuneError("no LOG given")
+    out = Path(out)
+    check_out_dir(out.resolve())
+    argv = argv or ["tune", *map(str, log_paths), "--vehicle", str(vehicle_path), "--estimator", "smo"]
+    vehicle, model, fit_logs = load_logs(log_paths, vehicle_path)
+    held = load_logs(validate, vehicle_path)[2] if validate else []
+    opts, gains, h, fit_logs = smo_setup(vehicle, model, fit_logs, horizon)
+    held = smo_setup(vehicle, model, held, h)[3]
+    meas_std = vehicle.tuning.meas_std
+    try:
+        crit = smo_tune.Criterion(model, opts, meas_std, fit_logs, h)
+        settings = smo_tune.default_settings(model, gains, opts.cutoff_hz, fit_logs)
+    except ValueError as e:
+        raise TuneError(f"{vehicle.path}: {e}") from None
+    if crit.n_terms == 0:
+        raise TuneError(f"no pose fix {h:g} s after a step in the logs: nothing to score (--horizon)")
+    print(f"slipest tune: {len(fit_logs)} log(s), smo, tuning {', '.join(s.name for s in settings)} by the pose "
+          f"prediction error over {h:g} s ({crit.n_terms} pose fixes)", file=progress)
+    res = smo_tune.tune(crit, settings, max_iter=max_iter, progress=progress)
+    start = ({k: v for k, v in res.start.items() if k != "cutoff_hz"}, res.start["cutoff_hz"])
+    tuned = (res.gains(), res.values["cutoff_hz"])
+    c0, c1 = crit.per_log(*start), crit.per_log(*tuned)
+    hcrit = smo_tune.Criterion(model, opts, meas_std, held, h) if held else None
+    loo = []
+    if leave_one_out and len(fit_logs) > 1:
+        for i, lg in enumerate(fit_logs):
+            others = smo_tune.Criterion(model, opts, meas_std, fit_logs[:i] + fit_logs[i + 1:], h)
+            r = smo_tune.tune(others, settings, max_iter=max_iter, progress=progress, label=f"leave out {i + 1}")
+            one = smo_tune.Criterion(model, opts, meas_std, [lg], h)
+            loo.append((lg, r, one(*start), one(r.gains(), r.values["cutoff_hz"])))
+    text = smo_report_text(argv, vehicle, opts, h, res, crit, fit_logs, c0, c1, held, hcrit, start, tuned, loo)
+    X0, X1 = crit.estimates(fit_logs[0], *start), crit.estimates(fit_logs[0], *tuned)
+    tuned_text = tuned_smo_text(vehicle_path, res, h, argv)
+    write_outputs(out, {"report.md": lambda p: p.write_text(text), "vehicle.toml": lambda p: p.write_text(tuned_text),
+                        "prediction.png": lambda p: smo_prediction_figure(
+                            p, crit, 0, X0, X1, f"{Path(fit_logs[0].name).name}: pose prediction error over {h:g} s")})
+    print(f"slipest tune: criterion {res.criterion0:.6g} -> {res.criterion:.6g} "
+          f"({(res.criterion - res.criterion0) / res.criterion0:+.1%})"
+          + (f"; at a bound: {', '.join(res.at_bound)}" if res.at_bound else ""), file=progress)
+    print(f"report: {out / 'report.md'}; tuned vehicle file: {out / 'vehicle.toml'}", file=progress)
+    return {"result": res, "criterion": crit, "held": held, "held_criterion": hcrit, "loo": loo, "horizon": h}
+
+
+def smo_report_text(argv, vehicle, opts, h, res, crit, fit_logs, c0, c1, held, hcrit, start, tuned, loo) -> str:
+    from slipest.models import smo_tune
+
+    model = crit.model
+    lines = [f"# slipest tune --estimator smo\n\nCommand: `slipest {' '.join(argv)}`\n",
+             f"Vehicle: `{vehicle.path}` (model {model.spec.name}); the SMO's profile {opts.profile}. The SMO has no "
+             "noise model, so no likelihood: its gains and equivalent-control cut-off are tuned by what it can be "
+             f"judged by without truth, the error of the pose it predicts {h:g} s ahead. From the SMO's estimate at "
+             "each step, the pose is dead-reckoned with the model's kinematics, the logged wheel speeds and the "
+             f"slip estimates of that step held (no correction) to the pose fix {h:g} s later, and compared with "
+             "it, each channel divided by its declared std ([noise]); the squares summed over the fixes and the "
+             f"{len(fit_logs)} log(s). No ground truth used.\n",
+             f"Why {h:g} s and not one step: over one step a slip error moves the pose by far less than the GNSS "
+             "noise, so the one-step error does not tell good slips from zero slips; over about a second it "
+             "does (`slipest.models.smo_tune`, docs/estimators/smo.md \"Tuning\").\n",
+             "## Search\n\nNelder-Mead (scipy) in the log of the settings, bounded, from the vehicle file's values: "
+             "the SMO's sign terms and its sliding switch make the criterion non-smooth (a gain below its Lyapunov "
+             f"bound loses the sliding mode), so no gradient method (IPOPT) is used. {res.iterations} iterations, "
+             f"{res.evaluations} evaluations, {res.seconds:.1f} s; {res.message.rstrip('.')}. Criterion {res.criterion0:.6g} "
+             f"(vehicle file) -> {res.criterion:.6g} (tuned), {(res.criterion - res.criterion0) / res.criterion0:+.1%}; "
+             f"{crit.n_terms} pose fixes.\n",
+             "Per log:\n\n" + _per_log_table(fit_logs, crit, c0, c1) + "\n"]
+    rows = [[s.name, _g(s.start), _g(res.values[s.name]), f"[{s.lower:.3g}, {s.upper:.3g}]",
+             "yes" if s.name in res.at_bound else "no"] for s in res.settings]
+    lines.append("## Tuned settings\n\n" + markdown_table(["setting", "start (vehicle file)", "tuned", "bounds",
+                                                           "at bound"], rows)
+                 + f"\n\nBounds: the start divided and multiplied by {smo_tune.BOUND_FACTOR:g} (the cut-off also "
+                 f"below {smo_tune.CUTOFF_MAX_FRACTION:g} of the sample rate). "
+                 + (f"At a bound: {', '.join(res.at_bound)}: the criterion would go further; widen the start in the "
+                    "vehicle file to let it." if res.at_bound else "None at a bound.")
+                 + "\n\n![prediction errors](prediction.png)\n")
+    if held:
+        h0, h1 = hcrit.per_log(*start), hcrit.per_log(*tuned)
+        lines.append("## Held-out logs (--validate)\n\nThe criterion of the tuned settings on logs not used for "
+                     "tuning.\n\n" + _per_log_table(held, hcrit, h0, h1) + "\n")
+    if loo:
+        rows = [[str(lg.name), f"{a:.6g}", f"{b:.6g}", f"{(b - a) / a:+.1%}"]
+                + [_g(r.values[s.name]) for s in res.settings] for lg, r, a, b in loo]
+        lines.append("## Leave one log out\n\nEach log scored by the settings tuned on the others.\n\n"
+                     + markdown_table(["left out", "criterion, vehicle file", "tuned on the others", "change"]
+                                      + [s.name for s in res.settings], rows) + "\n")
+    return "\n".join(lines)
+
+
+__all__ = ["tune", "TuneError", "fit_spec", "load_logs", "tuned_vehicle_text", "tuned_smo_text"]

@@ -86,10 +86,10 @@ SIGNAL_KEYS_BAG = {"topic", "field", "joint", "x", "y", "lat", "lon", "alt", "st
 #: speeds sent to the drives; with ``lag_s``, the drives' first-order lag: slipest.models.command).
 WHEEL_KINDS = ("encoder", "command")
 WHEEL_SIGNALS = ("wheel_left", "wheel_right")
-SMO_KEYS = {"skid_steer": {"Lv", "La", "Lw", "L2", "cutoff_hz", "profile"},
-            "single_wheel": {"L1", "L2", "L3", "cutoff_hz", "profile"}}
-#: [smo] keys that are SMOOptions fields (the others are gains).
-SMO_OPTION_KEYS = ("cutoff_hz", "profile")
+SMO_KEYS = {"skid_steer": {"Lv", "La", "Lw", "L2", "cutoff_hz", "profile", "tune_horizon"},
+            "single_wheel": {"L1", "L2", "L3", "cutoff_hz", "profile", "tune_horizon"}}
+#: [smo] keys that are not gains: SMOOptions fields, and `slipest tune`'s horizon (s) of the SMO's criterion.
+SMO_OPTION_KEYS = ("cutoff_hz", "profile", "tune_horizon")
 MHE_KEYS = {"horizon", "max_iter"}
 #: [mhe] key -> its MHEOptions field (the estimate command passes them as such).
 MHE_OPTION = {"horizon": "N", "max_iter": "max_iter"}
@@ -112,6 +112,7 @@ RANGES = {
     "time_offset": (-1e10, 1e10, False),      # s (about 317 years either way: clock epochs)
     "scale": (-1e9, 1e9, False),              # factor, not 0
     "smo_gain": (0.0, 1e9, False),            # the SMO's gains (the SMO itself takes any finite >= 0)
+    "tune_horizon": (0.0, 3600.0, True),      # s, slipest tune's SMO criterion (slipest.models.smo_tune)
 }
 
 # ------------------------------------------------------------------------------------------------
@@ -392,6 +393,8 @@ def load_vehicle(path) -> Vehicle:
 
             if v not in PROFILES:
                 _fail(path, "smo", k, f"expected one of {', '.join(repr(p) for p in PROFILES)}, got {v!r}")
+        elif k == "tune_horizon":
+            _number(path, "smo", k, v, limits=k)
         else:
             _number(path, "smo", k, v, limits="smo_gain")
     mhe = doc.get("mhe", {})
