@@ -13,11 +13,12 @@ wrapped. The total is the sum over the logs. No truth is used.
 
 Why a horizon H of about a second (:data:`HORIZON_S`) and not one step: over one 20 ms step the pose moves
 by V dt, and a slip error di changes that by V dt di (1 mm for di = 0.05 at 1 m/s), far below the GNSS
-noise (cm): the one-step error is the measurement noise whatever the slips (measured: 71.6 with the true
-slips against 72.2 with zero slips on a noise-free run), and gains tuned by it did worse on a held-out
-log. Over H the slip error grows to V H di (5 cm at 1 s), above the noise, while H stays short against
-the time the slips change over (terrain, turns: seconds). docs/estimators/smo.md, "Tuning", shows the
-criterion against the truth's slip RMSE on the simulator's logs and H = 0.2, 0.5, 1 and 2 s.
+noise (cm): the one-step error is the measurement noise whatever the slips. With the true slips held it
+is within 1 % of the error with zero slips held (tests/test_tune.py; docs/results/smo_tune.md), so it
+cannot tell good slip estimates from none. Over H the slip error grows to V H di (5 cm at 1 s), above
+the noise, while H stays short against the time the slips change over (terrain, turns: seconds).
+docs/results/smo_tune.md (scripts/smo_tune_report.py) shows the criterion at H from one step
+to 2 s against the truth's slip RMSE on the simulator's logs, and gains tuned at each H on held-out logs.
 
 The optimiser: the SMO's sign terms and its sliding/not-sliding switch make J piecewise smooth at best
 (a gain below the Lyapunov bound loses the sliding mode: J jumps), so no gradient method (IPOPT, as the

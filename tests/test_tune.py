@@ -204,7 +204,86 @@ def test_tune_command(tmp_path):
         v = load_vehicle(tmp_path / "tuned" / "vehicle.toml")
         assert v.tuning.meas_std[3] == pytest.approx(out["result"].values["yaw_rate_std"], rel=1e-5)
     with pytest.raises(tune.TuneError, match="--estimator"):
-        tune.tune(logs, veh, estimator="smo", out=tmp_path / "x", progress=None)
+        tune.tune(logs, veh, estimator="mhe", out=tmp_path / "x", progress=None)
+    with pytest.raises(tune.TuneError, match="--horizon"):
+        tune.tune(logs, veh, horizon=1.0, out=tmp_path / "x", progress=None)
+
+
+# -- the SMO: gains and cut-off by the H-ahead pose prediction error ---------------------------------------
+
+from slipest.models import smo_tune                                # noqa: E402
+from slipest.models.smo import DEFAULT_GAINS, SMO, SMOOptions     # noqa: E402
+
+
+def _smo_logs(specs, duration):
+    scs = [sim.make_scenario(n, seed=s, duration=duration) for n, s in specs]
+    return scs, [smo_tune.LogData(f"{n}-{s}", sc.t, sc.U, sc.Z, sc.mask) for (n, s), sc in zip(specs, scs)]
+
+
+def _slip_rmse(sc, X):
+    truth = np.column_stack([sc.extras["slips"][s] for s in ("i_l", "i_r")])
+    j = [sc.model.state_index(s) for s in ("i_l", "i_r")]
+    ok = np.isfinite(truth)
+    return float(np.sqrt(np.mean((X[:, j][ok] - truth[ok]) ** 2)))
+
+
+def test_smo_criterion_runs_the_smo_and_ranks_true_slips_first():
+    """The criterion's SMO estimates are the runner's (bit for bit); with the true slips held it is lower
+    than with zero slips held over 1 s, and over one 20 ms step the two are within 1 % (why H is not a step)."""
+    (sc,), (lg,) = _smo_logs([("sim_turns", 0)], 10.0)
+    gains = {"Lv": 3.0, "La": 0.5, "Lw": 4.0, "L2": 0.7}
+    crit = smo_tune.Criterion(sc.model, SMOOptions(), sc.meas_std, [lg], 1.0)
+    X = crit.estimates(lg, gains, 0.3)
+    ref = SMO(sc.model, gains=gains, cutoff_hz=0.3).run(sc.t, sc.U, sc.Z, sc.mask).x
+    assert np.array_equal(X, ref)
+    slip = sc.model.slip_index
+    for h, separated in ((1.0, True), (0.02, False)):
+        c = smo_tune.Criterion(sc.model, SMOOptions(), sc.meas_std, [lg], h)
+        true_held, zero_held = X.copy(), X.copy()
+        true_held[:, slip], zero_held[:, slip] = sc.x_true[:, slip], 0.0
+        jt, jz = (float(np.sum(c.errors(0, Y)[1] ** 2)) for Y in (true_held, zero_held))
+        assert (jt < 0.8 * jz) if separated else (abs(jt - jz) < 0.01 * jz), (h, jt, jz)
+
+
+def test_smo_tune_improves_the_criterion_and_the_held_out_slips():
+    """Tuned on one simulated log (truth unused), the gains and cut-off lower the criterion there and the
+    truth's slip RMSE on a held-out log, against the defaults."""
+    scs, logs = _smo_logs([("sim_start_stop", 1)], 12.0)
+    (hsc,), held = _smo_logs([("sim_turns", 5)], 12.0)
+    model = scs[0].model
+    crit = smo_tune.Criterion(model, SMOOptions(), scs[0].meas_std, logs)
+    g0 = DEFAULT_GAINS["skid_steer"]
+    res = smo_tune.tune(crit, smo_tune.default_settings(model, g0, SMOOptions().cutoff_hz, logs), max_iter=25,
+                        progress=None)
+    assert res.criterion < 0.8 * res.criterion0
+    assert crit(res.gains(), res.values["cutoff_hz"]) == pytest.approx(res.criterion, rel=1e-12)
+    before = _slip_rmse(hsc, crit.estimates(held[0], g0, SMOOptions().cutoff_hz))
+    after = _slip_rmse(hsc, crit.estimates(held[0], res.gains(), res.values["cutoff_hz"]))
+    assert after < 0.8 * before, (before, after)
+
+
+def test_tune_smo_command(tmp_path):
+    """`slipest tune --estimator smo`: the [smo] section written (the file's comments kept, the tuned file
+    loads), the report with the held-out logs, the horizon from the vehicle file."""
+    from slipest import cli, simulate
+    from slipest.logs import load_vehicle
+
+    logs = [simulate.simulate("sim_turns", tmp_path / "s0", seed=0, duration=5.0)]
+    held = simulate.simulate("sim_turns", tmp_path / "v", seed=7, duration=5.0)
+    veh = tmp_path / "s0" / "vehicle.toml"
+    veh.write_text(veh.read_text() + "\n[smo]\nLv = 2.0   # my start\ntune_horizon = 0.8\n")
+    rc = cli.main(["tune", str(logs[0]), "--vehicle", str(veh), "--estimator", "smo", "--out", str(tmp_path / "t"),
+                   "--validate", str(held), "--max-iter", "4"])
+    assert rc == 0
+    report = (tmp_path / "t" / "report.md").read_text()
+    assert "## Held-out logs (--validate)" in report and "0.8 s ahead" in report
+    assert (tmp_path / "t" / "prediction.png").stat().st_size > 0
+    text = (tmp_path / "t" / "vehicle.toml").read_text()
+    assert "# m per antenna and axis" in text and "tune_horizon = 0.8" in text
+    v = load_vehicle(tmp_path / "t" / "vehicle.toml")
+    assert set(v.smo) == {"Lv", "La", "Lw", "L2", "cutoff_hz", "tune_horizon"}
+    assert cli.main(["tune", str(logs[0]), "--vehicle", str(veh), "--estimator", "smo", "--out", str(tmp_path / "x"),
+                     "--horizon", "-1"]) == 2
 
 
 # -- smoothers ---------------------------------------------------------------------------------------
