@@ -5,8 +5,9 @@ its slip estimates predict the measured pose. The criterion, for one log::
 
     J = sum_j  sum_c ( (z_j,c - h_c(x^_j|k))^2 / sigma_c^2 )                                (1)
 
-over every step j whose observer channels (the pose: X, Y, heading) are measured and that has a step k
-with t_k <= t_j - H (the last such k); ``x^_j|k`` is the SMO's estimate at k dead-reckoned to j with the
+over every step j at which any of the observer's channels (the pose: X, Y, heading; the single wheel's
+X, Y, wheel angle) is measured, and the channels c measured there, that has a step k with t_k <= t_j - H
+(the last such k); ``x^_j|k`` is the SMO's estimate at k dead-reckoned to j with the
 model's kinematics (its RK4 step ``f_disc``), the logged wheel speeds and the slip estimates of k held,
 no correction; ``sigma_c`` the declared std of the channel (the vehicle file's [noise]); heading errors
 wrapped. The total is the sum over the logs. No truth is used.
@@ -113,9 +114,9 @@ class Criterion:
         self.evaluations = 0
 
     def _pairs(self, lg: LogData):
-        """(j, k) of eq. (1): every step j with its observer channels measured, and k the last step at or
-        before t_j - H (no pair when the log starts later)."""
-        pose = np.all(lg.mask[:, :SMO_CHANNELS] == 1, axis=1)
+        """(j, k) of eq. (1): every step j with one of its observer channels measured, and k the last step
+        at or before t_j - H (no pair when the log starts later)."""
+        pose = np.any(lg.mask[:, :SMO_CHANNELS] == 1, axis=1)
         j = np.nonzero(pose)[0]
         k = np.searchsorted(lg.t, lg.t[j] - self.horizon, side="right") - 1
         ok = k >= 0
@@ -143,7 +144,8 @@ class Criterion:
         return np.vstack([smo.state_estimate()[None, :], x])
 
     def errors(self, i: int, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(t_j, normalised errors (n, SMO_CHANNELS)) of eq. (1) of log i, from the estimates X."""
+        """(t_j, normalised errors (n, SMO_CHANNELS)) of eq. (1) of log i, from the estimates X; 0 where the
+        channel is not measured."""
         lg, (j, k) = self.logs[i], self._starts[i]
         m = self.model
         if j.size == 0:
@@ -163,7 +165,7 @@ class Criterion:
         e = lg.Z[j, :SMO_CHANNELS] - z
         ang = m.angle_measurement_mask[:SMO_CHANNELS]
         e[:, ang] = wrap_angle(e[:, ang])
-        return lg.t[j], e / self.std
+        return lg.t[j], lg.mask[j, :SMO_CHANNELS] * e / self.std
 
     def per_log(self, gains: dict, cutoff_hz: float) -> list[float]:
         """Eq. (1) of each log (inf where the SMO's state went non-finite)."""
@@ -179,7 +181,7 @@ class Criterion:
 
     @property
     def n_terms(self) -> int:
-        """Pose fixes that enter eq. (1), over the logs."""
+        """Steps with a pose fix (one channel at least) that enter eq. (1), over the logs."""
         return int(sum(j.size for j, _ in self._starts))
 
 
