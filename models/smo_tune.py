@@ -44,8 +44,11 @@ from .smo import DEFAULT_GAINS, GAIN_NAMES, SMO, SMOOptions, design_lowpass, SMO
 
 #: Default horizon H (s) of the prediction error (module doc: why about a second).
 HORIZON_S = 1.0
-#: Bounds of a tuned setting: its start value divided and multiplied by this.
+#: Bounds of a tuned gain: its start value divided and multiplied by this.
 BOUND_FACTOR = 10.0
+#: The cut-off's lower bound: its start value divided by this (on the simulator's logs the criterion and
+#: the truth's slip RMSE both go on falling below start / 10: docs/results/smo_tune.md).
+CUTOFF_LOW_FACTOR = 100.0
 #: The cut-off's upper bound, as a fraction of the logs' sample rate (the Butterworth stays below Nyquist).
 CUTOFF_MAX_FRACTION = 0.25
 #: A setting within this (in log) of a bound is "at the bound".
@@ -78,8 +81,8 @@ class LogData:
 
 def default_settings(model: Model, gains: dict, cutoff_hz: float, logs: list[LogData]) -> list[Setting]:
     """The model's gains and the cut-off, started at the given values (the model's defaults where not
-    given), each bounded by :data:`BOUND_FACTOR`; the cut-off also below :data:`CUTOFF_MAX_FRACTION` of the
-    fastest log's median sample rate."""
+    given), each bounded by :data:`BOUND_FACTOR` (the cut-off's lower bound: :data:`CUTOFF_LOW_FACTOR`); the
+    cut-off also below :data:`CUTOFF_MAX_FRACTION` of the fastest log's median sample rate."""
     kind = model.spec.kind
     out = []
     for k in GAIN_NAMES[kind]:
@@ -92,7 +95,7 @@ def default_settings(model: Model, gains: dict, cutoff_hz: float, logs: list[Log
     if not cutoff_hz < hi:
         raise ValueError(f"[smo] cutoff_hz = {cutoff_hz}: not below {CUTOFF_MAX_FRACTION:g} of the logs' "
                          f"{rate:.3g} Hz sample rate")
-    out.append(Setting("cutoff_hz", float(cutoff_hz), cutoff_hz / BOUND_FACTOR, hi))
+    out.append(Setting("cutoff_hz", float(cutoff_hz), cutoff_hz / CUTOFF_LOW_FACTOR, hi))
     return out
 
 

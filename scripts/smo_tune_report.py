@@ -28,7 +28,7 @@ FIT = [("sim_turns", 0), ("sim_start_stop", 1)]
 #: scenario not fitted (sim_spiral: another trajectory, other terrains).
 HELD = [("sim_turns", 10), ("sim_start_stop", 11), ("sim_spiral", 12)]
 SCALES = (0.5, 1.0, 2.0, 4.0)
-CUTOFFS = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
+CUTOFFS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
 
 
 def logs_of(specs, duration):

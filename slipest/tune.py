@@ -449,8 +449,8 @@ def smo_report_text(argv, vehicle, opts, h, res, crit, fit_logs, c0, c1, held, h
              "yes" if s.name in res.at_bound else "no"] for s in res.settings]
     lines.append("## Tuned settings\n\n" + markdown_table(["setting", "start (vehicle file)", "tuned", "bounds",
                                                            "at bound"], rows)
-                 + f"\n\nBounds: the start divided and multiplied by {smo_tune.BOUND_FACTOR:g} (the cut-off also "
-                 f"below {smo_tune.CUTOFF_MAX_FRACTION:g} of the sample rate). "
+                 + f"\n\nBounds: the start divided and multiplied by {smo_tune.BOUND_FACTOR:g} (the cut-off: divided "
+                 f"by {smo_tune.CUTOFF_LOW_FACTOR:g}, and below {smo_tune.CUTOFF_MAX_FRACTION:g} of the sample rate). "
                  + (f"At a bound: {', '.join(res.at_bound)}: the criterion would go further; widen the start in the "
                     "vehicle file to let it." if res.at_bound else "None at a bound.")
                  + "\n\n![prediction errors](prediction.png)\n")
