@@ -576,6 +576,8 @@ VEHICLE_CASES = {
     "scale 1e300": (lambda t: t.replace('column = "wheel_l"', 'column = "wheel_l"\nscale = 1e300'), "scale =",
                     "[signals.wheel_left] scale: must be in [-1e+09, 1e+09], got 1e+300"),
     "SMO gain NaN": (lambda t: t + "\n[smo]\nLv = nan\n", "Lv =", "[smo] Lv: expected a number, got nan"),
+    "SMO tune horizon 0": (lambda t: t + "\n[smo]\ntune_horizon = 0\n", "tune_horizon =",
+                           "[smo] tune_horizon: must be in (0, 3600], got 0"),
     "MHE max_iter 0": (lambda t: t + "\n[mhe]\nmax_iter = 0\n", "max_iter =",
                        "[mhe] max_iter: max_iter: expected an integer from 1 to 1000, got 0"),
     "deeply nested TOML": (lambda t: t + "\n[smo]\nLv = " + "[" * 100_000 + "]" * 100_000 + "\n", None,
