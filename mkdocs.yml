@@ -45,6 +45,7 @@ nav:
       - Cortex-M, Release: bench/cortex-m-release.md
       - Reading a large CSV log: bench/big-csv.md
       - Outage runs (10^6 C steps): bench/outage-runs.md
+      - Fuzzing the C API: bench/fuzz.md
 markdown_extensions:
   - admonition
   - tables

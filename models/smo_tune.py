@@ -79,23 +79,41 @@ class LogData:
         self.Z = np.where(self.mask == 1, self.Z, 0.0)   # the runners' convention: masked entries 0
 
 
-def default_settings(model: Model, gains: dict, cutoff_hz: float, logs: list[LogData]) -> list[Setting]:
+def default_settings(model: Model, gains: dict, cutoff_hz: float, logs: list[LogData],
+                     bounds: dict | None = None) -> list[Setting]:
     """The model's gains and the cut-off, started at the given values (the model's defaults where not
     given), each bounded by :data:`BOUND_FACTOR` (the cut-off's lower bound: :data:`CUTOFF_LOW_FACTOR`); the
-    cut-off also below :data:`CUTOFF_MAX_FRACTION` of the fastest log's median sample rate."""
+    cut-off also below :data:`CUTOFF_MAX_FRACTION` of the fastest log's median sample rate. ``bounds``:
+    name -> (lower, upper) replacing those (the vehicle file's ``[tune.bounds]``)."""
     kind = model.spec.kind
+    bounds = bounds or {}
     out = []
+
+    def add(name, v, lo, hi):
+        lo, hi = bounds.get(name, (lo, hi))
+        if not (0 < lo <= v <= hi):
+            raise ValueError(f"{name}: start {v:g} not within its bounds [{lo:g}, {hi:g}]")
+        out.append(Setting(name, v, lo, hi))
+
     for k in GAIN_NAMES[kind]:
         v = float(gains.get(k, DEFAULT_GAINS[kind][k]))
         if not v > 0:
             raise ValueError(f"[smo] {k} = {v}: a gain tuned in the log must start > 0")
-        out.append(Setting(k, v, v / BOUND_FACTOR, v * BOUND_FACTOR))
+        add(k, v, v / BOUND_FACTOR, v * BOUND_FACTOR)
     rate = max(1.0 / float(np.median(np.diff(lg.t))) for lg in logs)
-    hi = min(cutoff_hz * BOUND_FACTOR, CUTOFF_MAX_FRACTION * rate)
+    nyquist = CUTOFF_MAX_FRACTION * rate
+    hi = min(cutoff_hz * BOUND_FACTOR, nyquist)
     if not cutoff_hz < hi:
         raise ValueError(f"[smo] cutoff_hz = {cutoff_hz}: not below {CUTOFF_MAX_FRACTION:g} of the logs' "
                          f"{rate:.3g} Hz sample rate")
-    out.append(Setting("cutoff_hz", float(cutoff_hz), cutoff_hz / CUTOFF_LOW_FACTOR, hi))
+    add("cutoff_hz", float(cutoff_hz), cutoff_hz / CUTOFF_LOW_FACTOR, hi)
+    if out[-1].upper > nyquist:
+        raise ValueError(f"cutoff_hz: upper bound {out[-1].upper:g} not below {CUTOFF_MAX_FRACTION:g} of the "
+                         f"logs' {rate:.3g} Hz sample rate")
+    unknown = set(bounds) - {st.name for st in out}
+    if unknown:
+        raise ValueError(f"bounds given for {', '.join(sorted(unknown))}, which are not tuned "
+                         f"(tuned: {', '.join(st.name for st in out)})")
     return out
 
 

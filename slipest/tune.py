@@ -397,6 +397,11 @@ def tune_smo(log_paths, vehicle_path, out, validate, leave_one_out, max_iter, ar
         settings = smo_tune.default_settings(model, gains, opts.cutoff_hz, fit_logs)
     except ValueError as e:
         raise TuneError(f"{vehicle.path}: {e}") from None
+    if vehicle.tune_bounds:
+        try:
+            settings = smo_tune.default_settings(model, gains, opts.cutoff_hz, fit_logs, vehicle.tune_bounds)
+        except ValueError as e:   # a [tune.bounds] entry for a setting not tuned, or not around its start
+            raise TuneError(f"{vehicle.where('tune.bounds')}: [tune.bounds]: {e}") from None
     if crit.n_terms == 0:
         raise TuneError(f"no pose fix {h:g} s after a step in the logs: nothing to score (--horizon)")
     print(f"slipest tune: {len(fit_logs)} log(s), smo, tuning {', '.join(s.name for s in settings)} by the pose "

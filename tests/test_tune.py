@@ -314,6 +314,18 @@ def test_bounds_from_the_vehicle_file(tmp_path):
         spec('antenna_std = [0.001, 0.1]\n')
     with pytest.raises(tune.TuneError, match=r"\[tune.bounds\]: process_std.phi: start .* not within its bounds"):
         spec('"process_std.phi" = [1.0, 2.0]\n')
+    # the SMO's tuning takes them too: its gains' and cut-off's names
+    veh.write_text(base + "\n[tune.bounds]\ncutoff_hz = [0.001, 2.0]\nLv = [0.1, 50.0]\n")
+    vehicle, model, logs = tune.load_logs([log], veh)
+    from slipest.models import smo_tune
+
+    opts, gains, _, slogs = tune.smo_setup(vehicle, model, logs, None)
+    got = {st.name: (st.lower, st.upper) for st in
+           smo_tune.default_settings(model, gains, opts.cutoff_hz, slogs, vehicle.tune_bounds)}
+    assert got["cutoff_hz"] == (0.001, 2.0) and got["Lv"] == (0.1, 50.0)
+    veh.write_text(base + "\n[tune.bounds]\nyaw_rate_std = [0.001, 0.1]\n")
+    with pytest.raises(tune.TuneError, match=r"\[tune.bounds\]: bounds given for yaw_rate_std, which are not tuned"):
+        tune.tune([log], veh, estimator="smo", out=tmp_path / "x", progress=None)
     veh.write_text(base + '\n[tune.bounds]\n"process_std.phi" = [0.5, 1e-5]\n')
     with pytest.raises(LogError, match=rf"vehicle.toml:{at}: \[tune.bounds\] process_std.phi: expected 0 < lower < upper"):
         load_vehicle(veh)
