@@ -29,7 +29,7 @@ nav:
       - Sensors before/after: results/sim_before_after.md
       - Health before/after: results/health.md
       - Noise tuning: results/tune.md
-      - SMO tuning: results/smo_tune.md
+      - SMO tuning: bench/smo-tune.md
       - MHE benchmark: results/mhe_bench.md
       - MHE real-time iteration: results/mhe_rti.md
       - Lean SMO: results/smo_lean.md

@@ -15,10 +15,10 @@ wrapped. The total is the sum over the logs. No truth is used.
 Why a horizon H of about a second (:data:`HORIZON_S`) and not one step: over one 20 ms step the pose moves
 by V dt, and a slip error di changes that by V dt di (1 mm for di = 0.05 at 1 m/s), far below the GNSS
 noise (cm): the one-step error is the measurement noise whatever the slips. With the true slips held it
-is within 1 % of the error with zero slips held (tests/test_tune.py; docs/results/smo_tune.md), so it
+is within 1 % of the error with zero slips held (tests/test_tune.py; docs/bench/smo-tune.md), so it
 cannot tell good slip estimates from none. Over H the slip error grows to V H di (5 cm at 1 s), above
 the noise, while H stays short against the time the slips change over (terrain, turns: seconds).
-docs/results/smo_tune.md (scripts/smo_tune_report.py) shows the criterion at H from one step
+docs/bench/smo-tune.md (scripts/smo_tune_report.py) shows the criterion at H from one step
 to 2 s against the truth's slip RMSE on the simulator's logs, and gains tuned at each H on held-out logs.
 
 The optimiser: the SMO's sign terms and its sliding/not-sliding switch make J piecewise smooth at best
@@ -47,7 +47,7 @@ HORIZON_S = 1.0
 #: Bounds of a tuned gain: its start value divided and multiplied by this.
 BOUND_FACTOR = 10.0
 #: The cut-off's lower bound: its start value divided by this (on the simulator's logs the criterion and
-#: the truth's slip RMSE both go on falling below start / 10: docs/results/smo_tune.md).
+#: the truth's slip RMSE both go on falling below start / 10: docs/bench/smo-tune.md).
 CUTOFF_LOW_FACTOR = 100.0
 #: The cut-off's upper bound, as a fraction of the logs' sample rate (the Butterworth stays below Nyquist).
 CUTOFF_MAX_FRACTION = 0.25

@@ -1,6 +1,6 @@
 """`slipest tune --estimator smo` on the simulator's logs (truth known, never given to the tuner): does its
 criterion, the pose prediction error over a horizon H, rank the SMO's settings as the truth's slip RMSE
-does, and do the tuned settings beat the defaults on held-out logs? Writes docs/results/smo_tune.md.
+does, and do the tuned settings beat the defaults on held-out logs? Writes docs/bench/smo-tune.md (scripts/docpage.py).
 
 1. a grid of settings (all gains scaled together, times the cut-off) on the fit logs: the criterion at
    several horizons (one step, 20 ms, among them) against the truth's slip RMSE, and their rank correlation;
@@ -150,8 +150,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    args = sys.argv[1:]
-    if not any(x.startswith("--page") or x == "--no-page" for x in args):
-        args = ["--page", str(docpage.ROOT / "docs" / "results" / "smo_tune.md")] + args
     sys.exit(docpage.main(main, "smo-tune", "Tuning the SMO by its pose prediction error: `slipest tune --estimator smo` "
-                                            "on the simulator", args))
+                                            "on the simulator"))
