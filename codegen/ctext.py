@@ -19,6 +19,9 @@ a comment (``/* ekf_step:(x[6],...) */``) or a string (``"x"``) is never touched
   skip an input (read as 0) or an output. The slipest runtime always passes every pointer, and on a
   Cortex-M4 each guard is a load, a compare and a branch per element (a third of the EKF step's
   instructions); the generated functions therefore require every ``arg[i]`` and ``res[i]`` non-NULL.
+- :func:`sincos_pairs`: the float build. Where a generated function takes ``slip_sinf`` and
+  ``slip_cosf`` of one variable (a heading's rotation), one ``slip_sincosf`` call gives both (one
+  range reduction instead of two; the same bits, runtime_c/tests/test_math_f.c).
 - :func:`double_math_calls`: the double math calls left in a text (the float build's test).
 """
 
@@ -134,7 +137,59 @@ def float_math(text: str) -> str:
     inc = "#include <math.h>\n"
     if used and inc in text:
         text = text.replace(inc, inc + f'#include "{MATH_F_HEADER}"\n', 1)
-    return text
+    return sincos_pairs(text)
+
+
+_TRIG_CALL = re.compile(r"^(\s*)(\w+)=slip_(sin|cos)f\((\w+)\);$")
+_ASSIGNS = re.compile(r"^\s*(\w+)=")
+_FUNC_OPEN = re.compile(r"^[A-Za-z_][^;]*\)\s*\{$")
+
+
+def sincos_pairs(text: str) -> str:
+    """One ``slip_sincosf`` for each ``slip_sinf(v)`` and ``slip_cosf(v)`` pair of a function body (the
+    CasADi statement form ``a1=slip_cosf(a0);``): the first of the two becomes ``slip_sc0=slip_sincosf(a0);
+    a1=slip_sc0.c;``, the second ``a2=slip_sc0.s;``; paired only while ``v`` is not assigned between them
+    and within straight-line code (no brace between them); ``slip_sincosf_t slip_sc0, ...;`` is declared
+    at the top of that function's body."""
+    lines = text.split("\n")
+    used: set[int] = set()
+    repl: dict[int, str] = {}
+    temps: dict[int, int] = {}  # function header line -> temporaries declared
+    func = None
+    for i, line in enumerate(lines):
+        if _FUNC_OPEN.match(line):
+            func = i
+            continue
+        if line.startswith("}"):
+            func = None
+        m = _TRIG_CALL.match(line)
+        if func is None or m is None or i in used or m.group(2) == m.group(4):
+            continue
+        indent, target, kind, var = m.groups()
+        for j in range(i + 1, len(lines)):
+            other = lines[j]
+            if "{" in other or "}" in other:
+                break
+            mj = _TRIG_CALL.match(other)
+            if mj and mj.group(4) == var and mj.group(3) != kind and j not in used:
+                k = temps.get(func, 0)
+                temps[func] = k + 1
+                t = f"slip_sc{k}"
+                repl[i] = f"{indent}{t}=slip_sincosf({var}); {target}={t}.{kind[0]};"
+                repl[j] = f"{mj.group(1)}{mj.group(2)}={t}.{mj.group(3)[0]};"
+                used.update((i, j))
+                break
+            ma = _ASSIGNS.match(other)
+            if ma and ma.group(1) == var:
+                break
+    if not repl:
+        return text
+    out = []
+    for i, line in enumerate(lines):
+        out.append(repl.get(i, line))
+        if i in temps:
+            out.append("  slip_sincosf_t " + ", ".join(f"slip_sc{k}" for k in range(temps[i])) + ";")
+    return "\n".join(out)
 
 
 _ARG_GUARD = re.compile(r"\barg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0\b")

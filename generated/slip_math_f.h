@@ -44,6 +44,12 @@ extern "C" {
 
 SLIP_MATH_F_CONST float slip_sinf(float x);
 SLIP_MATH_F_CONST float slip_cosf(float x);
+/** sin and cos of one argument with one reduction, each the same bits as slip_sinf / slip_cosf (the
+ *  float build calls it where the generated code takes both of one value: ctext.sincos_pairs). */
+typedef struct slip_sincosf {
+    float s, c;
+} slip_sincosf_t;
+SLIP_MATH_F_CONST slip_sincosf_t slip_sincosf(float x);
 SLIP_MATH_F_CONST float slip_tanf(float x);
 SLIP_MATH_F_CONST float slip_atanf(float x);
 SLIP_MATH_F_CONST float slip_atan2f(float y, float x);

@@ -102,6 +102,7 @@ static const casadi_int casadi_s4[3] = {1, 1, 1};
 
 /* slip_single_wheel_ekf_step_f:(x[5],L[5x5],u[2],z[3],mask[3],dt,q[5],r[3],p[2])->(x_next[5],L_next[5x5],P_next[5x5],innovation[3],nis,observable[5],min_pivot) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -118,16 +119,16 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=3.f;
   a04=arg[2][0];
   a05=arg[2][1];
-  a06=slip_cosf(a05);
+  slip_sc0=slip_sincosf(a05); a06=slip_sc0.c;
   a07=arg[0][4];
-  a08=slip_sinf(a07);
+  slip_sc1=slip_sincosf(a07); a08=slip_sc1.s;
   a09=5.0000000000000000e-01f;
   a10=2.f;
-  a11=slip_cosf(a07);
+  a11=slip_sc1.c;
   a12=(a10/a11);
   a13=(a09*a12);
   a14=(a08*a13);
-  a05=slip_sinf(a05);
+  a05=slip_sc0.s;
   a15=(a14*a05);
   a15=(a06-a15);
   a15=(a04*a15);
@@ -1123,6 +1124,7 @@ int slip_single_wheel_ekf_step_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 
 /* slip_single_wheel_ekf_gate_f:(x[5],L[5x5],u[2],z[3],mask[3],dt,q[5],r[3],p[2])->(group_nis[2]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -1139,15 +1141,15 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=3.f;
   a07=arg[2][0];
   a08=arg[2][1];
-  a09=slip_cosf(a08);
+  slip_sc0=slip_sincosf(a08); a09=slip_sc0.c;
   a10=arg[0][4];
-  a11=slip_sinf(a10);
+  slip_sc1=slip_sincosf(a10); a11=slip_sc1.s;
   a12=2.f;
-  a10=slip_cosf(a10);
+  a10=slip_sc1.c;
   a13=(a12/a10);
   a14=(a01*a13);
   a15=(a11*a14);
-  a08=slip_sinf(a08);
+  a08=slip_sc0.s;
   a16=(a15*a08);
   a16=(a09-a16);
   a16=(a07*a16);

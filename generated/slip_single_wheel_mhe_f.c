@@ -441,6 +441,7 @@ int slip_single_wheel_mhe_arrival_f_work_bytes(casadi_int *sz_arg, casadi_int* s
 
 /* slip_single_wheel_mhe_stage_f:(x_prev[5],x[5],u[2],dt,z[3],m[3],node,xbar[5],q[5],r[3],p[2])->(cost,g_prev[5],g[5],H_pp[5x5],H_pc[5x5],H_cc[5x5]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -460,15 +461,15 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=3.f;
   a08=arg[2][0];
   a09=arg[2][1];
-  a10=slip_cosf(a09);
+  slip_sc0=slip_sincosf(a09); a10=slip_sc0.c;
   a11=arg[0][4];
-  a12=slip_sinf(a11);
+  slip_sc1=slip_sincosf(a11); a12=slip_sc1.s;
   a13=2.f;
-  a14=slip_cosf(a11);
+  a14=slip_sc1.c;
   a13=(a13/a14);
   a15=(a00*a13);
   a16=(a12*a15);
-  a09=slip_sinf(a09);
+  a09=slip_sc0.s;
   a17=(a16*a09);
   a17=(a10-a17);
   a17=(a08*a17);
@@ -1049,6 +1050,7 @@ int slip_single_wheel_mhe_arrival_cost_f_work_bytes(casadi_int *sz_arg, casadi_i
 
 /* slip_single_wheel_mhe_stage_cost_f:(x_prev[5],x[5],u[2],dt,z[3],m[3],node,xbar[5],q[5],r[3],p[2])->(cost) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16;
@@ -1066,15 +1068,15 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=3.f;
   a08=arg[2][0];
   a09=arg[2][1];
-  a10=slip_cosf(a09);
+  slip_sc0=slip_sincosf(a09); a10=slip_sc0.c;
   a11=arg[0][4];
-  a12=slip_sinf(a11);
+  slip_sc1=slip_sincosf(a11); a12=slip_sc1.s;
   a13=2.f;
-  a14=slip_cosf(a11);
+  a14=slip_sc1.c;
   a13=(a13/a14);
   a13=(a00*a13);
   a12=(a12*a13);
-  a09=slip_sinf(a09);
+  a09=slip_sc0.s;
   a13=(a12*a09);
   a13=(a10-a13);
   a13=(a08*a13);

@@ -93,6 +93,7 @@ static const casadi_int casadi_s6[3] = {4, 1, 1};
 
 /* slip_single_wheel_smo_init_f:(x0[5],z0[3],m0[3],p[2])->(xo[24]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0;
   (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=arg[0][0];
@@ -105,8 +106,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[0][3]=a0;
   a0=arg[0][4];
   res[0][4]=a0;
-  a1=slip_sinf(a0);
-  a0=slip_cosf(a0);
+  slip_sc0=slip_sincosf(a0); a1=slip_sc0.s;
+  a0=slip_sc0.c;
   a1=(a1/a0);
   res[0][5]=a1;
   a1=0.f;
@@ -220,6 +221,7 @@ int slip_single_wheel_smo_init_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 
 /* slip_single_wheel_smo_step_f:(xo[24],u[2],z[3],mask[3],dt,gains[3],lpf[6],p[2])->(xo_next[24],x[5],violation[2],observable[5],bound[2],bound_model[2],s[3],eq[4],model_observable[5]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -233,7 +235,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=arg[2][0];
   a04=(a03*a00);
   a05=arg[1][1];
-  a06=slip_cosf(a05);
+  slip_sc0=slip_sincosf(a05); a06=slip_sc0.c;
   a07=0.f;
   a08=arg[0][0];
   a09=arg[4][0];
@@ -243,7 +245,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a08+a12);
   a12=(a04-a12);
   a13=(a06*a12);
-  a05=slip_sinf(a05);
+  a05=slip_sc0.s;
   a14=arg[2][1];
   a15=(a14*a01);
   a16=arg[0][1];

@@ -102,6 +102,7 @@ static const casadi_int casadi_s4[3] = {1, 1, 1};
 
 /* slip_single_wheel_ukf_step_f:(x[5],L[5x5],u[2],z[3],mask[3],dt,q[5],r[3],p[2])->(x_next[5],L_next[5x5],P_next[5x5],innovation[3],nis,observable[5],min_pivot) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3, slip_sc4, slip_sc5, slip_sc6, slip_sc7, slip_sc8, slip_sc9, slip_sc10, slip_sc11;
   (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -121,16 +122,16 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a003=3.f;
   a004=arg[2][0];
   a005=arg[2][1];
-  a006=slip_cosf(a005);
+  slip_sc0=slip_sincosf(a005); a006=slip_sc0.c;
   a007=arg[0][4];
-  a008=slip_sinf(a007);
+  slip_sc1=slip_sincosf(a007); a008=slip_sc1.s;
   a009=5.0000000000000000e-01f;
   a010=2.f;
-  a011=slip_cosf(a007);
+  a011=slip_sc1.c;
   a011=(a010/a011);
   a011=(a009*a011);
   a008=(a008*a011);
-  a005=slip_sinf(a005);
+  a005=slip_sc0.s;
   a011=(a008*a005);
   a011=(a006-a011);
   a011=(a004*a011);
@@ -147,8 +148,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a015=arg[1][4];
   a016=(a013*a015);
   a017=(a007+a016);
-  a018=slip_sinf(a017);
-  a017=slip_cosf(a017);
+  slip_sc2=slip_sincosf(a017); a018=slip_sc2.s;
+  a017=slip_sc2.c;
   a017=(a010/a017);
   a017=(a009*a017);
   a018=(a018*a017);
@@ -166,8 +167,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a020=arg[1][9];
   a021=(a013*a020);
   a022=(a007+a021);
-  a023=slip_sinf(a022);
-  a022=slip_cosf(a022);
+  slip_sc3=slip_sincosf(a022); a023=slip_sc3.s;
+  a022=slip_sc3.c;
   a022=(a010/a022);
   a022=(a009*a022);
   a023=(a023*a022);
@@ -185,8 +186,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a022=arg[1][14];
   a025=(a013*a022);
   a026=(a007+a025);
-  a027=slip_sinf(a026);
-  a026=slip_cosf(a026);
+  slip_sc4=slip_sincosf(a026); a027=slip_sc4.s;
+  a026=slip_sc4.c;
   a026=(a010/a026);
   a026=(a009*a026);
   a027=(a027*a026);
@@ -204,8 +205,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a026=arg[1][19];
   a029=(a013*a026);
   a030=(a007+a029);
-  a031=slip_sinf(a030);
-  a030=slip_cosf(a030);
+  slip_sc5=slip_sincosf(a030); a031=slip_sc5.s;
+  a030=slip_sc5.c;
   a030=(a010/a030);
   a030=(a009*a030);
   a031=(a031*a030);
@@ -223,8 +224,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a030=arg[1][24];
   a033=(a013*a030);
   a034=(a007+a033);
-  a035=slip_sinf(a034);
-  a034=slip_cosf(a034);
+  slip_sc6=slip_sincosf(a034); a035=slip_sc6.s;
+  a034=slip_sc6.c;
   a034=(a010/a034);
   a034=(a009*a034);
   a035=(a035*a034);
@@ -240,8 +241,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a034=(a011*a036);
   a017=(a017+a034);
   a034=(a007-a016);
-  a037=slip_sinf(a034);
-  a034=slip_cosf(a034);
+  slip_sc7=slip_sincosf(a034); a037=slip_sc7.s;
+  a034=slip_sc7.c;
   a034=(a010/a034);
   a034=(a009*a034);
   a037=(a037*a034);
@@ -258,8 +259,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a014=(a011*a038);
   a017=(a017+a014);
   a014=(a007-a021);
-  a034=slip_sinf(a014);
-  a014=slip_cosf(a014);
+  slip_sc8=slip_sincosf(a014); a034=slip_sc8.s;
+  a014=slip_sc8.c;
   a014=(a010/a014);
   a014=(a009*a014);
   a034=(a034*a014);
@@ -275,8 +276,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a014=(a011*a039);
   a017=(a017+a014);
   a014=(a007-a025);
-  a040=slip_sinf(a014);
-  a014=slip_cosf(a014);
+  slip_sc9=slip_sincosf(a014); a040=slip_sc9.s;
+  a014=slip_sc9.c;
   a014=(a010/a014);
   a014=(a009*a014);
   a040=(a040*a014);
@@ -292,8 +293,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a014=(a011*a041);
   a017=(a017+a014);
   a014=(a007-a029);
-  a042=slip_sinf(a014);
-  a014=slip_cosf(a014);
+  slip_sc10=slip_sincosf(a014); a042=slip_sc10.s;
+  a014=slip_sc10.c;
   a014=(a010/a014);
   a014=(a009*a014);
   a042=(a042*a014);
@@ -309,8 +310,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a014=(a011*a043);
   a017=(a017+a014);
   a014=(a007-a033);
-  a044=slip_sinf(a014);
-  a014=slip_cosf(a014);
+  slip_sc11=slip_sincosf(a014); a044=slip_sc11.s;
+  a014=slip_sc11.c;
   a014=(a010/a014);
   a014=(a009*a014);
   a044=(a044*a014);
@@ -2900,6 +2901,7 @@ int slip_single_wheel_ukf_step_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 
 /* slip_single_wheel_ukf_gate_f:(x[5],L[5x5],u[2],z[3],mask[3],dt,q[5],r[3],p[2])->(group_nis[2]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3, slip_sc4, slip_sc5, slip_sc6, slip_sc7, slip_sc8, slip_sc9, slip_sc10, slip_sc11;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -2918,15 +2920,15 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=3.f;
   a07=arg[2][0];
   a08=arg[2][1];
-  a09=slip_cosf(a08);
+  slip_sc0=slip_sincosf(a08); a09=slip_sc0.c;
   a10=arg[0][4];
-  a11=slip_sinf(a10);
+  slip_sc1=slip_sincosf(a10); a11=slip_sc1.s;
   a12=2.f;
-  a13=slip_cosf(a10);
+  a13=slip_sc1.c;
   a13=(a12/a13);
   a13=(a01*a13);
   a11=(a11*a13);
-  a08=slip_sinf(a08);
+  a08=slip_sc0.s;
   a13=(a11*a08);
   a13=(a09-a13);
   a13=(a07*a13);
@@ -2943,8 +2945,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a17=arg[1][4];
   a17=(a15*a17);
   a18=(a10+a17);
-  a19=slip_sinf(a18);
-  a18=slip_cosf(a18);
+  slip_sc2=slip_sincosf(a18); a19=slip_sc2.s;
+  a18=slip_sc2.c;
   a18=(a12/a18);
   a18=(a01*a18);
   a19=(a19*a18);
@@ -2962,8 +2964,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=arg[1][9];
   a21=(a15*a21);
   a22=(a10+a21);
-  a23=slip_sinf(a22);
-  a22=slip_cosf(a22);
+  slip_sc3=slip_sincosf(a22); a23=slip_sc3.s;
+  a22=slip_sc3.c;
   a22=(a12/a22);
   a22=(a01*a22);
   a23=(a23*a22);
@@ -2981,8 +2983,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=arg[1][14];
   a22=(a15*a22);
   a25=(a10+a22);
-  a26=slip_sinf(a25);
-  a25=slip_cosf(a25);
+  slip_sc4=slip_sincosf(a25); a26=slip_sc4.s;
+  a25=slip_sc4.c;
   a25=(a12/a25);
   a25=(a01*a25);
   a26=(a26*a25);
@@ -3000,8 +3002,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=arg[1][19];
   a25=(a15*a25);
   a28=(a10+a25);
-  a29=slip_sinf(a28);
-  a28=slip_cosf(a28);
+  slip_sc5=slip_sincosf(a28); a29=slip_sc5.s;
+  a28=slip_sc5.c;
   a28=(a12/a28);
   a28=(a01*a28);
   a29=(a29*a28);
@@ -3019,8 +3021,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=arg[1][24];
   a28=(a15*a28);
   a31=(a10+a28);
-  a32=slip_sinf(a31);
-  a31=slip_cosf(a31);
+  slip_sc6=slip_sincosf(a31); a32=slip_sc6.s;
+  a31=slip_sc6.c;
   a31=(a12/a31);
   a31=(a01*a31);
   a32=(a32*a31);
@@ -3036,8 +3038,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a31=(a13*a33);
   a18=(a18+a31);
   a17=(a10-a17);
-  a31=slip_sinf(a17);
-  a17=slip_cosf(a17);
+  slip_sc7=slip_sincosf(a17); a31=slip_sc7.s;
+  a17=slip_sc7.c;
   a17=(a12/a17);
   a17=(a01*a17);
   a31=(a31*a17);
@@ -3054,8 +3056,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a16=(a13*a34);
   a18=(a18+a16);
   a21=(a10-a21);
-  a16=slip_sinf(a21);
-  a21=slip_cosf(a21);
+  slip_sc8=slip_sincosf(a21); a16=slip_sc8.s;
+  a21=slip_sc8.c;
   a21=(a12/a21);
   a21=(a01*a21);
   a16=(a16*a21);
@@ -3071,8 +3073,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a13*a17);
   a18=(a18+a21);
   a22=(a10-a22);
-  a21=slip_sinf(a22);
-  a22=slip_cosf(a22);
+  slip_sc9=slip_sincosf(a22); a21=slip_sc9.s;
+  a22=slip_sc9.c;
   a22=(a12/a22);
   a22=(a01*a22);
   a21=(a21*a22);
@@ -3088,8 +3090,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a13*a35);
   a18=(a18+a22);
   a25=(a10-a25);
-  a22=slip_sinf(a25);
-  a25=slip_cosf(a25);
+  slip_sc10=slip_sincosf(a25); a22=slip_sc10.s;
+  a25=slip_sc10.c;
   a25=(a12/a25);
   a25=(a01*a25);
   a22=(a22*a25);
@@ -3105,8 +3107,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a13*a36);
   a18=(a18+a25);
   a10=(a10-a28);
-  a28=slip_sinf(a10);
-  a10=slip_cosf(a10);
+  slip_sc11=slip_sincosf(a10); a28=slip_sc11.s;
+  a10=slip_sc11.c;
   a10=(a12/a10);
   a10=(a01*a10);
   a28=(a28*a10);

@@ -102,6 +102,7 @@ static const casadi_int casadi_s4[3] = {1, 1, 1};
 
 /* slip_skid_steer_ekf_step_f:(x[6],L[6x6],u[2],z[3],mask[3],dt,q[6],r[3],p[3])->(x_next[6],L_next[6x6],P_next[6x6],innovation[3],nis,observable[6],min_pivot) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3;
   (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -133,15 +134,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a013=2.f;
   a012=(a012/a013);
   a014=arg[0][2];
-  a015=slip_cosf(a014);
+  slip_sc0=slip_sincosf(a014); a015=slip_sc0.c;
   a016=arg[0][5];
-  a017=slip_sinf(a016);
+  slip_sc1=slip_sincosf(a016); a017=slip_sc1.s;
   a018=5.0000000000000000e-01f;
-  a019=slip_cosf(a016);
+  a019=slip_sc1.c;
   a020=(a013/a019);
   a021=(a018*a020);
   a022=(a017*a021);
-  a023=slip_sinf(a014);
+  a023=slip_sc0.s;
   a024=(a022*a023);
   a024=(a015-a024);
   a025=(a012*a024);
@@ -151,8 +152,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=(a011/a008);
   a027=(a026*a011);
   a027=(a014+a027);
-  a028=slip_cosf(a027);
-  a027=slip_sinf(a027);
+  slip_sc2=slip_sincosf(a027); a028=slip_sc2.c;
+  a027=slip_sc2.s;
   a029=(a022*a027);
   a029=(a028-a029);
   a030=(a012*a029);
@@ -161,8 +162,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a025=(a025+a030);
   a030=(a001*a011);
   a030=(a014+a030);
-  a031=slip_cosf(a030);
-  a030=slip_sinf(a030);
+  slip_sc3=slip_sincosf(a030); a031=slip_sc3.c;
+  a030=slip_sc3.s;
   a032=(a022*a030);
   a032=(a031-a032);
   a033=(a012*a032);
@@ -1743,6 +1744,7 @@ int slip_skid_steer_ekf_step_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
 
 /* slip_skid_steer_ekf_gate_f:(x[6],L[6x6],u[2],z[3],mask[3],dt,q[6],r[3],p[3])->(group_nis[2]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -1775,14 +1777,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=2.f;
   a11=(a11/a12);
   a13=arg[0][2];
-  a14=slip_cosf(a13);
+  slip_sc0=slip_sincosf(a13); a14=slip_sc0.c;
   a15=arg[0][5];
-  a16=slip_sinf(a15);
-  a15=slip_cosf(a15);
+  slip_sc1=slip_sincosf(a15); a16=slip_sc1.s;
+  a15=slip_sc1.c;
   a17=(a12/a15);
   a18=(a01*a17);
   a19=(a16*a18);
-  a20=slip_sinf(a13);
+  a20=slip_sc0.s;
   a21=(a19*a20);
   a21=(a14-a21);
   a22=(a11*a21);
@@ -1792,8 +1794,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a10/a09);
   a24=(a23*a10);
   a24=(a13+a24);
-  a25=slip_cosf(a24);
-  a24=slip_sinf(a24);
+  slip_sc2=slip_sincosf(a24); a25=slip_sc2.c;
+  a24=slip_sc2.s;
   a26=(a19*a24);
   a26=(a25-a26);
   a27=(a11*a26);
@@ -1802,8 +1804,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a22+a27);
   a27=(a04*a10);
   a27=(a13+a27);
-  a28=slip_cosf(a27);
-  a27=slip_sinf(a27);
+  slip_sc3=slip_sincosf(a27); a28=slip_sc3.c;
+  a27=slip_sc3.s;
   a29=(a19*a27);
   a29=(a28-a29);
   a30=(a11*a29);

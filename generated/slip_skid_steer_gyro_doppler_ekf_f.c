@@ -106,6 +106,7 @@ static const casadi_int casadi_s6[3] = {4, 1, 1};
 
 /* slip_skid_steer_gyro_doppler_ekf_step_f:(x[7],L[7x7],u[2],z[6],mask[6],dt,q[7],r[6],p[5])->(x_next[7],L_next[7x7],P_next[7x7],innovation[6],nis,observable[7],min_pivot) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3, slip_sc4;
   (void)iw; (void)w; (void)mem;
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -141,15 +142,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a013=2.f;
   a012=(a012/a013);
   a014=arg[0][2];
-  a015=slip_cosf(a014);
+  slip_sc0=slip_sincosf(a014); a015=slip_sc0.c;
   a016=arg[0][5];
-  a017=slip_sinf(a016);
+  slip_sc1=slip_sincosf(a016); a017=slip_sc1.s;
   a018=5.0000000000000000e-01f;
-  a019=slip_cosf(a016);
+  a019=slip_sc1.c;
   a020=(a013/a019);
   a021=(a018*a020);
   a022=(a017*a021);
-  a023=slip_sinf(a014);
+  a023=slip_sc0.s;
   a024=(a022*a023);
   a024=(a015-a024);
   a025=(a012*a024);
@@ -159,8 +160,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a011=(a011/a008);
   a027=(a026*a011);
   a027=(a014+a027);
-  a028=slip_cosf(a027);
-  a027=slip_sinf(a027);
+  slip_sc2=slip_sincosf(a027); a028=slip_sc2.c;
+  a027=slip_sc2.s;
   a029=(a022*a027);
   a029=(a028-a029);
   a030=(a012*a029);
@@ -169,8 +170,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a025=(a025+a030);
   a030=(a001*a011);
   a030=(a014+a030);
-  a031=slip_cosf(a030);
-  a030=slip_sinf(a030);
+  slip_sc3=slip_sincosf(a030); a031=slip_sc3.c;
+  a030=slip_sc3.s;
   a032=(a022*a030);
   a032=(a031-a032);
   a033=(a012*a032);
@@ -1573,12 +1574,12 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a149=(a149*a130);
   a067=(a067+a149);
   a149=arg[4][4];
-  a116=slip_cosf(a014);
+  slip_sc4=slip_sincosf(a014); a116=slip_sc4.c;
   a045=arg[8][4];
   a028=(a045*a008);
   a028=(a028-a003);
   a138=(a116*a028);
-  a063=slip_sinf(a014);
+  a063=slip_sc4.s;
   a003=(a022*a003);
   a137=arg[8][3];
   a008=(a137*a008);
@@ -3195,6 +3196,7 @@ int slip_skid_steer_gyro_doppler_ekf_step_f_work_bytes(casadi_int *sz_arg, casad
 
 /* slip_skid_steer_gyro_doppler_ekf_gate_f:(x[7],L[7x7],u[2],z[6],mask[6],dt,q[7],r[6],p[5])->(group_nis[4]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3, slip_sc4;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -3227,14 +3229,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=2.f;
   a13=(a13/a14);
   a15=arg[0][2];
-  a16=slip_cosf(a15);
+  slip_sc0=slip_sincosf(a15); a16=slip_sc0.c;
   a17=arg[0][5];
-  a18=slip_sinf(a17);
-  a17=slip_cosf(a17);
+  slip_sc1=slip_sincosf(a17); a18=slip_sc1.s;
+  a17=slip_sc1.c;
   a19=(a14/a17);
   a20=(a01*a19);
   a21=(a18*a20);
-  a22=slip_sinf(a15);
+  a22=slip_sc0.s;
   a23=(a21*a22);
   a23=(a16-a23);
   a24=(a13*a23);
@@ -3244,8 +3246,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a12/a10);
   a26=(a25*a12);
   a26=(a15+a26);
-  a27=slip_cosf(a26);
-  a26=slip_sinf(a26);
+  slip_sc2=slip_sincosf(a26); a27=slip_sc2.c;
+  a26=slip_sc2.s;
   a28=(a21*a26);
   a28=(a27-a28);
   a29=(a13*a28);
@@ -3254,8 +3256,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a24=(a24+a29);
   a29=(a04*a12);
   a29=(a15+a29);
-  a30=slip_cosf(a29);
-  a29=slip_sinf(a29);
+  slip_sc3=slip_sincosf(a29); a30=slip_sc3.c;
+  a29=slip_sc3.s;
   a31=(a21*a29);
   a31=(a30-a31);
   a32=(a13*a31);
@@ -3767,12 +3769,12 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a62=(a01<a63);
   a64=arg[3][4];
   a62=(a62?a64:0);
-  a64=slip_cosf(a15);
+  slip_sc4=slip_sincosf(a15); a64=slip_sc4.c;
   a16=arg[8][4];
   a36=(a12*a16);
   a36=(a13-a36);
   a23=(a64*a36);
-  a15=slip_sinf(a15);
+  a15=slip_sc4.s;
   a44=(a13*a21);
   a45=arg[8][3];
   a12=(a12*a45);

@@ -775,6 +775,7 @@ int slip_skid_steer_gyro_doppler_mhe_arrival_f_work_bytes(casadi_int *sz_arg, ca
 
 /* slip_skid_steer_gyro_doppler_mhe_stage_f:(x_prev[7],x[7],u[2],dt,z[6],m[6],node,xbar[7],q[7],r[6],p[5])->(cost,g_prev[7],g[7],H_pp[7x7],H_pc[7x7],H_cc[7x7]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3, slip_sc4, slip_sc5;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -811,14 +812,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=2.f;
   a14=(a14/a15);
   a16=arg[0][2];
-  a17=slip_cosf(a16);
+  slip_sc0=slip_sincosf(a16); a17=slip_sc0.c;
   a18=arg[0][5];
-  a19=slip_sinf(a18);
-  a20=slip_cosf(a18);
+  slip_sc1=slip_sincosf(a18); a19=slip_sc1.s;
+  a20=slip_sc1.c;
   a21=(a15/a20);
   a22=(a00*a21);
   a23=(a19*a22);
-  a24=slip_sinf(a16);
+  a24=slip_sc0.s;
   a25=(a23*a24);
   a25=(a17-a25);
   a26=(a14*a25);
@@ -828,8 +829,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13/a11);
   a28=(a27*a13);
   a28=(a16+a28);
-  a29=slip_cosf(a28);
-  a28=slip_sinf(a28);
+  slip_sc2=slip_sincosf(a28); a29=slip_sc2.c;
+  a28=slip_sc2.s;
   a30=(a23*a28);
   a30=(a29-a30);
   a31=(a14*a30);
@@ -838,8 +839,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a26+a31);
   a31=(a03*a13);
   a31=(a16+a31);
-  a32=slip_cosf(a31);
-  a31=slip_sinf(a31);
+  slip_sc3=slip_sincosf(a31); a32=slip_sc3.c;
+  a31=slip_sc3.s;
   a33=(a23*a31);
   a33=(a32-a33);
   a34=(a14*a33);
@@ -1023,16 +1024,16 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a68=sqrtf(a68);
   a55=(a55/a68);
   a68=arg[4][4];
-  a69=slip_cosf(a45);
+  slip_sc4=slip_sincosf(a45); a69=slip_sc4.c;
   a09=(a09+a51);
   a09=(a09/a15);
   a51=arg[10][4];
   a70=(a49*a51);
   a70=(a09-a70);
   a71=(a69*a70);
-  a45=slip_sinf(a45);
-  a72=slip_sinf(a53);
-  a53=slip_cosf(a53);
+  a45=slip_sc4.s;
+  slip_sc5=slip_sincosf(a53); a72=slip_sc5.s;
+  a53=slip_sc5.c;
   a15=(a15/a53);
   a73=(a00*a15);
   a74=(a72*a73);
@@ -1998,6 +1999,7 @@ int slip_skid_steer_gyro_doppler_mhe_arrival_cost_f_work_bytes(casadi_int *sz_ar
 
 /* slip_skid_steer_gyro_doppler_mhe_stage_cost_f:(x_prev[7],x[7],u[2],dt,z[6],m[6],node,xbar[7],q[7],r[6],p[5])->(cost) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3, slip_sc4, slip_sc5;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -2029,14 +2031,14 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=2.f;
   a14=(a14/a15);
   a16=arg[0][2];
-  a17=slip_cosf(a16);
+  slip_sc0=slip_sincosf(a16); a17=slip_sc0.c;
   a18=arg[0][5];
-  a19=slip_sinf(a18);
-  a20=slip_cosf(a18);
+  slip_sc1=slip_sincosf(a18); a19=slip_sc1.s;
+  a20=slip_sc1.c;
   a20=(a15/a20);
   a20=(a00*a20);
   a19=(a19*a20);
-  a20=slip_sinf(a16);
+  a20=slip_sc0.s;
   a21=(a19*a20);
   a21=(a17-a21);
   a21=(a14*a21);
@@ -2046,8 +2048,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13/a11);
   a22=(a22*a13);
   a22=(a16+a22);
-  a23=slip_cosf(a22);
-  a22=slip_sinf(a22);
+  slip_sc2=slip_sincosf(a22); a23=slip_sc2.c;
+  a22=slip_sc2.s;
   a24=(a19*a22);
   a24=(a23-a24);
   a24=(a14*a24);
@@ -2056,8 +2058,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a21+a24);
   a24=(a03*a13);
   a24=(a16+a24);
-  a25=slip_cosf(a24);
-  a24=slip_sinf(a24);
+  slip_sc3=slip_sincosf(a24); a25=slip_sc3.c;
+  a24=slip_sc3.s;
   a26=(a19*a24);
   a26=(a25-a26);
   a26=(a14*a26);
@@ -2241,16 +2243,16 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=sqrtf(a05);
   a01=(a01/a05);
   a05=arg[4][4];
-  a03=slip_cosf(a26);
+  slip_sc4=slip_sincosf(a26); a03=slip_sc4.c;
   a08=(a08+a07);
   a08=(a08/a15);
   a07=arg[10][4];
   a07=(a09*a07);
   a07=(a08-a07);
   a11=(a03*a07);
-  a26=slip_sinf(a26);
-  a16=slip_sinf(a12);
-  a12=slip_cosf(a12);
+  a26=slip_sc4.s;
+  slip_sc5=slip_sincosf(a12); a16=slip_sc5.s;
+  a12=slip_sc5.c;
   a15=(a15/a12);
   a15=(a00*a15);
   a16=(a16*a15);

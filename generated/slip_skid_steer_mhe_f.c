@@ -589,6 +589,7 @@ int slip_skid_steer_mhe_arrival_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 
 /* slip_skid_steer_mhe_stage_f:(x_prev[6],x[6],u[2],dt,z[3],m[3],node,xbar[6],q[6],r[3],p[3])->(cost,g_prev[6],g[6],H_pp[6x6],H_pc[6x6],H_cc[6x6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -623,14 +624,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=2.f;
   a14=(a14/a15);
   a16=arg[0][2];
-  a17=slip_cosf(a16);
+  slip_sc0=slip_sincosf(a16); a17=slip_sc0.c;
   a18=arg[0][5];
-  a19=slip_sinf(a18);
-  a20=slip_cosf(a18);
+  slip_sc1=slip_sincosf(a18); a19=slip_sc1.s;
+  a20=slip_sc1.c;
   a21=(a15/a20);
   a22=(a00*a21);
   a23=(a19*a22);
-  a24=slip_sinf(a16);
+  a24=slip_sc0.s;
   a25=(a23*a24);
   a25=(a17-a25);
   a26=(a14*a25);
@@ -640,8 +641,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13/a11);
   a27=(a15*a13);
   a27=(a16+a27);
-  a28=slip_cosf(a27);
-  a27=slip_sinf(a27);
+  slip_sc2=slip_sincosf(a27); a28=slip_sc2.c;
+  a27=slip_sc2.s;
   a29=(a23*a27);
   a29=(a28-a29);
   a30=(a14*a29);
@@ -650,8 +651,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a26+a30);
   a30=(a03*a13);
   a30=(a16+a30);
-  a31=slip_cosf(a30);
-  a30=slip_sinf(a30);
+  slip_sc3=slip_sincosf(a30); a31=slip_sc3.c;
+  a30=slip_sc3.s;
   a32=(a23*a30);
   a32=(a31-a32);
   a33=(a14*a32);
@@ -1527,6 +1528,7 @@ int slip_skid_steer_mhe_arrival_cost_f_work_bytes(casadi_int *sz_arg, casadi_int
 
 /* slip_skid_steer_mhe_stage_cost_f:(x_prev[6],x[6],u[2],dt,z[3],m[3],node,xbar[6],q[6],r[3],p[3])->(cost) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0, slip_sc1, slip_sc2, slip_sc3;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
@@ -1557,14 +1559,14 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=2.f;
   a12=(a12/a13);
   a14=arg[0][2];
-  a15=slip_cosf(a14);
+  slip_sc0=slip_sincosf(a14); a15=slip_sc0.c;
   a16=arg[0][5];
-  a17=slip_sinf(a16);
-  a18=slip_cosf(a16);
+  slip_sc1=slip_sincosf(a16); a17=slip_sc1.s;
+  a18=slip_sc1.c;
   a18=(a13/a18);
   a18=(a00*a18);
   a17=(a17*a18);
-  a18=slip_sinf(a14);
+  a18=slip_sc0.s;
   a19=(a17*a18);
   a19=(a15-a19);
   a19=(a12*a19);
@@ -1574,8 +1576,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=(a07/a08);
   a13=(a13*a07);
   a13=(a14+a13);
-  a08=slip_cosf(a13);
-  a13=slip_sinf(a13);
+  slip_sc2=slip_sincosf(a13); a08=slip_sc2.c;
+  a13=slip_sc2.s;
   a20=(a17*a13);
   a20=(a08-a20);
   a20=(a12*a20);
@@ -1584,8 +1586,8 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=(a19+a20);
   a20=(a03*a07);
   a20=(a14+a20);
-  a21=slip_cosf(a20);
-  a20=slip_sinf(a20);
+  slip_sc3=slip_sincosf(a20); a21=slip_sc3.c;
+  a20=slip_sc3.s;
   a22=(a17*a20);
   a22=(a21-a22);
   a22=(a12*a22);

@@ -81,6 +81,7 @@ static const casadi_int casadi_s5[3] = {4, 1, 1};
 
 /* slip_skid_steer_smo_init_f:(x0[6],z0[3],m0[3],p[3])->(xo[31]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0;
   (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
   a0=arg[0][0];
@@ -95,8 +96,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[0][4]=a0;
   a0=arg[0][5];
   res[0][5]=a0;
-  a1=slip_sinf(a0);
-  a0=slip_cosf(a0);
+  slip_sc0=slip_sincosf(a0); a1=slip_sc0.s;
+  a0=slip_sc0.c;
   a1=(a1/a0);
   res[0][6]=a1;
   a1=0.f;
@@ -216,6 +217,7 @@ int slip_skid_steer_smo_init_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
 
 /* slip_skid_steer_smo_step_f:(xo[31],u[2],z[3],mask[3],dt,gains[4],lpf[6],p[3])->(xo_next[31],x[6],violation[3],observable[6],bound[3],bound_model[3],s[3],eq[6],model_observable[6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  slip_sincosf_t slip_sc0;
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -279,11 +281,11 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=2.f;
   a31=(a17/a27);
   a31=(a05+a31);
-  a32=slip_cosf(a31);
+  slip_sc0=slip_sincosf(a31); a32=slip_sc0.c;
   a33=arg[0][0];
   a34=(a04-a33);
   a35=(a32*a34);
-  a31=slip_sinf(a31);
+  a31=slip_sc0.s;
   a36=arg[2][1];
   a37=(a36*a01);
   a38=arg[0][1];

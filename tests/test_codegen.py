@@ -859,6 +859,55 @@ def test_drop_null_checks():
         == ["res[1]!=0", "arg[2] ?"]
 
 
+def test_sincos_pairs():
+    """sin and cos of one variable in one function body: one slip_sincosf call, the second call's
+    result taken at its own place; not paired across a new value of the variable, a brace, a function,
+    or when the first call overwrites its own argument."""
+    src = textwrap.dedent("""\
+        static int casadi_f0(const casadi_real** arg, casadi_real** res) {
+          casadi_real a0, a1, a2, a3;
+          a0=arg[0][0];
+          a1=slip_cosf(a0);
+          a2=(a1*a0);
+          a3=slip_sinf(a0);
+          a0=slip_sinf(a2);
+          a2=arg[0][1];
+          a2=slip_cosf(a2);
+          a1=slip_sinf(a3);
+          a3=arg[0][2];
+          a2=slip_cosf(a3);
+          return 0;
+        }
+        static int casadi_f1(const casadi_real** arg, casadi_real** res) {
+          casadi_real a0, a1;
+          a1=slip_sinf(a0);
+        }
+        """)
+    got = ctext.sincos_pairs(src)
+    assert got == textwrap.dedent("""\
+        static int casadi_f0(const casadi_real** arg, casadi_real** res) {
+          slip_sincosf_t slip_sc0;
+          casadi_real a0, a1, a2, a3;
+          a0=arg[0][0];
+          slip_sc0=slip_sincosf(a0); a1=slip_sc0.c;
+          a2=(a1*a0);
+          a3=slip_sc0.s;
+          a0=slip_sinf(a2);
+          a2=arg[0][1];
+          a2=slip_cosf(a2);
+          a1=slip_sinf(a3);
+          a3=arg[0][2];
+          a2=slip_cosf(a3);
+          return 0;
+        }
+        static int casadi_f1(const casadi_real** arg, casadi_real** res) {
+          casadi_real a0, a1;
+          a1=slip_sinf(a0);
+        }
+        """)
+    assert ctext.sincos_pairs("  a1=slip_cosf(a0);\n  a2=slip_sinf(a0);\n") == "  a1=slip_cosf(a0);\n  a2=slip_sinf(a0);\n"
+
+
 def test_generated_functions_have_no_null_checks(fresh):
     """Every generated unit says so in its banner and has none left (the runtime passes every pointer)."""
     _, files, _ = fresh
@@ -887,14 +936,16 @@ def test_slip_math_f_declares_every_mapped_function(fresh):
     assert "slip_math_f.c" in files
     for name in ctext.SLIP_MATH_F.values():
         assert re.search(rf"\bfloat {name}\(", header), name
+    assert re.search(r"\bslip_sincosf_t slip_sincosf\(float x\);", header)  # ctext.sincos_pairs
+    mapped = set(ctext.SLIP_MATH_F.values()) | {"slip_sincosf"}
     called = set()
     for name, text in files.items():
         if name.endswith("_f.c") and name != "slip_math_f.c":
-            mine = set(re.findall(r"\b(slip_[a-z0-9]+f)\(", ctext.code_only(text))) & set(ctext.SLIP_MATH_F.values())
+            mine = set(re.findall(r"\b(slip_[a-z0-9]+f)\(", ctext.code_only(text))) & mapped
             if mine:
                 assert '#include "slip_math_f.h"' in text, name
             called |= mine
-    assert {"slip_sinf", "slip_cosf", "slip_atan2f"} <= called
+    assert {"slip_sinf", "slip_sincosf", "slip_atan2f"} <= called
     double_only = generate_files(resolve_models("skid_steer"), ("double",))
     assert not any("math_f" in n for n in double_only)
 

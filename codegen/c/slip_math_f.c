@@ -200,6 +200,26 @@ float slip_cosf(float x)
     return ((n + 1u) & 2u) ? -v : v;
 }
 
+slip_sincosf_t slip_sincosf(float x)
+{
+    slip_sincosf_t r;
+    float hi, lo, s, c;
+    const uint32_t n = reduce(x, &hi, &lo);
+    if (n == TINY) { /* as slip_sinf; cos_kernel(x, 0) is slip_cosf's value there (n 0) */
+        r.s = x;
+        r.c = cos_kernel(hi, lo);
+        return r;
+    }
+    s = sin_kernel(hi, lo);
+    c = cos_kernel(hi, lo);
+    /* slip_sinf: n odd takes cos, n & 2 negates; slip_cosf: n odd takes sin, (n + 1) & 2 negates */
+    r.s = (n & 1u) ? c : s;
+    r.c = (n & 1u) ? s : c;
+    r.s = (n & 2u) ? -r.s : r.s;
+    r.c = ((n + 1u) & 2u) ? -r.c : r.c;
+    return r;
+}
+
 float slip_tanf(float x)
 {
     float hi, lo, z, p, t;

@@ -68,17 +68,29 @@ static void record(stat_t *s, double err, float x, float y)
     }
 }
 
+static int same(float a, float b) /* bit-identical, or both NaN */
+{
+    return u_of(a) == u_of(b) || (isnan(a) && isnan(b));
+}
+
+/* slip_sincosf: the bits of slip_sinf and slip_cosf (the generated code calls it for both) */
+static void check_sincos(float x)
+{
+    const slip_sincosf_t sc = slip_sincosf(x);
+    if (!same(sc.s, slip_sinf(x)) || !same(sc.c, slip_cosf(x))) {
+        printf("FAIL sincosf(%a) = (%a, %a), sinf %a, cosf %a\n", (double)x, (double)sc.s, (double)sc.c,
+               (double)slip_sinf(x), (double)slip_cosf(x));
+        ++failures;
+    }
+}
+
 static void check_one(stat_t *st, float x)
 {
     record(&st[0], ulp_err(slip_sinf(x), sin((double)x)), x, 0.0f);
     record(&st[1], ulp_err(slip_cosf(x), cos((double)x)), x, 0.0f);
     record(&st[2], ulp_err(slip_tanf(x), tan((double)x)), x, 0.0f);
     record(&st[3], ulp_err(slip_atanf(x), atan((double)x)), x, 0.0f);
-}
-
-static int same(float a, float b) /* bit-identical, or both NaN */
-{
-    return u_of(a) == u_of(b) || (isnan(a) && isnan(b));
+    check_sincos(x);
 }
 
 /* fmin/fmax: as libm's; of two zeros either one (C99 F.9.9.2: the sign of a zero result is unspecified) */
@@ -129,6 +141,11 @@ static void specials(void)
     expect("sinf(NaN)", slip_sinf(nan_), nan_);
     expect("cosf(NaN)", slip_cosf(nan_), nan_);
     expect("tanf(NaN)", slip_tanf(nan_), nan_);
+    check_sincos(0.0f);
+    check_sincos(-0.0f);
+    check_sincos(inf);
+    check_sincos(-inf);
+    check_sincos(nan_);
     expect("atanf(NaN)", slip_atanf(nan_), nan_);
     expect("atanf(Inf)", slip_atanf(inf), pio2);
     expect("atanf(-Inf)", slip_atanf(-inf), -pio2);
