@@ -25,21 +25,24 @@ static inline int slip_name_equal(const char *a, const char *b)
     return *a == *b;
 }
 
-/** 1 if all n values are finite: v - v is 0 for a finite v and NaN for an infinite or NaN one, and a sum
- *  with a NaN is NaN; branch-free, so cheaper than isfinite per value (x86: 8 instructions a value with
- *  isfinite; the M4F: ~5), and by 4 for half the loop overhead. */
+/** 1 if all n values are finite: v * 0 is (+-)0 for a finite v and NaN for an infinite or NaN one, and a
+ *  sum with a NaN is NaN; branch-free, so cheaper than isfinite per value (x86: 8 instructions a value
+ *  with isfinite; the M4F: ~5), one multiply-accumulate a value (the M4F's vmla: 3 instructions a value
+ *  with the loads and the loop, 4.5 with v - v summed), and by 4 for a quarter of the loop overhead. */
 static inline int slip_all_finite_here(const slip_real_t *v, int32_t n)
 {
-    slip_real_t a0 = 0, a1 = 0;
+    slip_real_t a = 0;
     int32_t i;
     for (i = 0; i + 4 <= n; i += 4) {
-        a0 += (v[i] - v[i]) + (v[i + 1] - v[i + 1]);
-        a1 += (v[i + 2] - v[i + 2]) + (v[i + 3] - v[i + 3]);
+        a += v[i] * (slip_real_t)0;
+        a += v[i + 1] * (slip_real_t)0;
+        a += v[i + 2] * (slip_real_t)0;
+        a += v[i + 3] * (slip_real_t)0;
     }
     for (; i < n; ++i) {
-        a0 += v[i] - v[i];
+        a += v[i] * (slip_real_t)0;
     }
-    return a0 + a1 == 0;
+    return a == 0;
 }
 
 /* slip_all_finite: inline where speed is asked for; in a file compiled with -Os, a call of the one

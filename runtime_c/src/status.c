@@ -27,6 +27,9 @@ slip_status_t slip_status_from_warnings(uint32_t warnings)
 {
     static const slip_status_t by_severity[SLIP_N_WARNINGS] = SLIP_WARNINGS_BY_SEVERITY;
     int i;
+    if (warnings == 0) {
+        return SLIP_OK;
+    }
     for (i = 0; i < SLIP_N_WARNINGS; ++i) {
         if (warnings & (uint32_t)by_severity[i]) {
             return by_severity[i];
@@ -35,15 +38,14 @@ slip_status_t slip_status_from_warnings(uint32_t warnings)
     return SLIP_OK;
 }
 
-slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z,
-                                     const uint8_t *mask, slip_real_t dt, slip_real_t *zbuf, slip_real_t *maskbuf,
-                                     int *any_meas)
+/* The checks of slip_check_step_inputs one after the other, for a step the one-pass test refused:
+ * the first failing one gives the status (argument, non-finite, range, in this order). */
+static slip_status_t step_input_error(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z,
+                                      const uint8_t *mask, slip_real_t dt, slip_real_t *zbuf, slip_real_t *maskbuf,
+                                      int *any_meas)
 {
     int32_t j;
     int any = 0;
-    if (u == NULL || (z == NULL && m->nz > 0)) {
-        return SLIP_ERR_ARGUMENT;
-    }
     if (!slip_all_finite(&dt, 1)) { /* not isfinite: newlib makes it a __fpclassifyf call */
         return SLIP_ERR_NONFINITE;
     }
@@ -80,6 +82,43 @@ slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u
         zbuf[j] = on ? z[j] : (slip_real_t)0;
         maskbuf[j] = on ? (slip_real_t)1 : (slip_real_t)0;
         any |= on;
+    }
+    *any_meas = any;
+    return SLIP_OK;
+}
+
+slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z,
+                                     const uint8_t *mask, slip_real_t dt, slip_real_t *zbuf, slip_real_t *maskbuf,
+                                     int *any_meas)
+{
+    int32_t j;
+    int any = 0;
+    int ok;
+    if (u == NULL || (z == NULL && m->nz > 0)) {
+        return SLIP_ERR_ARGUMENT;
+    }
+    /* The common case in one pass (the skid-steer's u and z on the M4F at -Os: ~210 instructions, ~420 by
+     * the checks in order): v - v == 0 is false for an infinity and a NaN, and a NaN fails every
+     * comparison. Any refusal: the checks in order give the status. */
+    ok = dt - dt == 0 && dt > 0 && dt <= m->dt_max;
+    for (j = 0; ok && j < m->nu; ++j) {
+        ok = u[j] - u[j] == 0 && u[j] >= m->input_lower[j] && u[j] <= m->input_upper[j];
+    }
+    for (j = 0; ok && j < m->nz; ++j) {
+        const int on = mask == NULL ? 1 : mask[j];
+        if (on) {
+            const slip_real_t v = z[j];
+            ok = on == 1 && v - v == 0 && v >= m->measurement_lower[j] && v <= m->measurement_upper[j];
+            zbuf[j] = v;
+            maskbuf[j] = (slip_real_t)1;
+            any = 1;
+        } else {
+            zbuf[j] = (slip_real_t)0;
+            maskbuf[j] = (slip_real_t)0;
+        }
+    }
+    if (!ok) {
+        return step_input_error(m, u, z, mask, dt, zbuf, maskbuf, any_meas);
     }
     *any_meas = any;
     return SLIP_OK;
