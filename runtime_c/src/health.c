@@ -5,7 +5,6 @@
 
 #if SLIP_REAL_IS_FLOAT
 #define H_LOG logf
-#define H_LOG1P log1pf
 #define H_EXP expf
 #define H_ERFC erfcf
 #define H_HUGE HUGE_VALF
@@ -19,7 +18,8 @@
 
 /* The standard normal quantile of p in (0, 1): Acklam's rational approximation (relative error 1.2e-9)
  * and one Halley step on 0.5 erfc(-x / sqrt 2) = p, to the precision of the build (Python: statistics
- * NormalDist.inv_cdf). Only at init. */
+ * NormalDist.inv_cdf). Only at init. The step is needed in float too: the approximation evaluated in
+ * float is off by up to ~2,700 ulp (near p = 0.975, cancellation in its central branch), 3 ulp after it. */
 static slip_real_t normal_quantile(slip_real_t p)
 {
     static const slip_real_t a[6] = {(slip_real_t)-3.969683028665376e+01, (slip_real_t)2.209460984245205e+02,
@@ -63,8 +63,12 @@ static slip_real_t chi2_quantile(slip_real_t p, int32_t k, slip_real_t z, slip_r
     if (k == 1) {
         return z1 * z1;
     }
-    if (k == 2) {
+    if (k == 2) { /* float: log(1 - p), 1 - p exact for p in [0.5, 1] (Sterbenz): no log1pf linked */
+#if SLIP_REAL_IS_FLOAT
+        return -2 * H_LOG(1 - p);
+#else
         return -2 * H_LOG1P(-p);
+#endif
     }
     c = (slip_real_t)2 / ((slip_real_t)9 * (slip_real_t)k);
     v = 1 - c + z * slip_sqrt(c);
