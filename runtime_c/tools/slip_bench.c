@@ -8,7 +8,9 @@
  * the measurements follow the estimate with small pseudo-random noise, so every step does the full
  * work (no held slips). Prints a table (median, p99, max ns per step) and the same as JSON (stdout,
  * or --json FILE). The MHE (when the generated folder has it) also reports its Gauss-Newton iterations
- * per step and fallback steps; its "bare generated call" is one mhe_gn_iter call.
+ * per step and fallback steps; its "bare generated call" is one mhe_stage call (the compact MHE's
+ * per-stage residual and Jacobian blocks, called N times per Gauss-Newton iteration by the runtime,
+ * with mhe_factor and the others: it has no single generated iteration call).
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -258,7 +260,7 @@ int main(int argc, char **argv)
     for (i = 0; i < nres; ++i) {
         if (strcmp(res[i].est, "mhe") == 0) {
             printf("\n%s mhe (N = %d): %.2f Gauss-Newton iterations per step (max %ld), %ld fallback step(s); "
-                   "bare generated call = one mhe_gn_iter\n", res[i].model, (int)slip_mhe_horizon(slip_find_model(res[i].model)),
+                   "bare generated call = one mhe_stage (one stage of the window)\n", res[i].model, (int)slip_mhe_horizon(slip_find_model(res[i].model)),
                    res[i].it_mean, res[i].it_max, res[i].fallbacks);
         }
     }
