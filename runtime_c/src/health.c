@@ -216,11 +216,18 @@ uint32_t slip_health_update(const slip_health_t *h, slip_health_plan_t *p, int32
         p->nis = nis;
         p->dof = dof;
         if ((h->ring_count + 1 < h->window ? h->ring_count + 1 : h->window) == h->window) {
+            /* the ring with this step's entry, summed in ring order (as Python): the entries before
+             * ring_pos, this step's, the entries after it (no select per entry) */
             slip_real_t total = 0;
-            int32_t i, D = 0;
-            for (i = 0; i < h->window; ++i) { /* the ring with this step's entry, summed in ring order */
-                total += i == h->ring_pos ? nis : h->ring_nis[i];
-                D += i == h->ring_pos ? dof : h->ring_dof[i];
+            int32_t i, D = dof;
+            for (i = 0; i < h->ring_pos; ++i) {
+                total += h->ring_nis[i];
+                D += h->ring_dof[i];
+            }
+            total += nis;
+            for (i = h->ring_pos + 1; i < h->window; ++i) {
+                total += h->ring_nis[i];
+                D += h->ring_dof[i];
             }
             if (total > chi2_quantile(h->divergence_probability, D, h->div_z, h->div_z1)) {
                 p->warnings |= (uint32_t)SLIP_WARN_DIVERGED;
