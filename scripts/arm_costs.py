@@ -516,8 +516,9 @@ def main(argv=None) -> int:
     n = r["q"]["mhe_n"]
     mhe_flash = flash(objs, r["own"]["mhe"])
     mode = "RTI" if a.rti else "converged"
+    flash_budget = (12 if a.smo_profile == "lean" else 16) * 1024  # issue 13: EKF + lean SMO <= 12 KB at -Os
     rows = [
-        ("EKF instructions per step (max over the steps)", max(c["ekf"]), 3000),
+        ("EKF instructions per step (max over the steps)", max(c["ekf"]), 1700),
         ("SMO instructions per step (max over steps 2..100)", max(c["smo"][1:]), 300),
         ("SMO first step (the low-pass filter is designed in init for cfg.dt: the example sets it)", c["smo"][0], 300),
         (f"MHE N={n} {mode} instructions per step (max over the steps)", max(c["mhe"]), 60000),
@@ -525,9 +526,9 @@ def main(argv=None) -> int:
          int(statistics.median(c["mhe"][1:])), 60000),
         ("MHE flash: its generated unit + mhe.c (B)", mhe_flash, 24 * 1024),
         ("EKF + SMO code: own objects + shared runtime (its descriptor has the MHE's slots here) + newlib members (B)",
-         ekf_smo_flash, 16 * 1024),
+         ekf_smo_flash, flash_budget),
         ("EKF + SMO code as a controller links it (control_loop.elf: slipest + newlib bytes) (B)",
-         only_total, 16 * 1024),
+         only_total, flash_budget),
         ("EKF RAM: slip_ekf_t (state + scratch) + slip_ekf_out_t + stack of one step (B)", ekf_ram, 2 * 1024),
         (f"MHE N={n} RAM: slip_mhe_t (window + scratch) + slip_mhe_out_t + stack of one step (B)", mhe_ram, 32 * 1024),
     ]
