@@ -41,6 +41,8 @@ nav:
       - MHE in C: bench/mhe-c.md
       - "--backend c": bench/backend-c.md
       - Cortex-M, Release: bench/cortex-m-release.md
+      - Cortex-M, MinSizeRel: bench/cortex-m-minsizerel.md
+      - Cortex-M, MinSizeRel, MHE RTI: bench/cortex-m-minsizerel-rti.md
 markdown_extensions:
   - admonition
   - tables
