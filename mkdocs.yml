@@ -43,6 +43,8 @@ nav:
       - MHE in C: bench/mhe-c.md
       - "--backend c": bench/backend-c.md
       - Cortex-M, Release: bench/cortex-m-release.md
+      - Cortex-M, MinSizeRel: bench/cortex-m-minsizerel.md
+      - Cortex-M, MinSizeRel, MHE RTI: bench/cortex-m-minsizerel-rti.md
       - Reading a large CSV log: bench/big-csv.md
       - Outage runs (10^6 C steps): bench/outage-runs.md
       - Fuzzing the C API: bench/fuzz.md
