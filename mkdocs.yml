@@ -28,7 +28,7 @@ nav:
   - Results:
       - Sensors before/after: results/sim_before_after.md
       - Health before/after: results/health.md
-      - Noise tuning: results/tune.md
+      - Noise tuning: bench/tune.md
       - SMO tuning: bench/smo-tune.md
       - MHE benchmark: results/mhe_bench.md
       - MHE real-time iteration: results/mhe_rti.md
