@@ -191,12 +191,13 @@ ESTIMATORS: tuple[EstimatorCodegen, ...] = (
     EstimatorCodegen(
         name="smo",
         builder="slipest.codegen.registry:smo_functions",
-        functions=("smo_init", "smo_step", "smo_check"),
+        functions=("smo_init", "smo_step", "smo_check", "smo_gate"),
         optional=("smo_check",),
         summary="SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: "
                 "smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, "
                 "violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, "
-                "gains) -> (xo_next, violation, bound)",
+                "gains) -> (xo_next, violation, bound); its innovation gate, slipest.models.smo.smo_gate_function: "
+                "smo_gate(x, u, z, mask, dt, var, q, r) -> (group_nis, channel_nis, var_pred)",
         unavailable="the SMO needs observer equations derived for the model; slipest.models.smo has them "
                     "for single_wheel and skid_steer",
         defaults=SMO_DEFAULTS,
@@ -231,7 +232,8 @@ def smo_functions(model, profile: str | None = None):
     if model.spec.kind not in smo.DEFAULT_GAINS:
         return None
     init, step, _layout, _eq, check = smo.smo_functions(model, _smo_options(profile))
-    return {"smo_init": init, "smo_step": step, **({"smo_check": check} if check is not None else {})}
+    return {"smo_init": init, "smo_step": step, **({"smo_check": check} if check is not None else {}),
+            "smo_gate": smo.smo_gate_function(model)}
 
 
 def _smo_options(profile: str | None):

@@ -180,6 +180,7 @@ typedef struct slip_model_d {
     const slip_function_d_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_d_t *smo_step;  /**< smo: smo_step, NULL if not generated */
     const slip_function_d_t *smo_check;  /**< smo: smo_check, NULL if not generated */
+    const slip_function_d_t *smo_gate;  /**< smo: smo_gate, NULL if not generated */
     const slip_function_d_t *mhe_arrival;  /**< mhe: mhe_arrival, NULL if not generated */
     const slip_function_d_t *mhe_stage;  /**< mhe: mhe_stage, NULL if not generated */
     const slip_function_d_t *mhe_arrival_cost;  /**< mhe: mhe_arrival_cost, NULL if not generated */
@@ -305,6 +306,7 @@ typedef struct slip_model_f {
     const slip_function_f_t *smo_init;  /**< smo: smo_init, NULL if not generated */
     const slip_function_f_t *smo_step;  /**< smo: smo_step, NULL if not generated */
     const slip_function_f_t *smo_check;  /**< smo: smo_check, NULL if not generated */
+    const slip_function_f_t *smo_gate;  /**< smo: smo_gate, NULL if not generated */
     const slip_function_f_t *mhe_arrival;  /**< mhe: mhe_arrival, NULL if not generated */
     const slip_function_f_t *mhe_stage;  /**< mhe: mhe_stage, NULL if not generated */
     const slip_function_f_t *mhe_arrival_cost;  /**< mhe: mhe_arrival_cost, NULL if not generated */

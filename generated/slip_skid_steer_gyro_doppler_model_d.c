@@ -88,6 +88,12 @@ static const char *const slip_skid_steer_gyro_doppler_d_smo_step_name_out[9] = {
 static const int32_t slip_skid_steer_gyro_doppler_d_smo_step_numel_in[8] = {32, 2, 6, 6, 1, 4, 6, 5};
 static const int32_t slip_skid_steer_gyro_doppler_d_smo_step_numel_out[9] = {32, 7, 3, 7, 3, 3, 3, 6, 7};
 #endif
+#if SLIPEST_WITH_SMO
+static const char *const slip_skid_steer_gyro_doppler_d_smo_gate_name_in[11] = {"x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p"};
+static const char *const slip_skid_steer_gyro_doppler_d_smo_gate_name_out[2] = {"group_nis", "channel_nis"};
+static const int32_t slip_skid_steer_gyro_doppler_d_smo_gate_numel_in[11] = {7, 2, 6, 6, 1, 3, 3, 7, 6, 7, 5};
+static const int32_t slip_skid_steer_gyro_doppler_d_smo_gate_numel_out[2] = {4, 3};
+#endif
 #if SLIPEST_WITH_MHE
 static const char *const slip_skid_steer_gyro_doppler_d_mhe_arrival_name_in[3] = {"x0", "xbar", "Lbar"};
 static const char *const slip_skid_steer_gyro_doppler_d_mhe_arrival_name_out[3] = {"cost", "g", "H"};
@@ -151,6 +157,9 @@ enum slip_skid_steer_gyro_doppler_d_function_index {
 #if SLIPEST_WITH_SMO
     slip_skid_steer_gyro_doppler_d_index_smo_step,
 #endif
+#if SLIPEST_WITH_SMO
+    slip_skid_steer_gyro_doppler_d_index_smo_gate,
+#endif
 #if SLIPEST_WITH_MHE
     slip_skid_steer_gyro_doppler_d_index_mhe_arrival,
 #endif
@@ -206,6 +215,11 @@ static const slip_function_d_t slip_skid_steer_gyro_doppler_d_functions[slip_ski
     {"smo_step", "smo", "slip_skid_steer_gyro_doppler_smo_step_d", slip_skid_steer_gyro_doppler_smo_step_d,
      8, 9, slip_skid_steer_gyro_doppler_d_smo_step_name_in, slip_skid_steer_gyro_doppler_d_smo_step_name_out, slip_skid_steer_gyro_doppler_d_smo_step_numel_in, slip_skid_steer_gyro_doppler_d_smo_step_numel_out,
      8, 9, 0, 0},
+#endif
+#if SLIPEST_WITH_SMO
+    {"smo_gate", "smo", "slip_skid_steer_gyro_doppler_smo_gate_d", slip_skid_steer_gyro_doppler_smo_gate_d,
+     11, 2, slip_skid_steer_gyro_doppler_d_smo_gate_name_in, slip_skid_steer_gyro_doppler_d_smo_gate_name_out, slip_skid_steer_gyro_doppler_d_smo_gate_numel_in, slip_skid_steer_gyro_doppler_d_smo_gate_numel_out,
+     11, 2, 0, 0},
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_arrival", "mhe", "slip_skid_steer_gyro_doppler_mhe_arrival_d", slip_skid_steer_gyro_doppler_mhe_arrival_d,
@@ -357,6 +371,11 @@ const slip_model_d_t slip_skid_steer_gyro_doppler_model_d = {
     .smo_step = NULL,
 #endif
     .smo_check = NULL,  /* not generated */
+#if SLIPEST_WITH_SMO
+    .smo_gate = &slip_skid_steer_gyro_doppler_d_functions[slip_skid_steer_gyro_doppler_d_index_smo_gate],
+#else
+    .smo_gate = NULL,
+#endif
 #if SLIPEST_WITH_MHE
     .mhe_arrival = &slip_skid_steer_gyro_doppler_d_functions[slip_skid_steer_gyro_doppler_d_index_mhe_arrival],
 #else

@@ -4,7 +4,7 @@
  * model:      skid_steer_gyro_doppler (slipest.models.skid_steer.SkidSteerGyroDoppler)
  * parameters: r [m], b [m], min_wheel_speed [rad/s], velocity_x [m], velocity_y [m] (run-time input p)
  * spec hash:  f82b63a8279e82f2 (structure)
- * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound))
+ * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound); its innovation gate, slipest.models.smo.smo_gate_function: smo_gate(x, u, z, mask, dt, var, q, r) -> (group_nis, channel_nis, var_pred))
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer_gyro_doppler   (--out DIR for another folder than generated/)
@@ -62,6 +62,24 @@ int slip_skid_steer_gyro_doppler_smo_step_f_work_bytes(int32_t *sz_arg, int32_t*
 #define slip_skid_steer_gyro_doppler_smo_step_f_SZ_RES 9
 #define slip_skid_steer_gyro_doppler_smo_step_f_SZ_IW 0
 #define slip_skid_steer_gyro_doppler_smo_step_f_SZ_W 0
+int slip_skid_steer_gyro_doppler_smo_gate_f(const float** arg, float** res, int32_t* iw, float* w, int mem);
+int slip_skid_steer_gyro_doppler_smo_gate_f_checkout(void);
+void slip_skid_steer_gyro_doppler_smo_gate_f_release(int mem);
+void slip_skid_steer_gyro_doppler_smo_gate_f_incref(void);
+void slip_skid_steer_gyro_doppler_smo_gate_f_decref(void);
+int32_t slip_skid_steer_gyro_doppler_smo_gate_f_n_in(void);
+int32_t slip_skid_steer_gyro_doppler_smo_gate_f_n_out(void);
+float slip_skid_steer_gyro_doppler_smo_gate_f_default_in(int32_t i);
+const char* slip_skid_steer_gyro_doppler_smo_gate_f_name_in(int32_t i);
+const char* slip_skid_steer_gyro_doppler_smo_gate_f_name_out(int32_t i);
+const int32_t* slip_skid_steer_gyro_doppler_smo_gate_f_sparsity_in(int32_t i);
+const int32_t* slip_skid_steer_gyro_doppler_smo_gate_f_sparsity_out(int32_t i);
+int slip_skid_steer_gyro_doppler_smo_gate_f_work(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+int slip_skid_steer_gyro_doppler_smo_gate_f_work_bytes(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+#define slip_skid_steer_gyro_doppler_smo_gate_f_SZ_ARG 11
+#define slip_skid_steer_gyro_doppler_smo_gate_f_SZ_RES 2
+#define slip_skid_steer_gyro_doppler_smo_gate_f_SZ_IW 0
+#define slip_skid_steer_gyro_doppler_smo_gate_f_SZ_W 0
 void slip_skid_steer_gyro_doppler_smo_f_casadi_version(int* major, int* minor, int* patch);
 int slip_skid_steer_gyro_doppler_smo_f_casadi_int_size(void);
 int slip_skid_steer_gyro_doppler_smo_f_casadi_real_size(void);

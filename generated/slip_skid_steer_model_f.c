@@ -88,6 +88,12 @@ static const char *const slip_skid_steer_f_smo_step_name_out[9] = {"xo_next", "x
 static const int32_t slip_skid_steer_f_smo_step_numel_in[8] = {31, 2, 3, 3, 1, 4, 6, 3};
 static const int32_t slip_skid_steer_f_smo_step_numel_out[9] = {31, 6, 3, 6, 3, 3, 3, 6, 6};
 #endif
+#if SLIPEST_WITH_SMO
+static const char *const slip_skid_steer_f_smo_gate_name_in[11] = {"x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p"};
+static const char *const slip_skid_steer_f_smo_gate_name_out[2] = {"group_nis", "channel_nis"};
+static const int32_t slip_skid_steer_f_smo_gate_numel_in[11] = {6, 2, 3, 3, 1, 3, 3, 6, 3, 6, 3};
+static const int32_t slip_skid_steer_f_smo_gate_numel_out[2] = {2, 3};
+#endif
 #if SLIPEST_WITH_MHE
 static const char *const slip_skid_steer_f_mhe_arrival_name_in[3] = {"x0", "xbar", "Lbar"};
 static const char *const slip_skid_steer_f_mhe_arrival_name_out[3] = {"cost", "g", "H"};
@@ -151,6 +157,9 @@ enum slip_skid_steer_f_function_index {
 #if SLIPEST_WITH_SMO
     slip_skid_steer_f_index_smo_step,
 #endif
+#if SLIPEST_WITH_SMO
+    slip_skid_steer_f_index_smo_gate,
+#endif
 #if SLIPEST_WITH_MHE
     slip_skid_steer_f_index_mhe_arrival,
 #endif
@@ -206,6 +215,11 @@ static const slip_function_f_t slip_skid_steer_f_functions[slip_skid_steer_f_n_f
     {"smo_step", "smo", "slip_skid_steer_smo_step_f", slip_skid_steer_smo_step_f,
      8, 9, slip_skid_steer_f_smo_step_name_in, slip_skid_steer_f_smo_step_name_out, slip_skid_steer_f_smo_step_numel_in, slip_skid_steer_f_smo_step_numel_out,
      8, 9, 0, 0},
+#endif
+#if SLIPEST_WITH_SMO
+    {"smo_gate", "smo", "slip_skid_steer_smo_gate_f", slip_skid_steer_smo_gate_f,
+     11, 2, slip_skid_steer_f_smo_gate_name_in, slip_skid_steer_f_smo_gate_name_out, slip_skid_steer_f_smo_gate_numel_in, slip_skid_steer_f_smo_gate_numel_out,
+     11, 2, 0, 0},
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_arrival", "mhe", "slip_skid_steer_mhe_arrival_f", slip_skid_steer_mhe_arrival_f,
@@ -357,6 +371,11 @@ const slip_model_f_t slip_skid_steer_model_f = {
     .smo_step = NULL,
 #endif
     .smo_check = NULL,  /* not generated */
+#if SLIPEST_WITH_SMO
+    .smo_gate = &slip_skid_steer_f_functions[slip_skid_steer_f_index_smo_gate],
+#else
+    .smo_gate = NULL,
+#endif
 #if SLIPEST_WITH_MHE
     .mhe_arrival = &slip_skid_steer_f_functions[slip_skid_steer_f_index_mhe_arrival],
 #else

@@ -4,7 +4,7 @@
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: r [m], b [m], min_wheel_speed [rad/s] (run-time input p)
  * spec hash:  6d182ef95b93936e (structure)
- * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound))
+ * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound); its innovation gate, slipest.models.smo.smo_gate_function: smo_gate(x, u, z, mask, dt, var, q, r) -> (group_nis, channel_nis, var_pred))
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
@@ -62,6 +62,24 @@ int slip_skid_steer_smo_step_d_work_bytes(int32_t *sz_arg, int32_t* sz_res, int3
 #define slip_skid_steer_smo_step_d_SZ_RES 9
 #define slip_skid_steer_smo_step_d_SZ_IW 0
 #define slip_skid_steer_smo_step_d_SZ_W 0
+int slip_skid_steer_smo_gate_d(const double** arg, double** res, int32_t* iw, double* w, int mem);
+int slip_skid_steer_smo_gate_d_checkout(void);
+void slip_skid_steer_smo_gate_d_release(int mem);
+void slip_skid_steer_smo_gate_d_incref(void);
+void slip_skid_steer_smo_gate_d_decref(void);
+int32_t slip_skid_steer_smo_gate_d_n_in(void);
+int32_t slip_skid_steer_smo_gate_d_n_out(void);
+double slip_skid_steer_smo_gate_d_default_in(int32_t i);
+const char* slip_skid_steer_smo_gate_d_name_in(int32_t i);
+const char* slip_skid_steer_smo_gate_d_name_out(int32_t i);
+const int32_t* slip_skid_steer_smo_gate_d_sparsity_in(int32_t i);
+const int32_t* slip_skid_steer_smo_gate_d_sparsity_out(int32_t i);
+int slip_skid_steer_smo_gate_d_work(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+int slip_skid_steer_smo_gate_d_work_bytes(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+#define slip_skid_steer_smo_gate_d_SZ_ARG 11
+#define slip_skid_steer_smo_gate_d_SZ_RES 2
+#define slip_skid_steer_smo_gate_d_SZ_IW 0
+#define slip_skid_steer_smo_gate_d_SZ_W 0
 void slip_skid_steer_smo_d_casadi_version(int* major, int* minor, int* patch);
 int slip_skid_steer_smo_d_casadi_int_size(void);
 int slip_skid_steer_smo_d_casadi_real_size(void);

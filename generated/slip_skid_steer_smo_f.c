@@ -4,7 +4,7 @@
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: r [m], b [m], min_wheel_speed [rad/s] (run-time input p)
  * spec hash:  6d182ef95b93936e (structure)
- * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound))
+ * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound); its innovation gate, slipest.models.smo.smo_gate_function: smo_gate(x, u, z, mask, dt, var, q, r) -> (group_nis, channel_nis, var_pred))
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
@@ -46,6 +46,7 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
@@ -53,6 +54,7 @@ extern "C" {
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_sq CASADI_PREFIX(sq)
 
 static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
@@ -62,6 +64,8 @@ static casadi_real casadi_fabs(casadi_real x) {
   return fabsf(x);
 #endif
 }
+
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 /* Configuration this file was compiled with */
 void slip_skid_steer_smo_f_casadi_version(int* major, int* minor, int* patch) {
@@ -875,6 +879,309 @@ int slip_skid_steer_smo_step_f_work(casadi_int *sz_arg, casadi_int* sz_res, casa
 int slip_skid_steer_smo_step_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 8*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 9*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_smo_gate_f:(x[6],u[2],z[3],mask[3],dt,var[3],age[3],q[6],r[3],p0[6],p[3])->(group_nis[2],channel_nis[3]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30;
+  a00=arg[3][0];
+  a01=5.0000000000000000e-01f;
+  a02=(a01<a00);
+  a03=arg[2][0];
+  a02=(a02?a03:0);
+  a03=arg[0][0];
+  a04=arg[4][0];
+  a05=6.f;
+  a05=(a04/a05);
+  a06=arg[10][0];
+  a07=arg[1][0];
+  a07=(a06*a07);
+  a08=1.f;
+  a09=arg[0][3];
+  a09=(a08-a09);
+  a09=(a07*a09);
+  a10=arg[1][1];
+  a06=(a06*a10);
+  a10=arg[0][4];
+  a10=(a08-a10);
+  a10=(a06*a10);
+  a11=(a09+a10);
+  a12=2.f;
+  a11=(a11/a12);
+  a13=arg[0][2];
+  a14=slip_cosf(a13);
+  a15=arg[0][5];
+  a16=slip_sinf(a15);
+  a15=slip_cosf(a15);
+  a17=(a12/a15);
+  a18=(a01*a17);
+  a19=(a16*a18);
+  a20=slip_sinf(a13);
+  a21=(a19*a20);
+  a21=(a14-a21);
+  a22=(a11*a21);
+  a12=(a04/a12);
+  a10=(a10-a09);
+  a09=arg[10][1];
+  a10=(a10/a09);
+  a12=(a12*a10);
+  a12=(a13+a12);
+  a23=slip_cosf(a12);
+  a12=slip_sinf(a12);
+  a24=(a19*a12);
+  a24=(a23-a24);
+  a24=(a11*a24);
+  a24=(2.f*a24);
+  a22=(a22+a24);
+  a22=(a22+a24);
+  a24=(a04*a10);
+  a24=(a13+a24);
+  a25=slip_cosf(a24);
+  a24=slip_sinf(a24);
+  a26=(a19*a24);
+  a26=(a25-a26);
+  a26=(a11*a26);
+  a22=(a22+a26);
+  a22=(a05*a22);
+  a03=(a03+a22);
+  a02=(a02-a03);
+  a03=(a00*a02);
+  a03=(a03*a02);
+  a02=arg[8][0];
+  a22=arg[5][0];
+  a02=(a02+a22);
+  a22=arg[7][0];
+  a26=arg[6][0];
+  a26=(a26+a04);
+  a22=(a22*a26);
+  a02=(a02+a22);
+  a22=(a01*a07);
+  a27=(a21*a22);
+  a27=casadi_sq(a27);
+  a28=arg[9][3];
+  a27=(a27*a28);
+  a29=(a01*a06);
+  a21=(a21*a29);
+  a21=casadi_sq(a21);
+  a30=arg[9][4];
+  a21=(a21*a30);
+  a27=(a27+a21);
+  a18=(a18*a15);
+  a17=(a17/a15);
+  a17=(a17*a16);
+  a17=(a01*a17);
+  a16=(a16*a17);
+  a18=(a18+a16);
+  a16=(a20*a18);
+  a16=(a11*a16);
+  a16=casadi_sq(a16);
+  a17=arg[9][5];
+  a16=(a16*a17);
+  a27=(a27+a16);
+  a27=(a27*a26);
+  a27=(a27*a26);
+  a02=(a02+a27);
+  a02=(a00*a02);
+  a00=(a08-a00);
+  a02=(a02+a00);
+  a03=(a03/a02);
+  a02=arg[3][1];
+  a00=(a01<a02);
+  a27=arg[2][1];
+  a00=(a00?a27:0);
+  a27=arg[0][1];
+  a26=(a19*a14);
+  a20=(a20+a26);
+  a26=(a11*a20);
+  a23=(a19*a23);
+  a12=(a12+a23);
+  a12=(a11*a12);
+  a12=(2.f*a12);
+  a26=(a26+a12);
+  a26=(a26+a12);
+  a19=(a19*a25);
+  a24=(a24+a19);
+  a24=(a11*a24);
+  a26=(a26+a24);
+  a26=(a05*a26);
+  a27=(a27+a26);
+  a00=(a00-a27);
+  a27=(a02*a00);
+  a27=(a27*a00);
+  a00=arg[8][1];
+  a26=arg[5][1];
+  a00=(a00+a26);
+  a26=arg[7][1];
+  a24=arg[6][1];
+  a24=(a24+a04);
+  a26=(a26*a24);
+  a00=(a00+a26);
+  a22=(a20*a22);
+  a22=casadi_sq(a22);
+  a22=(a22*a28);
+  a20=(a20*a29);
+  a20=casadi_sq(a20);
+  a20=(a20*a30);
+  a22=(a22+a20);
+  a14=(a14*a18);
+  a11=(a11*a14);
+  a11=casadi_sq(a11);
+  a11=(a11*a17);
+  a22=(a22+a11);
+  a22=(a22*a24);
+  a22=(a22*a24);
+  a00=(a00+a22);
+  a00=(a02*a00);
+  a02=(a08-a02);
+  a00=(a00+a02);
+  a27=(a27/a00);
+  a00=(a03+a27);
+  res[0][0]=a00;
+  a00=arg[3][2];
+  a01=(a01<a00);
+  a02=arg[2][2];
+  a01=(a01?a02:0);
+  a02=3.f;
+  a02=(a02*a10);
+  a22=(2.f*a10);
+  a02=(a02+a22);
+  a02=(a02+a10);
+  a05=(a05*a02);
+  a13=(a13+a05);
+  a01=(a01-a13);
+  a13=6.2831853071795862e+00f;
+  a05=3.1415926535897931e+00f;
+  a05=(a01-a05);
+  a05=(a05/a13);
+  a05=slip_ceilf(a05);
+  a13=(a13*a05);
+  a01=(a01-a13);
+  a13=(a00*a01);
+  a13=(a13*a01);
+  a01=arg[8][2];
+  a05=arg[5][2];
+  a01=(a01+a05);
+  a05=arg[7][2];
+  a02=arg[6][2];
+  a02=(a02+a04);
+  a05=(a05*a02);
+  a01=(a01+a05);
+  a07=(a07/a09);
+  a07=casadi_sq(a07);
+  a07=(a07*a28);
+  a06=(a06/a09);
+  a06=casadi_sq(a06);
+  a06=(a06*a30);
+  a07=(a07+a06);
+  a07=(a07*a02);
+  a07=(a07*a02);
+  a01=(a01+a07);
+  a01=(a00*a01);
+  a08=(a08-a00);
+  a01=(a01+a08);
+  a13=(a13/a01);
+  res[0][1]=a13;
+  res[1][0]=a03;
+  res[1][1]=a27;
+  res[1][2]=a13;
+  return 0;
+}
+
+int slip_skid_steer_smo_gate_f(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_smo_gate_f_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_smo_gate_f_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_smo_gate_f_incref(void) {
+}
+
+void slip_skid_steer_smo_gate_f_decref(void) {
+}
+
+casadi_int slip_skid_steer_smo_gate_f_n_in(void) { return 11;}
+
+casadi_int slip_skid_steer_smo_gate_f_n_out(void) { return 2;}
+
+casadi_real slip_skid_steer_smo_gate_f_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_smo_gate_f_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "z";
+    case 3: return "mask";
+    case 4: return "dt";
+    case 5: return "var";
+    case 6: return "age";
+    case 7: return "q";
+    case 8: return "r";
+    case 9: return "p0";
+    case 10: return "p";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_smo_gate_f_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "group_nis";
+    case 1: return "channel_nis";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_smo_gate_f_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s3;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s4;
+    case 5: return casadi_s1;
+    case 6: return casadi_s1;
+    case 7: return casadi_s0;
+    case 8: return casadi_s1;
+    case 9: return casadi_s0;
+    case 10: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_smo_gate_f_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_smo_gate_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_smo_gate_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

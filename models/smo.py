@@ -19,6 +19,27 @@ Euler with the set-valued sign, Acary and Brogliato 2010: no chattering); equiva
 a matched Butterworth low-pass (python-control, zero-order hold or Tustin); Lyapunov conditions
 checked at run time against measured-rate proxies.
 
+Health (:mod:`slipest.models.health`: the same gate, re-opening and divergence rules as the EKF, UKF and
+MHE, the same :class:`~slipest.models.health.HealthOptions`). The observer has no covariance, so its
+innovation gets a variance from its own structure (:func:`smo_gate_function`, generated as
+``smo_gate``)::
+
+    smo_gate(x[nx], u[nu], z[nz], mask[nz], dt, var[3], q[nx], r[nz], p[np]) -> (group_nis, channel_nis[3], var_pred[3])
+
+The observer reads z_c (c < 3: X, Y, phi / X, Y, theta) as the state x_c itself (its sliding variables
+are z_c - x_c), so its innovation is e_c = z_c - x_pred,c with x_pred = f_disc(x, u, dt) the model's
+prediction from the current estimate (the slips included), before the correction. Its variance is
+S_c = r_c + v_c, v_c the predicted variance of x_c: v_c <- v_c + q_c dt every step (the tuning's process
+noise of that state, a random walk as in the filters), v_c <- r_c after an accepted measurement of c
+(the implicit observer lands on an accepted measurement when |s| <= L dt: its error is then the
+measurement's) and v_c = P0_cc at a reset. So a consistent observer one step after a fix has
+S_c = 2 r_c + q_c dt (the difference of two measurement errors), and a channel that was masked or gated
+for a time tau has S_c = 2 r_c + q_c tau. S is diagonal, so a group's NIS is the sum of its channels'
+e_c^2 / S_c, chi-square with its present channels as degrees of freedom for a consistent observer; a
+group that fails is masked out of that step's correction (``Status.GATED``); the divergence test sums
+the accepted channels' e_c^2 / S_c. The tuning (q, r, P0 of X, Y, phi) is used for this only; its slip
+entries are not read (the observer's slips come from its gains and filter).
+
 The derivation, the choices and their measurements: docs/estimators/smo.md (the docs site's
 "Estimators / SMO").
 """
@@ -32,7 +53,9 @@ import casadi as ca
 import control
 import numpy as np
 
-from .estimator import BufferedFunction, Estimator, InputError, Status, StepResult, as_number, options_with
+from .estimator import (BufferedFunction, Estimator, InputError, Status, StepResult, Tuning, as_number, default_tuning,
+                        options_with)
+from .health import Health, HealthOptions
 from .model import Model, wrap_angle
 
 #: Default gains per model. Single wheel: paper 000's values (L2 = 0.06 1/s both rigs, L3 = 1.6 rad/s
@@ -742,6 +765,43 @@ def smo_step_function(model: Model, **options) -> ca.Function:
     return smo_functions(model, **options)[1]
 
 
+SMO_GATE_INPUTS = ("x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p")
+SMO_GATE_OUTPUTS = ("group_nis", "channel_nis")
+
+
+def smo_gate_function(model: Model) -> ca.Function:
+    """``smo_gate`` (module docstring, "Health"): per measurement group (``model.measurement_groups``) the
+    NIS of its present observer channels, and each channel's e_c^2 / S_c, with
+    S_c = r_c + var_c + q_c a + (sum_k J_ck^2 p0_k) a^2, a = age_c + dt the time since the channel's last
+    accepted measurement, J = d(x_dot)/d(slips) at the estimate and p0 the initial variances (diagonal of
+    P0). Channels the observer does not read (c >= :data:`SMO_CHANNELS`) are 0 in both outputs; the
+    runners mask them out of the gate. The same for every profile (it reads the estimate x = xo[:nx], not
+    the observer state)."""
+    n = SMO_CHANNELS
+    if list(model.measured_state[:n]) != list(range(n)):
+        raise InputError(f"smo: the gate needs the first {n} measurements of {model.name} to be its first {n} "
+                         f"states (the observer reads them so)")
+    x, u, z, mask = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu), ca.SX.sym("z", model.nz), \
+        ca.SX.sym("mask", model.nz)
+    dt, var, age, q, r = ca.SX.sym("dt"), ca.SX.sym("var", n), ca.SX.sym("age", n), ca.SX.sym("q", model.nx), \
+        ca.SX.sym("r", model.nz)
+    p0, p = ca.SX.sym("p0", model.nx), ca.SX.sym("p", model.n_p)
+    x_pred = model.f_disc(x, u, dt, p)
+    slips = [int(k) for k in model.slip_index]
+    J = ca.jacobian(model.f_cont(x, u, p), x)  # the channels' rates' sensitivity to the slips
+    rate_var = ca.vertcat(*[sum((J[c, k] * J[c, k] * p0[k] for k in slips), ca.SX(0)) for c in range(n)])
+    m = mask[:n]
+    z_safe = ca.if_else(m > 0.5, z[:n], 0)  # a masked entry is never read: NaN there is harmless
+    e = ca.vertcat(*[wrap_angle(z_safe[c] - x_pred[c]) if model.angle_measurement_mask[c] else z_safe[c] - x_pred[c]
+                     for c in range(n)])
+    a = age + dt
+    S = m * (r[:n] + var + q[:n] * a + rate_var * a * a) + (1 - m)
+    cn = m * e * e / S
+    group_nis = ca.vertcat(*[sum((cn[c] for c in g if c < n), ca.SX(0)) for g in model.measurement_groups])
+    return ca.Function("smo_gate", [x, u, z, mask, dt, var, age, q, r, p0, p], [group_nis, cn],
+                       list(SMO_GATE_INPUTS), list(SMO_GATE_OUTPUTS))
+
+
 # ------------------------------------------------------------------------------------------------
 # Runner
 # ------------------------------------------------------------------------------------------------
@@ -752,22 +812,35 @@ class SMO(Estimator):
     ``options``: :class:`SMOOptions` (the low-pass filter, designed for the dt of each step and cached
     per dt, and the observer's structure; None: the defaults); keyword ``overrides`` replace single
     fields, None leaving the field as it is (``SMO(model, cutoff_hz=1.0)``). ``x0`` / ``z0``: the
-    initial state, as :class:`slipest.models.ekf.EKF`'s (no P0: the observer has no covariance; no
-    per-call R either). ``violations`` counts the
+    initial state, as :class:`slipest.models.ekf.EKF`'s (no P0: the observer has no covariance).
+    ``violations`` counts the
     steps at which each Lyapunov condition failed since the last reset (also
     ``info["violation_counts"]`` of :meth:`run`).
+
+    ``tuning`` (None: the model's default) and ``health`` (:class:`~slipest.models.health.HealthOptions`):
+    the innovation gate and divergence test of the module docstring ("Health"), from the tuning's q, r
+    and P0 of the observer's channels (a per-call R replaces r for that step, as in the filters). Each
+    step evaluates ``smo_gate`` first; the groups that fail are masked out of the step
+    (``Status.GATED``, ``info["mask_used"]``); ``info["nis"]`` is the accepted channels' NIS.
     """
 
     name = "smo"
     #: Its options (keywords of the constructor too).
     options_class = SMOOptions
-    #: No measurement noise model: a per-call R is an error (its gains and filter are its settings).
-    takes_R = False
-    no_R_reason = "the observer has no measurement noise model (its gains and low-pass filter are its settings)"
 
-    def __init__(self, model: Model, gains: dict | None = None, options: SMOOptions | None = None, *, x0=None,
+    def __init__(self, model: Model, tuning: Tuning | None = None, gains: dict | None = None,
+                 options: SMOOptions | None = None, health: HealthOptions | None = None, *, x0=None,
                  z0=None, **overrides):
         super().__init__(model)
+        self.tuning = (tuning or default_tuning(model)).check(model)
+        self.health = Health(model, health)
+        self.gate_function = smo_gate_function(model)
+        self._gate = BufferedFunction(self.gate_function)
+        self._p0_diag = np.diag(self.tuning.p0).copy()
+        #: per observer channel: the estimate's variance at its last accepted measurement (at the reset:
+        #: P0's) and the time since (module docstring, "Health")
+        self.var = self._p0_diag[:SMO_CHANNELS].copy()
+        self.age = np.zeros(SMO_CHANNELS)
         kind = model.spec.kind  # the observer equations are derived per model kind
         if kind not in DEFAULT_GAINS:
             raise InputError(f"smo: no observer for model {model.name!r} (single_wheel, skid_steer)")
@@ -836,6 +909,9 @@ class SMO(Estimator):
     def _reset(self, x0):
         nz = self.model.nz
         self.xo = np.array(self.init_function(x0, np.zeros(nz), np.zeros(nz), self.model.p).full()).reshape(-1)
+        self.health.reset()
+        self.var = self._p0_diag[:SMO_CHANNELS].copy()
+        self.age = np.zeros(SMO_CHANNELS)
         self.violations = {c: 0 for c in self.conditions}
         # lean: time since the last check; a reset without z0 has no window start: the first step starts it
         self._window = self.check_period
@@ -849,14 +925,30 @@ class SMO(Estimator):
             self._buffer = BufferedFunction(self.step_function)
         return self._buffer(*args)
 
-    def _step(self, u, z, dt, mask):
-        out = self._call(self.xo, u, z, mask, dt, self.gains_vector, self.lpf_coefficients(dt), self.model.p)
+    def _step(self, u, z, dt, mask, r=None):
+        n = SMO_CHANNELS
+        r = self.tuning.r if r is None else r
+        group_nis, channel_nis = self._gate(self.xo[: self.model.nx], u, z, mask, dt, self.var, self.age,
+                                            self.tuning.q, r, self._p0_diag, self.model.p)
+        if not np.all(np.isfinite(group_nis)):
+            raise FloatingPointError(f"{self.name}: the gate's NIS is not finite; state kept")
+        read = mask.copy()
+        read[n:] = 0.0  # the channels the observer reads: the others are not gated (nor used)
+        plan = self.health.plan(read)
+        read_used = plan.gate(group_nis)  # = passed() when every present group passes
+        mask_used = mask.copy()
+        mask_used[:n] = read_used[:n]
+        nis = 0.0
+        for c in range(n):  # in channel order, as the C sums it
+            if read_used[c]:
+                nis += float(channel_nis[c])
+        out = self._call(self.xo, u, z, mask_used, dt, self.gains_vector, self.lpf_coefficients(dt), self.model.p)
         xo_next, x, viol, obs, bound, bound_model, s, eq, model_obs = out
         window = self._window + dt  # as the step sums the observer's t_win (after a reset without z0: due)
         due = self.check_function is not None and window >= self.check_period
         if due:  # lean: the conditions over the window since the last check, and the next window started
             xo_next, viol, bound = (np.array(v.full()).reshape(-1) for v in self.check_function(
-                xo_next, u, z, mask, self.gains_vector, self.model.p))
+                xo_next, u, z, mask_used, self.gains_vector, self.model.p))
         if not np.all(np.isfinite(xo_next)):
             raise FloatingPointError(f"{self.name}: step produced a non-finite observer state; state kept")
         status = Status.OK
@@ -869,16 +961,22 @@ class SMO(Estimator):
             status |= Status.GAIN_VIOLATION
         if not np.any(mask):
             status |= Status.NO_MEASUREMENT
+        status |= plan.update(nis, read_used)
+        accepted = read_used[:n] == 1
+        var_next, age_next = np.where(accepted, r[:n], self.var), np.where(accepted, 0.0, self.age + dt)
 
         def commit():
             self.xo = xo_next
+            self.var, self.age = var_next, age_next
+            plan.commit()
             self._window = 0.0 if due else window
             self.checks += int(due)
             for c, v in zip(self.conditions, viol):
                 if v > 0:
                     self.violations[c] += 1
 
-        info = {"violation": viol, "bound": bound, "bound_model": bound_model, "observable": obs, "s": s, "eq": eq}
+        info = {"violation": viol, "bound": bound, "bound_model": bound_model, "observable": obs, "s": s, "eq": eq,
+                "nis": nis, "mask_used": mask_used}
         return commit, StepResult(x, status, info)
 
     def run(self, *args, **kwargs):

@@ -422,6 +422,25 @@ def _no_commit():
     """The C step has already kept or replaced its state."""
 
 
+def _health_summary(est: CRunner) -> dict:
+    """The C's health counters since the last reset, as :meth:`slipest.models.health.Health.summary`."""
+    c = getattr(est.runtime.lib, f"slip_{est._c}_health")(est._est)
+    if c == est.runtime.ffi.NULL:
+        raise InputError(f"{est.name}: call reset(x0) first")
+    return {"steps": int(c.steps), "gated_steps": int(c.gated_steps),
+            "gated_channels": {n: int(c.gated_channels[j]) for j, n in enumerate(est.model.measurements)},
+            "reopened": int(c.reopened), "diverged_steps": int(c.diverged_steps),
+            "rejected_steps": int(c.rejected_steps)}
+
+
+def _set_health(cfg, h: HealthOptions | None):
+    """The config's health member from HealthOptions (None: the descriptor's health_defaults)."""
+    if h is not None:
+        cfg.health.gate_probability, cfg.health.reopen_after = h.gate_probability, h.reopen_after
+        cfg.health.divergence_window = h.divergence_window
+        cfg.health.divergence_probability = h.divergence_probability
+
+
 class _Tuned(CRunner):
     """A runner with a Tuning and a covariance (EKF, UKF, MHE): ``tuning`` None takes the generated
     model's default tuning (the C's NULL q, r, p0); reset takes an initial covariance P0."""
@@ -438,21 +457,10 @@ class _Tuned(CRunner):
         t = self.tuning
         if t is not None:
             cfg.q, cfg.r, cfg.p0 = self._array(t.q, keep), self._array(t.r, keep), self._array(t.p0, keep)
-        h = self.health_options
-        if h is not None:  # else the descriptor's health_defaults (HealthOptions())
-            cfg.health.gate_probability, cfg.health.reopen_after = h.gate_probability, h.reopen_after
-            cfg.health.divergence_window = h.divergence_window
-            cfg.health.divergence_probability = h.divergence_probability
+        _set_health(cfg, self.health_options)
 
     def health_summary(self) -> dict:
-        """The C's health counters since the last reset, as :meth:`slipest.models.health.Health.summary`."""
-        c = getattr(self.runtime.lib, f"slip_{self._c}_health")(self._est)
-        if c == self.runtime.ffi.NULL:
-            raise InputError(f"{self.name}: call reset(x0) first")
-        return {"steps": int(c.steps), "gated_steps": int(c.gated_steps),
-                "gated_channels": {n: int(c.gated_channels[j]) for j, n in enumerate(self.model.measurements)},
-                "reopened": int(c.reopened), "diverged_steps": int(c.diverged_steps),
-                "rejected_steps": int(c.rejected_steps)}
+        return _health_summary(self)
 
     def run(self, *args, **kwargs) -> RunResult:
         res = super().run(*args, **kwargs)
@@ -506,14 +514,20 @@ class SMO(CRunner):
     """The C runtime's SMO (slip_smo_*). ``gains``: the model's gains in its order (None: the generated
     defaults); ``cutoff_hz`` None: the generated default; ``filter_method`` "zoh" or "tustin" (None:
     the runtime's default). The observer's other options are those it was generated with.
-    ``violations`` counts the steps at which each Lyapunov condition failed since the last reset."""
+    ``violations`` counts the steps at which each Lyapunov condition failed since the last reset.
+    ``tuning`` (None: the generated model's) and ``health``: its innovation gate (slipest.models.smo,
+    "Health"); ``run`` gives the C's health counters."""
 
     name = "smo"
     _c = "smo"
 
-    def __init__(self, model: Model, gains=None, cutoff_hz: float | None = None, filter_method: str | None = None,
-                 structure: dict | None = None, **build):
+    def __init__(self, model: Model, tuning: Tuning | None = None, gains=None, cutoff_hz: float | None = None,
+                 filter_method: str | None = None, structure: dict | None = None, health: HealthOptions | None = None,
+                 **build):
         from slipest.models.smo import FILTER_METHODS
+
+        self.tuning = None if tuning is None else tuning.check(model)
+        self.health_options = health
 
         if filter_method not in (None, *FILTER_METHODS):
             raise InputError(f"filter_method: one of {', '.join(FILTER_METHODS)}, got {filter_method!r}")
@@ -540,6 +554,10 @@ class SMO(CRunner):
         # the positions in FILTER_METHODS are the runtime's slip_lpf_method_t values
         cfg.filter_method = defaults.filter_method if self._filter_method is None else self._filter_method
         cfg.dt = 0.0  # the low-pass filter designed for each new dt, as the Python runner
+        t = self.tuning
+        if t is not None:
+            cfg.q, cfg.r, cfg.p0 = self._array(t.q, keep), self._array(t.r, keep), self._array(t.p0, keep)
+        _set_health(cfg, self.health_options)
 
     def _reset(self, x0, z0=None):
         keep: list = []
@@ -556,6 +574,8 @@ class SMO(CRunner):
             ("violation", e.n_conditions), ("bound", e.n_conditions), ("bound_model", e.n_conditions),
             ("s", e.n_s), ("eq", e.n_eq))}
         info["observable"] = rec["observable"][:, :nx].astype(float)
+        info["nis"] = rec["nis"].astype(float)
+        info["mask_used"] = rec["mask_used"][:, : self.model.nz].astype(float)
         return info
 
     def _accepted(self, info):
@@ -566,9 +586,13 @@ class SMO(CRunner):
         for c, n in zip(self.conditions, np.count_nonzero(info["violation"] > 0, axis=0)):
             self.violations[c] += int(n)
 
+    def health_summary(self) -> dict:
+        return _health_summary(self)
+
     def run(self, *args, **kwargs) -> RunResult:
         res = super().run(*args, **kwargs)
         res.info["violation_counts"] = dict(self.violations)
+        res.health = self.health_summary()
         return res
 
 
@@ -654,7 +678,7 @@ def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
                                    f"{gen['KAPPA']}; this runner {py.alpha}, {py.beta}, {py.kappa}")
         return RUNNERS[py.name], {"tuning": py.tuning, "health": py.health.options}
     if py.name == "smo":
-        return SMO, {"gains": py.gains_vector, "cutoff_hz": py.cutoff_hz, "filter_method": py.filter_method,
+        return SMO, {"tuning": py.tuning, "health": py.health.options, "gains": py.gains_vector, "cutoff_hz": py.cutoff_hz, "filter_method": py.filter_method,
                      "structure": py.options.structure()}
     if py.name in ("mhe", "mhe_rti"):
         if py.solver != "gn":

@@ -5,7 +5,11 @@
  * result: the step writes the next observer state into the spare half of a double buffer (an accepted
  * step flips an index, a rejected one leaves the state as it was) and the other outputs straight into
  * the caller's slip_smo_out_t; the filter coefficients are designed in init (cfg->dt) and again only
- * for a step with another dt. */
+ * for a step with another dt. Health (Python's SMO runner, slipest.models.smo "Health"): each step first
+ * evaluates the generated smo_gate (x, u, z, mask, dt, var, age, q, r, p0, p) -> (group_nis, channel_nis)
+ * on the current estimate; the groups of the observer's channels that fail their gate are masked out
+ * of the step (slip_health_*, as the Kalman filters), the accepted channels' NIS enters the divergence
+ * test, and an accepted step sets each accepted channel's var to r and its age to 0 (the others age by dt). */
 #include "internal.h"
 
 static const char *const init_in[] = {"x0", "z0", "m0", "p", NULL};
@@ -16,6 +20,9 @@ static const char *const step_out[] = {"xo_next", "x", "violation", "observable"
 
 static const char *const check_in[] = {"xo", "u", "z", "mask", "gains", "p", NULL};
 static const char *const check_out[] = {"xo_next", "violation", "bound", NULL};
+
+static const char *const gate_in[] = {"x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p", NULL};
+static const char *const gate_out[] = {"group_nis", "channel_nis", NULL};
 
 enum { OUT_XO, OUT_X, OUT_VIOL, OUT_OBS, OUT_BOUND, OUT_BOUND_MODEL, OUT_S, OUT_EQ, OUT_MODEL_OBS };
 
@@ -51,9 +58,11 @@ static slip_status_t smo_eval_init(const slip_model_t *m, const slip_function_t 
 
 slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const slip_smo_config_t *cfg)
 {
-    const slip_function_t *fi, *fs, *fc;
-    int32_t i, nc, n_xo, ng, order;
+    const slip_function_t *fi, *fs, *fc, *fg;
+    int32_t i, nc, n_xo, ng, order, n_ch;
     slip_status_t s;
+    slip_health_t health;
+    const slip_real_t *q, *r, *p0;
     slip_real_t coef[SLIP_LPF_NC_MAX];
     slip_real_t zeros[SLIP_NX_MAX];
     slip_real_t params[SLIP_NP_MAX];
@@ -66,12 +75,26 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     fi = slip_model_function(model, "smo_init");
     fs = slip_model_function(model, "smo_step");
     fc = slip_model_function(model, "smo_check"); /* the lean profile only */
+    fg = slip_model_function(model, "smo_gate");
     {
         slip_work_view_t v = SLIP_WORK_VIEW(&smo->work, SLIP_SMO_IN_NUMEL_MAX);
         if (!slip_function_matches(fi, init_in, init_out, &v) || !slip_function_matches(fs, step_in, step_out, &v)
-            || (fc != NULL && !slip_function_matches(fc, check_in, check_out, &v))) {
+            || (fc != NULL && !slip_function_matches(fc, check_in, check_out, &v))
+            || !slip_function_matches(fg, gate_in, gate_out, &v)) {
             return SLIP_ERR_MODEL;
         }
+    }
+    s = slip_health_init(&health, model, &cfg->health);
+    if (s != SLIP_OK) {
+        return s;
+    }
+    n_ch = fg->numel_in[5];
+    if (fg->numel_in[0] != model->nx || fg->numel_in[2] != model->nz || fg->numel_in[3] != model->nz
+        || fg->numel_in[6] != n_ch || fg->numel_in[7] != model->nx || fg->numel_in[8] != model->nz
+        || fg->numel_in[9] != model->nx || fg->numel_in[10] != model->n_params
+        || fg->numel_out[0] != health.n_groups || fg->numel_out[1] != n_ch
+        || n_ch < 1 || n_ch > model->nz || n_ch > model->nx) {
+        return SLIP_ERR_MODEL;
     }
     if (fc != NULL && (fc->numel_in[0] != fs->numel_in[0] || fc->numel_out[0] != fs->numel_in[0]
                        || fc->numel_out[1] != fs->numel_out[OUT_VIOL] || fc->numel_out[2] != fs->numel_out[OUT_BOUND]
@@ -110,7 +133,25 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     if (cfg->dt > model->dt_max) {
         return SLIP_ERR_RANGE;
     }
-    s = slip_check_x0(model, cfg->x0);
+    q = cfg->q != NULL ? cfg->q : model->q;
+    r = cfg->r != NULL ? cfg->r : model->r;
+    p0 = cfg->p0 != NULL ? cfg->p0 : model->p0;
+    if (q == NULL || r == NULL || p0 == NULL) {
+        return SLIP_ERR_ARGUMENT; /* no default tuning in the model */
+    }
+    for (i = 0; i < model->nx; ++i) {
+        slip_real_t v = p0[i * model->nx + i];
+        if (!isfinite(v)) {
+            return SLIP_ERR_NONFINITE;
+        }
+        if (v < 0) {
+            return SLIP_ERR_ARGUMENT;
+        }
+    }
+    s = slip_check_tuning(model, q, r);
+    if (s == SLIP_OK) {
+        s = slip_check_x0(model, cfg->x0);
+    }
     if (s == SLIP_OK) {
         s = slip_copy_params(model, cfg->params, params);
     }
@@ -138,6 +179,18 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     smo->init_fn = fi;
     smo->step = fs;
     smo->check = fc;
+    smo->gate = fg;
+    smo->health = health;
+    smo->n_channels = n_ch;
+    memcpy(smo->q, q, (size_t)model->nx * sizeof *q);
+    memcpy(smo->r, r, (size_t)model->nz * sizeof *r);
+    for (i = 0; i < model->nx; ++i) {
+        smo->p0_diag[i] = p0[i * model->nx + i];
+    }
+    for (i = 0; i < n_ch; ++i) {
+        smo->var[i] = smo->p0_diag[i];
+        smo->age[i] = 0;
+    }
     smo->check_period = fc != NULL ? model->smo_defaults->check_period : (slip_real_t)0;
     smo->check_window = smo->check_period; /* no z0: the first step starts the first window */
     smo->n_xo = n_xo;
@@ -180,6 +233,11 @@ slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_
     }
     memcpy(smo->xo[smo->cur], smo->work.res[0], (size_t)smo->n_xo * sizeof smo->xo[0][0]);
     smo->check_window = z0 != NULL ? (slip_real_t)0 : smo->check_period; /* z0 starts the first window */
+    slip_health_reset(&smo->health);
+    for (j = 0; j < smo->n_channels; ++j) {
+        smo->var[j] = smo->p0_diag[j];
+        smo->age[j] = 0;
+    }
     return SLIP_OK;
 }
 
@@ -214,8 +272,64 @@ static slip_status_t smo_eval_check(slip_smo_t *smo, slip_real_t *xo_next, const
     return SLIP_OK;
 }
 
+/* smo_gate on the current estimate, then the gate's decisions (slip_health_gate) on the observer's
+ * channels: work->read is the mask the step uses for them (copied into work->mask), *nis the accepted
+ * channels' NIS summed in channel order (as Python). */
+static slip_status_t smo_eval_gate(slip_smo_t *smo, const slip_real_t *u, slip_health_plan_t *plan, slip_real_t *nis)
+{
+    slip_smo_work_t *w = &smo->work;
+    const slip_model_t *m = smo->model;
+    int32_t j;
+    w->arg[0] = smo->xo[smo->cur]; /* its first nx entries: the estimate */
+    w->arg[1] = u;
+    w->arg[2] = w->z;
+    w->arg[3] = w->mask;
+    w->arg[4] = &w->dt;
+    w->arg[5] = smo->var;
+    w->arg[6] = smo->age;
+    w->arg[7] = smo->q;
+    w->arg[8] = smo->r;
+    w->arg[9] = smo->p0_diag;
+    w->arg[10] = smo->params;
+    w->res[0] = w->group_nis;
+    w->res[1] = w->channel_nis;
+    if (smo->gate->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+        return SLIP_ERR_EVAL;
+    }
+    if (!slip_all_finite(w->group_nis, smo->health.n_groups)) {
+        return SLIP_ERR_NONFINITE_RESULT;
+    }
+    for (j = 0; j < m->nz; ++j) { /* the channels the observer reads: the others are not gated (nor used) */
+        w->read[j] = j < smo->n_channels ? w->mask[j] : (slip_real_t)0;
+    }
+    slip_health_plan(&smo->health, m->nz, w->read, plan);
+    slip_health_gate(&smo->health, plan, m->nz, w->group_nis, w->read); /* = passed when every group passes */
+    *nis = 0;
+    for (j = 0; j < smo->n_channels; ++j) {
+        w->mask[j] = w->read[j];
+        if (w->read[j] != 0) {
+            *nis += w->channel_nis[j];
+        }
+    }
+    return SLIP_OK;
+}
+
+static slip_status_t smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                              slip_real_t dt, slip_smo_out_t *out);
+
+/* A step whose result is rejected (eval, non-finite) counts in the health's rejected_steps. */
 slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
                             slip_real_t dt, slip_smo_out_t *out)
+{
+    slip_status_t s = smo_step(smo, u, z, mask, dt, out);
+    if (smo != NULL && smo->magic == SLIP_MAGIC_SMO) {
+        smo->health.counters.rejected_steps += (uint32_t)slip_is_result_error(s);
+    }
+    return s;
+}
+
+static slip_status_t smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                              slip_real_t dt, slip_smo_out_t *out)
 {
     const slip_model_t *m;
     slip_smo_work_t *w;
@@ -227,6 +341,8 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     int new_lpf = 0;
     uint32_t warnings = 0;
     slip_status_t s;
+    slip_health_plan_t plan;
+    slip_real_t nis = 0;
     if (smo == NULL || smo->magic != SLIP_MAGIC_SMO) {
         return SLIP_ERR_ARGUMENT;
     }
@@ -237,6 +353,10 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
         return s;
     }
     w->dt = dt;
+    s = smo_eval_gate(smo, u, &plan, &nis);
+    if (s != SLIP_OK) {
+        return s;
+    }
     w->arg[6] = smo->lpf;
     if (dt != smo->lpf_dt) {
         s = slip_lowpass_design(smo->cutoff_hz, dt, (int)smo->order, smo->filter_method, lpf);
@@ -320,7 +440,17 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
     if (!any) {
         warnings |= (uint32_t)SLIP_WARN_NO_MEASUREMENT;
     }
+    warnings |= slip_health_update(&smo->health, &plan, m->nz, nis, w->read);
     /* accepted: commit */
+    slip_health_commit(&smo->health, &plan, m->nz);
+    for (i = 0; i < smo->n_channels; ++i) { /* accepted: on the measurement (var r), else one dt older */
+        if (w->read[i] != 0) {
+            smo->var[i] = smo->r[i];
+            smo->age[i] = 0;
+        } else {
+            smo->age[i] += dt;
+        }
+    }
     smo->cur = nxt;
     smo->check_window = window;
     if (new_lpf) {
@@ -331,6 +461,10 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
         out->n_conditions = nk;
         out->n_s = smo->n_s;
         out->n_eq = smo->n_eq;
+        out->nis = nis;
+        for (i = 0; i < m->nz; ++i) {
+            out->mask_used[i] = w->mask[i] != 0;
+        }
         out->warnings = warnings;
     }
     return slip_status_from_warnings(warnings);
@@ -339,4 +473,9 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
 const slip_real_t *slip_smo_state(const slip_smo_t *smo)
 {
     return smo == NULL || smo->magic != SLIP_MAGIC_SMO ? NULL : smo->xo[smo->cur];
+}
+
+const slip_health_counters_t *slip_smo_health(const slip_smo_t *smo)
+{
+    return smo == NULL || smo->magic != SLIP_MAGIC_SMO ? NULL : &smo->health.counters;
 }

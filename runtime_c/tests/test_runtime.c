@@ -695,6 +695,10 @@ static void test_smo(const slip_model_t *m)
     cfg.x0 = NULL;
     cfg.dt = 0;
     cfg.params = NULL;
+    cfg.q = NULL;
+    cfg.r = NULL;
+    cfg.p0 = NULL;
+    memset(&cfg.health, 0, sizeof cfg.health);
     if (fs == NULL) {
         gains[0] = 1;
         CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_ERR_MODEL);

@@ -60,6 +60,7 @@ static void usage(void)
             "  --q V,V,...       process noise intensity per state (Q = diag(q) dt); default: the model's\n"
             "  --r V,V,...       measurement noise variance per measurement; default: the model's\n"
             "  --p0-diag V,...   initial covariance diagonal; default: the model's P0\n"
+            "                    (the SMO: q, r and p0 of its innovation gate)\n"
             "  --command-lag V,...  per input: the motor lag (s) of a commanded wheel speed, 0 for an encoder;\n"
             "                    commands pass the lag (slip_command_lag_step) before the estimator; default all 0\n"
             "  --gains V,...     SMO gains in the order of the model's smo_defaults->gain_names\n"
@@ -683,6 +684,10 @@ int main(int argc, char **argv)
                 scfg.x0 = x0;
                 scfg.dt = 0; /* designed for each new dt, as the Python runner */
                 scfg.params = kcfg.params;
+                scfg.q = kcfg.q; /* the gate's tuning (NULL: the model's) */
+                scfg.r = kcfg.r;
+                scfg.p0 = kcfg.p0;
+                memset(&scfg.health, 0, sizeof scfg.health);
                 s = slip_smo_init(&est.smo, m, &scfg);
                 if (s == SLIP_OK) {
                     s = slip_smo_reset(&est.smo, x0, z, mask);
@@ -792,9 +797,10 @@ int main(int argc, char **argv)
         return 2;
     }
     out_file = NULL;
-    if (est.kind != 2) { /* the health counters (Python's RunResult.health), one line on stdout */
+    { /* the health counters (Python's RunResult.health), one line on stdout */
         const slip_health_counters_t *h = est.kind == 0   ? slip_ekf_health(&est.ekf)
                                           : est.kind == 1 ? slip_ukf_health(&est.ukf)
+                                          : est.kind == 2 ? slip_smo_health(&est.smo)
                                                           : slip_mhe_health(&est.mhe);
         if (h != NULL) {
             printf("health: steps %u, gated_steps %u, reopened %u, diverged_steps %u, rejected_steps %u, "

@@ -151,7 +151,10 @@ typedef struct slip_smo_work {
     slip_real_t out[SLIP_SMO_OUT_TOTAL_MAX];          /**< all outputs of one call, before they are accepted */
     slip_real_t xo_check[SLIP_SMO_IN_NUMEL_MAX];      /**< lean: smo_check's observer state, before it is accepted */
     slip_real_t z[SLIP_NZ_MAX];                       /**< measurement with masked entries zeroed */
-    slip_real_t mask[SLIP_NZ_MAX];                    /**< mask as reals */
+    slip_real_t mask[SLIP_NZ_MAX];                    /**< mask as reals (after the gate: the step's) */
+    slip_real_t read[SLIP_NZ_MAX];                    /**< the observer's channels of the mask, then gated */
+    slip_real_t group_nis[SLIP_NZ_MAX];               /**< smo_gate: per measurement group */
+    slip_real_t channel_nis[SLIP_NZ_MAX];             /**< smo_gate: per observer channel */
     slip_real_t dt;                                   /**< dt as an input array */
 } slip_smo_work_t;
 
@@ -201,7 +204,7 @@ typedef struct slip_mhe_work {
 /**@}*/
 
 /* ------------------------------------------------------------------------------------------------ */
-/** @name Health: innovation gate, divergence test, counters (EKF, UKF, MHE)                         */
+/** @name Health: innovation gate, divergence test, counters (EKF, UKF, SMO, MHE)                    */
 /* ------------------------------------------------------------------------------------------------ */
 /**@{*/
 /**
@@ -226,7 +229,7 @@ typedef struct slip_health_counters {
     uint32_t gated_channels[SLIP_NZ_MAX];  /**< nz: per measurement, the steps it was gated out */
 } slip_health_counters_t;
 
-/** Gate and divergence state of an estimator (inside slip_kalman_t, slip_mhe_t); private. */
+/** Gate and divergence state of an estimator (inside slip_kalman_t, slip_smo_t, slip_mhe_t); private. */
 typedef struct slip_health {
     slip_real_t threshold[SLIP_NZ_MAX + 1];       /**< gate by the number of present channels of a group */
     slip_real_t divergence_probability;           /**< of the window's test */
@@ -393,6 +396,12 @@ typedef struct slip_smo_config {
      *  0: designed at the first step (whose dt then costs a design). Finite, >= 0. */
     slip_real_t dt;
     const slip_real_t *params; /**< model->n_params: the vehicle's model parameters (NULL: model->param_default) */
+    /* The innovation gate (Python's slipest.models.smo, "Health"): q, r and the diagonal of p0 of the
+     * observer's channels (X, Y, phi); NULL: the model's default tuning, as slip_kalman_config_t. */
+    const slip_real_t *q;      /**< nx: process noise intensity; finite, >= 0 */
+    const slip_real_t *r;      /**< nz: measurement noise variance; finite, > 0 */
+    const slip_real_t *p0;     /**< nx*nx column-major: initial covariance (its diagonal is read); finite, >= 0 */
+    slip_health_config_t health; /**< gate and divergence test (0 members: the model's health_defaults) */
 } slip_smo_config_t;
 
 /**
@@ -412,6 +421,8 @@ typedef struct slip_smo_out {
                                                      with 1 is unobservable by design: SLIP_WARN_SLIP_UNOBSERVED) */
     int32_t n_conditions;                       /**< entries of violation / bound / bound_model */
     int32_t n_s, n_eq;                          /**< entries of s / eq */
+    slip_real_t nis;                            /**< NIS of the channels the step used (after the gate) */
+    uint8_t mask_used[SLIP_NZ_MAX];             /**< nz: the mask of the step, after the gate */
     uint32_t warnings;                          /**< bitmask of SLIP_WARN_* of this step */
 } slip_smo_out_t;
 
@@ -422,6 +433,15 @@ typedef struct slip_smo {
     const slip_function_t *init_fn;             /**< its smo_init */
     const slip_function_t *step;                /**< its smo_step */
     const slip_function_t *check;               /**< the lean profile's smo_check (NULL: the full profile) */
+    const slip_function_t *gate;                /**< its smo_gate */
+    slip_health_t health;                       /**< gate, divergence test, counters */
+    int32_t n_channels;                         /**< channels the observer reads (smo_gate's var) */
+    slip_real_t q[SLIP_NX_MAX];                 /**< nx: the gate's process noise */
+    slip_real_t r[SLIP_NZ_MAX];                 /**< nz: the gate's measurement noise */
+    slip_real_t p0_diag[SLIP_NX_MAX];           /**< nx: the diagonal of p0 */
+    slip_real_t var[SLIP_NZ_MAX];               /**< n_channels: the estimate's variance at the channel's last
+                                                     accepted measurement (at a reset: p0's) */
+    slip_real_t age[SLIP_NZ_MAX];               /**< n_channels: the time since (0 at a reset) */
     slip_real_t check_period;                   /**< lean: the window (s) of a Lyapunov check (smo_defaults) */
     slip_real_t check_window;                   /**< lean: time since init/reset or the last check */
     int32_t n_xo, n_gains, order, n_lpf;        /**< sizes of the observer state, gains, filter */
@@ -458,6 +478,8 @@ slip_status_t slip_smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_re
                             slip_real_t dt, slip_smo_out_t *out);
 /** Current estimate (nx values), NULL if not initialised. */
 const slip_real_t *slip_smo_state(const slip_smo_t *smo);
+/** SMO: the health counters since the last init or reset (as slip_ekf_health), NULL if not initialised. */
+const slip_health_counters_t *slip_smo_health(const slip_smo_t *smo);
 
 /**
  * The Python SMO runner's defaults for @p model, from its descriptor (model->smo_defaults: gains,
