@@ -182,7 +182,9 @@ def slip_replay_args(est) -> list[str]:
     args = ["--model", m.name, "--estimator", "mhe" if est.name == "mhe_rti" else est.name, "--spec-hash", m.spec_hash]
     if m.n_p:
         args += ["--params", join(m.p)]
-    if est.name in ("ekf", "ukf", "smo", "mhe", "mhe_rti"):  # the SMO's: its innovation gate's
+    if est.name == "smo":  # its innovation gate's R and P0 (no process noise)
+        args += ["--r", join(est.tuning.r), "--p0-diag", join(est.tuning.p0.diagonal())]
+    if est.name in ("ekf", "ukf", "mhe", "mhe_rti"):
         args += ["--q", join(est.tuning.q), "--r", join(est.tuning.r), "--p0-diag", join(est.tuning.p0.diagonal())]
     if est.name == "smo":
         args += ["--gains", join(est.gains_vector), "--cutoff", repr(float(est.cutoff_hz)), "--filter",

@@ -89,9 +89,9 @@ static const int32_t slip_single_wheel_d_smo_step_numel_in[8] = {24, 2, 3, 3, 1,
 static const int32_t slip_single_wheel_d_smo_step_numel_out[9] = {24, 5, 2, 5, 2, 2, 3, 4, 5};
 #endif
 #if SLIPEST_WITH_SMO
-static const char *const slip_single_wheel_d_smo_gate_name_in[11] = {"x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p"};
+static const char *const slip_single_wheel_d_smo_gate_name_in[10] = {"x", "u", "z", "mask", "dt", "var", "age", "gains", "r", "p"};
 static const char *const slip_single_wheel_d_smo_gate_name_out[2] = {"group_nis", "channel_nis"};
-static const int32_t slip_single_wheel_d_smo_gate_numel_in[11] = {5, 2, 3, 3, 1, 3, 3, 5, 3, 5, 2};
+static const int32_t slip_single_wheel_d_smo_gate_numel_in[10] = {5, 2, 3, 3, 1, 3, 3, 3, 3, 2};
 static const int32_t slip_single_wheel_d_smo_gate_numel_out[2] = {2, 3};
 #endif
 #if SLIPEST_WITH_MHE
@@ -218,8 +218,8 @@ static const slip_function_d_t slip_single_wheel_d_functions[slip_single_wheel_d
 #endif
 #if SLIPEST_WITH_SMO
     {"smo_gate", "smo", "slip_single_wheel_smo_gate_d", slip_single_wheel_smo_gate_d,
-     11, 2, slip_single_wheel_d_smo_gate_name_in, slip_single_wheel_d_smo_gate_name_out, slip_single_wheel_d_smo_gate_numel_in, slip_single_wheel_d_smo_gate_numel_out,
-     11, 2, 0, 0},
+     10, 2, slip_single_wheel_d_smo_gate_name_in, slip_single_wheel_d_smo_gate_name_out, slip_single_wheel_d_smo_gate_numel_in, slip_single_wheel_d_smo_gate_numel_out,
+     10, 2, 0, 0},
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_arrival", "mhe", "slip_single_wheel_mhe_arrival_d", slip_single_wheel_mhe_arrival_d,

@@ -776,11 +776,10 @@ int slip_single_wheel_smo_step_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
   return 0;
 }
 
-/* slip_single_wheel_smo_gate_d:(x[5],u[2],z[3],mask[3],dt,var[3],age[3],q[5],r[3],p0[5],p[2])->(group_nis[2],channel_nis[3]) */
+/* slip_single_wheel_smo_gate_d:(x[5],u[2],z[3],mask[3],dt,var[3],age[3],gains[3],r[3],p[2])->(group_nis[2],channel_nis[3]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   a00=arg[3][0];
   a01=5.0000000000000000e-01;
   a02=(a01<a00);
@@ -788,139 +787,82 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a02?a03:0);
   a03=arg[0][0];
   a04=arg[4][0];
-  a05=6.;
-  a05=(a04/a05);
-  a06=3.;
-  a07=arg[1][0];
-  a08=arg[1][1];
-  a09=cos(a08);
-  a10=arg[0][4];
-  a11=sin(a10);
-  a12=2.;
-  a10=cos(a10);
-  a12=(a12/a10);
-  a13=(a01*a12);
-  a14=(a11*a13);
-  a08=sin(a08);
-  a15=(a14*a08);
-  a15=(a09-a15);
-  a15=(a07*a15);
-  a16=(a06*a15);
-  a17=(2.*a15);
-  a16=(a16+a17);
-  a16=(a16+a15);
-  a16=(a05*a16);
-  a03=(a03+a16);
+  a05=arg[1][0];
+  a05=(a04*a05);
+  a06=arg[1][1];
+  a07=cos(a06);
+  a07=(a05*a07);
+  a03=(a03+a07);
   a02=(a02-a03);
   a03=(a00*a02);
   a03=(a03*a02);
   a02=arg[8][0];
-  a16=arg[5][0];
-  a02=(a02+a16);
-  a16=arg[7][0];
-  a15=arg[6][0];
-  a15=(a15+a04);
-  a16=(a16*a15);
-  a02=(a02+a16);
-  a13=(a13*a10);
-  a12=(a12/a10);
-  a12=(a12*a11);
-  a12=(a01*a12);
-  a11=(a11*a12);
-  a13=(a13+a11);
-  a11=(a08*a13);
-  a11=(a07*a11);
-  a11=casadi_sq(a11);
-  a12=arg[9][4];
-  a11=(a11*a12);
-  a11=(a11*a15);
-  a11=(a11*a15);
-  a02=(a02+a11);
+  a07=arg[5][0];
+  a02=(a02+a07);
+  a07=arg[7][0];
+  a08=arg[6][0];
+  a08=(a08+a04);
+  a08=(a07*a08);
+  a08=casadi_sq(a08);
+  a09=3.;
+  a08=(a08/a09);
+  a02=(a02+a08);
   a02=(a00*a02);
-  a11=1.;
-  a00=(a11-a00);
+  a08=1.;
+  a00=(a08-a00);
   a02=(a02+a00);
   a03=(a03/a02);
   a02=arg[3][1];
   a00=(a01<a02);
-  a15=arg[2][1];
-  a00=(a00?a15:0);
-  a15=arg[0][1];
-  a14=(a14*a09);
-  a08=(a08+a14);
-  a08=(a07*a08);
-  a14=(a06*a08);
-  a10=(2.*a08);
-  a14=(a14+a10);
-  a14=(a14+a08);
-  a14=(a05*a14);
-  a15=(a15+a14);
-  a00=(a00-a15);
-  a15=(a02*a00);
-  a15=(a15*a00);
+  a10=arg[2][1];
+  a00=(a00?a10:0);
+  a10=arg[0][1];
+  a06=sin(a06);
+  a05=(a05*a06);
+  a10=(a10+a05);
+  a00=(a00-a10);
+  a10=(a02*a00);
+  a10=(a10*a00);
   a00=arg[8][1];
-  a14=arg[5][1];
-  a00=(a00+a14);
-  a14=arg[7][1];
-  a08=arg[6][1];
-  a08=(a08+a04);
-  a14=(a14*a08);
-  a00=(a00+a14);
-  a09=(a09*a13);
-  a09=(a07*a09);
-  a09=casadi_sq(a09);
-  a09=(a09*a12);
-  a09=(a09*a08);
-  a09=(a09*a08);
-  a00=(a00+a09);
+  a05=arg[5][1];
+  a00=(a00+a05);
+  a05=arg[6][1];
+  a05=(a05+a04);
+  a07=(a07*a05);
+  a07=casadi_sq(a07);
+  a07=(a07/a09);
+  a00=(a00+a07);
   a00=(a02*a00);
-  a02=(a11-a02);
+  a02=(a08-a02);
   a00=(a00+a02);
-  a15=(a15/a00);
-  a00=(a03+a15);
+  a10=(a10/a00);
+  a00=(a03+a10);
   res[0][0]=a00;
   a00=arg[3][2];
   a01=(a01<a00);
   a02=arg[2][2];
   a01=(a01?a02:0);
   a02=arg[0][2];
-  a09=arg[10][0];
-  a08=arg[0][3];
-  a08=(a11-a08);
-  a08=(a09*a08);
-  a07=(a07/a08);
-  a06=(a06*a07);
-  a12=(2.*a07);
-  a06=(a06+a12);
-  a06=(a06+a07);
-  a05=(a05*a06);
-  a02=(a02+a05);
   a01=(a01-a02);
   a02=(a00*a01);
   a02=(a02*a01);
   a01=arg[8][2];
-  a05=arg[5][2];
-  a01=(a01+a05);
-  a05=arg[7][2];
-  a06=arg[6][2];
-  a06=(a06+a04);
-  a05=(a05*a06);
-  a01=(a01+a05);
-  a07=(a07/a08);
-  a07=(a07*a09);
+  a07=arg[5][2];
+  a01=(a01+a07);
+  a07=arg[7][2];
+  a05=arg[6][2];
+  a05=(a05+a04);
+  a07=(a07*a05);
   a07=casadi_sq(a07);
-  a09=arg[9][3];
-  a07=(a07*a09);
-  a07=(a07*a06);
-  a07=(a07*a06);
+  a07=(a07/a09);
   a01=(a01+a07);
   a01=(a00*a01);
-  a11=(a11-a00);
-  a01=(a01+a11);
+  a08=(a08-a00);
+  a01=(a01+a08);
   a02=(a02/a01);
   res[0][1]=a02;
   res[1][0]=a03;
-  res[1][1]=a15;
+  res[1][1]=a10;
   res[1][2]=a02;
   return 0;
 }
@@ -943,7 +885,7 @@ void slip_single_wheel_smo_gate_d_incref(void) {
 void slip_single_wheel_smo_gate_d_decref(void) {
 }
 
-casadi_int slip_single_wheel_smo_gate_d_n_in(void) { return 11;}
+casadi_int slip_single_wheel_smo_gate_d_n_in(void) { return 10;}
 
 casadi_int slip_single_wheel_smo_gate_d_n_out(void) { return 2;}
 
@@ -962,10 +904,9 @@ const char* slip_single_wheel_smo_gate_d_name_in(casadi_int i) {
     case 4: return "dt";
     case 5: return "var";
     case 6: return "age";
-    case 7: return "q";
+    case 7: return "gains";
     case 8: return "r";
-    case 9: return "p0";
-    case 10: return "p";
+    case 9: return "p";
     default: return 0;
   }
 }
@@ -987,10 +928,9 @@ const casadi_int* slip_single_wheel_smo_gate_d_sparsity_in(casadi_int i) {
     case 4: return casadi_s4;
     case 5: return casadi_s1;
     case 6: return casadi_s1;
-    case 7: return casadi_s0;
+    case 7: return casadi_s1;
     case 8: return casadi_s1;
-    case 9: return casadi_s0;
-    case 10: return casadi_s2;
+    case 9: return casadi_s2;
     default: return 0;
   }
 }
@@ -1004,7 +944,7 @@ const casadi_int* slip_single_wheel_smo_gate_d_sparsity_out(casadi_int i) {
 }
 
 int slip_single_wheel_smo_gate_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 11;
+  if (sz_arg) *sz_arg = 10;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -1012,7 +952,7 @@ int slip_single_wheel_smo_gate_d_work(casadi_int *sz_arg, casadi_int* sz_res, ca
 }
 
 int slip_single_wheel_smo_gate_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

@@ -89,9 +89,9 @@ static const int32_t slip_skid_steer_gyro_doppler_f_smo_step_numel_in[8] = {32, 
 static const int32_t slip_skid_steer_gyro_doppler_f_smo_step_numel_out[9] = {32, 7, 3, 7, 3, 3, 3, 6, 7};
 #endif
 #if SLIPEST_WITH_SMO
-static const char *const slip_skid_steer_gyro_doppler_f_smo_gate_name_in[11] = {"x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p"};
+static const char *const slip_skid_steer_gyro_doppler_f_smo_gate_name_in[10] = {"x", "u", "z", "mask", "dt", "var", "age", "gains", "r", "p"};
 static const char *const slip_skid_steer_gyro_doppler_f_smo_gate_name_out[2] = {"group_nis", "channel_nis"};
-static const int32_t slip_skid_steer_gyro_doppler_f_smo_gate_numel_in[11] = {7, 2, 6, 6, 1, 3, 3, 7, 6, 7, 5};
+static const int32_t slip_skid_steer_gyro_doppler_f_smo_gate_numel_in[10] = {7, 2, 6, 6, 1, 3, 3, 4, 6, 5};
 static const int32_t slip_skid_steer_gyro_doppler_f_smo_gate_numel_out[2] = {4, 3};
 #endif
 #if SLIPEST_WITH_MHE
@@ -218,8 +218,8 @@ static const slip_function_f_t slip_skid_steer_gyro_doppler_f_functions[slip_ski
 #endif
 #if SLIPEST_WITH_SMO
     {"smo_gate", "smo", "slip_skid_steer_gyro_doppler_smo_gate_f", slip_skid_steer_gyro_doppler_smo_gate_f,
-     11, 2, slip_skid_steer_gyro_doppler_f_smo_gate_name_in, slip_skid_steer_gyro_doppler_f_smo_gate_name_out, slip_skid_steer_gyro_doppler_f_smo_gate_numel_in, slip_skid_steer_gyro_doppler_f_smo_gate_numel_out,
-     11, 2, 0, 0},
+     10, 2, slip_skid_steer_gyro_doppler_f_smo_gate_name_in, slip_skid_steer_gyro_doppler_f_smo_gate_name_out, slip_skid_steer_gyro_doppler_f_smo_gate_numel_in, slip_skid_steer_gyro_doppler_f_smo_gate_numel_out,
+     10, 2, 0, 0},
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_arrival", "mhe", "slip_skid_steer_gyro_doppler_mhe_arrival_f", slip_skid_steer_gyro_doppler_mhe_arrival_f,

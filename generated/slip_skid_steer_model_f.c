@@ -89,9 +89,9 @@ static const int32_t slip_skid_steer_f_smo_step_numel_in[8] = {31, 2, 3, 3, 1, 4
 static const int32_t slip_skid_steer_f_smo_step_numel_out[9] = {31, 6, 3, 6, 3, 3, 3, 6, 6};
 #endif
 #if SLIPEST_WITH_SMO
-static const char *const slip_skid_steer_f_smo_gate_name_in[11] = {"x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p"};
+static const char *const slip_skid_steer_f_smo_gate_name_in[10] = {"x", "u", "z", "mask", "dt", "var", "age", "gains", "r", "p"};
 static const char *const slip_skid_steer_f_smo_gate_name_out[2] = {"group_nis", "channel_nis"};
-static const int32_t slip_skid_steer_f_smo_gate_numel_in[11] = {6, 2, 3, 3, 1, 3, 3, 6, 3, 6, 3};
+static const int32_t slip_skid_steer_f_smo_gate_numel_in[10] = {6, 2, 3, 3, 1, 3, 3, 4, 3, 3};
 static const int32_t slip_skid_steer_f_smo_gate_numel_out[2] = {2, 3};
 #endif
 #if SLIPEST_WITH_MHE
@@ -218,8 +218,8 @@ static const slip_function_f_t slip_skid_steer_f_functions[slip_skid_steer_f_n_f
 #endif
 #if SLIPEST_WITH_SMO
     {"smo_gate", "smo", "slip_skid_steer_smo_gate_f", slip_skid_steer_smo_gate_f,
-     11, 2, slip_skid_steer_f_smo_gate_name_in, slip_skid_steer_f_smo_gate_name_out, slip_skid_steer_f_smo_gate_numel_in, slip_skid_steer_f_smo_gate_numel_out,
-     11, 2, 0, 0},
+     10, 2, slip_skid_steer_f_smo_gate_name_in, slip_skid_steer_f_smo_gate_name_out, slip_skid_steer_f_smo_gate_numel_in, slip_skid_steer_f_smo_gate_numel_out,
+     10, 2, 0, 0},
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_arrival", "mhe", "slip_skid_steer_mhe_arrival_f", slip_skid_steer_mhe_arrival_f,

@@ -142,7 +142,7 @@ class RunResult:
     seconds_per_step: float
     #: The run's health counters (:meth:`slipest.models.health.Health.summary`: steps, gated_steps,
     #: gated_channels per measurement, reopened, diverged_steps, rejected_steps); None for an
-    #: estimator without a NIS (the SMO).
+    #: estimator without a NIS (every shipped one has one: the SMO's is its gate's, slipest.models.smo).
     health: dict | None = None
 
     def slips(self, model: Model) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Health of a Bayesian estimator run (EKF, UKF, MHE): innovation gating and a divergence test on the
+"""Health of an estimator run (EKF, UKF, MHE; the SMO with the innovation variance of its gate,
+:mod:`slipest.models.smo` "Health"): innovation gating and a divergence test on the
 normalised innovation squared (NIS), and the counters a run reports. One set of rules for Python and
 the C runtime (runtime_c/src/health.c mirrors :class:`Health` line by line; the defaults of
 :class:`HealthOptions` reach the C through the generated descriptor's ``health_defaults``).
@@ -58,7 +59,7 @@ REOPEN_MAX = 1_000_000
 
 @dataclasses.dataclass(frozen=True)
 class HealthOptions:
-    """Gate and divergence settings of the EKF, UKF and MHE runners: the one place of their defaults
+    """Gate and divergence settings of the EKF, UKF, SMO and MHE runners: the one place of their defaults
     (``slipest codegen`` writes them into the descriptor's ``health_defaults``, which the C runtime
     takes for every setting its config leaves 0)."""
 

@@ -24,21 +24,28 @@ MHE, the same :class:`~slipest.models.health.HealthOptions`). The observer has n
 innovation gets a variance from its own structure (:func:`smo_gate_function`, generated as
 ``smo_gate``)::
 
-    smo_gate(x[nx], u[nu], z[nz], mask[nz], dt, var[3], q[nx], r[nz], p[np]) -> (group_nis, channel_nis[3], var_pred[3])
+    smo_gate(x[nx], u[nu], z[nz], mask[nz], dt, var[3], age[3], gains[ng], r[nz], p[np]) -> (group_nis, channel_nis[3])
 
-The observer reads z_c (c < 3: X, Y, phi / X, Y, theta) as the state x_c itself (its sliding variables
-are z_c - x_c), so its innovation is e_c = z_c - x_pred,c with x_pred = f_disc(x, u, dt) the model's
-prediction from the current estimate (the slips included), before the correction. Its variance is
-S_c = r_c + v_c, v_c the predicted variance of x_c: v_c <- v_c + q_c dt every step (the tuning's process
-noise of that state, a random walk as in the filters), v_c <- r_c after an accepted measurement of c
-(the implicit observer lands on an accepted measurement when |s| <= L dt: its error is then the
-measurement's) and v_c = P0_cc at a reset. So a consistent observer one step after a fix has
-S_c = 2 r_c + q_c dt (the difference of two measurement errors), and a channel that was masked or gated
-for a time tau has S_c = 2 r_c + q_c tau. S is diagonal, so a group's NIS is the sum of its channels'
-e_c^2 / S_c, chi-square with its present channels as degrees of freedom for a consistent observer; a
-group that fails is masked out of that step's correction (``Status.GATED``); the divergence test sums
-the accepted channels' e_c^2 / S_c. The tuning (q, r, P0 of X, Y, phi) is used for this only; its slip
-entries are not read (the observer's slips come from its gains and filter).
+The observer reads z_c (c < 3: X, Y, phi / X, Y, theta) as the state x_c itself. Its innovation is
+e_c = z_c - x_pred,c with its own prediction before the correction: the estimate moved by the part of
+the motion the observer knows (skid-steer: none, or the model's with ``feedforward``; single wheel:
+x_dot (cos phi, sin phi) dt, eq (6)'s known part). What it does not know is the rate its gains are
+designed to dominate (the Lyapunov conditions: |V| and |V tan alpha| < Lv, La, so |X_dot|, |Y_dot| <
+Lv + La, the bound of its per-axis injection; |phi_dot| < Lw; single wheel |x_dot tan delta| < L1,
+omega < L3): over the time a since the channel's last accepted measurement it moves the channel by at
+most G_c a. Taken as uniform in (-G_c a, G_c a), variance (G_c a)^2 / 3, so
+S_c = r_c + var_c + (G_c a)^2 / 3 with var_c the estimate's variance at that measurement: r_c (the
+implicit observer lands on an accepted measurement when |s| <= L dt: its error is then the
+measurement's), P0_cc at a reset. S is diagonal, so a group's NIS is the sum of its channels'
+e_c^2 / S_c, tested against the chi-square quantile of its present channels; a group that fails is
+masked out of that step's correction (``Status.GATED``); the divergence test sums the accepted
+channels' e_c^2 / S_c. A run inside the observer's Lyapunov conditions has |e_c| <= G_c a + noise, so
+e_c^2 / S_c stays near 3 at most and the gate does not fire on it (0 gated steps on the simulator's
+sim_start_stop, sim_turns and sim_spiral, both profiles); a fix that moved further than the gains
+allow (a GNSS jump) is held out, until the time since the last accepted fix makes the move possible
+or ``reopen_after`` rejections re-open the group. Of the Tuning the gate reads r and the diagonal of
+P0 of the observer's channels; its process noise (q) and slip entries are not read (the gains bound
+the rates; the observer's slips come from its gains and filter).
 
 The derivation, the choices and their measurements: docs/estimators/smo.md (the docs site's
 "Estimators / SMO").
@@ -765,40 +772,51 @@ def smo_step_function(model: Model, **options) -> ca.Function:
     return smo_functions(model, **options)[1]
 
 
-SMO_GATE_INPUTS = ("x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p")
+SMO_GATE_INPUTS = ("x", "u", "z", "mask", "dt", "var", "age", "gains", "r", "p")
 SMO_GATE_OUTPUTS = ("group_nis", "channel_nis")
 
 
-def smo_gate_function(model: Model) -> ca.Function:
+def smo_gate_function(model: Model, feedforward: bool = False) -> ca.Function:
     """``smo_gate`` (module docstring, "Health"): per measurement group (``model.measurement_groups``) the
-    NIS of its present observer channels, and each channel's e_c^2 / S_c, with
-    S_c = r_c + var_c + q_c a + (sum_k J_ck^2 p0_k) a^2, a = age_c + dt the time since the channel's last
-    accepted measurement, J = d(x_dot)/d(slips) at the estimate and p0 the initial variances (diagonal of
-    P0). Channels the observer does not read (c >= :data:`SMO_CHANNELS`) are 0 in both outputs; the
-    runners mask them out of the gate. The same for every profile (it reads the estimate x = xo[:nx], not
-    the observer state)."""
+    NIS of its present observer channels, and each channel's e_c^2 / S_c: e = z - x_pred with the
+    observer's own prediction (the part of the motion it knows: skid-steer the estimate, plus the model's
+    motion with ``feedforward``; single wheel the position moved by x_dot (cos phi, sin phi) dt, eq (6)'s
+    known part, and the wheel angle as it is), S_c = r_c + var_c + (G_c a)^2 / 3, a = age_c + dt the time
+    since the channel's last accepted measurement and G_c the bound of the unknown rate the observer's
+    gains are designed to dominate (skid-steer: Lv + La for X and Y, as its per-axis injection, Lw for
+    phi; single wheel: L1 for X and Y, L3 for theta), the variance of a rate uniform in (-G_c, G_c).
+    Channels the observer does not read (c >= :data:`SMO_CHANNELS`) are 0 in both outputs; the runners
+    mask them out of the gate. The same for both profiles (it reads the estimate x = xo[:nx])."""
     n = SMO_CHANNELS
+    kind = model.spec.kind
+    if kind not in DEFAULT_GAINS:
+        raise InputError(f"smo: no observer for model {model.name!r} (single_wheel, skid_steer)")
     if list(model.measured_state[:n]) != list(range(n)):
         raise InputError(f"smo: the gate needs the first {n} measurements of {model.name} to be its first {n} "
                          f"states (the observer reads them so)")
     x, u, z, mask = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu), ca.SX.sym("z", model.nz), \
         ca.SX.sym("mask", model.nz)
-    dt, var, age, q, r = ca.SX.sym("dt"), ca.SX.sym("var", n), ca.SX.sym("age", n), ca.SX.sym("q", model.nx), \
-        ca.SX.sym("r", model.nz)
-    p0, p = ca.SX.sym("p0", model.nx), ca.SX.sym("p", model.n_p)
-    x_pred = model.f_disc(x, u, dt, p)
-    slips = [int(k) for k in model.slip_index]
-    J = ca.jacobian(model.f_cont(x, u, p), x)  # the channels' rates' sensitivity to the slips
-    rate_var = ca.vertcat(*[sum((J[c, k] * J[c, k] * p0[k] for k in slips), ca.SX(0)) for c in range(n)])
+    dt, var, age, r, p = ca.SX.sym("dt"), ca.SX.sym("var", n), ca.SX.sym("age", n), ca.SX.sym("r", model.nz), \
+        ca.SX.sym("p", model.n_p)
+    gains = ca.SX.sym("gains", len(GAIN_NAMES[kind]))
+    if kind == "skid_steer":
+        Lv, La, Lw = gains[0], gains[1], gains[2]
+        motion = dt * model.f_cont(x, u, p)[:n] if feedforward else ca.SX.zeros(n)
+        bound = ca.vertcat(Lv + La, Lv + La, Lw)
+    else:
+        L1, L3 = gains[0], gains[2]
+        motion = ca.vertcat(dt * u[0] * ca.cos(u[1]), dt * u[0] * ca.sin(u[1]), 0)
+        bound = ca.vertcat(L1, L1, L3)
+    x_pred = x[:n] + motion
     m = mask[:n]
     z_safe = ca.if_else(m > 0.5, z[:n], 0)  # a masked entry is never read: NaN there is harmless
     e = ca.vertcat(*[wrap_angle(z_safe[c] - x_pred[c]) if model.angle_measurement_mask[c] else z_safe[c] - x_pred[c]
                      for c in range(n)])
-    a = age + dt
-    S = m * (r[:n] + var + q[:n] * a + rate_var * a * a) + (1 - m)
+    ga = bound * (age + dt)
+    S = m * (r[:n] + var + ga * ga / 3) + (1 - m)
     cn = m * e * e / S
     group_nis = ca.vertcat(*[sum((cn[c] for c in g if c < n), ca.SX(0)) for g in model.measurement_groups])
-    return ca.Function("smo_gate", [x, u, z, mask, dt, var, age, q, r, p0, p], [group_nis, cn],
+    return ca.Function("smo_gate", [x, u, z, mask, dt, var, age, gains, r, p], [group_nis, cn],
                        list(SMO_GATE_INPUTS), list(SMO_GATE_OUTPUTS))
 
 
@@ -832,15 +850,6 @@ class SMO(Estimator):
                  options: SMOOptions | None = None, health: HealthOptions | None = None, *, x0=None,
                  z0=None, **overrides):
         super().__init__(model)
-        self.tuning = (tuning or default_tuning(model)).check(model)
-        self.health = Health(model, health)
-        self.gate_function = smo_gate_function(model)
-        self._gate = BufferedFunction(self.gate_function)
-        self._p0_diag = np.diag(self.tuning.p0).copy()
-        #: per observer channel: the estimate's variance at its last accepted measurement (at the reset:
-        #: P0's) and the time since (module docstring, "Health")
-        self.var = self._p0_diag[:SMO_CHANNELS].copy()
-        self.age = np.zeros(SMO_CHANNELS)
         kind = model.spec.kind  # the observer equations are derived per model kind
         if kind not in DEFAULT_GAINS:
             raise InputError(f"smo: no observer for model {model.name!r} (single_wheel, skid_steer)")
@@ -861,6 +870,15 @@ class SMO(Estimator):
                 raise InputError(f"gains: {k} must be finite and >= 0, got {v}")
             self.gains[k] = v
         self.gains_vector = np.array([self.gains[k] for k in names])
+        self.tuning = (tuning or default_tuning(model)).check(model)
+        self.health = Health(model, health)
+        self.gate_function = smo_gate_function(model, bool(o.feedforward))
+        self._gate = BufferedFunction(self.gate_function)
+        self._p0_diag = np.diag(self.tuning.p0).copy()
+        #: per observer channel: the estimate's variance at its last accepted measurement (at the reset:
+        #: P0's) and the time since (module docstring, "Health")
+        self.var = self._p0_diag[:SMO_CHANNELS].copy()
+        self.age = np.zeros(SMO_CHANNELS)
         self.cutoff_hz, self.order, self.filter_method = o.cutoff_hz, o.order, o.filter_method
         self.init_function, self.step_function, self.layout, self.eq_names, self.check_function = \
             smo_functions(model, o)
@@ -929,7 +947,7 @@ class SMO(Estimator):
         n = SMO_CHANNELS
         r = self.tuning.r if r is None else r
         group_nis, channel_nis = self._gate(self.xo[: self.model.nx], u, z, mask, dt, self.var, self.age,
-                                            self.tuning.q, r, self._p0_diag, self.model.p)
+                                            self.gains_vector, r, self.model.p)
         if not np.all(np.isfinite(group_nis)):
             raise FloatingPointError(f"{self.name}: the gate's NIS is not finite; state kept")
         read = mask.copy()

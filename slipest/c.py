@@ -556,7 +556,7 @@ class SMO(CRunner):
         cfg.dt = 0.0  # the low-pass filter designed for each new dt, as the Python runner
         t = self.tuning
         if t is not None:
-            cfg.q, cfg.r, cfg.p0 = self._array(t.q, keep), self._array(t.r, keep), self._array(t.p0, keep)
+            cfg.r, cfg.p0 = self._array(t.r, keep), self._array(t.p0, keep)  # the gate's (no q: slipest.models.smo)
         _set_health(cfg, self.health_options)
 
     def _reset(self, x0, z0=None):

@@ -307,7 +307,7 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
                  "violation (SMO "
                  "Lyapunov condition), not converged (MHE used its EKF fallback), no measurement (no fix "
                  "attached: prediction only); rejected steps (estimate not finite: state kept) and the "
-                 "recoveries after them; health (EKF, UKF, MHE; slipest.models.health): steps with a "
+                 "recoveries after them; health (EKF, UKF, SMO, MHE; slipest.models.health): steps with a "
                  "measurement group gated out by its chi-square test on the NIS, the gated steps per "
                  "channel, groups let in again after repeated rejections (reopened), and steps whose NIS "
                  "over the last measured steps failed the divergence test.\n\n" + status_table(runs, stream.K))

@@ -5,8 +5,8 @@
   input in either, raise and keep the state;
 - construction with x0 / z0 / P0 is reset with them; run() starts from the initial state every
   time, ``continue_=True`` goes on (a recording cut in two is the whole recording);
-- a per-call R is the tuning's R of an independently built runner (EKF, UKF, MHE), an error for
-  the SMO.
+- a per-call R is the tuning's R of an independently built runner (EKF, UKF, MHE), checked alike for
+  the SMO (its gate's R: tests/test_health.py).
 """
 
 from __future__ import annotations
@@ -185,9 +185,7 @@ def test_R_checks(model, sc):
                      ([1.0, -1.0, 1.0], "R: Y")):
         with pytest.raises(InputError, match=words):
             ekf.step(sc.U[1], sc.Z[1], 0.02, R=R)
-    smo = estimators.make("smo", model, z0=sc.Z[0])
-    with pytest.raises(InputError, match="smo: a per-call R is not used"):
-        smo.step(sc.U[1], sc.Z[1], 0.02, R=[1.0, 1.0, 1.0])
-    with pytest.raises(InputError, match="smo: a per-call R is not used"):
-        smo.predict(sc.U[1], 0.02)
-        smo.update(sc.Z[1], R=[1.0, 1.0, 1.0])
+    smo = estimators.make("smo", model, z0=sc.Z[0])  # its gate's R (tests/test_health.py): checked alike
+    for R, words in (([1.0, 1.0], "R"), (np.ones((3, 3)), "diagonal"), ([1.0, np.nan, 1.0], "R: Y")):
+        with pytest.raises(InputError, match=words):
+            smo.step(sc.U[1], sc.Z[1], 0.02, R=R)

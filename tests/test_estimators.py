@@ -41,11 +41,11 @@ def test_make_passes_the_tuning_to_the_runners_that_take_one():
     model = get_model("skid_steer")
     base = default_tuning(model)
     tuning = Tuning(base.process_std, (0.5, 0.5, 0.05), base.init_std)
-    assert [estimators.takes_tuning(n) for n in estimators.NAMES] == [True, True, False, True, True]
-    for n in ("ekf", "ukf", "mhe"):
+    # the SMO's tuning: its innovation gate's q, r, P0 (slipest.models.smo, "Health")
+    assert [estimators.takes_tuning(n) for n in estimators.NAMES] == [True, True, True, True, True]
+    for n in ("ekf", "ukf", "smo", "mhe"):
         assert estimators.make(n, model, tuning).tuning == tuning
         assert estimators.make(n, model).tuning == base
-    assert not hasattr(estimators.make("smo", model, tuning), "tuning")
 
 
 def test_make_forwards_options():

@@ -1,6 +1,7 @@
 """The health rules (slipest.models.health): chi-square quantiles against scipy, the gated EKF against
-a textbook gated Kalman filter in numpy, re-opening and divergence on a GNSS jump, the MHE's gate, and
-the C runtime's gate, divergence bits and counters against the Python reference (double and float)."""
+a textbook gated Kalman filter in numpy, re-opening and divergence on a GNSS jump, the MHE's gate, the
+SMO's gate on the simulator (not our model) with a GNSS jump and without, and the C runtime's gate,
+divergence bits and counters against the Python reference (double and float)."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from slipest.models.ekf import EKF
 from slipest.models.estimator import Status
 from slipest.models.health import HealthOptions, chi2_quantile
 from slipest.models.mhe import MHE
+from slipest.models.smo import SMO, SMOOptions, smo_gate_function
 from slipest.models.ukf import UKF
 
 from test_filters import C_LIN, D_LIN, LIN_TUNING, Linear4, linear_run, rk4_linear
@@ -163,6 +165,104 @@ def test_mhe_gates_the_newest_measurement():
     assert np.max(np.abs(r.x[k0:k0 + 10, 0] - sc.x_true[k0:k0 + 10, 0])) < 0.1
 
 
+# -- the SMO: its gate on the simulator's vehicle (slipest.models.smo, "Health") --------------------
+def sim_jump(name="sim_start_stop", seed=0, jump=3.0, seconds=0.8):
+    """A simulator scenario (its own dynamics, not the estimators' model) and its pose fixes with X, Y
+    off by ``jump`` metres (diagonally) for ``seconds`` mid-run, as scripts/health_before_after.py."""
+    from slipest.models import simulator
+
+    sc = simulator.make_scenario(name, seed=seed)
+    Z = sc.Z.copy()
+    k0 = sc.K // 2
+    k1 = int(np.searchsorted(sc.t, sc.t[k0] + seconds))
+    Z[k0:k1, 0:2] += jump / np.sqrt(2)
+    return sc, Z, k0, k1
+
+
+def slip_rmse(sc, x):
+    from slipest.compare import defined_samples
+
+    d = defined_samples(sc)
+    err = np.concatenate([x[d[:, j], j] - sc.x_true[d[:, j], j] for j in sc.model.slip_index])
+    return float(np.sqrt(np.mean(err ** 2)))
+
+
+def test_smo_gate_nis_is_the_textbook_one():
+    """smo_gate's NIS against numpy from its definition (slipest.models.smo, "Health"): e = z - x_pred with
+    the observer's own prediction, S = r + var + (G a)^2 / 3, G the rate bound of its gains; both models."""
+    sk, sw = get_model("skid_steer"), get_model("single_wheel")
+    var, age, dt = np.array([1e-4, 2e-4, 3e-4]), np.array([0.1, 0.0, 0.3]), 0.02
+    a = age + dt
+    for model, x, u, z, gains, G in (
+            (sk, np.array([1.0, -2.0, 3.1, 0.1, 0.2, 0.05]), np.array([6.0, 8.0]), np.array([1.05, -1.9, -3.1]),
+             np.array([2.0, 0.6, 3.5, 1.0]), np.array([2.6, 2.6, 3.5])),
+            (sw, np.array([1.0, -2.0, 3.0, 0.1, 0.2]), np.array([0.07, 0.4]), np.array([1.05, -1.9, 3.2]),
+             np.array([0.2, 0.06, 1.6]), np.array([0.2, 0.2, 1.6]))):
+        r = np.full(model.nz, 4e-4)
+        gn, cn = (np.array(v).reshape(-1) for v in smo_gate_function(model)(x, u, z, np.ones(model.nz), dt, var, age,
+                                                                             gains, r, model.p))
+        pred = x[:3].copy()
+        if model is sw:  # eq (6)'s known part x_dot (cos phi, sin phi)
+            pred[:2] += dt * u[0] * np.array([np.cos(u[1]), np.sin(u[1])])
+        e = z - pred
+        if model is sk:  # the heading, across +-pi: wrapped
+            e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
+        S = r[:3] + var + (G * a) ** 2 / 3
+        np.testing.assert_allclose(cn, e * e / S, rtol=1e-12)
+        np.testing.assert_allclose(gn, [cn[0] + cn[1], cn[2]], rtol=1e-12)
+    ff = np.array(smo_gate_function(sk, feedforward=True)(x := np.array([1.0, -2.0, 0.3, 0.1, 0.2, 0.05]),
+                                                          [6.0, 8.0], x[:3], np.ones(3), dt, var, age,
+                                                          [2.0, 0.6, 3.5, 1.0], np.full(3, 4e-4), sk.p)[1])
+    e = dt * np.array(sk.f_cont(x, [6.0, 8.0], sk.p)).reshape(-1)[:3]  # with feedforward: the model's motion
+    np.testing.assert_allclose(ff.reshape(-1), e * e / (4e-4 + var + (np.array([2.6, 2.6, 3.5]) * a) ** 2 / 3),
+                               rtol=1e-12)
+
+
+@pytest.mark.parametrize("profile", ["full", "lean"])
+def test_smo_gates_a_gnss_jump_in_the_simulator(profile):
+    """A 3 m GNSS jump for 0.8 s: the gate rejects 7 of its 8 fixes (X and Y; the sixth, 0.6 s after the
+    last accepted fix, is a move the gains allow: let in, and the next ones held out again) and none
+    outside it, and the slip error is less than half of that with the gate off; the clean run is not
+    gated at all (0 of its 1499 steps, measured) and the gate changes nothing there."""
+    from slipest.compare import build_estimator
+
+    sc, Z, k0, k1 = sim_jump()
+    tuning = build_estimator("smo", sc).tuning  # R from the simulated sensors, as slipest compare
+    runs = {}
+    for label, ZZ in (("clean", sc.Z), ("jump", Z)):
+        for p in (1.0, 0.999):
+            smo = SMO(sc.model, tuning, options=SMOOptions(profile=profile),
+                      health=HealthOptions(gate_probability=p))
+            runs[label, p] = smo.run(sc.t, sc.U, ZZ, mask=sc.mask)
+    on, off = runs["jump", 0.999], runs["jump", 1.0]
+    assert int(np.sum(sc.mask[k0:k1, 0])) == 8
+    gated = np.flatnonzero(on.status & Status.GATED)
+    assert on.health["gated_channels"]["X"] == on.health["gated_channels"]["Y"] == gated.size == 7
+    assert np.all((gated >= k0) & (gated < k1)) and on.health["gated_channels"]["phi"] == 0
+    assert on.health["reopened"] == 0 and off.health["gated_steps"] == 0
+    assert slip_rmse(sc, on.x) < 0.5 * slip_rmse(sc, off.x)
+    assert runs["clean", 0.999].health["gated_steps"] == 0
+    np.testing.assert_array_equal(runs["clean", 0.999].x, runs["clean", 1.0].x)
+    assert off.health["diverged_steps"] > 0 == runs["clean", 0.999].health["diverged_steps"]
+
+
+def test_smo_per_call_R_is_the_gates():
+    """A per-call R is what the gate reads (the tuning's r for that step)."""
+    import dataclasses as dc
+
+    m = get_model("skid_steer")
+    sc, Z, k0 = gnss_jump(n=3)
+    tu = SMO(m).tuning
+    wide = dc.replace(tu, meas_std=tuple(s * 100 for s in tu.meas_std))
+    a, b = SMO(m, z0=sc.Z[0]), SMO(m, wide, z0=sc.Z[0])
+    for k in range(1, k0 + 3):
+        ra = a.step(sc.U[k], Z[k], sc.t[k] - sc.t[k - 1], sc.mask[k], R=wide.r)
+        rb = b.step(sc.U[k], Z[k], sc.t[k] - sc.t[k - 1], sc.mask[k])
+        np.testing.assert_array_equal(ra.x, rb.x)
+        assert ra.info["nis"] == rb.info["nis"]
+    assert a.health.counters["gated_steps"] == 0  # 5 m against 2 m std: not gated
+
+
 # -- the C runtime: the same gate, bits and counters ----------------------------------------------
 needs_c = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("cc") is None,
                              reason="cmake and a C compiler are needed for the C runtime")
@@ -170,7 +270,7 @@ needs_c = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("cc")
 
 @needs_c
 @pytest.mark.parametrize("precision", ["double", "float"])
-@pytest.mark.parametrize("name", ["ekf", "ukf", "mhe"])
+@pytest.mark.parametrize("name", ["ekf", "ukf", "smo", "mhe"])
 def test_c_health_matches_python(name, precision):
     from slipest import c
     from test_runtime_c import has_generated
@@ -183,7 +283,7 @@ def test_c_health_matches_python(name, precision):
     t, U, Z, M = sc.t[sl], sc.U[sl], Z[sl], sc.mask[sl]
     if precision == "float":  # the Python reference on what a float API receives
         t, U, Z = (np.asarray(a, np.float32).astype(float) for a in (t, U, Z))
-    py = {"ekf": EKF, "ukf": UKF, "mhe": MHE}[name](m, health=HealthOptions(reopen_after=7))
+    py = {"ekf": EKF, "ukf": UKF, "smo": SMO, "mhe": MHE}[name](m, health=HealthOptions(reopen_after=7))
     ref = py.run(t, U, Z, M)
     out = c.from_python(py, precision=precision).run(t, U, Z, M)
     if precision == "double":
@@ -207,7 +307,7 @@ def test_c_health_matches_python(name, precision):
 
 
 @needs_c
-@pytest.mark.parametrize("name", ["ekf", "ukf"])
+@pytest.mark.parametrize("name", ["ekf", "ukf", "smo"])
 def test_slip_replay_prints_the_python_counters(name, tmp_path):
     import subprocess
 
@@ -217,7 +317,7 @@ def test_slip_replay_prints_the_python_counters(name, tmp_path):
     m = get_model("skid_steer")
     sc, Z, _ = gnss_jump(n=40)
     sc = dataclasses.replace(sc, Z=Z)
-    py = {"ekf": EKF, "ukf": UKF}[name](m)
+    py = {"ekf": EKF, "ukf": UKF, "smo": SMO}[name](m)
     ref = py.run(sc.t, sc.U, sc.Z, sc.mask).health
     exe = runtime.build("double", targets=("slip_replay",)) / "slip_replay"
     write_log(tmp_path / "in.csv", sc)

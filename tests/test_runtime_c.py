@@ -117,10 +117,10 @@ def replay_args(est_name: str, est) -> list[str]:
     def join(v):
         return ",".join(repr(float(x)) for x in v)
 
-    tuning = ["--q", join(est.tuning.q), "--r", join(est.tuning.r), "--p0-diag", join(np.diag(est.tuning.p0))]
+    rp = ["--r", join(est.tuning.r), "--p0-diag", join(np.diag(est.tuning.p0))]
     if est_name in ("ekf", "ukf"):
-        return tuning
-    return tuning + ["--gains", join(est.gains_vector), "--cutoff", repr(float(est.cutoff_hz)), "--filter",
+        return ["--q", join(est.tuning.q)] + rp
+    return rp + ["--gains", join(est.gains_vector), "--cutoff", repr(float(est.cutoff_hz)), "--filter",
                      est.filter_method]
 
 

@@ -5,6 +5,7 @@ import pytest
 
 from slipest.models import get_model
 from slipest.models.estimator import InputError, Status
+from slipest.models.health import HealthOptions
 from slipest.models.status import HELD_BITS
 from slipest.models.smo import CONDITIONS, DEFAULT_GAINS, SMO, SMOOptions, butterworth, design_lowpass
 
@@ -101,7 +102,9 @@ def test_single_wheel_finite_time_convergence_and_slip():
     g = DEFAULT_GAINS["single_wheel"]
     L1, L2, L3 = g["L1"], g["L2"], g["L3"]
     e0 = np.array([0.010, -0.008, 0.4])  # initial position and wheel-angle errors
-    smo = SMO(SW)
+    # paper 000's convergence from errors far beyond the tuning's P0 (0.4 rad: 40 std): the gate, which
+    # would hold those fixes out for reopen_after steps, is off (its own tests: tests/test_health.py)
+    smo = SMO(SW, health=HealthOptions(gate_probability=1.0))
     out = run_steps(smo, np.r_[X[0, :3] - e0, 0.0, 0.0], U, Z, dt)
     t = np.arange(1, K) * dt
 
@@ -166,7 +169,7 @@ def test_gain_too_small_is_reported_and_estimate_wrong_as_theory_says():
     X = simulate(SW, [0, 0, 0, i_true, 0.0], U, dt)
     omega = x_dot / (R * (1 - i_true))  # 1.01 rad/s
     L2, L3 = 0.06, 0.5
-    smo = SMO(SW, gains={"L2": L2, "L3": L3})
+    smo = SMO(SW, gains={"L2": L2, "L3": L3}, health=HealthOptions(gate_probability=1.0))  # the theory, ungated
     res = smo.run(np.arange(K) * dt, U, X[:, :3], x0=X[0])
     # reported: every step once the filtered measured rate has charged past L3 (50 % of omega: 0.45 s)
     flagged = (res.status & int(Status.GAIN_VIOLATION)) != 0
@@ -274,7 +277,7 @@ def test_skid_steer_constant_slip_turn_converges():
     g = DEFAULT_GAINS["skid_steer"]
     assert g["Lv"] > V and g["La"] > V * np.tan(al) and g["Lw"] > yaw
     e0 = np.array([0.05, -0.05, 0.1])
-    smo = SMO(SK)
+    smo = SMO(SK, health=HealthOptions(gate_probability=1.0))  # errors beyond P0 (10 std): the theory, ungated
     out = run_steps(smo, np.r_[Z[0] - e0, 0, 0, 0], U, Z, dt)
     t = np.arange(1, K) * dt
     eta = min(g["Lv"] - V, g["La"] - V * np.tan(al))

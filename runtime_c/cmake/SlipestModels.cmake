@@ -69,7 +69,7 @@ macro(slipest_collect_models)
     set(SLIPEST_${fam}_SZ_ARG_MAX 9)
     set(SLIPEST_${fam}_SZ_RES_MAX 9)
   endforeach()
-  set(SLIPEST_SMO_SZ_ARG_MAX 11)  # smo_gate's 11 inputs
+  set(SLIPEST_SMO_SZ_ARG_MAX 10)  # smo_gate's 10 inputs
   # MHE: sized only by the models that have it (and only if SLIPEST_ESTIMATORS selects it); its window
   # buffers by SLIPEST_MHE_N_MAX (empty: the largest default window SLIP_<MODEL>_MHE_N)
   foreach(k SZ_IW SZ_W)

@@ -1,4 +1,4 @@
-/* Health of the EKF, UKF and MHE: the innovation gate per measurement group, its re-opening, the
+/* Health of the EKF, UKF, SMO and MHE: the innovation gate per measurement group, its re-opening, the
  * divergence test over a window of NIS, and the counters. Python's slipest.models.health (Health,
  * HealthPlan) is this code line by line; its module docstring gives the rules. */
 #include "internal.h"

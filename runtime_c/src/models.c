@@ -162,8 +162,7 @@ slip_status_t slip_smo_default_config(const slip_model_t *model, slip_smo_config
     cfg->x0 = NULL;
     cfg->dt = 0; /* the loop period is the caller's: designed at the first step unless set */
     cfg->params = NULL; /* the parameters it was generated with */
-    cfg->q = NULL;      /* the gate's tuning: the model's default */
-    cfg->r = NULL;
+    cfg->r = NULL;      /* the gate's tuning: the model's default */
     cfg->p0 = NULL;
     memset(&cfg->health, 0, sizeof cfg->health); /* the model's health_defaults */
     return SLIP_OK;

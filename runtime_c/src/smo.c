@@ -6,7 +6,7 @@
  * step flips an index, a rejected one leaves the state as it was) and the other outputs straight into
  * the caller's slip_smo_out_t; the filter coefficients are designed in init (cfg->dt) and again only
  * for a step with another dt. Health (Python's SMO runner, slipest.models.smo "Health"): each step first
- * evaluates the generated smo_gate (x, u, z, mask, dt, var, age, q, r, p0, p) -> (group_nis, channel_nis)
+ * evaluates the generated smo_gate (x, u, z, mask, dt, var, age, gains, r, p) -> (group_nis, channel_nis)
  * on the current estimate; the groups of the observer's channels that fail their gate are masked out
  * of the step (slip_health_*, as the Kalman filters), the accepted channels' NIS enters the divergence
  * test, and an accepted step sets each accepted channel's var to r and its age to 0 (the others age by dt). */
@@ -21,7 +21,7 @@ static const char *const step_out[] = {"xo_next", "x", "violation", "observable"
 static const char *const check_in[] = {"xo", "u", "z", "mask", "gains", "p", NULL};
 static const char *const check_out[] = {"xo_next", "violation", "bound", NULL};
 
-static const char *const gate_in[] = {"x", "u", "z", "mask", "dt", "var", "age", "q", "r", "p0", "p", NULL};
+static const char *const gate_in[] = {"x", "u", "z", "mask", "dt", "var", "age", "gains", "r", "p", NULL};
 static const char *const gate_out[] = {"group_nis", "channel_nis", NULL};
 
 enum { OUT_XO, OUT_X, OUT_VIOL, OUT_OBS, OUT_BOUND, OUT_BOUND_MODEL, OUT_S, OUT_EQ, OUT_MODEL_OBS };
@@ -62,7 +62,8 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     int32_t i, nc, n_xo, ng, order, n_ch;
     slip_status_t s;
     slip_health_t health;
-    const slip_real_t *q, *r, *p0;
+    const slip_real_t *r, *p0;
+    slip_real_t no_q[SLIP_NX_MAX] = {0};
     slip_real_t coef[SLIP_LPF_NC_MAX];
     slip_real_t zeros[SLIP_NX_MAX];
     slip_real_t params[SLIP_NP_MAX];
@@ -90,8 +91,8 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     }
     n_ch = fg->numel_in[5];
     if (fg->numel_in[0] != model->nx || fg->numel_in[2] != model->nz || fg->numel_in[3] != model->nz
-        || fg->numel_in[6] != n_ch || fg->numel_in[7] != model->nx || fg->numel_in[8] != model->nz
-        || fg->numel_in[9] != model->nx || fg->numel_in[10] != model->n_params
+        || fg->numel_in[6] != n_ch || fg->numel_in[7] != fs->numel_in[5] || fg->numel_in[8] != model->nz
+        || fg->numel_in[9] != model->n_params
         || fg->numel_out[0] != health.n_groups || fg->numel_out[1] != n_ch
         || n_ch < 1 || n_ch > model->nz || n_ch > model->nx) {
         return SLIP_ERR_MODEL;
@@ -133,10 +134,9 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     if (cfg->dt > model->dt_max) {
         return SLIP_ERR_RANGE;
     }
-    q = cfg->q != NULL ? cfg->q : model->q;
     r = cfg->r != NULL ? cfg->r : model->r;
     p0 = cfg->p0 != NULL ? cfg->p0 : model->p0;
-    if (q == NULL || r == NULL || p0 == NULL) {
+    if (r == NULL || p0 == NULL) {
         return SLIP_ERR_ARGUMENT; /* no default tuning in the model */
     }
     for (i = 0; i < model->nx; ++i) {
@@ -148,7 +148,7 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
             return SLIP_ERR_ARGUMENT;
         }
     }
-    s = slip_check_tuning(model, q, r);
+    s = slip_check_tuning(model, no_q, r); /* r alone: the gate reads no process noise */
     if (s == SLIP_OK) {
         s = slip_check_x0(model, cfg->x0);
     }
@@ -182,7 +182,6 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     smo->gate = fg;
     smo->health = health;
     smo->n_channels = n_ch;
-    memcpy(smo->q, q, (size_t)model->nx * sizeof *q);
     memcpy(smo->r, r, (size_t)model->nz * sizeof *r);
     for (i = 0; i < model->nx; ++i) {
         smo->p0_diag[i] = p0[i * model->nx + i];
@@ -287,10 +286,9 @@ static slip_status_t smo_eval_gate(slip_smo_t *smo, const slip_real_t *u, slip_h
     w->arg[4] = &w->dt;
     w->arg[5] = smo->var;
     w->arg[6] = smo->age;
-    w->arg[7] = smo->q;
+    w->arg[7] = smo->gains;
     w->arg[8] = smo->r;
-    w->arg[9] = smo->p0_diag;
-    w->arg[10] = smo->params;
+    w->arg[9] = smo->params;
     w->res[0] = w->group_nis;
     w->res[1] = w->channel_nis;
     if (smo->gate->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {

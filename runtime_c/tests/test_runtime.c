@@ -695,7 +695,6 @@ static void test_smo(const slip_model_t *m)
     cfg.x0 = NULL;
     cfg.dt = 0;
     cfg.params = NULL;
-    cfg.q = NULL;
     cfg.r = NULL;
     cfg.p0 = NULL;
     memset(&cfg.health, 0, sizeof cfg.health);

@@ -60,7 +60,7 @@ static void usage(void)
             "  --q V,V,...       process noise intensity per state (Q = diag(q) dt); default: the model's\n"
             "  --r V,V,...       measurement noise variance per measurement; default: the model's\n"
             "  --p0-diag V,...   initial covariance diagonal; default: the model's P0\n"
-            "                    (the SMO: q, r and p0 of its innovation gate)\n"
+            "                    (the SMO: r and p0 of its innovation gate; it takes no --q)\n"
             "  --command-lag V,...  per input: the motor lag (s) of a commanded wheel speed, 0 for an encoder;\n"
             "                    commands pass the lag (slip_command_lag_step) before the estimator; default all 0\n"
             "  --gains V,...     SMO gains in the order of the model's smo_defaults->gain_names\n"
@@ -464,9 +464,14 @@ int main(int argc, char **argv)
     kcfg.r = o.nr ? rr : NULL;
     kcfg.p0 = o.np0 ? p0 : NULL;
     kcfg.params = o.nparams ? params : NULL;
-    if (est.kind != 2 && !m->has_default_tuning && (!o.nq || !o.nr || !o.np0)) {
-        fprintf(stderr, "slip_replay: model %s has no default tuning: give%s%s%s\n", m->name, o.nq ? "" : " --q",
-                o.nr ? "" : " --r", o.np0 ? "" : " --p0-diag");
+    if (est.kind == 2 && o.nq) {
+        fprintf(stderr, "slip_replay: --q: the SMO reads no process noise (its gains bound the rates its gate "
+                        "allows); give --r and --p0-diag only\n");
+        return 2;
+    }
+    if (!m->has_default_tuning && ((est.kind != 2 && !o.nq) || !o.nr || !o.np0)) {
+        fprintf(stderr, "slip_replay: model %s has no default tuning: give%s%s%s\n", m->name,
+                o.nq || est.kind == 2 ? "" : " --q", o.nr ? "" : " --r", o.np0 ? "" : " --p0-diag");
         return 2;
     }
     if (est.kind == 2) {
@@ -684,8 +689,7 @@ int main(int argc, char **argv)
                 scfg.x0 = x0;
                 scfg.dt = 0; /* designed for each new dt, as the Python runner */
                 scfg.params = kcfg.params;
-                scfg.q = kcfg.q; /* the gate's tuning (NULL: the model's) */
-                scfg.r = kcfg.r;
+                scfg.r = kcfg.r; /* the gate's tuning (NULL: the model's) */
                 scfg.p0 = kcfg.p0;
                 memset(&scfg.health, 0, sizeof scfg.health);
                 s = slip_smo_init(&est.smo, m, &scfg);

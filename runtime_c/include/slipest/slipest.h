@@ -396,9 +396,9 @@ typedef struct slip_smo_config {
      *  0: designed at the first step (whose dt then costs a design). Finite, >= 0. */
     slip_real_t dt;
     const slip_real_t *params; /**< model->n_params: the vehicle's model parameters (NULL: model->param_default) */
-    /* The innovation gate (Python's slipest.models.smo, "Health"): q, r and the diagonal of p0 of the
-     * observer's channels (X, Y, phi); NULL: the model's default tuning, as slip_kalman_config_t. */
-    const slip_real_t *q;      /**< nx: process noise intensity; finite, >= 0 */
+    /* The innovation gate (Python's slipest.models.smo, "Health"): r and the diagonal of p0 of the
+     * observer's channels (X, Y, phi; its gains bound their rates: no process noise); NULL: the model's
+     * default tuning, as slip_kalman_config_t. */
     const slip_real_t *r;      /**< nz: measurement noise variance; finite, > 0 */
     const slip_real_t *p0;     /**< nx*nx column-major: initial covariance (its diagonal is read); finite, >= 0 */
     slip_health_config_t health; /**< gate and divergence test (0 members: the model's health_defaults) */
@@ -436,7 +436,6 @@ typedef struct slip_smo {
     const slip_function_t *gate;                /**< its smo_gate */
     slip_health_t health;                       /**< gate, divergence test, counters */
     int32_t n_channels;                         /**< channels the observer reads (smo_gate's var) */
-    slip_real_t q[SLIP_NX_MAX];                 /**< nx: the gate's process noise */
     slip_real_t r[SLIP_NZ_MAX];                 /**< nz: the gate's measurement noise */
     slip_real_t p0_diag[SLIP_NX_MAX];           /**< nx: the diagonal of p0 */
     slip_real_t var[SLIP_NZ_MAX];               /**< n_channels: the estimate's variance at the channel's last
