@@ -1,18 +1,21 @@
-"""The EKF and UKF on the simulator's skid-steer scenarios without and with the health rules of
+"""The EKF, UKF and SMO on the simulator's skid-steer scenarios without and with the health rules of
 slipest.models.health (the chi-square gate per measurement group with re-opening; the divergence test
 runs in both, as an observer), in one run, same scenarios and seeds: slip RMSE, the largest slip error,
 and the health counters.
 
     python scripts/health_before_after.py [--scenario sim_start_stop,sim_turns,sim_spiral] [--seed 0]
-        [--estimators ekf,ukf] [--out docs/results/health.md]
+        [--estimators ekf,ukf,smo] [--out docs/results/health.md]
 
-"Before" is the gate off (HealthOptions(gate_probability=1)): exactly the filters before the gate
-(the step Function is unchanged; only the gate's extra calls are skipped). Three cases per scenario:
+"Before" is the gate off (HealthOptions(gate_probability=1)): exactly the estimators before the gate
+(the step Function is unchanged; only the gate's extra calls are skipped). The SMO's gate has no
+covariance to work from: its innovation variance is the declared R and the move its gains allow since
+the last accepted fix (slipest.models.smo, "Health"; docs/estimators/smo.md). Three cases per scenario:
 
 - as simulated (the tuning of `slipest compare`: R from the simulated sensors);
 - a GNSS jump: the pose channels X, Y off by 3 m for 0.8 s (8 fixes at 10 Hz) mid-run, the
   multipath a real receiver gives near a wall;
-- antenna noise declared 10 times too small (X, Y, phi std / 10): the filter trusts every fix too much.
+- antenna noise declared 10 times too small (X, Y, phi std / 10): the filter trusts every fix too much
+  (the SMO's correction does not read R; only its gate does).
 
 Scoring as `slipest compare`: over the samples where the true slip is defined; RMSE and max error are
 over the three slips (i_l, i_r, alpha) together. The table goes to stdout and to --out (a generated
@@ -56,9 +59,9 @@ def score(sc, x):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="sim_start_stop,sim_turns,sim_spiral")
-    ap.add_argument("--estimators", default="ekf,ukf")
+    ap.add_argument("--estimators", default="ekf,ukf,smo")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "health.md"))
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "results" / "health.md"))
     a = ap.parse_args(argv)
     rows = []
     for sname in a.scenario.split(","):
@@ -70,8 +73,9 @@ def main(argv=None):
                 std[:3] = [s * factor for s in std[:3]]
                 tuning = dataclasses.replace(est.tuning, meas_std=tuple(std))
                 runs = {}
+                extra = {"gains": est.gains} if e == "smo" else {}  # the scenario's gains, as slipest compare
                 for when, health in (("before", HealthOptions(gate_probability=1.0)), ("after", HealthOptions())):
-                    r = type(est)(sc.model, tuning, health=health).run(sc.t, sc.U, Z, mask=sc.mask)
+                    r = type(est)(sc.model, tuning, health=health, **extra).run(sc.t, sc.U, Z, mask=sc.mask)
                     runs[when] = (score(sc, r.x), r.health)
                 (rb, mb), hb = runs["before"]
                 (ra, ma), ha = runs["after"]

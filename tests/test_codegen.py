@@ -500,6 +500,23 @@ def smo_step_inputs(model, functions, rng, n_cases=6):
     return cases
 
 
+def smo_gate_inputs(model, functions, rng, n_cases=6):
+    """The gate's inputs (x, u, z, mask, dt, var, age, gains, r, p): a state, a measurement near it, the
+    channels' variances and ages, the default gains and tuning's r."""
+    from slipest.models.smo import SMO, SMO_CHANNELS
+
+    runner = SMO(model)
+    cases = []
+    for k in range(n_cases):
+        x = _random_state(model, rng)
+        u = _random_input(model, rng)
+        z = np.asarray(model.h(x, u, model.p)).reshape(-1) + rng.normal(0, 0.05, model.nz)
+        cases.append([x, u, z, _mask(model, k, n_cases), np.array([rng.uniform(0.005, 0.1)]),
+                      rng.uniform(1e-4, 1e-2, SMO_CHANNELS), rng.uniform(0.0, 0.5, SMO_CHANNELS), runner.gains_vector,
+                      runner.tuning.r, _params(model, rng)])
+    return cases
+
+
 def mhe_window(model, rng):
     """A plausible window: a simulated trajectory, noisy measurements, an iterate near it."""
     from slipest.models.mhe import MHEOptions
@@ -576,7 +593,7 @@ def mhe_back_inputs(model, functions, rng, n_cases=2):
 #: (test_every_generated_function_has_a_numeric_check).
 NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "ekf_gate": kalman_inputs,
                   "ukf_gate": kalman_inputs, "smo_init": smo_init_inputs,
-                  "smo_step": smo_step_inputs, "mhe_arrival": mhe_arrival_inputs, "mhe_stage": mhe_stage_inputs,
+                  "smo_step": smo_step_inputs, "smo_gate": smo_gate_inputs, "mhe_arrival": mhe_arrival_inputs, "mhe_stage": mhe_stage_inputs,
                   "mhe_arrival_cost": mhe_arrival_inputs, "mhe_stage_cost": mhe_stage_inputs,
                   "mhe_factor0": mhe_factor0_inputs, "mhe_factor": mhe_factor_inputs, "mhe_back": mhe_back_inputs}
 FLOAT_RTOL = 1e-4

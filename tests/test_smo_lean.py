@@ -101,15 +101,18 @@ def lean_generated(tmp_path_factory):
 def test_c_equals_python(lean_generated, tmp_path_factory, precision, tol):
     t, U, Z, X = turn(K=600)
     Zn = Z + np.random.default_rng(3).normal(0, 0.01, Z.shape)
+    Zn[300:320, :2] += 2.0  # a GNSS jump: the gate's decisions and counters to compare (tests/test_health.py)
     for model, (tt, UU, ZZ, x0) in ((SK, (t, U, Zn, X[0])),):
         py = SMO(model, gains={"La": 0.05}, options=LEAN)  # La too small in this turn: flags to compare
         cr = c.from_python(py, precision=precision, generated=lean_generated,
                            build_dir=tmp_path_factory.mktemp(f"lean_{precision}"))
         a, b = py.run(tt, UU, ZZ, x0=x0), cr.run(tt, UU, ZZ, x0=x0)
         np.testing.assert_allclose(b.x, a.x, rtol=0, atol=tol)
-        assert py.violations["La"] > 0
+        assert py.violations["La"] > 0 and a.health["gated_steps"] > 0
         if precision == "double":
             np.testing.assert_array_equal(b.status, a.status)
-            assert cr.violations == py.violations
+            assert cr.violations == py.violations and b.health == a.health
+        else:  # the float build's gate decisions on these clear-cut fixes are the double's
+            assert b.health["gated_channels"] == a.health["gated_channels"] and b.health["steps"] == a.health["steps"]
     with pytest.raises(c.BindingError, match="profile"):  # the full profile's C refuses a lean runner
         c.from_python(SMO(SK, options=LEAN), precision=precision)
