@@ -17,8 +17,8 @@ typedef enum slip_status {
     SLIP_WARN_GAIN_VIOLATION = 2,        /**< SMO: a Lyapunov gain condition of paper 000 did not hold at this step */
     SLIP_WARN_NOT_CONVERGED = 4,         /**< MHE: the window did not converge in its iteration budget; the EKF fallback estimate was used */
     SLIP_WARN_NO_MEASUREMENT = 8,        /**< every measurement was masked: prediction only */
-    SLIP_WARN_GATED = 16,                /**< EKF/UKF/MHE: a measurement group failed its chi-square gate on the NIS and was left out of this step's update (slipest.models.health) */
-    SLIP_WARN_DIVERGED = 32,             /**< EKF/UKF/MHE: the NIS summed over the last divergence_window measured steps exceeds its chi-square quantile (slipest.models.health): the estimate is not consistent with the measurements */
+    SLIP_WARN_GATED = 16,                /**< EKF/UKF/SMO/MHE: a measurement group failed its chi-square gate on the NIS and was left out of this step's update (slipest.models.health) */
+    SLIP_WARN_DIVERGED = 32,             /**< EKF/UKF/SMO/MHE: the NIS summed over the last divergence_window measured steps exceeds its chi-square quantile (slipest.models.health): the estimate is not consistent with the measurements */
     SLIP_WARN_SLIP_UNOBSERVED = 64,      /**< held, unobservable by design: the vehicle moves and measurements came, but they could not inform a slip (a channel it needs masked or absent, or no information in this geometry); its estimate was not updated */
     /* errors: the estimator state is unchanged */
     SLIP_ERR_ARGUMENT = -1,              /**< NULL pointer, bad size, dt <= 0, mask not 0/1, bad config, not initialised */

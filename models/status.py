@@ -30,11 +30,11 @@ OK = StatusCode("OK", 0, "success, no warning")
 WARNINGS: tuple[StatusCode, ...] = (
     StatusCode("NOT_CONVERGED", 4, "MHE: the window did not converge in its iteration budget; the EKF fallback "
                                    "estimate was used"),
-    StatusCode("DIVERGED", 32, "EKF/UKF/MHE: the NIS summed over the last divergence_window measured steps "
+    StatusCode("DIVERGED", 32, "EKF/UKF/SMO/MHE: the NIS summed over the last divergence_window measured steps "
                               "exceeds its chi-square quantile (slipest.models.health): the estimate is not "
                               "consistent with the measurements"),
     StatusCode("GAIN_VIOLATION", 2, "SMO: a Lyapunov gain condition of paper 000 did not hold at this step"),
-    StatusCode("GATED", 16, "EKF/UKF/MHE: a measurement group failed its chi-square gate on the NIS and was left "
+    StatusCode("GATED", 16, "EKF/UKF/SMO/MHE: a measurement group failed its chi-square gate on the NIS and was left "
                             "out of this step's update (slipest.models.health)"),
     StatusCode("SLIP_HELD", 1, "held, stopped: a slip was unobservable by the model now (wheel almost stopped: "
                                "Model.observable 0); its estimate was held, not updated"),

@@ -826,21 +826,27 @@ static void test_smo(const slip_model_t *m)
         CHECK(slip_smo_state(&smo)[m->slip_index[j]] == slip_smo_state(&smo_copy)[m->slip_index[j]]);
     }
 
-    /* gains 0: every corrected channel violates its Lyapunov condition */
+    /* gains 0: every corrected channel violates its Lyapunov condition; with the health tests on, the
+     * moving measurements the gains cannot explain are gated and the NIS diverges (the more severe bit) */
     sprintf(context, "%s smo gain violation", m->name);
     for (i = 0; i < ng; ++i) {
         gains[i] = 0;
     }
-    CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_OK);
-    for (k = 0; k < 50; ++k) {
-        make_sample(m, slip_smo_state(&smo), 1.0, u, z);
-        for (i = 0; i < m->nz; ++i) {
-            z[i] = (slip_real_t)((double)z[i] + 0.05 * (double)k); /* moving measurements */
+    for (j = 0; j < 2; ++j) {
+        cfg.health.gate_probability = j == 0 ? 1.0 : 0.0; /* 1: no gate, no divergence test; 0: the defaults */
+        cfg.health.divergence_probability = cfg.health.gate_probability;
+        CHECK_STATUS(slip_smo_init(&smo, m, &cfg), SLIP_OK);
+        for (k = 0; k < 50; ++k) {
+            make_sample(m, slip_smo_state(&smo), 1.0, u, z);
+            for (i = 0; i < m->nz; ++i) {
+                z[i] = (slip_real_t)((double)z[i] + 0.05 * (double)k); /* moving measurements */
+            }
+            s = slip_smo_step(&smo, u, z, NULL, dt, &out);
         }
-        s = slip_smo_step(&smo, u, z, NULL, dt, &out);
+        CHECK(s == (j == 0 ? SLIP_WARN_GAIN_VIOLATION : SLIP_WARN_DIVERGED));
+        CHECK((out.warnings & SLIP_WARN_GAIN_VIOLATION) != 0);
+        CHECK(j == 0 ? slip_smo_health(&smo)->gated_steps == 0 : slip_smo_health(&smo)->gated_steps > 0);
     }
-    CHECK(s == SLIP_WARN_GAIN_VIOLATION);
-    CHECK((out.warnings & SLIP_WARN_GAIN_VIOLATION) != 0);
 
     /* dt changes: new filter coefficients are designed and cached */
     sprintf(context, "%s smo dt", m->name);
