@@ -4,7 +4,7 @@
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: r [m], b [m], min_wheel_speed [rad/s] (run-time input p)
  * spec hash:  6d182ef95b93936e (structure)
- * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound))
+ * estimator:  smo (SMO init and step with the SMO runner's default options, slipest.models.smo.smo_functions: smo_init(x0, z0, m0) -> xo; smo_step(xo, u, z, mask, dt, gains, lpf) -> (xo_next, x, violation, observable, bound, bound_model, s, eq, model_observable); the lean profile's smo_check(xo, u, z, mask, gains) -> (xo_next, violation, bound); its innovation gate, slipest.models.smo.smo_gate_function: smo_gate(x, u, z, mask, dt, var, q, r) -> (group_nis, channel_nis, var_pred))
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
@@ -45,6 +45,7 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
@@ -52,6 +53,7 @@ extern "C" {
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_sq CASADI_PREFIX(sq)
 
 static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
@@ -61,6 +63,8 @@ static casadi_real casadi_fabs(casadi_real x) {
   return fabs(x);
 #endif
 }
+
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 /* Configuration this file was compiled with */
 void slip_skid_steer_smo_d_casadi_version(int* major, int* minor, int* patch) {
@@ -874,6 +878,189 @@ int slip_skid_steer_smo_step_d_work(casadi_int *sz_arg, casadi_int* sz_res, casa
 int slip_skid_steer_smo_step_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 8*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 9*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_smo_gate_d:(x[6],u[2],z[3],mask[3],dt,var[3],age[3],gains[4],r[3],p[3])->(group_nis[2],channel_nis[3]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
+  a0=arg[3][0];
+  a1=5.0000000000000000e-01;
+  a2=(a1<a0);
+  a3=arg[2][0];
+  a2=(a2?a3:0);
+  a3=arg[0][0];
+  a2=(a2-a3);
+  a3=(a0*a2);
+  a3=(a3*a2);
+  a2=arg[8][0];
+  a4=arg[5][0];
+  a2=(a2+a4);
+  a4=arg[7][0];
+  a5=arg[7][1];
+  a4=(a4+a5);
+  a5=arg[6][0];
+  a6=arg[4][0];
+  a5=(a5+a6);
+  a5=(a4*a5);
+  a5=casadi_sq(a5);
+  a7=3.;
+  a5=(a5/a7);
+  a2=(a2+a5);
+  a2=(a0*a2);
+  a5=1.;
+  a0=(a5-a0);
+  a2=(a2+a0);
+  a3=(a3/a2);
+  a2=arg[3][1];
+  a0=(a1<a2);
+  a8=arg[2][1];
+  a0=(a0?a8:0);
+  a8=arg[0][1];
+  a0=(a0-a8);
+  a8=(a2*a0);
+  a8=(a8*a0);
+  a0=arg[8][1];
+  a9=arg[5][1];
+  a0=(a0+a9);
+  a9=arg[6][1];
+  a9=(a9+a6);
+  a4=(a4*a9);
+  a4=casadi_sq(a4);
+  a4=(a4/a7);
+  a0=(a0+a4);
+  a0=(a2*a0);
+  a2=(a5-a2);
+  a0=(a0+a2);
+  a8=(a8/a0);
+  a0=(a3+a8);
+  res[0][0]=a0;
+  a0=arg[3][2];
+  a1=(a1<a0);
+  a2=arg[2][2];
+  a1=(a1?a2:0);
+  a2=arg[0][2];
+  a1=(a1-a2);
+  a2=6.2831853071795862e+00;
+  a4=3.1415926535897931e+00;
+  a4=(a1-a4);
+  a4=(a4/a2);
+  a4=ceil(a4);
+  a2=(a2*a4);
+  a1=(a1-a2);
+  a2=(a0*a1);
+  a2=(a2*a1);
+  a1=arg[8][2];
+  a4=arg[5][2];
+  a1=(a1+a4);
+  a4=arg[7][2];
+  a9=arg[6][2];
+  a9=(a9+a6);
+  a4=(a4*a9);
+  a4=casadi_sq(a4);
+  a4=(a4/a7);
+  a1=(a1+a4);
+  a1=(a0*a1);
+  a5=(a5-a0);
+  a1=(a1+a5);
+  a2=(a2/a1);
+  res[0][1]=a2;
+  res[1][0]=a3;
+  res[1][1]=a8;
+  res[1][2]=a2;
+  return 0;
+}
+
+int slip_skid_steer_smo_gate_d(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_smo_gate_d_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_smo_gate_d_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_smo_gate_d_incref(void) {
+}
+
+void slip_skid_steer_smo_gate_d_decref(void) {
+}
+
+casadi_int slip_skid_steer_smo_gate_d_n_in(void) { return 10;}
+
+casadi_int slip_skid_steer_smo_gate_d_n_out(void) { return 2;}
+
+casadi_real slip_skid_steer_smo_gate_d_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_smo_gate_d_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "z";
+    case 3: return "mask";
+    case 4: return "dt";
+    case 5: return "var";
+    case 6: return "age";
+    case 7: return "gains";
+    case 8: return "r";
+    case 9: return "p";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_smo_gate_d_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "group_nis";
+    case 1: return "channel_nis";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_smo_gate_d_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s3;
+    case 2: return casadi_s1;
+    case 3: return casadi_s1;
+    case 4: return casadi_s4;
+    case 5: return casadi_s1;
+    case 6: return casadi_s1;
+    case 7: return casadi_s5;
+    case 8: return casadi_s1;
+    case 9: return casadi_s1;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_smo_gate_d_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_smo_gate_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_smo_gate_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 10*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

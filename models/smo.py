@@ -19,6 +19,34 @@ Euler with the set-valued sign, Acary and Brogliato 2010: no chattering); equiva
 a matched Butterworth low-pass (python-control, zero-order hold or Tustin); Lyapunov conditions
 checked at run time against measured-rate proxies.
 
+Health (:mod:`slipest.models.health`: the same gate, re-opening and divergence rules as the EKF, UKF and
+MHE, the same :class:`~slipest.models.health.HealthOptions`). The observer has no covariance, so its
+innovation gets a variance from its own structure (:func:`smo_gate_function`, generated as
+``smo_gate``)::
+
+    smo_gate(x[nx], u[nu], z[nz], mask[nz], dt, var[3], age[3], gains[ng], r[nz], p[np]) -> (group_nis, channel_nis[3])
+
+The observer reads z_c (c < 3: X, Y, phi / X, Y, theta) as the state x_c itself. Its innovation is
+e_c = z_c - x_pred,c with its own prediction before the correction: the estimate moved by the part of
+the motion the observer knows (skid-steer: none, or the model's with ``feedforward``; single wheel:
+x_dot (cos phi, sin phi) dt, eq (6)'s known part). What it does not know is the rate its gains are
+designed to dominate (the Lyapunov conditions: |V| and |V tan alpha| < Lv, La, so |X_dot|, |Y_dot| <
+Lv + La, the bound of its per-axis injection; |phi_dot| < Lw; single wheel |x_dot tan delta| < L1,
+omega < L3): over the time a since the channel's last accepted measurement it moves the channel by at
+most G_c a. Taken as uniform in (-G_c a, G_c a), variance (G_c a)^2 / 3, so
+S_c = r_c + var_c + (G_c a)^2 / 3 with var_c the estimate's variance at that measurement: r_c (the
+implicit observer lands on an accepted measurement when |s| <= L dt: its error is then the
+measurement's), P0_cc at a reset. S is diagonal, so a group's NIS is the sum of its channels'
+e_c^2 / S_c, tested against the chi-square quantile of its present channels; a group that fails is
+masked out of that step's correction (``Status.GATED``); the divergence test sums the accepted
+channels' e_c^2 / S_c. A run inside the observer's Lyapunov conditions has |e_c| <= G_c a + noise, so
+e_c^2 / S_c stays near 3 at most and the gate does not fire on it (0 gated steps on the simulator's
+sim_start_stop, sim_turns and sim_spiral, both profiles); a fix that moved further than the gains
+allow (a GNSS jump) is held out, until the time since the last accepted fix makes the move possible
+or ``reopen_after`` rejections re-open the group. Of the Tuning the gate reads r and the diagonal of
+P0 of the observer's channels; its process noise (q) and slip entries are not read (the gains bound
+the rates; the observer's slips come from its gains and filter).
+
 The derivation, the choices and their measurements: docs/estimators/smo.md (the docs site's
 "Estimators / SMO").
 """
@@ -32,7 +60,9 @@ import casadi as ca
 import control
 import numpy as np
 
-from .estimator import BufferedFunction, Estimator, InputError, Status, StepResult, as_number, options_with
+from .estimator import (BufferedFunction, Estimator, InputError, Status, StepResult, Tuning, as_number, default_tuning,
+                        options_with)
+from .health import Health, HealthOptions
 from .model import Model, wrap_angle
 
 #: Default gains per model. Single wheel: paper 000's values (L2 = 0.06 1/s both rigs, L3 = 1.6 rad/s
@@ -742,6 +772,54 @@ def smo_step_function(model: Model, **options) -> ca.Function:
     return smo_functions(model, **options)[1]
 
 
+SMO_GATE_INPUTS = ("x", "u", "z", "mask", "dt", "var", "age", "gains", "r", "p")
+SMO_GATE_OUTPUTS = ("group_nis", "channel_nis")
+
+
+def smo_gate_function(model: Model, feedforward: bool = False) -> ca.Function:
+    """``smo_gate`` (module docstring, "Health"): per measurement group (``model.measurement_groups``) the
+    NIS of its present observer channels, and each channel's e_c^2 / S_c: e = z - x_pred with the
+    observer's own prediction (the part of the motion it knows: skid-steer the estimate, plus the model's
+    motion with ``feedforward``; single wheel the position moved by x_dot (cos phi, sin phi) dt, eq (6)'s
+    known part, and the wheel angle as it is), S_c = r_c + var_c + (G_c a)^2 / 3, a = age_c + dt the time
+    since the channel's last accepted measurement and G_c the bound of the unknown rate the observer's
+    gains are designed to dominate (skid-steer: Lv + La for X and Y, as its per-axis injection, Lw for
+    phi; single wheel: L1 for X and Y, L3 for theta), the variance of a rate uniform in (-G_c, G_c).
+    Channels the observer does not read (c >= :data:`SMO_CHANNELS`) are 0 in both outputs; the runners
+    mask them out of the gate. The same for both profiles (it reads the estimate x = xo[:nx])."""
+    n = SMO_CHANNELS
+    kind = model.spec.kind
+    if kind not in DEFAULT_GAINS:
+        raise InputError(f"smo: no observer for model {model.name!r} (single_wheel, skid_steer)")
+    if list(model.measured_state[:n]) != list(range(n)):
+        raise InputError(f"smo: the gate needs the first {n} measurements of {model.name} to be its first {n} "
+                         f"states (the observer reads them so)")
+    x, u, z, mask = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu), ca.SX.sym("z", model.nz), \
+        ca.SX.sym("mask", model.nz)
+    dt, var, age, r, p = ca.SX.sym("dt"), ca.SX.sym("var", n), ca.SX.sym("age", n), ca.SX.sym("r", model.nz), \
+        ca.SX.sym("p", model.n_p)
+    gains = ca.SX.sym("gains", len(GAIN_NAMES[kind]))
+    if kind == "skid_steer":
+        Lv, La, Lw = gains[0], gains[1], gains[2]
+        motion = dt * model.f_cont(x, u, p)[:n] if feedforward else ca.SX.zeros(n)
+        bound = ca.vertcat(Lv + La, Lv + La, Lw)
+    else:
+        L1, L3 = gains[0], gains[2]
+        motion = ca.vertcat(dt * u[0] * ca.cos(u[1]), dt * u[0] * ca.sin(u[1]), 0)
+        bound = ca.vertcat(L1, L1, L3)
+    x_pred = x[:n] + motion
+    m = mask[:n]
+    z_safe = ca.if_else(m > 0.5, z[:n], 0)  # a masked entry is never read: NaN there is harmless
+    e = ca.vertcat(*[wrap_angle(z_safe[c] - x_pred[c]) if model.angle_measurement_mask[c] else z_safe[c] - x_pred[c]
+                     for c in range(n)])
+    ga = bound * (age + dt)
+    S = m * (r[:n] + var + ga * ga / 3) + (1 - m)
+    cn = m * e * e / S
+    group_nis = ca.vertcat(*[sum((cn[c] for c in g if c < n), ca.SX(0)) for g in model.measurement_groups])
+    return ca.Function("smo_gate", [x, u, z, mask, dt, var, age, gains, r, p], [group_nis, cn],
+                       list(SMO_GATE_INPUTS), list(SMO_GATE_OUTPUTS))
+
+
 # ------------------------------------------------------------------------------------------------
 # Runner
 # ------------------------------------------------------------------------------------------------
@@ -752,20 +830,24 @@ class SMO(Estimator):
     ``options``: :class:`SMOOptions` (the low-pass filter, designed for the dt of each step and cached
     per dt, and the observer's structure; None: the defaults); keyword ``overrides`` replace single
     fields, None leaving the field as it is (``SMO(model, cutoff_hz=1.0)``). ``x0`` / ``z0``: the
-    initial state, as :class:`slipest.models.ekf.EKF`'s (no P0: the observer has no covariance; no
-    per-call R either). ``violations`` counts the
+    initial state, as :class:`slipest.models.ekf.EKF`'s (no P0: the observer has no covariance).
+    ``violations`` counts the
     steps at which each Lyapunov condition failed since the last reset (also
     ``info["violation_counts"]`` of :meth:`run`).
+
+    ``tuning`` (None: the model's default) and ``health`` (:class:`~slipest.models.health.HealthOptions`):
+    the innovation gate and divergence test of the module docstring ("Health"), from the tuning's q, r
+    and P0 of the observer's channels (a per-call R replaces r for that step, as in the filters). Each
+    step evaluates ``smo_gate`` first; the groups that fail are masked out of the step
+    (``Status.GATED``, ``info["mask_used"]``); ``info["nis"]`` is the accepted channels' NIS.
     """
 
     name = "smo"
     #: Its options (keywords of the constructor too).
     options_class = SMOOptions
-    #: No measurement noise model: a per-call R is an error (its gains and filter are its settings).
-    takes_R = False
-    no_R_reason = "the observer has no measurement noise model (its gains and low-pass filter are its settings)"
 
-    def __init__(self, model: Model, gains: dict | None = None, options: SMOOptions | None = None, *, x0=None,
+    def __init__(self, model: Model, tuning: Tuning | None = None, gains: dict | None = None,
+                 options: SMOOptions | None = None, health: HealthOptions | None = None, *, x0=None,
                  z0=None, **overrides):
         super().__init__(model)
         kind = model.spec.kind  # the observer equations are derived per model kind
@@ -788,6 +870,15 @@ class SMO(Estimator):
                 raise InputError(f"gains: {k} must be finite and >= 0, got {v}")
             self.gains[k] = v
         self.gains_vector = np.array([self.gains[k] for k in names])
+        self.tuning = (tuning or default_tuning(model)).check(model)
+        self.health = Health(model, health)
+        self.gate_function = smo_gate_function(model, bool(o.feedforward))
+        self._gate = BufferedFunction(self.gate_function)
+        self._p0_diag = np.diag(self.tuning.p0).copy()
+        #: per observer channel: the estimate's variance at its last accepted measurement (at the reset:
+        #: P0's) and the time since (module docstring, "Health")
+        self.var = self._p0_diag[:SMO_CHANNELS].copy()
+        self.age = np.zeros(SMO_CHANNELS)
         self.cutoff_hz, self.order, self.filter_method = o.cutoff_hz, o.order, o.filter_method
         self.init_function, self.step_function, self.layout, self.eq_names, self.check_function = \
             smo_functions(model, o)
@@ -836,6 +927,9 @@ class SMO(Estimator):
     def _reset(self, x0):
         nz = self.model.nz
         self.xo = np.array(self.init_function(x0, np.zeros(nz), np.zeros(nz), self.model.p).full()).reshape(-1)
+        self.health.reset()
+        self.var = self._p0_diag[:SMO_CHANNELS].copy()
+        self.age = np.zeros(SMO_CHANNELS)
         self.violations = {c: 0 for c in self.conditions}
         # lean: time since the last check; a reset without z0 has no window start: the first step starts it
         self._window = self.check_period
@@ -849,14 +943,30 @@ class SMO(Estimator):
             self._buffer = BufferedFunction(self.step_function)
         return self._buffer(*args)
 
-    def _step(self, u, z, dt, mask):
-        out = self._call(self.xo, u, z, mask, dt, self.gains_vector, self.lpf_coefficients(dt), self.model.p)
+    def _step(self, u, z, dt, mask, r=None):
+        n = SMO_CHANNELS
+        r = self.tuning.r if r is None else r
+        group_nis, channel_nis = self._gate(self.xo[: self.model.nx], u, z, mask, dt, self.var, self.age,
+                                            self.gains_vector, r, self.model.p)
+        if not np.all(np.isfinite(group_nis)):
+            raise FloatingPointError(f"{self.name}: the gate's NIS is not finite; state kept")
+        read = mask.copy()
+        read[n:] = 0.0  # the channels the observer reads: the others are not gated (nor used)
+        plan = self.health.plan(read)
+        read_used = plan.gate(group_nis)  # = passed() when every present group passes
+        mask_used = mask.copy()
+        mask_used[:n] = read_used[:n]
+        nis = 0.0
+        for c in range(n):  # in channel order, as the C sums it
+            if read_used[c]:
+                nis += float(channel_nis[c])
+        out = self._call(self.xo, u, z, mask_used, dt, self.gains_vector, self.lpf_coefficients(dt), self.model.p)
         xo_next, x, viol, obs, bound, bound_model, s, eq, model_obs = out
         window = self._window + dt  # as the step sums the observer's t_win (after a reset without z0: due)
         due = self.check_function is not None and window >= self.check_period
         if due:  # lean: the conditions over the window since the last check, and the next window started
             xo_next, viol, bound = (np.array(v.full()).reshape(-1) for v in self.check_function(
-                xo_next, u, z, mask, self.gains_vector, self.model.p))
+                xo_next, u, z, mask_used, self.gains_vector, self.model.p))
         if not np.all(np.isfinite(xo_next)):
             raise FloatingPointError(f"{self.name}: step produced a non-finite observer state; state kept")
         status = Status.OK
@@ -869,16 +979,22 @@ class SMO(Estimator):
             status |= Status.GAIN_VIOLATION
         if not np.any(mask):
             status |= Status.NO_MEASUREMENT
+        status |= plan.update(nis, read_used)
+        accepted = read_used[:n] == 1
+        var_next, age_next = np.where(accepted, r[:n], self.var), np.where(accepted, 0.0, self.age + dt)
 
         def commit():
             self.xo = xo_next
+            self.var, self.age = var_next, age_next
+            plan.commit()
             self._window = 0.0 if due else window
             self.checks += int(due)
             for c, v in zip(self.conditions, viol):
                 if v > 0:
                     self.violations[c] += 1
 
-        info = {"violation": viol, "bound": bound, "bound_model": bound_model, "observable": obs, "s": s, "eq": eq}
+        info = {"violation": viol, "bound": bound, "bound_model": bound_model, "observable": obs, "s": s, "eq": eq,
+                "nis": nis, "mask_used": mask_used}
         return commit, StepResult(x, status, info)
 
     def run(self, *args, **kwargs):
