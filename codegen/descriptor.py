@@ -147,6 +147,7 @@ typedef struct slip_health_defaults_{s} {{
     {CASADI_INT} reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
     {CASADI_INT} divergence_window;  /**< measured steps in the divergence test's window */
     {real} divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    {real} start_reopen_s;  /**< s: held stretch after which a start re-opens a slip's covariance (inf: never) */
     {CASADI_INT} n_groups;  /**< measurement groups (Model.measurement_groups) */
     const {CASADI_INT} *group;  /**< nz: the group of each measurement */
 }} slip_health_defaults_{s}_t;
@@ -386,7 +387,8 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
         c += [ints(CASADI_INT, "group", [int(g) for g in m.measurement_group]),
               f"static const slip_health_defaults_{s}_t {v}_health_defaults = {{"
               f"{lit(ho.gate_probability)}, {ho.reopen_after}, {ho.divergence_window}, "
-              f"{lit(ho.divergence_probability)}, {len(m.measurement_groups)}, {v}_group}};", ""]
+              f"{lit(ho.divergence_probability)}, {lit(ho.start_reopen_s)}, {len(m.measurement_groups)}, "
+              f"{v}_group}};", ""]
         fields.append(f"    .health_defaults = &{v}_health_defaults,")
         c.append(f"const slip_model_{s}_t {target.prefix}_model_{s} = {{\n" + "\n".join(fields) + "\n};")
         files[f"{target.prefix}_model_{s}.c"] = "\n".join(c) + "\n"

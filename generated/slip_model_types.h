@@ -108,6 +108,7 @@ typedef struct slip_health_defaults_d {
     int32_t reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
     int32_t divergence_window;  /**< measured steps in the divergence test's window */
     double divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    double start_reopen_s;  /**< s: held stretch after which a start re-opens a slip's covariance (inf: never) */
     int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
     const int32_t *group;  /**< nz: the group of each measurement */
 } slip_health_defaults_d_t;
@@ -233,6 +234,7 @@ typedef struct slip_health_defaults_f {
     int32_t reopen_after;  /**< consecutive rejections of a group after which it is accepted until it passes */
     int32_t divergence_window;  /**< measured steps in the divergence test's window */
     float divergence_probability;  /**< probability of the window's chi-square test (1: no test) */
+    float start_reopen_s;  /**< s: held stretch after which a start re-opens a slip's covariance (inf: never) */
     int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
     const int32_t *group;  /**< nz: the group of each measurement */
 } slip_health_defaults_f_t;

@@ -284,7 +284,7 @@ static const slip_mhe_defaults_f_t slip_single_wheel_f_mhe_defaults = {
 #endif
 
 static const int32_t slip_single_wheel_f_group[3] = {0, 0, 1};
-static const slip_health_defaults_f_t slip_single_wheel_f_health_defaults = {0.999f, 10, 20, 0.999f, 2, slip_single_wheel_f_group};
+static const slip_health_defaults_f_t slip_single_wheel_f_health_defaults = {0.999f, 10, 20, 0.999f, HUGE_VALF, 2, slip_single_wheel_f_group};
 
 const slip_model_f_t slip_single_wheel_model_f = {
     .name = "single_wheel",

@@ -284,7 +284,7 @@ static const slip_mhe_defaults_f_t slip_skid_steer_gyro_doppler_f_mhe_defaults =
 #endif
 
 static const int32_t slip_skid_steer_gyro_doppler_f_group[6] = {0, 0, 1, 2, 3, 3};
-static const slip_health_defaults_f_t slip_skid_steer_gyro_doppler_f_health_defaults = {0.999f, 10, 20, 0.999f, 4, slip_skid_steer_gyro_doppler_f_group};
+static const slip_health_defaults_f_t slip_skid_steer_gyro_doppler_f_health_defaults = {0.999f, 10, 20, 0.999f, HUGE_VALF, 4, slip_skid_steer_gyro_doppler_f_group};
 
 const slip_model_f_t slip_skid_steer_gyro_doppler_model_f = {
     .name = "skid_steer_gyro_doppler",

@@ -274,6 +274,8 @@ class KalmanRunner(Estimator):
         status |= held_status(self.model, self.L, np.diag(P_new), self.tuning.q, obs.reshape(-1), dt, bool(np.any(mask)))
         if not np.any(mask):
             status |= Status.NO_MEASUREMENT
+        if plan.starts(obs.reshape(-1), dt):  # a held slip moving again: its prior back (health.start_reopen_s)
+            L_new, P_new = plan.reopened_factor(L_new, P_new, self.tuning.p0)
 
         def commit():
             self.x, self.L, self.P = x_new, L_new, P_new

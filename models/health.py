@@ -33,6 +33,17 @@ updates' NIS (after gating) against ``chi2_quantile(divergence_probability, D)``
 measured channels (degrees of freedom); above it, the step is flagged ``Status.DIVERGED``. The test
 runs once the window holds ``divergence_window`` steps.
 
+Re-opening a held slip at a start (``start_reopen_s``; issue 11 item 2). A slip the model calls
+unobservable (``Status.SLIP_HELD``: the wheel stopped) keeps its estimate and its variance while it is
+held: the Kalman steps add no process noise to it and give it no gain (the EKF's rank-one consider
+updates, the UKF's zeroed gain rows), so its variance stays as it was when the vehicle stopped (to
+rounding) and only its cross-covariances with the measured states move. With ``start_reopen_s``
+finite, a slip observable again after a held stretch of at least that many seconds gets, after that
+step, its prior back: its variance P0[i, i], its cross-covariances 0 (:func:`reopen_slip`, on the
+covariance factor), counted in ``start_reopened``. The EKF and UKF re-open their covariance, the MHE
+its arrival EKF's (the arrival cost of later windows and the fallback). Off by default (inf): on the
+simulator's scenarios every setting that re-opens at a start was worse (docs/results/sim_before_after.md).
+
 Chi-square quantiles (:func:`chi2_quantile`): exact for 1 and 2 degrees of freedom (z_{(1+p)/2}^2 and
 -2 ln(1 - p)), the Wilson-Hilferty cube (Wilson and Hilferty 1931) above: at p = 0.999 within 1.8 % of
 the exact quantile from 3 degrees of freedom on, 0.3 % from 20 on (the divergence window's sums), tested
@@ -71,6 +82,9 @@ class HealthOptions:
     divergence_window: int = 20
     #: The window's NIS sum above the chi-square quantile of this probability: DIVERGED; 1.0: no test.
     divergence_probability: float = 0.999
+    #: s: a held slip observable again after a held stretch at least this long gets its prior covariance
+    #: back (module docstring); inf: never (the default: measured worse, docs/results/sim_before_after.md).
+    start_reopen_s: float = math.inf
 
     def __post_init__(self):
         for name in ("gate_probability", "divergence_probability"):
@@ -83,6 +97,41 @@ class HealthOptions:
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= most:
                 raise InputError(f"{name}: expected an integer from 1 to {most}, got {v!r}")
             object.__setattr__(self, name, int(v))
+        v = as_number("start_reopen_s", self.start_reopen_s)
+        if not v > 0:
+            raise InputError(f"start_reopen_s: must be > 0 s (inf: never), got {self.start_reopen_s!r}")
+        object.__setattr__(self, "start_reopen_s", v)
+
+
+def reopen_slip(L: np.ndarray, P: np.ndarray, i: int, p0_ii: float) -> tuple[np.ndarray, np.ndarray]:
+    """(L', P'): the covariance P = L L^T with slip i's row and column set to the prior's (P'[i, i] =
+    p0_ii, its cross-covariances 0), and its lower Cholesky factor L' from L (the C runtime's
+    slip_reopen_slip, loop for loop). With the blocks before i, i and after it: L' keeps L's rows and
+    columns before i, row i becomes sqrt(p0_ii) e_i^T, and the trailing block becomes the factor of
+    ``L_22 L_22^T + v v^T`` (v = L[i+1:, i], the column i gave the states after it): a rank-one
+    update by Givens rotations (Golub and Van Loan, Matrix Computations, 4th ed., sec. 6.5.4), no
+    subtraction, so L' stays a factor of a positive definite matrix in float too."""
+    L, P = L.copy(), P.copy()
+    n = L.shape[0]
+    v = [0.0] * n
+    for k in range(n):
+        if k > i:
+            v[k] = L[k, i]
+            L[k, i] = 0.0
+        elif k < i:
+            L[i, k] = 0.0
+        P[i, k] = P[k, i] = 0.0
+    L[i, i] = math.sqrt(p0_ii)
+    P[i, i] = p0_ii
+    for k in range(i + 1, n):
+        lkk, vk = L[k, k], v[k]
+        r = math.sqrt(lkk * lkk + vk * vk)
+        L[k, k] = r
+        for j in range(k + 1, n):
+            ljk = L[j, k]
+            L[j, k] = (lkk * ljk + vk * v[j]) / r
+            v[j] = (lkk * v[j] - vk * ljk) / r
+    return L, P
 
 
 def normal_quantile(p: float) -> float:
@@ -104,7 +153,8 @@ def chi2_quantile(p: float, k: float) -> float:
 
 
 #: The counters of a run, in the order of the C runtime's slip_health_counters_t.
-COUNTERS = ("steps", "gated_steps", "gated_channels", "reopened", "diverged_steps", "rejected_steps")
+COUNTERS = ("steps", "gated_steps", "gated_channels", "reopened", "diverged_steps", "rejected_steps",
+            "start_reopened")
 
 
 class Health:
@@ -135,8 +185,10 @@ class Health:
         self.ring_dof = [0] * self.options.divergence_window
         self.ring_count = 0
         self.ring_pos = 0
+        #: per state: seconds of the current held stretch (slips only; start_reopen_s)
+        self.standing = [0.0] * self.model.nx
         self.counters = {"steps": 0, "gated_steps": 0, "gated_channels": np.zeros(nz, dtype=int), "reopened": 0,
-                         "diverged_steps": 0, "rejected_steps": 0}
+                         "diverged_steps": 0, "rejected_steps": 0, "start_reopened": 0}
 
     def reject(self):
         """A step that raised (covariance not positive definite, non-finite result): counted only."""
@@ -164,6 +216,8 @@ class HealthPlan:
         self.reopened = 0
         self.status = Status.OK
         self.window = None
+        self.standing = list(health.standing)
+        self.reopen: list[int] = []
 
     def needs_gate(self, nis_full: float) -> bool:
         """The full step's NIS above the smallest threshold of a present group (else every group passes)."""
@@ -212,8 +266,30 @@ class HealthPlan:
                     self.status |= Status.DIVERGED
         return self.status
 
+    def starts(self, obs, dt: float) -> list[int]:
+        """The slips to re-open after this step (module docstring), from its ``obs`` (per state, 0: held)
+        and ``dt``: each held slip's stretch grows by dt; an observable one whose stretch reached
+        start_reopen_s is re-opened (and its stretch restarts)."""
+        T = self.h.options.start_reopen_s
+        for i in self.h.model.slip_index:
+            if obs[i] == 0:
+                self.standing[i] += dt
+            else:
+                if self.standing[i] >= T:
+                    self.reopen.append(int(i))
+                self.standing[i] = 0.0
+        return self.reopen
+
+    def reopened_factor(self, L: np.ndarray, P: np.ndarray, p0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(L, P) with the slips of :meth:`starts` re-opened to the prior ``p0`` (:func:`reopen_slip`, in
+        index order)."""
+        for i in self.reopen:
+            L, P = reopen_slip(L, P, i, float(p0[i, i]))
+        return L, P
+
     def commit(self):
         h = self.h
+        h.standing = self.standing
         h.consecutive = self.consecutive
         if self.window is not None:
             h.ring_nis, h.ring_dof, h.ring_count, h.ring_pos = self.window
@@ -223,3 +299,4 @@ class HealthPlan:
         c["gated_steps"] += int(bool(self.status & Status.GATED))
         c["reopened"] += self.reopened
         c["diverged_steps"] += int(bool(self.status & Status.DIVERGED))
+        c["start_reopened"] += len(self.reopen)

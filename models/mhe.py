@@ -1022,6 +1022,12 @@ class MHE(Estimator):
             return a
 
         U, DT, Z, M = put(self.U, u), put(self.DT, dt), put(self.Z, z), put(self.M, weight)
+        # a held slip moving again: the arrival EKF's covariance gets its prior back (health.start_reopen_s),
+        # after the held test below has read the step's own
+        L_held = L_new
+        if plan.starts(obs, dt):
+            L_new, _ = plan.reopened_factor(L_new, np.zeros((m.nx, m.nx)),
+                                            self.tuning.p0)
         Lbuf = put(self.Lbuf, L_new)
         Xhat = put(self.Xhat, x_ekf)  # newest column replaced by the MHE estimate below
         xbar, Lbar = Xhat[:, 0].copy(), Lbuf[:, :, 0].copy()
@@ -1056,7 +1062,7 @@ class MHE(Estimator):
             x_new = x_ekf
             status |= Status.NOT_CONVERGED
         # held, stopped or unobservable by design: the arrival EKF's test (the same information)
-        status |= held_status(m, L_prev, factor_diag(L_new.reshape(m.nx, m.nx, order="F")), q, obs, dt,
+        status |= held_status(m, L_prev, factor_diag(L_held.reshape(m.nx, m.nx, order="F")), q, obs, dt,
                               any_measurement)
         if not any_measurement:
             status |= Status.NO_MEASUREMENT

@@ -443,6 +443,7 @@ class _Tuned(CRunner):
             cfg.health.gate_probability, cfg.health.reopen_after = h.gate_probability, h.reopen_after
             cfg.health.divergence_window = h.divergence_window
             cfg.health.divergence_probability = h.divergence_probability
+            cfg.health.start_reopen_s = h.start_reopen_s
 
     def health_summary(self) -> dict:
         """The C's health counters since the last reset, as :meth:`slipest.models.health.Health.summary`."""
@@ -452,7 +453,7 @@ class _Tuned(CRunner):
         return {"steps": int(c.steps), "gated_steps": int(c.gated_steps),
                 "gated_channels": {n: int(c.gated_channels[j]) for j, n in enumerate(self.model.measurements)},
                 "reopened": int(c.reopened), "diverged_steps": int(c.diverged_steps),
-                "rejected_steps": int(c.rejected_steps)}
+                "rejected_steps": int(c.rejected_steps), "start_reopened": int(c.start_reopened)}
 
     def run(self, *args, **kwargs) -> RunResult:
         res = super().run(*args, **kwargs)

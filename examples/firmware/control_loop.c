@@ -46,7 +46,7 @@ static void slip_task_init(slip_real_t period)
     const slip_model_t *m = slip_find_model("skid_steer");
     slip_real_t z0[3], x0[SLIP_NX_MAX];
     uint8_t m0[3];
-    slip_ekf_config_t ekf_cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}}; /* the model's default tuning */
+    slip_ekf_config_t ekf_cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0, 0}}; /* the model's default tuning */
     slip_smo_config_t smo_cfg;
     gnss_pose(z0, m0);
     /* the C must be generated from the vehicle's model structure; its parameters are passed at run time */

@@ -106,7 +106,7 @@ static int run(const slip_model_t *m, int est)
     /* row 0: initial state from the first measurement (measured states copied, slips 0) */
     s = slip_initial_state(m, &fw_scenario_z[0], &fw_scenario_mask[0], x0);
     if (s == SLIP_OK && est == EST_EKF) {
-        slip_ekf_config_t cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}}; /* the model's default tuning */
+        slip_ekf_config_t cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0, 0}}; /* the model's default tuning */
         cfg.x0 = x0;
         cfg.params = fw_scenario_params; /* the vehicle's */
         s = slip_ekf_init(&ekf, m, &cfg);

@@ -73,9 +73,9 @@ static slip_real_t chi2_quantile(slip_real_t p, int32_t k, slip_real_t z, slip_r
 
 slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const slip_health_config_t *cfg)
 {
-    static const slip_health_config_t none = {0, 0, 0, 0};
+    static const slip_health_config_t none = {0, 0, 0, 0, 0};
     const slip_health_defaults_t *d = m->health_defaults;
-    double pg, pd;
+    double pg, pd, ts;
     int32_t reopen, window, i, k, largest = 0;
     slip_real_t z = 0, z1 = 0;
     if (d == NULL || d->group == NULL || d->n_groups < 0 || d->n_groups > SLIP_NZ_MAX) {
@@ -88,10 +88,11 @@ slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const sl
     pd = cfg->divergence_probability != 0 ? cfg->divergence_probability : d->divergence_probability;
     reopen = cfg->reopen_after != 0 ? cfg->reopen_after : d->reopen_after;
     window = cfg->divergence_window != 0 ? cfg->divergence_window : d->divergence_window;
-    if (isnan(pg) || isnan(pd)) {
+    ts = cfg->start_reopen_s != 0 ? cfg->start_reopen_s : (double)d->start_reopen_s;
+    if (isnan(pg) || isnan(pd) || isnan(ts)) {
         return SLIP_ERR_NONFINITE;
     }
-    if (!(pg >= 0.5 && pg <= 1) || !(pd >= 0.5 && pd <= 1) || reopen < 1 || window < 1
+    if (!(pg >= 0.5 && pg <= 1) || !(pd >= 0.5 && pd <= 1) || !(ts > 0) || reopen < 1 || window < 1
         || window > SLIP_HEALTH_WINDOW_MAX) {
         return SLIP_ERR_ARGUMENT;
     }
@@ -105,6 +106,7 @@ slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const sl
     h->n_groups = d->n_groups;
     h->reopen_after = reopen;
     h->window = window;
+    h->start_reopen_s = (slip_real_t)ts;
     h->divergence_probability = (slip_real_t)pd;
     for (k = 0; k < d->n_groups; ++k) { /* largest group */
         int32_t n = 0;
@@ -135,6 +137,7 @@ void slip_health_reset(slip_health_t *h)
     memset(h->ring_dof, 0, sizeof h->ring_dof);
     h->ring_count = 0;
     h->ring_pos = 0;
+    memset(h->standing, 0, sizeof h->standing);
     memset(&h->counters, 0, sizeof h->counters);
 }
 
@@ -146,6 +149,7 @@ void slip_health_plan(const slip_health_t *h, int32_t nz, const slip_real_t *mas
         p->present[h->group[j]] += mask[j] != 0;
     }
     memcpy(p->consecutive, h->consecutive, sizeof p->consecutive);
+    memcpy(p->standing, h->standing, sizeof p->standing);
 }
 
 int slip_health_needs_gate(const slip_health_t *h, const slip_health_plan_t *p, slip_real_t nis_full)
@@ -226,11 +230,77 @@ uint32_t slip_health_update(const slip_health_t *h, slip_health_plan_t *p, int32
     return p->warnings;
 }
 
+int32_t slip_health_starts(const slip_health_t *h, slip_health_plan_t *p, const slip_model_t *m,
+                           const slip_real_t *obs, slip_real_t dt)
+{
+    int32_t s;
+    p->n_reopen = 0;
+    for (s = 0; s < m->n_slip; ++s) { /* slip_index is increasing */
+        int32_t i = m->slip_index[s];
+        if (obs[i] == 0) {
+            p->standing[i] += dt;
+        } else {
+            if (p->standing[i] >= h->start_reopen_s) {
+                p->reopen[p->n_reopen++] = i;
+            }
+            p->standing[i] = 0;
+        }
+    }
+    return p->n_reopen;
+}
+
+/* Slip i's row and column of P = L L^T set to the prior's (variance p0_ii, cross-covariances 0) in the
+ * factor: rows and columns before i kept, row i sqrt(p0_ii) e_i^T, the trailing block the factor of
+ * L_22 L_22^T + v v^T (v = L[i+1:, i]) by Givens rotations (no subtraction: positive definite in float). */
+static void reopen_slip(slip_real_t *L, slip_real_t *P, int32_t nx, int32_t i, slip_real_t p0_ii)
+{
+    slip_real_t v[SLIP_NX_MAX];
+    int32_t j, k;
+    for (k = 0; k < nx; ++k) {
+        v[k] = 0;
+        if (k > i) {
+            v[k] = L[k + i * nx];
+            L[k + i * nx] = 0;
+        } else if (k < i) {
+            L[i + k * nx] = 0;
+        }
+        if (P != NULL) {
+            P[i + k * nx] = 0;
+            P[k + i * nx] = 0;
+        }
+    }
+    L[i + i * nx] = slip_sqrt(p0_ii);
+    if (P != NULL) {
+        P[i + i * nx] = p0_ii;
+    }
+    for (k = i + 1; k < nx; ++k) {
+        slip_real_t lkk = L[k + k * nx], vk = v[k];
+        slip_real_t r = slip_sqrt(lkk * lkk + vk * vk);
+        L[k + k * nx] = r;
+        for (j = k + 1; j < nx; ++j) {
+            slip_real_t ljk = L[j + k * nx];
+            L[j + k * nx] = (lkk * ljk + vk * v[j]) / r;
+            v[j] = (lkk * v[j] - vk * ljk) / r;
+        }
+    }
+}
+
+void slip_health_reopen(const slip_health_plan_t *p, const slip_real_t *p0, int32_t p0_stride, int32_t nx,
+                        slip_real_t *L, slip_real_t *P)
+{
+    int32_t s;
+    for (s = 0; s < p->n_reopen; ++s) {
+        reopen_slip(L, P, nx, p->reopen[s], p0[p->reopen[s] * p0_stride]);
+    }
+}
+
 void slip_health_commit(slip_health_t *h, const slip_health_plan_t *p, int32_t nz)
 {
     int32_t j;
     slip_health_counters_t *c = &h->counters;
     memcpy(h->consecutive, p->consecutive, sizeof h->consecutive);
+    memcpy(h->standing, p->standing, sizeof h->standing);
+    c->start_reopened += (uint32_t)p->n_reopen;
     if (p->push) {
         h->ring_nis[h->ring_pos] = p->nis;
         h->ring_dof[h->ring_pos] = (uint8_t)p->dof;

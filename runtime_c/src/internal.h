@@ -193,6 +193,9 @@ typedef struct slip_health_plan {
     uint32_t warnings;                 /**< SLIP_WARN_GATED, SLIP_WARN_DIVERGED */
     int32_t push, dof;                 /**< 1: the step enters the window with nis over dof channels */
     slip_real_t nis;
+    slip_real_t standing[SLIP_NX_MAX]; /**< per state: held stretch (s) after this step */
+    int32_t n_reopen;                  /**< slips to re-open after this step (slip_health_starts) */
+    int32_t reopen[SLIP_NX_MAX];       /**< their state indices, increasing */
 } slip_health_plan_t;
 
 /** Settings (cfg NULL or 0 members: m->health_defaults) and thresholds: SLIP_ERR_ARGUMENT out of range,
@@ -212,6 +215,15 @@ int slip_health_gate(const slip_health_t *h, slip_health_plan_t *p, int32_t nz, 
 /** The divergence test with the update's NIS over @p mask_used; the step's health warnings. */
 uint32_t slip_health_update(const slip_health_t *h, slip_health_plan_t *p, int32_t nz, slip_real_t nis,
                             const slip_real_t *mask_used);
+/** The slips to re-open after this step (Python's HealthPlan.starts): each held slip's (@p obs 0) stretch
+ *  grows by @p dt; an observable one whose stretch reached start_reopen_s is listed. Returns their count. */
+int32_t slip_health_starts(const slip_health_t *h, slip_health_plan_t *p, const slip_model_t *m,
+                           const slip_real_t *obs, slip_real_t dt);
+/** The plan's slips re-opened in the column-major factor @p L (nx*nx, lower) and, if not NULL, @p P
+ *  (nx*nx): variance p0[i * p0_stride] (the prior's diagonal: stride nx + 1 in a matrix, 1 in a vector),
+ *  cross-covariances 0 (Python's slipest.models.health.reopen_slip). */
+void slip_health_reopen(const slip_health_plan_t *p, const slip_real_t *p0, int32_t p0_stride, int32_t nx,
+                        slip_real_t *L, slip_real_t *P);
 /** Applies an accepted step's plan (gate counts, window, counters). */
 void slip_health_commit(slip_health_t *h, const slip_health_plan_t *p, int32_t nz);
 

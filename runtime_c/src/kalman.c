@@ -33,7 +33,7 @@ static void kalman_set_origin(slip_kalman_t *k, slip_real_t *x)
 static slip_status_t kalman_init(slip_kalman_t *k, uint32_t magic, const char *fn_name, const char *gate_name,
                                  const slip_model_t *m, const slip_kalman_config_t *cfg)
 {
-    static const slip_kalman_config_t none = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}};
+    static const slip_kalman_config_t none = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0, 0}};
     slip_real_t params[SLIP_NP_MAX];
     slip_health_t health;
     const slip_function_t *fn, *gate = NULL;
@@ -269,6 +269,9 @@ static slip_status_t kalman_step(slip_kalman_t *k, uint32_t magic, const slip_re
     warnings |= slip_kalman_held(m, k->L[k->cur], k->L[next], P_next, k->q, obs, dt, any);
     if (!any) {
         warnings |= (uint32_t)SLIP_WARN_NO_MEASUREMENT;
+    }
+    if (slip_health_starts(&k->health, &plan, m, obs, dt) > 0) { /* a held slip moving again: its prior back */
+        slip_health_reopen(&plan, k->p0, nx + 1, nx, k->L[next], P_next);
     }
     /* accepted: commit */
     k->cur = next;

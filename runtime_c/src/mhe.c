@@ -246,7 +246,7 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const sli
 slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const slip_mhe_config_t *cfg)
 {
     static const slip_mhe_config_t none = {NULL, NULL, NULL, NULL, NULL, NULL, 0, 0, 0.0, 0.0, 0.0, NULL, 0, 0,
-                                           {0, 0, 0, 0}};
+                                           {0, 0, 0, 0, 0}};
     slip_health_t health;
     const slip_function_t *gate = NULL;
     slip_real_t params[SLIP_NP_MAX];
@@ -353,6 +353,9 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
         memcpy(mhe->r, r, (size_t)nz * sizeof *r);
     }
     memcpy(mhe->l0, mhe->work.ekf.out + nx * nx, (size_t)(nx * nx) * sizeof *mhe->l0);
+    for (i = 0; i < nx; ++i) {
+        mhe->p0_diag[i] = mhe->work.ekf.out[i + i * nx];
+    }
     mhe_reset_window(mhe, cfg->x0 != NULL ? cfg->x0 : zeros, mhe->l0);
     mhe->magic = SLIP_MAGIC_MHE;
     return SLIP_OK;
@@ -780,6 +783,9 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     memcpy(w->obs, wk->res[EKF_OBS], (size_t)nx * sizeof *w->obs);
     memcpy(w->L_new, wk->res[EKF_L], (size_t)(nx * nx) * sizeof *w->L_new);
     w->held = slip_kalman_held(m, L_last, w->L_new, NULL, mhe->q, w->obs, dt, any);
+    if (slip_health_starts(&mhe->health, &plan, m, w->obs, dt) > 0) { /* a held slip moving: the arrival's prior */
+        slip_health_reopen(&plan, mhe->p0_diag, 1, nx, w->L_new, NULL);
+    }
     /* the new node's warm start: f_disc from the previous window's newest node, i.e. the same EKF step
      * without measurements (K = 0: x_next = f_disc(x, u, dt), angles wrapped; the window residuals
      * wrap every angle difference, so a 2 pi shift of an angle changes nothing) */

@@ -332,7 +332,7 @@ static void test_kalman(const slip_model_t *m, int ukf)
 {
     kf_t *f = &kf_store;
     const char *name = ukf ? "ukf" : "ekf";
-    slip_kalman_config_t cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}};
+    slip_kalman_config_t cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0, 0}};
     slip_kalman_out_t out;
     slip_real_t params[SLIP_NP_MAX];
     slip_real_t u[SLIP_NU_MAX], z[SLIP_NZ_MAX], zbad[SLIP_NZ_MAX], ubad[SLIP_NU_MAX];

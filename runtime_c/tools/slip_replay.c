@@ -367,7 +367,7 @@ int main(int argc, char **argv)
     int ncols, i, j, lineno = 1, r, rejected = 0;
     int t_col = -1, u_col[SLIP_NU_MAX], z_col[SLIP_NZ_MAX];
     slip_real_t q[SLIP_NX_MAX], rr[SLIP_NZ_MAX], p0[SLIP_NX_MAX * SLIP_NX_MAX], gains[LIST_MAX];
-    slip_kalman_config_t kcfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}};
+    slip_kalman_config_t kcfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0, 0}};
     slip_real_t params[SLIP_NP_MAX];
     slip_real_t x0[SLIP_NX_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX];
     uint8_t mask[SLIP_NZ_MAX];

@@ -10,7 +10,7 @@ int main(void)
     slip_ekf_out_t out;
     slip_real_t x0[SLIP_NX_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX];
     slip_real_t q[SLIP_NX_MAX], r[SLIP_NZ_MAX], p0[SLIP_NX_MAX * SLIP_NX_MAX];
-    slip_ekf_config_t cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0}};
+    slip_ekf_config_t cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0, 0}};
     const slip_model_t *m = slip_find_model("skid_steer") ? slip_find_model("skid_steer") : slip_model_at(0);
     slip_status_t s;
     int32_t i;

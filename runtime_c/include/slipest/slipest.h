@@ -214,6 +214,8 @@ typedef struct slip_health_config {
                                          passes again, >= 1 */
     int32_t divergence_window;      /**< measured steps in the divergence window, 1..SLIP_HEALTH_WINDOW_MAX */
     double divergence_probability;  /**< probability of the window's chi-square test, in [0.5, 1] (1: no test) */
+    double start_reopen_s;          /**< s: a held slip observable again after a held stretch at least this long
+                                         gets its prior covariance back (> 0; HUGE_VAL: never) */
 } slip_health_config_t;
 
 /** Counters since the last init or reset (Python's RunResult.health). */
@@ -223,6 +225,7 @@ typedef struct slip_health_counters {
     uint32_t reopened;                     /**< group acceptances forced by reopen_after */
     uint32_t diverged_steps;               /**< steps with SLIP_WARN_DIVERGED */
     uint32_t rejected_steps;               /**< steps rejected by their result (not positive definite, non-finite, eval) */
+    uint32_t start_reopened;               /**< slips re-opened to their prior at a start (start_reopen_s) */
     uint32_t gated_channels[SLIP_NZ_MAX];  /**< nz: per measurement, the steps it was gated out */
 } slip_health_counters_t;
 
@@ -232,6 +235,8 @@ typedef struct slip_health {
     slip_real_t divergence_probability;           /**< of the window's test */
     slip_real_t div_z, div_z1;                    /**< normal quantiles of p and (1 + p) / 2 */
     int32_t reopen_after, window, n_groups;       /**< settings, groups */
+    slip_real_t start_reopen_s;                   /**< setting: held stretch (s) after which a start re-opens */
+    slip_real_t standing[SLIP_NX_MAX];            /**< per state: seconds of the current held stretch (slips) */
     const int32_t *group;                         /**< nz: group of each measurement (the descriptor's) */
     int32_t consecutive[SLIP_NZ_MAX];             /**< per group: consecutive rejections */
     slip_real_t ring_nis[SLIP_HEALTH_WINDOW_MAX]; /**< the window's NIS */
@@ -547,6 +552,7 @@ typedef struct slip_mhe {
     slip_real_t lb[SLIP_NX_MAX];           /**< nx: bounds */
     slip_real_t ub[SLIP_NX_MAX];           /**< nx */
     slip_real_t l0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx: the lower Cholesky factor of the configured p0 (reset) */
+    slip_real_t p0_diag[SLIP_NX_MAX];      /**< nx: the configured p0's diagonal (a slip's prior at a start) */
     slip_real_t params[SLIP_NP_MAX];       /**< n_params: the model parameters */
     /** nx: current estimate, relative to @c origin (as every state of the window below: the
      *  translation states are stored relative to it with SLIP_LOCAL_ORIGIN, and their measurements in Z) */
