@@ -5,6 +5,7 @@ the C runtime's gate, divergence bits and counters against the Python reference 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import shutil
 
 import numpy as np
@@ -229,3 +230,120 @@ def test_slip_replay_prints_the_python_counters(name, tmp_path):
             f"diverged_steps {ref['diverged_steps']}, rejected_steps {ref['rejected_steps']}, gated_channels "
             + " ".join(f"{n}:{v}" for n, v in ref["gated_channels"].items()))
     assert line == want and ref["gated_steps"] > 0
+
+
+# -- re-opening a held slip's covariance at a start (HealthOptions.start_reopen_s) ---------------------------
+
+def test_reopen_slip_is_the_prior_in_the_dense_matrix():
+    """reopen_slip's factor against the dense rule (slip i's row and column of P set to the prior's), for
+    every i of a random positive definite P; in float32 too its factor stays that of a positive definite P."""
+    from slipest.models.health import reopen_slip
+
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((7, 7))
+    P = A @ A.T + 0.05 * np.eye(7)
+    L = np.linalg.cholesky(P)
+    for i in range(7):
+        L2, P2 = reopen_slip(L, P, i, 0.09)
+        want = P.copy()
+        want[i, :] = want[:, i] = 0.0
+        want[i, i] = 0.09
+        np.testing.assert_array_equal(P2, want)
+        np.testing.assert_allclose(L2 @ L2.T, want, atol=1e-13)
+        assert np.all(np.triu(L2, 1) == 0) and np.all(np.diag(L2) > 0)
+        L32, _ = reopen_slip(L.astype(np.float32).astype(float), P, i, 0.09)
+        assert np.all(np.linalg.eigvalsh(L32 @ L32.T) > 0)
+
+
+@functools.cache
+def _start_stop(K: int = 420):
+    """The simulator's start-stop run (its first start and two stops in K steps), with the tuning of
+    slipest compare (slipest.compare.build_estimator)."""
+    from slipest.compare import build_estimator
+    from slipest.models import simulator
+
+    sc = simulator.make_scenario("sim_start_stop", seed=0)
+    tuning = build_estimator("ekf", sc).tuning
+    return sc, tuning, (sc.t[:K], sc.U[:K], sc.Z[:K], sc.mask[:K])
+
+
+@pytest.mark.parametrize("name", ["ekf", "ukf", "mhe"])
+def test_a_held_slip_keeps_its_variance_and_reopens_at_a_start(name):
+    """While a slip is held (stopped) its variance does not change (no process noise, no gain: what a
+    start meets is the variance it had when it stopped); with start_reopen_s, after the step at which it
+    is observable again after a held stretch of at least that long (the test's own bookkeeping of the
+    rule) its variance is P0's and its cross-covariances 0; shorter stretches re-open nothing."""
+    from slipest.models import estimators
+
+    sc, tuning, (t, U, Z, M) = _start_stop()
+    m = sc.model
+    T = 0.5
+    est = estimators.make(name, m, tuning, health=HealthOptions(start_reopen_s=T))
+    est.reset(z0=np.where(M[0] == 1, Z[0], np.nan))
+
+    def cov():
+        L = est.L if name != "mhe" else est.Lbuf[:, :, est.count - 1]
+        return L @ L.T
+
+    held = dict.fromkeys(m.slip_index, 0.0)
+    n_held = n_reopened = 0
+    for k in range(1, t.size):
+        P_before = cov()
+        obs = np.asarray(m.observable(est.x, U[k], m.p)).reshape(-1)
+        est.step(U[k], Z[k], t[k] - t[k - 1], M[k])
+        P = cov()
+        for i in m.slip_index:
+            if obs[i] == 0:
+                n_held += 1
+                held[i] += t[k] - t[k - 1]
+                assert P[i, i] == pytest.approx(P_before[i, i], rel=1e-12)
+                continue
+            if held[i] >= T:
+                n_reopened += 1
+                assert P[i, i] == pytest.approx(tuning.p0[i, i], rel=1e-12)
+                assert np.max(np.abs(np.delete(P[i], i))) < 1e-15
+            held[i] = 0.0
+    assert n_held > 100 and n_reopened >= 3
+    assert est.health.counters["start_reopened"] == n_reopened
+
+
+def test_start_reopen_is_off_by_default_and_checked():
+    sc, tuning, (t, U, Z, M) = _start_stop()
+    ref = EKF(sc.model, tuning).run(t, U, Z, M)
+    never = EKF(sc.model, tuning, health=HealthOptions(start_reopen_s=1e6)).run(t, U, Z, M)
+    np.testing.assert_array_equal(ref.x, never.x)
+    assert ref.health["start_reopened"] == 0 and HealthOptions().start_reopen_s == np.inf
+    for bad in (0, -1.0, float("nan"), "x"):
+        with pytest.raises(ValueError, match="start_reopen_s"):
+            HealthOptions(start_reopen_s=bad)
+
+
+@needs_c
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("name", ["ekf", "ukf", "mhe"])
+def test_c_start_reopen_matches_python(name, precision):
+    """The C runtime re-opens the same slips at the same steps: double bit for bit, float close."""
+    from slipest import c
+    from slipest.models import estimators
+    from test_runtime_c import has_generated
+
+    sc, tuning, (t, U, Z, M) = _start_stop()
+    if name == "mhe" and not has_generated(sc.model.name, "mhe"):
+        pytest.skip("no generated MHE (slipest codegen --estimators all)")
+    if precision == "float":  # the Python reference on what a float API receives
+        t, U, Z = (np.asarray(a, np.float32).astype(float) for a in (t, U, Z))
+    py = estimators.make(name, sc.model, tuning, health=HealthOptions(start_reopen_s=0.5))
+    ref = py.run(t, U, Z, M)
+    out = c.from_python(py, precision=precision).run(t, U, Z, M)
+    assert ref.health["start_reopened"] >= 3
+    if precision == "double":
+        assert out.health == ref.health
+        np.testing.assert_array_equal(out.x, ref.x)
+        if name != "mhe":
+            np.testing.assert_array_equal(out.info["P_diag"], ref.info["P_diag"])
+    else:
+        assert out.health["start_reopened"] == ref.health["start_reopened"]
+        slips = sc.model.slip_index
+        if name != "mhe":  # the float MHE falls back on other steps than the double one (test above)
+            assert np.max(np.abs(out.x[:, slips] - ref.x[:, slips])) <= 1e-5
+        assert np.all(np.isfinite(out.x))
