@@ -673,3 +673,53 @@ def from_python(py: Estimator, precision: str = "double", generated: Path | str 
     """The C runner of a Python runner's settings (:func:`python_settings`), for the same model."""
     cls, settings = python_settings(py)
     return cls(py.model, **settings, precision=precision, generated=generated, build_dir=build_dir, log=log)
+
+
+# -- commanded wheel speeds -----------------------------------------------------------------------
+
+class CommandLag:
+    """The C runtime's motor lag of commanded inputs (slip_command_lag_init / slip_command_lag_step,
+    whose rule is the generated slip_motor_lag): ``step(u, dt)`` as
+    :class:`slipest.models.command.CommandLag`'s. ``lags``: per input, the lag (s) of a commanded
+    input, 0 for an encoder. A refused lag or sample raises ValueError (the lag keeps its state)."""
+
+    def __init__(self, lags, precision: str = "double", generated: Path | str | None = None,
+                 build_dir: Path | str | None = None, log=sys.stderr):
+        rt = self.runtime = load(precision, generated, build_dir, log)
+        lib, ffi = rt.lib, rt.ffi
+        lags = np.asarray(lags, dtype=float).reshape(-1)
+        self.n = lags.size
+        self._lag = ffi.new(ffi.getctype(rt.check(ffi.typeof("slip_command_lag_t")), "*"))
+        self._u, self._out = np.zeros(self.n, rt.real), np.zeros(self.n, rt.real)
+        tau = np.ascontiguousarray(lags, dtype=rt.real)
+        s = lib.slip_command_lag_init(self._lag, self.n, ffi.from_buffer(rt.real_p, tau))
+        if s != lib.SLIP_OK:
+            raise ValueError(f"command lag (C): lags {lags.tolist()} refused: {rt.status_name(s)} (each 0 for an "
+                             f"encoder or in (0, 60] s, at most SLIP_NU_MAX inputs)")
+        self._pu, self._pout = ffi.from_buffer(rt.real_p, self._u), ffi.from_buffer(rt.real_p, self._out)
+
+    def step(self, u, dt=None) -> np.ndarray:
+        """One sample: the commands and encoder speeds ``u`` to the estimator's inputs (the first sample
+        in steady state, ``dt`` not read)."""
+        lib = self.runtime.lib
+        self._u[:] = np.asarray(u, dtype=float).reshape(-1)
+        s = lib.slip_command_lag_step(self._lag, self._pu, 0.0 if dt is None else float(dt), self._pout)
+        if s != lib.SLIP_OK:
+            raise ValueError(f"command lag (C): sample {np.asarray(u).tolist()}, dt {dt!r} refused: "
+                             f"{self.runtime.status_name(s)}")
+        return self._out.astype(float)
+
+
+def actual_speeds(t, cmd, tau: float, precision: str = "double") -> np.ndarray:
+    """:func:`slipest.models.command.actual_speeds` by the C runtime (:class:`CommandLag`, one input):
+    the estimators' inputs (K,) from the commands ``cmd`` (K,) sampled at ``t`` (K,)."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    cmd = np.asarray(cmd, dtype=float).reshape(-1)
+    if t.size != cmd.size or t.size < 1:
+        raise ValueError(f"actual_speeds: t and cmd must have the same size >= 1, got {t.size} and {cmd.size}")
+    lag = CommandLag([tau], precision)
+    out = np.empty(t.size)
+    out[0] = lag.step(cmd[:1])[0]
+    for k in range(1, t.size):
+        out[k] = lag.step(cmd[k:k + 1], t[k] - t[k - 1])[0]
+    return out

@@ -15,6 +15,7 @@ complete, so an error leaves no partial output. Outputs:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -74,6 +75,21 @@ def check_backend(backend: str, names: list[str], explicit: bool):
         if missing:
             raise EstimateError(f"--backend c: {', '.join(missing)} not in the C runtime yet (it runs "
                                 f"{', '.join(C_ESTIMATORS)}); use --backend python for it")
+
+
+def c_lagged_stream(series: dict, vehicle: logs.Vehicle, model, stream: logs.SampleStream):
+    """(the C runs' stream, rows of the C-vs-Python table): with a commanded wheel speed, ``stream`` with
+    its inputs through the C runtime's motor lag (slip_command_lag_step, by slipest.c.actual_speeds, in
+    the place of the Python lag) and a row with their largest difference from the Python lag's inputs;
+    else ``stream`` and no row."""
+    if not any(s.source == "command" for s in vehicle.signals.values()):
+        return stream, []
+    from slipest import c
+
+    U = logs.build_stream(series, vehicle, model, lag=c.actual_speeds).U
+    diff = float(np.max(np.abs(U - stream.U)))
+    return dataclasses.replace(stream, U=U), [["inputs: the commanded wheels' motor lag (slip_command_lag_step)",
+                                               f"{diff:.3g}", "-"]]
 
 
 def run_c_backend(ests: dict, stream: logs.SampleStream, py_runs: dict, skipped: list[str],
@@ -288,9 +304,11 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
     if skipped:
         parts.append("Estimators not run: " + "; ".join(skipped))
     if c_rows is not None:
-        parts.append("## Backend\n\nEstimates from the generated C (in-process, slipest.c, double). Largest absolute "
-                     "difference from the Python backend over every step:\n\n"
-                     + markdown_table(["estimator", "max |C - Python|, all states", "slips"], c_rows))
+        parts.append("## Backend\n\nEstimates from the generated C (in-process, slipest.c, double; a commanded "
+                     "wheel speed through the C runtime's motor lag). Largest absolute difference from the Python "
+                     "backend over every step:\n\n"
+                     + markdown_table(["estimator (or input)", "max |C - Python|, all states (inputs)", "slips"],
+                                      c_rows))
     smoothed = [e for e in runs if e.endswith(SMOOTHED)]
     if smoothed:
         parts.append("## Causal and smoothed estimates\n\nEach `<estimator>` row is the causal estimate (from the "
@@ -405,7 +423,7 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
         raise EstimateError("--smooth-lag is given without --smooth")
     out = Path(out)
     check_out_dir(out.resolve())
-    vehicle, model, _, stream = logs.load(log_path, vehicle_path)
+    vehicle, model, series, stream = logs.load(log_path, vehicle_path)
     ests, skipped = {}, []
     for n in names:
         try:
@@ -428,7 +446,9 @@ def estimate(log_path, vehicle_path, estimators: str | None = None, backend: str
         skipped.append("--smooth: none of the estimators has a smoother (ekf, ukf, mhe)")
     c_rows = None
     if backend == "c":
-        runs, c_rows = run_c_backend(ests, stream, runs, skipped)
+        c_stream, lag_row = c_lagged_stream(series, vehicle, model, stream)
+        runs, c_rows = run_c_backend(ests, c_stream, runs, skipped)
+        c_rows += lag_row
         if not runs:
             raise EstimateError("--backend c: none of the estimators asked for is in the C runtime")
     report, tables = build_report(log_path, vehicle, model, stream, runs, skipped,

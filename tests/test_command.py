@@ -236,6 +236,54 @@ def test_c_replay_takes_commands_as_python(replay, command_scenario, tmp_path):
         assert not (tmp_path / "bad.csv").exists()
 
 
+needs_c = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("cc") is None,
+                             reason="cmake and a C compiler are needed for the C runtime")
+
+
+@needs_c
+def test_c_lag_through_the_bindings_is_python_s():
+    """slipest.c.actual_speeds (slip_command_lag_step in-process) against the Python lag: double bit for bit,
+    float close; a lag out of range and a bad dt refused with the C's reason."""
+    from slipest import c
+
+    rng = np.random.default_rng(1)
+    t = np.cumsum(np.r_[0.0, rng.uniform(0.005, 0.04, 400)])
+    cmd = np.where((t > 1) & (t < 4), 4.0, 0.0) + 0.3 * np.sin(3 * t)
+    want = actual_speeds(t, cmd, 0.15)
+    np.testing.assert_array_equal(c.actual_speeds(t, cmd, 0.15), want)
+    np.testing.assert_allclose(c.actual_speeds(t, cmd, 0.15, precision="float"), want, rtol=0, atol=1e-5)
+    lag = c.CommandLag([0.15, 0.0])
+    assert lag.step([2.0, 1.0]).tolist() == [2.0, 1.0]                   # steady state at the first sample
+    with pytest.raises(ValueError, match="SLIP_ERR_RANGE|range"):
+        lag.step([2.0, 1.0], dt=-0.1)
+    with pytest.raises(ValueError, match="refused"):
+        c.CommandLag([0.15, 100.0])
+
+
+@needs_c
+def test_estimate_backend_c_runs_the_lag_in_c(tmp_path, monkeypatch):
+    """`slipest estimate --backend c` on a commanded-wheel log: the C runs' inputs come from the C runtime's
+    lag (slipest.c.actual_speeds, called: not the Python lag), equal to the Python backend's, and the
+    estimates agree with the Python backend's to rounding; the report says the inputs' difference."""
+    from slipest import c
+    from slipest.estimate import estimate
+    from slipest.simulate import simulate
+
+    log = simulate("sim_start_stop", tmp_path / "sim", duration=6.0, wheels="command")
+    veh = tmp_path / "sim" / "vehicle.toml"
+    calls = []
+    c_lag = c.actual_speeds
+    monkeypatch.setattr(c, "actual_speeds", lambda *a, **k: calls.append(a[2]) or c_lag(*a, **k))
+    py = estimate(log, veh, estimators="ekf,ukf", out=tmp_path / "py", stream_out=None)
+    assert not calls                                                       # the Python backend: the Python lag
+    got = estimate(log, veh, estimators="ekf,ukf", backend="c", out=tmp_path / "c", stream_out=None)
+    assert calls == [0.15, 0.15]                                           # both wheels through the C lag
+    for n in ("ekf", "ukf"):
+        np.testing.assert_allclose(got["runs"][n].x, py["runs"][n].x, rtol=0, atol=1e-9)
+    report = (tmp_path / "c" / "report.md").read_text()
+    assert "| inputs: the commanded wheels' motor lag (slip_command_lag_step) | 0 | - |" in report
+
+
 # -- the heading at the start -------------------------------------------------------------------
 
 def first_measurements():

@@ -27,7 +27,7 @@ static const slip_binding_type_t slip_binding_types[] = {
     SLIP_BINDING_TYPE(slip_ekf_t), SLIP_BINDING_TYPE(slip_ukf_t),
     SLIP_BINDING_TYPE(slip_smo_config_t), SLIP_BINDING_TYPE(slip_smo_out_t), SLIP_BINDING_TYPE(slip_smo_t),
     SLIP_BINDING_TYPE(slip_mhe_config_t), SLIP_BINDING_TYPE(slip_mhe_out_t), SLIP_BINDING_TYPE(slip_mhe_t),
-    SLIP_BINDING_TYPE(slip_binding_kind_t),
+    SLIP_BINDING_TYPE(slip_binding_kind_t), SLIP_BINDING_TYPE(slip_command_lag_t),
 };
 
 #define SLIP_BINDING_N_TYPES ((int32_t)(sizeof slip_binding_types / sizeof slip_binding_types[0]))

@@ -294,9 +294,11 @@ def attach(t_steps, tau, values, angle_cols, mode: str, max_attach: float, max_s
     return Z, step_of, counts
 
 
-def build_stream(series: dict[str, Series], vehicle: Vehicle, model, notes=()) -> SampleStream:
+def build_stream(series: dict[str, Series], vehicle: Vehicle, model, notes=(), lag=actual_speeds) -> SampleStream:
     """The estimator's sample stream from the series (see the module docstring); ``model``: the
-    vehicle's Model (``vehicle.model()``, built once by the caller)."""
+    vehicle's Model (``vehicle.model()``, built once by the caller); ``lag``: the motor lag of a commanded
+    wheel speed, ``lag(t, cmd, tau) -> actual speeds`` (slipest.models.command.actual_speeds; the C
+    runtime's for ``slipest estimate --backend c``: slipest.c.actual_speeds)."""
     notes: list[str] = list(notes)
     counts: list[tuple[str, object]] = []
     sync = vehicle.sync
@@ -327,7 +329,7 @@ def build_stream(series: dict[str, Series], vehicle: Vehicle, model, notes=()) -
             ok = np.isfinite(v)
             if np.count_nonzero(ok):
                 v = v.copy()
-                v[ok] = actual_speeds(s.t[ok], v[ok], s.spec.lag_s)
+                v[ok] = lag(s.t[ok], v[ok], s.spec.lag_s)
             notes.append(f"signals.{nm}: commanded wheel speeds, turned into the wheel's actual speed by a "
                          f"first-order motor lag of {s.spec.lag_s:g} s (lag_s); the slips are against it")
         u_cols.append((nm, s, v))
