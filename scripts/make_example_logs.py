@@ -4,7 +4,9 @@ report.md), each `slipest simulate` output as the command below would write it.
     .venv/bin/python scripts/make_example_logs.py            # regenerate examples/logs/
     .venv/bin/python scripts/make_example_logs.py --check    # compare a fresh generation with it (exit 1 on a difference)
 
-Short runs (the three formats together about 0.4 MB): the README's `slipest estimate` commands run on them.
+Short runs (the four together about 0.41 MB): the README's `slipest estimate` commands run on them;
+start_stop_command_csv logs the commanded wheel speeds (`--wheels command`: its vehicle file declares
+kind = "command" and the drives' lag_s, docs/commanded_wheels.md).
 """
 
 from __future__ import annotations
@@ -18,25 +20,28 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDER = Path("examples") / "logs"
-#: folder name -> (scenario, format, duration s); seed 0 for every one.
+#: folder name -> (scenario, format, duration s, wheel signals); seed 0 for every one.
 EXAMPLES = {
-    "start_stop_csv": ("sim_start_stop", "csv", 6.0),
-    "turns_ros2": ("sim_turns", "ros2", 3.0),
-    "spiral_ros1": ("sim_spiral", "ros1", 3.0),
+    "start_stop_csv": ("sim_start_stop", "csv", 6.0, "encoder"),
+    "turns_ros2": ("sim_turns", "ros2", 3.0, "encoder"),
+    "spiral_ros1": ("sim_spiral", "ros1", 3.0, "encoder"),
+    "start_stop_command_csv": ("sim_start_stop", "csv", 3.0, "command"),
 }
 
 
 def argv_of(name: str) -> list[str]:
-    scenario, fmt, duration = EXAMPLES[name]
-    return ["simulate", scenario, "--out", str(FOLDER / name), "--format", fmt, "--seed", "0", "--duration", f"{duration:g}"]
+    scenario, fmt, duration, wheels = EXAMPLES[name]
+    return (["simulate", scenario, "--out", str(FOLDER / name), "--format", fmt, "--seed", "0", "--duration",
+             f"{duration:g}"] + (["--wheels", wheels] if wheels != "encoder" else []))
 
 
 def generate(into: Path):
     """Every example into ``into`` (a folder per example)."""
     from slipest import simulate
 
-    for name, (scenario, fmt, duration) in EXAMPLES.items():
-        simulate.simulate(scenario, into / name, fmt=fmt, seed=0, duration=duration, argv=argv_of(name))
+    for name, (scenario, fmt, duration, wheels) in EXAMPLES.items():
+        simulate.simulate(scenario, into / name, fmt=fmt, seed=0, duration=duration, argv=argv_of(name),
+                          wheels=wheels)
 
 
 def differences(a: Path, b: Path) -> list[str]:

@@ -436,7 +436,7 @@ def test_example_logs_are_a_fresh_generation():
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     total = sum(f.stat().st_size for d in EXAMPLE_DIRS for f in d.rglob("*") if f.is_file())
-    assert total < 400_000
+    assert total < 450_000  # four logs
 
 
 @pytest.mark.parametrize("folder", EXAMPLE_DIRS, ids=lambda p: p.name)
