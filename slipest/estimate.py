@@ -307,7 +307,7 @@ def build_report(log_path, vehicle: logs.Vehicle, model, stream: logs.SampleStre
         parts.append("## Backend\n\nEstimates from the generated C (in-process, slipest.c, double; a commanded "
                      "wheel speed through the C runtime's motor lag). Largest absolute difference from the Python "
                      "backend over every step:\n\n"
-                     + markdown_table(["estimator (or input)", "max |C - Python|, all states (inputs)", "slips"],
+                     + markdown_table(["estimator (or input)", "max abs(C - Python), all states (inputs)", "slips"],
                                       c_rows))
     smoothed = [e for e in runs if e.endswith(SMOOTHED)]
     if smoothed:
