@@ -141,7 +141,7 @@ class RunResult:
     info: dict
     seconds_per_step: float
     #: The run's health counters (:meth:`slipest.models.health.Health.summary`: steps, gated_steps,
-    #: gated_channels per measurement, reopened, diverged_steps, rejected_steps); None for an
+    #: gated_channels per measurement, reopened, diverged_steps, rejected_steps, start_reopened); None for an
     #: estimator without a NIS (the SMO).
     health: dict | None = None
 

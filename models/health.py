@@ -42,7 +42,7 @@ finite, a slip observable again after a held stretch of at least that many secon
 step, its prior back: its variance P0[i, i], its cross-covariances 0 (:func:`reopen_slip`, on the
 covariance factor), counted in ``start_reopened``. The EKF and UKF re-open their covariance, the MHE
 its arrival EKF's (the arrival cost of later windows and the fallback). Off by default (inf): on the
-simulator's scenarios every setting that re-opens at a start was worse (docs/results/sim_before_after.md).
+simulator's scenarios every setting that re-opens at a start was worse (docs/results/start_reopen.md).
 
 Chi-square quantiles (:func:`chi2_quantile`): exact for 1 and 2 degrees of freedom (z_{(1+p)/2}^2 and
 -2 ln(1 - p)), the Wilson-Hilferty cube (Wilson and Hilferty 1931) above: at p = 0.999 within 1.8 % of
@@ -83,7 +83,7 @@ class HealthOptions:
     #: The window's NIS sum above the chi-square quantile of this probability: DIVERGED; 1.0: no test.
     divergence_probability: float = 0.999
     #: s: a held slip observable again after a held stretch at least this long gets its prior covariance
-    #: back (module docstring); inf: never (the default: measured worse, docs/results/sim_before_after.md).
+    #: back (module docstring); inf: never (the default: measured worse, docs/results/start_reopen.md).
     start_reopen_s: float = math.inf
 
     def __post_init__(self):

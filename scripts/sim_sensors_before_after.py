@@ -2,8 +2,7 @@
 work (issue 11, items 1-2), in one run on the same scenarios and seeds; writes docs/results/sim_before_after.md.
 
     python scripts/sim_sensors_before_after.py [--scenario sim_start_stop,sim_turns,sim_spiral]
-        [--estimators ekf,ukf,smo,mhe] [--seed 0] [--seeds 0,1,2] [--wheels encoder,command]
-        [--out docs/results/sim_before_after.md]
+        [--estimators ekf,ukf,smo,mhe] [--seed 0] [--wheels encoder,command] [--out docs/results/sim_before_after.md]
 
 Per scenario, per wheel signal the log has (the encoders; or the commanded speeds, ``make_scenario(...,
 wheels="command")``), per estimator:
@@ -24,16 +23,13 @@ Scoring as `slipest compare`: RMSE over the samples where the true slip is defin
 slipest.models.simulator.start_settling (per start from rest, the time until the RMS slip error over
 the next second stays under 0.05; median and max over the starts; "-": not settled).
 
-Re-opening a held slip's covariance at a start (item 2 of the issue; HealthOptions.start_reopen_s, off by
-default): the "after" EKF, UKF and MHE with start_reopen_s = T, on every seed of --seeds (the table above: --seed).
-After the step at which a held slip becomes observable again, having been held at least T s, its variance is
-set to the prior's (P0) and its cross-covariances to 0 (the MHE: its arrival EKF's covariance).
+Re-opening a held slip's covariance at a start (item 2 of the issue, HealthOptions.start_reopen_s): measured by
+scripts/start_reopen.py (docs/results/start_reopen.md).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -48,8 +44,6 @@ from slipest.report import markdown_table
 
 POSE = 3   # X, Y, phi: the first three measurements of both models
 ROOT = Path(__file__).resolve().parents[1]
-#: s, held at least this long before a re-opening (start_reopen_s; inf: off, the default).
-REOPEN_AFTER = (math.inf, 0.02, 0.5, 1.0, 2.0)
 
 
 def pose_only_run(name: str, sc, U):
@@ -61,13 +55,6 @@ def pose_only_run(name: str, sc, U):
     est = estimators.make(name, model, tuning) if estimators.takes_tuning(name) else estimators.make(name, model)
     res = est.run(sc.t, U, sc.Z[:, :POSE], mask=sc.mask[:, :POSE])
     return np.column_stack([res.x, np.zeros(sc.K)])   # b_g: not estimated
-
-
-def reopening(name: str, sc, after_s: float):
-    """The "after" estimator ``name`` with HealthOptions(start_reopen_s=after_s) (module docstring)."""
-    base = build_estimator(name, sc)
-    health = dataclasses.replace(base.health.options, start_reopen_s=after_s)
-    return estimators.make(name, sc.model, base.tuning, health=health)
 
 
 def scores(sc, X) -> tuple[list[float], str]:
@@ -85,31 +72,18 @@ def scores(sc, X) -> tuple[list[float], str]:
     return rmse, settle
 
 
-REOPEN_TEXT = """\
-After the step at which a held slip (SLIP_HELD: its wheel stopped) becomes observable again, having been held
-at least start_reopen_s, its variance is set to the prior's (P0) and its cross-covariances to 0
-(slipest.models.health; the MHE: its arrival EKF's covariance), the "after" settings otherwise; "off" is the
-shipped default. While a slip is held our filters keep its variance (no process noise, no gain: the EKF's
-consider updates, the UKF's zeroed gain rows), so a start meets the variance the slip had when the vehicle
-stopped, not one that shrank while standing; re-opening throws away what the filter learnt of the terrain
-before the stop. The simulator's stops hold a wheel for under 1 s between runs (its speed crosses the
-model's min_wheel_speed several times while it slows down), so 2 s re-opens nowhere here and 1 s only
-at the first start of a log."""
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="sim_start_stop,sim_turns,sim_spiral")
     ap.add_argument("--estimators", default="ekf,ukf,smo,mhe")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--seeds", default="0,1,2", help="seeds of the re-opening table")
     ap.add_argument("--wheels", default="encoder,command")
     ap.add_argument("--out", default=str(ROOT / "docs" / "results" / "sim_before_after.md"))
     a = ap.parse_args(argv)
     names = a.estimators.split(",")
     head = ["scenario", "wheels", "estimator", "settings", "RMSE i_l", "RMSE i_r", "RMSE alpha",
             "settling median / max s"]
-    rows, reopen_rows = [], []
+    rows = []
     for sname in a.scenario.split(","):
         for wheels in a.wheels.split(","):
             sc = simulator.make_scenario(sname, seed=a.seed, wheels=wheels)
@@ -122,42 +96,17 @@ def main(argv=None):
                     rmse, settle = scores(sc, X)
                     rows.append([sname, wheels, e, label, *(f"{r:.4f}" for r in rmse), settle])
                 print(f"{sname} {wheels} {e} done", file=sys.stderr)
-    reopen_names = [e for e in names if e in ("ekf", "ukf", "mhe")]
-    seeds = [int(v) for v in a.seeds.split(",")]
-    for sname in a.scenario.split(","):
-        for wheels in a.wheels.split(","):
-            scs = [simulator.make_scenario(sname, seed=sd, wheels=wheels) for sd in seeds]
-            for e in reopen_names:
-                for T in REOPEN_AFTER:
-                    rmse, settle, count = [], [], 0
-                    for sc in scs:
-                        U_after = sc.U if wheels == "encoder" else actual_inputs(sc.t, sc.U, sc.extras["command_lag"])
-                        res = reopening(e, sc, T).run(sc.t, U_after, sc.Z, mask=sc.mask)
-                        rmse.append(scores(sc, res.x)[0])
-                        settle += simulator.start_settling(sc, res.x)
-                        count += res.health["start_reopened"]
-                    st = np.array(settle)
-                    ok = st[np.isfinite(st)]
-                    reopen_rows.append([sname, wheels, e, "off" if math.isinf(T) else f"{T:g} s", str(count),
-                                        *(f"{v:.4f}" for v in np.mean(rmse, axis=0)),
-                                        (f"{np.median(ok):.2f} / {ok.max():.2f}" if ok.size else "-")
-                                        + (f" ({st.size - ok.size} of {st.size} not settled)" if ok.size < st.size else "")])
-                print(f"{sname} {wheels} {e} re-opening done", file=sys.stderr)
     table = markdown_table(head, rows)
-    reopen_head = ["scenario", "wheels", "estimator", "start_reopen_s", "re-openings", "RMSE i_l", "RMSE i_r",
-                   "RMSE alpha", "settling median / max s"]
-    reopen = markdown_table(reopen_head, reopen_rows) if reopen_rows else "(no EKF, UKF or MHE in this run)"
     cmd = "python scripts/sim_sensors_before_after.py " + " ".join(
         f"--{k} {v}" for k, v in (("scenario", a.scenario), ("estimators", a.estimators), ("seed", a.seed),
-                                  ("wheels", a.wheels), ("seeds", a.seeds)))
-    print(table + "\n\nRe-opening the held slips' covariance at a start (start_reopen_s):\n\n" + reopen)
+                                  ("wheels", a.wheels)))
+    print(table)
     page = ("<!-- generated by scripts/sim_sensors_before_after.py: do not edit; rerun it -->\n"
             "# Simulator scenarios: before and after the real-vehicle work\n\n"
             f"Printed by `{cmd}` (the simulator's own dynamics and sensors, not the estimators' model; "
             f"truth known; seed {a.seed} draws the sensors' errors).\n\n"
-            + __doc__.split("\n\n", 2)[2].split("\nRe-opening a held")[0].strip() + "\n\n" + table + "\n\n## Re-opening a held slip's covariance at a start (start_reopen_s)\n\n" + REOPEN_TEXT
-            + f"\n\nSeeds {a.seeds}: RMSE the mean over the seeds, settling over every start of every seed, "
-            "re-openings the slips re-opened over all seeds (health counter start_reopened).\n\n" + reopen + "\n")
+            + __doc__.split("\n\n", 2)[2].split("\nRe-opening a held")[0].strip() + "\n\n" + table + "\n\nRe-opening a held slip's covariance at a start (HealthOptions.start_reopen_s, off in the "
+            "\"after\" settings here): [its own page](start_reopen.md).\n")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(page)
