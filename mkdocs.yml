@@ -26,6 +26,7 @@ nav:
   - Commanded wheel speeds: commanded_wheels.md
   - Results:
       - Sensors before/after: results/sim_before_after.md
+      - Re-opening at a start: results/start_reopen.md
       - Health before/after: results/health.md
       - Noise tuning: results/tune.md
       - MHE benchmark: results/mhe_bench.md

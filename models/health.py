@@ -42,7 +42,9 @@ finite, a slip observable again after a held stretch of at least that many secon
 step, its prior back: its variance P0[i, i], its cross-covariances 0 (:func:`reopen_slip`, on the
 covariance factor), counted in ``start_reopened``. The EKF and UKF re-open their covariance, the MHE
 its arrival EKF's (the arrival cost of later windows and the fallback). Off by default (inf): on the
-simulator's scenarios every setting that re-opens at a start was worse (docs/results/start_reopen.md).
+simulator's scenarios (docs/results/start_reopen.md, three seeds) every setting that re-opened made the
+EKF's and UKF's slip RMSE worse, or at best 0.0002 better with the slip angle's worse; the MHE (one
+seed) was as good, on sim_turns with encoders better, at 0.5 s: not a case for one default of all three.
 
 Chi-square quantiles (:func:`chi2_quantile`): exact for 1 and 2 degrees of freedom (z_{(1+p)/2}^2 and
 -2 ln(1 - p)), the Wilson-Hilferty cube (Wilson and Hilferty 1931) above: at p = 0.999 within 1.8 % of

@@ -41,10 +41,12 @@ at least start_reopen_s, its variance is set to the prior's (P0) and its cross-c
 keep its variance (no process noise, no gain: the EKF's consider updates, the UKF's zeroed gain rows;
 tests/test_health.py checks it per held step), so a start meets the variance the slip had when the
 vehicle stopped, not one that shrank while standing: re-opening throws away what the filter learnt of
-the terrain before the stop. The simulator's stops hold a wheel for under 1 s at a time (its measured
-speed crosses the model's min_wheel_speed several times while it slows down and stands), so 2 s
-re-opens nowhere here ("re-openings" 0, the same numbers as "off") and 1 s only at the first start
-of a log (it stands 1.02 s at the beginning)."""
+the terrain before the stop. How long a wheel is held depends on the wheel signal: with encoders the
+simulator's stops hold it for under 1 s at a time (the measured speed crosses the model's
+min_wheel_speed several times while the vehicle slows down and stands), so 1 s re-opens only at the
+first start of a log (it stands 1.02 s at the beginning); a commanded speed's lagged actual speed
+stays under it longer, so with commanded wheels 1 s re-opens at later starts too. 2 s re-opens nowhere in these scenarios ("re-openings" 0:
+the same numbers as "off")."""
 
 
 def parse_setting(text: str) -> float:
