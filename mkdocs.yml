@@ -27,6 +27,7 @@ nav:
   - Reading the figures: figures.md
   - Results:
       - Sensors before/after: results/sim_before_after.md
+      - Re-opening at a start: results/start_reopen.md
       - Health before/after: results/health.md
       - Noise tuning: bench/tune.md
       - SMO tuning: bench/smo-tune.md

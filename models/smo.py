@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import math
 
 import casadi as ca
 import control
@@ -871,6 +872,9 @@ class SMO(Estimator):
             self.gains[k] = v
         self.gains_vector = np.array([self.gains[k] for k in names])
         self.tuning = (tuning or default_tuning(model)).check(model)
+        if health is not None and math.isfinite(health.start_reopen_s):
+            raise InputError(f"smo: start_reopen_s = {health.start_reopen_s:g} is not used here: the observer has "
+                             "no covariance to re-open (the EKF, UKF and MHE have)")
         self.health = Health(model, health)
         self.gate_function = smo_gate_function(model, bool(o.feedforward))
         self._gate = BufferedFunction(self.gate_function)

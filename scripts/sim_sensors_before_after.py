@@ -18,14 +18,13 @@ Tuning chosen once (README "Tuning"): the model's DEFAULT_TUNING, R the scenario
 (slipest.compare.build_estimator). The heading at the start comes from the two antennas in both (these
 scenarios measure it at their first step, so the GNSS-velocity course of Model.initial_state does not
 act here). The SMO's observer reads X, Y, phi only: its encoder rows are the same before and after.
-Item 3 of the issue (health: gating, divergence bit) is another branch's and not in this run.
+Both run with the default health settings (item 3 of the issue: the NIS gate, the divergence test).
 Scoring as `slipest compare`: RMSE over the samples where the true slip is defined; settling as
 slipest.models.simulator.start_settling (per start from rest, the time until the RMS slip error over
 the next second stays under 0.05; median and max over the starts; "-": not settled).
 
-Re-opening a held slip's covariance at a start (item 2 of the issue), measured here and not landed: after
-the step at which a held slip becomes observable again, having been held at least T s, its row and
-column of P are set to the prior's (P0, zero cross-covariance), for the EKF and the UKF ("after" settings).
+Re-opening a held slip's covariance at a start (item 2 of the issue, HealthOptions.start_reopen_s): measured by
+scripts/start_reopen.py (docs/results/start_reopen.md).
 """
 
 from __future__ import annotations
@@ -45,8 +44,6 @@ from slipest.report import markdown_table
 
 POSE = 3   # X, Y, phi: the first three measurements of both models
 ROOT = Path(__file__).resolve().parents[1]
-#: s, held at least this long before a re-opening (0: every start; 1: only after standing a second).
-REOPEN_AFTER = (0.0, 1.0)
 
 
 def pose_only_run(name: str, sc, U):
@@ -58,35 +55,6 @@ def pose_only_run(name: str, sc, U):
     est = estimators.make(name, model, tuning) if estimators.takes_tuning(name) else estimators.make(name, model)
     res = est.run(sc.t, U, sc.Z[:, :POSE], mask=sc.mask[:, :POSE])
     return np.column_stack([res.x, np.zeros(sc.K)])   # b_g: not estimated
-
-
-def reopening(est, after_s: float):
-    """``est`` (EKF or UKF) re-opening a held slip's covariance to the prior's at a start (module docstring)."""
-    step = est._step
-    held = np.zeros(est.model.nx)
-    slips = est.model.slip_index
-    p0 = est.tuning.p0
-
-    def _step(u, z, dt, mask):
-        commit, res = step(u, z, dt, mask)
-        obs = np.asarray(est.model.observable(est.x, u, est.model.p)).reshape(-1)   # the step's observability
-
-        def commit_and_reopen():
-            commit()
-            again = [i for i in slips if obs[i] == 1 and held[i] > 0 and held[i] >= after_s]
-            for i in slips:
-                held[i] = held[i] + dt if obs[i] == 0 else 0.0
-            if again:
-                P = est.P.copy()
-                for i in again:
-                    P[i, :] = 0.0
-                    P[:, i] = 0.0
-                    P[i, i] = p0[i, i]
-                est.P, est.L = P, np.linalg.cholesky(P)
-        return commit_and_reopen, res
-
-    est._step = _step
-    return est
 
 
 def scores(sc, X) -> tuple[list[float], str]:
@@ -110,12 +78,12 @@ def main(argv=None):
     ap.add_argument("--estimators", default="ekf,ukf,smo,mhe")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--wheels", default="encoder,command")
-    ap.add_argument("--out", default=str(ROOT / "docs" / "sim_before_after.md"))
+    ap.add_argument("--out", default=str(ROOT / "docs" / "results" / "sim_before_after.md"))
     a = ap.parse_args(argv)
     names = a.estimators.split(",")
     head = ["scenario", "wheels", "estimator", "settings", "RMSE i_l", "RMSE i_r", "RMSE alpha",
             "settling median / max s"]
-    rows, reopen_rows = [], []
+    rows = []
     for sname in a.scenario.split(","):
         for wheels in a.wheels.split(","):
             sc = simulator.make_scenario(sname, seed=a.seed, wheels=wheels)
@@ -127,27 +95,18 @@ def main(argv=None):
                                  ("after", build_estimator(e, sc).run(sc.t, U_after, sc.Z, mask=sc.mask).x)):
                     rmse, settle = scores(sc, X)
                     rows.append([sname, wheels, e, label, *(f"{r:.4f}" for r in rmse), settle])
-                if e in ("ekf", "ukf"):
-                    for T in REOPEN_AFTER:
-                        X = reopening(build_estimator(e, sc), T).run(sc.t, U_after, sc.Z, mask=sc.mask).x
-                        rmse, settle = scores(sc, X)
-                        reopen_rows.append([sname, wheels, e, f"after + re-open (held >= {T:g} s)",
-                                            *(f"{r:.4f}" for r in rmse), settle])
                 print(f"{sname} {wheels} {e} done", file=sys.stderr)
     table = markdown_table(head, rows)
-    reopen = markdown_table(head, reopen_rows) if reopen_rows else "(no EKF or UKF in this run)"
     cmd = "python scripts/sim_sensors_before_after.py " + " ".join(
         f"--{k} {v}" for k, v in (("scenario", a.scenario), ("estimators", a.estimators), ("seed", a.seed),
                                   ("wheels", a.wheels)))
-    print(table + "\n\nRe-opening the held slips' covariance at a start (measured, not landed):\n\n" + reopen)
+    print(table)
     page = ("<!-- generated by scripts/sim_sensors_before_after.py: do not edit; rerun it -->\n"
             "# Simulator scenarios: before and after the real-vehicle work\n\n"
             f"Printed by `{cmd}` (the simulator's own dynamics and sensors, not the estimators' model; "
             f"truth known; seed {a.seed} draws the sensors' errors).\n\n"
-            + __doc__.split("\n\n", 2)[2].split("\nRe-opening a held")[0].strip() + "\n\n" + table + "\n\n## Re-opening a held slip's covariance at a start: measured, not landed\n\n"
-            "After the step at which a held slip becomes observable again, having been held at least T s, its "
-            "row and column of P are set to the prior's (P0, zero cross-covariance); EKF and UKF with the "
-            "\"after\" settings. Compare with their \"after\" rows above.\n\n" + reopen + "\n")
+            + __doc__.split("\n\n", 2)[2].split("\nRe-opening a held")[0].strip() + "\n\n" + table + "\n\nRe-opening a held slip's covariance at a start (HealthOptions.start_reopen_s, off in the "
+            "\"after\" settings here): [its own page](start_reopen.md).\n")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(page)

@@ -85,6 +85,9 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
             return SLIP_ERR_MODEL;
         }
     }
+    if (cfg->health.start_reopen_s != 0 && cfg->health.start_reopen_s < HUGE_VAL) {
+        return SLIP_ERR_ARGUMENT; /* no covariance to re-open: refused, not ignored (Python's SMO alike) */
+    }
     s = slip_health_init(&health, model, &cfg->health);
     if (s != SLIP_OK) {
         return s;
