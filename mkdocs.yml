@@ -26,14 +26,13 @@ nav:
   - Commanded wheel speeds: commanded_wheels.md
   - Reading the figures: figures.md
   - Results:
-      - Sensors before/after: results/sim_before_after.md
-      - Re-opening at a start: results/start_reopen.md
-      - Health before/after: results/health.md
+      - Sensors before/after: bench/sim-before-after.md
+      - Re-opening at a start: bench/start-reopen.md
+      - Health before/after: bench/health.md
       - Noise tuning: bench/tune.md
       - SMO tuning: bench/smo-tune.md
-      - MHE benchmark: results/mhe_bench.md
-      - MHE real-time iteration: results/mhe_rti.md
-      - Lean SMO: results/smo_lean.md
+      - MHE real-time iteration: bench/mhe-rti.md
+      - Lean SMO: bench/smo-lean.md
   - Benchmarks:
       - Overview: benchmarks.md
       - Python runners: bench/python.md

@@ -43,7 +43,7 @@ finite, a slip observable again after a held stretch of at least that many secon
 step, its prior back: its variance P0[i, i], its cross-covariances 0 (:func:`reopen_slip`, on the
 covariance factor), counted in ``start_reopened``. The EKF and UKF re-open their covariance, the MHE
 its arrival EKF's (the arrival cost of later windows and the fallback). Off by default (inf): on the
-simulator's scenarios (docs/results/start_reopen.md, three seeds) every setting that re-opened made the
+simulator's scenarios (docs/bench/start-reopen.md, three seeds) every setting that re-opened made the
 EKF's and UKF's slip RMSE worse, or at best 0.0002 better with the slip angle's worse; the MHE (one
 seed) was as good, on sim_turns with encoders better, at 0.5 s: not a case for one default of all three.
 
@@ -86,7 +86,7 @@ class HealthOptions:
     #: The window's NIS sum above the chi-square quantile of this probability: DIVERGED; 1.0: no test.
     divergence_probability: float = 0.999
     #: s: a held slip observable again after a held stretch at least this long gets its prior covariance
-    #: back (module docstring); inf: never (the default: measured worse, docs/results/start_reopen.md).
+    #: back (module docstring); inf: never (the default: measured worse, docs/bench/start-reopen.md).
     start_reopen_s: float = math.inf
 
     def __post_init__(self):

@@ -24,7 +24,7 @@ slipest.models.simulator.start_settling (per start from rest, the time until the
 the next second stays under 0.05; median and max over the starts; "-": not settled).
 
 Re-opening a held slip's covariance at a start (item 2 of the issue, HealthOptions.start_reopen_s): measured by
-scripts/start_reopen.py (docs/results/start_reopen.md).
+scripts/start_reopen.py (docs/bench/start-reopen.md).
 """
 
 from __future__ import annotations
