@@ -303,8 +303,8 @@ def test_c_rejects_as_python_and_keeps_its_state(builds, est_name):
 @pytest.mark.parametrize("est_name", ["ekf", "smo"])
 def test_c_predict_update_is_step_and_runs_continue(builds, est_name):
     """The C runners' predict + update is their step (the C state saved and put back, bit for bit), as
-    the Python runners'; a run continued from an earlier one is the whole run; no per-call R (the C
-    takes R at init)."""
+    the Python runners'; a run continued from an earlier one is the whole run; a per-call R: the C EKF
+    takes one (tests/test_api.py compares it with the Python runner's), the C SMO takes R at init only."""
     from slipest.models.estimator import InputError
 
     sc = scenarios.make_scenario("p001_stop_and_go", duration=1.5)
@@ -319,7 +319,10 @@ def test_c_predict_update_is_step_and_runs_continue(builds, est_name):
         got = b.update(sc.Z[k], sc.mask[k])
         np.testing.assert_array_equal(got.x, want.x)
         assert got.status == want.status
-    with pytest.raises(InputError, match="per-call R is not used"):
+    if est_name == "smo":
+        with pytest.raises(InputError, match="per-call R is not used"):
+            a.step(sc.U[30], sc.Z[30], 0.02, R=[1.0, 1.0, 1.0])
+    else:
         a.step(sc.U[30], sc.Z[30], 0.02, R=[1.0, 1.0, 1.0])
     whole = a.run(sc.t, sc.U, sc.Z, mask=sc.mask)
     a.run(sc.t[:40], sc.U[:40], sc.Z[:40], mask=sc.mask[:40])

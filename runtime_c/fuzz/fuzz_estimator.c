@@ -168,6 +168,12 @@ static out_t out, sentinel;
 static void state_of(const est_t *e, est_t *copy, size_t state_bytes)
 {
     memcpy(copy, e, state_bytes);
+    /* a rejected step counts itself (health counters' rejected_steps): the one member it may change */
+#if KALMAN
+    copy->k.health.counters.rejected_steps = 0;
+#else
+    copy->health.counters.rejected_steps = 0;
+#endif
 #if KALMAN
     if (copy->k.cur <= 1u) {
         memset(copy->k.x[copy->k.cur ^ 1u], 0, sizeof copy->k.x[0]);
