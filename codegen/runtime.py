@@ -26,6 +26,7 @@ import sys
 from pathlib import Path
 
 from slipest.models import estimators
+from slipest.models.health import HealthOptions
 
 #: The repository checkout, or the installed ``slipest`` package folder (which holds runtime_c/ and
 #: generated/ as package data).
@@ -198,4 +199,17 @@ def slip_replay_args(est) -> list[str]:
             args += ["--rti"]
     elif est.name not in ("ekf", "ukf"):
         raise ValueError(f"slip_replay runs ekf, ukf, smo and mhe, not {est.name!r}")
+    return args + _health_replay_args(est.health.options)
+
+
+def _health_replay_args(options) -> list[str]:
+    """slip_replay's health options where ``options`` differs from HealthOptions() (slip_replay's
+    defaults are the descriptor's health_defaults, written from HealthOptions())."""
+    default, args = HealthOptions(), []
+    for flag, name in (("--gate-probability", "gate_probability"), ("--divergence-probability", "divergence_probability"),
+                       ("--reopen-after", "reopen_after"), ("--divergence-window", "divergence_window"),
+                       ("--start-reopen", "start_reopen_s")):
+        v = getattr(options, name)
+        if v != getattr(default, name):
+            args += [flag, "inf" if v == float("inf") else repr(v)]
     return args

@@ -327,7 +327,8 @@ def test_slip_replay_prints_the_python_counters(name, tmp_path):
     assert p.returncode == 0, p.stderr
     line = [ln for ln in p.stdout.splitlines() if ln.startswith("health:")][0]
     want = (f"health: steps {ref['steps']}, gated_steps {ref['gated_steps']}, reopened {ref['reopened']}, "
-            f"diverged_steps {ref['diverged_steps']}, rejected_steps {ref['rejected_steps']}, gated_channels "
+            f"diverged_steps {ref['diverged_steps']}, rejected_steps {ref['rejected_steps']}, "
+            f"start_reopened {ref['start_reopened']}, gated_channels "
             + " ".join(f"{n}:{v}" for n, v in ref["gated_channels"].items()))
     assert line == want and ref["gated_steps"] > 0
 
@@ -447,6 +448,39 @@ def test_c_start_reopen_matches_python(name, precision):
         if name != "mhe":  # the float MHE falls back on other steps than the double one (test above)
             assert np.max(np.abs(out.x[:, slips] - ref.x[:, slips])) <= 1e-5
         assert np.all(np.isfinite(out.x))
+
+
+@needs_c
+@pytest.mark.parametrize("name", ["ekf", "ukf"])
+def test_slip_replay_takes_the_health_options(name, tmp_path):
+    """slip_replay's --start-reopen and the other health options are the Python runner's HealthOptions:
+    the command slipest prints (slip_replay_args) replays a run with start_reopen_s = 0.5 to the same
+    counters, the start re-openings among them; the SMO refuses a finite --start-reopen in one line."""
+    import subprocess
+    import types
+
+    from slipest.codegen import runtime
+    from slipest.models import estimators
+    from test_runtime_c import write_log
+
+    sc, tuning, (t, U, Z, M) = _start_stop()
+    opts = HealthOptions(start_reopen_s=0.5, gate_probability=0.995, divergence_window=15)
+    py = estimators.make(name, sc.model, tuning, health=opts)
+    ref = py.run(t, U, Z, M).health
+    args = runtime.slip_replay_args(py)
+    assert args[-6:] == ["--gate-probability", "0.995", "--divergence-window", "15", "--start-reopen", "0.5"]
+    exe = runtime.build("double", targets=("slip_replay",)) / "slip_replay"
+    write_log(tmp_path / "in.csv", types.SimpleNamespace(model=sc.model, t=t, U=U, Z=Z, mask=M, x_true=np.zeros((len(t), 1))))
+    p = subprocess.run([str(exe), *args, "--out", str(tmp_path / "out.csv"), str(tmp_path / "in.csv")],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    line = [ln for ln in p.stdout.splitlines() if ln.startswith("health:")][0]
+    assert f"start_reopened {ref['start_reopened']}," in line and ref["start_reopened"] >= 3
+    assert f"gated_steps {ref['gated_steps']}," in line and f"diverged_steps {ref['diverged_steps']}," in line
+    p = subprocess.run([str(exe), "--model", "skid_steer", "--estimator", "smo", "--start-reopen", "1",
+                        "--out", str(tmp_path / "smo.csv"), str(tmp_path / "in.csv")], capture_output=True, text=True)
+    assert p.returncode != 0 and p.stderr.strip().splitlines() == [
+        "slip_replay: --start-reopen: the SMO has no covariance to re-open (inf or leave it out)"]
 
 
 def test_smo_refuses_start_reopen():

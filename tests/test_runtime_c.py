@@ -113,11 +113,18 @@ def write_log(path: Path, sc) -> None:
             f.write(",".join(repr(float(v)) for v in row) + "\n")
 
 
+def health_args(options) -> list[str]:
+    """slip_replay's health options for a Python HealthOptions (every setting passed, defaults too)."""
+    return ["--gate-probability", repr(options.gate_probability), "--divergence-probability",
+            repr(options.divergence_probability), "--reopen-after", str(options.reopen_after),
+            "--divergence-window", str(options.divergence_window), "--start-reopen", repr(options.start_reopen_s)]
+
+
 def replay_args(est_name: str, est) -> list[str]:
     def join(v):
         return ",".join(repr(float(x)) for x in v)
 
-    rp = ["--r", join(est.tuning.r), "--p0-diag", join(np.diag(est.tuning.p0))]
+    rp = ["--r", join(est.tuning.r), "--p0-diag", join(np.diag(est.tuning.p0))] + health_args(est.health.options)
     if est_name in ("ekf", "ukf"):
         return ["--q", join(est.tuning.q)] + rp
     return rp + ["--gains", join(est.gains_vector), "--cutoff", repr(float(est.cutoff_hz)), "--filter",

@@ -44,6 +44,7 @@ typedef struct {
     double tol, q_floor;     /* MHE, 0: default */
     double est_factor;       /* MHE, 0: default, < 0: off */
     int rti;                 /* MHE: 1 real-time iteration, 0: the model's default */
+    slip_health_config_t health; /* every estimator's gate and divergence test, 0 members: the model's defaults */
 } options_t;
 
 static char line[LINE_MAX_CHARS];
@@ -72,6 +73,13 @@ static void usage(void)
             "  --q-floor V       MHE floor of the window's process noise\n"
             "  --est-factor V|off  MHE error-estimate stop factor (Python's projected_gn_loop est_factor)\n"
             "  --rti             MHE: real-time iteration (one Gauss-Newton iteration per step)\n"
+            "  --gate-probability P        innovation gate, in [0.5, 1] (1: no gate)\n"
+            "  --divergence-probability P  divergence test, in [0.5, 1] (1: no test)\n"
+            "  --reopen-after N            rejections of a group in a row after which it is accepted again\n"
+            "  --divergence-window N       measured steps in the divergence window\n"
+            "  --start-reopen S|inf        s: a held slip observable again after at least S held gets its\n"
+            "                    prior covariance back (inf: never; the SMO refuses a finite S)\n"
+            "  (health options not given: the model descriptor's health_defaults, Python's HealthOptions)\n"
             "  (SMO and MHE options not given: the model descriptor's defaults, the Python runners')\n"
             "  --horizon N       MHE: window length N steps (default: the model's; up to the build's SLIPEST_MHE_N_MAX)\n"
             "                    (N is fixed by the generated code; q/r/p0 as for the EKF)\n"
@@ -187,6 +195,38 @@ static int parse_args(int argc, char **argv, options_t *o)
                 } else {
                     o->q_floor = x;
                 }
+            } else if (strcmp(a, "--gate-probability") == 0 || strcmp(a, "--divergence-probability") == 0) {
+                char *end;
+                double x = strtod(v, &end);
+                if (end == v || *end != '\0' || !(x >= 0.5 && x <= 1)) {
+                    fprintf(stderr, "slip_replay: %s: expected a probability in [0.5, 1], got '%s'\n", a, v);
+                    return 0;
+                }
+                if (a[2] == 'g') {
+                    o->health.gate_probability = x;
+                } else {
+                    o->health.divergence_probability = x;
+                }
+            } else if (strcmp(a, "--reopen-after") == 0 || strcmp(a, "--divergence-window") == 0) {
+                char *end;
+                long n = strtol(v, &end, 10);
+                if (end == v || *end != '\0' || n < 1 || n > 1000000) {
+                    fprintf(stderr, "slip_replay: %s: expected an integer >= 1, got '%s'\n", a, v);
+                    return 0;
+                }
+                if (a[2] == 'r') {
+                    o->health.reopen_after = (int32_t)n;
+                } else {
+                    o->health.divergence_window = (int32_t)n;
+                }
+            } else if (strcmp(a, "--start-reopen") == 0) {
+                char *end;
+                double x = strcmp(v, "inf") == 0 ? HUGE_VAL : strtod(v, &end);
+                if ((strcmp(v, "inf") != 0 && (end == v || *end != '\0')) || !(x > 0)) {
+                    fprintf(stderr, "slip_replay: --start-reopen: expected a number of seconds > 0 or inf, got '%s'\n", v);
+                    return 0;
+                }
+                o->health.start_reopen_s = x;
             } else if (strcmp(a, "--est-factor") == 0) {
                 char *end;
                 double x = strtod(v, &end);
@@ -220,6 +260,10 @@ static int parse_args(int argc, char **argv, options_t *o)
     }
     if (o->model == NULL || o->estimator == NULL || o->out == NULL || o->in == NULL) {
         usage();
+        return 0;
+    }
+    if (strcmp(o->estimator, "smo") == 0 && o->health.start_reopen_s != 0 && isfinite(o->health.start_reopen_s)) {
+        fprintf(stderr, "slip_replay: --start-reopen: the SMO has no covariance to re-open (inf or leave it out)\n");
         return 0;
     }
     return 1;
@@ -464,6 +508,7 @@ int main(int argc, char **argv)
     kcfg.r = o.nr ? rr : NULL;
     kcfg.p0 = o.np0 ? p0 : NULL;
     kcfg.params = o.nparams ? params : NULL;
+    kcfg.health = o.health;
     if (est.kind == 2 && o.nq) {
         fprintf(stderr, "slip_replay: --q: the SMO reads no process noise (its gains bound the rates its gate "
                         "allows); give --r and --p0-diag only\n");
@@ -691,7 +736,7 @@ int main(int argc, char **argv)
                 scfg.params = kcfg.params;
                 scfg.r = kcfg.r; /* the gate's tuning (NULL: the model's) */
                 scfg.p0 = kcfg.p0;
-                memset(&scfg.health, 0, sizeof scfg.health);
+                scfg.health = o.health;
                 s = slip_smo_init(&est.smo, m, &scfg);
                 if (s == SLIP_OK) {
                     s = slip_smo_reset(&est.smo, x0, z, mask);
@@ -711,6 +756,7 @@ int main(int argc, char **argv)
                 mcfg.params = kcfg.params;
                 mcfg.N = (int32_t)o.horizon; /* 0: the default window */
                 mcfg.rti = o.rti ? 1 : 0;
+                mcfg.health = o.health;
                 s = slip_mhe_init(&est.mhe, m, &mcfg);
             } else {
                 kcfg.x0 = x0;
@@ -808,8 +854,9 @@ int main(int argc, char **argv)
                                                           : slip_mhe_health(&est.mhe);
         if (h != NULL) {
             printf("health: steps %u, gated_steps %u, reopened %u, diverged_steps %u, rejected_steps %u, "
-                   "gated_channels", (unsigned)h->steps, (unsigned)h->gated_steps, (unsigned)h->reopened,
-                   (unsigned)h->diverged_steps, (unsigned)h->rejected_steps);
+                   "start_reopened %u, gated_channels", (unsigned)h->steps, (unsigned)h->gated_steps,
+                   (unsigned)h->reopened, (unsigned)h->diverged_steps, (unsigned)h->rejected_steps,
+                   (unsigned)h->start_reopened);
             for (i = 0; i < m->nz; ++i) {
                 printf(" %s:%u", m->measurement_names[i], (unsigned)h->gated_channels[i]);
             }
