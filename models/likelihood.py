@@ -259,13 +259,18 @@ def theta_of(fs: FitSpec, vals: dict | None = None) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class LogData:
-    """One log as the estimators see it: ``t`` (K,), ``U`` (K, nu), ``Z`` (K, nz), ``mask`` (K, nz)."""
+    """One log as the estimators see it: ``t`` (K,), ``U`` (K, nu), ``Z`` (K, nz), ``mask`` (K, nz); ``Z``
+    is 0 where ``mask`` is 0 (the runners' convention: a missing value may come in as NaN). ``tune`` and
+    ``tune --estimator smo`` (slipest.models.smo_tune) both read logs as this."""
 
     name: str
     t: np.ndarray
     U: np.ndarray
     Z: np.ndarray
     mask: np.ndarray
+
+    def __post_init__(self):
+        object.__setattr__(self, "Z", np.where(np.asarray(self.mask) == 1, self.Z, 0.0))
 
     @property
     def key(self) -> str:

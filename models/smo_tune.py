@@ -39,6 +39,7 @@ import time
 import casadi as ca
 import numpy as np
 
+from .likelihood import LogData
 from .model import Model, wrap_angle
 from .smo import DEFAULT_GAINS, GAIN_NAMES, SMO, SMOOptions, design_lowpass, SMO_CHANNELS
 
@@ -63,20 +64,6 @@ class Setting:
     start: float
     lower: float
     upper: float
-
-
-@dataclasses.dataclass
-class LogData:
-    """One log as the SMO sees it: step times (s), inputs, measurements (NaN where missing) and mask."""
-
-    name: str
-    t: np.ndarray
-    U: np.ndarray
-    Z: np.ndarray
-    mask: np.ndarray
-
-    def __post_init__(self):
-        self.Z = np.where(self.mask == 1, self.Z, 0.0)   # the runners' convention: masked entries 0
 
 
 def default_settings(model: Model, gains: dict, cutoff_hz: float, logs: list[LogData],

@@ -310,8 +310,8 @@ def timed_fit(fs, logs, scheduler, max_iter=60) -> tuple[lk.FitResult, float]:
 SMO_MAX_ITER = 150
 
 
-def smo_setup(vehicle, model, paths, horizon):
-    """(SMOOptions of the vehicle file, its gains, the horizon, [smo_tune.LogData]) for `tune --estimator smo`."""
+def smo_setup(vehicle, horizon):
+    """(SMOOptions of the vehicle file, its gains, the horizon) for `tune --estimator smo`."""
     from slipest.models import smo_tune
     from slipest.models.smo import SMOOptions
 
@@ -321,7 +321,7 @@ def smo_setup(vehicle, model, paths, horizon):
     h = float(horizon if horizon is not None else smo.get("tune_horizon", smo_tune.HORIZON_S))
     if not (np.isfinite(h) and h > 0):
         raise TuneError(f"--horizon: must be > 0 s, got {h}")
-    return opts, gains, h, [smo_tune.LogData(lg.name, lg.t, lg.U, lg.Z, lg.mask) for lg in paths]
+    return opts, gains, h
 
 
 def tuned_smo_text(vehicle_path, res, horizon: float, argv: list[str]) -> str:
@@ -389,8 +389,7 @@ def tune_smo(log_paths, vehicle_path, out, validate, leave_one_out, max_iter, ar
     argv = argv or ["tune", *map(str, log_paths), "--vehicle", str(vehicle_path), "--estimator", "smo"]
     vehicle, model, fit_logs = load_logs(log_paths, vehicle_path)
     held = load_logs(validate, vehicle_path)[2] if validate else []
-    opts, gains, h, fit_logs = smo_setup(vehicle, model, fit_logs, horizon)
-    held = smo_setup(vehicle, model, held, h)[3]
+    opts, gains, h = smo_setup(vehicle, horizon)
     meas_std = vehicle.tuning.meas_std
     try:
         crit = smo_tune.Criterion(model, opts, meas_std, fit_logs, h)

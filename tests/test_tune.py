@@ -319,9 +319,9 @@ def test_bounds_from_the_vehicle_file(tmp_path):
     vehicle, model, logs = tune.load_logs([log], veh)
     from slipest.models import smo_tune
 
-    opts, gains, _, slogs = tune.smo_setup(vehicle, model, logs, None)
+    opts, gains, _ = tune.smo_setup(vehicle, None)
     got = {st.name: (st.lower, st.upper) for st in
-           smo_tune.default_settings(model, gains, opts.cutoff_hz, slogs, vehicle.tune_bounds)}
+           smo_tune.default_settings(model, gains, opts.cutoff_hz, logs, vehicle.tune_bounds)}
     assert got["cutoff_hz"] == (0.001, 2.0) and got["Lv"] == (0.1, 50.0)
     veh.write_text(base + "\n[tune.bounds]\nyaw_rate_std = [0.001, 0.1]\n")
     with pytest.raises(tune.TuneError, match=r"\[tune.bounds\]: bounds given for yaw_rate_std, which are not tuned"):
