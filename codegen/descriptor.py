@@ -442,7 +442,7 @@ def _defaults_definitions(model, estimators, precision: str, v: str) -> list[str
     lit = ctext.c_double if precision == "double" else ctext.c_float
     c = []
     for est in estimators:
-        values = est.default_values(model)
+        values = est.default_values(model, precision)
         if values is None:
             continue
         name = f"{v}_{est.name}_defaults"

@@ -40,7 +40,8 @@ class EstimatorDefaults:
     ``<est>_defaults`` points to (NULL where the estimator is not generated or left out)."""
 
     fields: tuple[DefaultsField, ...]
-    #: ``"module:function"``: function(model, **params) -> {field name: value} (params as the builder's).
+    #: ``"module:function"``: function(model, precision=..., **params) -> {field name: value} of the
+    #: ``"double"`` or ``"float"`` descriptor (params as the builder's).
     values: str
     #: One line for the header: where the values come from.
     doc: str
@@ -100,12 +101,12 @@ class EstimatorCodegen:
     def macro_constants(self, model) -> dict[str, float]:
         return dict(_resolve(self.constants)(model, **self.params)) if self.constants else {}
 
-    def default_values(self, model) -> dict | None:
-        """{field name: value} of :attr:`defaults` for ``model`` (None: no defaults struct); every field
-        present, nothing else."""
+    def default_values(self, model, precision: str = "double") -> dict | None:
+        """{field name: value} of :attr:`defaults` for ``model`` in the ``precision`` descriptor (None: no
+        defaults struct); every field present, nothing else."""
         if self.defaults is None:
             return None
-        values = dict(_resolve(self.defaults.values)(model, **self.params))
+        values = dict(_resolve(self.defaults.values)(model, precision=precision, **self.params))
         names = [f.name for f in self.defaults.fields]
         if sorted(values) != sorted(names):
             raise ValueError(f"{self.defaults.values} returned the fields {sorted(values)}, the registry "
@@ -151,7 +152,7 @@ MHE_DEFAULTS = EstimatorDefaults(
         DefaultsField("N", "int", "window length in steps the functions were generated for (N+1 nodes)"),
         DefaultsField("max_iter", "int", "Gauss-Newton iteration budget per step"),
         DefaultsField("n_ls", "int", "line-search trials per iteration (full step + n_ls - 1 halvings)"),
-        DefaultsField("tol", "real", "convergence tolerance in state units"),
+        DefaultsField("tol", "real", "convergence tolerance in state units (float: MHEOptions.float_tol)"),
         DefaultsField("q_floor", "real", "floor of the window's process-noise intensities"),
         DefaultsField("est_factor", "real", "error-estimate stop factor (projected_gn_loop's est_factor); < 0: off"),
         DefaultsField("ls_beta", "real", "backtracking factor: trials at alpha = ls_beta, ls_beta^2, ..."),
@@ -242,8 +243,8 @@ def _smo_options(profile: str | None):
     return smo.SMOOptions() if profile is None else smo.SMOOptions(profile=profile)
 
 
-def smo_defaults(model, profile: str | None = None) -> dict:
-    """The SMO's defaults struct of ``model`` (see :data:`SMO_DEFAULTS`)."""
+def smo_defaults(model, profile: str | None = None, precision: str = "double") -> dict:
+    """The SMO's defaults struct of ``model`` (see :data:`SMO_DEFAULTS`; the same in both precisions)."""
     from slipest.models import smo
 
     o = _smo_options(profile)
@@ -269,12 +270,14 @@ def mhe_constants(model, N: int | None = None) -> dict:
     return {"N": default_mhe_window() if N is None else N}
 
 
-def mhe_defaults(model, N: int | None = None) -> dict:
-    """The MHE's defaults struct (see :data:`MHE_DEFAULTS`), N the default window."""
+def mhe_defaults(model, N: int | None = None, precision: str = "double") -> dict:
+    """The MHE's defaults struct (see :data:`MHE_DEFAULTS`) of a precision's descriptor, N the default
+    window; the float one's tol is MHEOptions.float_tol."""
     from slipest.models import mhe
 
     o = mhe.MHEOptions()
-    return {"N": o.N if N is None else N, "max_iter": o.max_iter, "n_ls": o.n_ls, "tol": o.tol, "q_floor": o.q_floor,
+    tol = o.tol if precision == "double" else o.float_tol
+    return {"N": o.N if N is None else N, "max_iter": o.max_iter, "n_ls": o.n_ls, "tol": tol, "q_floor": o.q_floor,
             "est_factor": -1.0 if o.est_factor is None else o.est_factor, "ls_beta": o.ls_beta,
             "max_rate": o.max_rate, "ls_sigma": mhe.LS_SIGMA, "ls_rtol": mhe.LS_RTOL, "small_step": mhe.SMALL_STEP,
             "eps_active": mhe.EPS_ACTIVE, "rti": int(o.rti)}

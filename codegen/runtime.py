@@ -27,6 +27,7 @@ from pathlib import Path
 
 from slipest.models import estimators
 from slipest.models.health import HealthOptions
+from slipest.models.mhe import MHEOptions
 
 #: The repository checkout, or the installed ``slipest`` package folder (which holds runtime_c/ and
 #: generated/ as package data).
@@ -192,7 +193,9 @@ def slip_replay_args(est) -> list[str]:
         args += ["--gains", join(est.gains_vector), "--cutoff", repr(float(est.cutoff_hz)), "--filter",
                  est.filter_method]
     elif est.name in ("mhe", "mhe_rti"):
-        args += ["--horizon", str(est.N), "--max-iter", str(est.max_iter), "--tol", repr(est.tol), "--n-ls",
+        # --tol only when not the default: a float slip_replay then runs at its own (MHEOptions.float_tol)
+        tol = [] if est.tol == MHEOptions().tol else ["--tol", repr(est.tol)]
+        args += ["--horizon", str(est.N), "--max-iter", str(est.max_iter), *tol, "--n-ls",
                  str(est.n_ls), "--q-floor", repr(est.q_floor),
                  "--est-factor", "off" if est.est_factor is None else repr(est.est_factor)]
         if est.options.rti:

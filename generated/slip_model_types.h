@@ -90,7 +90,7 @@ typedef struct slip_mhe_defaults_d {
     int32_t N;  /**< window length in steps the functions were generated for (N+1 nodes) */
     int32_t max_iter;  /**< Gauss-Newton iteration budget per step */
     int32_t n_ls;  /**< line-search trials per iteration (full step + n_ls - 1 halvings) */
-    double tol;  /**< convergence tolerance in state units */
+    double tol;  /**< convergence tolerance in state units (float: MHEOptions.float_tol) */
     double q_floor;  /**< floor of the window's process-noise intensities */
     double est_factor;  /**< error-estimate stop factor (projected_gn_loop's est_factor); < 0: off */
     double ls_beta;  /**< backtracking factor: trials at alpha = ls_beta, ls_beta^2, ... */
@@ -217,7 +217,7 @@ typedef struct slip_mhe_defaults_f {
     int32_t N;  /**< window length in steps the functions were generated for (N+1 nodes) */
     int32_t max_iter;  /**< Gauss-Newton iteration budget per step */
     int32_t n_ls;  /**< line-search trials per iteration (full step + n_ls - 1 halvings) */
-    float tol;  /**< convergence tolerance in state units */
+    float tol;  /**< convergence tolerance in state units (float: MHEOptions.float_tol) */
     float q_floor;  /**< floor of the window's process-noise intensities */
     float est_factor;  /**< error-estimate stop factor (projected_gn_loop's est_factor); < 0: off */
     float ls_beta;  /**< backtracking factor: trials at alpha = ls_beta, ls_beta^2, ... */

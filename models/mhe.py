@@ -59,6 +59,13 @@ class MHEOptions:
     #: the error is ~1e-10); a looser 1e-6 would sit on that limit. Measured on the p001 scenarios: 3.06
     #: iterations per window on average at 1e-7, 3.48 at 1e-8.
     tol: float = 1e-7
+    #: The convergence tolerance of the float C build (this Python MHE is double: it uses ``tol``). Near
+    #: the float runtime's local origin (translation states kept under 1 m: float spacing 1.2e-7) the
+    #: projected step does not fall under 1e-7 on a third of the steps, which then fall back to the
+    #: EKF: measured by scripts/outage_runs.py (20,000 steps, float), fallbacks on steps with a fix
+    #: 30.6 % at 1e-7, 2.4 % at 1e-6, 0.20 % from 3e-6 to 3e-5. 1e-5: 3x above that knee, and 100x
+    #: inside the float C's 1e-3 agreement with this Python MHE the tests ask for.
+    float_tol: float = 1e-5
     #: Line-search trials per iteration: the full step, then ``n_ls - 1`` backtracking calls.
     n_ls: int = 8
     #: Floor of the window's process-noise intensities (per state, unit^2 / s).
@@ -91,7 +98,7 @@ class MHEOptions:
         object.__setattr__(self, "rti", bool(self.rti))
         if self.rti and self.solver != "gn":
             raise InputError("rti: the real-time iteration is a Gauss-Newton mode (solver 'gn')")
-        for name in ("tol", "q_floor"):
+        for name in ("tol", "float_tol", "q_floor"):
             v = as_number(name, getattr(self, name))
             if not (np.isfinite(v) and v > 0):
                 raise InputError(f"{name}: must be finite and > 0, got {getattr(self, name)!r}")

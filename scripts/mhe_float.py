@@ -46,7 +46,7 @@ def generate(folder: Path, window: int | None) -> Path:
 def c_run(gen: Path, est, sc, tol: float, max_iter: int | None):
     """The float C MHE of the Python runner's settings, at ``tol`` (and ``max_iter``)."""
     cls, settings = c.python_settings(est)
-    settings.update(tol=tol, max_iter=max_iter or est.max_iter)
+    settings.update(tol=tol, float_tol=tol, max_iter=max_iter or est.max_iter)
     return cls(sc.model, **settings, precision="float", generated=gen).run(sc.t, sc.U, sc.Z, mask=sc.mask)
 
 

@@ -621,7 +621,9 @@ class MHE(_Tuned):
     """The C runtime's MHE (slip_mhe_*, projected Gauss-Newton over the generated window). None settings
     take the runtime's defaults (the generated model's tuning and slip bounds, its SLIP_<MODEL>_MHE_*
     constants); ``N`` (None: the descriptor's default) up to the build's ``slip_mhe_horizon_max()``;
-    ``est_factor`` "off" turns the error-estimate stop off; ``rti`` True: the real-time iteration mode."""
+    ``est_factor`` "off" turns the error-estimate stop off; ``rti`` True: the real-time iteration mode.
+    ``float_tol``: the tolerance a float build runs with (MHEOptions.float_tol; None: ``tol``, else the
+    float descriptor's default); a double build runs with ``tol``."""
 
     name = "mhe"
     _c = "mhe"
@@ -630,8 +632,10 @@ class MHE(_Tuned):
     def __init__(self, model: Model, tuning: Tuning | None = None, N: int | None = None, bounds=None,
                  max_iter: int | None = None, tol: float | None = None, n_ls: int | None = None,
                  q_floor: float | None = None, est_factor: float | str | None = None, rti: bool | None = None,
-                 loop: dict | None = None, **build):
+                 loop: dict | None = None, float_tol: float | None = None, **build):
         self._bounds = bounds
+        if build.get("precision") == "float" and float_tol is not None:
+            tol = float_tol
         self._opts = {"max_iter": max_iter, "tol": tol, "n_ls": n_ls, "q_floor": q_floor, "N": N}
         self._est_factor = -1.0 if est_factor == "off" else est_factor
         self._rti = rti
@@ -706,7 +710,7 @@ def python_settings(py: Estimator) -> tuple[type[CRunner], dict]:
             raise BindingError(f"mhe: the C runtime runs the Gauss-Newton solver, not {py.solver!r}")
         o = py.options
         return RUNNERS[py.name], {"tuning": py.tuning, "health": py.health.options, "N": py.N, "bounds": (py.lb, py.ub), "max_iter": py.max_iter,
-                     "tol": py.tol, "n_ls": py.n_ls, "q_floor": py.q_floor,
+                     "tol": py.tol, "float_tol": o.float_tol, "n_ls": py.n_ls, "q_floor": py.q_floor,
                      "est_factor": "off" if py.est_factor is None else py.est_factor, "rti": o.rti,
                      "loop": {"ls_beta": o.ls_beta, "max_rate": o.max_rate}}
     raise BindingError(f"{py.name}: not in the C runtime (it runs {', '.join(RUNNERS)})")

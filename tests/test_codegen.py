@@ -303,8 +303,9 @@ int main(void) {
 """
 
 
-def _expected_defaults(model, with_mhe: bool) -> tuple[list, list]:
-    """(smo line, mhe line) from the options dataclasses of models/ (the descriptor's source)."""
+def _expected_defaults(model, with_mhe: bool, precision: str = "double") -> tuple[list, list]:
+    """(smo line, mhe line) from the options dataclasses of models/ (the descriptor's source); the float
+    descriptor's MHE tolerance is MHEOptions.float_tol."""
     from slipest.models import mhe, smo
 
     kind = model.spec.kind   # a model that extends another takes its SMO (skid_steer_gyro_doppler: skid_steer's)
@@ -317,7 +318,8 @@ def _expected_defaults(model, with_mhe: bool) -> tuple[list, list]:
     else:
         smo_line = ["smo", "NULL"]
     o = mhe.MHEOptions()
-    mhe_line = (["mhe", o.N, o.max_iter, o.n_ls, o.tol, o.q_floor, o.est_factor, o.ls_beta, o.max_rate,
+    tol = o.tol if precision == "double" else o.float_tol
+    mhe_line = (["mhe", o.N, o.max_iter, o.n_ls, tol, o.q_floor, o.est_factor, o.ls_beta, o.max_rate,
                  mhe.LS_SIGMA, mhe.LS_RTOL, mhe.SMALL_STEP, mhe.EPS_ACTIVE, int(o.rti)] if with_mhe else ["mhe", "NULL"])
     return smo_line, mhe_line
 
@@ -357,9 +359,9 @@ def test_descriptor_defaults_are_the_options_dataclasses(fresh, objects, tmp_pat
     for t in targets:
         objs = [o for stem, o in objects(COMPILERS[0]).items() if stem.startswith(t.prefix + "_") or stem == "slip_math_f"]
         lines = _run_defaults_driver(out, t.prefix, objs, tmp_path)
-        smo_line, mhe_line = _expected_defaults(t.model, with_mhe=True)
         assert len(lines) == 4, lines
-        for (got_smo, got_mhe), rel in ((lines[0:2], 1e-16), (lines[2:4], 1e-7)):
+        for (got_smo, got_mhe), rel, precision in ((lines[0:2], 1e-16, "double"), (lines[2:4], 1e-7, "float")):
+            smo_line, mhe_line = _expected_defaults(t.model, with_mhe=True, precision=precision)
             _check_defaults_line(got_smo, smo_line, rel)
             _check_defaults_line(got_mhe, mhe_line, rel)
 
@@ -374,8 +376,8 @@ def test_descriptor_mhe_defaults_are_mhe_options(fresh_extra, extra_objects, tmp
     (t,) = targets
     stems = sorted(n[:-2] for n in files if n.endswith(".c") and (n.startswith(t.prefix + "_") or n == "slip_math_f.c"))
     lines = _run_defaults_driver(out, t.prefix, [extra_objects(s) for s in stems], tmp_path)
-    smo_line, mhe_line = _expected_defaults(t.model, with_mhe=True)
-    for (got_smo, got_mhe), rel in ((lines[0:2], 1e-16), (lines[2:4], 1e-7)):
+    for (got_smo, got_mhe), rel, precision in ((lines[0:2], 1e-16, "double"), (lines[2:4], 1e-7, "float")):
+        smo_line, mhe_line = _expected_defaults(t.model, with_mhe=True, precision=precision)
         _check_defaults_line(got_smo, smo_line, rel)
         _check_defaults_line(got_mhe, mhe_line, rel)
 

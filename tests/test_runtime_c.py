@@ -26,6 +26,7 @@ from slipest import c
 from slipest.codegen import runtime
 from slipest.compare import build_estimator
 from slipest.models import scenarios
+from slipest.models.mhe import MHEOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNTIME = ROOT / "runtime_c"
@@ -978,28 +979,29 @@ def test_mhe_ctest_float_with_generated_mhe(mhe_build_float):
     assert "test_runtime (float)" in run([mhe_build_float / "tests" / "test_runtime"]).stdout
 
 
-#: Float MHE at the firmware's tol 1e-5 against the double Python MHE at the same tol, on the inputs the
+#: Float MHE at its default tol (MHEOptions.float_tol, 1e-5) against the double Python MHE at the same tol, on the inputs the
 #: float build receives (t, u, z rounded to float32, as TOL_FLOAT_REL's runs): no fallback on any
 #: scenario (before the local origin and the float line-search allowance of mhe.c: 31-143 per scenario)
 #: and the slips within TOL_FLOAT_REL's 1e-4 of Python's relative to max |slip|. Measured on these 4 s
 #: runs (scripts/mhe_float.py --tol 1e-5 --python-tol 1e-5): <= 3.0e-5 (p001_stop_and_go).
-MHE_FLOAT_TOL = 1e-5
+MHE_FLOAT_TOL = MHEOptions().float_tol
 
 
 @pytest.mark.parametrize("scenario", scenarios.SCENARIOS)
 def test_mhe_float_c_converges(mhe_build_float, mhe_generated, scenario):
-    """The float C MHE (SLIP_LOCAL_ORIGIN, float line-search allowance) at --tol 1e-5: every window
-    converges (2.0-2.2 iterations per step) and the slips follow the double Python MHE's."""
+    """The float C MHE (SLIP_LOCAL_ORIGIN, float line-search allowance) at its default tol (the runner of
+    a default Python MHE: MHEOptions.float_tol): every window converges (2.0-2.2 iterations per step)
+    and the slips follow the double Python MHE's at that tol."""
     from slipest.models.mhe import MHE
 
     sc = scenarios.make_scenario(scenario, duration=MHE_DURATION)
     for a in (sc.t, sc.U, sc.Z):
         a[...] = a.astype(np.float32)
-    est = MHE(sc.model, build_estimator("mhe", sc).tuning, tol=MHE_FLOAT_TOL)
-    res = est.run(sc.t, sc.U, sc.Z, mask=sc.mask)
+    tuning = build_estimator("mhe", sc).tuning
+    res = MHE(sc.model, tuning, tol=MHE_FLOAT_TOL).run(sc.t, sc.U, sc.Z, mask=sc.mask)
     assert res.info["converged"].all()
-    cr = c_runner(est, mhe_build_float, "float", mhe_generated)
-    assert cr._est.tol == np.float32(MHE_FLOAT_TOL)  # the runner's tol reached the C
+    cr = c_runner(MHE(sc.model, tuning), mhe_build_float, "float", mhe_generated)
+    assert cr._est.tol == np.float32(MHE_FLOAT_TOL)  # the float tol, not the double 1e-7, reached the C
     out = cr.run(sc.t, sc.U, sc.Z, mask=sc.mask)
     conv = out.info["converged"]
     assert conv.all(), f"{np.count_nonzero(~conv)} of {conv.size} float windows fell back"
@@ -1183,12 +1185,18 @@ def test_sideslip_stays_in_its_range_after_an_outage_c(builds, tmp_path, precisi
 
 
 def test_mhe_outages_keep_the_arrival_covariance_positive_definite(mhe_build_float, tmp_path):
-    """The float MHE over the outage drive: its arrival EKF's covariance stays positive definite, so no
-    step is rejected (before the square-root EKF, 3,390 of these 12,000 steps were)."""
+    """The float MHE over the outage drive at its default tol: its arrival EKF's covariance stays positive
+    definite, so no step is rejected (before the square-root EKF, 3,390 of these 12,000 steps were), and
+    the window converges on the steps with a fix (at the double default tol 1e-7 it fell back on 31 % of
+    them; docs/bench/outage-runs.md)."""
     sc = scenarios.outage_drive(600.0, seed=1)
     write_log(tmp_path / "log.csv", sc)
     out = tmp_path / "out.csv"
-    p = run([replay_exe(mhe_build_float), "--model", "skid_steer", "--estimator", "mhe", "--tol", "1e-5",
+    p = run([replay_exe(mhe_build_float), "--model", "skid_steer", "--estimator", "mhe",
              "--diagnostics", "--out", out, tmp_path / "log.csv"])
     assert p.returncode == 0, p.stderr
-    assert np.all(np.genfromtxt(out, delimiter=",", names=True)["status"] >= 0)
+    csv = np.genfromtxt(out, delimiter=",", names=True)
+    assert np.all(csv["status"] >= 0)
+    fix = sc.mask[1:, 0] == 1
+    fell_back = csv["converged"][1:] == 0
+    assert np.count_nonzero(fell_back & fix) <= 0.01 * np.count_nonzero(fix), np.count_nonzero(fell_back & fix)

@@ -79,9 +79,9 @@ static const slip_real_t *est_state(int est)
 /* The MHE's real-time budget: at most FW_MHE_MAX_ITER Gauss-Newton iterations per step (then the EKF
  * estimate is reported with SLIP_WARN_NOT_CONVERGED), which bounds the worst step (~55k instructions an
  * iteration at N = 10 on the M4F float build: 3 fit the 200k of a 100 Hz loop at 100 MHz with 80% left).
- * The float build's tolerance is above the float resolution of the Gauss-Newton step (~1e-6-1e-5 on
- * these windows, their positions kept relative to a local origin: the double default tol is not
- * reached in float and 20-50% of the steps would run out of iterations; scripts/mhe_float.py). */
+ * The tolerance is the descriptor's (FW_MHE_TOL 0): the float descriptor's is MHEOptions.float_tol,
+ * above the float resolution of the Gauss-Newton step (the double default is not reached in float:
+ * 20-50% of the steps would run out of iterations; scripts/mhe_float.py, scripts/outage_runs.py). */
 #ifndef FW_MHE_MAX_ITER
 #define FW_MHE_MAX_ITER 3
 #endif
@@ -89,7 +89,7 @@ static const slip_real_t *est_state(int est)
 #define FW_MHE_RTI 0
 #endif
 #ifndef FW_MHE_TOL
-#define FW_MHE_TOL (SLIP_REAL_IS_FLOAT ? 1e-5 : 0.0) /* 0: the descriptor's default (mhe_defaults->tol) */
+#define FW_MHE_TOL 0.0 /* 0: the descriptor's default (mhe_defaults->tol) */
 #endif
 
 static int run(const slip_model_t *m, int est)
