@@ -48,10 +48,9 @@ def run(cmd, **kw):
 
 def build(source: Path, python: str, root: Path, precisions) -> dict[str, Path]:
     """{precision: driver executable} for the runtime of ``source`` (skid-steer, every estimator)."""
-    gen = root / "generated"
-    if not gen.exists():
-        run([python, "-m", "slipest", "codegen", "--model", "skid_steer", "--estimators", "all", "--precision",
-             "both", "--out", gen], cwd=source)
+    gen = root / "generated"  # regenerated every run (unchanged files are not rewritten): never a stale folder
+    run([python, "-m", "slipest", "codegen", "--model", "skid_steer", "--estimators", "all", "--precision",
+         "both", "--out", gen], cwd=source)
     cc = shutil.which("cc") or shutil.which("gcc")
     exes = {}
     for p in precisions:
