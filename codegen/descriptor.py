@@ -150,6 +150,14 @@ typedef struct slip_health_defaults_{s} {{
     {real} start_reopen_s;  /**< s: held stretch after which a start re-opens a slip's covariance (inf: never) */
     {CASADI_INT} n_groups;  /**< measurement groups (Model.measurement_groups) */
     const {CASADI_INT} *group;  /**< nz: the group of each measurement */
+    /* The quantiles of the default probabilities above (slipest.models.health.gate_thresholds,
+     * divergence_constants): the runtime takes them when its probabilities are these, and needs no
+     * quantile code then (SLIPEST_HEALTH_ANY_PROBABILITY=OFF) */
+    {CASADI_INT} n_gate_threshold;  /**< entries of gate_threshold: the largest group's size */
+    const {real} *gate_threshold;  /**< gate of a group with k = 1..n_gate_threshold present channels (at index k - 1) */
+    {real} divergence_z;  /**< normal quantile of divergence_probability */
+    {real} divergence_z1;  /**< normal quantile of (1 + divergence_probability) / 2 */
+    {real} divergence_chi2_2;  /**< chi-square quantile of divergence_probability with 2 degrees of freedom */
 }} slip_health_defaults_{s}_t;
 
 """
@@ -384,11 +392,14 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
                     fields.append(f"    .{fn} = NULL,  /* not generated */")
         fields += _defaults_fields(estimators, v)
         ho = health.HealthOptions()
-        c += [ints(CASADI_INT, "group", [int(g) for g in m.measurement_group]),
+        largest = max((len(g) for g in m.measurement_groups), default=1)
+        gate = health.gate_thresholds(ho.gate_probability, largest)
+        div = ", ".join(lit(x) for x in health.divergence_constants(ho.divergence_probability))
+        c += [ints(CASADI_INT, "group", [int(g) for g in m.measurement_group]), reals("gate_threshold", gate),
               f"static const slip_health_defaults_{s}_t {v}_health_defaults = {{"
               f"{lit(ho.gate_probability)}, {ho.reopen_after}, {ho.divergence_window}, "
               f"{lit(ho.divergence_probability)}, {lit(ho.start_reopen_s)}, {len(m.measurement_groups)}, "
-              f"{v}_group}};", ""]
+              f"{v}_group, {largest}, {v}_gate_threshold, {div}}};", ""]
         fields.append(f"    .health_defaults = &{v}_health_defaults,")
         c.append(f"const slip_model_{s}_t {target.prefix}_model_{s} = {{\n" + "\n".join(fields) + "\n};")
         files[f"{target.prefix}_model_{s}.c"] = "\n".join(c) + "\n"

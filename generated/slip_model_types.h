@@ -62,7 +62,7 @@ extern "C" {
 #endif
 
 /** Layout version of the structs below. */
-#define SLIP_MODEL_TYPES_VERSION 6
+#define SLIP_MODEL_TYPES_VERSION 7
 
 /** Largest divergence window of the gate's health test (slipest.models.health.WINDOW_MAX). */
 #define SLIP_HEALTH_WINDOW_MAX 64
@@ -111,6 +111,14 @@ typedef struct slip_health_defaults_d {
     double start_reopen_s;  /**< s: held stretch after which a start re-opens a slip's covariance (inf: never) */
     int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
     const int32_t *group;  /**< nz: the group of each measurement */
+    /* The quantiles of the default probabilities above (slipest.models.health.gate_thresholds,
+     * divergence_constants): the runtime takes them when its probabilities are these, and needs no
+     * quantile code then (SLIPEST_HEALTH_ANY_PROBABILITY=OFF) */
+    int32_t n_gate_threshold;  /**< entries of gate_threshold: the largest group's size */
+    const double *gate_threshold;  /**< gate of a group with k = 1..n_gate_threshold present channels (at index k - 1) */
+    double divergence_z;  /**< normal quantile of divergence_probability */
+    double divergence_z1;  /**< normal quantile of (1 + divergence_probability) / 2 */
+    double divergence_chi2_2;  /**< chi-square quantile of divergence_probability with 2 degrees of freedom */
 } slip_health_defaults_d_t;
 
 /** Calling convention of a generated function, double build. */
@@ -238,6 +246,14 @@ typedef struct slip_health_defaults_f {
     float start_reopen_s;  /**< s: held stretch after which a start re-opens a slip's covariance (inf: never) */
     int32_t n_groups;  /**< measurement groups (Model.measurement_groups) */
     const int32_t *group;  /**< nz: the group of each measurement */
+    /* The quantiles of the default probabilities above (slipest.models.health.gate_thresholds,
+     * divergence_constants): the runtime takes them when its probabilities are these, and needs no
+     * quantile code then (SLIPEST_HEALTH_ANY_PROBABILITY=OFF) */
+    int32_t n_gate_threshold;  /**< entries of gate_threshold: the largest group's size */
+    const float *gate_threshold;  /**< gate of a group with k = 1..n_gate_threshold present channels (at index k - 1) */
+    float divergence_z;  /**< normal quantile of divergence_probability */
+    float divergence_z1;  /**< normal quantile of (1 + divergence_probability) / 2 */
+    float divergence_chi2_2;  /**< chi-square quantile of divergence_probability with 2 degrees of freedom */
 } slip_health_defaults_f_t;
 
 /** Calling convention of a generated function, float build. */

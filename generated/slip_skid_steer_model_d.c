@@ -298,7 +298,8 @@ static const slip_mhe_defaults_d_t slip_skid_steer_d_mhe_defaults = {
 #endif
 
 static const int32_t slip_skid_steer_d_group[3] = {0, 0, 1};
-static const slip_health_defaults_d_t slip_skid_steer_d_health_defaults = {0.999, 10, 20, 0.999, HUGE_VAL, 2, slip_skid_steer_d_group};
+static const double slip_skid_steer_d_gate_threshold[2] = {10.827566170662935, 13.815510557964272};
+static const slip_health_defaults_d_t slip_skid_steer_d_health_defaults = {0.999, 10, 20, 0.999, HUGE_VAL, 2, slip_skid_steer_d_group, 2, slip_skid_steer_d_gate_threshold, 3.090232306167813, 3.2905267314919255, 13.815510557964272};
 
 const slip_model_d_t slip_skid_steer_model_d = {
     .name = "skid_steer",

@@ -298,7 +298,8 @@ static const slip_mhe_defaults_f_t slip_skid_steer_f_mhe_defaults = {
 #endif
 
 static const int32_t slip_skid_steer_f_group[3] = {0, 0, 1};
-static const slip_health_defaults_f_t slip_skid_steer_f_health_defaults = {0.999f, 10, 20, 0.999f, HUGE_VALF, 2, slip_skid_steer_f_group};
+static const float slip_skid_steer_f_gate_threshold[2] = {10.827566170662935f, 13.815510557964272f};
+static const slip_health_defaults_f_t slip_skid_steer_f_health_defaults = {0.999f, 10, 20, 0.999f, HUGE_VALF, 2, slip_skid_steer_f_group, 2, slip_skid_steer_f_gate_threshold, 3.090232306167813f, 3.2905267314919255f, 13.815510557964272f};
 
 const slip_model_f_t slip_skid_steer_model_f = {
     .name = "skid_steer",

@@ -50,7 +50,11 @@ seed) was as good, on sim_turns with encoders better, at 0.5 s: not a case for o
 Chi-square quantiles (:func:`chi2_quantile`): exact for 1 and 2 degrees of freedom (z_{(1+p)/2}^2 and
 -2 ln(1 - p)), the Wilson-Hilferty cube (Wilson and Hilferty 1931) above: at p = 0.999 within 1.8 % of
 the exact quantile from 3 degrees of freedom on, 0.3 % from 20 on (the divergence window's sums), tested
-against scipy. The C computes the same formulas in its precision (slip_real_t).
+against scipy. The C runtime takes the thresholds and the divergence test's quantiles of the default
+probabilities from its descriptor (:func:`gate_thresholds`, :func:`divergence_constants`, written by
+``slipest codegen``: correctly rounded in float), and computes the same formulas in its precision
+(slip_real_t) for other probabilities; built with SLIPEST_HEALTH_ANY_PROBABILITY=OFF it has no quantile
+code (no erfc, exp, log linked) and refuses a probability other than the default or 1.
 """
 
 from __future__ import annotations
@@ -155,6 +159,23 @@ def chi2_quantile(p: float, k: float) -> float:
     return k * (1.0 - c + normal_quantile(p) * math.sqrt(c)) ** 3
 
 
+def gate_thresholds(p: float, largest: int) -> list[float]:
+    """The gate threshold of a group with k = 1..largest present channels: chi2_quantile(p, k) (all inf
+    for p = 1). The C runtime's defaults (the descriptor's health_defaults.gate_threshold) are these."""
+    return [chi2_quantile(p, k) for k in range(1, largest + 1)]
+
+
+def divergence_constants(p: float) -> tuple[float, float, float]:
+    """(z, z1, chi2_2): normal_quantile(p), normal_quantile((1 + p) / 2) and chi2_quantile(p, 2), what
+    chi2_quantile(p, D) needs for any D besides a square root (Wilson-Hilferty for D >= 3). The C
+    runtime's divergence test evaluates the window's quantile from these every step (no log, exp or
+    erfc per step); its defaults (the descriptor's health_defaults) are these. p = 1 (no test):
+    (0, 0, inf), the quantile being inf for every D."""
+    if p >= 1.0:
+        return 0.0, 0.0, math.inf
+    return normal_quantile(p), normal_quantile(0.5 + 0.5 * p), chi2_quantile(p, 2)
+
+
 #: The counters of a run, in the order of the C runtime's slip_health_counters_t.
 COUNTERS = ("steps", "gated_steps", "gated_channels", "reopened", "diverged_steps", "rejected_steps",
             "start_reopened")
@@ -177,7 +198,7 @@ class Health:
         self.groups = [np.asarray(g, dtype=int) for g in model.measurement_groups]
         largest = max((len(g) for g in self.groups), default=1)
         #: gate threshold by the number of present channels of a group (index 0 unused)
-        self.threshold = [math.inf] + [chi2_quantile(o.gate_probability, k) for k in range(1, largest + 1)]
+        self.threshold = [math.inf] + gate_thresholds(o.gate_probability, largest)
         self.reset()
 
     def reset(self):

@@ -16,7 +16,7 @@ from scipy import stats
 from slipest.models import Model, get_model, scenarios
 from slipest.models.ekf import EKF
 from slipest.models.estimator import Status
-from slipest.models.health import HealthOptions, chi2_quantile
+from slipest.models.health import HealthOptions, chi2_quantile, divergence_constants, gate_thresholds
 from slipest.models.mhe import MHE
 from slipest.models.smo import SMO, SMOOptions, smo_gate_function
 from slipest.models.ukf import UKF
@@ -305,6 +305,76 @@ def test_c_health_matches_python(name, precision):
         scale = np.max(np.abs(ref.x[:, slips]))
         assert np.max(np.abs(out.x[:, slips] - ref.x[:, slips])) <= 1e-3 * scale
     assert ref.health["gated_steps"] > 0 and ref.health["reopened"] > 0
+
+
+@needs_c
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("model", ["skid_steer", "skid_steer_gyro_doppler", "single_wheel"])
+def test_c_health_quantiles_are_pythons(model, precision):
+    """The descriptor's health quantiles are Python's (gate_thresholds, divergence_constants) rounded once
+    to the precision, and those are scipy's (exact for 1 and 2 degrees of freedom); the C takes them at
+    the default probabilities (0 or their value) and computes others at init (SLIPEST_HEALTH_ANY_PROBABILITY,
+    on in this build) to a few float ulp / 1e-12 of Python's quantiles of the probability it computes with."""
+    from slipest import c
+
+    m = get_model(model)
+    real = np.float64 if precision == "double" else np.float32
+    largest = max(len(g) for g in m.measurement_groups)
+    ho = HealthOptions()
+    # None: the config's 0 members; ho: the default values given
+    for opts in (None, ho, HealthOptions(gate_probability=0.99, divergence_probability=0.95),
+                 HealthOptions(gate_probability=0.9999, divergence_probability=0.5001)):
+        est = c.EKF(m, precision=precision, health=opts)
+        d, h = est._desc.health_defaults, est._est.k.health
+        assert d.n_gate_threshold == largest
+        gate = gate_thresholds(ho.gate_probability, largest)
+        div = divergence_constants(ho.divergence_probability)
+        assert [d.gate_threshold[k] for k in range(largest)] == [real(v) for v in gate]
+        assert [d.divergence_z, d.divergence_z1, d.divergence_chi2_2] == [real(v) for v in div]
+        want_scipy = [stats.chi2.ppf(ho.gate_probability, k) for k in range(1, 3)][:largest]
+        np.testing.assert_allclose(gate, want_scipy, rtol=1e-13)
+        np.testing.assert_allclose(div, [stats.norm.ppf(ho.divergence_probability),
+                                         stats.norm.ppf(0.5 + 0.5 * ho.divergence_probability),
+                                         stats.chi2.ppf(ho.divergence_probability, 2)], rtol=1e-13)
+        got_gate = [h.threshold[k] for k in range(1, largest + 1)]
+        got_div = [h.div_z, h.div_z1, h.div_chi2_2]
+        assert h.threshold[0] == h.threshold[largest + 1] == np.inf
+        if opts in (None, ho):  # the defaults: the descriptor's, bit for bit
+            assert got_gate == [real(v) for v in gate] and got_div == [real(v) for v in div]
+            continue
+        # another probability: the C's quantiles of it in its precision (Acklam + a Halley step)
+        pg, pd = (float(real(p)) for p in (opts.gate_probability, opts.divergence_probability))
+        rtol = 1e-12 if precision == "double" else 1e-6
+        np.testing.assert_allclose(got_gate, gate_thresholds(pg, largest), rtol=rtol)
+        np.testing.assert_allclose(got_div, divergence_constants(pd), rtol=rtol)
+        assert got_gate != [real(v) for v in gate]
+
+
+@needs_c
+def test_c_without_quantile_code_takes_only_the_defaults(tmp_path):
+    """runtime_c built with SLIPEST_HEALTH_ANY_PROBABILITY=OFF (the firmware's build): no erfc, exp or log
+    in health.c's object (the ON build has them), and its C unit tests pass, which check that the
+    defaults (0 or their value) and 1 (off) are taken, another gate or divergence probability refused
+    (SLIP_ERR_ARGUMENT)."""
+    import subprocess
+
+    from test_runtime_c import GENERATED, RUNTIME
+
+    quantile_math = {"erfcf", "expf", "logf", "erfc", "exp", "log", "log1p"}
+    for flag in ("OFF", "ON"):
+        b = tmp_path / flag
+        for cmd in (["cmake", "-S", RUNTIME, "-B", b, "-DSLIPEST_PRECISION=float", f"-DSLIPEST_GENERATED_DIR={GENERATED}",
+                     "-DSLIPEST_MODELS=skid_steer", "-DSLIPEST_ESTIMATORS=ekf;smo", "-DSLIPEST_BUILD_TOOLS=OFF",
+                     f"-DSLIPEST_HEALTH_ANY_PROBABILITY={flag}"],
+                    ["cmake", "--build", b, "-j", "2"], ["ctest", "--output-on-failure", "--test-dir", b]):
+            p = subprocess.run([str(a) for a in cmd], capture_output=True, text=True)
+            assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+        config = (b / "include" / "slipest" / "slipest_config.h").read_text()
+        assert f"#define SLIP_HEALTH_ANY_PROBABILITY {int(flag == 'ON')}" in config
+        obj = next(b.rglob("health.c.o"))
+        nm = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True, check=True).stdout
+        used = {line.split()[-1] for line in nm.splitlines() if line.strip()} & quantile_math
+        assert (used == set()) if flag == "OFF" else (used >= {"erfcf", "expf", "logf"}), (flag, used)
 
 
 @needs_c

@@ -16,10 +16,32 @@
 #define H_HUGE HUGE_VAL
 #endif
 
+/* Python's chi2_quantile(p, k) from p's quantiles z = normal_quantile(p), z1 = normal_quantile((1 + p) / 2)
+ * and k2 = chi2_quantile(p, 2), computed once: the divergence test's per-step threshold needs a square
+ * root only. */
+static slip_real_t chi2_quantile(slip_real_t p, int32_t k, slip_real_t z, slip_real_t z1, slip_real_t k2)
+{
+    slip_real_t c, v;
+    if (p >= 1) {
+        return H_HUGE;
+    }
+    if (k == 1) {
+        return z1 * z1;
+    }
+    if (k == 2) {
+        return k2;
+    }
+    c = (slip_real_t)2 / ((slip_real_t)9 * (slip_real_t)k);
+    v = 1 - c + z * slip_sqrt(c);
+    return (slip_real_t)k * v * v * v;
+}
+
+#if SLIP_HEALTH_ANY_PROBABILITY
 /* The standard normal quantile of p in (0, 1): Acklam's rational approximation (relative error 1.2e-9)
  * and one Halley step on 0.5 erfc(-x / sqrt 2) = p, to the precision of the build (Python: statistics
- * NormalDist.inv_cdf). Only at init. The step is needed in float too: the approximation evaluated in
- * float is off by up to ~2,700 ulp (near p = 0.975, cancellation in its central branch), 3 ulp after it. */
+ * NormalDist.inv_cdf). Only at init, for a probability other than the descriptor's default. The step is
+ * needed in float too: the approximation evaluated in float is off by up to ~2,700 ulp (near p = 0.975,
+ * cancellation in its central branch), 3 ulp after it. */
 static slip_real_t normal_quantile(slip_real_t p)
 {
     static const slip_real_t a[6] = {(slip_real_t)-3.969683028665376e+01, (slip_real_t)2.209460984245205e+02,
@@ -53,65 +75,70 @@ static slip_real_t normal_quantile(slip_real_t p)
     return x - u / (1 + x * u / 2);
 }
 
-/* Python's chi2_quantile(p, k), with z = normal_quantile(p) and z1 = normal_quantile((1 + p) / 2) given. */
-static slip_real_t chi2_quantile(slip_real_t p, int32_t k, slip_real_t z, slip_real_t z1)
+/* Python's chi2_quantile(p, 2) = -2 log(1 - p), p in [0.5, 1). */
+static slip_real_t chi2_quantile_2(slip_real_t p)
 {
-    slip_real_t c, v;
-    if (p >= 1) {
-        return H_HUGE;
-    }
-    if (k == 1) {
-        return z1 * z1;
-    }
-    if (k == 2) { /* float: log(1 - p), 1 - p exact for p in [0.5, 1] (Sterbenz): no log1pf linked */
 #if SLIP_REAL_IS_FLOAT
-        return -2 * H_LOG(1 - p);
+    return -2 * H_LOG(1 - p); /* 1 - p exact for p in [0.5, 1] (Sterbenz): no log1pf linked */
 #else
-        return -2 * H_LOG1P(-p);
+    return -2 * H_LOG1P(-p);
 #endif
-    }
-    c = (slip_real_t)2 / ((slip_real_t)9 * (slip_real_t)k);
-    v = 1 - c + z * slip_sqrt(c);
-    return (slip_real_t)k * v * v * v;
+}
+#endif
+
+/* A double setting of the config in slip_real_t, 0 taking the default @p d. The checks are then made on
+ * the value the runtime computes with, in its precision: a float build compares no double (libgcc's
+ * soft-float double compares, ~320 B on a single-precision FPU), and tests a given 0 on the bits (a
+ * nonzero double that rounds to 0 in float is then out of range, not the default). */
+static slip_real_t setting(double given, slip_real_t d)
+{
+#if SLIP_REAL_IS_FLOAT
+    uint64_t b;
+    memcpy(&b, &given, sizeof b);
+    return (b << 1) == 0 ? d : (slip_real_t)given; /* +-0 */
+#else
+    return given != 0 ? given : d;
+#endif
 }
 
 slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const slip_health_config_t *cfg)
 {
     static const slip_health_config_t none = {0, 0, 0, 0, 0};
     const slip_health_defaults_t *d = m->health_defaults;
-    double pg, pd, ts;
+    slip_real_t pg, pd, ts;
     int32_t reopen, window, i, k, largest = 0;
-    slip_real_t z = 0, z1 = 0;
+    int gate_default, div_default;
     if (d == NULL || d->group == NULL || d->n_groups < 0 || d->n_groups > SLIP_NZ_MAX) {
         return SLIP_ERR_MODEL;
     }
     if (cfg == NULL) {
         cfg = &none;
     }
-    pg = cfg->gate_probability != 0 ? cfg->gate_probability : d->gate_probability;
-    pd = cfg->divergence_probability != 0 ? cfg->divergence_probability : d->divergence_probability;
+    pg = setting(cfg->gate_probability, d->gate_probability);
+    pd = setting(cfg->divergence_probability, d->divergence_probability);
     reopen = cfg->reopen_after != 0 ? cfg->reopen_after : d->reopen_after;
     window = cfg->divergence_window != 0 ? cfg->divergence_window : d->divergence_window;
-    ts = cfg->start_reopen_s != 0 ? cfg->start_reopen_s : (double)d->start_reopen_s;
+    ts = setting(cfg->start_reopen_s, d->start_reopen_s);
     if (isnan(pg) || isnan(pd) || isnan(ts)) {
         return SLIP_ERR_NONFINITE;
     }
-    if (!(pg >= 0.5 && pg <= 1) || !(pd >= 0.5 && pd <= 1) || !(ts > 0) || reopen < 1 || window < 1
-        || window > SLIP_HEALTH_WINDOW_MAX) {
+    if (!(pg >= (slip_real_t)0.5 && pg <= 1) || !(pd >= (slip_real_t)0.5 && pd <= 1) || !(ts > 0) || reopen < 1
+        || window < 1 || window > SLIP_HEALTH_WINDOW_MAX) {
         return SLIP_ERR_ARGUMENT;
     }
+    /* the descriptor's quantiles where the probability is the default one */
+    gate_default = pg == d->gate_probability;
+    div_default = pd == d->divergence_probability;
+#if !SLIP_HEALTH_ANY_PROBABILITY
+    if ((!gate_default && pg < 1) || (!div_default && pd < 1)) {
+        return SLIP_ERR_ARGUMENT; /* no quantile code in this build */
+    }
+#endif
     for (i = 0; i < m->nz; ++i) {
         if (d->group[i] < 0 || d->group[i] >= d->n_groups) {
             return SLIP_ERR_MODEL;
         }
     }
-    memset(h, 0, sizeof *h);
-    h->group = d->group;
-    h->n_groups = d->n_groups;
-    h->reopen_after = reopen;
-    h->window = window;
-    h->start_reopen_s = (slip_real_t)ts;
-    h->divergence_probability = (slip_real_t)pd;
     for (k = 0; k < d->n_groups; ++k) { /* largest group */
         int32_t n = 0;
         for (i = 0; i < m->nz; ++i) {
@@ -119,18 +146,47 @@ slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const sl
         }
         largest = n > largest ? n : largest;
     }
-    if (pg < 1) {
-        z = normal_quantile((slip_real_t)pg);
-        z1 = normal_quantile((slip_real_t)(0.5 + 0.5 * pg));
+    if (gate_default && pg < 1 && (d->gate_threshold == NULL || d->n_gate_threshold < largest)) {
+        return SLIP_ERR_MODEL;
     }
-    h->threshold[0] = H_HUGE;
-    for (k = 1; k <= SLIP_NZ_MAX; ++k) {
-        h->threshold[k] = k <= largest ? chi2_quantile((slip_real_t)pg, k, z, z1) : H_HUGE;
+    memset(h, 0, sizeof *h);
+    h->group = d->group;
+    h->n_groups = d->n_groups;
+    h->reopen_after = reopen;
+    h->window = window;
+    h->start_reopen_s = ts;
+    h->divergence_probability = pd;
+    for (k = 0; k <= SLIP_NZ_MAX; ++k) {
+        h->threshold[k] = H_HUGE;
     }
-    if (pd < 1) {
-        h->div_z = normal_quantile((slip_real_t)pd);
-        h->div_z1 = normal_quantile((slip_real_t)(0.5 + 0.5 * pd));
+    if (pg < 1 && gate_default) {
+        for (k = 1; k <= largest; ++k) {
+            h->threshold[k] = d->gate_threshold[k - 1];
+        }
     }
+#if SLIP_HEALTH_ANY_PROBABILITY
+    else if (pg < 1) {
+        /* not the default: given (nonzero); (1 + p) / 2 of the double given, rounded once */
+        slip_real_t z = normal_quantile(pg), z1 = normal_quantile((slip_real_t)(0.5 + 0.5 * cfg->gate_probability));
+        slip_real_t k2 = chi2_quantile_2(pg);
+        for (k = 1; k <= largest; ++k) {
+            h->threshold[k] = chi2_quantile(pg, k, z, z1, k2);
+        }
+    }
+#endif
+    h->div_chi2_2 = H_HUGE;
+    if (pd < 1 && div_default) {
+        h->div_z = d->divergence_z;
+        h->div_z1 = d->divergence_z1;
+        h->div_chi2_2 = d->divergence_chi2_2;
+    }
+#if SLIP_HEALTH_ANY_PROBABILITY
+    else if (pd < 1) {
+        h->div_z = normal_quantile(pd);
+        h->div_z1 = normal_quantile((slip_real_t)(0.5 + 0.5 * cfg->divergence_probability));
+        h->div_chi2_2 = chi2_quantile_2(pd);
+    }
+#endif
     return SLIP_OK;
 }
 
@@ -233,7 +289,7 @@ uint32_t slip_health_update(const slip_health_t *h, slip_health_plan_t *p, int32
                 total += h->ring_nis[i];
                 D += h->ring_dof[i];
             }
-            if (total > chi2_quantile(h->divergence_probability, D, h->div_z, h->div_z1)) {
+            if (total > chi2_quantile(h->divergence_probability, D, h->div_z, h->div_z1, h->div_chi2_2)) {
                 p->warnings |= (uint32_t)SLIP_WARN_DIVERGED;
             }
         }

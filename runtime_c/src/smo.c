@@ -85,12 +85,12 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
             return SLIP_ERR_MODEL;
         }
     }
-    if (cfg->health.start_reopen_s != 0 && cfg->health.start_reopen_s < HUGE_VAL) {
-        return SLIP_ERR_ARGUMENT; /* no covariance to re-open: refused, not ignored (Python's SMO alike) */
-    }
     s = slip_health_init(&health, model, &cfg->health);
     if (s != SLIP_OK) {
         return s;
+    }
+    if (health.start_reopen_s < (slip_real_t)HUGE_VAL) { /* in slip_real_t: no double compare in a float build */
+        return SLIP_ERR_ARGUMENT; /* no covariance to re-open: refused, not ignored (Python's SMO alike) */
     }
     n_ch = fg->numel_in[5];
     if (fg->numel_in[0] != model->nx || fg->numel_in[2] != model->nz || fg->numel_in[3] != model->nz

@@ -328,6 +328,61 @@ static int is_diagonal_factor(const slip_real_t *l, const slip_real_t *p, int32_
     return 1;
 }
 
+/* The health probabilities: the defaults take the descriptor's quantiles (Python's, correctly rounded),
+ * given as 0 or as their value; 1 (off) needs none; another probability has its quantiles computed at
+ * init (SLIP_HEALTH_ANY_PROBABILITY: against scipy's chi2.ppf / norm.ppf) or is refused (a build
+ * without the quantile code). */
+static void test_health_probabilities(const slip_model_t *m)
+{
+    static slip_ekf_t ekf;
+    slip_kalman_config_t cfg = {NULL, NULL, NULL, NULL, NULL, {0, 0, 0, 0, 0}};
+    const slip_health_defaults_t *d = m->health_defaults;
+    const slip_health_t *h = &ekf.k.health;
+#if SLIP_HEALTH_ANY_PROBABILITY
+    const double rel = SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12; /* the float quantile: a few ulp (normal_quantile) */
+#endif
+    int32_t j;
+    if (slip_model_function(m, "ekf_step") == NULL || !m->has_default_tuning) {
+        return;
+    }
+    sprintf(context, "%s health probabilities", m->name);
+    for (j = 0; j < 2; ++j) { /* 0: the defaults; their values given */
+        cfg.health.gate_probability = j == 0 ? 0.0 : (double)d->gate_probability;
+        cfg.health.divergence_probability = j == 0 ? 0.0 : (double)d->divergence_probability;
+        CHECK_STATUS(slip_ekf_init(&ekf, m, &cfg), SLIP_OK);
+        CHECK(d->n_gate_threshold >= 1 && h->threshold[0] == (slip_real_t)HUGE_VAL);
+        CHECK(h->threshold[1] == d->gate_threshold[0]);
+        CHECK(d->n_gate_threshold < 2 || h->threshold[2] == d->gate_threshold[1]);
+        CHECK(d->n_gate_threshold >= SLIP_NZ_MAX || h->threshold[d->n_gate_threshold + 1] == (slip_real_t)HUGE_VAL);
+        CHECK(h->div_z == d->divergence_z && h->div_z1 == d->divergence_z1 && h->div_chi2_2 == d->divergence_chi2_2);
+    }
+    cfg.health.gate_probability = 1.0; /* off: every build */
+    cfg.health.divergence_probability = 1.0;
+    CHECK_STATUS(slip_ekf_init(&ekf, m, &cfg), SLIP_OK);
+    CHECK(h->threshold[1] == (slip_real_t)HUGE_VAL && h->div_chi2_2 == (slip_real_t)HUGE_VAL);
+    cfg.health.divergence_probability = 0.0;
+    cfg.health.gate_probability = 0.99;
+#if SLIP_HEALTH_ANY_PROBABILITY
+    CHECK_STATUS(slip_ekf_init(&ekf, m, &cfg), SLIP_OK);
+    CHECK(fabs((double)h->threshold[1] / 6.6348966010212145 - 1) < rel);
+    CHECK(d->n_gate_threshold < 2 || fabs((double)h->threshold[2] / 9.21034037197618 - 1) < rel);
+    CHECK(h->div_z == d->divergence_z);
+#else
+    CHECK_STATUS(slip_ekf_init(&ekf, m, &cfg), SLIP_ERR_ARGUMENT);
+#endif
+    cfg.health.gate_probability = 0.0;
+    cfg.health.divergence_probability = 0.99;
+#if SLIP_HEALTH_ANY_PROBABILITY
+    CHECK_STATUS(slip_ekf_init(&ekf, m, &cfg), SLIP_OK);
+    CHECK(fabs((double)h->div_z / 2.3263478740408408 - 1) < rel);
+    CHECK(fabs((double)h->div_z1 / 2.5758293035489004 - 1) < rel);
+    CHECK(fabs((double)h->div_chi2_2 / 9.21034037197618 - 1) < rel);
+    CHECK(h->threshold[1] == d->gate_threshold[0]);
+#else
+    CHECK_STATUS(slip_ekf_init(&ekf, m, &cfg), SLIP_ERR_ARGUMENT);
+#endif
+}
+
 static void test_kalman(const slip_model_t *m, int ukf)
 {
     kf_t *f = &kf_store;
@@ -1253,12 +1308,14 @@ int main(void)
         const slip_model_t *m = slip_model_at(i);
         test_kalman(m, 0);
         test_kalman(m, 1);
+        test_health_probabilities(m);
         test_local_origin(m, 0);
         test_local_origin(m, 1);
         test_smo(m);
         test_mhe(m);
         test_mhe_local_origin(m);
     }
-    printf("test_runtime (%s): %d checks, %d failures\n", SLIP_REAL_IS_FLOAT ? "float" : "double", checks, failures);
+    printf("test_runtime (%s%s): %d checks, %d failures\n", SLIP_REAL_IS_FLOAT ? "float" : "double",
+           SLIP_HEALTH_ANY_PROBABILITY ? "" : ", default health probabilities only", checks, failures);
     return failures == 0 ? 0 : 1;
 }

@@ -210,6 +210,13 @@ typedef struct slip_mhe_work {
 /**
  * Gate and divergence settings (Python's slipest.models.health.HealthOptions; its module docstring
  * gives the rules). 0 members take the model's health_defaults (the Python defaults).
+ *
+ * The chi-square thresholds of the default probabilities come from the descriptor (computed by Python);
+ * other probabilities are computed at init (normal quantile: erfc, exp, log). A runtime built with
+ * SLIPEST_HEALTH_ANY_PROBABILITY=OFF (SLIP_HEALTH_ANY_PROBABILITY 0: no quantile code, smaller flash)
+ * accepts only the default probabilities or 1 (off); any other gate or divergence probability is
+ * SLIP_ERR_ARGUMENT at init. A float build checks the settings (ranges, defaults) on their values rounded
+ * to float, the values it computes with.
  */
 typedef struct slip_health_config {
     double gate_probability;        /**< probability inside a group's chi-square gate, in [0.5, 1] (1: no gate) */
@@ -238,6 +245,7 @@ typedef struct slip_health {
     slip_real_t threshold[SLIP_NZ_MAX + 1];       /**< gate by the number of present channels of a group */
     slip_real_t divergence_probability;           /**< of the window's test */
     slip_real_t div_z, div_z1;                    /**< normal quantiles of p and (1 + p) / 2 */
+    slip_real_t div_chi2_2;                       /**< chi-square quantile of p with 2 degrees of freedom */
     int32_t reopen_after, window, n_groups;       /**< settings, groups */
     slip_real_t start_reopen_s;                   /**< setting: held stretch (s) after which a start re-opens */
     slip_real_t standing[SLIP_NX_MAX];            /**< per state: seconds of the current held stretch (slips) */
