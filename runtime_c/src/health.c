@@ -18,11 +18,11 @@
 
 /* Python's chi2_quantile(p, k) from p's quantiles z = normal_quantile(p), z1 = normal_quantile((1 + p) / 2)
  * and k2 = chi2_quantile(p, 2), computed once: the divergence test's per-step threshold needs a square
- * root only. */
-static slip_real_t chi2_quantile(slip_real_t p, int32_t k, slip_real_t z, slip_real_t z1, slip_real_t k2)
+ * root only. k2 = HUGE_VAL(F) for p = 1 (finite for every p < 1): then HUGE_VAL(F) for every k. */
+static slip_real_t chi2_quantile(int32_t k, slip_real_t z, slip_real_t z1, slip_real_t k2)
 {
     slip_real_t c, v;
-    if (p >= 1) {
+    if (!(k2 < H_HUGE)) {
         return H_HUGE;
     }
     if (k == 1) {
@@ -155,7 +155,6 @@ slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const sl
     h->reopen_after = reopen;
     h->window = window;
     h->start_reopen_s = ts;
-    h->divergence_probability = pd;
     for (k = 0; k <= SLIP_NZ_MAX; ++k) {
         h->threshold[k] = H_HUGE;
     }
@@ -170,7 +169,7 @@ slip_status_t slip_health_init(slip_health_t *h, const slip_model_t *m, const sl
         slip_real_t z = normal_quantile(pg), z1 = normal_quantile((slip_real_t)(0.5 + 0.5 * cfg->gate_probability));
         slip_real_t k2 = chi2_quantile_2(pg);
         for (k = 1; k <= largest; ++k) {
-            h->threshold[k] = chi2_quantile(pg, k, z, z1, k2);
+            h->threshold[k] = chi2_quantile(k, z, z1, k2);
         }
     }
 #endif
@@ -289,7 +288,7 @@ uint32_t slip_health_update(const slip_health_t *h, slip_health_plan_t *p, int32
                 total += h->ring_nis[i];
                 D += h->ring_dof[i];
             }
-            if (total > chi2_quantile(h->divergence_probability, D, h->div_z, h->div_z1, h->div_chi2_2)) {
+            if (total > chi2_quantile(D, h->div_z, h->div_z1, h->div_chi2_2)) {
                 p->warnings |= (uint32_t)SLIP_WARN_DIVERGED;
             }
         }

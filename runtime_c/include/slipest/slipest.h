@@ -243,9 +243,9 @@ typedef struct slip_health_counters {
 /** Gate and divergence state of an estimator (inside slip_kalman_t, slip_smo_t, slip_mhe_t); private. */
 typedef struct slip_health {
     slip_real_t threshold[SLIP_NZ_MAX + 1];       /**< gate by the number of present channels of a group */
-    slip_real_t divergence_probability;           /**< of the window's test */
+    slip_real_t div_chi2_2;                       /**< divergence probability p: chi-square quantile with 2 degrees
+                                                       of freedom (HUGE_VAL(F): no test) */
     slip_real_t div_z, div_z1;                    /**< normal quantiles of p and (1 + p) / 2 */
-    slip_real_t div_chi2_2;                       /**< chi-square quantile of p with 2 degrees of freedom */
     int32_t reopen_after, window, n_groups;       /**< settings, groups */
     slip_real_t start_reopen_s;                   /**< setting: held stretch (s) after which a start re-opens */
     slip_real_t standing[SLIP_NX_MAX];            /**< per state: seconds of the current held stretch (slips) */
