@@ -412,7 +412,8 @@ static slip_real_t mhe_wrap(slip_real_t a)
 
 /* ---- one stage at a time ------------------------------------------------------------------------ */
 
-/* Binds the inputs of stage j (1..N) of the window at iterate X: x_{j-1}, x_j and node j's data. */
+/* Binds the inputs of stage j (1..N) of the window at iterate X: x_{j-1}, x_j and node j's data
+ * (those of every stage, a[7..10], by mhe_stage_common: the arrival and factor calls leave them). */
 static void mhe_stage_args(const slip_mhe_t *e, const slip_real_t *X, int32_t j, const slip_real_t **a)
 {
     const slip_mhe_work_t *w = &e->work;
@@ -424,6 +425,11 @@ static void mhe_stage_args(const slip_mhe_t *e, const slip_real_t *X, int32_t j,
     a[4] = e->Z + j * nz;
     a[5] = w->Mwin + j * nz;
     a[6] = w->node + j;
+}
+
+/* The inputs every stage shares. */
+static void mhe_stage_common(const slip_mhe_t *e, const slip_real_t **a)
+{
     a[7] = e->Xhat; /* xbar: node 0's filtered estimate (the pin of inactive nodes) */
     a[8] = e->qw;
     a[9] = e->r;
@@ -449,6 +455,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         return 0;
     }
     f = c;
+    mhe_stage_common(e, w->arg);
     for (j = 1; j <= e->N; ++j) {
         mhe_stage_args(e, X, j, w->arg);
         if (!mhe_eval(e->fn[3], w)) {
@@ -468,7 +475,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j;
     slip_real_t f, c;
-    const slip_real_t *gp = w->out, *gc = gp + nx;
+    const slip_real_t *gp = w->out;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
     w->arg[2] = e->Lbuf;
@@ -479,12 +486,12 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         return 0;
     }
     f = c;
+    mhe_stage_common(e, w->arg);
+    w->res[1] = w->out;
     for (j = 1; j < nn; ++j) {
-        slip_real_t *g0 = w->G + (j - 1) * nx, *g1 = w->G + j * nx;
+        slip_real_t *g0 = w->G + (j - 1) * nx;
         mhe_stage_args(e, X, j, w->arg);
-        w->res[0] = &c;
-        w->res[1] = w->out;
-        w->res[2] = w->out + nx;
+        w->res[2] = w->G + j * nx; /* node j's gradient starts as stage j's B^T r */
         w->res[3] = w->Hp + (j - 1) * n2;
         w->res[4] = w->He + j * n2;
         w->res[5] = w->Hc + j * n2;
@@ -494,7 +501,6 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         f += c;
         for (i = 0; i < nx; ++i) {
             g0[i] += gp[i];
-            g1[i] = gc[i];
         }
     }
     for (i = 0; i < n2; ++i) { /* node N has no successor stage */
@@ -509,8 +515,8 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
  * block Cholesky factorisation of its block-tridiagonal matrix, node by node with the generated
  * mhe_factor0 / mhe_factor (L_j L_j^T = Hr_jj - C_j C_j^T, C_j^T = L_{j-1}^-1 Hr_{j-1,j},
  * y_j = L_j^-1 (b_j - C_j y_{j-1})) and mhe_back (D_j = L_j^-T (y_j - C_{j+1}^T D_{j+1})). The reduction
- * is made here, on the nodes with an active bound only (Hc, Hp, He overwritten). 0 if a pivot is not > 0
- * or an evaluation failed. */
+ * is made here, on the nodes with an active bound only (w->node_act; Hc, Hp, He overwritten); the
+ * right-hand side w->B is mhe_iteration's. 0 if a pivot is not > 0 or an evaluation failed. */
 static int mhe_reduced_solve(slip_mhe_t *e)
 {
     slip_mhe_work_t *w = &e->work;
@@ -518,9 +524,11 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     slip_real_t pivot;
     for (j = 0; j < nn; ++j) {
         const uint8_t *act = w->act + j * nx;
+        slip_real_t *Hc = w->Hc + j * n2, *Hp = w->Hp + j * n2, *He = w->He + j * n2, *Hn = w->He + (j + 1) * n2;
+        if (!w->node_act[j]) {
+            continue;
+        }
         for (a = 0; a < nx; ++a) {
-            slip_real_t *Hc = w->Hc + j * n2, *Hp = w->Hp + j * n2, *He = w->He + j * n2, *Hn = w->He + (j + 1) * n2;
-            w->B[a + j * nx] = act[a] ? (slip_real_t)0 : -w->G[a + j * nx];
             if (!act[a]) {
                 continue;
             }
@@ -640,7 +648,7 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j, a;
-    slip_real_t pg = 0, eps, st = 0, dec = 0;
+    slip_real_t pg = 0, eps, st = 0, dec = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX];
     if (!w->sys_valid && !mhe_system(e, w->X, &w->f_sys)) {
         return 0;
     }
@@ -655,15 +663,25 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         }
     }
     eps = (slip_real_t)d->eps_active < pg ? (slip_real_t)d->eps_active : pg;
-    for (j = 0, i = 0; j < nn; ++j) {
+    for (a = 0; a < nx; ++a) { /* the active set's thresholds, per state */
+        lo[a] = e->lb[a] + eps;
+        hi[a] = e->ub[a] - eps;
+        w->row[a] = 0;
+    }
+    for (j = 0, i = 0; j < nn; ++j) { /* the active set and the reduced system's right-hand side */
+        uint8_t any = 0;
         for (a = 0; a < nx; ++a, ++i) {
-            w->act[i] = (uint8_t)((w->X[i] <= e->lb[a] + eps && w->G[i] > 0)
-                                  || (w->X[i] >= e->ub[a] - eps && w->G[i] < 0));
+            uint8_t act = (uint8_t)((w->X[i] <= lo[a] && w->G[i] > 0) || (w->X[i] >= hi[a] && w->G[i] < 0));
+            w->act[i] = act;
+            w->B[i] = act ? (slip_real_t)0 : -w->G[i];
+            any |= act;
         }
+        w->node_act[j] = any;
     }
     if (!mhe_reduced_solve(e)) {
         return 0;
     }
+    /* the trial, the step's size and, per state (row of X), its largest change over the nodes (w->row) */
     for (j = 0, i = 0; j < nn; ++j) {
         for (a = 0; a < nx; ++a, ++i) {
             slip_real_t v;
@@ -677,15 +695,8 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
             w->X1[i] = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
             v = slip_abs(w->X1[i] - w->X[i]);
             st = v > st ? v : st;
+            w->row[a] = v > w->row[a] ? v : w->row[a];
         }
-    }
-    for (a = 0; a < nx; ++a) { /* per state (row of X), the full step's largest change over the nodes */
-        slip_real_t r = 0;
-        for (j = 0; j < nn; ++j) {
-            slip_real_t v = slip_abs(w->X1[a + j * nx] - w->X[a + j * nx]);
-            r = v > r ? v : r;
-        }
-        w->row[a] = r;
     }
     w->dec = dec;
     *step = st;

@@ -165,7 +165,7 @@ typedef struct slip_mhe_work {
     slip_real_t *res[SLIP_MHE_SZ_RES_MAX];            /**< output pointers of a stage function */
     int32_t iw[SLIP_MHE_SZ_IW_MAX];                   /**< integer work */
     slip_real_t w[SLIP_MHE_SZ_W_MAX];                 /**< real work */
-    slip_real_t out[2 * SLIP_NX_MAX];                 /**< the gradient outputs of one mhe_stage call */
+    slip_real_t out[SLIP_NX_MAX];                     /**< g_prev of one mhe_stage call (its g goes to G) */
     slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
     slip_real_t X1[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the iteration's trial point (nx, N+1) */
     slip_real_t X0[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the window's warm start (nx, N+1) */
@@ -187,6 +187,7 @@ typedef struct slip_mhe_work {
     slip_real_t Ct[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
     slip_real_t blk0[SLIP_NX_MAX * SLIP_NX_MAX];      /**< zeros (node N's successor in the back substitution) */
     uint8_t act[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];    /**< 1 for an active bound (Bertsekas' projected active set) */
+    uint8_t node_act[SLIP_MHE_NODES_MAX];             /**< 1 for a node with an active bound (its blocks reduced) */
     slip_real_t dec;                                  /**< predicted decrease on the free variables */
     slip_real_t f_sys;                                /**< the cost at the point of the system in G, Hc, ... */
     int32_t sys_valid;                                /**< 1: G, Hc, Hp, He hold the system at the iterate X */
