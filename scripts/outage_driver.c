@@ -30,7 +30,11 @@ static void mhe_covariance(double *P, int32_t nx)
     int32_t i, j, k;
     const slip_real_t *a;
 #if SLIP_MODEL_TYPES_VERSION >= 5
+#ifdef SLIP_MHE_LBUF_RING
+    a = mhe.Lbuf + ((mhe.lhead + mhe.count - 1) % (mhe.N + 1)) * nx * nx; /* a ring */
+#else
     a = mhe.Lbuf + (mhe.count - 1) * nx * nx;
+#endif
     for (j = 0; j < nx; ++j) {
         for (i = 0; i < nx; ++i) {
             double s = 0;

@@ -230,6 +230,7 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const sli
         x0[i] = mhe_local(e, i) ? x0_abs[i] - e->origin[i] : x0_abs[i]; /* bit for bit off (-0 kept) */
     }
     e->count = 1;
+    e->lhead = 0;
     memset(e->U, 0, sizeof e->U);
     memset(e->Z, 0, sizeof e->Z);
     memset(e->M, 0, sizeof e->M);
@@ -388,6 +389,19 @@ const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe)
     return mhe == NULL || mhe->magic != SLIP_MAGIC_MHE ? NULL : mhe->x_abs;
 }
 
+/* Node j's arrival covariance factor in the ring Lbuf. */
+static slip_real_t *mhe_lfactor(slip_mhe_t *e, int32_t j)
+{
+    int32_t nx = e->model->nx, k = e->lhead + j;
+    return e->Lbuf + (k > e->N ? k - e->N - 1 : k) * nx * nx;
+}
+
+/* Node 0's: the arrival cost's Lbar. */
+static const slip_real_t *mhe_lbar(slip_mhe_t *e)
+{
+    return mhe_lfactor(e, 0);
+}
+
 /* Python's put(): when the window is full, shift every column left by one; then column c = col. */
 static void mhe_put(slip_real_t *a, int32_t rows, int32_t nn, int full, int32_t c, const slip_real_t *col)
 {
@@ -449,7 +463,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     int32_t j;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
-    w->arg[2] = e->Lbuf;
+    w->arg[2] = mhe_lbar(e);
     w->res[0] = &c;
     if (!mhe_eval(e->fn[2], w)) {
         return 0;
@@ -478,7 +492,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     const slip_real_t *gp = w->out;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
-    w->arg[2] = e->Lbuf;
+    w->arg[2] = mhe_lbar(e);
     w->res[0] = &c;
     w->res[1] = w->G;
     w->res[2] = w->Hc; /* node 0's "H_cc": the arrival cost's */
@@ -805,7 +819,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     }
     /* EKF step from the previous estimate and the newest covariance: arrival covariance and fallback; the
      * newest measurement gated against its prediction first (Python's MHE._step) */
-    L_last = mhe->Lbuf + (mhe->count - 1) * nx * nx;
+    L_last = mhe_lfactor(mhe, mhe->count - 1);
     wk->dt = dt;
     s = mhe_arrival_eval(mhe, u, L_last, wk->mask);
     if (s == SLIP_OK) {
@@ -867,7 +881,10 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     mhe_put(mhe->DT, 1, nn, full, c, &wk->dt);
     mhe_put(mhe->Z, nz, nn, full, c, wk->z);
     mhe_put(mhe->M, nz, nn, full, c, wk->mask);
-    mhe_put(mhe->Lbuf, nx * nx, nn, full, c, w->L_new);
+    if (full) { /* the ring turns: node 0's factor leaves, its slot becomes node N's */
+        mhe->lhead = mhe->lhead == N ? 0 : mhe->lhead + 1;
+    }
+    memcpy(mhe_lfactor(mhe, c), w->L_new, (size_t)(nx * nx) * sizeof *w->L_new);
     mhe_put(mhe->Xhat, nx, nn, full, c, x_ekf); /* column c replaced by the MHE estimate below */
     for (j = 0; j < nn; ++j) {
         w->node[j] = j <= c ? (slip_real_t)1 : (slip_real_t)0;
@@ -1005,10 +1022,11 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
             out->x_ekf[i] = mhe_local(mhe, i) ? x_ekf[i] + mhe->origin[i] : x_ekf[i];
         }
         memcpy(out->observable, obs, (size_t)nx * sizeof *obs);
+        const slip_real_t *lbar = mhe_lbar(mhe);
         for (i = 0; i < nx; ++i) { /* diag(Lbar Lbar^T), summed as Python's factor_diag */
             slip_real_t d = 0;
             for (j = 0; j <= i; ++j) {
-                d += mhe->Lbuf[i + j * nx] * mhe->Lbuf[i + j * nx];
+                d += lbar[i + j * nx] * lbar[i + j * nx];
             }
             out->p_bar_diag[i] = d;
         }

@@ -883,6 +883,12 @@ static void test_smo(const slip_model_t *m)
 
 static slip_mhe_t mhe, mhe_copy;
 
+/* The newest window sample's arrival covariance factor (Lbuf is a ring from lhead). */
+static slip_real_t *mhe_newest_factor(slip_mhe_t *e)
+{
+    return e->Lbuf + ((e->lhead + e->count - 1) % (e->N + 1)) * e->model->nx * e->model->nx;
+}
+
 /* Everything but the scratch equals the saved copy's (window, arrival history, estimate, count). */
 /* The MHE's state: every member before its work area, except the health counters (a rejected step
  * counts itself in rejected_steps, as the Kalman filters' do; the estimator state stays). */
@@ -1139,11 +1145,11 @@ static void test_mhe(const slip_model_t *m)
     CHECK_STATUS(slip_mhe_step(&mhe, u, z, NULL, m->dt_max * 2, &out), SLIP_ERR_RANGE);
     CHECK(mhe_same_state(&mhe, &mhe_copy));
     /* the arrival EKF step is not finite (a NaN in its factor, not possible through the API): rejected */
-    mhe.Lbuf[(mhe.count - 1) * nx * nx] = (slip_real_t)NAN;
+    mhe_newest_factor(&mhe)[0] = (slip_real_t)NAN;
     memcpy(&mhe_copy, &mhe, sizeof mhe);
     CHECK(slip_status_is_error(slip_mhe_step(&mhe, u, z, NULL, dt, &out)));
     CHECK(mhe_same_state(&mhe, &mhe_copy));
-    mhe.Lbuf[(mhe.count - 1) * nx * nx] = mhe.l0[0];
+    mhe_newest_factor(&mhe)[0] = mhe.l0[0];
 
     /* all measurements masked: prediction only, flagged */
     sprintf(context, "%s mhe masked", m->name);

@@ -562,6 +562,9 @@ typedef struct slip_mhe_out {
     uint32_t warnings;                     /**< bitmask of SLIP_WARN_* of this step */
 } slip_mhe_out_t;
 
+/** slip_mhe_t::Lbuf is a ring (slip_mhe_t::lhead); without this macro, node j's factor is slot j. */
+#define SLIP_MHE_LBUF_RING 1
+
 /** State of an MHE. Caller-owned (large: the window and its scratch); treat the members as private. */
 typedef struct slip_mhe {
     uint32_t magic;                        /**< set by init */
@@ -595,8 +598,10 @@ typedef struct slip_mhe {
     slip_real_t Z[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX];  /**< (nz, N+1) measurements (masked entries 0) */
     slip_real_t M[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX];  /**< (nz, N+1) measurement masks */
     slip_real_t Xhat[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< (nx, N+1) filtered estimate per window sample */
-    /** per window sample, the lower Cholesky factor of the arrival EKF's covariance (nx*nx each) */
+    /** per window sample, the lower Cholesky factor of the arrival EKF's covariance (nx*nx each), a ring:
+     *  node j's in slot (lhead + j) mod (N+1) (the window slides without moving the factors) */
     slip_real_t Lbuf[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    int32_t lhead;                         /**< the slot of node 0 in Lbuf (SLIP_MHE_LBUF_RING) */
     slip_real_t Xwin[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< (nx, N+1) last window solution (warm start) */
     slip_mhe_work_t work;                  /**< scratch */
 } slip_mhe_t;
