@@ -22,7 +22,7 @@ PRECISIONS: dict[str, tuple[str, str]] = {"double": ("d", "double"), "float": ("
 #: The model-agnostic header with the descriptor types (one per output folder).
 TYPES_HEADER = "slip_model_types.h"
 #: Version of the descriptor layout in slip_model_types.h (SLIP_MODEL_TYPES_VERSION).
-TYPES_VERSION = 6
+TYPES_VERSION = 7
 CASADI_INT = "int32_t"
 DEFAULT_OUT = "generated"
 

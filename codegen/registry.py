@@ -206,11 +206,12 @@ ESTIMATORS: tuple[EstimatorCodegen, ...] = (
         name="mhe",
         builder="slipest.codegen.registry:mhe_functions",
         functions=("mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost", "mhe_factor0", "mhe_factor",
-                   "mhe_back"),
+                   "mhe_back", "mhe_predict"),
         summary="MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, "
                 "gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation "
                 "(runtime_c/src/mhe.c solves the "
-                "window with them, any N); default window at the MHE runner's default N",
+                "window with them, any N), the new node's prediction f_disc; default window at the MHE runner's "
+                "default N",
         constants="slipest.codegen.registry:mhe_constants",
         defaults=MHE_DEFAULTS,
     ),

@@ -62,7 +62,7 @@ extern "C" {
 #endif
 
 /** Layout version of the structs below. */
-#define SLIP_MODEL_TYPES_VERSION 6
+#define SLIP_MODEL_TYPES_VERSION 7
 
 /** Largest divergence window of the gate's health test (slipest.models.health.WINDOW_MAX). */
 #define SLIP_HEALTH_WINDOW_MAX 64
@@ -189,6 +189,7 @@ typedef struct slip_model_d {
     const slip_function_d_t *mhe_factor0;  /**< mhe: mhe_factor0, NULL if not generated */
     const slip_function_d_t *mhe_factor;  /**< mhe: mhe_factor, NULL if not generated */
     const slip_function_d_t *mhe_back;  /**< mhe: mhe_back, NULL if not generated */
+    const slip_function_d_t *mhe_predict;  /**< mhe: mhe_predict, NULL if not generated */
     const slip_smo_defaults_d_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_d_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
     const slip_health_defaults_d_t *health_defaults;  /**< gate and divergence test defaults (slipest.models.health) */
@@ -316,6 +317,7 @@ typedef struct slip_model_f {
     const slip_function_f_t *mhe_factor0;  /**< mhe: mhe_factor0, NULL if not generated */
     const slip_function_f_t *mhe_factor;  /**< mhe: mhe_factor, NULL if not generated */
     const slip_function_f_t *mhe_back;  /**< mhe: mhe_back, NULL if not generated */
+    const slip_function_f_t *mhe_predict;  /**< mhe: mhe_predict, NULL if not generated */
     const slip_smo_defaults_f_t *smo_defaults;  /**< smo: its defaults, NULL if not generated */
     const slip_mhe_defaults_f_t *mhe_defaults;  /**< mhe: its defaults, NULL if not generated */
     const slip_health_defaults_f_t *health_defaults;  /**< gate and divergence test defaults (slipest.models.health) */

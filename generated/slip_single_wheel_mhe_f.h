@@ -4,7 +4,7 @@
  * model:      single_wheel (slipest.models.single_wheel.SingleWheel)
  * parameters: r [m], min_speed [m/s] (run-time input p)
  * spec hash:  8b45dade2001f072 (structure)
- * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
+ * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N), the new node's prediction f_disc; default window at the MHE runner's default N)
  * precision:  float (casadi_real float, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model single_wheel   (--out DIR for another folder than generated/)
@@ -152,6 +152,24 @@ int slip_single_wheel_mhe_back_f_work_bytes(int32_t *sz_arg, int32_t* sz_res, in
 #define slip_single_wheel_mhe_back_f_SZ_RES 1
 #define slip_single_wheel_mhe_back_f_SZ_IW 0
 #define slip_single_wheel_mhe_back_f_SZ_W 0
+int slip_single_wheel_mhe_predict_f(const float** arg, float** res, int32_t* iw, float* w, int mem);
+int slip_single_wheel_mhe_predict_f_checkout(void);
+void slip_single_wheel_mhe_predict_f_release(int mem);
+void slip_single_wheel_mhe_predict_f_incref(void);
+void slip_single_wheel_mhe_predict_f_decref(void);
+int32_t slip_single_wheel_mhe_predict_f_n_in(void);
+int32_t slip_single_wheel_mhe_predict_f_n_out(void);
+float slip_single_wheel_mhe_predict_f_default_in(int32_t i);
+const char* slip_single_wheel_mhe_predict_f_name_in(int32_t i);
+const char* slip_single_wheel_mhe_predict_f_name_out(int32_t i);
+const int32_t* slip_single_wheel_mhe_predict_f_sparsity_in(int32_t i);
+const int32_t* slip_single_wheel_mhe_predict_f_sparsity_out(int32_t i);
+int slip_single_wheel_mhe_predict_f_work(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+int slip_single_wheel_mhe_predict_f_work_bytes(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+#define slip_single_wheel_mhe_predict_f_SZ_ARG 4
+#define slip_single_wheel_mhe_predict_f_SZ_RES 1
+#define slip_single_wheel_mhe_predict_f_SZ_IW 0
+#define slip_single_wheel_mhe_predict_f_SZ_W 0
 void slip_single_wheel_mhe_f_casadi_version(int* major, int* minor, int* patch);
 int slip_single_wheel_mhe_f_casadi_int_size(void);
 int slip_single_wheel_mhe_f_casadi_real_size(void);

@@ -136,6 +136,12 @@ static const char *const slip_single_wheel_f_mhe_back_name_out[1] = {"d"};
 static const int32_t slip_single_wheel_f_mhe_back_numel_in[5] = {25, 5, 25, 5, 5};
 static const int32_t slip_single_wheel_f_mhe_back_numel_out[1] = {5};
 #endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_single_wheel_f_mhe_predict_name_in[4] = {"x", "u", "dt", "p"};
+static const char *const slip_single_wheel_f_mhe_predict_name_out[1] = {"x_next"};
+static const int32_t slip_single_wheel_f_mhe_predict_numel_in[4] = {5, 2, 1, 2};
+static const int32_t slip_single_wheel_f_mhe_predict_numel_out[1] = {5};
+#endif
 
 /* Position of each function in slip_single_wheel_f_functions (with the estimators left in) */
 enum slip_single_wheel_f_function_index {
@@ -180,6 +186,9 @@ enum slip_single_wheel_f_function_index {
 #endif
 #if SLIPEST_WITH_MHE
     slip_single_wheel_f_index_mhe_back,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_single_wheel_f_index_mhe_predict,
 #endif
     slip_single_wheel_f_n_functions
 };
@@ -255,6 +264,11 @@ static const slip_function_f_t slip_single_wheel_f_functions[slip_single_wheel_f
     {"mhe_back", "mhe", "slip_single_wheel_mhe_back_f", slip_single_wheel_mhe_back_f,
      5, 1, slip_single_wheel_f_mhe_back_name_in, slip_single_wheel_f_mhe_back_name_out, slip_single_wheel_f_mhe_back_numel_in, slip_single_wheel_f_mhe_back_numel_out,
      5, 1, 0, 0},
+#endif
+#if SLIPEST_WITH_MHE
+    {"mhe_predict", "mhe", "slip_single_wheel_mhe_predict_f", slip_single_wheel_mhe_predict_f,
+     4, 1, slip_single_wheel_f_mhe_predict_name_in, slip_single_wheel_f_mhe_predict_name_out, slip_single_wheel_f_mhe_predict_numel_in, slip_single_wheel_f_mhe_predict_numel_out,
+     4, 1, 0, 0},
 #endif
     {0}
 };
@@ -410,6 +424,11 @@ const slip_model_f_t slip_single_wheel_model_f = {
     .mhe_back = &slip_single_wheel_f_functions[slip_single_wheel_f_index_mhe_back],
 #else
     .mhe_back = NULL,
+#endif
+#if SLIPEST_WITH_MHE
+    .mhe_predict = &slip_single_wheel_f_functions[slip_single_wheel_f_index_mhe_predict],
+#else
+    .mhe_predict = NULL,
 #endif
 #if SLIPEST_WITH_SMO
     .smo_defaults = &slip_single_wheel_f_smo_defaults,

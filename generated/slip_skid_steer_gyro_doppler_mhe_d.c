@@ -4,7 +4,7 @@
  * model:      skid_steer_gyro_doppler (slipest.models.skid_steer.SkidSteerGyroDoppler)
  * parameters: r [m], b [m], min_wheel_speed [rad/s], velocity_x [m], velocity_y [m] (run-time input p)
  * spec hash:  f82b63a8279e82f2 (structure)
- * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
+ * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N), the new node's prediction f_disc; default window at the MHE runner's default N)
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer_gyro_doppler   (--out DIR for another folder than generated/)
@@ -50,6 +50,7 @@ extern "C" {
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
@@ -3990,6 +3991,179 @@ int slip_skid_steer_gyro_doppler_mhe_back_d_work(casadi_int *sz_arg, casadi_int*
 
 int slip_skid_steer_gyro_doppler_mhe_back_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* slip_skid_steer_gyro_doppler_mhe_predict_d:(x[7],u[2],dt,p[5])->(x_next[7]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16;
+  a00=arg[0][0];
+  a01=arg[2][0];
+  a02=6.;
+  a02=(a01/a02);
+  a03=arg[3][0];
+  a04=arg[1][0];
+  a04=(a03*a04);
+  a05=1.;
+  a06=arg[0][3];
+  a07=(a05-a06);
+  a04=(a04*a07);
+  a07=arg[1][1];
+  a03=(a03*a07);
+  a07=arg[0][4];
+  a05=(a05-a07);
+  a03=(a03*a05);
+  a05=(a04+a03);
+  a08=2.;
+  a05=(a05/a08);
+  a09=arg[0][2];
+  a10=cos(a09);
+  a11=arg[0][5];
+  a12=sin(a11);
+  a13=5.0000000000000000e-01;
+  a14=cos(a11);
+  a14=(a08/a14);
+  a13=(a13*a14);
+  a12=(a12*a13);
+  a13=sin(a09);
+  a14=(a12*a13);
+  a14=(a10-a14);
+  a14=(a05*a14);
+  a08=(a01/a08);
+  a03=(a03-a04);
+  a04=arg[3][1];
+  a03=(a03/a04);
+  a08=(a08*a03);
+  a08=(a09+a08);
+  a04=cos(a08);
+  a08=sin(a08);
+  a15=(a12*a08);
+  a15=(a04-a15);
+  a15=(a05*a15);
+  a15=(2.*a15);
+  a14=(a14+a15);
+  a14=(a14+a15);
+  a01=(a01*a03);
+  a01=(a09+a01);
+  a15=cos(a01);
+  a01=sin(a01);
+  a16=(a12*a01);
+  a16=(a15-a16);
+  a16=(a05*a16);
+  a14=(a14+a16);
+  a14=(a02*a14);
+  a00=(a00+a14);
+  res[0][0]=a00;
+  a00=arg[0][1];
+  a10=(a12*a10);
+  a13=(a13+a10);
+  a13=(a05*a13);
+  a04=(a12*a04);
+  a08=(a08+a04);
+  a08=(a05*a08);
+  a08=(2.*a08);
+  a13=(a13+a08);
+  a13=(a13+a08);
+  a12=(a12*a15);
+  a01=(a01+a12);
+  a05=(a05*a01);
+  a13=(a13+a05);
+  a13=(a02*a13);
+  a00=(a00+a13);
+  res[0][1]=a00;
+  a00=3.;
+  a00=(a00*a03);
+  a13=(2.*a03);
+  a00=(a00+a13);
+  a00=(a00+a03);
+  a02=(a02*a00);
+  a09=(a09+a02);
+  res[0][2]=a09;
+  res[0][3]=a06;
+  res[0][4]=a07;
+  res[0][5]=a11;
+  a11=arg[0][6];
+  res[0][6]=a11;
+  return 0;
+}
+
+int slip_skid_steer_gyro_doppler_mhe_predict_d(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f7(arg, res, iw, w, mem);
+}
+
+int slip_skid_steer_gyro_doppler_mhe_predict_d_checkout(void) {
+  return 0;
+}
+
+void slip_skid_steer_gyro_doppler_mhe_predict_d_release(int mem) {
+  (void)mem;
+}
+
+void slip_skid_steer_gyro_doppler_mhe_predict_d_incref(void) {
+}
+
+void slip_skid_steer_gyro_doppler_mhe_predict_d_decref(void) {
+}
+
+casadi_int slip_skid_steer_gyro_doppler_mhe_predict_d_n_in(void) { return 4;}
+
+casadi_int slip_skid_steer_gyro_doppler_mhe_predict_d_n_out(void) { return 1;}
+
+casadi_real slip_skid_steer_gyro_doppler_mhe_predict_d_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_gyro_doppler_mhe_predict_d_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "dt";
+    case 3: return "p";
+    default: return 0;
+  }
+}
+
+const char* slip_skid_steer_gyro_doppler_mhe_predict_d_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "x_next";
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_gyro_doppler_mhe_predict_d_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    case 3: return casadi_s5;
+    default: return 0;
+  }
+}
+
+const casadi_int* slip_skid_steer_gyro_doppler_mhe_predict_d_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+int slip_skid_steer_gyro_doppler_mhe_predict_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int slip_skid_steer_gyro_doppler_mhe_predict_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

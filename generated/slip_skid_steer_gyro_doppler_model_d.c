@@ -136,6 +136,12 @@ static const char *const slip_skid_steer_gyro_doppler_d_mhe_back_name_out[1] = {
 static const int32_t slip_skid_steer_gyro_doppler_d_mhe_back_numel_in[5] = {49, 7, 49, 7, 7};
 static const int32_t slip_skid_steer_gyro_doppler_d_mhe_back_numel_out[1] = {7};
 #endif
+#if SLIPEST_WITH_MHE
+static const char *const slip_skid_steer_gyro_doppler_d_mhe_predict_name_in[4] = {"x", "u", "dt", "p"};
+static const char *const slip_skid_steer_gyro_doppler_d_mhe_predict_name_out[1] = {"x_next"};
+static const int32_t slip_skid_steer_gyro_doppler_d_mhe_predict_numel_in[4] = {7, 2, 1, 5};
+static const int32_t slip_skid_steer_gyro_doppler_d_mhe_predict_numel_out[1] = {7};
+#endif
 
 /* Position of each function in slip_skid_steer_gyro_doppler_d_functions (with the estimators left in) */
 enum slip_skid_steer_gyro_doppler_d_function_index {
@@ -180,6 +186,9 @@ enum slip_skid_steer_gyro_doppler_d_function_index {
 #endif
 #if SLIPEST_WITH_MHE
     slip_skid_steer_gyro_doppler_d_index_mhe_back,
+#endif
+#if SLIPEST_WITH_MHE
+    slip_skid_steer_gyro_doppler_d_index_mhe_predict,
 #endif
     slip_skid_steer_gyro_doppler_d_n_functions
 };
@@ -255,6 +264,11 @@ static const slip_function_d_t slip_skid_steer_gyro_doppler_d_functions[slip_ski
     {"mhe_back", "mhe", "slip_skid_steer_gyro_doppler_mhe_back_d", slip_skid_steer_gyro_doppler_mhe_back_d,
      5, 1, slip_skid_steer_gyro_doppler_d_mhe_back_name_in, slip_skid_steer_gyro_doppler_d_mhe_back_name_out, slip_skid_steer_gyro_doppler_d_mhe_back_numel_in, slip_skid_steer_gyro_doppler_d_mhe_back_numel_out,
      5, 1, 0, 0},
+#endif
+#if SLIPEST_WITH_MHE
+    {"mhe_predict", "mhe", "slip_skid_steer_gyro_doppler_mhe_predict_d", slip_skid_steer_gyro_doppler_mhe_predict_d,
+     4, 1, slip_skid_steer_gyro_doppler_d_mhe_predict_name_in, slip_skid_steer_gyro_doppler_d_mhe_predict_name_out, slip_skid_steer_gyro_doppler_d_mhe_predict_numel_in, slip_skid_steer_gyro_doppler_d_mhe_predict_numel_out,
+     4, 1, 0, 0},
 #endif
     {0}
 };
@@ -410,6 +424,11 @@ const slip_model_d_t slip_skid_steer_gyro_doppler_model_d = {
     .mhe_back = &slip_skid_steer_gyro_doppler_d_functions[slip_skid_steer_gyro_doppler_d_index_mhe_back],
 #else
     .mhe_back = NULL,
+#endif
+#if SLIPEST_WITH_MHE
+    .mhe_predict = &slip_skid_steer_gyro_doppler_d_functions[slip_skid_steer_gyro_doppler_d_index_mhe_predict],
+#else
+    .mhe_predict = NULL,
 #endif
 #if SLIPEST_WITH_SMO
     .smo_defaults = &slip_skid_steer_gyro_doppler_d_smo_defaults,

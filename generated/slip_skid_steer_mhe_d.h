@@ -4,7 +4,7 @@
  * model:      skid_steer (slipest.models.skid_steer.SkidSteer)
  * parameters: r [m], b [m], min_wheel_speed [rad/s] (run-time input p)
  * spec hash:  6d182ef95b93936e (structure)
- * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N); default window at the MHE runner's default N)
+ * estimator:  mhe (MHE stage functions, slipest.models.mhe.stage_functions: the arrival cost and one stage's cost, gradient and Gauss-Newton blocks, their costs alone, one node of the block Cholesky factorisation (runtime_c/src/mhe.c solves the window with them, any N), the new node's prediction f_disc; default window at the MHE runner's default N)
  * precision:  double (casadi_real double, casadi_int int32_t)
  * generator:  slipest.codegen, casadi 3.8.2
  * regenerate: slipest codegen --model skid_steer   (--out DIR for another folder than generated/)
@@ -152,6 +152,24 @@ int slip_skid_steer_mhe_back_d_work_bytes(int32_t *sz_arg, int32_t* sz_res, int3
 #define slip_skid_steer_mhe_back_d_SZ_RES 1
 #define slip_skid_steer_mhe_back_d_SZ_IW 0
 #define slip_skid_steer_mhe_back_d_SZ_W 0
+int slip_skid_steer_mhe_predict_d(const double** arg, double** res, int32_t* iw, double* w, int mem);
+int slip_skid_steer_mhe_predict_d_checkout(void);
+void slip_skid_steer_mhe_predict_d_release(int mem);
+void slip_skid_steer_mhe_predict_d_incref(void);
+void slip_skid_steer_mhe_predict_d_decref(void);
+int32_t slip_skid_steer_mhe_predict_d_n_in(void);
+int32_t slip_skid_steer_mhe_predict_d_n_out(void);
+double slip_skid_steer_mhe_predict_d_default_in(int32_t i);
+const char* slip_skid_steer_mhe_predict_d_name_in(int32_t i);
+const char* slip_skid_steer_mhe_predict_d_name_out(int32_t i);
+const int32_t* slip_skid_steer_mhe_predict_d_sparsity_in(int32_t i);
+const int32_t* slip_skid_steer_mhe_predict_d_sparsity_out(int32_t i);
+int slip_skid_steer_mhe_predict_d_work(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+int slip_skid_steer_mhe_predict_d_work_bytes(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
+#define slip_skid_steer_mhe_predict_d_SZ_ARG 4
+#define slip_skid_steer_mhe_predict_d_SZ_RES 1
+#define slip_skid_steer_mhe_predict_d_SZ_IW 0
+#define slip_skid_steer_mhe_predict_d_SZ_W 0
 void slip_skid_steer_mhe_d_casadi_version(int* major, int* minor, int* patch);
 int slip_skid_steer_mhe_d_casadi_int_size(void);
 int slip_skid_steer_mhe_d_casadi_real_size(void);

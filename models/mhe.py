@@ -236,7 +236,7 @@ def cost_function(model: Model, N: int) -> ca.Function:
 
 #: The per-stage functions the C runtime's structured MHE calls (runtime_c/src/mhe.c), by name.
 STAGE_FUNCTIONS = ("mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost", "mhe_factor0", "mhe_factor",
-                   "mhe_back")
+                   "mhe_back", "mhe_predict")
 _STAGE_IN = ["x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"]
 
 
@@ -332,7 +332,9 @@ def stage_functions(model: Model) -> dict[str, ca.Function]:
       predecessor; dense), node N's back step with ``Ct = 0``. ``min_pivot``: the smallest pivot (<= 0 or
       NaN: not positive definite). Generated on the structural nonzeros of the stage's blocks (e.g. the
       coupling block ``A^T B = -F^T W^-1`` is lower triangular for the skid-steer, so ``Ct`` is too);
-      as loops over dense blocks in the runtime the factorisation took 5x the instructions.
+      as loops over dense blocks in the runtime the factorisation took 5x the instructions;
+    - ``mhe_predict(x, u, dt, p) -> x_next``: ``f_disc``, the new node's warm start from the previous
+      window's newest node (:meth:`MHE._step`'s ``x_pred``).
 
     The matrices are dense (column-major); the wrap's derivative is 1 (its ceil is piecewise constant).
     """
@@ -361,7 +363,10 @@ def stage_functions(model: Model) -> dict[str, ca.Function]:
         Hpp, Hpc, Hcc = A.T @ A, A.T @ B, B.T @ B
         factor0, factor, back = _block_cholesky_functions(nx, Hcc.sparsity() + ca.Sparsity.diag(nx), Hpp.sparsity(),
                                                           Hpc.sparsity())
-        return dict(zip(STAGE_FUNCTIONS, (arr, stage, arr_cost, stage_cost, factor0, factor, back)))
+        xp, up, dtp, pp = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("dt"), ca.SX.sym("p", model.n_p)
+        predict = ca.Function("mhe_predict", [xp, up, dtp, pp], [ca.cse(model.f_disc(xp, up, dtp, pp))],
+                              ["x", "u", "dt", "p"], ["x_next"])
+        return dict(zip(STAGE_FUNCTIONS, (arr, stage, arr_cost, stage_cost, factor0, factor, back, predict)))
 
     return _cached(("stages", _model_key(model)), build)
 

@@ -7,6 +7,7 @@
  *   mhe_arrival_cost, mhe_stage_cost                                    the costs alone (line search)
  * and the model's ekf_step (arrival covariance recursion, as its Cholesky factor Lbar, and fallback estimate).
  *   mhe_factor, mhe_back                                                one node of the block Cholesky
+ *   mhe_predict(x, u, dt, p) -> x_next                                  f_disc: the new node's warm start
  * One Gauss-Newton iteration (slipest.models.mhe._projected_gn, the same formulas) assembles the
  * gradient and the block-tridiagonal Gauss-Newton matrix from the stages, takes Bertsekas' projected
  * active set, and solves the reduced system by a block Cholesky factorisation (the Riccati recursion of
@@ -42,6 +43,11 @@ static const char *const factor_in[] = {"Hc", "Hp", "He", "Lp", "b", "yp", NULL}
 static const char *const factor_out[] = {"L", "Ct", "y", "inv", "min_pivot", NULL};
 static const char *const back_in[] = {"L", "inv", "Ct", "y", "dn", NULL};
 static const char *const back_out[] = {"d", NULL};
+static const char *const predict_in[] = {"x", "u", "dt", "p", NULL};
+static const char *const predict_out[] = {"x_next", NULL};
+
+/* The generated functions of slip_mhe_t::fn, in this order: the names in mhe_functions. */
+#define MHE_NFN 8
 
 enum { EKF_X, EKF_L, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 
@@ -58,11 +64,11 @@ enum { EKF_X, EKF_L, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 #define MHE_LS_RTOL ((slip_real_t)d->ls_rtol)
 #endif
 
-/* The six stage functions and the EKF step of the model, checked against this build's capacities. 0 if unusable. */
+/* The MHE's generated functions (fn) and the EKF step of the model, checked against this build's capacities. 0 if unusable. */
 static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const slip_function_t **ekf)
 {
-    static const char *const names[7] = {"mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost",
-                                         "mhe_factor0", "mhe_factor", "mhe_back"};
+    static const char *const names[MHE_NFN] = {"mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost",
+                                               "mhe_factor0", "mhe_factor", "mhe_back", "mhe_predict"};
     int32_t nx, nu, nz, np, i;
     if (m == NULL || m->nx < 1 || m->nx > SLIP_NX_MAX || m->nz < 0 || m->nz > SLIP_NZ_MAX || m->nu > SLIP_NU_MAX
         || m->mhe_defaults == NULL) {
@@ -72,7 +78,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
     nu = m->nu;
     nz = m->nz;
     np = m->n_params;
-    for (i = 0; i < 7; ++i) {
+    for (i = 0; i < MHE_NFN; ++i) {
         f[i] = slip_model_function(m, names[i]);
     }
     *ekf = slip_model_function(m, "ekf_step");
@@ -87,6 +93,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
             || !slip_function_matches(f[2], arr_in, cost_out, &v) || !slip_function_matches(f[3], stage_in, cost_out, &v)
             || !slip_function_matches(f[4], factor0_in, factor0_out, &v)
             || !slip_function_matches(f[5], factor_in, factor_out, &v) || !slip_function_matches(f[6], back_in, back_out, &v)
+            || !slip_function_matches(f[7], predict_in, predict_out, &v)
             || !slip_function_matches(*ekf, slip_kalman_in, slip_kalman_out, &vk)) {
             return 0;
         }
@@ -134,6 +141,10 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
         if (f[6]->numel_out[0] != nx) {
             return 0;
         }
+        if (f[7]->numel_in[0] != nx || f[7]->numel_in[1] != nu || f[7]->numel_in[2] != 1 || f[7]->numel_in[3] != np
+            || f[7]->numel_out[0] != nx) { /* mhe_predict (x, u, dt, p) -> x_next */
+            return 0;
+        }
         if ((*ekf)->numel_in[0] != nx || (*ekf)->numel_in[1] != nx * nx || (*ekf)->numel_in[2] != nu
             || (*ekf)->numel_in[3] != nz || (*ekf)->numel_in[8] != np || (*ekf)->numel_out[EKF_X] != nx
             || (*ekf)->numel_out[EKF_L] != nx * nx || (*ekf)->numel_out[EKF_OBS] != nx
@@ -146,7 +157,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
 
 int32_t slip_mhe_horizon(const slip_model_t *model)
 {
-    const slip_function_t *f[7], *ekf;
+    const slip_function_t *f[MHE_NFN], *ekf;
     int32_t N;
     if (!mhe_functions(model, f, &ekf)) {
         return 0;
@@ -251,7 +262,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     slip_health_t health;
     const slip_function_t *gate = NULL;
     slip_real_t params[SLIP_NP_MAX];
-    const slip_function_t *f[7], *ekf;
+    const slip_function_t *f[MHE_NFN], *ekf;
     const slip_mhe_defaults_t *d;
     const slip_real_t *q, *r, *p0;
     slip_real_t zeros[SLIP_NX_MAX];
@@ -328,7 +339,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     /* accepted */
     mhe->model = model;
     memcpy(mhe->params, params, sizeof params);
-    for (i = 0; i < 7; ++i) {
+    for (i = 0; i < MHE_NFN; ++i) {
         mhe->fn[i] = f[i];
     }
     for (i = 0; i < nx * nx; ++i) { /* node N's successor coupling in mhe_back */
@@ -858,21 +869,19 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     if (slip_health_starts(&mhe->health, &plan, m, w->obs, dt) > 0) { /* a held slip moving: the arrival's prior */
         slip_health_reopen(&plan, mhe->p0_diag, 1, nx, w->L_new, NULL);
     }
-    /* the new node's warm start: f_disc from the previous window's newest node, i.e. the same EKF step
-     * without measurements (K = 0: x_next = f_disc(x, u, dt), angles wrapped; the window residuals
-     * wrap every angle difference, so a 2 pi shift of an angle changes nothing) */
+    /* the new node's warm start: f_disc from the previous window's newest node (mhe_predict, Python's
+     * x_pred; it was the EKF step without measurements, K = 0, at 5x the instructions) */
     full = mhe->count == nn;
     c = full ? N : mhe->count; /* node of the new sample */
-    for (i = 0; i < nz; ++i) {
-        w->zero[i] = (slip_real_t)0;
-    }
-    wk->arg[0] = mhe->Xwin + (full ? N : c - 1) * nx;
-    wk->arg[3] = w->zero;
-    wk->arg[4] = w->zero;
-    if (mhe->ekf->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) {
+    w->arg[0] = mhe->Xwin + (full ? N : c - 1) * nx;
+    w->arg[1] = u;
+    w->arg[2] = &wk->dt;
+    w->arg[3] = mhe->params;
+    w->res[0] = w->x_pred;
+    if (!mhe_eval(mhe->fn[7], w)) {
         return SLIP_ERR_EVAL;
     }
-    x_pred = wk->res[EKF_X];
+    x_pred = w->x_pred;
     x_ekf = w->x_ekf;
     obs = w->obs;
 

@@ -196,7 +196,7 @@ typedef struct slip_mhe_work {
     slip_real_t x_ekf[SLIP_NX_MAX];                   /**< the EKF step's estimate (fallback) */
     slip_real_t obs[SLIP_NX_MAX];                     /**< the EKF step's observability flags */
     slip_real_t L_new[SLIP_NX_MAX * SLIP_NX_MAX];     /**< the EKF step's covariance factor */
-    slip_real_t zero[SLIP_NZ_MAX];                    /**< zeros: z and mask of the prediction-only EKF call */
+    slip_real_t x_pred[SLIP_NX_MAX];                  /**< the new node's prediction (mhe_predict) */
     slip_real_t row[SLIP_NX_MAX];                     /**< per state, the largest step over the nodes */
     slip_real_t prev_row[SLIP_NX_MAX];                /**< the same of the previous (full) step */
     uint32_t held;                                    /**< the EKF step's held warnings (stopped, unobserved) */
@@ -569,8 +569,9 @@ typedef struct slip_mhe_out {
 typedef struct slip_mhe {
     uint32_t magic;                        /**< set by init */
     const slip_model_t *model;             /**< the model */
-    /** its mhe_arrival, mhe_stage, mhe_arrival_cost, mhe_stage_cost, mhe_factor0, mhe_factor, mhe_back */
-    const slip_function_t *fn[7];
+    /** its mhe_arrival, mhe_stage, mhe_arrival_cost, mhe_stage_cost, mhe_factor0, mhe_factor, mhe_back,
+     *  mhe_predict */
+    const slip_function_t *fn[8];
     const slip_function_t *ekf;            /**< its ekf_step (arrival covariance and fallback) */
     const slip_function_t *gate;           /**< its ekf_gate (the newest measurement's gate; NULL with it off) */
     slip_health_t health;                  /**< gate, divergence test, counters */
@@ -609,7 +610,7 @@ typedef struct slip_mhe {
 /**
  * Initialise @p mhe for @p model with @p cfg (NULL: defaults), as Python's MHE(model, tuning) followed
  * by reset(x0). Needs the generated stage functions (mhe_arrival, mhe_stage, their _cost forms, mhe_factor0,
- * mhe_factor, mhe_back) and
+ * mhe_factor, mhe_back, mhe_predict) and
  * the model's ekf_step (the arrival covariance recursion); SLIP_ERR_MODEL if one is missing (the build
  * leaves the MHE out: SLIPEST_WITH_MHE=0) or does not fit this build; SLIP_ERR_ARGUMENT for an N
  * beyond slip_mhe_horizon_max(). On error @p mhe is unchanged.
