@@ -589,13 +589,19 @@ def mhe_back_inputs(model, functions, rng, n_cases=2):
     return [c[2] for c in _mhe_factor_cases(model, rng, n_cases)]
 
 
+def mhe_predict_inputs(model, functions, rng, n_cases=2):
+    """(x, u, dt, p) of stage 1's node of a plausible window."""
+    return [[st[1], st[2], st[3], st[10]] for st in (_mhe_node_inputs(model, rng)[1] for _ in range(n_cases))]
+
+
 #: Inputs for the numeric check of every generated function: a new estimator needs an entry here
 #: (test_every_generated_function_has_a_numeric_check).
 NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "ekf_gate": kalman_inputs,
                   "ukf_gate": kalman_inputs, "smo_init": smo_init_inputs,
                   "smo_step": smo_step_inputs, "smo_gate": smo_gate_inputs, "mhe_arrival": mhe_arrival_inputs, "mhe_stage": mhe_stage_inputs,
                   "mhe_arrival_cost": mhe_arrival_inputs, "mhe_stage_cost": mhe_stage_inputs,
-                  "mhe_factor0": mhe_factor0_inputs, "mhe_factor": mhe_factor_inputs, "mhe_back": mhe_back_inputs}
+                  "mhe_factor0": mhe_factor0_inputs, "mhe_factor": mhe_factor_inputs, "mhe_back": mhe_back_inputs,
+                  "mhe_predict": mhe_predict_inputs}
 FLOAT_RTOL = 1e-4
 #: Float outputs with a known larger rounding error, relative to the output's largest value:
 #: - the SMO's measured-rate proxies difference two positions of a few metres over dt (float keeps
