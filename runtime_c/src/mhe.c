@@ -618,15 +618,31 @@ static slip_real_t mhe_clip(slip_real_t v, slip_real_t lo, slip_real_t hi)
 }
 
 /* Bertsekas (1982) eq. (32) with the rounding allowance: Python's slipest.models.mhe._armijo at the
- * trial Xa (cost fa) of step a, w->GA / w->dec / f0 the iteration's at w->X. */
-static int mhe_armijo(const slip_mhe_t *e, const slip_real_t *Xa, slip_real_t f0, slip_real_t fa, slip_real_t a)
+ * trial Xa (cost fa) of step a, w->GA / w->dec / f0 the iteration's at w->X. @p finite: every X - Xa is
+ * finite; then the free variables' terms (GA = 0) are +-0 and left out: the same sum but for the sign
+ * of a zero, which the test's subtraction of the allowance (> 0, or a zero that compares equal) drops. */
+static int mhe_armijo(const slip_mhe_t *e, const slip_real_t *Xa, slip_real_t f0, slip_real_t fa, slip_real_t a,
+                      int finite)
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     const slip_mhe_work_t *w = &e->work;
-    int32_t i, n = e->model->nx * (e->N + 1);
+    int32_t i, j, k, nx = e->model->nx, n = nx * (e->N + 1);
     slip_real_t pred = a * w->dec;
-    for (i = 0; i < n; ++i) {
-        pred += w->GA[i] * (w->X[i] - Xa[i]);
+    if (finite) {
+        for (j = 0, i = 0; i < n; ++j, i += nx) { /* in the same order: node by node, the active ones */
+            if (!w->node_act[j]) {
+                continue;
+            }
+            for (k = i; k < i + nx; ++k) {
+                if (w->act[k]) {
+                    pred += w->GA[k] * (w->X[k] - Xa[k]);
+                }
+            }
+        }
+    } else {
+        for (i = 0; i < n; ++i) {
+            pred += w->GA[i] * (w->X[i] - Xa[i]);
+        }
     }
     return f0 - fa >= (slip_real_t)d->ls_sigma * pred - MHE_LS_RTOL * (1 + slip_abs(f0));
 }
@@ -673,7 +689,7 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j, a;
-    slip_real_t pg = 0, eps, st = 0, dec = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX];
+    slip_real_t pg = 0, eps, st = 0, dec = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX], sum = 0;
     if (!w->sys_valid && !mhe_system(e, w->X, &w->f_sys)) {
         return 0;
     }
@@ -721,6 +737,7 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
             v = slip_abs(w->X1[i] - w->X[i]);
             st = v > st ? v : st;
             w->row[a] = v > w->row[a] ? v : w->row[a];
+            sum += v; /* NaN or Inf if one |X1 - X| is (or overflows: then the Armijo test's full sum) */
         }
     }
     w->dec = dec;
@@ -746,7 +763,8 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         *f1 = w->f_sys;
         w->sys_valid = 1;
     }
-    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1 : (slip_real_t)0;
+    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1, sum - sum == 0) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1
+                                                                                                    : (slip_real_t)0;
     return 1;
 }
 
@@ -954,7 +972,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                 if (!mhe_cost(mhe, w->X1, &fa)) {
                     break;
                 }
-                if (mhe_armijo(mhe, w->X1, f0, fa, a)) {
+                if (mhe_armijo(mhe, w->X1, f0, fa, a, 0)) {
                     alpha = a;
                     cost = fa;
                     break;
