@@ -147,8 +147,17 @@ static uint32_t reduce_medium(float x, float *hi, float *lo)
     return (uint32_t)n & 3u;
 }
 
+/* The reduction and the kernels inlined into slip_sincosf (the models' trigonometry: the MHE calls it
+ * ~120 times a step, where the calls were a third of its instructions); sin, cos and tan call one
+ * out-of-line copy (flash). */
+#if defined(__GNUC__)
+#define SLIP_MATH_INLINE static inline __attribute__((always_inline))
+#else
+#define SLIP_MATH_INLINE static inline
+#endif
+
 /* sin(hi + lo) on |hi| <= pi/4, |lo| <= ulp(hi): hi + (lo + hi z P(z)), z = hi^2 */
-static float sin_kernel(float hi, float lo)
+SLIP_MATH_INLINE float sin_kernel_inline(float hi, float lo)
 {
     const float z = hi * hi;
     const float p = -0x1.555546p-3f + z * (0x1.11073ap-7f + z * -0x1.9943e0p-13f);
@@ -156,7 +165,7 @@ static float sin_kernel(float hi, float lo)
 }
 
 /* cos(hi + lo) = 1 - z/2 + z^2 P(z) - hi lo; 1 - z/2 with its rounding error kept (w + err) */
-static float cos_kernel(float hi, float lo)
+SLIP_MATH_INLINE float cos_kernel_inline(float hi, float lo)
 {
     const float z = hi * hi;
     const float hz = 0.5f * z;
@@ -169,7 +178,7 @@ static float cos_kernel(float hi, float lo)
  * TINY (instead of 0) when |x| < 2^-12: there sin x and tan x round to x (|x^3/3| < ulp(x)/4), and
  * returning x also keeps sin(-0) = -0, which the polynomial would lose (-0 + +0 is +0). */
 #define TINY 4u
-static uint32_t reduce(float x, float *hi, float *lo)
+SLIP_MATH_INLINE uint32_t reduce_inline(float x, float *hi, float *lo)
 {
     const uint32_t ix = bits_of(x);
     const uint32_t ax = ix & 0x7fffffffu;
@@ -187,6 +196,21 @@ static uint32_t reduce(float x, float *hi, float *lo)
         return 0u;
     }
     return reduce_large(ix, hi, lo);
+}
+
+static float sin_kernel(float hi, float lo)
+{
+    return sin_kernel_inline(hi, lo);
+}
+
+static float cos_kernel(float hi, float lo)
+{
+    return cos_kernel_inline(hi, lo);
+}
+
+static uint32_t reduce(float x, float *hi, float *lo)
+{
+    return reduce_inline(x, hi, lo);
 }
 
 float slip_sinf(float x)
@@ -212,14 +236,14 @@ slip_sincosf_t slip_sincosf(float x)
 {
     slip_sincosf_t r;
     float hi, lo, s, c;
-    const uint32_t n = reduce(x, &hi, &lo);
+    const uint32_t n = reduce_inline(x, &hi, &lo);
     if (n == TINY) { /* as slip_sinf; cos_kernel(x, 0) is slip_cosf's value there (n 0) */
         r.s = x;
-        r.c = cos_kernel(hi, lo);
+        r.c = cos_kernel_inline(hi, lo);
         return r;
     }
-    s = sin_kernel(hi, lo);
-    c = cos_kernel(hi, lo);
+    s = sin_kernel_inline(hi, lo);
+    c = cos_kernel_inline(hi, lo);
     /* slip_sinf: n odd takes cos, n & 2 negates; slip_cosf: n odd takes sin, (n + 1) & 2 negates */
     r.s = (n & 1u) ? c : s;
     r.c = (n & 1u) ? s : c;
