@@ -125,9 +125,9 @@ static const int32_t slip_skid_steer_gyro_doppler_f_mhe_factor0_numel_in[3] = {4
 static const int32_t slip_skid_steer_gyro_doppler_f_mhe_factor0_numel_out[4] = {49, 7, 7, 1};
 #endif
 #if SLIPEST_WITH_MHE
-static const char *const slip_skid_steer_gyro_doppler_f_mhe_factor_name_in[6] = {"Hc", "Hp", "He", "Lp", "b", "yp"};
+static const char *const slip_skid_steer_gyro_doppler_f_mhe_factor_name_in[7] = {"Hc", "Hp", "He", "Lp", "invp", "b", "yp"};
 static const char *const slip_skid_steer_gyro_doppler_f_mhe_factor_name_out[5] = {"L", "Ct", "y", "inv", "min_pivot"};
-static const int32_t slip_skid_steer_gyro_doppler_f_mhe_factor_numel_in[6] = {49, 49, 49, 49, 7, 7};
+static const int32_t slip_skid_steer_gyro_doppler_f_mhe_factor_numel_in[7] = {49, 49, 49, 49, 7, 7, 7};
 static const int32_t slip_skid_steer_gyro_doppler_f_mhe_factor_numel_out[5] = {49, 49, 7, 7, 1};
 #endif
 #if SLIPEST_WITH_MHE
@@ -257,8 +257,8 @@ static const slip_function_f_t slip_skid_steer_gyro_doppler_f_functions[slip_ski
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_factor", "mhe", "slip_skid_steer_gyro_doppler_mhe_factor_f", slip_skid_steer_gyro_doppler_mhe_factor_f,
-     6, 5, slip_skid_steer_gyro_doppler_f_mhe_factor_name_in, slip_skid_steer_gyro_doppler_f_mhe_factor_name_out, slip_skid_steer_gyro_doppler_f_mhe_factor_numel_in, slip_skid_steer_gyro_doppler_f_mhe_factor_numel_out,
-     6, 5, 0, 0},
+     7, 5, slip_skid_steer_gyro_doppler_f_mhe_factor_name_in, slip_skid_steer_gyro_doppler_f_mhe_factor_name_out, slip_skid_steer_gyro_doppler_f_mhe_factor_numel_in, slip_skid_steer_gyro_doppler_f_mhe_factor_numel_out,
+     7, 5, 0, 0},
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_back", "mhe", "slip_skid_steer_gyro_doppler_mhe_back_f", slip_skid_steer_gyro_doppler_mhe_back_f,

@@ -281,18 +281,23 @@ def _block_cholesky_functions(n: int, hc_pattern: ca.Sparsity, hp_pattern: ca.Sp
 
     Hc, Hp, He, Lp_in = (ca.SX.sym("Hc", n, n), ca.SX.sym("Hp", n, n), ca.SX.sym("He", n, n),
                          ca.SX.sym("Lp", n, n))
-    b, yp = ca.SX.sym("b", n), ca.SX.sym("yp", n)
+    b, yp, invp = ca.SX.sym("b", n), ca.SX.sym("yp", n), ca.SX.sym("invp", n)
     Hp_s = sym_lower(_pattern_matrix(Hp, hp_pattern))
     # node 0: the arrival cost (Hc, dense) makes its block dense; no predecessor
     L, inv, y, piv = chol_forward(sym_lower(Hc) + Hp_s, b)
     factor0 = ca.Function("mhe_factor0", [Hc, Hp, b], ca.cse([ca.densify(L), ca.densify(y), inv, piv]),
                           ["Hc", "Hp", "b"], ["L", "y", "inv", "min_pivot"])
-    Ct = solve_lower(lower(Lp_in), _pattern_matrix(He, he_pattern))
+    # Ct = Lp^-1 He with the previous node's inv (its reciprocal pivots: the values solve_lower would
+    # recompute from Lp's diagonal, without its n divisions)
+    Lp_l, He_s = lower(Lp_in), _pattern_matrix(He, he_pattern)
+    Ct = ca.SX.zeros(n, n)
+    for i in range(n):
+        Ct[i, :] = (He_s[i, :] - sum((Lp_l[i, k] * Ct[k, :] for k in range(i)), ca.SX.zeros(1, n))) * invp[i]
     S = sym_lower(_pattern_matrix(Hc, hc_pattern)) + Hp_s - Ct.T @ Ct
     L, inv, y, piv = chol_forward(S, b - Ct.T @ yp)
-    factor = ca.Function("mhe_factor", [Hc, Hp, He, Lp_in, b, yp],
+    factor = ca.Function("mhe_factor", [Hc, Hp, He, Lp_in, invp, b, yp],
                          ca.cse([ca.densify(L), ca.densify(Ct), ca.densify(y), inv, piv]),
-                         ["Hc", "Hp", "He", "Lp", "b", "yp"], ["L", "Ct", "y", "inv", "min_pivot"])
+                         ["Hc", "Hp", "He", "Lp", "invp", "b", "yp"], ["L", "Ct", "y", "inv", "min_pivot"])
     Lb, invb, Ctn, yb, dn = (ca.SX.sym("L", n, n), ca.SX.sym("inv", n), ca.SX.sym("Ct", n, n), ca.SX.sym("y", n),
                              ca.SX.sym("dn", n))
     rhs = yb - _pattern_matrix(Ctn, ca.Sparsity.lower(n) if he_pattern.is_tril() else ca.Sparsity.dense(n, n)) @ dn
@@ -321,12 +326,12 @@ def stage_functions(model: Model) -> dict[str, ca.Function]:
       ``1/2 ||r_j||^2``, ``A^T r``, ``B^T r``, ``A^T A``, ``A^T B``, ``B^T B`` (q already floored, m the
       window's mask of node j, node its flag);
     - ``mhe_arrival_cost``, ``mhe_stage_cost``: the costs alone, for the line search's trials;
-    - ``mhe_factor(Hc, Hp, He, Lp, b, yp) -> (L, Ct, y, inv, min_pivot)`` and ``mhe_back(L, inv, Ct, y,
+    - ``mhe_factor(Hc, Hp, He, Lp, invp, b, yp) -> (L, Ct, y, inv, min_pivot)`` and ``mhe_back(L, inv, Ct, y,
       dn) -> d``: one node of the block Cholesky factorisation of a block-tridiagonal system, the
       reduced Gauss-Newton system of :func:`_projected_gn` (the runtime replaces the rows and columns
       of the active variables by the identity and the right-hand side there by 0, b = -g elsewhere):
       node j's diagonal block ``Hd = Hc + Hp`` (stage j's H_cc and stage j+1's H_pp, lower triangles
-      read), ``Ct = Lp^-1 He`` (He stage j's H_pc, Lp node j-1's factor), ``L L^T = Hd - Ct^T Ct``,
+      read), ``Ct = Lp^-1 He`` (He stage j's H_pc, Lp node j-1's factor and invp its inv), ``L L^T = Hd - Ct^T Ct``,
       forward ``y = L^-1 (b - Ct^T yp)``, ``inv`` = 1 / diag(L); back ``d = L^-T (y - Ct_{j+1} d_{j+1})``;
       node 0 by ``mhe_factor0(Hc, Hp, b) -> (L, y, inv, min_pivot)`` with Hc the arrival cost's H (no
       predecessor; dense), node N's back step with ``Ct = 0``. ``min_pivot``: the smallest pivot (<= 0 or
@@ -387,8 +392,8 @@ def block_solve_function(model: Model, N: int) -> ca.Function:
         L, Y, inv, Ct, piv = [None] * nn, [None] * nn, [None] * nn, [None] * (nn + 1), [None] * nn
         L[0], Y[0], inv[0], piv[0] = fs["mhe_factor0"](blk(Hc, 0), blk(Hp, 0), B[:, 0])
         for j in range(1, nn):
-            L[j], Ct[j], Y[j], inv[j], piv[j] = fs["mhe_factor"](blk(Hc, j), blk(Hp, j), blk(He, j), L[j - 1], B[:, j],
-                                                                  Y[j - 1])
+            L[j], Ct[j], Y[j], inv[j], piv[j] = fs["mhe_factor"](blk(Hc, j), blk(Hp, j), blk(He, j), L[j - 1],
+                                                                  inv[j - 1], B[:, j], Y[j - 1])
         D = [None] * nn
         zb, zv = ca.MX.zeros(nx, nx), ca.MX.zeros(nx, 1)
         for j in reversed(range(nn)):

@@ -562,8 +562,8 @@ def _mhe_factor_cases(model, rng, n_cases=2):
         _, g, H = _eval(fs["mhe_arrival"], arr)
         _, gp, gc, Hpp, Hpc, Hcc = _eval(fs["mhe_stage"], st)
         f0 = [H, Hpp, -(g + gp)]
-        L0, y0, _, _ = _eval(fs["mhe_factor0"], f0)
-        f1 = [Hcc, Hpp, Hpc, L0, -gc, y0]
+        L0, y0, inv0, _ = _eval(fs["mhe_factor0"], f0)
+        f1 = [Hcc, Hpp, Hpc, L0, inv0, -gc, y0]
         L1, Ct, y1, inv, _ = _eval(fs["mhe_factor"], f1)
         cases.append((f0, f1, [L0, 1 / np.diag(L0), Ct, y0, rng.normal(0, 0.1, model.nx)]))
     return cases

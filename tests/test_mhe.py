@@ -543,8 +543,8 @@ def _block_solve(model, nn, blocks, rhs, fs):
     L[0], y[0], inv[0], piv = ev(fs["mhe_factor0"], Hc[0], Hp[0], rhs[:nx])
     assert piv > 0
     for j in range(1, nn):
-        L[j], Ct[j], y[j], inv[j], piv = ev(fs["mhe_factor"], Hc[j], Hp[j], He[j], L[j - 1], rhs[j * nx:(j + 1) * nx],
-                                            y[j - 1])
+        L[j], Ct[j], y[j], inv[j], piv = ev(fs["mhe_factor"], Hc[j], Hp[j], He[j], L[j - 1], inv[j - 1].reshape(-1),
+                                            rhs[j * nx:(j + 1) * nx], y[j - 1])
         assert piv > 0
     d = [None] * nn
     for j in reversed(range(nn)):

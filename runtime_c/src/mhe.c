@@ -39,7 +39,7 @@ static const char *const stage_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node
 static const char *const stage_out[] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc", NULL};
 static const char *const factor0_in[] = {"Hc", "Hp", "b", NULL};
 static const char *const factor0_out[] = {"L", "y", "inv", "min_pivot", NULL};
-static const char *const factor_in[] = {"Hc", "Hp", "He", "Lp", "b", "yp", NULL};
+static const char *const factor_in[] = {"Hc", "Hp", "He", "Lp", "invp", "b", "yp", NULL};
 static const char *const factor_out[] = {"L", "Ct", "y", "inv", "min_pivot", NULL};
 static const char *const back_in[] = {"L", "inv", "Ct", "y", "dn", NULL};
 static const char *const back_out[] = {"d", NULL};
@@ -127,7 +127,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
                 return 0;
             }
         }
-        for (i = 0; i < 6; ++i) { /* mhe_factor (Hc, Hp, He, Lp, b, yp) -> (L, Ct, y, inv, min_pivot) */
+        for (i = 0; i < 7; ++i) { /* mhe_factor (Hc, Hp, He, Lp, invp, b, yp) -> (L, Ct, y, inv, min_pivot) */
             if (f[5]->numel_in[i] != (i < 4 ? nx * nx : nx)
                 || (i < 5 && f[5]->numel_out[i] != (i < 2 ? nx * nx : i < 4 ? nx : 1))) {
                 return 0;
@@ -538,7 +538,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 /* The reduced Gauss-Newton system (Python's _projected_gn: the rows and columns of the active variables
  * replaced by the identity, right-hand side -g on the free ones, 0 on the active) solved in w->D by the
  * block Cholesky factorisation of its block-tridiagonal matrix, node by node with the generated
- * mhe_factor0 / mhe_factor (L_j L_j^T = Hr_jj - C_j C_j^T, C_j^T = L_{j-1}^-1 Hr_{j-1,j},
+ * mhe_factor0 / mhe_factor (L_j L_j^T = Hr_jj - C_j C_j^T, C_j^T = L_{j-1}^-1 Hr_{j-1,j} with node j-1's inv,
  * y_j = L_j^-1 (b_j - C_j y_{j-1})) and mhe_back (D_j = L_j^-T (y_j - C_{j+1}^T D_{j+1})). The reduction
  * is made here, on the nodes with an active bound only (w->node_act; Hc, Hp, He overwritten); the
  * right-hand side w->B is mhe_iteration's. 0 if a pivot is not > 0 or an evaluation failed. */
@@ -586,8 +586,9 @@ static int mhe_reduced_solve(slip_mhe_t *e)
         w->arg[1] = w->Hp + j * n2;
         w->arg[2] = w->He + j * n2;
         w->arg[3] = w->Lf + (j - 1) * n2;
-        w->arg[4] = w->B + j * nx;
-        w->arg[5] = w->Y + (j - 1) * nx;
+        w->arg[4] = w->inv + (j - 1) * nx;
+        w->arg[5] = w->B + j * nx;
+        w->arg[6] = w->Y + (j - 1) * nx;
         w->res[0] = w->Lf + j * n2;
         w->res[1] = w->Ct + j * n2;
         w->res[2] = w->Y + j * nx;
