@@ -437,28 +437,35 @@ static slip_real_t mhe_wrap(slip_real_t a)
 
 /* ---- one stage at a time ------------------------------------------------------------------------ */
 
-/* Binds the inputs of stage j (1..N) of the window at iterate X: x_{j-1}, x_j and node j's data
- * (those of every stage, a[7..10], by mhe_stage_common: the arrival and factor calls leave them). */
-static void mhe_stage_args(const slip_mhe_t *e, const slip_real_t *X, int32_t j, const slip_real_t **a)
+/* Binds the inputs of stage 1 of the window at iterate X: x_0, x_1, node 1's data and those every
+ * stage shares; mhe_stage_next moves them to the next stage (no other call in between). */
+static void mhe_stage_first(const slip_mhe_t *e, const slip_real_t *X, const slip_real_t **a)
 {
     const slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz;
-    a[0] = X + (j - 1) * nx;
-    a[1] = X + j * nx;
-    a[2] = e->U + j * nu;
-    a[3] = e->DT + j;
-    a[4] = e->Z + j * nz;
-    a[5] = w->Mwin + j * nz;
-    a[6] = w->node + j;
-}
-
-/* The inputs every stage shares. */
-static void mhe_stage_common(const slip_mhe_t *e, const slip_real_t **a)
-{
+    a[0] = X;
+    a[1] = X + nx;
+    a[2] = e->U + nu;
+    a[3] = e->DT + 1;
+    a[4] = e->Z + nz;
+    a[5] = w->Mwin + nz;
+    a[6] = w->node + 1;
     a[7] = e->Xhat; /* xbar: node 0's filtered estimate (the pin of inactive nodes) */
     a[8] = e->qw;
     a[9] = e->r;
     a[10] = e->params;
+}
+
+/* Stage j's inputs (mhe_stage_first's) to stage j + 1's: x_j, x_{j+1} and node j+1's data. */
+static void mhe_stage_next(const slip_mhe_t *e, const slip_real_t **a)
+{
+    a[0] = a[1];
+    a[1] += e->model->nx;
+    a[2] += e->model->nu;
+    a[3] += 1;
+    a[4] += e->model->nz;
+    a[5] += e->model->nz;
+    a[6] += 1;
 }
 
 static int mhe_eval(const slip_function_t *fn, slip_mhe_work_t *w)
@@ -480,9 +487,11 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         return 0;
     }
     f = c;
-    mhe_stage_common(e, w->arg);
+    mhe_stage_first(e, X, w->arg);
     for (j = 1; j <= e->N; ++j) {
-        mhe_stage_args(e, X, j, w->arg);
+        if (j > 1) {
+            mhe_stage_next(e, w->arg);
+        }
         if (!mhe_eval(e->fn[3], w)) {
             return 0;
         }
@@ -511,11 +520,13 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         return 0;
     }
     f = c;
-    mhe_stage_common(e, w->arg);
+    mhe_stage_first(e, X, w->arg);
     w->res[1] = w->out;
     for (j = 1; j < nn; ++j) {
         slip_real_t *g0 = w->G + (j - 1) * nx;
-        mhe_stage_args(e, X, j, w->arg);
+        if (j > 1) {
+            mhe_stage_next(e, w->arg);
+        }
         w->res[2] = w->G + j * nx; /* node j's gradient starts as stage j's B^T r */
         w->res[3] = w->Hp + (j - 1) * n2;
         w->res[4] = w->He + j * n2;
