@@ -564,8 +564,8 @@ def _mhe_factor_cases(model, rng, n_cases=2):
         _, g, H = _eval(fs["mhe_arrival"], arr)
         _, gp, gc, Hpp, Hpc, Hcc = _eval(fs["mhe_stage"], st)
         f0 = [H, Hpp, -(g + gp)]
-        L0, y0, _, _ = _eval(fs["mhe_factor0"], f0)
-        f1 = [Hcc, Hpp, Hpc, L0, -gc, y0]
+        L0, y0, inv0, _ = _eval(fs["mhe_factor0"], f0)
+        f1 = [Hcc, Hpp, Hpc, L0, inv0, -gc, y0]
         L1, Ct, y1, inv, _ = _eval(fs["mhe_factor"], f1)
         cases.append((f0, f1, [L0, 1 / np.diag(L0), Ct, y0, rng.normal(0, 0.1, model.nx)]))
     return cases
@@ -591,13 +591,19 @@ def mhe_back_inputs(model, functions, rng, n_cases=2):
     return [c[2] for c in _mhe_factor_cases(model, rng, n_cases)]
 
 
+def mhe_predict_inputs(model, functions, rng, n_cases=2):
+    """(x, u, dt, p) of stage 1's node of a plausible window."""
+    return [[st[1], st[2], st[3], st[10]] for st in (_mhe_node_inputs(model, rng)[1] for _ in range(n_cases))]
+
+
 #: Inputs for the numeric check of every generated function: a new estimator needs an entry here
 #: (test_every_generated_function_has_a_numeric_check).
 NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "ekf_gate": kalman_inputs,
                   "ukf_gate": kalman_inputs, "smo_init": smo_init_inputs,
                   "smo_step": smo_step_inputs, "smo_gate": smo_gate_inputs, "mhe_arrival": mhe_arrival_inputs, "mhe_stage": mhe_stage_inputs,
                   "mhe_arrival_cost": mhe_arrival_inputs, "mhe_stage_cost": mhe_stage_inputs,
-                  "mhe_factor0": mhe_factor0_inputs, "mhe_factor": mhe_factor_inputs, "mhe_back": mhe_back_inputs}
+                  "mhe_factor0": mhe_factor0_inputs, "mhe_factor": mhe_factor_inputs, "mhe_back": mhe_back_inputs,
+                  "mhe_predict": mhe_predict_inputs}
 FLOAT_RTOL = 1e-4
 #: Float outputs with a known larger rounding error, relative to the output's largest value:
 #: - the SMO's measured-rate proxies difference two positions of a few metres over dt (float keeps

@@ -7,6 +7,7 @@
  *   mhe_arrival_cost, mhe_stage_cost                                    the costs alone (line search)
  * and the model's ekf_step (arrival covariance recursion, as its Cholesky factor Lbar, and fallback estimate).
  *   mhe_factor, mhe_back                                                one node of the block Cholesky
+ *   mhe_predict(x, u, dt, p) -> x_next                                  f_disc: the new node's warm start
  * One Gauss-Newton iteration (slipest.models.mhe._projected_gn, the same formulas) assembles the
  * gradient and the block-tridiagonal Gauss-Newton matrix from the stages, takes Bertsekas' projected
  * active set, and solves the reduced system by a block Cholesky factorisation (the Riccati recursion of
@@ -38,10 +39,15 @@ static const char *const stage_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node
 static const char *const stage_out[] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc", NULL};
 static const char *const factor0_in[] = {"Hc", "Hp", "b", NULL};
 static const char *const factor0_out[] = {"L", "y", "inv", "min_pivot", NULL};
-static const char *const factor_in[] = {"Hc", "Hp", "He", "Lp", "b", "yp", NULL};
+static const char *const factor_in[] = {"Hc", "Hp", "He", "Lp", "invp", "b", "yp", NULL};
 static const char *const factor_out[] = {"L", "Ct", "y", "inv", "min_pivot", NULL};
 static const char *const back_in[] = {"L", "inv", "Ct", "y", "dn", NULL};
 static const char *const back_out[] = {"d", NULL};
+static const char *const predict_in[] = {"x", "u", "dt", "p", NULL};
+static const char *const predict_out[] = {"x_next", NULL};
+
+/* The generated functions of slip_mhe_t::fn, in this order: the names in mhe_functions. */
+#define MHE_NFN 8
 
 enum { EKF_X, EKF_L, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 
@@ -58,11 +64,11 @@ enum { EKF_X, EKF_L, EKF_P, EKF_INNOV, EKF_NIS, EKF_OBS, EKF_PIVOT };
 #define MHE_LS_RTOL ((slip_real_t)d->ls_rtol)
 #endif
 
-/* The six stage functions and the EKF step of the model, checked against this build's capacities. 0 if unusable. */
+/* The MHE's generated functions (fn) and the EKF step of the model, checked against this build's capacities. 0 if unusable. */
 static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const slip_function_t **ekf)
 {
-    static const char *const names[7] = {"mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost",
-                                         "mhe_factor0", "mhe_factor", "mhe_back"};
+    static const char *const names[MHE_NFN] = {"mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost",
+                                               "mhe_factor0", "mhe_factor", "mhe_back", "mhe_predict"};
     int32_t nx, nu, nz, np, i;
     if (m == NULL || m->nx < 1 || m->nx > SLIP_NX_MAX || m->nz < 0 || m->nz > SLIP_NZ_MAX || m->nu > SLIP_NU_MAX
         || m->mhe_defaults == NULL) {
@@ -72,7 +78,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
     nu = m->nu;
     nz = m->nz;
     np = m->n_params;
-    for (i = 0; i < 7; ++i) {
+    for (i = 0; i < MHE_NFN; ++i) {
         f[i] = slip_model_function(m, names[i]);
     }
     *ekf = slip_model_function(m, "ekf_step");
@@ -87,6 +93,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
             || !slip_function_matches(f[2], arr_in, cost_out, &v) || !slip_function_matches(f[3], stage_in, cost_out, &v)
             || !slip_function_matches(f[4], factor0_in, factor0_out, &v)
             || !slip_function_matches(f[5], factor_in, factor_out, &v) || !slip_function_matches(f[6], back_in, back_out, &v)
+            || !slip_function_matches(f[7], predict_in, predict_out, &v)
             || !slip_function_matches(*ekf, slip_kalman_in, slip_kalman_out, &vk)) {
             return 0;
         }
@@ -120,7 +127,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
                 return 0;
             }
         }
-        for (i = 0; i < 6; ++i) { /* mhe_factor (Hc, Hp, He, Lp, b, yp) -> (L, Ct, y, inv, min_pivot) */
+        for (i = 0; i < 7; ++i) { /* mhe_factor (Hc, Hp, He, Lp, invp, b, yp) -> (L, Ct, y, inv, min_pivot) */
             if (f[5]->numel_in[i] != (i < 4 ? nx * nx : nx)
                 || (i < 5 && f[5]->numel_out[i] != (i < 2 ? nx * nx : i < 4 ? nx : 1))) {
                 return 0;
@@ -132,6 +139,10 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
             }
         }
         if (f[6]->numel_out[0] != nx) {
+            return 0;
+        }
+        if (f[7]->numel_in[0] != nx || f[7]->numel_in[1] != nu || f[7]->numel_in[2] != 1 || f[7]->numel_in[3] != np
+            || f[7]->numel_out[0] != nx) { /* mhe_predict (x, u, dt, p) -> x_next */
             return 0;
         }
         if ((*ekf)->numel_in[0] != nx || (*ekf)->numel_in[1] != nx * nx || (*ekf)->numel_in[2] != nu
@@ -146,7 +157,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
 
 int32_t slip_mhe_horizon(const slip_model_t *model)
 {
-    const slip_function_t *f[7], *ekf;
+    const slip_function_t *f[MHE_NFN], *ekf;
     int32_t N;
     if (!mhe_functions(model, f, &ekf)) {
         return 0;
@@ -230,6 +241,7 @@ static void mhe_reset_window(slip_mhe_t *e, const slip_real_t *x0_abs, const sli
         x0[i] = mhe_local(e, i) ? x0_abs[i] - e->origin[i] : x0_abs[i]; /* bit for bit off (-0 kept) */
     }
     e->count = 1;
+    e->lhead = 0;
     memset(e->U, 0, sizeof e->U);
     memset(e->Z, 0, sizeof e->Z);
     memset(e->M, 0, sizeof e->M);
@@ -250,7 +262,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     slip_health_t health;
     const slip_function_t *gate = NULL;
     slip_real_t params[SLIP_NP_MAX];
-    const slip_function_t *f[7], *ekf;
+    const slip_function_t *f[MHE_NFN], *ekf;
     const slip_mhe_defaults_t *d;
     const slip_real_t *q, *r, *p0;
     slip_real_t zeros[SLIP_NX_MAX];
@@ -327,7 +339,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     /* accepted */
     mhe->model = model;
     memcpy(mhe->params, params, sizeof params);
-    for (i = 0; i < 7; ++i) {
+    for (i = 0; i < MHE_NFN; ++i) {
         mhe->fn[i] = f[i];
     }
     for (i = 0; i < nx * nx; ++i) { /* node N's successor coupling in mhe_back */
@@ -388,6 +400,19 @@ const slip_real_t *slip_mhe_state(const slip_mhe_t *mhe)
     return mhe == NULL || mhe->magic != SLIP_MAGIC_MHE ? NULL : mhe->x_abs;
 }
 
+/* Node j's arrival covariance factor in the ring Lbuf. */
+static slip_real_t *mhe_lfactor(slip_mhe_t *e, int32_t j)
+{
+    int32_t nx = e->model->nx, k = e->lhead + j;
+    return e->Lbuf + (k > e->N ? k - e->N - 1 : k) * nx * nx;
+}
+
+/* Node 0's: the arrival cost's Lbar. */
+static const slip_real_t *mhe_lbar(slip_mhe_t *e)
+{
+    return mhe_lfactor(e, 0);
+}
+
 /* Python's put(): when the window is full, shift every column left by one; then column c = col. */
 static void mhe_put(slip_real_t *a, int32_t rows, int32_t nn, int full, int32_t c, const slip_real_t *col)
 {
@@ -412,22 +437,35 @@ static slip_real_t mhe_wrap(slip_real_t a)
 
 /* ---- one stage at a time ------------------------------------------------------------------------ */
 
-/* Binds the inputs of stage j (1..N) of the window at iterate X: x_{j-1}, x_j and node j's data. */
-static void mhe_stage_args(const slip_mhe_t *e, const slip_real_t *X, int32_t j, const slip_real_t **a)
+/* Binds the inputs of stage 1 of the window at iterate X: x_0, x_1, node 1's data and those every
+ * stage shares; mhe_stage_next moves them to the next stage (no other call in between). */
+static void mhe_stage_first(const slip_mhe_t *e, const slip_real_t *X, const slip_real_t **a)
 {
     const slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz;
-    a[0] = X + (j - 1) * nx;
-    a[1] = X + j * nx;
-    a[2] = e->U + j * nu;
-    a[3] = e->DT + j;
-    a[4] = e->Z + j * nz;
-    a[5] = w->Mwin + j * nz;
-    a[6] = w->node + j;
+    a[0] = X;
+    a[1] = X + nx;
+    a[2] = e->U + nu;
+    a[3] = e->DT + 1;
+    a[4] = e->Z + nz;
+    a[5] = w->Mwin + nz;
+    a[6] = w->node + 1;
     a[7] = e->Xhat; /* xbar: node 0's filtered estimate (the pin of inactive nodes) */
     a[8] = e->qw;
     a[9] = e->r;
     a[10] = e->params;
+}
+
+/* Stage j's inputs (mhe_stage_first's) to stage j + 1's: x_j, x_{j+1} and node j+1's data. */
+static void mhe_stage_next(const slip_mhe_t *e, const slip_real_t **a)
+{
+    a[0] = a[1];
+    a[1] += e->model->nx;
+    a[2] += e->model->nu;
+    a[3] += 1;
+    a[4] += e->model->nz;
+    a[5] += e->model->nz;
+    a[6] += 1;
 }
 
 static int mhe_eval(const slip_function_t *fn, slip_mhe_work_t *w)
@@ -443,14 +481,17 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     int32_t j;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
-    w->arg[2] = e->Lbuf;
+    w->arg[2] = mhe_lbar(e);
     w->res[0] = &c;
     if (!mhe_eval(e->fn[2], w)) {
         return 0;
     }
     f = c;
+    mhe_stage_first(e, X, w->arg);
     for (j = 1; j <= e->N; ++j) {
-        mhe_stage_args(e, X, j, w->arg);
+        if (j > 1) {
+            mhe_stage_next(e, w->arg);
+        }
         if (!mhe_eval(e->fn[3], w)) {
             return 0;
         }
@@ -468,10 +509,10 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j;
     slip_real_t f, c;
-    const slip_real_t *gp = w->out, *gc = gp + nx;
+    const slip_real_t *gp = w->out;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
-    w->arg[2] = e->Lbuf;
+    w->arg[2] = mhe_lbar(e);
     w->res[0] = &c;
     w->res[1] = w->G;
     w->res[2] = w->Hc; /* node 0's "H_cc": the arrival cost's */
@@ -479,12 +520,14 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         return 0;
     }
     f = c;
+    mhe_stage_first(e, X, w->arg);
+    w->res[1] = w->out;
     for (j = 1; j < nn; ++j) {
-        slip_real_t *g0 = w->G + (j - 1) * nx, *g1 = w->G + j * nx;
-        mhe_stage_args(e, X, j, w->arg);
-        w->res[0] = &c;
-        w->res[1] = w->out;
-        w->res[2] = w->out + nx;
+        slip_real_t *g0 = w->G + (j - 1) * nx;
+        if (j > 1) {
+            mhe_stage_next(e, w->arg);
+        }
+        w->res[2] = w->G + j * nx; /* node j's gradient starts as stage j's B^T r */
         w->res[3] = w->Hp + (j - 1) * n2;
         w->res[4] = w->He + j * n2;
         w->res[5] = w->Hc + j * n2;
@@ -494,7 +537,6 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         f += c;
         for (i = 0; i < nx; ++i) {
             g0[i] += gp[i];
-            g1[i] = gc[i];
         }
     }
     for (i = 0; i < n2; ++i) { /* node N has no successor stage */
@@ -507,10 +549,10 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 /* The reduced Gauss-Newton system (Python's _projected_gn: the rows and columns of the active variables
  * replaced by the identity, right-hand side -g on the free ones, 0 on the active) solved in w->D by the
  * block Cholesky factorisation of its block-tridiagonal matrix, node by node with the generated
- * mhe_factor0 / mhe_factor (L_j L_j^T = Hr_jj - C_j C_j^T, C_j^T = L_{j-1}^-1 Hr_{j-1,j},
+ * mhe_factor0 / mhe_factor (L_j L_j^T = Hr_jj - C_j C_j^T, C_j^T = L_{j-1}^-1 Hr_{j-1,j} with node j-1's inv,
  * y_j = L_j^-1 (b_j - C_j y_{j-1})) and mhe_back (D_j = L_j^-T (y_j - C_{j+1}^T D_{j+1})). The reduction
- * is made here, on the nodes with an active bound only (Hc, Hp, He overwritten). 0 if a pivot is not > 0
- * or an evaluation failed. */
+ * is made here, on the nodes with an active bound only (w->node_act; Hc, Hp, He overwritten); the
+ * right-hand side w->B is mhe_iteration's. 0 if a pivot is not > 0 or an evaluation failed. */
 static int mhe_reduced_solve(slip_mhe_t *e)
 {
     slip_mhe_work_t *w = &e->work;
@@ -518,9 +560,11 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     slip_real_t pivot;
     for (j = 0; j < nn; ++j) {
         const uint8_t *act = w->act + j * nx;
+        slip_real_t *Hc = w->Hc + j * n2, *Hp = w->Hp + j * n2, *He = w->He + j * n2, *Hn = w->He + (j + 1) * n2;
+        if (!w->node_act[j]) {
+            continue;
+        }
         for (a = 0; a < nx; ++a) {
-            slip_real_t *Hc = w->Hc + j * n2, *Hp = w->Hp + j * n2, *He = w->He + j * n2, *Hn = w->He + (j + 1) * n2;
-            w->B[a + j * nx] = act[a] ? (slip_real_t)0 : -w->G[a + j * nx];
             if (!act[a]) {
                 continue;
             }
@@ -553,8 +597,9 @@ static int mhe_reduced_solve(slip_mhe_t *e)
         w->arg[1] = w->Hp + j * n2;
         w->arg[2] = w->He + j * n2;
         w->arg[3] = w->Lf + (j - 1) * n2;
-        w->arg[4] = w->B + j * nx;
-        w->arg[5] = w->Y + (j - 1) * nx;
+        w->arg[4] = w->inv + (j - 1) * nx;
+        w->arg[5] = w->B + j * nx;
+        w->arg[6] = w->Y + (j - 1) * nx;
         w->res[0] = w->Lf + j * n2;
         w->res[1] = w->Ct + j * n2;
         w->res[2] = w->Y + j * nx;
@@ -585,15 +630,31 @@ static slip_real_t mhe_clip(slip_real_t v, slip_real_t lo, slip_real_t hi)
 }
 
 /* Bertsekas (1982) eq. (32) with the rounding allowance: Python's slipest.models.mhe._armijo at the
- * trial Xa (cost fa) of step a, w->GA / w->dec / f0 the iteration's at w->X. */
-static int mhe_armijo(const slip_mhe_t *e, const slip_real_t *Xa, slip_real_t f0, slip_real_t fa, slip_real_t a)
+ * trial Xa (cost fa) of step a, w->GA / w->dec / f0 the iteration's at w->X. @p finite: every X - Xa is
+ * finite; then the free variables' terms (GA = 0) are +-0 and left out: the same sum but for the sign
+ * of a zero, which the test's subtraction of the allowance (> 0, or a zero that compares equal) drops. */
+static int mhe_armijo(const slip_mhe_t *e, const slip_real_t *Xa, slip_real_t f0, slip_real_t fa, slip_real_t a,
+                      int finite)
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     const slip_mhe_work_t *w = &e->work;
-    int32_t i, n = e->model->nx * (e->N + 1);
+    int32_t i, j, k, nx = e->model->nx, n = nx * (e->N + 1);
     slip_real_t pred = a * w->dec;
-    for (i = 0; i < n; ++i) {
-        pred += w->GA[i] * (w->X[i] - Xa[i]);
+    if (finite) {
+        for (j = 0, i = 0; i < n; ++j, i += nx) { /* in the same order: node by node, the active ones */
+            if (!w->node_act[j]) {
+                continue;
+            }
+            for (k = i; k < i + nx; ++k) {
+                if (w->act[k]) {
+                    pred += w->GA[k] * (w->X[k] - Xa[k]);
+                }
+            }
+        }
+    } else {
+        for (i = 0; i < n; ++i) {
+            pred += w->GA[i] * (w->X[i] - Xa[i]);
+        }
     }
     return f0 - fa >= (slip_real_t)d->ls_sigma * pred - MHE_LS_RTOL * (1 + slip_abs(f0));
 }
@@ -640,7 +701,7 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j, a;
-    slip_real_t pg = 0, eps, st = 0, dec = 0;
+    slip_real_t pg = 0, eps, st = 0, dec = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX], sum = 0;
     if (!w->sys_valid && !mhe_system(e, w->X, &w->f_sys)) {
         return 0;
     }
@@ -655,15 +716,25 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         }
     }
     eps = (slip_real_t)d->eps_active < pg ? (slip_real_t)d->eps_active : pg;
-    for (j = 0, i = 0; j < nn; ++j) {
+    for (a = 0; a < nx; ++a) { /* the active set's thresholds, per state */
+        lo[a] = e->lb[a] + eps;
+        hi[a] = e->ub[a] - eps;
+        w->row[a] = 0;
+    }
+    for (j = 0, i = 0; j < nn; ++j) { /* the active set and the reduced system's right-hand side */
+        uint8_t any = 0;
         for (a = 0; a < nx; ++a, ++i) {
-            w->act[i] = (uint8_t)((w->X[i] <= e->lb[a] + eps && w->G[i] > 0)
-                                  || (w->X[i] >= e->ub[a] - eps && w->G[i] < 0));
+            uint8_t act = (uint8_t)((w->X[i] <= lo[a] && w->G[i] > 0) || (w->X[i] >= hi[a] && w->G[i] < 0));
+            w->act[i] = act;
+            w->B[i] = act ? (slip_real_t)0 : -w->G[i];
+            any |= act;
         }
+        w->node_act[j] = any;
     }
     if (!mhe_reduced_solve(e)) {
         return 0;
     }
+    /* the trial, the step's size and, per state (row of X), its largest change over the nodes (w->row) */
     for (j = 0, i = 0; j < nn; ++j) {
         for (a = 0; a < nx; ++a, ++i) {
             slip_real_t v;
@@ -677,15 +748,9 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
             w->X1[i] = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
             v = slip_abs(w->X1[i] - w->X[i]);
             st = v > st ? v : st;
+            w->row[a] = v > w->row[a] ? v : w->row[a];
+            sum += v; /* NaN or Inf if one |X1 - X| is (or overflows: then the Armijo test's full sum) */
         }
-    }
-    for (a = 0; a < nx; ++a) { /* per state (row of X), the full step's largest change over the nodes */
-        slip_real_t r = 0;
-        for (j = 0; j < nn; ++j) {
-            slip_real_t v = slip_abs(w->X1[a + j * nx] - w->X[a + j * nx]);
-            r = v > r ? v : r;
-        }
-        w->row[a] = r;
     }
     w->dec = dec;
     *step = st;
@@ -710,7 +775,8 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         *f1 = w->f_sys;
         w->sys_valid = 1;
     }
-    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1 : (slip_real_t)0;
+    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1, sum - sum == 0) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1
+                                                                                                    : (slip_real_t)0;
     return 1;
 }
 
@@ -794,7 +860,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     }
     /* EKF step from the previous estimate and the newest covariance: arrival covariance and fallback; the
      * newest measurement gated against its prediction first (Python's MHE._step) */
-    L_last = mhe->Lbuf + (mhe->count - 1) * nx * nx;
+    L_last = mhe_lfactor(mhe, mhe->count - 1);
     wk->dt = dt;
     s = mhe_arrival_eval(mhe, u, L_last, wk->mask);
     if (s == SLIP_OK) {
@@ -833,21 +899,19 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     if (slip_health_starts(&mhe->health, &plan, m, w->obs, dt) > 0) { /* a held slip moving: the arrival's prior */
         slip_health_reopen(&plan, mhe->p0_diag, 1, nx, w->L_new, NULL);
     }
-    /* the new node's warm start: f_disc from the previous window's newest node, i.e. the same EKF step
-     * without measurements (K = 0: x_next = f_disc(x, u, dt), angles wrapped; the window residuals
-     * wrap every angle difference, so a 2 pi shift of an angle changes nothing) */
+    /* the new node's warm start: f_disc from the previous window's newest node (mhe_predict, Python's
+     * x_pred; it was the EKF step without measurements, K = 0, at 5x the instructions) */
     full = mhe->count == nn;
     c = full ? N : mhe->count; /* node of the new sample */
-    for (i = 0; i < nz; ++i) {
-        w->zero[i] = (slip_real_t)0;
-    }
-    wk->arg[0] = mhe->Xwin + (full ? N : c - 1) * nx;
-    wk->arg[3] = w->zero;
-    wk->arg[4] = w->zero;
-    if (mhe->ekf->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) {
+    w->arg[0] = mhe->Xwin + (full ? N : c - 1) * nx;
+    w->arg[1] = u;
+    w->arg[2] = &wk->dt;
+    w->arg[3] = mhe->params;
+    w->res[0] = w->x_pred;
+    if (!mhe_eval(mhe->fn[7], w)) {
         return SLIP_ERR_EVAL;
     }
-    x_pred = wk->res[EKF_X];
+    x_pred = w->x_pred;
     x_ekf = w->x_ekf;
     obs = w->obs;
 
@@ -856,7 +920,10 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     mhe_put(mhe->DT, 1, nn, full, c, &wk->dt);
     mhe_put(mhe->Z, nz, nn, full, c, wk->z);
     mhe_put(mhe->M, nz, nn, full, c, wk->mask);
-    mhe_put(mhe->Lbuf, nx * nx, nn, full, c, w->L_new);
+    if (full) { /* the ring turns: node 0's factor leaves, its slot becomes node N's */
+        mhe->lhead = mhe->lhead == N ? 0 : mhe->lhead + 1;
+    }
+    memcpy(mhe_lfactor(mhe, c), w->L_new, (size_t)(nx * nx) * sizeof *w->L_new);
     mhe_put(mhe->Xhat, nx, nn, full, c, x_ekf); /* column c replaced by the MHE estimate below */
     for (j = 0; j < nn; ++j) {
         w->node[j] = j <= c ? (slip_real_t)1 : (slip_real_t)0;
@@ -917,7 +984,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                 if (!mhe_cost(mhe, w->X1, &fa)) {
                     break;
                 }
-                if (mhe_armijo(mhe, w->X1, f0, fa, a)) {
+                if (mhe_armijo(mhe, w->X1, f0, fa, a, 0)) {
                     alpha = a;
                     cost = fa;
                     break;
@@ -994,10 +1061,11 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
             out->x_ekf[i] = mhe_local(mhe, i) ? x_ekf[i] + mhe->origin[i] : x_ekf[i];
         }
         memcpy(out->observable, obs, (size_t)nx * sizeof *obs);
+        const slip_real_t *lbar = mhe_lbar(mhe);
         for (i = 0; i < nx; ++i) { /* diag(Lbar Lbar^T), summed as Python's factor_diag */
             slip_real_t d = 0;
             for (j = 0; j <= i; ++j) {
-                d += mhe->Lbuf[i + j * nx] * mhe->Lbuf[i + j * nx];
+                d += lbar[i + j * nx] * lbar[i + j * nx];
             }
             out->p_bar_diag[i] = d;
         }

@@ -165,7 +165,7 @@ typedef struct slip_mhe_work {
     slip_real_t *res[SLIP_MHE_SZ_RES_MAX];            /**< output pointers of a stage function */
     int32_t iw[SLIP_MHE_SZ_IW_MAX];                   /**< integer work */
     slip_real_t w[SLIP_MHE_SZ_W_MAX];                 /**< real work */
-    slip_real_t out[2 * SLIP_NX_MAX];                 /**< the gradient outputs of one mhe_stage call */
+    slip_real_t out[SLIP_NX_MAX];                     /**< g_prev of one mhe_stage call (its g goes to G) */
     slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
     slip_real_t X1[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the iteration's trial point (nx, N+1) */
     slip_real_t X0[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the window's warm start (nx, N+1) */
@@ -187,6 +187,7 @@ typedef struct slip_mhe_work {
     slip_real_t Ct[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
     slip_real_t blk0[SLIP_NX_MAX * SLIP_NX_MAX];      /**< zeros (node N's successor in the back substitution) */
     uint8_t act[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];    /**< 1 for an active bound (Bertsekas' projected active set) */
+    uint8_t node_act[SLIP_MHE_NODES_MAX];             /**< 1 for a node with an active bound (its blocks reduced) */
     slip_real_t dec;                                  /**< predicted decrease on the free variables */
     slip_real_t f_sys;                                /**< the cost at the point of the system in G, Hc, ... */
     int32_t sys_valid;                                /**< 1: G, Hc, Hp, He hold the system at the iterate X */
@@ -195,7 +196,7 @@ typedef struct slip_mhe_work {
     slip_real_t x_ekf[SLIP_NX_MAX];                   /**< the EKF step's estimate (fallback) */
     slip_real_t obs[SLIP_NX_MAX];                     /**< the EKF step's observability flags */
     slip_real_t L_new[SLIP_NX_MAX * SLIP_NX_MAX];     /**< the EKF step's covariance factor */
-    slip_real_t zero[SLIP_NZ_MAX];                    /**< zeros: z and mask of the prediction-only EKF call */
+    slip_real_t x_pred[SLIP_NX_MAX];                  /**< the new node's prediction (mhe_predict) */
     slip_real_t row[SLIP_NX_MAX];                     /**< per state, the largest step over the nodes */
     slip_real_t prev_row[SLIP_NX_MAX];                /**< the same of the previous (full) step */
     uint32_t held;                                    /**< the EKF step's held warnings (stopped, unobserved) */
@@ -569,12 +570,16 @@ typedef struct slip_mhe_out {
     uint32_t warnings;                     /**< bitmask of SLIP_WARN_* of this step */
 } slip_mhe_out_t;
 
+/** slip_mhe_t::Lbuf is a ring (slip_mhe_t::lhead); without this macro, node j's factor is slot j. */
+#define SLIP_MHE_LBUF_RING 1
+
 /** State of an MHE. Caller-owned (large: the window and its scratch); treat the members as private. */
 typedef struct slip_mhe {
     uint32_t magic;                        /**< set by init */
     const slip_model_t *model;             /**< the model */
-    /** its mhe_arrival, mhe_stage, mhe_arrival_cost, mhe_stage_cost, mhe_factor0, mhe_factor, mhe_back */
-    const slip_function_t *fn[7];
+    /** its mhe_arrival, mhe_stage, mhe_arrival_cost, mhe_stage_cost, mhe_factor0, mhe_factor, mhe_back,
+     *  mhe_predict */
+    const slip_function_t *fn[8];
     const slip_function_t *ekf;            /**< its ekf_step (arrival covariance and fallback) */
     const slip_function_t *gate;           /**< its ekf_gate (the newest measurement's gate; NULL with it off) */
     slip_health_t health;                  /**< gate, divergence test, counters */
@@ -602,8 +607,10 @@ typedef struct slip_mhe {
     slip_real_t Z[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX];  /**< (nz, N+1) measurements (masked entries 0) */
     slip_real_t M[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX];  /**< (nz, N+1) measurement masks */
     slip_real_t Xhat[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< (nx, N+1) filtered estimate per window sample */
-    /** per window sample, the lower Cholesky factor of the arrival EKF's covariance (nx*nx each) */
+    /** per window sample, the lower Cholesky factor of the arrival EKF's covariance (nx*nx each), a ring:
+     *  node j's in slot (lhead + j) mod (N+1) (the window slides without moving the factors) */
     slip_real_t Lbuf[SLIP_NX_MAX * SLIP_NX_MAX * SLIP_MHE_NODES_MAX];
+    int32_t lhead;                         /**< the slot of node 0 in Lbuf (SLIP_MHE_LBUF_RING) */
     slip_real_t Xwin[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< (nx, N+1) last window solution (warm start) */
     slip_mhe_work_t work;                  /**< scratch */
 } slip_mhe_t;
@@ -611,7 +618,7 @@ typedef struct slip_mhe {
 /**
  * Initialise @p mhe for @p model with @p cfg (NULL: defaults), as Python's MHE(model, tuning) followed
  * by reset(x0). Needs the generated stage functions (mhe_arrival, mhe_stage, their _cost forms, mhe_factor0,
- * mhe_factor, mhe_back) and
+ * mhe_factor, mhe_back, mhe_predict) and
  * the model's ekf_step (the arrival covariance recursion); SLIP_ERR_MODEL if one is missing (the build
  * leaves the MHE out: SLIPEST_WITH_MHE=0) or does not fit this build; SLIP_ERR_ARGUMENT for an N
  * beyond slip_mhe_horizon_max(). On error @p mhe is unchanged.
