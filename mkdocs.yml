@@ -45,6 +45,7 @@ nav:
       - Cortex-M, Release: bench/cortex-m-release.md
       - Cortex-M, MinSizeRel: bench/cortex-m-minsizerel.md
       - Cortex-M, MinSizeRel, MHE RTI: bench/cortex-m-minsizerel-rti.md
+      - Cortex-M, MinSizeRel, MHE N = 20: bench/cortex-m-minsizerel-n20.md
       - Reading a large CSV log: bench/big-csv.md
       - Outage runs (10^6 C steps): bench/outage-runs.md
       - Fuzzing the C API: bench/fuzz.md
