@@ -170,6 +170,18 @@ def score_logs(fs, theta0, theta, held_out: list[lk.LogData]) -> tuple[str, list
     return markdown_table(["log", "channel samples", "log-likelihood before", "after", "gain per sample"], rows), r0, r1
 
 
+def _save_before_after(fig, axes, title, path) -> None:
+    """The before/after figures' common finish: title, legend, time axis, written to ``path``."""
+    import matplotlib.pyplot as plt
+
+    axes[0, 0].set_title(title, fontsize=8)
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("time since the first step (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def write_figure(path, model, run0: lk.Innovations, run1: lk.Innovations, title: str):
     import matplotlib
     matplotlib.use("Agg")
@@ -184,12 +196,7 @@ def write_figure(path, model, run0: lk.Innovations, run1: lk.Innovations, title:
             ax.plot(run.t[ok], v[ok], style, ms=2, label=label, alpha=0.6)
         ax.set_ylabel(f"{model.measurements[j]}\ny / sqrt(S)", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0, 0].set_title(title, fontsize=8)
-    axes[0, 0].legend(loc="upper right", fontsize=8)
-    axes[-1, 0].set_xlabel("time since the first step (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _save_before_after(fig, axes, title, path)
 
 
 def tune(log_paths, vehicle_path, estimator="ekf", out="out/tune", fit_gnss=False, gnss_markov=False,
@@ -357,12 +364,7 @@ def smo_prediction_figure(path, crit, i, X0, X1, title):
     for c, ax in enumerate(axes[:, 0]):
         ax.set_ylabel(f"{names[c]}\nerror / std", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0, 0].set_title(title, fontsize=8)
-    axes[0, 0].legend(loc="upper right", fontsize=8)
-    axes[-1, 0].set_xlabel("time since the first step (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _save_before_after(fig, axes, title, path)
 
 
 def _per_log_table(logs, crit, c0, c1) -> str:
