@@ -392,7 +392,7 @@ def model_descriptor(target: Target, precisions, estimators, infos: list[Functio
                     fields.append(f"    .{fn} = NULL,  /* not generated */")
         fields += _defaults_fields(estimators, v)
         ho = health.HealthOptions()
-        largest = max((len(g) for g in m.measurement_groups), default=1)
+        largest = health.largest_group(m)
         gate = health.gate_thresholds(ho.gate_probability, largest)
         div = ", ".join(lit(x) for x in health.divergence_constants(ho.divergence_probability))
         c += [ints(CASADI_INT, "group", [int(g) for g in m.measurement_group]), reals("gate_threshold", gate),

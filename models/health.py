@@ -159,6 +159,12 @@ def chi2_quantile(p: float, k: float) -> float:
     return k * (1.0 - c + normal_quantile(p) * math.sqrt(c)) ** 3
 
 
+def largest_group(model) -> int:
+    """The most channels of one measurement group of ``model``: the gate thresholds' extent (Python's
+    Health and the descriptor's health_defaults alike)."""
+    return max((len(g) for g in model.measurement_groups), default=1)
+
+
 def gate_thresholds(p: float, largest: int) -> list[float]:
     """The gate threshold of a group with k = 1..largest present channels: chi2_quantile(p, k) (all inf
     for p = 1). The C runtime's defaults (the descriptor's health_defaults.gate_threshold) are these."""
@@ -196,9 +202,8 @@ class Health:
             raise InputError(f"health: expected HealthOptions, got {type(o).__name__}")
         self.model = model
         self.groups = [np.asarray(g, dtype=int) for g in model.measurement_groups]
-        largest = max((len(g) for g in self.groups), default=1)
         #: gate threshold by the number of present channels of a group (index 0 unused)
-        self.threshold = [math.inf] + gate_thresholds(o.gate_probability, largest)
+        self.threshold = [math.inf] + gate_thresholds(o.gate_probability, largest_group(model))
         self.reset()
 
     def reset(self):

@@ -32,7 +32,7 @@ set(SLIPEST_BUILD_TOOLS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(SLIPEST_MODELS "skid_steer" CACHE STRING "Models to compile in")
 # main.c and control_loop.c take the health defaults: their thresholds from the descriptor, no quantile
-# code (erfc, exp, log: ~3.5 KB on a Cortex-M4F) linked
+# code (erfc, exp, log) linked: docs/bench/cortex-m-minsizerel.md lists what is
 set(SLIPEST_HEALTH_ANY_PROBABILITY OFF CACHE BOOL "Health tests take any probability (runtime_c)")
 set(FW_MHE_WINDOW "10" CACHE STRING "Window N of the firmware's MHE; 0: no MHE")
 option(FW_MHE_RTI "The firmware's MHE in its real-time iteration mode (one Gauss-Newton iteration per step)" OFF)
