@@ -15,6 +15,12 @@ option(SLIPEST_BUILD_SHARED "Also build libslipest_runtime as a shared library f
 option(SLIPEST_WERROR "Warnings are errors" ON)
 option(SLIPEST_HEALTH_ANY_PROBABILITY
   "Health tests take any gate / divergence probability; OFF: only the model's defaults or 1, no quantile code" ON)
+set(SLIPEST_LPF_ORDER_MAX "4" CACHE STRING
+    "Largest SMO filter order: 4, or 1 (the lean profile's first order only: no matrix exponential or solve linked)")
+set_property(CACHE SLIPEST_LPF_ORDER_MAX PROPERTY STRINGS 4 1)
+if(NOT SLIPEST_LPF_ORDER_MAX MATCHES "^[14]$")
+  message(FATAL_ERROR "SLIPEST_LPF_ORDER_MAX must be 4 or 1, got '${SLIPEST_LPF_ORDER_MAX}'")
+endif()
 
 include(cmake/SlipestModels.cmake)
 slipest_collect_models()

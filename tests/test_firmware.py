@@ -258,6 +258,25 @@ def test_firmware_without_the_mhe_gives_the_same_ekf_and_smo(builds, tmp_path):
         assert a[key][0] == b[key][0] and np.array_equal(a[key][1], b[key][1]), key
 
 
+def test_lean_smo_firmware_has_first_order_filters_only(builds, tmp_path):
+    """-DFW_SMO_PROFILE=lean: the lean SMO generated into the build folder and a runtime with first-order
+    filters only (SLIPEST_LPF_ORDER_MAX=1: no matrix exponential or solve compiled in). Every step runs;
+    the EKF's estimates are bit for bit those of the full-profile build (the SMO's profile is not theirs)."""
+    build = cmake_build(tmp_path / "host-float-lean", "-DSLIPEST_PRECISION=float", "-DFW_MHE_WINDOW=0",
+                        "-DFW_SMO_PROFILE=lean")
+    config = (build / "slipest_runtime" / "include" / "slipest" / "slipest_config.h").read_text()
+    assert re.search(r"^#define SLIP_LPF_ORDER_MAX 1$", config, re.M)
+    assert "smo_check" in (build / "generated-smo-lean" / "slip_skid_steer_smo_f.h").read_text()
+    lean = run([build / "fw"], timeout=QEMU_TIMEOUT)
+    full = run([builds["host-float"] / "fw"], timeout=QEMU_TIMEOUT)
+    assert lean.returncode == 0 and "done failures 0" in lean.stdout, lean.stdout[-2000:] + lean.stderr
+    a, b = parse(lean.stdout), parse(full.stdout)
+    ekf = [k for k in b if k[0] == "ekf"]
+    assert len(ekf) > 100 and {k for k in a if k[0] == "smo"} == {k for k in b if k[0] == "smo"}
+    for key in ekf:
+        assert a[key][0] == b[key][0] and np.array_equal(a[key][1], b[key][1]), key
+
+
 def test_m4f_size_build_without_the_mhe_runs_and_matches(builds, outputs, tmp_path):
     """The configuration scripts/arm_costs.py measures the EKF + SMO flash of: Cortex-M4F, -Os
     (MinSizeRel), no MHE compiled in. It builds warning-free (-Werror), runs under qemu, and its EKF and

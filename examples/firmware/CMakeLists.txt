@@ -17,7 +17,8 @@
 # not depend on the window); FW_MHE_WINDOW sizes its buffers (SLIPEST_MHE_N_MAX) and is the window
 # main.c configures. -DFW_MHE_WINDOW=0: no MHE compiled in (EKF and SMO only).
 # -DFW_SMO_PROFILE=lean: the lean SMO (slipest codegen --smo-profile lean) generated at configure time
-# into <build>/generated-smo-lean, with the EKF (and the MHE), and the model built from that folder.
+# into <build>/generated-smo-lean, with the EKF (and the MHE), and the model built from that folder; the
+# runtime then has first-order filters only (SLIPEST_LPF_ORDER_MAX=1).
 cmake_minimum_required(VERSION 3.20)
 project(slipest_firmware LANGUAGES C)
 
@@ -65,6 +66,10 @@ if(FW_SMO_PROFILE STREQUAL "lean")
     message(FATAL_ERROR "generating the lean SMO failed (${_rc}):\n${_out}${_err}")
   endif()
   set(SLIPEST_GENERATED_DIR "${_fw_generated}")
+  # the lean SMO's filters are first order: no general filter design (matrix exponential, solve) linked
+  set(SLIPEST_LPF_ORDER_MAX "1" CACHE STRING "Largest SMO filter order (runtime_c)" FORCE)
+else()
+  set(SLIPEST_LPF_ORDER_MAX "4" CACHE STRING "Largest SMO filter order (runtime_c)" FORCE) # a folder once lean
 endif()
 if(FW_MHE_WINDOW GREATER 0)
   # only the estimators the firmware runs: the descriptor then references no other generated code

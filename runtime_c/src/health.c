@@ -196,19 +196,32 @@ void slip_health_reset(slip_health_t *h)
     memset(h->ring_dof, 0, sizeof h->ring_dof);
     h->ring_count = 0;
     h->ring_pos = 0;
+    h->ring_prefix = 0;
+    h->ring_dof_total = 0;
     memset(h->standing, 0, sizeof h->standing);
     memset(&h->counters, 0, sizeof h->counters);
 }
 
+/* Only what a step reads is set (the groups', the measurements' entries; no memset of the whole plan):
+ * the standing times are copied by slip_health_starts, the one function that changes them. */
 void slip_health_plan(const slip_health_t *h, int32_t nz, const slip_real_t *mask, slip_health_plan_t *p)
 {
-    int32_t j;
-    memset(p, 0, sizeof *p);
+    int32_t j, g;
+    for (g = 0; g < h->n_groups; ++g) {
+        p->present[g] = 0;
+        p->consecutive[g] = h->consecutive[g];
+    }
     for (j = 0; j < nz && j < SLIP_NZ_MAX; ++j) {
         p->present[h->group[j]] += mask[j] != 0;
+        p->gated[j] = 0;
     }
-    memcpy(p->consecutive, h->consecutive, sizeof p->consecutive);
-    memcpy(p->standing, h->standing, sizeof p->standing);
+    p->reopened = 0;
+    p->warnings = 0;
+    p->push = 0;
+    p->dof = 0;
+    p->nis = 0;
+    p->has_standing = 0;
+    p->n_reopen = 0;
 }
 
 int slip_health_needs_gate(const slip_health_t *h, const slip_health_plan_t *p, slip_real_t nis_full)
@@ -276,17 +289,12 @@ uint32_t slip_health_update(const slip_health_t *h, slip_health_plan_t *p, int32
         p->dof = dof;
         if ((h->ring_count + 1 < h->window ? h->ring_count + 1 : h->window) == h->window) {
             /* the ring with this step's entry, summed in ring order (as Python): the entries before
-             * ring_pos, this step's, the entries after it (no select per entry) */
-            slip_real_t total = 0;
-            int32_t i, D = dof;
-            for (i = 0; i < h->ring_pos; ++i) {
-                total += h->ring_nis[i];
-                D += h->ring_dof[i];
-            }
-            total += nis;
+             * ring_pos (their sum in that order kept by commit: the same additions, so the same
+             * float), this step's, the entries after it; the channels from their kept total (integers) */
+            slip_real_t total = h->ring_prefix + nis;
+            int32_t i, D = h->ring_dof_total - h->ring_dof[h->ring_pos] + dof;
             for (i = h->ring_pos + 1; i < h->window; ++i) {
                 total += h->ring_nis[i];
-                D += h->ring_dof[i];
             }
             if (total > chi2_quantile(D, h->div_z, h->div_z1, h->div_chi2_2)) {
                 p->warnings |= (uint32_t)SLIP_WARN_DIVERGED;
@@ -301,6 +309,8 @@ int32_t slip_health_starts(const slip_health_t *h, slip_health_plan_t *p, const 
 {
     int32_t s;
     p->n_reopen = 0;
+    memcpy(p->standing, h->standing, sizeof p->standing);
+    p->has_standing = 1;
     for (s = 0; s < m->n_slip; ++s) { /* slip_index is increasing */
         int32_t i = m->slip_index[s];
         if (obs[i] == 0) {
@@ -364,20 +374,34 @@ void slip_health_commit(slip_health_t *h, const slip_health_plan_t *p, int32_t n
 {
     int32_t j;
     slip_health_counters_t *c = &h->counters;
-    memcpy(h->consecutive, p->consecutive, sizeof h->consecutive);
-    memcpy(h->standing, p->standing, sizeof h->standing);
+    for (j = 0; j < h->n_groups; ++j) {
+        h->consecutive[j] = p->consecutive[j];
+    }
+    if (p->has_standing) {
+        memcpy(h->standing, p->standing, sizeof h->standing);
+    }
     c->start_reopened += (uint32_t)p->n_reopen;
     if (p->push) {
-        h->ring_nis[h->ring_pos] = p->nis;
-        h->ring_dof[h->ring_pos] = (uint8_t)p->dof;
+        int32_t pos = h->ring_pos;
+        h->ring_dof_total += p->dof - h->ring_dof[pos];
+        h->ring_nis[pos] = p->nis;
+        h->ring_dof[pos] = (uint8_t)p->dof;
         h->ring_count = h->ring_count + 1 < h->window ? h->ring_count + 1 : h->window;
-        h->ring_pos = (h->ring_pos + 1) % h->window;
+        if (pos + 1 < h->window) {
+            h->ring_prefix += p->nis; /* the next update's entries before ring_pos, in ring order */
+            h->ring_pos = pos + 1;
+        } else {
+            h->ring_prefix = 0;
+            h->ring_pos = 0;
+        }
     }
     c->steps += 1;
-    for (j = 0; j < nz && j < SLIP_NZ_MAX; ++j) {
-        c->gated_channels[j] += p->gated[j];
+    if (p->warnings & (uint32_t)SLIP_WARN_GATED) { /* gated[] is 0 without it (slip_health_gate) */
+        for (j = 0; j < nz && j < SLIP_NZ_MAX; ++j) {
+            c->gated_channels[j] += p->gated[j];
+        }
+        c->gated_steps += 1;
     }
-    c->gated_steps += (p->warnings & (uint32_t)SLIP_WARN_GATED) != 0;
     c->reopened += (uint32_t)p->reopened;
     c->diverged_steps += (p->warnings & (uint32_t)SLIP_WARN_DIVERGED) != 0;
 }

@@ -187,7 +187,8 @@ int slip_function_matches(const slip_function_t *fn, const char *const *in_names
 /** Points v->res at consecutive slices of v->out; returns 0 if they do not fit. */
 int slip_bind_outputs(const slip_function_t *fn, const slip_work_view_t *v);
 
-/** One step's gate and divergence decisions (Python's HealthPlan), applied by slip_health_commit. */
+/** One step's gate and divergence decisions (Python's HealthPlan), applied by slip_health_commit. Only the
+ *  first n_groups / nz entries of the per-group / per-measurement arrays are set. */
 typedef struct slip_health_plan {
     int32_t present[SLIP_NZ_MAX];      /**< per group: channels present in the step's mask */
     int32_t consecutive[SLIP_NZ_MAX];  /**< per group: consecutive rejections after this step */
@@ -196,7 +197,8 @@ typedef struct slip_health_plan {
     uint32_t warnings;                 /**< SLIP_WARN_GATED, SLIP_WARN_DIVERGED */
     int32_t push, dof;                 /**< 1: the step enters the window with nis over dof channels */
     slip_real_t nis;
-    slip_real_t standing[SLIP_NX_MAX]; /**< per state: held stretch (s) after this step */
+    slip_real_t standing[SLIP_NX_MAX]; /**< per state: held stretch (s) after this step (if has_standing) */
+    int32_t has_standing;              /**< 1: slip_health_starts filled standing (else commit keeps the health's) */
     int32_t n_reopen;                  /**< slips to re-open after this step (slip_health_starts) */
     int32_t reopen[SLIP_NX_MAX];       /**< their state indices, increasing */
 } slip_health_plan_t;

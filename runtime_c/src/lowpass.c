@@ -2,7 +2,9 @@
  * continuous state space in normalised companion coordinates, then zero-order hold (matrix exponential
  * of [[A, B], [0, 0]] dt, as scipy's cont2discrete) or the bilinear transform.
  * Computed in slip_real_t with + - * / only (no libm): in the float build on a Cortex-M4F it runs on the
- * single-precision FPU and pulls in no software double-precision code. */
+ * single-precision FPU and pulls in no software double-precision code. First order (the lean SMO's) has
+ * its own few lines, the general code's operations on the entries that are not 0 or 1 (the same values,
+ * bit for bit); built with SLIP_LPF_ORDER_MAX 1, that is all there is. */
 #include "internal.h"
 
 #define N1 (SLIP_LPF_ORDER_MAX + 1)
@@ -10,6 +12,11 @@
 /* Taylor series stop: terms below this (the squared-up exponential is then exact to rounding) */
 #define EXPM_TOL (SLIP_REAL_IS_FLOAT ? (slip_real_t)1e-10 : (slip_real_t)1e-18)
 
+#if SLIP_LPF_ORDER_MAX != 1 && SLIP_LPF_ORDER_MAX != 4
+#error "SLIP_LPF_ORDER_MAX: 4 or 1 (butter_poly has the orders 1 to 4)"
+#endif
+
+#if SLIP_LPF_ORDER_MAX > 1
 /* [1, c_{n-1}, ..., c_0] of the normalised Butterworth polynomials, orders 1 to 4: the values of
  * Python's butterworth_poly (np.poly of the poles), so the double build matches it to rounding; a table of
  * slip_real_t, so the float build converts nothing at run time. */
@@ -131,14 +138,57 @@ static int solve(int n, slip_real_t *a, slip_real_t *b, int nr)
     }
     return 1;
 }
+#endif
+
+/* The first-order design, [Ad, Bd] into coef. ZOH: the exponential of [[a, b], [0, 0]] (a = -wc dt,
+ * b = wc dt) as expm computes it: [[e, f], [0, 1]] with the series' terms [[t, u], [0, 0]] (t_k = t_{k-1} a / k,
+ * u_k = t_{k-1} b / k) and the squarings [[e^2, e f + f], [0, 1]]. Tustin: solve's 1 x 1 system. */
+static int design_first_order(slip_real_t wc, slip_real_t dt, slip_lpf_method_t method, slip_real_t *coef)
+{
+    if (method == SLIP_LPF_ZOH) {
+        slip_real_t a = -wc * dt, b = wc * dt;
+        slip_real_t norm = slip_abs(a) + slip_abs(b), scale = 1, t = 1, e = 1, f = 0;
+        int k, sq = 0;
+        while (norm > (slip_real_t)0.5 && sq < 60) {
+            norm *= (slip_real_t)0.5;
+            scale *= (slip_real_t)0.5;
+            ++sq;
+        }
+        a *= scale;
+        b *= scale;
+        for (k = 1; k <= 30; ++k) {
+            slip_real_t inv_k = (slip_real_t)1 / (slip_real_t)k;
+            slip_real_t u = t * b * inv_k;
+            t = t * a * inv_k;
+            e += t;
+            f += u;
+            if ((slip_abs(t) > slip_abs(u) ? slip_abs(t) : slip_abs(u)) < EXPM_TOL) {
+                break;
+            }
+        }
+        for (k = 0; k < sq; ++k) {
+            f = e * f + f;
+            e = e * e;
+        }
+        coef[0] = e;
+        coef[1] = f;
+    } else {
+        slip_real_t h = (slip_real_t)0.5 * dt, A = -wc;
+        slip_real_t ima = (slip_real_t)1 - h * A;
+        if (ima == 0) {
+            return 0;
+        }
+        coef[0] = ((slip_real_t)1 + h * A) / ima;
+        coef[1] = dt * wc / ima;
+    }
+    return 1;
+}
 
 slip_status_t slip_lowpass_design(slip_real_t cutoff_hz, slip_real_t dt, int order, slip_lpf_method_t method,
                                   slip_real_t *coef)
 {
-    slip_real_t A[SLIP_LPF_ORDER_MAX * SLIP_LPF_ORDER_MAX], B[SLIP_LPF_ORDER_MAX];
     slip_real_t wc;
-    const slip_real_t *c;
-    int n = order, i, j;
+    int n = order;
     if (coef == NULL || n < 1 || n > SLIP_LPF_ORDER_MAX || (method != SLIP_LPF_ZOH && method != SLIP_LPF_TUSTIN)) {
         return SLIP_ERR_ARGUMENT;
     }
@@ -149,7 +199,17 @@ slip_status_t slip_lowpass_design(slip_real_t cutoff_hz, slip_real_t dt, int ord
         return SLIP_ERR_ARGUMENT;
     }
     wc = (slip_real_t)6.283185307179586 * cutoff_hz; /* 2 pi cutoff */
-    c = butter_poly[n - 1];                             /* c[0] = 1, c[n - k] = c_k */
+    if (n == 1) {
+        if (!design_first_order(wc, dt, method, coef)) {
+            return SLIP_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        return slip_all_finite(coef, 2) ? SLIP_OK : SLIP_ERR_NONFINITE_RESULT;
+    }
+#if SLIP_LPF_ORDER_MAX > 1
+    {
+    slip_real_t A[SLIP_LPF_ORDER_MAX * SLIP_LPF_ORDER_MAX], B[SLIP_LPF_ORDER_MAX];
+    const slip_real_t *c = butter_poly[n - 1]; /* c[0] = 1, c[n - k] = c_k */
+    int i, j;
     for (i = 0; i < n * n; ++i) {
         A[i] = 0;
     }
@@ -206,4 +266,8 @@ slip_status_t slip_lowpass_design(slip_real_t cutoff_hz, slip_real_t dt, int ord
         }
     }
     return slip_all_finite(coef, n * n + n) ? SLIP_OK : SLIP_ERR_NONFINITE_RESULT;
+    }
+#else
+    return SLIP_ERR_ARGUMENT; /* not reached: n <= SLIP_LPF_ORDER_MAX */
+#endif
 }

@@ -4,7 +4,8 @@
  * as Python's slipest.models.smo.SMO. Per step it only binds pointers, calls the step and checks the
  * result: the step writes the next observer state into the spare half of a double buffer (an accepted
  * step flips an index, a rejected one leaves the state as it was) and the other outputs straight into
- * the caller's slip_smo_out_t; the filter coefficients are designed in init (cfg->dt) and again only
+ * the caller's slip_smo_out_t (the argument and output pointers that do not change are bound once,
+ * smo_bind); the filter coefficients are designed in init (cfg->dt) and again only
  * for a step with another dt. Health (Python's SMO runner, slipest.models.smo "Health"): each step first
  * evaluates the generated smo_gate (x, u, z, mask, dt, var, age, gains, r, p) -> (group_nis, channel_nis)
  * on the current estimate; the groups of the observer's channels that fail their gate are masked out
@@ -25,6 +26,68 @@ static const char *const gate_in[] = {"x", "u", "z", "mask", "dt", "var", "age",
 static const char *const gate_out[] = {"group_nis", "channel_nis", NULL};
 
 enum { OUT_XO, OUT_X, OUT_VIOL, OUT_OBS, OUT_BOUND, OUT_BOUND_MODEL, OUT_S, OUT_EQ, OUT_MODEL_OBS };
+
+/* The pointers of smo_step's and smo_gate's arguments and outputs that are the same every step (into
+ * @p smo: bound again when the struct was copied, or after smo_eval_init, which uses work->arg and res
+ * too); a step sets the observer state, u and the filter, and res[OUT_X...] when out changes. */
+static void smo_bind(slip_smo_t *smo)
+{
+    slip_smo_work_t *w = &smo->work;
+    w->arg[2] = w->z;
+    w->arg[3] = w->mask;
+    w->arg[4] = &w->dt;
+    w->arg[5] = smo->gains;
+    w->arg[7] = smo->params;
+    w->gate_arg[2] = w->z;
+    w->gate_arg[3] = w->mask;
+    w->gate_arg[4] = &w->dt;
+    w->gate_arg[5] = smo->var;
+    w->gate_arg[6] = smo->age;
+    w->gate_arg[7] = smo->gains;
+    w->gate_arg[8] = smo->r;
+    w->gate_arg[9] = smo->params;
+    w->gate_res[0] = w->group_nis;
+    w->gate_res[1] = w->channel_nis;
+    w->bound_out = NULL;
+    w->bound_self = smo;
+}
+
+/* res[OUT_X...]: straight into @p out, or (NULL) work->out, which holds every output (slip_function_matches
+ * checked the total at init). */
+static void smo_bind_out(slip_smo_t *smo, slip_smo_out_t *out)
+{
+    slip_smo_work_t *w = &smo->work;
+    if (out != NULL) {
+        w->res[OUT_X] = out->x;
+        w->res[OUT_VIOL] = out->violation;
+        w->res[OUT_OBS] = out->observable;
+        w->res[OUT_BOUND] = out->bound;
+        w->res[OUT_BOUND_MODEL] = out->bound_model;
+        w->res[OUT_S] = out->s;
+        w->res[OUT_EQ] = out->eq;
+        w->res[OUT_MODEL_OBS] = out->model_observable;
+        w->bound_out = out;
+    } else {
+        const int32_t nx = smo->model->nx, nk = smo->n_conditions;
+        slip_real_t *o = w->out;
+        w->res[OUT_X] = o;
+        o += nx;
+        w->res[OUT_VIOL] = o;
+        o += nk;
+        w->res[OUT_OBS] = o;
+        o += nx;
+        w->res[OUT_BOUND] = o;
+        o += nk;
+        w->res[OUT_BOUND_MODEL] = o;
+        o += nk;
+        w->res[OUT_S] = o;
+        o += smo->n_s;
+        w->res[OUT_EQ] = o;
+        o += smo->n_eq;
+        w->res[OUT_MODEL_OBS] = o;
+        w->bound_out = w;
+    }
+}
 
 /* xo = smo_init(x0, z0 masked, m0) into work->res[0] (scratch only: nothing else is written) */
 static slip_status_t smo_eval_init(const slip_model_t *m, const slip_function_t *init_fn, int32_t n_xo,
@@ -207,6 +270,7 @@ slip_status_t slip_smo_init(slip_smo_t *smo, const slip_model_t *model, const sl
     smo->filter_method = cfg->filter_method;
     memcpy(smo->lpf, coef, (size_t)nc * sizeof *coef);
     smo->lpf_dt = cfg->dt; /* 0: no step has dt 0, so the first step designs */
+    smo_bind(smo);
     smo->magic = SLIP_MAGIC_SMO;
     return SLIP_OK;
 }
@@ -231,9 +295,11 @@ slip_status_t slip_smo_reset(slip_smo_t *smo, const slip_real_t *x0, const slip_
     }
     s = smo_eval_init(smo->model, smo->init_fn, smo->n_xo, &smo->work, x0, z0, mask0, smo->params);
     if (s != SLIP_OK) {
+        smo_bind(smo); /* smo_eval_init used work->arg and res */
         return s;
     }
     memcpy(smo->xo[smo->cur], smo->work.res[0], (size_t)smo->n_xo * sizeof smo->xo[0][0]);
+    smo_bind(smo);
     smo->check_window = z0 != NULL ? (slip_real_t)0 : smo->check_period; /* z0 starts the first window */
     slip_health_reset(&smo->health);
     for (j = 0; j < smo->n_channels; ++j) {
@@ -250,21 +316,18 @@ static slip_status_t smo_eval_check(slip_smo_t *smo, slip_real_t *xo_next, const
                                     slip_real_t *bound)
 {
     slip_smo_work_t *w = &smo->work;
-    slip_real_t *step_res[3];
-    int eval_failed;
-    memcpy(step_res, w->res, sizeof step_res); /* the step's output pointers: the caller reads them after */
-    w->arg[0] = xo_next;
-    w->arg[1] = u;
-    w->arg[2] = w->z;
-    w->arg[3] = w->mask;
-    w->arg[4] = smo->gains;
-    w->arg[5] = smo->params;
-    w->res[0] = w->xo_check;
-    w->res[1] = viol;
-    w->res[2] = bound;
-    eval_failed = smo->check->eval(w->arg, w->res, w->iw, w->w, 0) != 0;
-    memcpy(w->res, step_res, sizeof step_res);
-    if (eval_failed) {
+    const slip_real_t *arg[SLIP_SMO_SZ_ARG_MAX]; /* its own: the step's and the gate's stay bound */
+    slip_real_t *res[SLIP_SMO_SZ_RES_MAX];
+    arg[0] = xo_next;
+    arg[1] = u;
+    arg[2] = w->z;
+    arg[3] = w->mask;
+    arg[4] = smo->gains;
+    arg[5] = smo->params;
+    res[0] = w->xo_check;
+    res[1] = viol;
+    res[2] = bound;
+    if (smo->check->eval(arg, res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;
     }
     if (!slip_all_finite(w->xo_check, smo->n_xo)) {
@@ -280,38 +343,32 @@ static slip_status_t smo_eval_check(slip_smo_t *smo, slip_real_t *xo_next, const
 static slip_status_t smo_eval_gate(slip_smo_t *smo, const slip_real_t *u, slip_health_plan_t *plan, slip_real_t *nis)
 {
     slip_smo_work_t *w = &smo->work;
-    const slip_model_t *m = smo->model;
+    const int32_t nz = smo->model->nz, n_ch = smo->n_channels;
+    slip_real_t sum = 0;
     int32_t j;
-    w->arg[0] = smo->xo[smo->cur]; /* its first nx entries: the estimate */
-    w->arg[1] = u;
-    w->arg[2] = w->z;
-    w->arg[3] = w->mask;
-    w->arg[4] = &w->dt;
-    w->arg[5] = smo->var;
-    w->arg[6] = smo->age;
-    w->arg[7] = smo->gains;
-    w->arg[8] = smo->r;
-    w->arg[9] = smo->params;
-    w->res[0] = w->group_nis;
-    w->res[1] = w->channel_nis;
-    if (smo->gate->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+    w->gate_arg[0] = smo->xo[smo->cur]; /* its first nx entries: the estimate */
+    w->gate_arg[1] = u;
+    if (smo->gate->eval(w->gate_arg, w->gate_res, w->iw, w->w, 0) != 0) {
         return SLIP_ERR_EVAL;
     }
     if (!slip_all_finite(w->group_nis, smo->health.n_groups)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
-    for (j = 0; j < m->nz; ++j) { /* the channels the observer reads: the others are not gated (nor used) */
-        w->read[j] = j < smo->n_channels ? w->mask[j] : (slip_real_t)0;
+    for (j = 0; j < nz; ++j) { /* the channels the observer reads: the others are not gated (nor used) */
+        w->read[j] = j < n_ch ? w->mask[j] : (slip_real_t)0;
     }
-    slip_health_plan(&smo->health, m->nz, w->read, plan);
-    slip_health_gate(&smo->health, plan, m->nz, w->group_nis, w->read); /* = passed when every group passes */
-    *nis = 0;
-    for (j = 0; j < smo->n_channels; ++j) {
-        w->mask[j] = w->read[j];
-        if (w->read[j] != 0) {
-            *nis += w->channel_nis[j];
+    slip_health_plan(&smo->health, nz, w->read, plan);
+    if (slip_health_gate(&smo->health, plan, nz, w->group_nis, w->read)) { /* else read[:n_ch] = mask[:n_ch] */
+        for (j = 0; j < n_ch; ++j) {
+            w->mask[j] = w->read[j];
         }
     }
+    for (j = 0; j < n_ch; ++j) {
+        if (w->read[j] != 0) {
+            sum += w->channel_nis[j];
+        }
+    }
+    *nis = sum;
     return SLIP_OK;
 }
 
@@ -336,10 +393,12 @@ static slip_status_t smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_
     slip_smo_work_t *w;
     slip_real_t lpf[SLIP_LPF_NC_MAX];
     slip_real_t *xo_next;
-    int32_t i, nk, nxt;
+    const slip_real_t *obs, *model_obs;
+    int32_t i, nk, nxt, n_ch;
     slip_real_t window = 0;
     int any = 0;
     int new_lpf = 0;
+    int checked = 0;
     uint32_t warnings = 0;
     slip_status_t s;
     slip_health_plan_t plan;
@@ -349,6 +408,10 @@ static slip_status_t smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_
     }
     m = smo->model;
     w = &smo->work;
+    n_ch = smo->n_channels;
+    if (w->bound_self != smo) {
+        smo_bind(smo); /* a copied struct: its pointers into itself */
+    }
     s = slip_check_step_inputs(m, u, z, mask, dt, w->z, w->mask, &any);
     if (s != SLIP_OK) {
         return s;
@@ -372,41 +435,13 @@ static slip_status_t smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_
     nk = smo->n_conditions;
     w->arg[0] = smo->xo[smo->cur];
     w->arg[1] = u;
-    w->arg[2] = w->z;
-    w->arg[3] = w->mask;
-    w->arg[4] = &w->dt;
-    w->arg[5] = smo->gains;
-    w->arg[7] = smo->params;
     w->res[OUT_XO] = xo_next;
-    if (out != NULL) {
-        w->res[OUT_X] = out->x;
-        w->res[OUT_VIOL] = out->violation;
-        w->res[OUT_OBS] = out->observable;
-        w->res[OUT_BOUND] = out->bound;
-        w->res[OUT_BOUND_MODEL] = out->bound_model;
-        w->res[OUT_S] = out->s;
-        w->res[OUT_EQ] = out->eq;
-        w->res[OUT_MODEL_OBS] = out->model_observable;
-    } else {
-        /* work->out holds every output (slip_function_matches checked the total at init) */
-        slip_real_t *o = w->out;
-        w->res[OUT_X] = o;
-        o += m->nx;
-        w->res[OUT_VIOL] = o;
-        o += nk;
-        w->res[OUT_OBS] = o;
-        o += m->nx;
-        w->res[OUT_BOUND] = o;
-        o += nk;
-        w->res[OUT_BOUND_MODEL] = o;
-        o += nk;
-        w->res[OUT_S] = o;
-        o += smo->n_s;
-        w->res[OUT_EQ] = o;
-        o += smo->n_eq;
-        w->res[OUT_MODEL_OBS] = o;
+    if (w->bound_out != (out != NULL ? (const void *)out : (const void *)w)) {
+        smo_bind_out(smo, out);
     }
-    if (smo->step->eval(w->arg, w->res, w->iw, w->w, 0) != 0) {
+    i = smo->step->eval(w->arg, w->res, w->iw, w->w, 0);
+    w->arg[6] = smo->lpf; /* not the stack's lpf after this call */
+    if (i != 0) {
         return SLIP_ERR_EVAL;
     }
     /* xo_next[0:nx] is the estimate x (the layout of smo_step): checking xo_next checks x */
@@ -421,21 +456,27 @@ static slip_status_t smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_
                 return s;
             }
             window = 0;
+            checked = 1;
         }
     }
+    obs = w->res[OUT_OBS];
+    model_obs = w->res[OUT_MODEL_OBS];
     for (i = 0; i < m->n_slip; ++i) { /* held: stopped (the model says so) or unobservable by design */
         int32_t j = m->slip_index[i];
-        if (w->res[OUT_OBS][j] == 0) {
-            if (w->res[OUT_MODEL_OBS][j] == 0) {
+        if (obs[j] == 0) {
+            if (model_obs[j] == 0) {
                 warnings |= (uint32_t)SLIP_WARN_SLIP_HELD;
             } else if (any) { /* nothing measured: SLIP_WARN_NO_MEASUREMENT, not "by design" */
                 warnings |= (uint32_t)SLIP_WARN_SLIP_UNOBSERVED;
             }
         }
     }
-    for (i = 0; i < nk; ++i) {
-        if (w->res[OUT_VIOL][i] > 0) {
-            warnings |= (uint32_t)SLIP_WARN_GAIN_VIOLATION;
+    if (smo->check == NULL || checked) { /* lean: the step's violation is 0 but after a check */
+        const slip_real_t *viol = w->res[OUT_VIOL];
+        for (i = 0; i < nk; ++i) {
+            if (viol[i] > 0) {
+                warnings |= (uint32_t)SLIP_WARN_GAIN_VIOLATION;
+            }
         }
     }
     if (!any) {
@@ -444,7 +485,7 @@ static slip_status_t smo_step(slip_smo_t *smo, const slip_real_t *u, const slip_
     warnings |= slip_health_update(&smo->health, &plan, m->nz, nis, w->read);
     /* accepted: commit */
     slip_health_commit(&smo->health, &plan, m->nz);
-    for (i = 0; i < smo->n_channels; ++i) { /* accepted: on the measurement (var r), else one dt older */
+    for (i = 0; i < n_ch; ++i) { /* accepted: on the measurement (var r), else one dt older */
         if (w->read[i] != 0) {
             smo->var[i] = smo->r[i];
             smo->age[i] = 0;

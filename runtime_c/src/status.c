@@ -87,41 +87,61 @@ static slip_status_t step_input_error(const slip_model_t *m, const slip_real_t *
     return SLIP_OK;
 }
 
+/* The common case in one pass: 1 if every check passes (zbuf, maskbuf and *any_meas then written), else 0
+ * (the skid-steer's u and z on the M4F at -Os: ~155 instructions, ~420 by the checks in order). A NaN
+ * fails every comparison, and the values' finiteness (for a range with an infinite bound) is one sum of
+ * v * 0 (slip_all_finite_here), tested once at the end. */
+static int step_inputs_pass(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z, const uint8_t *mask,
+                            slip_real_t dt, slip_real_t *zbuf, slip_real_t *maskbuf, int *any_meas)
+{
+    const slip_real_t *lo = m->input_lower, *hi = m->input_upper;
+    const int32_t nu = m->nu, nz = m->nz;
+    int32_t j;
+    int any = 0;
+    slip_real_t fin = dt * (slip_real_t)0;
+    if (!(dt > 0 && dt <= m->dt_max)) {
+        return 0;
+    }
+    for (j = 0; j < nu; ++j) {
+        const slip_real_t v = u[j];
+        if (!(v >= lo[j] && v <= hi[j])) {
+            return 0;
+        }
+        fin += v * (slip_real_t)0;
+    }
+    lo = m->measurement_lower;
+    hi = m->measurement_upper;
+    for (j = 0; j < nz; ++j) {
+        const int on = mask == NULL ? 1 : mask[j];
+        slip_real_t v = 0, b = 0;
+        if (on) {
+            v = z[j];
+            if (on != 1 || !(v >= lo[j] && v <= hi[j])) {
+                return 0;
+            }
+            fin += v * (slip_real_t)0;
+            b = 1;
+            any = 1;
+        }
+        zbuf[j] = v;
+        maskbuf[j] = b;
+    }
+    *any_meas = any;
+    return fin == 0;
+}
+
 slip_status_t slip_check_step_inputs(const slip_model_t *m, const slip_real_t *u, const slip_real_t *z,
                                      const uint8_t *mask, slip_real_t dt, slip_real_t *zbuf, slip_real_t *maskbuf,
                                      int *any_meas)
 {
-    int32_t j;
-    int any = 0;
-    int ok;
     if (u == NULL || (z == NULL && m->nz > 0)) {
         return SLIP_ERR_ARGUMENT;
     }
-    /* The common case in one pass (the skid-steer's u and z on the M4F at -Os: ~210 instructions, ~420 by
-     * the checks in order): v - v == 0 is false for an infinity and a NaN, and a NaN fails every
-     * comparison. Any refusal: the checks in order give the status. */
-    ok = dt - dt == 0 && dt > 0 && dt <= m->dt_max;
-    for (j = 0; ok && j < m->nu; ++j) {
-        ok = u[j] - u[j] == 0 && u[j] >= m->input_lower[j] && u[j] <= m->input_upper[j];
+    if (step_inputs_pass(m, u, z, mask, dt, zbuf, maskbuf, any_meas)) {
+        return SLIP_OK;
     }
-    for (j = 0; ok && j < m->nz; ++j) {
-        const int on = mask == NULL ? 1 : mask[j];
-        if (on) {
-            const slip_real_t v = z[j];
-            ok = on == 1 && v - v == 0 && v >= m->measurement_lower[j] && v <= m->measurement_upper[j];
-            zbuf[j] = v;
-            maskbuf[j] = (slip_real_t)1;
-            any = 1;
-        } else {
-            zbuf[j] = (slip_real_t)0;
-            maskbuf[j] = (slip_real_t)0;
-        }
-    }
-    if (!ok) {
-        return step_input_error(m, u, z, mask, dt, zbuf, maskbuf, any_meas);
-    }
-    *any_meas = any;
-    return SLIP_OK;
+    /* a refusal: the checks in order give the status */
+    return step_input_error(m, u, z, mask, dt, zbuf, maskbuf, any_meas);
 }
 
 static int slip_names_match(int32_t n, const char *const *names, const char *const *want)

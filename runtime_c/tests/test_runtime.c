@@ -215,13 +215,28 @@ static void test_lowpass(void)
     /* python: design_lowpass(0.5, 0.01, 2, "zoh").coefficients */
     static const double want[6] = {0.999513787443651, 0.03072320757558004, -0.030723207575580048,
                                    0.956064610610662, 0.0004862125563489253, 0.030723207575580048};
+    /* python: design_lowpass(0.5, 0.01, 1, "zoh" / "tustin").coefficients (first order: its own code) */
+    static const double want1[2][2] = {{0.9690724263048106, 0.03092757369518936},
+                                       {0.9690699219933061, 0.030930078006693992}};
     slip_real_t c[SLIP_LPF_NC_MAX];
     int i, order, method;
     strcpy(context, "lowpass");
+#if SLIP_LPF_ORDER_MAX > 1
     CHECK_STATUS(slip_lowpass_design((slip_real_t)0.5, (slip_real_t)0.01, 2, SLIP_LPF_ZOH, c), SLIP_OK);
     for (i = 0; i < 6; ++i) {
         /* float: designed in float (rounding of ~10 operations on values <= 1) */
         CHECK(fabs((double)c[i] - want[i]) <= (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-14));
+    }
+#else
+    (void)want;
+    CHECK_STATUS(slip_lowpass_design((slip_real_t)0.5, (slip_real_t)0.01, 2, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
+#endif
+    for (method = 0; method <= 1; ++method) {
+        CHECK_STATUS(slip_lowpass_design((slip_real_t)0.5, (slip_real_t)0.01, 1, (slip_lpf_method_t)method, c),
+                     SLIP_OK);
+        for (i = 0; i < 2; ++i) {
+            CHECK(fabs((double)c[i] - want1[method][i]) <= (SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-14));
+        }
     }
     for (method = 0; method <= 1; ++method) {
         for (order = 1; order <= SLIP_LPF_ORDER_MAX; ++order) {
@@ -258,12 +273,14 @@ static void test_lowpass(void)
     strcpy(context, "lowpass errors");
     CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 0, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
     CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 5, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
-    CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 2, (slip_lpf_method_t)7, c), SLIP_ERR_ARGUMENT);
-    CHECK_STATUS(slip_lowpass_design(0.5, 0.01, 2, SLIP_LPF_ZOH, NULL), SLIP_ERR_ARGUMENT);
-    CHECK_STATUS(slip_lowpass_design(-0.5, 0.01, 2, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
-    CHECK_STATUS(slip_lowpass_design(0.5, 0.0, 2, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
-    CHECK_STATUS(slip_lowpass_design(NAN, 0.01, 2, SLIP_LPF_ZOH, c), SLIP_ERR_NONFINITE);
-    CHECK_STATUS(slip_lowpass_design(0.5, INFINITY, 2, SLIP_LPF_ZOH, c), SLIP_ERR_NONFINITE);
+    for (order = 1; order <= SLIP_LPF_ORDER_MAX; ++order) {
+        CHECK_STATUS(slip_lowpass_design(0.5, 0.01, order, (slip_lpf_method_t)7, c), SLIP_ERR_ARGUMENT);
+        CHECK_STATUS(slip_lowpass_design(0.5, 0.01, order, SLIP_LPF_ZOH, NULL), SLIP_ERR_ARGUMENT);
+        CHECK_STATUS(slip_lowpass_design(-0.5, 0.01, order, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
+        CHECK_STATUS(slip_lowpass_design(0.5, 0.0, order, SLIP_LPF_ZOH, c), SLIP_ERR_ARGUMENT);
+        CHECK_STATUS(slip_lowpass_design(NAN, 0.01, order, SLIP_LPF_ZOH, c), SLIP_ERR_NONFINITE);
+        CHECK_STATUS(slip_lowpass_design(0.5, INFINITY, order, SLIP_LPF_ZOH, c), SLIP_ERR_NONFINITE);
+    }
 }
 
 /* -- Kalman filters (EKF and UKF share the runner; both public APIs are exercised) ------------- */
@@ -736,6 +753,8 @@ static void test_smo(const slip_model_t *m)
     slip_smo_out_t out;
     slip_real_t gains[SLIP_SMO_IN_NUMEL_MAX], u[SLIP_NU_MAX], z[SLIP_NZ_MAX], zbad[SLIP_NZ_MAX], x0[SLIP_NX_MAX];
     slip_real_t xbad[SLIP_NX_MAX];
+    slip_real_t us[5 * SLIP_NU_MAX], zs[5 * SLIP_NZ_MAX], xs[5 * SLIP_NX_MAX];
+    slip_status_t st[5];
     uint8_t mask[SLIP_NZ_MAX];
     int32_t ng, i, j, nx = m->nx;
     long k;
@@ -880,6 +899,23 @@ static void test_smo(const slip_model_t *m)
         CHECK(out.observable[m->slip_index[j]] == 0);
         CHECK(slip_smo_state(&smo)[m->slip_index[j]] == slip_smo_state(&smo_copy)[m->slip_index[j]]);
     }
+
+    /* a copy of the struct steps as the original would (the pointers the step binds once into the struct:
+     * the copy's into itself), and leaves the original as it was: the copy first, then the original */
+    sprintf(context, "%s smo copied", m->name);
+    smo_copy = smo;
+    for (k = 0; k < 5; ++k) {
+        make_sample(m, slip_smo_state(&smo_copy), 1.0, u, z);
+        memcpy(&zs[k * SLIP_NZ_MAX], z, sizeof z);
+        memcpy(&us[k * SLIP_NU_MAX], u, sizeof u);
+        st[k] = slip_smo_step(&smo_copy, u, z, NULL, dt, &out);
+        memcpy(&xs[k * SLIP_NX_MAX], out.x, (size_t)nx * sizeof *out.x);
+    }
+    for (k = 0; k < 5; ++k) {
+        CHECK(slip_smo_step(&smo, &us[k * SLIP_NU_MAX], &zs[k * SLIP_NZ_MAX], NULL, dt, &out) == st[k]);
+        CHECK(memcmp(&xs[k * SLIP_NX_MAX], out.x, (size_t)nx * sizeof *out.x) == 0);
+    }
+    CHECK(memcmp(slip_smo_state(&smo), slip_smo_state(&smo_copy), (size_t)smo.n_xo * sizeof smo.xo[0][0]) == 0);
 
     /* gains 0: every corrected channel violates its Lyapunov condition; with the health tests on, the
      * moving measurements the gains cannot explain are gated and the NIS diverges (the more severe bit) */

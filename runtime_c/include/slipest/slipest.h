@@ -156,6 +156,11 @@ typedef struct slip_smo_work {
     slip_real_t group_nis[SLIP_NZ_MAX];               /**< smo_gate: per measurement group */
     slip_real_t channel_nis[SLIP_NZ_MAX];             /**< smo_gate: per observer channel */
     slip_real_t dt;                                   /**< dt as an input array */
+    const slip_real_t *gate_arg[SLIP_SMO_SZ_ARG_MAX]; /**< smo_gate's input pointers */
+    slip_real_t *gate_res[SLIP_SMO_SZ_RES_MAX];       /**< and output pointers */
+    const void *bound_self;                           /**< the slip_smo_t the fixed pointers of arg, res, gate_arg
+                                                           and gate_res point into (another: a copied struct, rebound) */
+    const void *bound_out;                            /**< the outputs res points to (out, or this work; NULL: none) */
 } slip_smo_work_t;
 
 /** Work arrays of the MHE: the generated stage functions' calls, the window's Gauss-Newton system (block
@@ -255,6 +260,8 @@ typedef struct slip_health {
     slip_real_t ring_nis[SLIP_HEALTH_WINDOW_MAX]; /**< the window's NIS */
     uint8_t ring_dof[SLIP_HEALTH_WINDOW_MAX];     /**< and their measured channels (nz < 256) */
     int32_t ring_count, ring_pos;                 /**< entries, next slot */
+    slip_real_t ring_prefix;                      /**< ring_nis[0] + ... + ring_nis[ring_pos - 1], summed in that order */
+    int32_t ring_dof_total;                       /**< the sum of ring_dof */
     slip_health_counters_t counters;              /**< counters */
 } slip_health_t;
 /**@}*/
@@ -404,8 +411,7 @@ typedef enum slip_lpf_method {
     SLIP_LPF_TUSTIN = 1   /**< bilinear transform; Python "tustin" */
 } slip_lpf_method_t;
 
-/** Largest SMO filter order supported (Python: 1 to 4). */
-#define SLIP_LPF_ORDER_MAX 4
+/* SLIP_LPF_ORDER_MAX, the largest SMO filter order: slipest_config.h (SLIPEST_LPF_ORDER_MAX) */
 /** Largest number of filter coefficients (order^2 + order). */
 #define SLIP_LPF_NC_MAX (SLIP_LPF_ORDER_MAX * SLIP_LPF_ORDER_MAX + SLIP_LPF_ORDER_MAX)
 
