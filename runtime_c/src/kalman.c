@@ -153,8 +153,8 @@ static slip_status_t kalman_eval(slip_kalman_t *k, const slip_real_t *u, const s
     const slip_model_t *m = k->model;
     slip_kalman_work_t *w = &k->work;
     uint32_t next = k->cur ^ 1u;
-    int32_t nx = m->nx, nz = m->nz;
-    slip_real_t *obs = w->out + nz + 1, pivot;
+    int32_t i, nx = m->nx, nz = m->nz;
+    slip_real_t *obs = w->out + nz + 1, pivot, finite;
     w->arg[0] = k->x[k->cur];
     w->arg[1] = k->L[k->cur];
     w->arg[2] = u;
@@ -181,8 +181,16 @@ static slip_status_t kalman_eval(slip_kalman_t *k, const slip_real_t *u, const s
     if (!(pivot > 0)) {
         return SLIP_ERR_NOT_POSITIVE_DEFINITE;
     }
-    if (!slip_all_finite(k->x[next], nx) || !slip_all_finite(k->L[next], nx * nx)
-        || !slip_all_finite(k->P[next], nx * nx) || !slip_all_finite(w->out + nz, 1)) {
+    /* x, P and the NIS are checked in full, of L only its diagonal: P_next = L_next L_next^T (its lower
+       triangle mirrored, slipest.models.ekf.kalman_outputs), so a finite P_ii has every L_ik, k < i, finite
+       (their squares are its terms; the generated P_ii may square the pivot L_ii = sqrt(d) back to d, hence
+       the diagonal on its own), and L's upper triangle is the generated step's constant 0. 49 values of
+       79 for the skid-steer (the M4F: ~3 instructions a value). */
+    finite = w->out[nz] * (slip_real_t)0;
+    for (i = 0; i < nx; ++i) {
+        finite += k->L[next][i + i * nx] * (slip_real_t)0;
+    }
+    if (!(finite == 0) || !slip_all_finite(k->x[next], nx) || !slip_all_finite(k->P[next], nx * nx)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
     return SLIP_OK;
