@@ -146,6 +146,25 @@ static slip_status_t kalman_reset(slip_kalman_t *k, uint32_t magic, const slip_r
     return SLIP_OK;
 }
 
+/* 1 if a step's x_next, L_next, P_next and NIS are all finite, with 3 nx + 1 values read in the common case
+ * instead of 2 nx^2 + nx + 1. P_next = L_next L_next^T, its lower triangle mirrored (slipest.models.ekf), and L's
+ * upper triangle is the generated step's constant 0, so: a finite P_ii has every L_ik, k < i, finite (their
+ * squares are its terms; L_ii on its own, as the generated P_ii may square a pivot sqrt(d) back to d), and
+ * |P_ij| <= (1 + n eps) sqrt(P_ii P_jj) (Cauchy-Schwarz, rounding of any summation order), finite while every
+ * P_ii < 1e37 (FLT_MAX 3.4e38); above that all of P is read. The same answer as reading everything. */
+static int kalman_outputs_finite(const slip_real_t *x, const slip_real_t *L, const slip_real_t *P, slip_real_t nis,
+                                 int32_t nx)
+{
+    slip_real_t a = nis * (slip_real_t)0, largest = 0;
+    int32_t i;
+    for (i = 0; i < nx; ++i) {
+        slip_real_t p = P[i * (nx + 1)];
+        a += x[i] * (slip_real_t)0 + L[i * (nx + 1)] * (slip_real_t)0 + p * (slip_real_t)0;
+        largest = p > largest ? p : largest;
+    }
+    return a == 0 && (largest < (slip_real_t)1e37 || slip_all_finite(P, nx * nx));
+}
+
 /* One call of the step function with @p mask (w->z, w->dt set) into the spare buffers: SLIP_OK or the
  * result's error (nothing committed). */
 static slip_status_t kalman_eval(slip_kalman_t *k, const slip_real_t *u, const slip_real_t *mask)
@@ -153,8 +172,8 @@ static slip_status_t kalman_eval(slip_kalman_t *k, const slip_real_t *u, const s
     const slip_model_t *m = k->model;
     slip_kalman_work_t *w = &k->work;
     uint32_t next = k->cur ^ 1u;
-    int32_t i, nx = m->nx, nz = m->nz;
-    slip_real_t *obs = w->out + nz + 1, pivot, finite;
+    int32_t nx = m->nx, nz = m->nz;
+    slip_real_t *obs = w->out + nz + 1, pivot;
     w->arg[0] = k->x[k->cur];
     w->arg[1] = k->L[k->cur];
     w->arg[2] = u;
@@ -181,16 +200,7 @@ static slip_status_t kalman_eval(slip_kalman_t *k, const slip_real_t *u, const s
     if (!(pivot > 0)) {
         return SLIP_ERR_NOT_POSITIVE_DEFINITE;
     }
-    /* x, P and the NIS are checked in full, of L only its diagonal: P_next = L_next L_next^T (its lower
-       triangle mirrored, slipest.models.ekf.kalman_outputs), so a finite P_ii has every L_ik, k < i, finite
-       (their squares are its terms; the generated P_ii may square the pivot L_ii = sqrt(d) back to d, hence
-       the diagonal on its own), and L's upper triangle is the generated step's constant 0. 49 values of
-       79 for the skid-steer (the M4F: ~3 instructions a value). */
-    finite = w->out[nz] * (slip_real_t)0;
-    for (i = 0; i < nx; ++i) {
-        finite += k->L[next][i + i * nx] * (slip_real_t)0;
-    }
-    if (!(finite == 0) || !slip_all_finite(k->x[next], nx) || !slip_all_finite(k->P[next], nx * nx)) {
+    if (!kalman_outputs_finite(k->x[next], k->L[next], k->P[next], w->out[nz], nx)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
     return SLIP_OK;
