@@ -90,8 +90,8 @@ def consider_update(L: ca.SX, terms) -> ca.SX:
     (v_k, zero outside the states that can be held): L's trailing block from the first such state t,
     L+[t:, t:] = tria([L[t:, t:], V[t:, :]]); the rows and columns before t are unchanged, as V is zero there.
     Positive definite by construction as every tria. One triangularisation of n - t rows instead of a Givens
-    rank-one update per term: for the skid-steer step 124 SX operations with 3 square roots and 3 divisions,
-    where its three rank-one updates took 150 with 9 and 18."""
+    rank-one update per term: in the skid-steer step (generated, common subexpressions merged) 118 SX
+    instructions with 3 square roots and 3 divisions, where its three rank-one updates took 140 with 9 and 18."""
     n = L.shape[0]
     rows = [i for i in range(n) if any(not ca.SX(v[i]).is_zero() for v in terms)]
     if not rows:
