@@ -573,6 +573,24 @@ static void test_kalman(const slip_model_t *m, int ukf)
     CHECK_STATUS(kf_step(f, u, z, NULL, dt, &out), SLIP_ERR_NONFINITE_RESULT);
     CHECK(kf_same_state(f, &kf_copy, nx));
     CHECK_STATUS(kf_init(f, m, &cfg), SLIP_OK);
+    if (!ukf) { /* kalman.c reads all of P only when a variance is >= 1e37 (P = L L^T bounds the rest below) */
+        static const uint8_t unmeasured[SLIP_NZ_MAX] = {0};
+        int32_t last = nx * nx - 1;
+        kf_k(f)->L[kf_k(f)->cur][last] = (slip_real_t)4e18; /* variance 1.6e37: finite, all of P read */
+        s = kf_step(f, u, z, unmeasured, dt, &out);
+        CHECK(s >= SLIP_OK && kf_P(f)[last] >= (slip_real_t)1e37 && slip_all_finite_test(kf_P(f), nx * nx));
+        CHECK_STATUS(kf_init(f, m, &cfg), SLIP_OK);
+        kf_k(f)->L[kf_k(f)->cur][last] = (slip_real_t)2e19; /* variance 4e38: beyond FLT_MAX, fine in double */
+        kf_copy = *f;
+        s = kf_step(f, u, z, unmeasured, dt, &out);
+        if (SLIP_REAL_IS_FLOAT) {
+            CHECK_STATUS(s, SLIP_ERR_NONFINITE_RESULT);
+            CHECK(kf_same_state(f, &kf_copy, nx));
+        } else {
+            CHECK(s >= SLIP_OK && kf_P(f)[last] >= (slip_real_t)3.9e38 && slip_all_finite_test(kf_P(f), nx * nx));
+        }
+        CHECK_STATUS(kf_init(f, m, &cfg), SLIP_OK);
+    }
     /* inputs outside their physical ranges (slipest.models.ranges): rejected before anything is computed */
     kf_copy = *f;
     out.warnings = 12345u;
