@@ -9,8 +9,7 @@ carries L, the lower Cholesky factor of the covariance P = L L^T, and forms ever
 :func:`slipest.models.sxlinalg.tria`, so the covariance is positive semi-definite by construction in
 float and double. Predict: RK4 with the exact Jacobian, process noise only on states observable now
 (a held slip keeps its estimate and variance). Update: one scalar square-root (Carlson) update per
-channel, then one triangularisation of the trailing block (:func:`consider_update`) that gives held states
-the Schmidt-Kalman (Joseph-form) covariance:
+channel, then rank-one updates that give held states the Schmidt-Kalman (Joseph-form) covariance:
 equal to the batch Joseph form to rounding. Slips projected onto the
 model's slip bounds (Simon 2010, sec. 2.4). ``nis`` = y^T S^-1 y; ``min_pivot`` <= 0 rejects the step.
 
@@ -30,7 +29,7 @@ from .estimator import (BufferedFunction, Estimator, InputError, StepResult, Sta
                         default_tuning)
 from .model import Model, wrap_angle
 from .status import UNINFORMED_REL
-from .sxlinalg import lower, reciprocal, scalar_update, smallest, solve_lower, sym_lower, tria
+from .sxlinalg import lower, rank_one_update, reciprocal, scalar_update, smallest, solve_lower, sym_lower, tria
 
 
 def wrap_masked(v: ca.SX, angle_mask) -> ca.SX:
@@ -85,25 +84,6 @@ def kalman_outputs(model: Model, x_new, L_new, y, S_chol, obs, pivots, fit: bool
     return out
 
 
-def consider_update(L: ca.SX, terms) -> ca.SX:
-    """Lower-triangular L+ with L+ L+^T = L L^T + sum_k v_k v_k^T, the held states' consider terms ``terms``
-    (v_k, zero outside the states that can be held): L's trailing block from the first such state t,
-    L+[t:, t:] = tria([L[t:, t:], V[t:, :]]); the rows and columns before t are unchanged, as V is zero there.
-    Positive definite by construction as every tria. One triangularisation of n - t rows instead of a Givens
-    rank-one update per term: in the skid-steer step (generated, common subexpressions merged) 118 SX
-    instructions with 3 square roots and 3 divisions, where its three rank-one updates took 140 with 9 and 18."""
-    n = L.shape[0]
-    rows = [i for i in range(n) if any(not ca.SX(v[i]).is_zero() for v in terms)]
-    if not rows:
-        return L
-    t = rows[0]
-    V = ca.horzcat(*terms)
-    block, _ = tria(ca.horzcat(L[t:, t:], V[t:, :]))
-    L = ca.SX(L)
-    L[t:, t:] = block
-    return L
-
-
 def ekf_step_function(model: Model, fit: bool = False) -> ca.Function:
     inputs = x, L_in, u, z, mask, dt, q, r, p = kalman_step_symbols(model)
     n = model.nx
@@ -126,7 +106,9 @@ def ekf_step_function(model: Model, fit: bool = False) -> ca.Function:
         nis = nis + nu * nu * inv_alpha
         alphas.append(alpha)
         held_terms.append((1 - obs) * e * reciprocal(ca.sqrt(alpha)))
-    L_new = ca.densify(consider_update(L, held_terms))
+    for v in held_terms:  # the consider update of the held states: P_opt + (I - D) K S K^T (I - D)
+        L = rank_one_update(L, v)
+    L_new = ca.densify(L)
     x_new = wrap_masked(x_p + obs * dx, model.angle_state_mask)
     pivots = [piv_p, *alphas, *(L_new[i, i] * L_new[i, i] for i in range(n))]
     out = [project_slips(model, x_new), L_new, sym_lower(L_new @ L_new.T), y, nis, obs, smallest(pivots)]

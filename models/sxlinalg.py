@@ -150,3 +150,26 @@ def scalar_update(L: ca.SX, f: ca.SX, r: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
             e[i] = e[i] + f[j] * s
         a = a_next
     return L, ca.vertcat(*e), a
+
+
+def rank_one_update(L: ca.SX, v: ca.SX) -> ca.SX:
+    """Lower-triangular L+ with L+ L+^T = L L^T + v v^T (the Cholesky rank-one update, Golub and Van Loan
+    2013, sec. 6.5.4, by Givens rotations). Each new pivot is sqrt(L[k, k]^2 + v_k^2) >= |L[k, k]|: an
+    update (never a downdate) keeps the factor positive definite by construction. Entries of v that are
+    structurally 0 from the start are skipped (their columns are unchanged)."""
+    n = L.shape[0]
+    L = ca.SX(L)
+    v = [v[i] for i in range(n)]
+    for k in range(n):
+        if not _nonzero(v[k]):
+            continue
+        d = ca.sqrt(L[k, k] * L[k, k] + v[k] * v[k])
+        inv = reciprocal(L[k, k])
+        c, s = d * inv, v[k] * inv
+        inv_c = reciprocal(c)
+        L[k, k] = d
+        for i in range(k + 1, n):
+            li = (L[i, k] + s * v[i]) * inv_c
+            v[i] = c * v[i] - s * li
+            L[i, k] = li
+    return L
