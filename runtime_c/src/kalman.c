@@ -146,6 +146,25 @@ static slip_status_t kalman_reset(slip_kalman_t *k, uint32_t magic, const slip_r
     return SLIP_OK;
 }
 
+/* 1 if a step's x_next, L_next, P_next and NIS are all finite, with 3 nx + 1 values read in the common case
+ * instead of 2 nx^2 + nx + 1. P_next = L_next L_next^T, its lower triangle mirrored (slipest.models.ekf), and L's
+ * upper triangle is the generated step's constant 0, so: a finite P_ii has every L_ik, k < i, finite (their
+ * squares are its terms; L_ii on its own, as the generated P_ii may square a pivot sqrt(d) back to d), and
+ * |P_ij| <= (1 + n eps) sqrt(P_ii P_jj) (Cauchy-Schwarz, rounding of any summation order), finite while every
+ * P_ii < 1e37 (FLT_MAX 3.4e38); above that all of P is read. The same answer as reading everything. */
+static int kalman_outputs_finite(const slip_real_t *x, const slip_real_t *L, const slip_real_t *P, slip_real_t nis,
+                                 int32_t nx)
+{
+    slip_real_t a = nis * (slip_real_t)0, largest = 0;
+    int32_t i;
+    for (i = 0; i < nx; ++i) {
+        slip_real_t p = P[i * (nx + 1)];
+        a += x[i] * (slip_real_t)0 + L[i * (nx + 1)] * (slip_real_t)0 + p * (slip_real_t)0;
+        largest = p > largest ? p : largest;
+    }
+    return a == 0 && (largest < (slip_real_t)1e37 || slip_all_finite(P, nx * nx));
+}
+
 /* One call of the step function with @p mask (w->z, w->dt set) into the spare buffers: SLIP_OK or the
  * result's error (nothing committed). */
 static slip_status_t kalman_eval(slip_kalman_t *k, const slip_real_t *u, const slip_real_t *mask)
@@ -181,8 +200,7 @@ static slip_status_t kalman_eval(slip_kalman_t *k, const slip_real_t *u, const s
     if (!(pivot > 0)) {
         return SLIP_ERR_NOT_POSITIVE_DEFINITE;
     }
-    if (!slip_all_finite(k->x[next], nx) || !slip_all_finite(k->L[next], nx * nx)
-        || !slip_all_finite(k->P[next], nx * nx) || !slip_all_finite(w->out + nz, 1)) {
+    if (!kalman_outputs_finite(k->x[next], k->L[next], k->P[next], w->out[nz], nx)) {
         return SLIP_ERR_NONFINITE_RESULT;
     }
     return SLIP_OK;
