@@ -192,6 +192,43 @@ def sincos_pairs(text: str) -> str:
     return "\n".join(out)
 
 
+_RES_WRITE = re.compile(r"^\s*res\[(\d+)\]\[(\d+)\]=(\w+);$")
+_ZERO_ASSIGN = re.compile(r"^\s*(\w+)=(?:0\.|0\.f|0\.0+e\+00f?);$")
+
+
+def drop_zero_writes(text: str, cname: str, outputs: dict[int, tuple[int, bool]]) -> tuple[str, int]:
+    """In generated function ``cname`` (the body under its ``/* cname:(...) */`` comment), the statements
+    ``res[k][i]=a;`` of an output k in ``outputs`` that store a variable holding the literal 0 there (its
+    last assignment in the straight-line body is ``a=0.;``) removed: the caller keeps those entries zero
+    (``outputs[k] = (rows, keep_diagonal)``: a square output's diagonal entries are still written when
+    keep_diagonal). Returns the text and the number of statements removed."""
+    head = f"/* {cname}:("
+    start = text.find(head)
+    if start < 0:
+        raise ValueError(f"drop_zero_writes: no function {cname} in the generated C")
+    open_pos = text.index("{", text.index("\n", start))
+    end = _matching_brace(text, open_pos)
+    body = text[open_pos:end].split("\n")
+    zero: set[str] = set()
+    out, dropped = [], 0
+    for line in body:
+        if "{" in line[1:] or "}" in line:
+            raise ValueError(f"drop_zero_writes: {cname} is not straight-line code")
+        m = _RES_WRITE.match(line)
+        if m and int(m.group(1)) in outputs and m.group(3) in zero:
+            rows, keep_diag = outputs[int(m.group(1))]
+            i = int(m.group(2))
+            if not (keep_diag and i % rows == i // rows):
+                dropped += 1
+                continue
+        for stmt in line.split(";"):  # e.g. "slip_sc0=slip_sincosf(a16); a17=slip_sc0.c;"
+            a = _ASSIGNS.match(stmt)
+            if a:
+                (zero.add if _ZERO_ASSIGN.match(stmt + ";") else zero.discard)(a.group(1))
+        out.append(line)
+    return text[:open_pos] + "\n".join(out) + text[end:], dropped
+
+
 _ARG_GUARD = re.compile(r"\barg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0\b")
 _RES_GUARD = re.compile(r"\bif \(res\[(\d+)\]!=0\) (res\[\1\]\[\d+\]=)")
 

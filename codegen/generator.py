@@ -161,7 +161,10 @@ def _strip_trailing(text: str) -> str:
     return "\n".join(line.rstrip() for line in text.rstrip("\n").split("\n")) + "\n"
 
 
-def _finish_c(unit: str, text: str, precision: str, head: str) -> str:
+def _finish_c(unit: str, text: str, precision: str, head: str, zero_writes: dict | None = None) -> str:
+    """The generated C finished: includes, CasADi's NULL checks removed, float math; ``zero_writes``
+    ({C function name: {output index: (rows, keep_diagonal)}}): those outputs' zero entries left
+    unwritten (:func:`ctext.drop_zero_writes`)."""
     inc = "#include <math.h>\n"
     if inc not in text:
         raise RuntimeError(f"{unit}.c: casadi output without {inc.strip()}")
@@ -171,6 +174,8 @@ def _finish_c(unit: str, text: str, precision: str, head: str) -> str:
     if left:
         raise RuntimeError(f"{unit}.c: {len(left)} NULL check(s) of arg/res left after drop_null_checks "
                            f"(first: {left[0]!r}): a CasADi output form it does not know")
+    for cname, outputs in (zero_writes or {}).items():
+        text, _ = ctext.drop_zero_writes(text, cname, outputs)
     if precision == "float":
         text = ctext.float_math(text)
     return head + _strip_trailing(text)
@@ -236,10 +241,15 @@ def model_files(target: Target, precisions: tuple[str, ...],
             unit = f"{target.prefix}_{est.name}_{p}"
             renamed = {n: _renamed(f, f"{target.prefix}_{n}_{p}") for n, f in functions.items()}
             c, h = _codegen(unit, renamed, precision, dict(est.options))
+            zero_writes = {}
+            for n, outs in est.zero_outputs().items():
+                f = renamed[n]
+                zero_writes[f.name()] = {f.index_out(o): (f.size1_out(f.index_out(o)), keep_diag)
+                                         for o, keep_diag in outs.items()}
             sizes_by_precision.append({n: _work_sizes(h, f.name()) for n, f in renamed.items()})
             head = banner(target, f"{est.name} ({est.summary})", precision, precisions, estimators,
                           extra=(CALLING_NOTE,))
-            files[unit + ".c"] = _finish_c(unit, c, precision, head)
+            files[unit + ".c"] = _finish_c(unit, c, precision, head, zero_writes)
             files[unit + ".h"] = _finish_h(unit, h, precision, head)
         if any(s != sizes_by_precision[0] for s in sizes_by_precision):
             raise RuntimeError(f"{model.name} {est.name}: work sizes differ between precisions")

@@ -78,6 +78,14 @@ class EstimatorCodegen:
     #: Functions of ``functions`` that a builder may leave out (their descriptor slots NULL), e.g. the
     #: SMO's smo_check, generated for the lean profile only.
     optional: tuple[str, ...] = ()
+    #: Optional ``"module:attribute"``: {function: {output: keep_diagonal}}, outputs whose zero entries the
+    #: generated C does not write (the runtime keeps them zero; keep_diagonal: a square output's
+    #: diagonal is written all the same), e.g. the MHE's Gauss-Newton blocks.
+    unwritten_zeros: str | None = None
+
+    def zero_outputs(self) -> dict[str, dict[str, bool]]:
+        """:attr:`unwritten_zeros` resolved ({} without)."""
+        return dict(_resolve(self.unwritten_zeros)) if self.unwritten_zeros else {}
 
     def build(self, model) -> dict[str, ca.Function] | None:
         """The estimator's Functions for ``model``, by function name, in ``functions`` order (None:
@@ -215,6 +223,7 @@ ESTIMATORS: tuple[EstimatorCodegen, ...] = (
                 "default N",
         constants="slipest.codegen.registry:mhe_constants",
         defaults=MHE_DEFAULTS,
+        unwritten_zeros="slipest.models.mhe:UNWRITTEN_ZEROS",
     ),
 )
 

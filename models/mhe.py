@@ -245,6 +245,12 @@ def cost_function(model: Model, N: int) -> ca.Function:
 STAGE_FUNCTIONS = ("mhe_arrival", "mhe_stage", "mhe_arrival_cost", "mhe_stage_cost", "mhe_factor0", "mhe_factor",
                    "mhe_back", "mhe_predict")
 _STAGE_IN = ["x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"]
+#: Outputs of :func:`stage_functions` whose zero entries (their structural zeros) the generated C leaves
+#: unwritten, {function: {output: keep_diagonal}}: the C runtime zeroes those buffers once (init) and
+#: writes only zeros there besides (the reduction of the active rows and columns; its identity's 1 on the
+#: diagonal of H_cc, so that diagonal is written all the same).
+UNWRITTEN_ZEROS = {"mhe_stage": {"H_pp": False, "H_pc": False, "H_cc": True},
+                   "mhe_factor0": {"L": False}, "mhe_factor": {"L": False, "Ct": False}}
 
 
 def _stage_residual(model: Model, x_prev, x, u, dt, z, m, node, xbar, q, r, p):

@@ -32,6 +32,14 @@
  * written; after them the step always completes (a solver failure is a fallback, not an error). */
 #include "internal.h"
 
+/* Out of line where it is called once: inlined into slip_mhe_step its loops ran out of registers
+ * (gcc -Os: spills in every loop) */
+#if defined(__GNUC__)
+#define SLIP_MHE_NOINLINE __attribute__((noinline))
+#else
+#define SLIP_MHE_NOINLINE
+#endif
+
 static const char *const arr_in[] = {"x0", "xbar", "Lbar", NULL};
 static const char *const arr_out[] = {"cost", "g", "H", NULL};
 static const char *const cost_out[] = {"cost", NULL};
@@ -172,8 +180,8 @@ int32_t slip_mhe_horizon_max(void)
 }
 
 /* State i is kept relative to the local origin: a translation state, unbounded (a shift of a bounded
- * one would move its bounds too). Never with SLIP_LOCAL_ORIGIN off. */
-static int mhe_local(const slip_mhe_t *e, int32_t i)
+ * one would move its bounds too). Never with SLIP_LOCAL_ORIGIN off. At init, into e->local. */
+static int mhe_local_state(const slip_mhe_t *e, int32_t i)
 {
 #if SLIP_LOCAL_ORIGIN
     return e->model->translation_measurement[i] >= 0 && e->lb[i] == -(slip_real_t)INFINITY
@@ -183,6 +191,12 @@ static int mhe_local(const slip_mhe_t *e, int32_t i)
     (void)i;
     return 0;
 #endif
+}
+
+/* e->local[i]: mhe_local_state, fixed at init */
+static int mhe_local(const slip_mhe_t *e, int32_t i)
+{
+    return e->local[i];
 }
 
 /* x_abs = x + origin for every state (x itself where the origin is not used: bit for bit, -0 kept). */
@@ -345,6 +359,14 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     for (i = 0; i < nx * nx; ++i) { /* node N's successor coupling in mhe_back */
         mhe->work.blk0[i] = 0;
     }
+    memset(mhe->work.act, 0, sizeof mhe->work.act); /* the states without a bound stay inactive */
+    /* the blocks' entries outside the stage functions' structure (never written by them; the reduction
+     * writes zeros only there) and node N's H_pp block (no successor stage) */
+    memset(mhe->work.Hc, 0, sizeof mhe->work.Hc);
+    memset(mhe->work.Hp, 0, sizeof mhe->work.Hp);
+    memset(mhe->work.He, 0, sizeof mhe->work.He);
+    memset(mhe->work.Lf, 0, sizeof mhe->work.Lf); /* the factors' upper triangles (mhe_factor0, mhe_factor) */
+    memset(mhe->work.Ct, 0, sizeof mhe->work.Ct);
     mhe->ekf = ekf;
     mhe->rti = rti;
     mhe->gate = gate;
@@ -360,6 +382,14 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
         mhe->lb[i] = cfg->lb != NULL ? cfg->lb[i] : (slip_real_t)model->state_lower[i];
         mhe->ub[i] = cfg->ub != NULL ? cfg->ub[i] : (slip_real_t)model->state_upper[i];
         zeros[i] = (slip_real_t)0;
+    }
+    mhe->n_bnd = 0;
+    for (i = 0; i < nx; ++i) {
+        mhe->bounded[i] = (uint8_t)(mhe->lb[i] > -(slip_real_t)INFINITY || mhe->ub[i] < (slip_real_t)INFINITY);
+        if (mhe->bounded[i]) {
+            mhe->bnd[mhe->n_bnd++] = (uint8_t)i;
+        }
+        mhe->local[i] = (uint8_t)mhe_local_state(mhe, i);
     }
     if (nz > 0) {
         memcpy(mhe->r, r, (size_t)nz * sizeof *r);
@@ -457,14 +487,14 @@ static void mhe_stage_first(const slip_mhe_t *e, const slip_real_t *X, const sli
 }
 
 /* Stage j's inputs (mhe_stage_first's) to stage j + 1's: x_j, x_{j+1} and node j+1's data. */
-static void mhe_stage_next(const slip_mhe_t *e, const slip_real_t **a)
+static inline void mhe_stage_next(const slip_real_t **a, int32_t nx, int32_t nu, int32_t nz)
 {
     a[0] = a[1];
-    a[1] += e->model->nx;
-    a[2] += e->model->nu;
+    a[1] += nx;
+    a[2] += nu;
     a[3] += 1;
-    a[4] += e->model->nz;
-    a[5] += e->model->nz;
+    a[4] += nz;
+    a[5] += nz;
     a[6] += 1;
 }
 
@@ -478,7 +508,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
     slip_real_t c, f;
-    int32_t j;
+    int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, j;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
     w->arg[2] = mhe_lbar(e);
@@ -490,7 +520,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     mhe_stage_first(e, X, w->arg);
     for (j = 1; j <= e->N; ++j) {
         if (j > 1) {
-            mhe_stage_next(e, w->arg);
+            mhe_stage_next(w->arg, nx, nu, nz);
         }
         if (!mhe_eval(e->fn[3], w)) {
             return 0;
@@ -507,7 +537,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j;
+    int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, nn = e->N + 1, n2 = nx * nx, i, j;
     slip_real_t f, c;
     const slip_real_t *gp = w->out;
     w->arg[0] = X;
@@ -525,7 +555,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     for (j = 1; j < nn; ++j) {
         slip_real_t *g0 = w->G + (j - 1) * nx;
         if (j > 1) {
-            mhe_stage_next(e, w->arg);
+            mhe_stage_next(w->arg, nx, nu, nz);
         }
         w->res[2] = w->G + j * nx; /* node j's gradient starts as stage j's B^T r */
         w->res[3] = w->Hp + (j - 1) * n2;
@@ -539,10 +569,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
             g0[i] += gp[i];
         }
     }
-    for (i = 0; i < n2; ++i) { /* node N has no successor stage */
-        w->Hp[(nn - 1) * n2 + i] = 0;
-    }
-    *cost = f;
+    *cost = f; /* w->Hp of node N (no successor stage): zeros, from init (no stage writes it) */
     return 1;
 }
 
@@ -623,6 +650,17 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     return 1;
 }
 
+/* |v| in one instruction (vabs; slip_abs is a compare and a select): the step and gradient sizes
+ * (their maxima and sum: the same for -0 as for +0) */
+static inline slip_real_t mhe_fabs(slip_real_t v)
+{
+#if SLIP_REAL_IS_FLOAT
+    return fabsf(v);
+#else
+    return fabs(v);
+#endif
+}
+
 static slip_real_t mhe_clip(slip_real_t v, slip_real_t lo, slip_real_t hi)
 {
     v = v > lo ? v : lo; /* casadi fmin(fmax(v, lb), ub) */
@@ -695,25 +733,36 @@ static int mhe_converged(const slip_mhe_t *e, slip_real_t step, int conv, int ha
  * *conv (step_inf and pg_inf <= tol), *f0 the cost at X. The system at X is the previous trial's when
  * w->sys_valid. @p have_prev, @p prev_step, @p have_prev_row: the loop's state, for its convergence test
  * ahead of the trial. 0 if an evaluation failed or the reduced system is not positive definite. */
-static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_real_t *step, slip_real_t *alpha,
+static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_real_t *step, slip_real_t *alpha,
                          int *conv, int have_prev, slip_real_t prev_step, int have_prev_row)
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j, a;
+    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, nb = e->n_bnd, i, j, a, k;
     slip_real_t pg = 0, eps, st = 0, dec = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX], sum = 0;
+    const uint8_t *bounded = e->bounded;
     if (!w->sys_valid && !mhe_system(e, w->X, &w->f_sys)) {
         return 0;
     }
     *f0 = w->f_sys;
     w->sys_valid = 0;
-    for (j = 0, i = 0; j < nn; ++j) { /* scaled projected gradient, in state units */
-        for (a = 0; a < nx; ++a, ++i) {
-            slip_real_t hd = w->Hc[j * n2 + a * (nx + 1)] + w->Hp[j * n2 + a * (nx + 1)];
-            slip_real_t v = slip_abs(w->X[i] - mhe_clip(w->X[i] - w->G[i] / hd, e->lb[a], e->ub[a]));
+    /* scaled projected gradient, in state units; the reduced system's right-hand side -g of the states
+     * that cannot be active (no finite bound: there the clips are the identity, the bound tests fail),
+     * the others' in the active set's loop */
+    for (j = 0, i = 0; j < nn; ++j) {
+        const slip_real_t *hc = w->Hc + j * n2, *hp = w->Hp + j * n2;
+        for (a = 0; a < nx; ++a, ++i, hc += nx + 1, hp += nx + 1) {
+            slip_real_t hd = *hc + *hp, t = w->X[i] - w->G[i] / hd, v;
+            if (bounded[a]) {
+                t = mhe_clip(t, e->lb[a], e->ub[a]);
+            } else {
+                w->B[i] = -w->G[i];
+            }
+            v = mhe_fabs(w->X[i] - t);
             w->hd[i] = hd;
             pg = v > pg ? v : pg;
         }
+        w->node_act[j] = 0;
     }
     eps = (slip_real_t)d->eps_active < pg ? (slip_real_t)d->eps_active : pg;
     for (a = 0; a < nx; ++a) { /* the active set's thresholds, per state */
@@ -721,38 +770,47 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         hi[a] = e->ub[a] - eps;
         w->row[a] = 0;
     }
-    for (j = 0, i = 0; j < nn; ++j) { /* the active set and the reduced system's right-hand side */
-        uint8_t any = 0;
-        for (a = 0; a < nx; ++a, ++i) {
+    for (k = 0; k < nb; ++k) { /* the active set (the bounded states) and their right-hand side */
+        a = e->bnd[k];
+        for (j = 0, i = a; j < nn; ++j, i += nx) {
             uint8_t act = (uint8_t)((w->X[i] <= lo[a] && w->G[i] > 0) || (w->X[i] >= hi[a] && w->G[i] < 0));
             w->act[i] = act;
             w->B[i] = act ? (slip_real_t)0 : -w->G[i];
-            any |= act;
+            w->node_act[j] |= act;
         }
-        w->node_act[j] = any;
     }
     if (!mhe_reduced_solve(e)) {
         return 0;
     }
-    /* the trial, the step's size and, per state (row of X), its largest change over the nodes (w->row) */
+    /* the trial, the step's size and, per state (row of X), its largest change over the nodes (w->row);
+     * dec summed in node order (Python's) */
     for (j = 0, i = 0; j < nn; ++j) {
         for (a = 0; a < nx; ++a, ++i) {
-            slip_real_t v;
-            if (w->act[i]) { /* active: the scaled gradient step onto the bound */
-                w->D[i] = -w->G[i] / w->hd[i];
-                w->GA[i] = w->G[i];
-            } else {
+            slip_real_t v, x1;
+            if (!bounded[a]) { /* never active, not clipped */
                 dec -= w->G[i] * w->D[i];
                 w->GA[i] = 0;
+                x1 = w->X[i] + w->D[i];
+            } else {
+                if (w->act[i]) { /* active: the scaled gradient step onto the bound */
+                    w->D[i] = -w->G[i] / w->hd[i];
+                    w->GA[i] = w->G[i];
+                } else {
+                    dec -= w->G[i] * w->D[i];
+                    w->GA[i] = 0;
+                }
+                x1 = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
             }
-            w->X1[i] = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
-            v = slip_abs(w->X1[i] - w->X[i]);
+            w->X1[i] = x1;
+            v = mhe_fabs(x1 - w->X[i]);
             st = v > st ? v : st;
             w->row[a] = v > w->row[a] ? v : w->row[a];
             sum += v; /* NaN or Inf if one |X1 - X| is (or overflows: then the Armijo test's full sum) */
         }
     }
     w->dec = dec;
+    /* a finite sum: every |X1 - X| finite, so X1 (and X) too; else slip_mhe_step tests X1 itself */
+    w->x1_finite = sum - sum == 0;
     *step = st;
     *conv = st <= e->tol && pg <= e->tol;
     if (e->rti) { /* real-time iteration: the projected full step, no line search */
@@ -775,7 +833,7 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         *f1 = w->f_sys;
         w->sys_valid = 1;
     }
-    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1, sum - sum == 0) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1
+    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1, w->x1_finite) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1
                                                                                                     : (slip_real_t)0;
     return 1;
 }
@@ -937,8 +995,9 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     for (j = c + 1; j < nn; ++j) {
         memcpy(w->X0 + j * nx, mhe->Xhat, (size_t)nx * sizeof *w->X0);
     }
-    for (j = 0; j < nn; ++j) {
-        for (i = 0; i < nx; ++i) {
+    for (n = 0; n < mhe->n_bnd; ++n) { /* the states with a bound (the others' clip is the identity) */
+        i = mhe->bnd[n];
+        for (j = 0; j < nn; ++j) {
             slip_real_t v = w->X0[i + j * nx];
             /* np.clip(v, lb, ub) = minimum(maximum(v, lb), ub) */
             v = v < mhe->lb[i] ? mhe->lb[i] : v;
@@ -964,7 +1023,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
             break;
         }
         cost = alpha != 0 ? f1 : f0;
-        if (!slip_all_finite(w->X1, nx * nn) || !slip_all_finite(&step, 1)) {
+        if (!(w->x1_finite || slip_all_finite(w->X1, nx * nn)) || !slip_all_finite(&step, 1)) {
             converged = 0;
             break;
         }
@@ -977,8 +1036,9 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                 a *= (slip_real_t)d->ls_beta;
                 for (j = 0, i = 0; j < nn; ++j) {
                     int32_t k;
-                    for (k = 0; k < nx; ++k, ++i) {
-                        w->X1[i] = mhe_clip(w->X[i] + a * w->D[i], mhe->lb[k], mhe->ub[k]);
+                    for (k = 0; k < nx; ++k, ++i) { /* D finite (X1 was) where not bounded: no clip */
+                        slip_real_t v = w->X[i] + a * w->D[i];
+                        w->X1[i] = mhe->bounded[k] ? mhe_clip(v, mhe->lb[k], mhe->ub[k]) : v;
                     }
                 }
                 if (!mhe_cost(mhe, w->X1, &fa)) {
@@ -1012,10 +1072,9 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         converged = taken == 1; /* the one iteration's step was taken: its window is the estimate */
     }
     iters = n > max_iter ? max_iter : n;
-    if (!slip_all_finite(w->X, nx * nn)) {
-        converged = 0;
-        memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X); /* keep a usable warm start */
-    }
+    /* w->X is finite here or the warm start X0: a step is taken only with a finite X1 (the line search's
+     * trials then too: X + a D on the states without a bound, D finite there, clipped to finite bounds
+     * elsewhere), and no step leaves X = X0 */
 
     /* the estimate: the newest node (angles wrapped, unobservable slips held) or the EKF's; held,
      * stopped or unobservable by design: the arrival EKF's test (computed before the window moved) */
@@ -1041,13 +1100,19 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     }
     memcpy(mhe->Xhat + c * nx, mhe->x, (size_t)nx * sizeof *mhe->x);
     n_active = 0;
-    for (j = 0; j < nn; ++j) {
-        for (i = 0; i < nx; ++i) {
+    for (n = 0; n < mhe->n_bnd; ++n) { /* the active bounds of the nodes holding a sample */
+        i = mhe->bnd[n];
+        for (j = 0; j <= c; ++j) {
             slip_real_t v = w->X[i + j * nx];
-            if (j <= c && (v <= mhe->lb[i] || v >= mhe->ub[i])) {
-                ++n_active;
+            n_active += v <= mhe->lb[i] || v >= mhe->ub[i];
+        }
+    }
+    memcpy(mhe->Xwin, w->X, (size_t)(nx * nn) * sizeof *w->X);
+    for (i = 0; i < nx; ++i) {
+        if (m->angle_state_mask[i]) {
+            for (j = 0; j < nn; ++j) {
+                mhe->Xwin[i + j * nx] = mhe_wrap(mhe->Xwin[i + j * nx]);
             }
-            mhe->Xwin[i + j * nx] = m->angle_state_mask[i] ? mhe_wrap(v) : v;
         }
     }
     if (mhe->count < nn) {

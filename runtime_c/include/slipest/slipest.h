@@ -191,6 +191,7 @@ typedef struct slip_mhe_work {
     slip_real_t dec;                                  /**< predicted decrease on the free variables */
     slip_real_t f_sys;                                /**< the cost at the point of the system in G, Hc, ... */
     int32_t sys_valid;                                /**< 1: G, Hc, Hp, He hold the system at the iterate X */
+    int32_t x1_finite;                                /**< 1: mhe_iteration found every |X1 - X| finite */
     slip_real_t Mwin[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX]; /**< mask of the window (inactive nodes and node 0: 0) */
     slip_real_t node[SLIP_MHE_NODES_MAX];             /**< 1 for a node holding a sample, 0 for an inactive one */
     slip_real_t x_ekf[SLIP_NX_MAX];                   /**< the EKF step's estimate (fallback) */
@@ -594,6 +595,12 @@ typedef struct slip_mhe {
     slip_real_t r[SLIP_NZ_MAX];            /**< nz */
     slip_real_t lb[SLIP_NX_MAX];           /**< nx: bounds */
     slip_real_t ub[SLIP_NX_MAX];           /**< nx */
+    /** the states with a finite bound (lb > -inf or ub < inf), n_bnd of them in state order: only they
+     *  are clipped and can be active (on the others the clip is the identity, the bound tests fail) */
+    int32_t n_bnd;
+    uint8_t bnd[SLIP_NX_MAX];
+    uint8_t bounded[SLIP_NX_MAX];          /**< nx: 1 for a state in bnd */
+    uint8_t local[SLIP_NX_MAX];            /**< nx: 1 for a state kept relative to the local origin */
     slip_real_t l0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx: the lower Cholesky factor of the configured p0 (reset) */
     slip_real_t p0_diag[SLIP_NX_MAX];      /**< nx: the configured p0's diagonal (a slip's prior at a start) */
     slip_real_t params[SLIP_NP_MAX];       /**< n_params: the model parameters */
