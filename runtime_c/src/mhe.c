@@ -667,6 +667,99 @@ static slip_real_t mhe_clip(slip_real_t v, slip_real_t lo, slip_real_t hi)
     return v < hi ? v : hi;
 }
 
+/* ---- mhe_iteration's loops, each out of line (gcc -Os spilled the loop variables of a long function) */
+
+/* The diagonal hd of J^T J (Hc + Hp) and the reduced system's right-hand side B = -G (0 on the active
+ * bounds: mhe_iteration's). */
+static SLIP_MHE_NOINLINE void mhe_diag_rhs(slip_real_t *hd, slip_real_t *B, const slip_real_t *G, const slip_real_t *Hc,
+                                           const slip_real_t *Hp, int32_t nx, int32_t nn)
+{
+    const slip_real_t *end = G + nx * nn;
+    int32_t k = 0;
+    while (G < end) { /* the diagonal entries: stride nx + 1 in a block, then the next block's first */
+        *hd++ = *Hc + *Hp;
+        *B++ = -*G++;
+        if (++k == nx) {
+            k = 0;
+            Hc += 1;
+            Hp += 1;
+        } else {
+            Hc += nx + 1;
+            Hp += nx + 1;
+        }
+    }
+}
+
+/* max(pg, the scaled projected gradient |x - clip(x - g / hd)| of one state over the nn nodes (x, g, h
+ * that state's entries of X, G, hd, stride nx)); the clip only where a bound is finite (elsewhere the
+ * identity). */
+static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const slip_real_t *g, const slip_real_t *h,
+                                                  int32_t nx, int32_t nn, int bounded, slip_real_t lo, slip_real_t hi,
+                                                  slip_real_t pg)
+{
+    const slip_real_t *end = x + nx * nn;
+    if (bounded) {
+        for (; x < end; x += nx, g += nx, h += nx) {
+            slip_real_t v = mhe_fabs(*x - mhe_clip(*x - *g / *h, lo, hi));
+            pg = v > pg ? v : pg;
+        }
+    } else {
+        for (; x < end; x += nx, g += nx, h += nx) {
+            slip_real_t v = mhe_fabs(*x - (*x - *g / *h));
+            pg = v > pg ? v : pg;
+        }
+    }
+    return pg;
+}
+
+/* The direction on the active bounds (the scaled gradient step onto the bound), GA, and the predicted
+ * decrease -sum G D over the free variables (in node order, as Python). */
+static SLIP_MHE_NOINLINE slip_real_t mhe_direction(slip_real_t *D, slip_real_t *GA, const slip_real_t *G,
+                                                   const slip_real_t *hd, const uint8_t *act, int32_t n)
+{
+    slip_real_t dec = 0;
+    const uint8_t *end = act + n;
+    for (; act < end; ++act, ++D, ++GA, ++G, ++hd) {
+        if (*act) {
+            *D = -*G / *hd;
+            *GA = *G;
+        } else {
+            dec -= *G * *D;
+            *GA = 0;
+        }
+    }
+    return dec;
+}
+
+/* One state's trial x1 = clip(x + d) over the nn nodes (stride nx; the clip only with a finite bound),
+ * its largest |x1 - x| (returned) and their sum added to *sum. */
+static SLIP_MHE_NOINLINE slip_real_t mhe_trial_state(slip_real_t *x1, const slip_real_t *x, const slip_real_t *d,
+                                                     int32_t nx, int32_t nn, int bounded, slip_real_t lo,
+                                                     slip_real_t hi, slip_real_t *sum)
+{
+    slip_real_t r = 0, s = *sum;
+    const slip_real_t *end = x + nx * nn;
+    if (bounded) {
+        for (; x < end; x += nx, d += nx, x1 += nx) {
+            slip_real_t v;
+            *x1 = mhe_clip(*x + *d, lo, hi);
+            v = mhe_fabs(*x1 - *x);
+            r = v > r ? v : r;
+            s += v;
+        }
+    } else {
+        for (; x < end; x += nx, d += nx, x1 += nx) {
+            slip_real_t v;
+            *x1 = *x + *d;
+            v = mhe_fabs(*x1 - *x);
+            r = v > r ? v : r;
+            s += v;
+        }
+    }
+    *sum = s;
+    return r;
+}
+
 /* Bertsekas (1982) eq. (32) with the rounding allowance: Python's slipest.models.mhe._armijo at the
  * trial Xa (cost fa) of step a, w->GA / w->dec / f0 the iteration's at w->X. @p finite: every X - Xa is
  * finite; then the free variables' terms (GA = 0) are +-0 and left out: the same sum but for the sign
@@ -738,7 +831,7 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, nb = e->n_bnd, i, j, a, k;
+    int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, i, j, a, k;
     slip_real_t pg = 0, eps, st = 0, dec = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX], sum = 0;
     const uint8_t *bounded = e->bounded;
     if (!w->sys_valid && !mhe_system(e, w->X, &w->f_sys)) {
@@ -746,67 +839,37 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
     }
     *f0 = w->f_sys;
     w->sys_valid = 0;
-    /* scaled projected gradient, in state units; the reduced system's right-hand side -g of the states
-     * that cannot be active (no finite bound: there the clips are the identity, the bound tests fail),
-     * the others' in the active set's loop */
-    for (j = 0, i = 0; j < nn; ++j) {
-        const slip_real_t *hc = w->Hc + j * n2, *hp = w->Hp + j * n2;
-        for (a = 0; a < nx; ++a, ++i, hc += nx + 1, hp += nx + 1) {
-            slip_real_t hd = *hc + *hp, t = w->X[i] - w->G[i] / hd, v;
-            if (bounded[a]) {
-                t = mhe_clip(t, e->lb[a], e->ub[a]);
-            } else {
-                w->B[i] = -w->G[i];
-            }
-            v = mhe_fabs(w->X[i] - t);
-            w->hd[i] = hd;
-            pg = v > pg ? v : pg;
-        }
-        w->node_act[j] = 0;
+    mhe_diag_rhs(w->hd, w->B, w->G, w->Hc, w->Hp, nx, nn);
+    memset(w->node_act, 0, (size_t)nn);
+    for (k = 0; k < nx; ++k) { /* the scaled projected gradient, in state units, state by state */
+        pg = mhe_pg_state(w->X + k, w->G + k, w->hd + k, nx, nn, bounded[k], e->lb[k], e->ub[k], pg);
     }
     eps = (slip_real_t)d->eps_active < pg ? (slip_real_t)d->eps_active : pg;
     for (a = 0; a < nx; ++a) { /* the active set's thresholds, per state */
         lo[a] = e->lb[a] + eps;
         hi[a] = e->ub[a] - eps;
-        w->row[a] = 0;
     }
-    for (k = 0; k < nb; ++k) { /* the active set (the bounded states) and their right-hand side */
+    for (k = 0; k < nb; ++k) { /* the active set: the bounded states (the others' bound tests fail) */
         a = e->bnd[k];
         for (j = 0, i = a; j < nn; ++j, i += nx) {
             uint8_t act = (uint8_t)((w->X[i] <= lo[a] && w->G[i] > 0) || (w->X[i] >= hi[a] && w->G[i] < 0));
             w->act[i] = act;
-            w->B[i] = act ? (slip_real_t)0 : -w->G[i];
-            w->node_act[j] |= act;
+            if (act) {
+                w->B[i] = 0;
+                w->node_act[j] = 1;
+            }
         }
     }
     if (!mhe_reduced_solve(e)) {
         return 0;
     }
+    dec = mhe_direction(w->D, w->GA, w->G, w->hd, w->act, nx * nn);
     /* the trial, the step's size and, per state (row of X), its largest change over the nodes (w->row);
-     * dec summed in node order (Python's) */
-    for (j = 0, i = 0; j < nn; ++j) {
-        for (a = 0; a < nx; ++a, ++i) {
-            slip_real_t v, x1;
-            if (!bounded[a]) { /* never active, not clipped */
-                dec -= w->G[i] * w->D[i];
-                w->GA[i] = 0;
-                x1 = w->X[i] + w->D[i];
-            } else {
-                if (w->act[i]) { /* active: the scaled gradient step onto the bound */
-                    w->D[i] = -w->G[i] / w->hd[i];
-                    w->GA[i] = w->G[i];
-                } else {
-                    dec -= w->G[i] * w->D[i];
-                    w->GA[i] = 0;
-                }
-                x1 = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
-            }
-            w->X1[i] = x1;
-            v = mhe_fabs(x1 - w->X[i]);
-            st = v > st ? v : st;
-            w->row[a] = v > w->row[a] ? v : w->row[a];
-            sum += v; /* NaN or Inf if one |X1 - X| is (or overflows: then the Armijo test's full sum) */
-        }
+     * sum: NaN or Inf if one |X1 - X| is (or overflows: then the Armijo test's full sum) */
+    for (k = 0; k < nx; ++k) {
+        slip_real_t r = mhe_trial_state(w->X1 + k, w->X + k, w->D + k, nx, nn, bounded[k], e->lb[k], e->ub[k], &sum);
+        w->row[k] = r;
+        st = r > st ? r : st;
     }
     w->dec = dec;
     /* a finite sum: every |X1 - X| finite, so X1 (and X) too; else slip_mhe_step tests X1 itself */
