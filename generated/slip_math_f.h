@@ -86,6 +86,9 @@ static inline float slip_floorf(float x)
 /** C99 ceilf (keeps -0, ceil(-0.5) = -0). */
 static inline float slip_ceilf(float x)
 {
+    if (x > -1.0f && x <= 0.0f) { /* first: the angle wraps' (a - pi) / (2 pi) for a in (-pi, pi] */
+        return x * 0.0f;           /* -0, or x for +-0: the value below */
+    }
     if (x > -8388608.0f && x < 8388608.0f) {
         float t = (float)(int32_t)x;
         if (t < x) {

@@ -1053,22 +1053,21 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         }
     }
     /* warm start: previous solution shifted, new node predicted, inactive nodes at xbar, projected */
-    memcpy(w->X0, mhe->Xwin, (size_t)(nx * nn) * sizeof *w->X0);
-    mhe_put(w->X0, nx, nn, full, c, x_pred);
+    memcpy(w->X, mhe->Xwin + (full ? nx : 0), (size_t)(nx * c) * sizeof *w->X); /* nodes 0..c-1 (mhe_put's) */
+    memcpy(w->X + c * nx, x_pred, (size_t)nx * sizeof *w->X);
     for (j = c + 1; j < nn; ++j) {
-        memcpy(w->X0 + j * nx, mhe->Xhat, (size_t)nx * sizeof *w->X0);
+        memcpy(w->X + j * nx, mhe->Xhat, (size_t)nx * sizeof *w->X);
     }
     for (n = 0; n < mhe->n_bnd; ++n) { /* the states with a bound (the others' clip is the identity) */
         i = mhe->bnd[n];
         for (j = 0; j < nn; ++j) {
-            slip_real_t v = w->X0[i + j * nx];
+            slip_real_t v = w->X[i + j * nx];
             /* np.clip(v, lb, ub) = minimum(maximum(v, lb), ub) */
             v = v < mhe->lb[i] ? mhe->lb[i] : v;
             v = v > mhe->ub[i] ? mhe->ub[i] : v;
-            w->X0[i + j * nx] = v;
+            w->X[i + j * nx] = v;
         }
     }
-    memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X);
 
     /* projected Gauss-Newton: Python's projected_gn_loop (real-time iteration: one iteration, taken) */
     w->sys_valid = 0;
@@ -1135,9 +1134,9 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         converged = taken == 1; /* the one iteration's step was taken: its window is the estimate */
     }
     iters = n > max_iter ? max_iter : n;
-    /* w->X is finite here or the warm start X0: a step is taken only with a finite X1 (the line search's
+    /* w->X is finite here or the warm start: a step is taken only with a finite X1 (the line search's
      * trials then too: X + a D on the states without a bound, D finite there, clipped to finite bounds
-     * elsewhere), and no step leaves X = X0 */
+     * elsewhere), and no step leaves the warm start */
 
     /* the estimate: the newest node (angles wrapped, unobservable slips held) or the EKF's; held,
      * stopped or unobservable by design: the arrival EKF's test (computed before the window moved) */

@@ -168,7 +168,6 @@ typedef struct slip_mhe_work {
     slip_real_t out[SLIP_NX_MAX];                     /**< g_prev of one mhe_stage call (its g goes to G) */
     slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
     slip_real_t X1[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the iteration's trial point (nx, N+1) */
-    slip_real_t X0[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the window's warm start (nx, N+1) */
     slip_real_t G[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< gradient J^T r (nx, N+1) */
     slip_real_t D[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< Gauss-Newton direction (nx, N+1) */
     slip_real_t GA[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the gradient on the active set, 0 elsewhere */
