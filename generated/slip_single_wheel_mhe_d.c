@@ -439,7 +439,7 @@ int slip_single_wheel_mhe_arrival_d_work_bytes(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-/* slip_single_wheel_mhe_stage_d:(x_prev[5],x[5],u[2],dt,z[3],m[3],node,xbar[5],q[5],r[3],p[2])->(cost,g_prev[5],g[5],H_pp[5x5],H_pc[5x5],H_cc[5x5]) */
+/* slip_single_wheel_mhe_stage_d:(x_prev[5],x[5],u[2],dt,z[3],m[3],node,xbar[5],q[5],r[3],p[2],g_acc[5])->(cost,g_prev[5],g[5],H_pp[5x5],H_pc[5x5],H_cc[5x5]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -595,15 +595,19 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a18+a16);
   a18=(a00*a18);
   res[0][0]=a18;
-  a18=(a02*a05);
-  a16=(-a18);
-  res[1][0]=a16;
-  a16=(a17*a20);
-  a37=(-a16);
-  res[1][1]=a37;
-  a37=(a21*a22);
-  a38=(-a37);
-  res[1][2]=a38;
+  a18=arg[11][0];
+  a16=(a02*a05);
+  a18=(a18-a16);
+  res[1][0]=a18;
+  a18=arg[11][1];
+  a37=(a17*a20);
+  a18=(a18-a37);
+  res[1][1]=a18;
+  a18=arg[11][2];
+  a38=(a21*a22);
+  a18=(a18-a38);
+  res[1][2]=a18;
+  a18=arg[11][3];
   a27=(a27/a26);
   a27=(a27*a23);
   a23=(a07*a27);
@@ -615,8 +619,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a23*a22);
   a25=(a28*a25);
   a22=(a22+a25);
-  a22=(-a22);
-  res[1][3]=a22;
+  a18=(a18-a22);
+  res[1][3]=a18;
+  a18=arg[11][4];
   a15=(a15*a14);
   a13=(a13/a14);
   a13=(a13*a12);
@@ -645,23 +650,23 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05+a20);
   a11=(a30*a11);
   a05=(a05+a11);
-  a05=(-a05);
-  res[1][4]=a05;
+  a18=(a18-a05);
+  res[1][4]=a18;
   a01=(a24*a01);
-  a18=(a18+a01);
+  a16=(a16+a01);
   a34=(a33*a34);
-  a18=(a18-a34);
-  res[2][0]=a18;
+  a16=(a16-a34);
+  res[2][0]=a16;
   a31=(a24*a31);
-  a16=(a16+a31);
+  a37=(a37+a31);
   a35=(a04*a35);
-  a16=(a16-a35);
-  res[2][1]=a16;
+  a37=(a37-a35);
+  res[2][1]=a37;
   a32=(a24*a32);
-  a37=(a37+a32);
+  a38=(a38+a32);
   a36=(a19*a36);
-  a37=(a37-a36);
-  res[2][2]=a37;
+  a38=(a38-a36);
+  res[2][2]=a38;
   a29=(a24*a29);
   a25=(a25+a29);
   res[2][3]=a25;
@@ -675,8 +680,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[3][4]=a25;
   a29=casadi_sq(a17);
   res[3][6]=a29;
-  a37=(a06*a17);
-  res[3][9]=a37;
+  a38=(a06*a17);
+  res[3][9]=a38;
   a36=casadi_sq(a21);
   res[3][12]=a36;
   a32=(a23*a21);
@@ -703,10 +708,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[4][4]=a25;
   a25=(-a29);
   res[4][6]=a25;
-  a37=(-a37);
-  res[4][9]=a37;
-  a37=(-a36);
-  res[4][12]=a37;
+  a38=(-a38);
+  res[4][9]=a38;
+  a38=(-a36);
+  res[4][12]=a38;
   a32=(-a32);
   res[4][13]=a32;
   a32=(-a28);
@@ -751,7 +756,7 @@ void slip_single_wheel_mhe_stage_d_incref(void) {
 void slip_single_wheel_mhe_stage_d_decref(void) {
 }
 
-casadi_int slip_single_wheel_mhe_stage_d_n_in(void) { return 11;}
+casadi_int slip_single_wheel_mhe_stage_d_n_in(void) { return 12;}
 
 casadi_int slip_single_wheel_mhe_stage_d_n_out(void) { return 6;}
 
@@ -774,6 +779,7 @@ const char* slip_single_wheel_mhe_stage_d_name_in(casadi_int i) {
     case 8: return "q";
     case 9: return "r";
     case 10: return "p";
+    case 11: return "g_acc";
     default: return 0;
   }
 }
@@ -803,6 +809,7 @@ const casadi_int* slip_single_wheel_mhe_stage_d_sparsity_in(casadi_int i) {
     case 8: return casadi_s0;
     case 9: return casadi_s4;
     case 10: return casadi_s3;
+    case 11: return casadi_s0;
     default: return 0;
   }
 }
@@ -820,7 +827,7 @@ const casadi_int* slip_single_wheel_mhe_stage_d_sparsity_out(casadi_int i) {
 }
 
 int slip_single_wheel_mhe_stage_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 11;
+  if (sz_arg) *sz_arg = 12;
   if (sz_res) *sz_res = 6;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -828,7 +835,7 @@ int slip_single_wheel_mhe_stage_d_work(casadi_int *sz_arg, casadi_int* sz_res, c
 }
 
 int slip_single_wheel_mhe_stage_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 6*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

@@ -58,7 +58,7 @@ const int32_t* slip_single_wheel_mhe_stage_d_sparsity_in(int32_t i);
 const int32_t* slip_single_wheel_mhe_stage_d_sparsity_out(int32_t i);
 int slip_single_wheel_mhe_stage_d_work(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
 int slip_single_wheel_mhe_stage_d_work_bytes(int32_t *sz_arg, int32_t* sz_res, int32_t *sz_iw, int32_t *sz_w);
-#define slip_single_wheel_mhe_stage_d_SZ_ARG 11
+#define slip_single_wheel_mhe_stage_d_SZ_ARG 12
 #define slip_single_wheel_mhe_stage_d_SZ_RES 6
 #define slip_single_wheel_mhe_stage_d_SZ_IW 0
 #define slip_single_wheel_mhe_stage_d_SZ_W 0

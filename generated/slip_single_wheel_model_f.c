@@ -101,9 +101,9 @@ static const int32_t slip_single_wheel_f_mhe_arrival_numel_in[3] = {5, 5, 25};
 static const int32_t slip_single_wheel_f_mhe_arrival_numel_out[3] = {1, 5, 25};
 #endif
 #if SLIPEST_WITH_MHE
-static const char *const slip_single_wheel_f_mhe_stage_name_in[11] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"};
+static const char *const slip_single_wheel_f_mhe_stage_name_in[12] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", "g_acc"};
 static const char *const slip_single_wheel_f_mhe_stage_name_out[6] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc"};
-static const int32_t slip_single_wheel_f_mhe_stage_numel_in[11] = {5, 5, 2, 1, 3, 3, 1, 5, 5, 3, 2};
+static const int32_t slip_single_wheel_f_mhe_stage_numel_in[12] = {5, 5, 2, 1, 3, 3, 1, 5, 5, 3, 2, 5};
 static const int32_t slip_single_wheel_f_mhe_stage_numel_out[6] = {1, 5, 5, 25, 25, 25};
 #endif
 #if SLIPEST_WITH_MHE
@@ -237,8 +237,8 @@ static const slip_function_f_t slip_single_wheel_f_functions[slip_single_wheel_f
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_stage", "mhe", "slip_single_wheel_mhe_stage_f", slip_single_wheel_mhe_stage_f,
-     11, 6, slip_single_wheel_f_mhe_stage_name_in, slip_single_wheel_f_mhe_stage_name_out, slip_single_wheel_f_mhe_stage_numel_in, slip_single_wheel_f_mhe_stage_numel_out,
-     11, 6, 0, 0},
+     12, 6, slip_single_wheel_f_mhe_stage_name_in, slip_single_wheel_f_mhe_stage_name_out, slip_single_wheel_f_mhe_stage_numel_in, slip_single_wheel_f_mhe_stage_numel_out,
+     12, 6, 0, 0},
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_arrival_cost", "mhe", "slip_single_wheel_mhe_arrival_cost_f", slip_single_wheel_mhe_arrival_cost_f,

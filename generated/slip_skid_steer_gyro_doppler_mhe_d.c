@@ -773,7 +773,7 @@ int slip_skid_steer_gyro_doppler_mhe_arrival_d_work_bytes(casadi_int *sz_arg, ca
   return 0;
 }
 
-/* slip_skid_steer_gyro_doppler_mhe_stage_d:(x_prev[7],x[7],u[2],dt,z[6],m[6],node,xbar[7],q[7],r[6],p[5])->(cost,g_prev[7],g[7],H_pp[7x7],H_pc[7x7],H_cc[7x7]) */
+/* slip_skid_steer_gyro_doppler_mhe_stage_d:(x_prev[7],x[7],u[2],dt,z[6],m[6],node,xbar[7],q[7],r[6],p[5],g_acc[7])->(cost,g_prev[7],g[7],H_pp[7x7],H_pc[7x7],H_cc[7x7]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -783,7 +783,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
-  casadi_real a84;
+  casadi_real a84, a85;
   a00=5.0000000000000000e-01;
   a01=arg[6][0];
   a02=arg[8][0];
@@ -1060,12 +1060,15 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a34=(a34+a77);
   a34=(a00*a34);
   res[0][0]=a34;
-  a34=(a02*a05);
-  a77=(-a34);
-  res[1][0]=a77;
-  a77=(a35*a37);
-  a78=(-a77);
-  res[1][1]=a78;
+  a34=arg[11][0];
+  a77=(a02*a05);
+  a34=(a34-a77);
+  res[1][0]=a34;
+  a34=arg[11][1];
+  a78=(a35*a37);
+  a34=(a34-a78);
+  res[1][1]=a34;
+  a34=arg[11][2];
   a41=(-a41);
   a41=(2.*a41);
   a39=(a41-a39);
@@ -1079,85 +1082,87 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a44=(a44+a41);
   a41=(a43*a16);
   a44=(a44+a41);
-  a44=(-a44);
-  res[1][2]=a44;
+  a34=(a34-a44);
+  res[1][2]=a34;
+  a34=arg[11][3];
   a44=(a00*a08);
-  a78=(a30*a44);
+  a79=(a30*a44);
   a08=(a08/a11);
-  a79=(a27*a08);
-  a80=(a28*a79);
-  a79=(a29*a79);
-  a81=(a23*a79);
-  a81=(a80+a81);
-  a81=(a14*a81);
-  a78=(a78+a81);
-  a78=(-a78);
-  a78=(2.*a78);
-  a81=(a25*a44);
-  a81=(a78-a81);
-  a81=(a81+a78);
-  a78=(a33*a44);
-  a82=(a03*a08);
-  a83=(a31*a82);
-  a82=(a32*a82);
-  a84=(a23*a82);
-  a84=(a83+a84);
-  a84=(a14*a84);
-  a78=(a78+a84);
-  a81=(a81-a78);
-  a81=(a06*a81);
-  a81=(a02*a81);
-  a78=(a81*a05);
-  a80=(a23*a80);
-  a79=(a79-a80);
-  a79=(a14*a79);
-  a80=(a40*a44);
-  a79=(a79-a80);
-  a79=(2.*a79);
-  a80=(a38*a44);
-  a80=(a79-a80);
-  a80=(a80+a79);
-  a83=(a23*a83);
-  a82=(a82-a83);
+  a80=(a27*a08);
+  a81=(a28*a80);
+  a80=(a29*a80);
+  a82=(a23*a80);
+  a82=(a81+a82);
   a82=(a14*a82);
-  a83=(a42*a44);
-  a82=(a82-a83);
-  a80=(a80+a82);
-  a80=(a06*a80);
-  a80=(a35*a80);
-  a82=(a80*a37);
-  a78=(a78+a82);
+  a79=(a79+a82);
+  a79=(-a79);
+  a79=(2.*a79);
+  a82=(a25*a44);
+  a82=(a79-a82);
+  a82=(a82+a79);
+  a79=(a33*a44);
+  a83=(a03*a08);
+  a84=(a31*a83);
+  a83=(a32*a83);
+  a85=(a23*a83);
+  a85=(a84+a85);
+  a85=(a14*a85);
+  a79=(a79+a85);
+  a82=(a82-a79);
+  a82=(a06*a82);
+  a82=(a02*a82);
+  a79=(a82*a05);
+  a81=(a23*a81);
+  a80=(a80-a81);
+  a80=(a14*a80);
+  a81=(a40*a44);
+  a80=(a80-a81);
+  a80=(2.*a80);
+  a81=(a38*a44);
+  a81=(a80-a81);
+  a81=(a81+a80);
+  a84=(a23*a84);
+  a83=(a83-a84);
+  a83=(a14*a83);
+  a84=(a42*a44);
+  a83=(a83-a84);
+  a81=(a81+a83);
+  a81=(a06*a81);
+  a81=(a35*a81);
+  a83=(a81*a37);
+  a79=(a79+a83);
   a46=(a46*a08);
-  a82=(2.*a08);
-  a46=(a46+a82);
+  a83=(2.*a08);
+  a46=(a46+a83);
   a46=(a46+a08);
   a46=(a06*a46);
   a46=(a43*a46);
-  a82=(a46*a16);
-  a78=(a78+a82);
+  a83=(a46*a16);
+  a79=(a79+a83);
   a10=(a48*a10);
-  a78=(a78+a10);
-  a78=(-a78);
-  res[1][3]=a78;
+  a79=(a79+a10);
+  a34=(a34-a79);
+  res[1][3]=a34;
+  a34=arg[11][4];
   a11=(a07/a11);
   a27=(a27*a11);
-  a78=(a28*a27);
+  a79=(a28*a27);
   a27=(a29*a27);
-  a82=(a23*a27);
-  a82=(a78+a82);
-  a82=(a14*a82);
+  a83=(a23*a27);
+  a83=(a79+a83);
+  a83=(a14*a83);
   a07=(a00*a07);
   a30=(a30*a07);
-  a82=(a82-a30);
-  a82=(2.*a82);
+  a83=(a83-a30);
+  a83=(2.*a83);
   a25=(a25*a07);
-  a25=(a82-a25);
-  a25=(a25+a82);
+  a25=(a83-a25);
+  a25=(a25+a83);
   a03=(a03*a11);
-  a82=(a31*a03);
+  a83=(a31*a03);
   a03=(a32*a03);
   a30=(a23*a03);
-  a30=(a82+a30);
+  a30=(a83+a30);
   a30=(a14*a30);
   a33=(a33*a07);
   a30=(a30-a33);
@@ -1165,16 +1170,16 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a06*a25);
   a25=(a02*a25);
   a30=(a25*a05);
-  a78=(a23*a78);
-  a78=(a78-a27);
-  a78=(a14*a78);
+  a79=(a23*a79);
+  a79=(a79-a27);
+  a79=(a14*a79);
   a40=(a40*a07);
-  a78=(a78-a40);
-  a78=(2.*a78);
+  a79=(a79-a40);
+  a79=(2.*a79);
   a38=(a38*a07);
-  a38=(a78-a38);
-  a38=(a38+a78);
-  a23=(a23*a82);
+  a38=(a79-a38);
+  a38=(a38+a79);
+  a23=(a23*a83);
   a23=(a23-a03);
   a23=(a14*a23);
   a42=(a42*a07);
@@ -1195,8 +1200,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=(a30+a16);
   a12=(a50*a12);
   a30=(a30+a12);
-  a30=(-a30);
-  res[1][4]=a30;
+  a34=(a34-a30);
+  res[1][4]=a34;
+  a34=arg[11][5];
   a22=(a22*a20);
   a21=(a21/a20);
   a21=(a21*a19);
@@ -1233,21 +1239,22 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05+a37);
   a18=(a52*a18);
   a05=(a05+a18);
-  a05=(-a05);
-  res[1][5]=a05;
+  a34=(a34-a05);
+  res[1][5]=a34;
+  a34=arg[11][6];
   a56=(a54*a56);
-  a05=(-a56);
-  res[1][6]=a05;
+  a34=(a34-a56);
+  res[1][6]=a34;
   a57=(a01*a57);
-  a34=(a34+a57);
+  a77=(a77+a57);
   a65=(a64*a65);
-  a34=(a34-a65);
-  res[2][0]=a34;
+  a77=(a77-a65);
+  res[2][0]=a77;
   a58=(a01*a58);
-  a77=(a77+a58);
+  a78=(a78+a58);
   a66=(a04*a66);
-  a77=(a77-a66);
-  res[2][1]=a77;
+  a78=(a78-a66);
+  res[2][1]=a78;
   a59=(a01*a59);
   a41=(a41+a59);
   a67=(a36*a67);
@@ -1339,7 +1346,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=0.;
   a63=(a39*a02);
   res[3][2]=a63;
-  a18=(a81*a02);
+  a18=(a82*a02);
   res[3][3]=a18;
   a49=(a25*a02);
   res[3][4]=a49;
@@ -1349,7 +1356,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[3][8]=a09;
   a68=(a26*a35);
   res[3][9]=a68;
-  a45=(a80*a35);
+  a45=(a81*a35);
   res[3][10]=a45;
   a73=(a38*a35);
   res[3][11]=a73;
@@ -1365,8 +1372,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=casadi_sq(a43);
   a00=(a00+a15);
   res[3][16]=a00;
-  a00=(a81*a39);
-  a53=(a80*a26);
+  a00=(a82*a39);
+  a53=(a81*a26);
   a00=(a00+a53);
   a53=(a46*a43);
   a00=(a00+a53);
@@ -1381,32 +1388,32 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a06*a26);
   a00=(a00+a12);
   res[3][19]=a00;
-  a00=(a02*a81);
+  a00=(a02*a82);
   res[3][21]=a00;
-  a00=(a35*a80);
+  a00=(a35*a81);
   res[3][22]=a00;
-  a00=(a39*a81);
-  a12=(a26*a80);
+  a00=(a39*a82);
+  a12=(a26*a81);
   a00=(a00+a12);
   a12=(a43*a46);
   a00=(a00+a12);
   res[3][23]=a00;
-  a00=casadi_sq(a81);
-  a12=casadi_sq(a80);
+  a00=casadi_sq(a82);
+  a12=casadi_sq(a81);
   a00=(a00+a12);
   a12=casadi_sq(a46);
   a00=(a00+a12);
   a48=casadi_sq(a48);
   a00=(a00+a48);
   res[3][24]=a00;
-  a00=(a25*a81);
-  a12=(a38*a80);
+  a00=(a25*a82);
+  a12=(a38*a81);
   a00=(a00+a12);
   a12=(a42*a46);
   a00=(a00+a12);
   res[3][25]=a00;
-  a00=(a24*a81);
-  a12=(a06*a80);
+  a00=(a24*a82);
+  a12=(a06*a81);
   a00=(a00+a12);
   res[3][26]=a00;
   a00=(a02*a25);
@@ -1419,8 +1426,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a43=(a43*a42);
   a00=(a00+a43);
   res[3][30]=a00;
-  a00=(a81*a25);
-  a43=(a80*a38);
+  a00=(a82*a25);
+  a43=(a81*a38);
   a00=(a00+a43);
   a46=(a46*a42);
   a00=(a00+a46);
@@ -1445,10 +1452,10 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a26*a06);
   a39=(a39+a26);
   res[3][37]=a39;
-  a81=(a81*a24);
-  a80=(a80*a06);
-  a81=(a81+a80);
-  res[3][38]=a81;
+  a82=(a82*a24);
+  a81=(a81*a06);
+  a82=(a82+a81);
+  res[3][38]=a82;
   a25=(a25*a24);
   a38=(a38*a06);
   a25=(a25+a38);
@@ -1621,7 +1628,7 @@ void slip_skid_steer_gyro_doppler_mhe_stage_d_incref(void) {
 void slip_skid_steer_gyro_doppler_mhe_stage_d_decref(void) {
 }
 
-casadi_int slip_skid_steer_gyro_doppler_mhe_stage_d_n_in(void) { return 11;}
+casadi_int slip_skid_steer_gyro_doppler_mhe_stage_d_n_in(void) { return 12;}
 
 casadi_int slip_skid_steer_gyro_doppler_mhe_stage_d_n_out(void) { return 6;}
 
@@ -1644,6 +1651,7 @@ const char* slip_skid_steer_gyro_doppler_mhe_stage_d_name_in(casadi_int i) {
     case 8: return "q";
     case 9: return "r";
     case 10: return "p";
+    case 11: return "g_acc";
     default: return 0;
   }
 }
@@ -1673,6 +1681,7 @@ const casadi_int* slip_skid_steer_gyro_doppler_mhe_stage_d_sparsity_in(casadi_in
     case 8: return casadi_s0;
     case 9: return casadi_s4;
     case 10: return casadi_s5;
+    case 11: return casadi_s0;
     default: return 0;
   }
 }
@@ -1690,7 +1699,7 @@ const casadi_int* slip_skid_steer_gyro_doppler_mhe_stage_d_sparsity_out(casadi_i
 }
 
 int slip_skid_steer_gyro_doppler_mhe_stage_d_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 11;
+  if (sz_arg) *sz_arg = 12;
   if (sz_res) *sz_res = 6;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -1698,7 +1707,7 @@ int slip_skid_steer_gyro_doppler_mhe_stage_d_work(casadi_int *sz_arg, casadi_int
 }
 
 int slip_skid_steer_gyro_doppler_mhe_stage_d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 6*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);

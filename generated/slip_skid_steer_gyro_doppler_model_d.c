@@ -101,9 +101,9 @@ static const int32_t slip_skid_steer_gyro_doppler_d_mhe_arrival_numel_in[3] = {7
 static const int32_t slip_skid_steer_gyro_doppler_d_mhe_arrival_numel_out[3] = {1, 7, 49};
 #endif
 #if SLIPEST_WITH_MHE
-static const char *const slip_skid_steer_gyro_doppler_d_mhe_stage_name_in[11] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p"};
+static const char *const slip_skid_steer_gyro_doppler_d_mhe_stage_name_in[12] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", "g_acc"};
 static const char *const slip_skid_steer_gyro_doppler_d_mhe_stage_name_out[6] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc"};
-static const int32_t slip_skid_steer_gyro_doppler_d_mhe_stage_numel_in[11] = {7, 7, 2, 1, 6, 6, 1, 7, 7, 6, 5};
+static const int32_t slip_skid_steer_gyro_doppler_d_mhe_stage_numel_in[12] = {7, 7, 2, 1, 6, 6, 1, 7, 7, 6, 5, 7};
 static const int32_t slip_skid_steer_gyro_doppler_d_mhe_stage_numel_out[6] = {1, 7, 7, 49, 49, 49};
 #endif
 #if SLIPEST_WITH_MHE
@@ -237,8 +237,8 @@ static const slip_function_d_t slip_skid_steer_gyro_doppler_d_functions[slip_ski
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_stage", "mhe", "slip_skid_steer_gyro_doppler_mhe_stage_d", slip_skid_steer_gyro_doppler_mhe_stage_d,
-     11, 6, slip_skid_steer_gyro_doppler_d_mhe_stage_name_in, slip_skid_steer_gyro_doppler_d_mhe_stage_name_out, slip_skid_steer_gyro_doppler_d_mhe_stage_numel_in, slip_skid_steer_gyro_doppler_d_mhe_stage_numel_out,
-     11, 6, 0, 0},
+     12, 6, slip_skid_steer_gyro_doppler_d_mhe_stage_name_in, slip_skid_steer_gyro_doppler_d_mhe_stage_name_out, slip_skid_steer_gyro_doppler_d_mhe_stage_numel_in, slip_skid_steer_gyro_doppler_d_mhe_stage_numel_out,
+     12, 6, 0, 0},
 #endif
 #if SLIPEST_WITH_MHE
     {"mhe_arrival_cost", "mhe", "slip_skid_steer_gyro_doppler_mhe_arrival_cost_d", slip_skid_steer_gyro_doppler_mhe_arrival_cost_d,

@@ -335,9 +335,10 @@ def stage_functions(model: Model) -> dict[str, ca.Function]:
 
     - ``mhe_arrival(x0, xbar, Lbar) -> (cost, g, H)``: ``r = Lbar^-1 wrap(x0 - xbar)``, ``g = J^T r``,
       ``H = J^T J`` (nx x nx);
-    - ``mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p) -> (cost, g_prev, g, H_pp, H_pc, H_cc)``:
-      ``1/2 ||r_j||^2``, ``A^T r``, ``B^T r``, ``A^T A``, ``A^T B``, ``B^T B`` (q already floored, m the
-      window's mask of node j, node its flag);
+    - ``mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p, g_acc) -> (cost, g_prev, g, H_pp, H_pc, H_cc)``:
+      ``1/2 ||r_j||^2``, ``g_acc + A^T r``, ``B^T r``, ``A^T A``, ``A^T B``, ``B^T B`` (q already floored, m the
+      window's mask of node j, node its flag; g_acc node j-1's gradient so far, stage j-1's ``B^T r`` or
+      the arrival's g: g_prev is then node j-1's whole gradient);
     - ``mhe_arrival_cost``, ``mhe_stage_cost``: the costs alone, for the line search's trials;
     - ``mhe_factor(Hc, Hp, He, Lp, invp, b, yp) -> (L, Ct, y, inv, min_pivot)`` and ``mhe_back(L, inv, Ct, y,
       dn) -> d``: one node of the block Cholesky factorisation of a block-tridiagonal system, the
@@ -374,9 +375,11 @@ def stage_functions(model: Model) -> dict[str, ca.Function]:
         rs = _stage_residual(model, *ins)
         A, B = ca.jacobian(rs, ins[0]), ca.jacobian(rs, ins[1])
         cs = 0.5 * ca.dot(rs, rs)
-        outs = ca.cse([cs, ca.densify(A.T @ rs), ca.densify(B.T @ rs), ca.densify(A.T @ A), ca.densify(A.T @ B),
-                       ca.densify(B.T @ B)])
-        stage = ca.Function("mhe_stage", ins, outs, _STAGE_IN, ["cost", "g_prev", "g", "H_pp", "H_pc", "H_cc"])
+        g_acc = ca.SX.sym("g_acc", nx)  # node j-1's gradient so far: the runtime's sum made here
+        outs = ca.cse([cs, ca.densify(g_acc + A.T @ rs), ca.densify(B.T @ rs), ca.densify(A.T @ A),
+                       ca.densify(A.T @ B), ca.densify(B.T @ B)])
+        stage = ca.Function("mhe_stage", ins + [g_acc], outs, _STAGE_IN + ["g_acc"],
+                            ["cost", "g_prev", "g", "H_pp", "H_pc", "H_cc"])
         stage_cost = ca.Function("mhe_stage_cost", ins, [ca.cse(cs)], _STAGE_IN, ["cost"])
         Hpp, Hpc, Hcc = A.T @ A, A.T @ B, B.T @ B
         factor0, factor, back = _block_cholesky_functions(nx, Hcc.sparsity() + ca.Sparsity.diag(nx), Hpp.sparsity(),
@@ -782,8 +785,8 @@ class StructuredGN:
                                               w.node[1:].reshape(1, -1), rep(w.xbar), rep(w.q), rep(w.r), rep(w.p))]
         self.arrival_data = [ca.DM(w.xbar), ca.DM(w.Lbar)]
 
-    def _stages(self, f, X):
-        return [np.asarray(o.full()) for o in f.call([ca.DM(X[:, :-1]), ca.DM(X[:, 1:]), *self.stage_data])]
+    def _stages(self, f, X, *extra):
+        return [np.asarray(o.full()) for o in f.call([ca.DM(X[:, :-1]), ca.DM(X[:, 1:]), *self.stage_data, *extra])]
 
     def cost(self, X) -> float:
         """The window cost: arrival, then the stages in order (sequential sum)."""
@@ -796,7 +799,9 @@ class StructuredGN:
         """(cost, G, Hc, Hp, He) at X: gradient (nx, N+1) and the blocks of J^T J (lists of nx x nx)."""
         nx, N = self.m.nx, self.w.N
         ca_, ga, Ha = (np.asarray(o.full()) for o in self.fs["mhe_arrival"].call([ca.DM(X[:, 0]), *self.arrival_data]))
-        costs, gp, gc, Hpp, Hpc, Hcc = self._stages(self.stage_map, X)
+        # g_acc 0: g_prev = 0 + A^T r, added below as the C's mhe_stage adds it (the same sum but for the
+        # sign of a zero)
+        costs, gp, gc, Hpp, Hpc, Hcc = self._stages(self.stage_map, X, ca.DM.zeros(nx, N))
         f = ca_.item()
         G = np.zeros((nx, N + 1))
         G[:, 0] = ga.reshape(-1)

@@ -562,7 +562,7 @@ def _mhe_factor_cases(model, rng, n_cases=2):
     for _ in range(n_cases):
         arr, st = _mhe_node_inputs(model, rng)
         _, g, H = _eval(fs["mhe_arrival"], arr)
-        _, gp, gc, Hpp, Hpc, Hcc = _eval(fs["mhe_stage"], st)
+        _, gp, gc, Hpp, Hpc, Hcc = _eval(fs["mhe_stage"], st + [np.zeros(model.nx)])
         f0 = [H, Hpp, -(g + gp)]
         L0, y0, inv0, _ = _eval(fs["mhe_factor0"], f0)
         f1 = [Hcc, Hpp, Hpc, L0, inv0, -gc, y0]
@@ -575,8 +575,12 @@ def mhe_arrival_inputs(model, functions, rng, n_cases=2):
     return [_mhe_node_inputs(model, rng)[0] for _ in range(n_cases)]
 
 
-def mhe_stage_inputs(model, functions, rng, n_cases=2):
+def mhe_stage_cost_inputs(model, functions, rng, n_cases=2):
     return [_mhe_node_inputs(model, rng)[1] for _ in range(n_cases)]
+
+
+def mhe_stage_inputs(model, functions, rng, n_cases=2):
+    return [_mhe_node_inputs(model, rng)[1] + [rng.normal(0, 1, model.nx)] for _ in range(n_cases)]  # g_acc
 
 
 def mhe_factor0_inputs(model, functions, rng, n_cases=2):
@@ -601,7 +605,7 @@ def mhe_predict_inputs(model, functions, rng, n_cases=2):
 NUMERIC_INPUTS = {"ekf_step": kalman_inputs, "ukf_step": kalman_inputs, "ekf_gate": kalman_inputs,
                   "ukf_gate": kalman_inputs, "smo_init": smo_init_inputs,
                   "smo_step": smo_step_inputs, "smo_gate": smo_gate_inputs, "mhe_arrival": mhe_arrival_inputs, "mhe_stage": mhe_stage_inputs,
-                  "mhe_arrival_cost": mhe_arrival_inputs, "mhe_stage_cost": mhe_stage_inputs,
+                  "mhe_arrival_cost": mhe_arrival_inputs, "mhe_stage_cost": mhe_stage_cost_inputs,
                   "mhe_factor0": mhe_factor0_inputs, "mhe_factor": mhe_factor_inputs, "mhe_back": mhe_back_inputs,
                   "mhe_predict": mhe_predict_inputs}
 FLOAT_RTOL = 1e-4

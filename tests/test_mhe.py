@@ -518,7 +518,7 @@ def _stage_system(model, w, fs):
     blocks = {"Hc": [Ha], "Hp": [], "He": [None]}
     for j in range(1, nn):
         _, gp, gc, Hpp, Hpc, Hcc = ev(fs["mhe_stage"], w.X[:, j - 1], w.X[:, j], w.U[:, j], w.DT[j], w.Z[:, j],
-                                      w.M[:, j], w.node[j], w.xbar, w.q, w.r, w.p)
+                                      w.M[:, j], w.node[j], w.xbar, w.q, w.r, w.p, np.zeros(nx))
         a, b = slice((j - 1) * nx, j * nx), slice(j * nx, (j + 1) * nx)
         g[a] += gp.reshape(-1)
         g[b] += gc.reshape(-1)

@@ -76,8 +76,8 @@ macro(slipest_collect_models)
     set(SLIPEST_MHE_${k}_MAX 1)
   endforeach()
   set(SLIPEST_MHE_NODES_MAX 2)
-  # the runtime binds the 11 inputs of mhe_stage and its 6 outputs
-  set(SLIPEST_MHE_SZ_ARG_MAX 11)
+  # the runtime binds the 12 inputs of mhe_stage and its 6 outputs
+  set(SLIPEST_MHE_SZ_ARG_MAX 12)
   set(SLIPEST_MHE_SZ_RES_MAX 6)
   set(_mhe_wanted 0)
   if(_want_est STREQUAL "all" OR "mhe" IN_LIST _want_est)

@@ -2,8 +2,9 @@
  * projected_gn_loop, the window solved stage by stage. The generated functions are those of one stage
  * (slipest.models.mhe.stage_functions, their size independent of N):
  *   mhe_arrival(x0, xbar, Lbar) -> (cost, g, H)                         the arrival cost on node 0
- *   mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p)
+ *   mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p, g_acc)
  *     -> (cost, g_prev, g, H_pp, H_pc, H_cc)                            stage j-1 -> j and node j
+ *     (g_prev = g_acc + A^T r: node j-1's gradient completed)
  *   mhe_arrival_cost, mhe_stage_cost                                    the costs alone (line search)
  * and the model's ekf_step (arrival covariance recursion, as its Cholesky factor Lbar, and fallback estimate).
  *   mhe_factor, mhe_back                                                one node of the block Cholesky
@@ -43,7 +44,8 @@
 static const char *const arr_in[] = {"x0", "xbar", "Lbar", NULL};
 static const char *const arr_out[] = {"cost", "g", "H", NULL};
 static const char *const cost_out[] = {"cost", NULL};
-static const char *const stage_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", NULL};
+static const char *const stage_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", "g_acc", NULL};
+static const char *const stage_cost_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", NULL};
 static const char *const stage_out[] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc", NULL};
 static const char *const factor0_in[] = {"Hc", "Hp", "b", NULL};
 static const char *const factor0_out[] = {"L", "y", "inv", "min_pivot", NULL};
@@ -98,7 +100,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
         slip_work_view_t vk = {NULL, NULL, NULL, SLIP_KALMAN_SZ_ARG_MAX, SLIP_KALMAN_SZ_RES_MAX, SLIP_KALMAN_SZ_IW_MAX,
                                SLIP_KALMAN_SZ_W_MAX, SLIP_KALMAN_OUT_TOTAL_MAX, SLIP_NX_MAX * SLIP_NX_MAX};
         if (!slip_function_matches(f[0], arr_in, arr_out, &v) || !slip_function_matches(f[1], stage_in, stage_out, &v)
-            || !slip_function_matches(f[2], arr_in, cost_out, &v) || !slip_function_matches(f[3], stage_in, cost_out, &v)
+            || !slip_function_matches(f[2], arr_in, cost_out, &v) || !slip_function_matches(f[3], stage_cost_in, cost_out, &v)
             || !slip_function_matches(f[4], factor0_in, factor0_out, &v)
             || !slip_function_matches(f[5], factor_in, factor_out, &v) || !slip_function_matches(f[6], back_in, back_out, &v)
             || !slip_function_matches(f[7], predict_in, predict_out, &v)
@@ -108,7 +110,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
     }
     {
         const int32_t want_arr[3] = {nx, nx, nx * nx};
-        const int32_t want_stage[11] = {nx, nx, nu, 1, nz, nz, 1, nx, nx, nz, np};
+        const int32_t want_stage[12] = {nx, nx, nu, 1, nz, nz, 1, nx, nx, nz, np, nx};
         const int32_t want_out[6] = {1, nx, nx, nx * nx, nx * nx, nx * nx};
         for (i = 0; i < 3; ++i) {
             if (f[0]->numel_in[i] != want_arr[i] || f[2]->numel_in[i] != want_arr[i]
@@ -116,8 +118,8 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
                 return 0;
             }
         }
-        for (i = 0; i < 11; ++i) {
-            if (f[1]->numel_in[i] != want_stage[i] || f[3]->numel_in[i] != want_stage[i]) {
+        for (i = 0; i < 12; ++i) { /* mhe_stage_cost: the same but g_acc */
+            if (f[1]->numel_in[i] != want_stage[i] || (i < 11 && f[3]->numel_in[i] != want_stage[i])) {
                 return 0;
             }
         }
@@ -537,27 +539,29 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, nn = e->N + 1, n2 = nx * nx, i, j;
-    slip_real_t f, c;
-    const slip_real_t *gp = w->out;
+    int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, nn = e->N + 1, n2 = nx * nx, j;
+    slip_real_t f, c, *g_in = w->out, *g_out = w->out + SLIP_NX_MAX;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
     w->arg[2] = mhe_lbar(e);
     w->res[0] = &c;
-    w->res[1] = w->G;
+    w->res[1] = g_in; /* node 0's gradient so far: the arrival cost's */
     w->res[2] = w->Hc; /* node 0's "H_cc": the arrival cost's */
     if (!mhe_eval(e->fn[0], w)) {
         return 0;
     }
     f = c;
     mhe_stage_first(e, X, w->arg);
-    w->res[1] = w->out;
     for (j = 1; j < nn; ++j) {
-        slip_real_t *g0 = w->G + (j - 1) * nx;
+        slip_real_t *t;
         if (j > 1) {
             mhe_stage_next(w->arg, nx, nu, nz);
         }
-        w->res[2] = w->G + j * nx; /* node j's gradient starts as stage j's B^T r */
+        /* node j-1's gradient completed from its part so far (g_in) into G; node j's part, stage j's
+         * B^T r, into the other buffer (no output aliases an input) */
+        w->arg[11] = g_in;
+        w->res[1] = w->G + (j - 1) * nx;
+        w->res[2] = g_out;
         w->res[3] = w->Hp + (j - 1) * n2;
         w->res[4] = w->He + j * n2;
         w->res[5] = w->Hc + j * n2;
@@ -565,10 +569,11 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
             return 0;
         }
         f += c;
-        for (i = 0; i < nx; ++i) {
-            g0[i] += gp[i];
-        }
+        t = g_in;
+        g_in = g_out;
+        g_out = t;
     }
+    memcpy(w->G + (nn - 1) * nx, g_in, (size_t)nx * sizeof *g_in); /* node N's: stage N's B^T r alone */
     *cost = f; /* w->Hp of node N (no successor stage): zeros, from init (no stage writes it) */
     return 1;
 }

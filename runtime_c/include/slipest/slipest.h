@@ -165,7 +165,7 @@ typedef struct slip_mhe_work {
     slip_real_t *res[SLIP_MHE_SZ_RES_MAX];            /**< output pointers of a stage function */
     int32_t iw[SLIP_MHE_SZ_IW_MAX];                   /**< integer work */
     slip_real_t w[SLIP_MHE_SZ_W_MAX];                 /**< real work */
-    slip_real_t out[SLIP_NX_MAX];                     /**< g_prev of one mhe_stage call (its g goes to G) */
+    slip_real_t out[2 * SLIP_NX_MAX];                 /**< mhe_stage's g and g_acc, alternately (mhe_system) */
     slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
     slip_real_t X1[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the iteration's trial point (nx, N+1) */
     slip_real_t G[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< gradient J^T r (nx, N+1) */
