@@ -846,8 +846,8 @@ class StructuredGN:
             return [X, np.zeros_like(X), np.zeros_like(X), nan, f0, nan, nan, pg, 1.0, float(act.sum()), 0.0]
         GA = np.zeros((nx, nn))
         dec = 0.0
-        for j in range(nn):
-            for a in range(nx):
+        for a in range(nx):  # state by state (the C's order)
+            for j in range(nn):
                 if act[a, j]:
                     D[a, j] = -G[a, j] / hd[a, j]
                     GA[a, j] = G[a, j]

@@ -362,6 +362,7 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
         mhe->work.blk0[i] = 0;
     }
     memset(mhe->work.act, 0, sizeof mhe->work.act); /* the states without a bound stay inactive */
+    memset(mhe->work.GA, 0, sizeof mhe->work.GA);   /* and their GA 0 (mhe_trial_state writes the others') */
     /* the blocks' entries outside the stage functions' structure (never written by them; the reduction
      * writes zeros only there) and node N's H_pp block (no successor stage) */
     memset(mhe->work.Hc, 0, sizeof mhe->work.Hc);
@@ -480,7 +481,7 @@ static void mhe_stage_first(const slip_mhe_t *e, const slip_real_t *X, const sli
     a[2] = e->U + nu;
     a[3] = e->DT + 1;
     a[4] = e->Z + nz;
-    a[5] = w->Mwin + nz;
+    a[5] = w->mwin + nz;
     a[6] = w->node + 1;
     a[7] = e->Xhat; /* xbar: node 0's filtered estimate (the pin of inactive nodes) */
     a[8] = e->qw;
@@ -674,94 +675,73 @@ static slip_real_t mhe_clip(slip_real_t v, slip_real_t lo, slip_real_t hi)
 
 /* ---- mhe_iteration's loops, each out of line (gcc -Os spilled the loop variables of a long function) */
 
-/* The diagonal hd of J^T J (Hc + Hp) and the reduced system's right-hand side B = -G (0 on the active
- * bounds: mhe_iteration's). */
-static SLIP_MHE_NOINLINE void mhe_diag_rhs(slip_real_t *hd, slip_real_t *B, const slip_real_t *G, const slip_real_t *Hc,
-                                           const slip_real_t *Hp, int32_t nx, int32_t nn)
-{
-    const slip_real_t *end = G + nx * nn;
-    int32_t k = 0;
-    while (G < end) { /* the diagonal entries: stride nx + 1 in a block, then the next block's first */
-        *hd++ = *Hc + *Hp;
-        *B++ = -*G++;
-        if (++k == nx) {
-            k = 0;
-            Hc += 1;
-            Hp += 1;
-        } else {
-            Hc += nx + 1;
-            Hp += nx + 1;
-        }
-    }
-}
-
-/* max(pg, the scaled projected gradient |x - clip(x - g / hd)| of one state over the nn nodes (x, g, h
- * that state's entries of X, G, hd, stride nx)); the clip only where a bound is finite (elsewhere the
- * identity). */
-static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const slip_real_t *g, const slip_real_t *h,
+/* One state over the nn nodes (x, g, h, b: its entries of X, G, hd, B, stride nx; hc, hp: its diagonal
+ * entries of node 0's Hc and Hp, stride nx * nx): the diagonal h of J^T J (Hc + Hp), the reduced
+ * system's right-hand side b = -g (0 on the active bounds: mhe_iteration's), and max(pg, its scaled
+ * projected gradient |x - clip(x - g / h)|) returned; the clip only where a bound is finite (elsewhere
+ * the identity). */
+static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const slip_real_t *g, slip_real_t *h,
+                                                  slip_real_t *b, const slip_real_t *hc, const slip_real_t *hp,
                                                   int32_t nx, int32_t nn, int bounded, slip_real_t lo, slip_real_t hi,
                                                   slip_real_t pg)
 {
     const slip_real_t *end = x + nx * nn;
-    if (bounded) {
-        for (; x < end; x += nx, g += nx, h += nx) {
-            slip_real_t v = mhe_fabs(*x - mhe_clip(*x - *g / *h, lo, hi));
-            pg = v > pg ? v : pg;
-        }
-    } else {
-        for (; x < end; x += nx, g += nx, h += nx) {
-            slip_real_t v = mhe_fabs(*x - (*x - *g / *h));
-            pg = v > pg ? v : pg;
-        }
+    const int32_t n2 = nx * nx;
+    for (; x < end; x += nx, g += nx, h += nx, b += nx, hc += n2, hp += n2) {
+        slip_real_t t, v;
+        *h = *hc + *hp;
+        *b = -*g;
+        t = *x - *g / *h;
+        v = mhe_fabs(*x - (bounded ? mhe_clip(t, lo, hi) : t));
+        pg = v > pg ? v : pg;
     }
     return pg;
 }
 
-/* The direction on the active bounds (the scaled gradient step onto the bound), GA, and the predicted
- * decrease -sum G D over the free variables (in node order, as Python). */
-static SLIP_MHE_NOINLINE slip_real_t mhe_direction(slip_real_t *D, slip_real_t *GA, const slip_real_t *G,
-                                                   const slip_real_t *hd, const uint8_t *act, int32_t n)
-{
-    slip_real_t dec = 0;
-    const uint8_t *end = act + n;
-    for (; act < end; ++act, ++D, ++GA, ++G, ++hd) {
-        if (*act) {
-            *D = -*G / *hd;
-            *GA = *G;
-        } else {
-            dec -= *G * *D;
-            *GA = 0;
-        }
-    }
-    return dec;
-}
+/* The sums of mhe_trial_state over the states. */
+typedef struct mhe_sums {
+    slip_real_t sum; /* of |X1 - X|: NaN or Inf if one is (or overflows: then the Armijo test's full sum) */
+    slip_real_t dec; /* the predicted decrease -sum G D over the free variables, state by state (as Python) */
+} mhe_sums_t;
 
-/* One state's trial x1 = clip(x + d) over the nn nodes (stride nx; the clip only with a finite bound),
- * its largest |x1 - x| (returned) and their sum added to *sum. */
-static SLIP_MHE_NOINLINE slip_real_t mhe_trial_state(slip_real_t *x1, const slip_real_t *x, const slip_real_t *d,
-                                                     int32_t nx, int32_t nn, int bounded, slip_real_t lo,
-                                                     slip_real_t hi, slip_real_t *sum)
+/* One state over the nn nodes (x, x1, d, g, ga, hd, act: its entries of X, X1, D, G, GA, hd, act, stride
+ * nx): the direction on its active bounds (the scaled gradient step onto the bound) and GA there, the
+ * trial x1 = clip(x + d) and its largest |x1 - x| (returned), the sums in @p s. Without a bound (
+ * @p bounded 0: never active, GA 0 from init) no clip. */
+static SLIP_MHE_NOINLINE slip_real_t mhe_trial_state(slip_real_t *x1, const slip_real_t *x, slip_real_t *d,
+                                                     const slip_real_t *g, slip_real_t *ga, const slip_real_t *hd,
+                                                     const uint8_t *act, int32_t nx, int32_t nn, int bounded,
+                                                     slip_real_t lo, slip_real_t hi, mhe_sums_t *s)
 {
-    slip_real_t r = 0, s = *sum;
+    slip_real_t r = 0, sum = s->sum, dec = s->dec;
     const slip_real_t *end = x + nx * nn;
     if (bounded) {
-        for (; x < end; x += nx, d += nx, x1 += nx) {
+        for (; x < end; x += nx, x1 += nx, d += nx, g += nx, ga += nx, hd += nx, act += nx) {
             slip_real_t v;
+            if (*act) {
+                *d = -*g / *hd;
+                *ga = *g;
+            } else {
+                dec -= *g * *d;
+                *ga = 0;
+            }
             *x1 = mhe_clip(*x + *d, lo, hi);
             v = mhe_fabs(*x1 - *x);
             r = v > r ? v : r;
-            s += v;
+            sum += v;
         }
     } else {
-        for (; x < end; x += nx, d += nx, x1 += nx) {
+        for (; x < end; x += nx, x1 += nx, d += nx, g += nx) {
             slip_real_t v;
+            dec -= *g * *d;
             *x1 = *x + *d;
             v = mhe_fabs(*x1 - *x);
             r = v > r ? v : r;
-            s += v;
+            sum += v;
         }
     }
-    *sum = s;
+    s->sum = sum;
+    s->dec = dec;
     return r;
 }
 
@@ -837,17 +817,18 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, i, j, a, k;
-    slip_real_t pg = 0, eps, st = 0, dec = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX], sum = 0;
+    slip_real_t pg = 0, eps, st = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX];
+    mhe_sums_t sums = {0, 0};
     const uint8_t *bounded = e->bounded;
     if (!w->sys_valid && !mhe_system(e, w->X, &w->f_sys)) {
         return 0;
     }
     *f0 = w->f_sys;
     w->sys_valid = 0;
-    mhe_diag_rhs(w->hd, w->B, w->G, w->Hc, w->Hp, nx, nn);
     memset(w->node_act, 0, (size_t)nn);
     for (k = 0; k < nx; ++k) { /* the scaled projected gradient, in state units, state by state */
-        pg = mhe_pg_state(w->X + k, w->G + k, w->hd + k, nx, nn, bounded[k], e->lb[k], e->ub[k], pg);
+        pg = mhe_pg_state(w->X + k, w->G + k, w->hd + k, w->B + k, w->Hc + k * (nx + 1), w->Hp + k * (nx + 1), nx, nn,
+                          bounded[k], e->lb[k], e->ub[k], pg);
     }
     eps = (slip_real_t)d->eps_active < pg ? (slip_real_t)d->eps_active : pg;
     for (a = 0; a < nx; ++a) { /* the active set's thresholds, per state */
@@ -868,17 +849,17 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
     if (!mhe_reduced_solve(e)) {
         return 0;
     }
-    dec = mhe_direction(w->D, w->GA, w->G, w->hd, w->act, nx * nn);
-    /* the trial, the step's size and, per state (row of X), its largest change over the nodes (w->row);
-     * sum: NaN or Inf if one |X1 - X| is (or overflows: then the Armijo test's full sum) */
+    /* the direction, the trial, the step's size and, per state (row of X), its largest change over the
+     * nodes (w->row) */
     for (k = 0; k < nx; ++k) {
-        slip_real_t r = mhe_trial_state(w->X1 + k, w->X + k, w->D + k, nx, nn, bounded[k], e->lb[k], e->ub[k], &sum);
+        slip_real_t r = mhe_trial_state(w->X1 + k, w->X + k, w->D + k, w->G + k, w->GA + k, w->hd + k, w->act + k, nx,
+                                        nn, bounded[k], e->lb[k], e->ub[k], &sums);
         w->row[k] = r;
         st = r > st ? r : st;
     }
-    w->dec = dec;
+    w->dec = sums.dec;
     /* a finite sum: every |X1 - X| finite, so X1 (and X) too; else slip_mhe_step tests X1 itself */
-    w->x1_finite = sum - sum == 0;
+    w->x1_finite = sums.sum - sums.sum == 0;
     *step = st;
     *conv = st <= e->tol && pg <= e->tol;
     if (e->rti) { /* real-time iteration: the projected full step, no line search */
@@ -1051,13 +1032,22 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     }
     memcpy(mhe_lfactor(mhe, c), w->L_new, (size_t)(nx * nx) * sizeof *w->L_new);
     mhe_put(mhe->Xhat, nx, nn, full, c, x_ekf); /* column c replaced by the MHE estimate below */
+    w->mwin = mhe->M; /* full: every node holds a sample, M * 1 = M (the stages read nodes 1..N) */
     for (j = 0; j < nn; ++j) {
         w->node[j] = j <= c ? (slip_real_t)1 : (slip_real_t)0;
-        for (i = 0; i < nz; ++i) {
-            w->Mwin[i + j * nz] = j == 0 ? (slip_real_t)0 : mhe->M[i + j * nz] * w->node[j];
+    }
+    if (!full) {
+        w->mwin = w->Mwin;
+        for (j = 0; j < nn; ++j) {
+            for (i = 0; i < nz; ++i) {
+                w->Mwin[i + j * nz] = j == 0 ? (slip_real_t)0 : mhe->M[i + j * nz] * w->node[j];
+            }
         }
     }
-    /* warm start: previous solution shifted, new node predicted, inactive nodes at xbar, projected */
+    /* warm start: previous solution shifted, new node predicted, inactive nodes at xbar, projected; X and
+     * X1 bound here (not at init: a copied slip_mhe_t holds no pointer into another one across steps) */
+    w->X = w->Xbuf[0];
+    w->X1 = w->Xbuf[1];
     memcpy(w->X, mhe->Xwin + (full ? nx : 0), (size_t)(nx * c) * sizeof *w->X); /* nodes 0..c-1 (mhe_put's) */
     memcpy(w->X + c * nx, x_pred, (size_t)nx * sizeof *w->X);
     for (j = c + 1; j < nn; ++j) {
@@ -1123,7 +1113,11 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         }
         full_step = alpha == 1; /* then w->row is this step's */
         converged = mhe_converged(mhe, step, conv, have_prev, prev_step, full_step && have_prev_row);
-        memcpy(w->X, w->X1, (size_t)(nx * nn) * sizeof *w->X);
+        { /* X = X1: the buffers swap (the next trial overwrites X1) */
+            slip_real_t *t = w->X;
+            w->X = w->X1;
+            w->X1 = t;
+        }
         ++taken;
         if (converged) {
             break;
@@ -1168,10 +1162,10 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     memcpy(mhe->Xhat + c * nx, mhe->x, (size_t)nx * sizeof *mhe->x);
     n_active = 0;
     for (n = 0; n < mhe->n_bnd; ++n) { /* the active bounds of the nodes holding a sample */
-        i = mhe->bnd[n];
-        for (j = 0; j <= c; ++j) {
-            slip_real_t v = w->X[i + j * nx];
-            n_active += v <= mhe->lb[i] || v >= mhe->ub[i];
+        const slip_real_t *x = w->X + mhe->bnd[n], *end = x + (c + 1) * nx;
+        const slip_real_t lo = mhe->lb[mhe->bnd[n]], hi = mhe->ub[mhe->bnd[n]];
+        for (; x < end; x += nx) {
+            n_active += *x <= lo || *x >= hi;
         }
     }
     memcpy(mhe->Xwin, w->X, (size_t)(nx * nn) * sizeof *w->X);

@@ -166,8 +166,9 @@ typedef struct slip_mhe_work {
     int32_t iw[SLIP_MHE_SZ_IW_MAX];                   /**< integer work */
     slip_real_t w[SLIP_MHE_SZ_W_MAX];                 /**< real work */
     slip_real_t out[2 * SLIP_NX_MAX];                 /**< mhe_stage's g and g_acc, alternately (mhe_system) */
-    slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
-    slip_real_t X1[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the iteration's trial point (nx, N+1) */
+    slip_real_t Xbuf[2][SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< X and X1 (a step swaps them) */
+    slip_real_t *X;                                   /**< current GN iterate (nx, N+1) */
+    slip_real_t *X1;                                  /**< the iteration's trial point (nx, N+1) */
     slip_real_t G[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< gradient J^T r (nx, N+1) */
     slip_real_t D[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< Gauss-Newton direction (nx, N+1) */
     slip_real_t GA[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the gradient on the active set, 0 elsewhere */
@@ -192,6 +193,7 @@ typedef struct slip_mhe_work {
     int32_t sys_valid;                                /**< 1: G, Hc, Hp, He hold the system at the iterate X */
     int32_t x1_finite;                                /**< 1: mhe_iteration found every |X1 - X| finite */
     slip_real_t Mwin[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX]; /**< mask of the window (inactive nodes and node 0: 0) */
+    const slip_real_t *mwin;                          /**< the stages' mask: Mwin, or M once the window is full */
     slip_real_t node[SLIP_MHE_NODES_MAX];             /**< 1 for a node holding a sample, 0 for an inactive one */
     slip_real_t x_ekf[SLIP_NX_MAX];                   /**< the EKF step's estimate (fallback) */
     slip_real_t obs[SLIP_NX_MAX];                     /**< the EKF step's observability flags */
