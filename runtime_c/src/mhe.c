@@ -816,7 +816,7 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, i, j, a, k;
+    int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, i, a, k;
     slip_real_t pg = 0, eps, st = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX];
     mhe_sums_t sums = {0, 0};
     const uint8_t *bounded = e->bounded;
@@ -836,13 +836,14 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
         hi[a] = e->ub[a] - eps;
     }
     for (k = 0; k < nb; ++k) { /* the active set: the bounded states (the others' bound tests fail) */
+        uint8_t *node_act = w->node_act;
         a = e->bnd[k];
-        for (j = 0, i = a; j < nn; ++j, i += nx) {
+        for (i = a; i < nx * nn; i += nx, ++node_act) {
             uint8_t act = (uint8_t)((w->X[i] <= lo[a] && w->G[i] > 0) || (w->X[i] >= hi[a] && w->G[i] < 0));
             w->act[i] = act;
             if (act) {
                 w->B[i] = 0;
-                w->node_act[j] = 1;
+                *node_act = 1;
             }
         }
     }
