@@ -1042,3 +1042,27 @@ def test_void_unused_params():
     assert "{\n  (void)iw; (void)w; (void)mem;\n  res[0][0]" in got
     assert "void g_release(int mem) {\n  (void)mem;\n}" in got
     assert "int h(void) { return 1; }" in got
+
+
+def test_drop_zero_writes_removes_only_stores_of_a_zero_variable():
+    text = textwrap.dedent("""\
+        /* f:(x)->(H[2x2]) */
+        static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+          casadi_real a0, a1;
+          a0=0.;
+          res[0][0]=a0;
+          res[0][1]=a0;
+          slip_sc0=slip_sincosf(a1); a0=slip_sc0.c;
+          res[0][2]=a0;
+          a1=0.0000000000000000e+00f;
+          res[0][3]=a1;
+          res[1][0]=a1;
+          return 0;
+        }
+        """)
+    out, n = ctext.drop_zero_writes(text, "f", {0: (2, True)})
+    assert n == 1  # res[0][1]: a zero off the diagonal
+    assert "res[0][1]" not in out
+    for kept in ("res[0][0]=a0", "res[0][2]=a0", "res[0][3]=a1", "res[1][0]=a1"):  # diagonal, reassigned, other output
+        assert kept in out
+    assert ctext.drop_zero_writes(text, "f", {0: (2, False)})[1] == 3  # and the diagonal's res[0][0], res[0][3]
