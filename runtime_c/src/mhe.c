@@ -687,13 +687,25 @@ static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const sl
 {
     const slip_real_t *end = x + nx * nn;
     const int32_t n2 = nx * nx;
-    for (; x < end; x += nx, g += nx, h += nx, b += nx, hc += n2, hp += n2) {
-        slip_real_t t, v;
-        *h = *hc + *hp;
-        *b = -*g;
-        t = *x - *g / *h;
-        v = mhe_fabs(*x - (bounded ? mhe_clip(t, lo, hi) : t));
-        pg = v > pg ? v : pg;
+    /* (the values in locals: the stores may alias the inputs for the compiler, which would reload them) */
+    if (bounded) {
+        for (; x < end; x += nx, g += nx, h += nx, b += nx, hc += n2, hp += n2) {
+            const slip_real_t xv = *x, gv = *g, hv = *hc + *hp;
+            slip_real_t v;
+            *h = hv;
+            *b = -gv;
+            v = mhe_fabs(xv - mhe_clip(xv - gv / hv, lo, hi));
+            pg = v > pg ? v : pg;
+        }
+    } else {
+        for (; x < end; x += nx, g += nx, h += nx, b += nx, hc += n2, hp += n2) {
+            const slip_real_t xv = *x, gv = *g, hv = *hc + *hp;
+            slip_real_t v;
+            *h = hv;
+            *b = -gv;
+            v = mhe_fabs(xv - (xv - gv / hv));
+            pg = v > pg ? v : pg;
+        }
     }
     return pg;
 }
@@ -717,25 +729,30 @@ static SLIP_MHE_NOINLINE slip_real_t mhe_trial_state(slip_real_t *x1, const slip
     const slip_real_t *end = x + nx * nn;
     if (bounded) {
         for (; x < end; x += nx, x1 += nx, d += nx, g += nx, ga += nx, hd += nx, act += nx) {
-            slip_real_t v;
+            const slip_real_t xv = *x, gv = *g;
+            slip_real_t v, dv, t;
             if (*act) {
-                *d = -*g / *hd;
-                *ga = *g;
+                dv = -gv / *hd;
+                *d = dv;
+                *ga = gv;
             } else {
-                dec -= *g * *d;
+                dv = *d;
+                dec -= gv * dv;
                 *ga = 0;
             }
-            *x1 = mhe_clip(*x + *d, lo, hi);
-            v = mhe_fabs(*x1 - *x);
+            t = mhe_clip(xv + dv, lo, hi);
+            *x1 = t;
+            v = mhe_fabs(t - xv);
             r = v > r ? v : r;
             sum += v;
         }
     } else {
         for (; x < end; x += nx, x1 += nx, d += nx, g += nx) {
+            const slip_real_t xv = *x, dv = *d, t = xv + dv;
             slip_real_t v;
-            dec -= *g * *d;
-            *x1 = *x + *d;
-            v = mhe_fabs(*x1 - *x);
+            dec -= *g * dv;
+            *x1 = t;
+            v = mhe_fabs(t - xv);
             r = v > r ? v : r;
             sum += v;
         }
