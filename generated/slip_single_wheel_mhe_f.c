@@ -440,7 +440,7 @@ int slip_single_wheel_mhe_arrival_f_work_bytes(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-/* slip_single_wheel_mhe_stage_f:(x_prev[5],x[5],u[2],dt,z[3],m[3],node,xbar[5],q[5],r[3],p[2])->(cost,g_prev[5],g[5],H_pp[5x5],H_pc[5x5],H_cc[5x5]) */
+/* slip_single_wheel_mhe_stage_f:(x_prev[5],x[5],u[2],dt,z[3],m[3],node,xbar[5],q[5],r[3],p[2],g_acc[5])->(cost,g_prev[5],g[5],H_pp[5x5],H_pc[5x5],H_cc[5x5]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   slip_sincosf_t slip_sc0, slip_sc1;
   (void)iw; (void)w; (void)mem;
@@ -597,15 +597,19 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a18+a16);
   a18=(a00*a18);
   res[0][0]=a18;
-  a18=(a02*a05);
-  a16=(-a18);
-  res[1][0]=a16;
-  a16=(a17*a20);
-  a37=(-a16);
-  res[1][1]=a37;
-  a37=(a21*a22);
-  a38=(-a37);
-  res[1][2]=a38;
+  a18=arg[11][0];
+  a16=(a02*a05);
+  a18=(a18-a16);
+  res[1][0]=a18;
+  a18=arg[11][1];
+  a37=(a17*a20);
+  a18=(a18-a37);
+  res[1][1]=a18;
+  a18=arg[11][2];
+  a38=(a21*a22);
+  a18=(a18-a38);
+  res[1][2]=a18;
+  a18=arg[11][3];
   a27=(a27/a26);
   a27=(a27*a23);
   a23=(a07*a27);
@@ -617,8 +621,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a23*a22);
   a25=(a28*a25);
   a22=(a22+a25);
-  a22=(-a22);
-  res[1][3]=a22;
+  a18=(a18-a22);
+  res[1][3]=a18;
+  a18=arg[11][4];
   a15=(a15*a14);
   a13=(a13/a14);
   a13=(a13*a12);
@@ -647,23 +652,23 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05+a20);
   a11=(a30*a11);
   a05=(a05+a11);
-  a05=(-a05);
-  res[1][4]=a05;
+  a18=(a18-a05);
+  res[1][4]=a18;
   a01=(a24*a01);
-  a18=(a18+a01);
+  a16=(a16+a01);
   a34=(a33*a34);
-  a18=(a18-a34);
-  res[2][0]=a18;
+  a16=(a16-a34);
+  res[2][0]=a16;
   a31=(a24*a31);
-  a16=(a16+a31);
+  a37=(a37+a31);
   a35=(a04*a35);
-  a16=(a16-a35);
-  res[2][1]=a16;
+  a37=(a37-a35);
+  res[2][1]=a37;
   a32=(a24*a32);
-  a37=(a37+a32);
+  a38=(a38+a32);
   a36=(a19*a36);
-  a37=(a37-a36);
-  res[2][2]=a37;
+  a38=(a38-a36);
+  res[2][2]=a38;
   a29=(a24*a29);
   a25=(a25+a29);
   res[2][3]=a25;
@@ -673,40 +678,26 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=casadi_sq(a02);
   res[3][0]=a11;
   a03=0.f;
-  res[3][1]=a03;
-  res[3][2]=a03;
-  res[3][3]=a03;
   a25=(a00*a02);
   res[3][4]=a25;
-  res[3][5]=a03;
   a29=casadi_sq(a17);
   res[3][6]=a29;
-  res[3][7]=a03;
-  res[3][8]=a03;
-  a37=(a06*a17);
-  res[3][9]=a37;
-  res[3][10]=a03;
-  res[3][11]=a03;
+  a38=(a06*a17);
+  res[3][9]=a38;
   a36=casadi_sq(a21);
   res[3][12]=a36;
   a32=(a23*a21);
   res[3][13]=a32;
-  res[3][14]=a03;
-  res[3][15]=a03;
-  res[3][16]=a03;
   a21=(a21*a23);
   res[3][17]=a21;
   a23=casadi_sq(a23);
   a28=casadi_sq(a28);
   a23=(a23+a28);
   res[3][18]=a23;
-  res[3][19]=a03;
   a02=(a02*a00);
   res[3][20]=a02;
   a17=(a17*a06);
   res[3][21]=a17;
-  res[3][22]=a03;
-  res[3][23]=a03;
   a00=casadi_sq(a00);
   a06=casadi_sq(a06);
   a00=(a00+a06);
@@ -715,35 +706,18 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[3][24]=a00;
   a00=(-a11);
   res[4][0]=a00;
-  res[4][1]=a03;
-  res[4][2]=a03;
-  res[4][3]=a03;
   a25=(-a25);
   res[4][4]=a25;
-  res[4][5]=a03;
   a25=(-a29);
   res[4][6]=a25;
-  res[4][7]=a03;
-  res[4][8]=a03;
-  a37=(-a37);
-  res[4][9]=a37;
-  res[4][10]=a03;
-  res[4][11]=a03;
-  a37=(-a36);
-  res[4][12]=a37;
+  a38=(-a38);
+  res[4][9]=a38;
+  a38=(-a36);
+  res[4][12]=a38;
   a32=(-a32);
   res[4][13]=a32;
-  res[4][14]=a03;
-  res[4][15]=a03;
-  res[4][16]=a03;
-  res[4][17]=a03;
   a32=(-a28);
   res[4][18]=a32;
-  res[4][19]=a03;
-  res[4][20]=a03;
-  res[4][21]=a03;
-  res[4][22]=a03;
-  res[4][23]=a03;
   a32=(-a30);
   res[4][24]=a32;
   a24=casadi_sq(a24);
@@ -751,36 +725,16 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a33=casadi_sq(a33);
   a11=(a11+a33);
   res[5][0]=a11;
-  res[5][1]=a03;
-  res[5][2]=a03;
-  res[5][3]=a03;
-  res[5][4]=a03;
-  res[5][5]=a03;
   a29=(a29+a24);
   a04=casadi_sq(a04);
   a29=(a29+a04);
   res[5][6]=a29;
-  res[5][7]=a03;
-  res[5][8]=a03;
-  res[5][9]=a03;
-  res[5][10]=a03;
-  res[5][11]=a03;
   a36=(a36+a24);
   a19=casadi_sq(a19);
   a36=(a36+a19);
   res[5][12]=a36;
-  res[5][13]=a03;
-  res[5][14]=a03;
-  res[5][15]=a03;
-  res[5][16]=a03;
-  res[5][17]=a03;
   a28=(a28+a24);
   res[5][18]=a28;
-  res[5][19]=a03;
-  res[5][20]=a03;
-  res[5][21]=a03;
-  res[5][22]=a03;
-  res[5][23]=a03;
   a30=(a30+a24);
   res[5][24]=a30;
   return 0;
@@ -804,7 +758,7 @@ void slip_single_wheel_mhe_stage_f_incref(void) {
 void slip_single_wheel_mhe_stage_f_decref(void) {
 }
 
-casadi_int slip_single_wheel_mhe_stage_f_n_in(void) { return 11;}
+casadi_int slip_single_wheel_mhe_stage_f_n_in(void) { return 12;}
 
 casadi_int slip_single_wheel_mhe_stage_f_n_out(void) { return 6;}
 
@@ -827,6 +781,7 @@ const char* slip_single_wheel_mhe_stage_f_name_in(casadi_int i) {
     case 8: return "q";
     case 9: return "r";
     case 10: return "p";
+    case 11: return "g_acc";
     default: return 0;
   }
 }
@@ -856,6 +811,7 @@ const casadi_int* slip_single_wheel_mhe_stage_f_sparsity_in(casadi_int i) {
     case 8: return casadi_s0;
     case 9: return casadi_s4;
     case 10: return casadi_s3;
+    case 11: return casadi_s0;
     default: return 0;
   }
 }
@@ -873,7 +829,7 @@ const casadi_int* slip_single_wheel_mhe_stage_f_sparsity_out(casadi_int i) {
 }
 
 int slip_single_wheel_mhe_stage_f_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 11;
+  if (sz_arg) *sz_arg = 12;
   if (sz_res) *sz_res = 6;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
@@ -881,7 +837,7 @@ int slip_single_wheel_mhe_stage_f_work(casadi_int *sz_arg, casadi_int* sz_res, c
 }
 
 int slip_single_wheel_mhe_stage_f_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 11*sizeof(const casadi_real*);
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 6*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
@@ -1328,7 +1284,6 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=(a07*a01);
   res[0][4]=a07;
   a08=0.f;
-  res[0][5]=a08;
   a09=arg[0][6];
   a10=arg[1][6];
   a09=(a09+a10);
@@ -1355,8 +1310,6 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13-a14);
   a13=(a13*a10);
   res[0][9]=a13;
-  res[0][10]=a08;
-  res[0][11]=a08;
   a14=arg[0][12];
   a15=arg[1][12];
   a14=(a14+a15);
@@ -1384,9 +1337,6 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a17=(a17-a18);
   a17=(a17*a15);
   res[0][14]=a17;
-  res[0][15]=a08;
-  res[0][16]=a08;
-  res[0][17]=a08;
   a18=arg[0][18];
   a19=arg[1][18];
   a18=(a18+a19);
@@ -1409,10 +1359,6 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=(a03*a19);
   a20=(a20*a19);
   res[0][19]=a20;
-  res[0][20]=a08;
-  res[0][21]=a08;
-  res[0][22]=a08;
-  res[0][23]=a08;
   a08=arg[0][24];
   a21=arg[1][24];
   a08=(a08+a21);
@@ -1683,7 +1629,6 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a22=(a22*a02);
   res[0][4]=a22;
   a13=0.f;
-  res[0][5]=a13;
   a24=arg[0][6];
   a25=arg[1][6];
   a24=(a24+a25);
@@ -1724,8 +1669,6 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=(a28+a29);
   a28=(a28*a25);
   res[0][9]=a28;
-  res[0][10]=a13;
-  res[0][11]=a13;
   a29=arg[0][12];
   a30=arg[1][12];
   a29=(a29+a30);
@@ -1761,9 +1704,6 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a32=(a32-a33);
   a32=(a32*a30);
   res[0][14]=a32;
-  res[0][15]=a13;
-  res[0][16]=a13;
-  res[0][17]=a13;
   a33=arg[0][18];
   a34=arg[1][18];
   a33=(a33+a34);
@@ -1790,10 +1730,6 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a34=(a14*a34);
   a35=(a35*a34);
   res[0][19]=a35;
-  res[0][20]=a13;
-  res[0][21]=a13;
-  res[0][22]=a13;
-  res[0][23]=a13;
   a36=arg[0][24];
   a37=arg[1][24];
   a36=(a36+a37);
@@ -1817,29 +1753,19 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=(-a08);
   res[1][3]=a38;
   res[1][4]=a12;
-  res[1][5]=a13;
   res[1][6]=a17;
   a38=(-a06);
   res[1][7]=a38;
   a38=(-a09);
   res[1][8]=a38;
   res[1][9]=a18;
-  res[1][10]=a13;
-  res[1][11]=a13;
   res[1][12]=a20;
   res[1][13]=a21;
   a38=(-a15);
   res[1][14]=a38;
-  res[1][15]=a13;
-  res[1][16]=a13;
-  res[1][17]=a13;
   res[1][18]=a10;
   a38=(-a16);
   res[1][19]=a38;
-  res[1][20]=a13;
-  res[1][21]=a13;
-  res[1][22]=a13;
-  res[1][23]=a13;
   res[1][24]=a23;
   a13=arg[5][0];
   a38=arg[6][0];

@@ -2,8 +2,9 @@
  * projected_gn_loop, the window solved stage by stage. The generated functions are those of one stage
  * (slipest.models.mhe.stage_functions, their size independent of N):
  *   mhe_arrival(x0, xbar, Lbar) -> (cost, g, H)                         the arrival cost on node 0
- *   mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p)
+ *   mhe_stage(x_prev, x, u, dt, z, m, node, xbar, q, r, p, g_acc)
  *     -> (cost, g_prev, g, H_pp, H_pc, H_cc)                            stage j-1 -> j and node j
+ *     (g_prev = g_acc + A^T r: node j-1's gradient completed)
  *   mhe_arrival_cost, mhe_stage_cost                                    the costs alone (line search)
  * and the model's ekf_step (arrival covariance recursion, as its Cholesky factor Lbar, and fallback estimate).
  *   mhe_factor, mhe_back                                                one node of the block Cholesky
@@ -32,10 +33,19 @@
  * written; after them the step always completes (a solver failure is a fallback, not an error). */
 #include "internal.h"
 
+/* Out of line where it is called once: inlined into slip_mhe_step its loops ran out of registers
+ * (gcc -Os: spills in every loop) */
+#if defined(__GNUC__)
+#define SLIP_MHE_NOINLINE __attribute__((noinline))
+#else
+#define SLIP_MHE_NOINLINE
+#endif
+
 static const char *const arr_in[] = {"x0", "xbar", "Lbar", NULL};
 static const char *const arr_out[] = {"cost", "g", "H", NULL};
 static const char *const cost_out[] = {"cost", NULL};
-static const char *const stage_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", NULL};
+static const char *const stage_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", "g_acc", NULL};
+static const char *const stage_cost_in[] = {"x_prev", "x", "u", "dt", "z", "m", "node", "xbar", "q", "r", "p", NULL};
 static const char *const stage_out[] = {"cost", "g_prev", "g", "H_pp", "H_pc", "H_cc", NULL};
 static const char *const factor0_in[] = {"Hc", "Hp", "b", NULL};
 static const char *const factor0_out[] = {"L", "y", "inv", "min_pivot", NULL};
@@ -90,7 +100,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
         slip_work_view_t vk = {NULL, NULL, NULL, SLIP_KALMAN_SZ_ARG_MAX, SLIP_KALMAN_SZ_RES_MAX, SLIP_KALMAN_SZ_IW_MAX,
                                SLIP_KALMAN_SZ_W_MAX, SLIP_KALMAN_OUT_TOTAL_MAX, SLIP_NX_MAX * SLIP_NX_MAX};
         if (!slip_function_matches(f[0], arr_in, arr_out, &v) || !slip_function_matches(f[1], stage_in, stage_out, &v)
-            || !slip_function_matches(f[2], arr_in, cost_out, &v) || !slip_function_matches(f[3], stage_in, cost_out, &v)
+            || !slip_function_matches(f[2], arr_in, cost_out, &v) || !slip_function_matches(f[3], stage_cost_in, cost_out, &v)
             || !slip_function_matches(f[4], factor0_in, factor0_out, &v)
             || !slip_function_matches(f[5], factor_in, factor_out, &v) || !slip_function_matches(f[6], back_in, back_out, &v)
             || !slip_function_matches(f[7], predict_in, predict_out, &v)
@@ -100,7 +110,7 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
     }
     {
         const int32_t want_arr[3] = {nx, nx, nx * nx};
-        const int32_t want_stage[11] = {nx, nx, nu, 1, nz, nz, 1, nx, nx, nz, np};
+        const int32_t want_stage[12] = {nx, nx, nu, 1, nz, nz, 1, nx, nx, nz, np, nx};
         const int32_t want_out[6] = {1, nx, nx, nx * nx, nx * nx, nx * nx};
         for (i = 0; i < 3; ++i) {
             if (f[0]->numel_in[i] != want_arr[i] || f[2]->numel_in[i] != want_arr[i]
@@ -108,8 +118,8 @@ static int mhe_functions(const slip_model_t *m, const slip_function_t **f, const
                 return 0;
             }
         }
-        for (i = 0; i < 11; ++i) {
-            if (f[1]->numel_in[i] != want_stage[i] || f[3]->numel_in[i] != want_stage[i]) {
+        for (i = 0; i < 12; ++i) { /* mhe_stage_cost: the same but g_acc */
+            if (f[1]->numel_in[i] != want_stage[i] || (i < 11 && f[3]->numel_in[i] != want_stage[i])) {
                 return 0;
             }
         }
@@ -172,8 +182,8 @@ int32_t slip_mhe_horizon_max(void)
 }
 
 /* State i is kept relative to the local origin: a translation state, unbounded (a shift of a bounded
- * one would move its bounds too). Never with SLIP_LOCAL_ORIGIN off. */
-static int mhe_local(const slip_mhe_t *e, int32_t i)
+ * one would move its bounds too). Never with SLIP_LOCAL_ORIGIN off. At init, into e->local. */
+static int mhe_local_state(const slip_mhe_t *e, int32_t i)
 {
 #if SLIP_LOCAL_ORIGIN
     return e->model->translation_measurement[i] >= 0 && e->lb[i] == -(slip_real_t)INFINITY
@@ -183,6 +193,12 @@ static int mhe_local(const slip_mhe_t *e, int32_t i)
     (void)i;
     return 0;
 #endif
+}
+
+/* e->local[i]: mhe_local_state, fixed at init */
+static int mhe_local(const slip_mhe_t *e, int32_t i)
+{
+    return e->local[i];
 }
 
 /* x_abs = x + origin for every state (x itself where the origin is not used: bit for bit, -0 kept). */
@@ -345,6 +361,15 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
     for (i = 0; i < nx * nx; ++i) { /* node N's successor coupling in mhe_back */
         mhe->work.blk0[i] = 0;
     }
+    memset(mhe->work.act, 0, sizeof mhe->work.act); /* the states without a bound stay inactive */
+    memset(mhe->work.GA, 0, sizeof mhe->work.GA);   /* and their GA 0 (mhe_trial_state writes the others') */
+    /* the blocks' entries outside the stage functions' structure (never written by them; the reduction
+     * writes zeros only there) and node N's H_pp block (no successor stage) */
+    memset(mhe->work.Hc, 0, sizeof mhe->work.Hc);
+    memset(mhe->work.Hp, 0, sizeof mhe->work.Hp);
+    memset(mhe->work.He, 0, sizeof mhe->work.He);
+    memset(mhe->work.Lf, 0, sizeof mhe->work.Lf); /* the factors' upper triangles (mhe_factor0, mhe_factor) */
+    memset(mhe->work.Ct, 0, sizeof mhe->work.Ct);
     mhe->ekf = ekf;
     mhe->rti = rti;
     mhe->gate = gate;
@@ -360,6 +385,14 @@ slip_status_t slip_mhe_init(slip_mhe_t *mhe, const slip_model_t *model, const sl
         mhe->lb[i] = cfg->lb != NULL ? cfg->lb[i] : (slip_real_t)model->state_lower[i];
         mhe->ub[i] = cfg->ub != NULL ? cfg->ub[i] : (slip_real_t)model->state_upper[i];
         zeros[i] = (slip_real_t)0;
+    }
+    mhe->n_bnd = 0;
+    for (i = 0; i < nx; ++i) {
+        mhe->bounded[i] = (uint8_t)(mhe->lb[i] > -(slip_real_t)INFINITY || mhe->ub[i] < (slip_real_t)INFINITY);
+        if (mhe->bounded[i]) {
+            mhe->bnd[mhe->n_bnd++] = (uint8_t)i;
+        }
+        mhe->local[i] = (uint8_t)mhe_local_state(mhe, i);
     }
     if (nz > 0) {
         memcpy(mhe->r, r, (size_t)nz * sizeof *r);
@@ -448,7 +481,7 @@ static void mhe_stage_first(const slip_mhe_t *e, const slip_real_t *X, const sli
     a[2] = e->U + nu;
     a[3] = e->DT + 1;
     a[4] = e->Z + nz;
-    a[5] = w->Mwin + nz;
+    a[5] = w->mwin + nz;
     a[6] = w->node + 1;
     a[7] = e->Xhat; /* xbar: node 0's filtered estimate (the pin of inactive nodes) */
     a[8] = e->qw;
@@ -457,14 +490,14 @@ static void mhe_stage_first(const slip_mhe_t *e, const slip_real_t *X, const sli
 }
 
 /* Stage j's inputs (mhe_stage_first's) to stage j + 1's: x_j, x_{j+1} and node j+1's data. */
-static void mhe_stage_next(const slip_mhe_t *e, const slip_real_t **a)
+static inline void mhe_stage_next(const slip_real_t **a, int32_t nx, int32_t nu, int32_t nz)
 {
     a[0] = a[1];
-    a[1] += e->model->nx;
-    a[2] += e->model->nu;
+    a[1] += nx;
+    a[2] += nu;
     a[3] += 1;
-    a[4] += e->model->nz;
-    a[5] += e->model->nz;
+    a[4] += nz;
+    a[5] += nz;
     a[6] += 1;
 }
 
@@ -478,7 +511,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
     slip_real_t c, f;
-    int32_t j;
+    int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, j;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
     w->arg[2] = mhe_lbar(e);
@@ -490,7 +523,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     mhe_stage_first(e, X, w->arg);
     for (j = 1; j <= e->N; ++j) {
         if (j > 1) {
-            mhe_stage_next(e, w->arg);
+            mhe_stage_next(w->arg, nx, nu, nz);
         }
         if (!mhe_eval(e->fn[3], w)) {
             return 0;
@@ -507,27 +540,29 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j;
-    slip_real_t f, c;
-    const slip_real_t *gp = w->out;
+    int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, nn = e->N + 1, n2 = nx * nx, j;
+    slip_real_t f, c, *g_in = w->out, *g_out = w->out + SLIP_NX_MAX;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
     w->arg[2] = mhe_lbar(e);
     w->res[0] = &c;
-    w->res[1] = w->G;
+    w->res[1] = g_in; /* node 0's gradient so far: the arrival cost's */
     w->res[2] = w->Hc; /* node 0's "H_cc": the arrival cost's */
     if (!mhe_eval(e->fn[0], w)) {
         return 0;
     }
     f = c;
     mhe_stage_first(e, X, w->arg);
-    w->res[1] = w->out;
     for (j = 1; j < nn; ++j) {
-        slip_real_t *g0 = w->G + (j - 1) * nx;
+        slip_real_t *t;
         if (j > 1) {
-            mhe_stage_next(e, w->arg);
+            mhe_stage_next(w->arg, nx, nu, nz);
         }
-        w->res[2] = w->G + j * nx; /* node j's gradient starts as stage j's B^T r */
+        /* node j-1's gradient completed from its part so far (g_in) into G; node j's part, stage j's
+         * B^T r, into the other buffer (no output aliases an input) */
+        w->arg[11] = g_in;
+        w->res[1] = w->G + (j - 1) * nx;
+        w->res[2] = g_out;
         w->res[3] = w->Hp + (j - 1) * n2;
         w->res[4] = w->He + j * n2;
         w->res[5] = w->Hc + j * n2;
@@ -535,14 +570,12 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
             return 0;
         }
         f += c;
-        for (i = 0; i < nx; ++i) {
-            g0[i] += gp[i];
-        }
+        t = g_in;
+        g_in = g_out;
+        g_out = t;
     }
-    for (i = 0; i < n2; ++i) { /* node N has no successor stage */
-        w->Hp[(nn - 1) * n2 + i] = 0;
-    }
-    *cost = f;
+    memcpy(w->G + (nn - 1) * nx, g_in, (size_t)nx * sizeof *g_in); /* node N's: stage N's B^T r alone */
+    *cost = f; /* w->Hp of node N (no successor stage): zeros, from init (no stage writes it) */
     return 1;
 }
 
@@ -623,10 +656,110 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     return 1;
 }
 
+/* |v| in one instruction (vabs; slip_abs is a compare and a select): the step and gradient sizes
+ * (their maxima and sum: the same for -0 as for +0) */
+static inline slip_real_t mhe_fabs(slip_real_t v)
+{
+#if SLIP_REAL_IS_FLOAT
+    return fabsf(v);
+#else
+    return fabs(v);
+#endif
+}
+
 static slip_real_t mhe_clip(slip_real_t v, slip_real_t lo, slip_real_t hi)
 {
     v = v > lo ? v : lo; /* casadi fmin(fmax(v, lb), ub) */
     return v < hi ? v : hi;
+}
+
+/* ---- mhe_iteration's loops, each out of line (gcc -Os spilled the loop variables of a long function) */
+
+/* One state over the nn nodes (x, g, h, b: its entries of X, G, hd, B, stride nx; hc, hp: its diagonal
+ * entries of node 0's Hc and Hp, stride nx * nx): the diagonal h of J^T J (Hc + Hp), the reduced
+ * system's right-hand side b = -g (0 on the active bounds: mhe_iteration's), and max(pg, its scaled
+ * projected gradient |x - clip(x - g / h)|) returned; the clip only where a bound is finite (elsewhere
+ * the identity). */
+static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const slip_real_t *g, slip_real_t *h,
+                                                  slip_real_t *b, const slip_real_t *hc, const slip_real_t *hp,
+                                                  int32_t nx, int32_t nn, int bounded, slip_real_t lo, slip_real_t hi,
+                                                  slip_real_t pg)
+{
+    const slip_real_t *end = x + nx * nn;
+    const int32_t n2 = nx * nx;
+    /* (the values in locals: the stores may alias the inputs for the compiler, which would reload them) */
+    if (bounded) {
+        for (; x < end; x += nx, g += nx, h += nx, b += nx, hc += n2, hp += n2) {
+            const slip_real_t xv = *x, gv = *g, hv = *hc + *hp;
+            slip_real_t v;
+            *h = hv;
+            *b = -gv;
+            v = mhe_fabs(xv - mhe_clip(xv - gv / hv, lo, hi));
+            pg = v > pg ? v : pg;
+        }
+    } else {
+        for (; x < end; x += nx, g += nx, h += nx, b += nx, hc += n2, hp += n2) {
+            const slip_real_t xv = *x, gv = *g, hv = *hc + *hp;
+            slip_real_t v;
+            *h = hv;
+            *b = -gv;
+            v = mhe_fabs(xv - (xv - gv / hv));
+            pg = v > pg ? v : pg;
+        }
+    }
+    return pg;
+}
+
+/* The sums of mhe_trial_state over the states. */
+typedef struct mhe_sums {
+    slip_real_t sum; /* of |X1 - X|: NaN or Inf if one is (or overflows: then the Armijo test's full sum) */
+    slip_real_t dec; /* the predicted decrease -sum G D over the free variables, state by state (as Python) */
+} mhe_sums_t;
+
+/* One state over the nn nodes (x, x1, d, g, ga, hd, act: its entries of X, X1, D, G, GA, hd, act, stride
+ * nx): the direction on its active bounds (the scaled gradient step onto the bound) and GA there, the
+ * trial x1 = clip(x + d) and its largest |x1 - x| (returned), the sums in @p s. Without a bound (
+ * @p bounded 0: never active, GA 0 from init) no clip. */
+static SLIP_MHE_NOINLINE slip_real_t mhe_trial_state(slip_real_t *x1, const slip_real_t *x, slip_real_t *d,
+                                                     const slip_real_t *g, slip_real_t *ga, const slip_real_t *hd,
+                                                     const uint8_t *act, int32_t nx, int32_t nn, int bounded,
+                                                     slip_real_t lo, slip_real_t hi, mhe_sums_t *s)
+{
+    slip_real_t r = 0, sum = s->sum, dec = s->dec;
+    const slip_real_t *end = x + nx * nn;
+    if (bounded) {
+        for (; x < end; x += nx, x1 += nx, d += nx, g += nx, ga += nx, hd += nx, act += nx) {
+            const slip_real_t xv = *x, gv = *g;
+            slip_real_t v, dv, t;
+            if (*act) {
+                dv = -gv / *hd;
+                *d = dv;
+                *ga = gv;
+            } else {
+                dv = *d;
+                dec -= gv * dv;
+                *ga = 0;
+            }
+            t = mhe_clip(xv + dv, lo, hi);
+            *x1 = t;
+            v = mhe_fabs(t - xv);
+            r = v > r ? v : r;
+            sum += v;
+        }
+    } else {
+        for (; x < end; x += nx, x1 += nx, d += nx, g += nx) {
+            const slip_real_t xv = *x, dv = *d, t = xv + dv;
+            slip_real_t v;
+            dec -= *g * dv;
+            *x1 = t;
+            v = mhe_fabs(t - xv);
+            r = v > r ? v : r;
+            sum += v;
+        }
+    }
+    s->sum = sum;
+    s->dec = dec;
+    return r;
 }
 
 /* Bertsekas (1982) eq. (32) with the rounding allowance: Python's slipest.models.mhe._armijo at the
@@ -695,64 +828,56 @@ static int mhe_converged(const slip_mhe_t *e, slip_real_t step, int conv, int ha
  * *conv (step_inf and pg_inf <= tol), *f0 the cost at X. The system at X is the previous trial's when
  * w->sys_valid. @p have_prev, @p prev_step, @p have_prev_row: the loop's state, for its convergence test
  * ahead of the trial. 0 if an evaluation failed or the reduced system is not positive definite. */
-static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_real_t *step, slip_real_t *alpha,
+static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_real_t *step, slip_real_t *alpha,
                          int *conv, int have_prev, slip_real_t prev_step, int have_prev_row)
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, i, j, a;
-    slip_real_t pg = 0, eps, st = 0, dec = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX], sum = 0;
+    int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, i, a, k;
+    slip_real_t pg = 0, eps, st = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX];
+    mhe_sums_t sums = {0, 0};
+    const uint8_t *bounded = e->bounded;
     if (!w->sys_valid && !mhe_system(e, w->X, &w->f_sys)) {
         return 0;
     }
     *f0 = w->f_sys;
     w->sys_valid = 0;
-    for (j = 0, i = 0; j < nn; ++j) { /* scaled projected gradient, in state units */
-        for (a = 0; a < nx; ++a, ++i) {
-            slip_real_t hd = w->Hc[j * n2 + a * (nx + 1)] + w->Hp[j * n2 + a * (nx + 1)];
-            slip_real_t v = slip_abs(w->X[i] - mhe_clip(w->X[i] - w->G[i] / hd, e->lb[a], e->ub[a]));
-            w->hd[i] = hd;
-            pg = v > pg ? v : pg;
-        }
+    memset(w->node_act, 0, (size_t)nn);
+    for (k = 0; k < nx; ++k) { /* the scaled projected gradient, in state units, state by state */
+        pg = mhe_pg_state(w->X + k, w->G + k, w->hd + k, w->B + k, w->Hc + k * (nx + 1), w->Hp + k * (nx + 1), nx, nn,
+                          bounded[k], e->lb[k], e->ub[k], pg);
     }
     eps = (slip_real_t)d->eps_active < pg ? (slip_real_t)d->eps_active : pg;
     for (a = 0; a < nx; ++a) { /* the active set's thresholds, per state */
         lo[a] = e->lb[a] + eps;
         hi[a] = e->ub[a] - eps;
-        w->row[a] = 0;
     }
-    for (j = 0, i = 0; j < nn; ++j) { /* the active set and the reduced system's right-hand side */
-        uint8_t any = 0;
-        for (a = 0; a < nx; ++a, ++i) {
+    for (k = 0; k < nb; ++k) { /* the active set: the bounded states (the others' bound tests fail) */
+        uint8_t *node_act = w->node_act;
+        a = e->bnd[k];
+        for (i = a; i < nx * nn; i += nx, ++node_act) {
             uint8_t act = (uint8_t)((w->X[i] <= lo[a] && w->G[i] > 0) || (w->X[i] >= hi[a] && w->G[i] < 0));
             w->act[i] = act;
-            w->B[i] = act ? (slip_real_t)0 : -w->G[i];
-            any |= act;
+            if (act) {
+                w->B[i] = 0;
+                *node_act = 1;
+            }
         }
-        w->node_act[j] = any;
     }
     if (!mhe_reduced_solve(e)) {
         return 0;
     }
-    /* the trial, the step's size and, per state (row of X), its largest change over the nodes (w->row) */
-    for (j = 0, i = 0; j < nn; ++j) {
-        for (a = 0; a < nx; ++a, ++i) {
-            slip_real_t v;
-            if (w->act[i]) { /* active: the scaled gradient step onto the bound */
-                w->D[i] = -w->G[i] / w->hd[i];
-                w->GA[i] = w->G[i];
-            } else {
-                dec -= w->G[i] * w->D[i];
-                w->GA[i] = 0;
-            }
-            w->X1[i] = mhe_clip(w->X[i] + w->D[i], e->lb[a], e->ub[a]);
-            v = slip_abs(w->X1[i] - w->X[i]);
-            st = v > st ? v : st;
-            w->row[a] = v > w->row[a] ? v : w->row[a];
-            sum += v; /* NaN or Inf if one |X1 - X| is (or overflows: then the Armijo test's full sum) */
-        }
+    /* the direction, the trial, the step's size and, per state (row of X), its largest change over the
+     * nodes (w->row) */
+    for (k = 0; k < nx; ++k) {
+        slip_real_t r = mhe_trial_state(w->X1 + k, w->X + k, w->D + k, w->G + k, w->GA + k, w->hd + k, w->act + k, nx,
+                                        nn, bounded[k], e->lb[k], e->ub[k], &sums);
+        w->row[k] = r;
+        st = r > st ? r : st;
     }
-    w->dec = dec;
+    w->dec = sums.dec;
+    /* a finite sum: every |X1 - X| finite, so X1 (and X) too; else slip_mhe_step tests X1 itself */
+    w->x1_finite = sums.sum - sums.sum == 0;
     *step = st;
     *conv = st <= e->tol && pg <= e->tol;
     if (e->rti) { /* real-time iteration: the projected full step, no line search */
@@ -775,7 +900,7 @@ static int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_real_t *f1, slip_r
         *f1 = w->f_sys;
         w->sys_valid = 1;
     }
-    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1, sum - sum == 0) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1
+    *alpha = (mhe_armijo(e, w->X1, *f0, *f1, 1, w->x1_finite) || st <= (slip_real_t)d->small_step) ? (slip_real_t)1
                                                                                                     : (slip_real_t)0;
     return 1;
 }
@@ -925,28 +1050,37 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     }
     memcpy(mhe_lfactor(mhe, c), w->L_new, (size_t)(nx * nx) * sizeof *w->L_new);
     mhe_put(mhe->Xhat, nx, nn, full, c, x_ekf); /* column c replaced by the MHE estimate below */
+    w->mwin = mhe->M; /* full: every node holds a sample, M * 1 = M (the stages read nodes 1..N) */
     for (j = 0; j < nn; ++j) {
         w->node[j] = j <= c ? (slip_real_t)1 : (slip_real_t)0;
-        for (i = 0; i < nz; ++i) {
-            w->Mwin[i + j * nz] = j == 0 ? (slip_real_t)0 : mhe->M[i + j * nz] * w->node[j];
+    }
+    if (!full) {
+        w->mwin = w->Mwin;
+        for (j = 0; j < nn; ++j) {
+            for (i = 0; i < nz; ++i) {
+                w->Mwin[i + j * nz] = j == 0 ? (slip_real_t)0 : mhe->M[i + j * nz] * w->node[j];
+            }
         }
     }
-    /* warm start: previous solution shifted, new node predicted, inactive nodes at xbar, projected */
-    memcpy(w->X0, mhe->Xwin, (size_t)(nx * nn) * sizeof *w->X0);
-    mhe_put(w->X0, nx, nn, full, c, x_pred);
+    /* warm start: previous solution shifted, new node predicted, inactive nodes at xbar, projected; X and
+     * X1 bound here (not at init: a copied slip_mhe_t holds no pointer into another one across steps) */
+    w->X = w->Xbuf[0];
+    w->X1 = w->Xbuf[1];
+    memcpy(w->X, mhe->Xwin + (full ? nx : 0), (size_t)(nx * c) * sizeof *w->X); /* nodes 0..c-1 (mhe_put's) */
+    memcpy(w->X + c * nx, x_pred, (size_t)nx * sizeof *w->X);
     for (j = c + 1; j < nn; ++j) {
-        memcpy(w->X0 + j * nx, mhe->Xhat, (size_t)nx * sizeof *w->X0);
+        memcpy(w->X + j * nx, mhe->Xhat, (size_t)nx * sizeof *w->X);
     }
-    for (j = 0; j < nn; ++j) {
-        for (i = 0; i < nx; ++i) {
-            slip_real_t v = w->X0[i + j * nx];
+    for (n = 0; n < mhe->n_bnd; ++n) { /* the states with a bound (the others' clip is the identity) */
+        i = mhe->bnd[n];
+        for (j = 0; j < nn; ++j) {
+            slip_real_t v = w->X[i + j * nx];
             /* np.clip(v, lb, ub) = minimum(maximum(v, lb), ub) */
             v = v < mhe->lb[i] ? mhe->lb[i] : v;
             v = v > mhe->ub[i] ? mhe->ub[i] : v;
-            w->X0[i + j * nx] = v;
+            w->X[i + j * nx] = v;
         }
     }
-    memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X);
 
     /* projected Gauss-Newton: Python's projected_gn_loop (real-time iteration: one iteration, taken) */
     w->sys_valid = 0;
@@ -964,7 +1098,7 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
             break;
         }
         cost = alpha != 0 ? f1 : f0;
-        if (!slip_all_finite(w->X1, nx * nn) || !slip_all_finite(&step, 1)) {
+        if (!(w->x1_finite || slip_all_finite(w->X1, nx * nn)) || !slip_all_finite(&step, 1)) {
             converged = 0;
             break;
         }
@@ -977,8 +1111,9 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
                 a *= (slip_real_t)d->ls_beta;
                 for (j = 0, i = 0; j < nn; ++j) {
                     int32_t k;
-                    for (k = 0; k < nx; ++k, ++i) {
-                        w->X1[i] = mhe_clip(w->X[i] + a * w->D[i], mhe->lb[k], mhe->ub[k]);
+                    for (k = 0; k < nx; ++k, ++i) { /* D finite (X1 was) where not bounded: no clip */
+                        slip_real_t v = w->X[i] + a * w->D[i];
+                        w->X1[i] = mhe->bounded[k] ? mhe_clip(v, mhe->lb[k], mhe->ub[k]) : v;
                     }
                 }
                 if (!mhe_cost(mhe, w->X1, &fa)) {
@@ -996,7 +1131,11 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         }
         full_step = alpha == 1; /* then w->row is this step's */
         converged = mhe_converged(mhe, step, conv, have_prev, prev_step, full_step && have_prev_row);
-        memcpy(w->X, w->X1, (size_t)(nx * nn) * sizeof *w->X);
+        { /* X = X1: the buffers swap (the next trial overwrites X1) */
+            slip_real_t *t = w->X;
+            w->X = w->X1;
+            w->X1 = t;
+        }
         ++taken;
         if (converged) {
             break;
@@ -1012,10 +1151,9 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         converged = taken == 1; /* the one iteration's step was taken: its window is the estimate */
     }
     iters = n > max_iter ? max_iter : n;
-    if (!slip_all_finite(w->X, nx * nn)) {
-        converged = 0;
-        memcpy(w->X, w->X0, (size_t)(nx * nn) * sizeof *w->X); /* keep a usable warm start */
-    }
+    /* w->X is finite here or the warm start: a step is taken only with a finite X1 (the line search's
+     * trials then too: X + a D on the states without a bound, D finite there, clipped to finite bounds
+     * elsewhere), and no step leaves the warm start */
 
     /* the estimate: the newest node (angles wrapped, unobservable slips held) or the EKF's; held,
      * stopped or unobservable by design: the arrival EKF's test (computed before the window moved) */
@@ -1041,13 +1179,19 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     }
     memcpy(mhe->Xhat + c * nx, mhe->x, (size_t)nx * sizeof *mhe->x);
     n_active = 0;
-    for (j = 0; j < nn; ++j) {
-        for (i = 0; i < nx; ++i) {
-            slip_real_t v = w->X[i + j * nx];
-            if (j <= c && (v <= mhe->lb[i] || v >= mhe->ub[i])) {
-                ++n_active;
+    for (n = 0; n < mhe->n_bnd; ++n) { /* the active bounds of the nodes holding a sample */
+        const slip_real_t *x = w->X + mhe->bnd[n], *end = x + (c + 1) * nx;
+        const slip_real_t lo = mhe->lb[mhe->bnd[n]], hi = mhe->ub[mhe->bnd[n]];
+        for (; x < end; x += nx) {
+            n_active += *x <= lo || *x >= hi;
+        }
+    }
+    memcpy(mhe->Xwin, w->X, (size_t)(nx * nn) * sizeof *w->X);
+    for (i = 0; i < nx; ++i) {
+        if (m->angle_state_mask[i]) {
+            for (j = 0; j < nn; ++j) {
+                mhe->Xwin[i + j * nx] = mhe_wrap(mhe->Xwin[i + j * nx]);
             }
-            mhe->Xwin[i + j * nx] = m->angle_state_mask[i] ? mhe_wrap(v) : v;
         }
     }
     if (mhe->count < nn) {

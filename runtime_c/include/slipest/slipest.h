@@ -170,10 +170,10 @@ typedef struct slip_mhe_work {
     slip_real_t *res[SLIP_MHE_SZ_RES_MAX];            /**< output pointers of a stage function */
     int32_t iw[SLIP_MHE_SZ_IW_MAX];                   /**< integer work */
     slip_real_t w[SLIP_MHE_SZ_W_MAX];                 /**< real work */
-    slip_real_t out[SLIP_NX_MAX];                     /**< g_prev of one mhe_stage call (its g goes to G) */
-    slip_real_t X[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< current GN iterate (nx, N+1) */
-    slip_real_t X1[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the iteration's trial point (nx, N+1) */
-    slip_real_t X0[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the window's warm start (nx, N+1) */
+    slip_real_t out[2 * SLIP_NX_MAX];                 /**< mhe_stage's g and g_acc, alternately (mhe_system) */
+    slip_real_t Xbuf[2][SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< X and X1 (a step swaps them) */
+    slip_real_t *X;                                   /**< current GN iterate (nx, N+1) */
+    slip_real_t *X1;                                  /**< the iteration's trial point (nx, N+1) */
     slip_real_t G[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< gradient J^T r (nx, N+1) */
     slip_real_t D[SLIP_NX_MAX * SLIP_MHE_NODES_MAX];  /**< Gauss-Newton direction (nx, N+1) */
     slip_real_t GA[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< the gradient on the active set, 0 elsewhere */
@@ -196,7 +196,9 @@ typedef struct slip_mhe_work {
     slip_real_t dec;                                  /**< predicted decrease on the free variables */
     slip_real_t f_sys;                                /**< the cost at the point of the system in G, Hc, ... */
     int32_t sys_valid;                                /**< 1: G, Hc, Hp, He hold the system at the iterate X */
+    int32_t x1_finite;                                /**< 1: mhe_iteration found every |X1 - X| finite */
     slip_real_t Mwin[SLIP_NZ_MAX * SLIP_MHE_NODES_MAX]; /**< mask of the window (inactive nodes and node 0: 0) */
+    const slip_real_t *mwin;                          /**< the stages' mask: Mwin, or M once the window is full */
     slip_real_t node[SLIP_MHE_NODES_MAX];             /**< 1 for a node holding a sample, 0 for an inactive one */
     slip_real_t x_ekf[SLIP_NX_MAX];                   /**< the EKF step's estimate (fallback) */
     slip_real_t obs[SLIP_NX_MAX];                     /**< the EKF step's observability flags */
@@ -600,6 +602,12 @@ typedef struct slip_mhe {
     slip_real_t r[SLIP_NZ_MAX];            /**< nz */
     slip_real_t lb[SLIP_NX_MAX];           /**< nx: bounds */
     slip_real_t ub[SLIP_NX_MAX];           /**< nx */
+    /** the states with a finite bound (lb > -inf or ub < inf), n_bnd of them in state order: only they
+     *  are clipped and can be active (on the others the clip is the identity, the bound tests fail) */
+    int32_t n_bnd;
+    uint8_t bnd[SLIP_NX_MAX];
+    uint8_t bounded[SLIP_NX_MAX];          /**< nx: 1 for a state in bnd */
+    uint8_t local[SLIP_NX_MAX];            /**< nx: 1 for a state kept relative to the local origin */
     slip_real_t l0[SLIP_NX_MAX * SLIP_NX_MAX]; /**< nx*nx: the lower Cholesky factor of the configured p0 (reset) */
     slip_real_t p0_diag[SLIP_NX_MAX];      /**< nx: the configured p0's diagonal (a slip's prior at a start) */
     slip_real_t params[SLIP_NP_MAX];       /**< n_params: the model parameters */
