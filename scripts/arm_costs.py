@@ -483,7 +483,7 @@ def main(argv=None) -> int:
         for est in ESTIMATORS:
             top = sorted(bf[est].items(), key=lambda kv: -kv[1])
             total = sum(bf[est].values())
-            shown = ", ".join(f"{name} {n:,.0f}" for name, n in top[:8])
+            shown = ", ".join(f"{name} {n:,.0f}" for name, n in top[:int(os.environ.get("ARMC_TOP", "8"))])
             print(f"{target} {est}: unicorn instructions of a steady-state step by function (mean of steps 2..100, "
                   f"total {total:,.0f}): {shown}")
     print("(__aeabi_d*, __*df3: software double; __fpclassifyf: newlib's isfinite; fmaxf/fminf: library calls)")

@@ -32,6 +32,7 @@
  * Rejection: the only step failures (input checks, the EKF step) are detected before anything is
  * written; after them the step always completes (a solver failure is a fallback, not an error). */
 #include "internal.h"
+#include "slip_math_f.h"
 
 /* Out of line where it is called once: inlined into slip_mhe_step its loops ran out of registers
  * (gcc -Os: spills in every loop) */
@@ -462,7 +463,7 @@ static slip_real_t mhe_wrap(slip_real_t a)
 {
     const slip_real_t pi = (slip_real_t)3.141592653589793, two_pi = (slip_real_t)6.283185307179586;
 #if SLIP_REAL_IS_FLOAT
-    return a - two_pi * ceilf((a - pi) / two_pi);
+    return a - two_pi * slip_ceilf((a - pi) / two_pi); /* C99's ceilf, inline (as the generated wraps) */
 #else
     return a - two_pi * ceil((a - pi) / two_pi);
 #endif
@@ -501,7 +502,11 @@ static inline void mhe_stage_next(const slip_real_t **a, int32_t nx, int32_t nu,
     a[6] += 1;
 }
 
-static int mhe_eval(const slip_function_t *fn, slip_mhe_work_t *w)
+/* Inlined (an always_inline call is ~6 instructions shorter: ~80 calls a step) */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline int mhe_eval(const slip_function_t *fn, slip_mhe_work_t *w)
 {
     return fn->eval(w->arg, w->res, w->iw, w->w, 0) == 0;
 }
@@ -710,6 +715,25 @@ static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const sl
     return pg;
 }
 
+/* One bounded state over the nn nodes (x, g, act, b: its entries of X, G, act, B, stride nx): Bertsekas'
+ * active set at the thresholds lo, hi (the bounds moved in by eps), b = 0 there and the node marked in
+ * node_act (stride 1). */
+static SLIP_MHE_NOINLINE void mhe_active_state(const slip_real_t *x, const slip_real_t *g, uint8_t *act,
+                                               slip_real_t *b, uint8_t *node_act, int32_t nx, int32_t nn,
+                                               slip_real_t lo, slip_real_t hi)
+{
+    const slip_real_t *end = x + nx * nn;
+    for (; x < end; x += nx, g += nx, act += nx, b += nx, ++node_act) {
+        const slip_real_t xv = *x, gv = *g;
+        const uint8_t av = (uint8_t)((xv <= lo && gv > 0) || (xv >= hi && gv < 0));
+        *act = av;
+        if (av) {
+            *b = 0;
+            *node_act = 1;
+        }
+    }
+}
+
 /* The sums of mhe_trial_state over the states. */
 typedef struct mhe_sums {
     slip_real_t sum; /* of |X1 - X|: NaN or Inf if one is (or overflows: then the Armijo test's full sum) */
@@ -833,7 +857,7 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, i, a, k;
+    int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, a, k;
     slip_real_t pg = 0, eps, st = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX];
     mhe_sums_t sums = {0, 0};
     const uint8_t *bounded = e->bounded;
@@ -853,16 +877,8 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
         hi[a] = e->ub[a] - eps;
     }
     for (k = 0; k < nb; ++k) { /* the active set: the bounded states (the others' bound tests fail) */
-        uint8_t *node_act = w->node_act;
         a = e->bnd[k];
-        for (i = a; i < nx * nn; i += nx, ++node_act) {
-            uint8_t act = (uint8_t)((w->X[i] <= lo[a] && w->G[i] > 0) || (w->X[i] >= hi[a] && w->G[i] < 0));
-            w->act[i] = act;
-            if (act) {
-                w->B[i] = 0;
-                *node_act = 1;
-            }
-        }
+        mhe_active_state(w->X + a, w->G + a, w->act + a, w->B + a, w->node_act, nx, nn, lo[a], hi[a]);
     }
     if (!mhe_reduced_solve(e)) {
         return 0;

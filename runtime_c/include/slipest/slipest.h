@@ -590,7 +590,6 @@ typedef struct slip_mhe {
     const slip_function_t *fn[8];
     const slip_function_t *ekf;            /**< its ekf_step (arrival covariance and fallback) */
     const slip_function_t *gate;           /**< its ekf_gate (the newest measurement's gate; NULL with it off) */
-    slip_health_t health;                  /**< gate, divergence test, counters */
     int32_t N;                             /**< window length in steps (N+1 nodes) */
     int32_t count;                         /**< samples in the window, 1..N+1 (1 after a reset) */
     int32_t max_iter, n_ls;                /**< iteration budget, line-search trials */
@@ -627,6 +626,8 @@ typedef struct slip_mhe {
     int32_t lhead;                         /**< the slot of node 0 in Lbuf (SLIP_MHE_LBUF_RING) */
     slip_real_t Xwin[SLIP_NX_MAX * SLIP_MHE_NODES_MAX]; /**< (nx, N+1) last window solution (warm start) */
     slip_mhe_work_t work;                  /**< scratch */
+    /** gate, divergence test, counters (last: the solver's fields ahead of it, at shorter offsets) */
+    slip_health_t health;
 } slip_mhe_t;
 
 /**
