@@ -32,7 +32,9 @@
  * Rejection: the only step failures (input checks, the EKF step) are detected before anything is
  * written; after them the step always completes (a solver failure is a fallback, not an error). */
 #include "internal.h"
-#include "slip_math_f.h"
+#if SLIP_REAL_IS_FLOAT
+#include "slip_math_f.h" /* slip_ceilf (codegen writes it into every float folder) */
+#endif
 
 /* Out of line where it is called once: inlined into slip_mhe_step its loops ran out of registers
  * (gcc -Os: spills in every loop) */
