@@ -504,6 +504,21 @@ static inline void mhe_stage_next(const slip_real_t **a, int32_t nx, int32_t nu,
     a[6] += 1;
 }
 
+#if SLIP_REAL_IS_FLOAT
+typedef slip_eval_f_fn mhe_eval_fn;
+#else
+typedef slip_eval_d_fn mhe_eval_fn;
+#endif
+
+/* A generated function's eval, its pointer held by the caller's loop (not reloaded per call). */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline int mhe_call(mhe_eval_fn ev, slip_mhe_work_t *w)
+{
+    return ev(w->arg, w->res, w->iw, w->w, 0) == 0;
+}
+
 /* Inlined (an always_inline call is ~6 instructions shorter: ~80 calls a step) */
 #if defined(__GNUC__)
 __attribute__((always_inline))
@@ -518,6 +533,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
     slip_real_t c, f;
+    mhe_eval_fn ev;
     int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, j;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
@@ -528,11 +544,12 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     }
     f = c;
     mhe_stage_first(e, X, w->arg);
+    ev = e->fn[3]->eval;
     for (j = 1; j <= e->N; ++j) {
         if (j > 1) {
             mhe_stage_next(w->arg, nx, nu, nz);
         }
-        if (!mhe_eval(e->fn[3], w)) {
+        if (!mhe_call(ev, w)) {
             return 0;
         }
         f += c;
@@ -549,6 +566,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, nn = e->N + 1, n2 = nx * nx, j;
     slip_real_t f, c, *g_in = w->out, *g_out = w->out + SLIP_NX_MAX;
+    mhe_eval_fn ev;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
     w->arg[2] = mhe_lbar(e);
@@ -560,28 +578,31 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     }
     f = c;
     mhe_stage_first(e, X, w->arg);
+    /* node j-1's gradient completed from its part so far (g_in) into G; node j's part, stage j's B^T r,
+     * into the other buffer (no output aliases an input); stage 1's bindings, then moved to the next */
+    w->arg[11] = g_in;
+    w->res[1] = w->G;
+    w->res[2] = g_out;
+    w->res[3] = w->Hp;
+    w->res[4] = w->He + n2;
+    w->res[5] = w->Hc + n2;
+    ev = e->fn[1]->eval;
     for (j = 1; j < nn; ++j) {
-        slip_real_t *t;
-        if (j > 1) {
+        if (j > 1) { /* the buffers alternate: this stage's g_in is the last one's g_out */
             mhe_stage_next(w->arg, nx, nu, nz);
+            w->arg[11] = w->res[2];
+            w->res[2] = w->out + (j & 1) * SLIP_NX_MAX;
+            w->res[1] += nx;
+            w->res[3] += n2;
+            w->res[4] += n2;
+            w->res[5] += n2;
         }
-        /* node j-1's gradient completed from its part so far (g_in) into G; node j's part, stage j's
-         * B^T r, into the other buffer (no output aliases an input) */
-        w->arg[11] = g_in;
-        w->res[1] = w->G + (j - 1) * nx;
-        w->res[2] = g_out;
-        w->res[3] = w->Hp + (j - 1) * n2;
-        w->res[4] = w->He + j * n2;
-        w->res[5] = w->Hc + j * n2;
-        if (!mhe_eval(e->fn[1], w)) {
+        if (!mhe_call(ev, w)) {
             return 0;
         }
         f += c;
-        t = g_in;
-        g_in = g_out;
-        g_out = t;
     }
-    memcpy(w->G + (nn - 1) * nx, g_in, (size_t)nx * sizeof *g_in); /* node N's: stage N's B^T r alone */
+    memcpy(w->G + (nn - 1) * nx, w->res[2], (size_t)nx * sizeof *g_in); /* node N's: stage N's B^T r alone */
     *cost = f; /* w->Hp of node N (no successor stage): zeros, from init (no stage writes it) */
     return 1;
 }
@@ -598,6 +619,7 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, j, a, b;
     slip_real_t pivot;
+    mhe_eval_fn ev;
     for (j = 0; j < nn; ++j) {
         const uint8_t *act = w->act + j * nx;
         slip_real_t *Hc = w->Hc + j * n2, *Hp = w->Hp + j * n2, *He = w->He + j * n2, *Hn = w->He + (j + 1) * n2;
@@ -632,31 +654,58 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     if (!mhe_eval(e->fn[4], w) || !(pivot > 0)) {
         return 0;
     }
+    /* node 1's bindings, then each node's moved to the next (node j-1's outputs L, inv, y are node j's
+     * inputs Lp, invp, yp) */
+    w->arg[0] = w->Hc + n2;
+    w->arg[1] = w->Hp + n2;
+    w->arg[2] = w->He + n2;
+    w->arg[3] = w->Lf;
+    w->arg[4] = w->inv;
+    w->arg[5] = w->B + nx;
+    w->arg[6] = w->Y;
+    w->res[0] = w->Lf + n2;
+    w->res[1] = w->Ct + n2;
+    w->res[2] = w->Y + nx;
+    w->res[3] = w->inv + nx;
+    w->res[4] = &pivot;
+    ev = e->fn[5]->eval;
     for (j = 1; j < nn; ++j) {
-        w->arg[0] = w->Hc + j * n2;
-        w->arg[1] = w->Hp + j * n2;
-        w->arg[2] = w->He + j * n2;
-        w->arg[3] = w->Lf + (j - 1) * n2;
-        w->arg[4] = w->inv + (j - 1) * nx;
-        w->arg[5] = w->B + j * nx;
-        w->arg[6] = w->Y + (j - 1) * nx;
-        w->res[0] = w->Lf + j * n2;
-        w->res[1] = w->Ct + j * n2;
-        w->res[2] = w->Y + j * nx;
-        w->res[3] = w->inv + j * nx;
-        w->res[4] = &pivot;
-        if (!mhe_eval(e->fn[5], w) || !(pivot > 0)) {
+        if (j > 1) {
+            w->arg[0] += n2;
+            w->arg[1] += n2;
+            w->arg[2] += n2;
+            w->arg[3] = w->res[0];
+            w->arg[4] = w->res[3];
+            w->arg[5] += nx;
+            w->arg[6] = w->res[2];
+            w->res[0] += n2;
+            w->res[1] += n2;
+            w->res[2] += nx;
+            w->res[3] += nx;
+        }
+        if (!mhe_call(ev, w) || !(pivot > 0)) {
             return 0;
         }
     }
+    /* node N's bindings (no successor: zeros), then each node's moved to the one before (node j's
+     * output d and its C_j^T are node j-1's inputs dn, Ct) */
+    w->arg[0] = w->Lf + (nn - 1) * n2;
+    w->arg[1] = w->inv + (nn - 1) * nx;
+    w->arg[2] = w->blk0;
+    w->arg[3] = w->Y + (nn - 1) * nx;
+    w->arg[4] = w->blk0;
+    w->res[0] = w->D + (nn - 1) * nx;
+    ev = e->fn[6]->eval;
     for (j = nn - 1; j >= 0; --j) {
-        w->arg[0] = w->Lf + j * n2;
-        w->arg[1] = w->inv + j * nx;
-        w->arg[2] = j < nn - 1 ? w->Ct + (j + 1) * n2 : w->blk0;
-        w->arg[3] = w->Y + j * nx;
-        w->arg[4] = j < nn - 1 ? w->D + (j + 1) * nx : w->blk0;
-        w->res[0] = w->D + j * nx;
-        if (!mhe_eval(e->fn[6], w)) {
+        if (j < nn - 1) {
+            w->arg[0] -= n2;
+            w->arg[1] -= nx;
+            w->arg[2] = w->Ct + (j + 1) * n2;
+            w->arg[3] -= nx;
+            w->arg[4] = w->res[0];
+            w->res[0] -= nx;
+        }
+        if (!mhe_call(ev, w)) {
             return 0;
         }
     }
