@@ -582,7 +582,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
      * into the other buffer (no output aliases an input); stage 1's bindings, then moved to the next */
     w->arg[11] = g_in;
     w->res[1] = w->G;
-    w->res[2] = g_out;
+    w->res[2] = nn > 2 ? g_out : w->G + nx; /* stage N's B^T r: node N's gradient (no successor stage) */
     w->res[3] = w->Hp;
     w->res[4] = w->He + n2;
     w->res[5] = w->Hc + n2;
@@ -591,7 +591,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         if (j > 1) { /* the buffers alternate: this stage's g_in is the last one's g_out */
             mhe_stage_next(w->arg, nx, nu, nz);
             w->arg[11] = w->res[2];
-            w->res[2] = w->out + (j & 1) * SLIP_NX_MAX;
+            w->res[2] = j < nn - 1 ? w->out + (j & 1) * SLIP_NX_MAX : w->G + (nn - 1) * nx;
             w->res[1] += nx;
             w->res[3] += n2;
             w->res[4] += n2;
@@ -602,7 +602,6 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
         }
         f += c;
     }
-    memcpy(w->G + (nn - 1) * nx, w->res[2], (size_t)nx * sizeof *g_in); /* node N's: stage N's B^T r alone */
     *cost = f; /* w->Hp of node N (no successor stage): zeros, from init (no stage writes it) */
     return 1;
 }
@@ -1139,13 +1138,14 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         memcpy(w->X + j * nx, mhe->Xhat, (size_t)nx * sizeof *w->X);
     }
     for (n = 0; n < mhe->n_bnd; ++n) { /* the states with a bound (the others' clip is the identity) */
-        i = mhe->bnd[n];
-        for (j = 0; j < nn; ++j) {
-            slip_real_t v = w->X[i + j * nx];
+        slip_real_t *x = w->X + mhe->bnd[n], *end = x + nn * nx;
+        const slip_real_t lo = mhe->lb[mhe->bnd[n]], hi = mhe->ub[mhe->bnd[n]];
+        for (; x < end; x += nx) {
+            slip_real_t v = *x;
             /* np.clip(v, lb, ub) = minimum(maximum(v, lb), ub) */
-            v = v < mhe->lb[i] ? mhe->lb[i] : v;
-            v = v > mhe->ub[i] ? mhe->ub[i] : v;
-            w->X[i + j * nx] = v;
+            v = v < lo ? lo : v;
+            v = v > hi ? hi : v;
+            *x = v;
         }
     }
 
@@ -1249,9 +1249,11 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     for (n = 0; n < mhe->n_bnd; ++n) { /* the active bounds of the nodes holding a sample */
         const slip_real_t *x = w->X + mhe->bnd[n], *end = x + (c + 1) * nx;
         const slip_real_t lo = mhe->lb[mhe->bnd[n]], hi = mhe->ub[mhe->bnd[n]];
+        int32_t k = 0; /* this state's (a local: the sum over the states lives on the stack) */
         for (; x < end; x += nx) {
-            n_active += *x <= lo || *x >= hi;
+            k += *x <= lo || *x >= hi;
         }
+        n_active += k;
     }
     memcpy(mhe->Xwin, w->X, (size_t)(nx * nn) * sizeof *w->X);
     for (i = 0; i < nx; ++i) {
