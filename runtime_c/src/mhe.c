@@ -461,7 +461,10 @@ static void mhe_put(slip_real_t *a, int32_t rows, int32_t nn, int full, int32_t 
 }
 
 /* slipest.models.model.wrap_angle: a - 2 pi ceil((a - pi) / (2 pi)), in slip_real_t */
-static slip_real_t mhe_wrap(slip_real_t a)
+#if defined(__GNUC__)
+__attribute__((always_inline)) /* in the window's loop over the nodes: ~12 calls a step */
+#endif
+static inline slip_real_t mhe_wrap(slip_real_t a)
 {
     const slip_real_t pi = (slip_real_t)3.141592653589793, two_pi = (slip_real_t)6.283185307179586;
 #if SLIP_REAL_IS_FLOAT
