@@ -32,6 +32,9 @@
  * Rejection: the only step failures (input checks, the EKF step) are detected before anything is
  * written; after them the step always completes (a solver failure is a fallback, not an error). */
 #include "internal.h"
+#if SLIP_REAL_IS_FLOAT
+#include "slip_math_f.h" /* slip_ceilf (codegen writes it into every float folder) */
+#endif
 
 /* Out of line where it is called once: inlined into slip_mhe_step its loops ran out of registers
  * (gcc -Os: spills in every loop) */
@@ -458,11 +461,14 @@ static void mhe_put(slip_real_t *a, int32_t rows, int32_t nn, int full, int32_t 
 }
 
 /* slipest.models.model.wrap_angle: a - 2 pi ceil((a - pi) / (2 pi)), in slip_real_t */
-static slip_real_t mhe_wrap(slip_real_t a)
+#if defined(__GNUC__)
+__attribute__((always_inline)) /* in the window's loop over the nodes: ~12 calls a step */
+#endif
+static inline slip_real_t mhe_wrap(slip_real_t a)
 {
     const slip_real_t pi = (slip_real_t)3.141592653589793, two_pi = (slip_real_t)6.283185307179586;
 #if SLIP_REAL_IS_FLOAT
-    return a - two_pi * ceilf((a - pi) / two_pi);
+    return a - two_pi * slip_ceilf((a - pi) / two_pi); /* C99's ceilf, inline (as the generated wraps) */
 #else
     return a - two_pi * ceil((a - pi) / two_pi);
 #endif
@@ -501,7 +507,26 @@ static inline void mhe_stage_next(const slip_real_t **a, int32_t nx, int32_t nu,
     a[6] += 1;
 }
 
-static int mhe_eval(const slip_function_t *fn, slip_mhe_work_t *w)
+#if SLIP_REAL_IS_FLOAT
+typedef slip_eval_f_fn mhe_eval_fn;
+#else
+typedef slip_eval_d_fn mhe_eval_fn;
+#endif
+
+/* A generated function's eval, its pointer held by the caller's loop (not reloaded per call). */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline int mhe_call(mhe_eval_fn ev, slip_mhe_work_t *w)
+{
+    return ev(w->arg, w->res, w->iw, w->w, 0) == 0;
+}
+
+/* Inlined (an always_inline call is ~6 instructions shorter: ~80 calls a step) */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline int mhe_eval(const slip_function_t *fn, slip_mhe_work_t *w)
 {
     return fn->eval(w->arg, w->res, w->iw, w->w, 0) == 0;
 }
@@ -511,6 +536,7 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
 {
     slip_mhe_work_t *w = &e->work;
     slip_real_t c, f;
+    mhe_eval_fn ev;
     int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, j;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
@@ -521,11 +547,12 @@ static int mhe_cost(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     }
     f = c;
     mhe_stage_first(e, X, w->arg);
+    ev = e->fn[3]->eval;
     for (j = 1; j <= e->N; ++j) {
         if (j > 1) {
             mhe_stage_next(w->arg, nx, nu, nz);
         }
-        if (!mhe_eval(e->fn[3], w)) {
+        if (!mhe_call(ev, w)) {
             return 0;
         }
         f += c;
@@ -542,6 +569,7 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nu = e->model->nu, nz = e->model->nz, nn = e->N + 1, n2 = nx * nx, j;
     slip_real_t f, c, *g_in = w->out, *g_out = w->out + SLIP_NX_MAX;
+    mhe_eval_fn ev;
     w->arg[0] = X;
     w->arg[1] = e->Xhat;
     w->arg[2] = mhe_lbar(e);
@@ -553,28 +581,30 @@ static int mhe_system(slip_mhe_t *e, const slip_real_t *X, slip_real_t *cost)
     }
     f = c;
     mhe_stage_first(e, X, w->arg);
+    /* node j-1's gradient completed from its part so far (g_in) into G; node j's part, stage j's B^T r,
+     * into the other buffer (no output aliases an input); stage 1's bindings, then moved to the next */
+    w->arg[11] = g_in;
+    w->res[1] = w->G;
+    w->res[2] = nn > 2 ? g_out : w->G + nx; /* stage N's B^T r: node N's gradient (no successor stage) */
+    w->res[3] = w->Hp;
+    w->res[4] = w->He + n2;
+    w->res[5] = w->Hc + n2;
+    ev = e->fn[1]->eval;
     for (j = 1; j < nn; ++j) {
-        slip_real_t *t;
-        if (j > 1) {
+        if (j > 1) { /* the buffers alternate: this stage's g_in is the last one's g_out */
             mhe_stage_next(w->arg, nx, nu, nz);
+            w->arg[11] = w->res[2];
+            w->res[2] = j < nn - 1 ? w->out + (j & 1) * SLIP_NX_MAX : w->G + (nn - 1) * nx;
+            w->res[1] += nx;
+            w->res[3] += n2;
+            w->res[4] += n2;
+            w->res[5] += n2;
         }
-        /* node j-1's gradient completed from its part so far (g_in) into G; node j's part, stage j's
-         * B^T r, into the other buffer (no output aliases an input) */
-        w->arg[11] = g_in;
-        w->res[1] = w->G + (j - 1) * nx;
-        w->res[2] = g_out;
-        w->res[3] = w->Hp + (j - 1) * n2;
-        w->res[4] = w->He + j * n2;
-        w->res[5] = w->Hc + j * n2;
-        if (!mhe_eval(e->fn[1], w)) {
+        if (!mhe_call(ev, w)) {
             return 0;
         }
         f += c;
-        t = g_in;
-        g_in = g_out;
-        g_out = t;
     }
-    memcpy(w->G + (nn - 1) * nx, g_in, (size_t)nx * sizeof *g_in); /* node N's: stage N's B^T r alone */
     *cost = f; /* w->Hp of node N (no successor stage): zeros, from init (no stage writes it) */
     return 1;
 }
@@ -591,6 +621,7 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     slip_mhe_work_t *w = &e->work;
     int32_t nx = e->model->nx, nn = e->N + 1, n2 = nx * nx, j, a, b;
     slip_real_t pivot;
+    mhe_eval_fn ev;
     for (j = 0; j < nn; ++j) {
         const uint8_t *act = w->act + j * nx;
         slip_real_t *Hc = w->Hc + j * n2, *Hp = w->Hp + j * n2, *He = w->He + j * n2, *Hn = w->He + (j + 1) * n2;
@@ -625,31 +656,58 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     if (!mhe_eval(e->fn[4], w) || !(pivot > 0)) {
         return 0;
     }
+    /* node 1's bindings, then each node's moved to the next (node j-1's outputs L, inv, y are node j's
+     * inputs Lp, invp, yp) */
+    w->arg[0] = w->Hc + n2;
+    w->arg[1] = w->Hp + n2;
+    w->arg[2] = w->He + n2;
+    w->arg[3] = w->Lf;
+    w->arg[4] = w->inv;
+    w->arg[5] = w->B + nx;
+    w->arg[6] = w->Y;
+    w->res[0] = w->Lf + n2;
+    w->res[1] = w->Ct + n2;
+    w->res[2] = w->Y + nx;
+    w->res[3] = w->inv + nx;
+    w->res[4] = &pivot;
+    ev = e->fn[5]->eval;
     for (j = 1; j < nn; ++j) {
-        w->arg[0] = w->Hc + j * n2;
-        w->arg[1] = w->Hp + j * n2;
-        w->arg[2] = w->He + j * n2;
-        w->arg[3] = w->Lf + (j - 1) * n2;
-        w->arg[4] = w->inv + (j - 1) * nx;
-        w->arg[5] = w->B + j * nx;
-        w->arg[6] = w->Y + (j - 1) * nx;
-        w->res[0] = w->Lf + j * n2;
-        w->res[1] = w->Ct + j * n2;
-        w->res[2] = w->Y + j * nx;
-        w->res[3] = w->inv + j * nx;
-        w->res[4] = &pivot;
-        if (!mhe_eval(e->fn[5], w) || !(pivot > 0)) {
+        if (j > 1) {
+            w->arg[0] += n2;
+            w->arg[1] += n2;
+            w->arg[2] += n2;
+            w->arg[3] = w->res[0];
+            w->arg[4] = w->res[3];
+            w->arg[5] += nx;
+            w->arg[6] = w->res[2];
+            w->res[0] += n2;
+            w->res[1] += n2;
+            w->res[2] += nx;
+            w->res[3] += nx;
+        }
+        if (!mhe_call(ev, w) || !(pivot > 0)) {
             return 0;
         }
     }
+    /* node N's bindings (no successor: zeros), then each node's moved to the one before (node j's
+     * output d and its C_j^T are node j-1's inputs dn, Ct) */
+    w->arg[0] = w->Lf + (nn - 1) * n2;
+    w->arg[1] = w->inv + (nn - 1) * nx;
+    w->arg[2] = w->blk0;
+    w->arg[3] = w->Y + (nn - 1) * nx;
+    w->arg[4] = w->blk0;
+    w->res[0] = w->D + (nn - 1) * nx;
+    ev = e->fn[6]->eval;
     for (j = nn - 1; j >= 0; --j) {
-        w->arg[0] = w->Lf + j * n2;
-        w->arg[1] = w->inv + j * nx;
-        w->arg[2] = j < nn - 1 ? w->Ct + (j + 1) * n2 : w->blk0;
-        w->arg[3] = w->Y + j * nx;
-        w->arg[4] = j < nn - 1 ? w->D + (j + 1) * nx : w->blk0;
-        w->res[0] = w->D + j * nx;
-        if (!mhe_eval(e->fn[6], w)) {
+        if (j < nn - 1) {
+            w->arg[0] -= n2;
+            w->arg[1] -= nx;
+            w->arg[2] = w->Ct + (j + 1) * n2;
+            w->arg[3] -= nx;
+            w->arg[4] = w->res[0];
+            w->res[0] -= nx;
+        }
+        if (!mhe_call(ev, w)) {
             return 0;
         }
     }
@@ -708,6 +766,25 @@ static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const sl
         }
     }
     return pg;
+}
+
+/* One bounded state over the nn nodes (x, g, act, b: its entries of X, G, act, B, stride nx): Bertsekas'
+ * active set at the thresholds lo, hi (the bounds moved in by eps), b = 0 there and the node marked in
+ * node_act (stride 1). */
+static SLIP_MHE_NOINLINE void mhe_active_state(const slip_real_t *x, const slip_real_t *g, uint8_t *act,
+                                               slip_real_t *b, uint8_t *node_act, int32_t nx, int32_t nn,
+                                               slip_real_t lo, slip_real_t hi)
+{
+    const slip_real_t *end = x + nx * nn;
+    for (; x < end; x += nx, g += nx, act += nx, b += nx, ++node_act) {
+        const slip_real_t xv = *x, gv = *g;
+        const uint8_t av = (uint8_t)((xv <= lo && gv > 0) || (xv >= hi && gv < 0));
+        *act = av;
+        if (av) {
+            *b = 0;
+            *node_act = 1;
+        }
+    }
 }
 
 /* The sums of mhe_trial_state over the states. */
@@ -833,7 +910,7 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
 {
     const slip_mhe_defaults_t *d = e->model->mhe_defaults;
     slip_mhe_work_t *w = &e->work;
-    int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, i, a, k;
+    int32_t nx = e->model->nx, nn = e->N + 1, nb = e->n_bnd, a, k;
     slip_real_t pg = 0, eps, st = 0, lo[SLIP_NX_MAX], hi[SLIP_NX_MAX];
     mhe_sums_t sums = {0, 0};
     const uint8_t *bounded = e->bounded;
@@ -853,16 +930,8 @@ static SLIP_MHE_NOINLINE int mhe_iteration(slip_mhe_t *e, slip_real_t *f0, slip_
         hi[a] = e->ub[a] - eps;
     }
     for (k = 0; k < nb; ++k) { /* the active set: the bounded states (the others' bound tests fail) */
-        uint8_t *node_act = w->node_act;
         a = e->bnd[k];
-        for (i = a; i < nx * nn; i += nx, ++node_act) {
-            uint8_t act = (uint8_t)((w->X[i] <= lo[a] && w->G[i] > 0) || (w->X[i] >= hi[a] && w->G[i] < 0));
-            w->act[i] = act;
-            if (act) {
-                w->B[i] = 0;
-                *node_act = 1;
-            }
-        }
+        mhe_active_state(w->X + a, w->G + a, w->act + a, w->B + a, w->node_act, nx, nn, lo[a], hi[a]);
     }
     if (!mhe_reduced_solve(e)) {
         return 0;
@@ -1072,13 +1141,14 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
         memcpy(w->X + j * nx, mhe->Xhat, (size_t)nx * sizeof *w->X);
     }
     for (n = 0; n < mhe->n_bnd; ++n) { /* the states with a bound (the others' clip is the identity) */
-        i = mhe->bnd[n];
-        for (j = 0; j < nn; ++j) {
-            slip_real_t v = w->X[i + j * nx];
+        slip_real_t *x = w->X + mhe->bnd[n], *end = x + nn * nx;
+        const slip_real_t lo = mhe->lb[mhe->bnd[n]], hi = mhe->ub[mhe->bnd[n]];
+        for (; x < end; x += nx) {
+            slip_real_t v = *x;
             /* np.clip(v, lb, ub) = minimum(maximum(v, lb), ub) */
-            v = v < mhe->lb[i] ? mhe->lb[i] : v;
-            v = v > mhe->ub[i] ? mhe->ub[i] : v;
-            w->X[i + j * nx] = v;
+            v = v < lo ? lo : v;
+            v = v > hi ? hi : v;
+            *x = v;
         }
     }
 
@@ -1182,9 +1252,11 @@ slip_status_t slip_mhe_step(slip_mhe_t *mhe, const slip_real_t *u, const slip_re
     for (n = 0; n < mhe->n_bnd; ++n) { /* the active bounds of the nodes holding a sample */
         const slip_real_t *x = w->X + mhe->bnd[n], *end = x + (c + 1) * nx;
         const slip_real_t lo = mhe->lb[mhe->bnd[n]], hi = mhe->ub[mhe->bnd[n]];
+        int32_t k = 0; /* this state's (a local: the sum over the states lives on the stack) */
         for (; x < end; x += nx) {
-            n_active += *x <= lo || *x >= hi;
+            k += *x <= lo || *x >= hi;
         }
+        n_active += k;
     }
     memcpy(mhe->Xwin, w->X, (size_t)(nx * nn) * sizeof *w->X);
     for (i = 0; i < nx; ++i) {
