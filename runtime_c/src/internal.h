@@ -79,9 +79,15 @@ slip_status_t slip_copy_params(const slip_model_t *m, const slip_real_t *given, 
 /** Relative tolerance of the symmetry check of a given covariance at init/reset (Python: estimator.SYMMETRY_TOL). */
 #define SLIP_SYMMETRY_TOL ((slip_real_t)(SLIP_REAL_IS_FLOAT ? 1e-6 : 1e-12))
 
+/* |v| in one instruction (vabs; v < 0 ? -v : v keeps -0 negative, so a compiler may not make it one): each use is a
+ * magnitude, where -0 and +0 are the same */
 static inline slip_real_t slip_abs(slip_real_t v)
 {
-    return v < 0 ? -v : v;
+#if SLIP_REAL_IS_FLOAT
+    return fabsf(v);
+#else
+    return fabs(v);
+#endif
 }
 
 static inline slip_real_t slip_sqrt(slip_real_t v)

@@ -714,17 +714,6 @@ static int mhe_reduced_solve(slip_mhe_t *e)
     return 1;
 }
 
-/* |v| in one instruction (vabs; slip_abs is a compare and a select): the step and gradient sizes
- * (their maxima and sum: the same for -0 as for +0) */
-static inline slip_real_t mhe_fabs(slip_real_t v)
-{
-#if SLIP_REAL_IS_FLOAT
-    return fabsf(v);
-#else
-    return fabs(v);
-#endif
-}
-
 static slip_real_t mhe_clip(slip_real_t v, slip_real_t lo, slip_real_t hi)
 {
     v = v > lo ? v : lo; /* casadi fmin(fmax(v, lb), ub) */
@@ -752,7 +741,7 @@ static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const sl
             slip_real_t v;
             *h = hv;
             *b = -gv;
-            v = mhe_fabs(xv - mhe_clip(xv - gv / hv, lo, hi));
+            v = slip_abs(xv - mhe_clip(xv - gv / hv, lo, hi));
             pg = v > pg ? v : pg;
         }
     } else {
@@ -761,7 +750,7 @@ static SLIP_MHE_NOINLINE slip_real_t mhe_pg_state(const slip_real_t *x, const sl
             slip_real_t v;
             *h = hv;
             *b = -gv;
-            v = mhe_fabs(xv - (xv - gv / hv));
+            v = slip_abs(xv - (xv - gv / hv));
             pg = v > pg ? v : pg;
         }
     }
@@ -819,7 +808,7 @@ static SLIP_MHE_NOINLINE slip_real_t mhe_trial_state(slip_real_t *x1, const slip
             }
             t = mhe_clip(xv + dv, lo, hi);
             *x1 = t;
-            v = mhe_fabs(t - xv);
+            v = slip_abs(t - xv);
             r = v > r ? v : r;
             sum += v;
         }
@@ -829,7 +818,7 @@ static SLIP_MHE_NOINLINE slip_real_t mhe_trial_state(slip_real_t *x1, const slip
             slip_real_t v;
             dec -= *g * dv;
             *x1 = t;
-            v = mhe_fabs(t - xv);
+            v = slip_abs(t - xv);
             r = v > r ? v : r;
             sum += v;
         }
